@@ -1,0 +1,54 @@
+"""Typed validation of Hydra configs: a wrong key or value fails at start with a message naming it.
+
+Each config group has a dataclass schema defined next to the code that uses it. Apps call
+``validate(cfg, {"dataset": DatasetConfig, ...})`` first thing; OmegaConf's structured merge rejects unknown keys
+and mistyped values, and ``__post_init__`` checks of a schema reject out-of-range values.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A config value is missing, unknown, mistyped or out of range; the message names it."""
+
+
+def to_schema(node: Any, schema: type[T], where: str) -> T:
+    """Check ``node`` (a DictConfig or mapping) against dataclass ``schema`` and return a schema instance."""
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schema), node)
+        obj = OmegaConf.to_object(merged)
+    except OmegaConfBaseException as exc:
+        key = getattr(exc, "full_key", None) or getattr(exc, "key", None)
+        raise ConfigError(f"bad config in '{where}'" + (f" at '{where}.{key}'" if key else "") + f": {exc.msg if hasattr(exc, 'msg') else exc}") from None
+    except (TypeError, ValueError) as exc:  # raised by a schema's __post_init__ range checks
+        raise ConfigError(f"bad config in '{where}': {exc}") from None
+    return obj
+
+
+def validate(cfg: DictConfig, schemas: Mapping[str, type]) -> dict[str, Any]:
+    """Validate several groups of ``cfg`` at once; returns {group: schema instance}."""
+    out = {}
+    for group, schema in schemas.items():
+        if group not in cfg:
+            raise ConfigError(f"config group '{group}' is missing")
+        out[group] = to_schema(cfg[group], schema, group)
+    return out
+
+
+def require(condition: bool, message: str) -> None:
+    """Range check for schema ``__post_init__``: raise a ValueError naming the bad value."""
+    if not condition:
+        raise ValueError(message)
+
+
+def as_dict(obj: Any) -> dict[str, Any]:
+    return dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else dict(obj)

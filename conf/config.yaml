@@ -17,6 +17,8 @@ defaults:
 seed: 42
 # Name of the experiment (an `experiment=` config sets it); used for MLflow experiment names and output folders.
 experiment_name: default
+# Which iteration of the source study an experiment reproduces (an `experiment=` config sets it; an MLflow tag).
+iteration: none
 
 hydra:
   job:
@@ -26,3 +28,16 @@ hydra:
   sweep:
     dir: multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra:job.num}
+  callbacks:
+    # A multirun is one MLflow parent run; every job's tracked_run becomes its child (see aerorom.tracking).
+    mlflow_parent:
+      _target_: aerorom.tracking.MultirunParentCallback
+
+# aerorom-evaluate (schema aerorom.evaluation.EvaluateConfig): speed-benchmark sizes (tests make them small) and
+# the optional NeuralFoil comparison on the same test split.
+evaluate:
+  n_single: 20000
+  n_batch: 100000
+  repeats: 5
+  xfoil_repeats: 3
+  neuralfoil: true

@@ -24,6 +24,9 @@ class ConfigError(ValueError):
 def to_schema(node: Any, schema: type[T], where: str) -> T:
     """Check ``node`` (a DictConfig or mapping) against dataclass ``schema`` and return a schema instance."""
     try:
+        if isinstance(node, DictConfig):
+            # resolve against the whole config first: a detached merge cannot see e.g. ${paths.root}
+            node = OmegaConf.to_container(node, resolve=True)
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
         obj = OmegaConf.to_object(merged)
     except OmegaConfBaseException as exc:

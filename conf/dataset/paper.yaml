@@ -1,0 +1,19 @@
+# The source study's dataset: 4 NACA sections x 4 Reynolds numbers, alpha -5..15 deg in 0.5 deg steps, Ncrit 9.
+# Test = Re 1e6 (the study's split, ~160 points); val = a seeded hold-out of whole (airfoil, Re) training polars.
+name: paper
+airfoils: [NACA0012, NACA1212, NACA2412, NACA4412]
+re: [300000.0, 500000.0, 800000.0, 1000000.0]
+alpha_min: -5.0
+alpha_max: 15.0
+alpha_step: 0.5
+ncrit: 9.0
+xfoil_iter: 150
+timeout_s: 60.0
+workers: 0
+overwrite: false
+test_re: [1000000.0]
+val_fraction: 0.25
+outlier_window: 3
+outlier_mad: 6.0
+outlier_min_cl: 0.03
+outlier_min_log_cd: 0.1

@@ -1,0 +1,8 @@
+# @package _global_
+# Source study iteration 1: residual ROM without lift input and without positive drag; curvature controller.
+defaults:
+  - override /model: iteration1
+  - override /controller: curvature
+
+experiment_name: iteration1
+iteration: "1"

@@ -1,0 +1,8 @@
+# @package _global_
+# Source study iteration 2: residual ROM with the physics lift fed to the drag branch and positive drag; curvature controller.
+defaults:
+  - override /model: iteration2
+  - override /controller: curvature
+
+experiment_name: iteration2
+iteration: "2"

@@ -1,0 +1,8 @@
+# @package _global_
+# Source study iteration 3: the iteration-2 ROM driving the objective (lap-time / energy) controller.
+defaults:
+  - override /model: iteration2
+  - override /controller: objective
+
+experiment_name: iteration3
+iteration: "3"

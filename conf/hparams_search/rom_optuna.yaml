@@ -1,0 +1,37 @@
+# @package _global_
+# Optuna search over the PI-ROM residual network, through the train app:
+#   aerorom-train -m hparams_search=rom_optuna [model=iteration2] [hydra.sweeper.n_trials=20]
+# The objective is what aerorom-train returns: the validation objective (val CL + CD range-normalised MAPE, %);
+# the test split is never looked at. Trials persist in the Optuna storage, so a stopped sweep resumes where it was
+# and several workers (processes or machines) can share one study (see README: scaling out).
+defaults:
+  - override /hydra/sweeper: optuna
+  - override /hydra/sweeper/sampler: tpe
+
+experiment_name: rom_optuna
+# Each trial keeps its model and metrics in its own job folder, never overwriting the pipeline's models/ and metrics/.
+paths:
+  models_dir: ${hydra:runtime.output_dir}/models
+  metrics_dir: ${hydra:runtime.output_dir}/metrics
+  reports_dir: ${hydra:runtime.output_dir}/reports
+
+hydra:
+  sweeper:
+    direction: minimize
+    # Env OPTUNA_STORAGE (e.g. postgresql://user:pass@host/optuna) lets workers on many machines share the study.
+    storage: ${oc.env:OPTUNA_STORAGE,'sqlite:///${paths.root}/optuna.db'}
+    study_name: rom_${model.name}
+    n_trials: 20
+    # trials asked per batch; with the basic launcher they run one after another, with hydra/launcher=joblib in parallel
+    n_jobs: 1
+    sampler:
+      seed: ${seed}
+      n_startup_trials: 8
+    params:
+      model.width: choice(16, 32, 64, 96)
+      model.depth: range(1, 4)
+      model.activation: choice(tanh, silu, softplus, sigmoid)
+      model.lr: tag(log, interval(3e-4, 1e-2))
+      model.weight_decay: tag(log, interval(1e-8, 1e-3))
+      model.epochs: choice(500, 1000, 2000, 3000)
+      model.batch_size: choice(0, 64, 256)

@@ -1,0 +1,27 @@
+# Iteration 1 of the source study: residual network on (alpha, camber, log Re) without the physics-CL input, and an
+# additive drag residual (CD is not constrained positive).
+# Schema: aerorom.rom.train.ModelConfig.
+name: iteration1
+residual: true
+inputs: [alpha_deg, camber, log_re]
+lift_input: false
+positive_drag: false
+# network: per branch (lift, drag) `depth` hidden layers of `width` with `activation`, then `linear_layers`
+# plain linear layers, then one output. Smooth activations extrapolate smoothly in log Re (test Re is outside).
+width: 32
+depth: 2
+activation: tanh
+linear_layers: 0
+# Adam on the standardised residuals (MSE), cosine learning-rate decay, best-on-validation state kept.
+lr: 0.003
+lr_final: 3.0e-05
+weight_decay: 0.0001
+epochs: 3000
+batch_size: 0
+cl_loss_weight: 1.0
+cd_loss_weight: 1.0
+eval_every: 10
+# alpha range [deg] of the physics least-squares fit (the formulas model attached flow)
+attached_alpha_min_deg: -5.0
+attached_alpha_max_deg: 10.0
+refit_with_val: false

@@ -1,0 +1,8 @@
+# Physics-only model: thin-airfoil lift + drag polar fitted by least squares, no residual network. The floor to beat.
+# Schema: aerorom.rom.train.ModelConfig (network keys are ignored when residual is false).
+defaults:
+  - iteration2
+  - _self_
+
+name: physics
+residual: false

@@ -1,0 +1,70 @@
+"""Feature and target transforms shared by training (torch) and inference (NumPy), so the two cannot drift.
+
+Features are raw physical quantities in a fixed order; standardisation with train-split statistics is stored as
+scalers and, for inference, folded into the first layer's weights. Targets are the residuals the network learns:
+``cl - cl_phys`` and either ``cd - cd_phys`` or, with ``positive_drag``, ``ln(cd) - ln(cd_phys)`` (a multiplicative
+correction, so the final drag is positive by construction).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BASE_INPUTS = ("alpha_deg", "camber", "log_re")
+LIFT_FEATURE = "cl_phys"
+# Physics drag is floored before taking its log: keeps the multiplicative head defined far outside the data.
+CD_FLOOR = 1e-4
+
+
+def feature_names(inputs: list[str] | tuple[str, ...], lift_input: bool) -> list[str]:
+    """All features the network may see; the drag branch additionally gets the physics CL if ``lift_input``."""
+    unknown = [name for name in inputs if name not in BASE_INPUTS]
+    if unknown:
+        raise ValueError(f"unknown model inputs {unknown}; choose from {list(BASE_INPUTS)}")
+    names = [name for name in BASE_INPUTS if name in inputs]
+    return names + [LIFT_FEATURE] if lift_input else names
+
+
+def branch_columns(names: list[str]) -> tuple[list[int], list[int]]:
+    """Column indices of the lift branch (no physics CL) and the drag branch (all features)."""
+    lift = [i for i, name in enumerate(names) if name != LIFT_FEATURE]
+    return lift, list(range(len(names)))
+
+
+def build_features(names: list[str], alpha_deg, camber, re, cl_phys) -> np.ndarray:
+    columns = {"alpha_deg": alpha_deg, "camber": camber, "log_re": np.log(re), LIFT_FEATURE: cl_phys}
+    return np.column_stack([np.asarray(columns[name], dtype=float).ravel() for name in names])
+
+
+def residual_targets(cl, cd, cl_phys, cd_phys, positive_drag: bool) -> np.ndarray:
+    """(N, 2) residuals the network is trained on (before standardisation)."""
+    cl_res = np.asarray(cl, dtype=float) - cl_phys
+    if positive_drag:
+        cd = np.asarray(cd, dtype=float)
+        if np.any(cd <= 0):
+            raise ValueError("positive_drag needs strictly positive CD in the training data")
+        cd_res = np.log(cd) - np.log(np.maximum(cd_phys, CD_FLOOR))
+    else:
+        cd_res = np.asarray(cd, dtype=float) - cd_phys
+    return np.column_stack([cl_res, cd_res])
+
+
+def apply_residuals(cl_phys, cd_phys, residuals: np.ndarray, positive_drag: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of ``residual_targets``: final (CL, CD) from the physics values and the network output."""
+    cl = cl_phys + residuals[..., 0]
+    if positive_drag:
+        cd = np.maximum(cd_phys, CD_FLOOR) * np.exp(residuals[..., 1])
+    else:
+        cd = cd_phys + residuals[..., 1]
+    return cl, cd
+
+
+def fit_scalers(features: np.ndarray, residuals: np.ndarray, names: list[str]) -> dict:
+    """Mean/std of features and residual targets (train split only); a constant column gets std 1."""
+    def std(x):
+        s = x.std(axis=0)
+        return np.where(s > 1e-12, s, 1.0)
+
+    return {"feature_names": list(names), "feature_mean": features.mean(axis=0).tolist(),
+            "feature_std": std(features).tolist(), "target_mean": residuals.mean(axis=0).tolist(),
+            "target_std": std(residuals).tolist()}

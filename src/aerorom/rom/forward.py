@@ -1,0 +1,120 @@
+"""Pure-NumPy inference of the residual network: one query costs microseconds.
+
+The torch state is turned into a short list of float64 affine maps: input standardisation is folded into the
+first layer, output de-standardisation into the last, consecutive layers without an activation between them are
+multiplied together, and the lift and drag branches are packed block-diagonally so each layer is one mat-vec.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import expit
+
+from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE
+
+RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
+
+
+def _softplus(h: np.ndarray) -> np.ndarray:
+    return np.logaddexp(0.0, h, out=h)
+
+
+def _silu(h: np.ndarray) -> np.ndarray:
+    return np.multiply(h, expit(h), out=h)
+
+
+# In-place activations on float64 arrays; must match network.ACTIVATIONS.
+NUMPY_ACTIVATIONS = {
+    "tanh": lambda h: np.tanh(h, out=h),
+    "sigmoid": lambda h: expit(h, out=h),
+    "silu": _silu,
+    "softplus": _softplus,
+    "relu": lambda h: np.maximum(h, 0.0, out=h),
+}
+
+
+def _branch_affines(state: dict[str, np.ndarray], prefix: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Linear layers of one ``nn.Sequential`` branch in order, read from state keys ``<prefix>.<i>.weight``."""
+    indices = sorted({int(key.split(".")[1]) for key in state if key.startswith(prefix + ".") and key.endswith(".weight")})
+    if not indices:
+        raise ValueError(f"model state has no layers for branch '{prefix}'")
+    return [(np.asarray(state[f"{prefix}.{i}.weight"], dtype=np.float64),
+             np.asarray(state[f"{prefix}.{i}.bias"], dtype=np.float64)) for i in indices]
+
+
+def _fold(affines: list[tuple[np.ndarray, np.ndarray]], depth: int, columns: list[int], positions: np.ndarray,
+          n_features: int, feature_mean: np.ndarray, feature_std: np.ndarray, target_mean: float,
+          target_std: float):
+    """One branch as [(W, b)] on raw features; an activation follows each map except the last."""
+    w0, b0 = affines[0]
+    scaled = w0 / feature_std[columns]
+    wide = np.zeros((w0.shape[0], n_features))
+    wide[:, positions[columns]] = scaled
+    maps = [(wide, b0 - scaled @ feature_mean[columns])] + list(affines[1:])
+    activated, chain = maps[:depth], maps[depth:]
+    w_out, b_out = chain[0]
+    for w, b in chain[1:]:  # identity layers and the output layer multiply out into one map
+        w_out, b_out = w @ w_out, w @ b_out + b
+    return activated + [(w_out * target_std, b_out * target_std + target_mean)]
+
+
+def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
+    out[: a.shape[0], : a.shape[1]] = a
+    out[a.shape[0]:, a.shape[1]:] = b
+    return out
+
+
+# Pre-activation of the extra "bias neuron" that carries a constant through each hidden layer, so every layer is
+# a single mat-vec with no separate bias add (NumPy call overhead dominates at this size).
+BIAS_NEURON_INPUT = 40.0
+
+
+class NumpyForward:
+    """Raw features in ``RAW_FEATURES`` order -> (CL residual, CD residual), float64.
+
+    The raw layout is fixed (features a model does not use get zero weights), so callers never re-order inputs.
+    Each layer ``i`` is stored as one augmented matrix ``[W | b/v]`` whose input ends with the constant ``v``
+    (1 for the raw features, ``act(BIAS_NEURON_INPUT)`` after an activation).
+    """
+
+    def __init__(self, state: dict[str, np.ndarray], scalers: dict, lift_columns: list[int],
+                 drag_columns: list[int], depth: int, activation: str):
+        if depth > 0 and activation not in NUMPY_ACTIVATIONS:
+            raise ValueError(f"activation '{activation}' has no NumPy implementation; choose from {sorted(NUMPY_ACTIVATIONS)}")
+        mean, std = np.asarray(scalers["feature_mean"], float), np.asarray(scalers["feature_std"], float)
+        t_mean, t_std = scalers["target_mean"], scalers["target_std"]
+        positions = np.array([RAW_FEATURES.index(name) for name in scalers["feature_names"]])
+        n = len(RAW_FEATURES)
+        lift = _fold(_branch_affines(state, "lift"), depth, lift_columns, positions, n, mean, std, t_mean[0], t_std[0])
+        drag = _fold(_branch_affines(state, "drag"), depth, drag_columns, positions, n, mean, std, t_mean[1], t_std[1])
+        layers = [(np.vstack([lift[0][0], drag[0][0]]), np.concatenate([lift[0][1], drag[0][1]]))]
+        for (wl, bl), (wd, bd) in zip(lift[1:], drag[1:]):
+            layers.append((_block_diag(wl, wd), np.concatenate([bl, bd])))
+        self.activation = NUMPY_ACTIVATIONS.get(activation)
+        carried = float(self.activation(np.array([BIAS_NEURON_INPUT]))[0]) if depth > 0 else 1.0
+        self.augmented = []
+        for i, (w, b) in enumerate(layers):
+            v = 1.0 if i == 0 else carried  # the constant at the end of this layer's input
+            aug = np.column_stack([w, b / v])
+            if i < len(layers) - 1:  # hidden layer: add the bias neuron that outputs `carried`
+                row = np.zeros(aug.shape[1])
+                row[-1] = BIAS_NEURON_INPUT / v
+                aug = np.vstack([aug, row])
+            self.augmented.append(np.ascontiguousarray(aug))
+        self._transposed = [np.ascontiguousarray(w.T) for w in self.augmented]
+        self.n_features = n
+
+    def batch(self, features: np.ndarray) -> np.ndarray:
+        """(N, F) raw features -> (N, 2) residuals."""
+        h = np.column_stack([features, np.ones(len(features))])
+        for wt in self._transposed[:-1]:
+            h = self.activation(h @ wt)
+        return h @ self._transposed[-1]
+
+    def single(self, x: np.ndarray) -> np.ndarray:
+        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1) -> (2,)."""
+        dot, act = np.dot, self.activation
+        for w in self.augmented[:-1]:
+            x = act(dot(w, x))
+        return dot(self.augmented[-1], x)

@@ -1,0 +1,55 @@
+"""The residual network (torch, used for training only; inference runs on ``forward.NumpyForward``).
+
+Two branches with the source design (``depth`` hidden layers with a smooth activation, then ``linear_layers``
+identity layers, then one output): one predicts the CL residual, the other the CD residual. They are separate
+so that the ``lift_input`` switch feeds the physics CL to the drag branch only. Both read the same standardised
+feature vector; each branch's ``columns`` says which features it sees.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+ACTIVATIONS = {
+    "tanh": nn.Tanh,
+    "sigmoid": nn.Sigmoid,
+    "silu": nn.SiLU,
+    "softplus": nn.Softplus,
+    "relu": nn.ReLU,
+    "linear": nn.Identity,
+}
+
+
+def make_branch(n_inputs: int, width: int, depth: int, activation: str, linear_layers: int) -> nn.Sequential:
+    """Linear+activation ``depth`` times, ``linear_layers`` plain Linear layers, one Linear output."""
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"unknown activation '{activation}'; choose from {sorted(ACTIVATIONS)}")
+    layers: list[nn.Module] = []
+    size = n_inputs
+    for _ in range(depth):
+        layers += [nn.Linear(size, width), ACTIVATIONS[activation]()]
+        size = width
+    for _ in range(linear_layers):
+        layers.append(nn.Linear(size, width))
+        size = width
+    layers.append(nn.Linear(size, 1))
+    return nn.Sequential(*layers)
+
+
+class ResidualNetwork(nn.Module):
+    """Maps standardised features (N, F) to standardised (CL, CD) residuals (N, 2)."""
+
+    def __init__(self, lift_columns: list[int], drag_columns: list[int], width: int, depth: int,
+                 activation: str, linear_layers: int = 0):
+        super().__init__()
+        # plain attributes, not buffers: the saved state holds weights only (the config rebuilds the columns)
+        self.lift_columns = torch.tensor(lift_columns, dtype=torch.long)
+        self.drag_columns = torch.tensor(drag_columns, dtype=torch.long)
+        self.lift = make_branch(len(lift_columns), width, depth, activation, linear_layers)
+        self.drag = make_branch(len(drag_columns), width, depth, activation, linear_layers)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        lift = self.lift(features.index_select(1, self.lift_columns))
+        drag = self.drag(features.index_select(1, self.drag_columns))
+        return torch.cat([lift, drag], dim=1)

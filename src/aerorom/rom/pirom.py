@@ -1,0 +1,166 @@
+"""PIROM: physics baseline + residual network, the object the control loop calls.
+
+Inference is pure NumPy (``forward.NumpyForward``); torch is only used to read the saved state dict.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from aerorom import io
+from aerorom.physics.airfoil import PhysicsBaseline
+from aerorom.rom.features import CD_FLOOR, apply_residuals, branch_columns, feature_names
+from aerorom.rom.forward import NumpyForward
+
+STATE_FILE = "pirom.pt"
+META_FILE = "meta.json"
+FORMAT_VERSION = 1
+# Queries beyond these are not airfoil operating points at all (e.g. camber given in percent), not just outside
+# the training envelope, so they are rejected rather than flagged.
+VALID_RANGE = {"alpha_deg": (-90.0, 90.0), "camber": (-0.2, 0.2), "re": (1e3, 1e9)}
+INPUT_NAMES = ("alpha_deg", "camber", "re")
+
+
+def _bad_input(name: str, value) -> ValueError:
+    lo, hi = VALID_RANGE[name]
+    hint = " (camber is a fraction of chord: 0.02 for 2%)" if name == "camber" else ""
+    return ValueError(f"{name}={value!r} is not a valid query: must be finite and within [{lo:g}, {hi:g}]{hint}")
+
+
+class PIROM:
+    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number."""
+
+    def __init__(self, config: dict, physics: PhysicsBaseline, envelope: dict, scalers: dict | None = None,
+                 state: dict[str, np.ndarray] | None = None, metrics: dict | None = None):
+        self.config = dict(config)
+        self.physics = physics
+        self.envelope = {k: (float(v[0]), float(v[1])) for k, v in envelope.items()}
+        self.scalers = scalers
+        self.state = state
+        self.metrics = dict(metrics or {})
+        self.positive_drag = bool(self.config.get("positive_drag", False))
+        self.forward: NumpyForward | None = None
+        if state is not None:
+            names = feature_names(self.config["inputs"], self.config["lift_input"])
+            if scalers is None or list(scalers["feature_names"]) != names:
+                raise ValueError(f"scalers do not match the model inputs {names}")
+            lift_cols, drag_cols = branch_columns(names)
+            self.forward = NumpyForward(state, scalers, lift_cols, drag_cols, self.config["depth"],
+                                        self.config["activation"])
+        self._envelope_bounds = tuple(self.envelope[name] for name in INPUT_NAMES)
+
+    @property
+    def name(self) -> str:
+        return str(self.config.get("name", "pirom"))
+
+    # ---------------------------------------------------------------------------------------------- prediction
+    def predict(self, alpha_deg, camber, re):
+        """(CL, CD); NumPy broadcasting, Python floats in give Python floats out (the fast path)."""
+        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
+            return self._predict_scalar(alpha_deg, camber, re)
+        a, c, r = self._check_arrays(alpha_deg, camber, re)
+        shape = a.shape
+        a, c, r = a.ravel(), c.ravel(), r.ravel()
+        cl_phys, cd_phys = self.physics.predict(a, c, r)
+        if self.forward is None:
+            cl, cd = cl_phys, cd_phys
+        else:
+            raw = np.column_stack([a, c, np.log(r), cl_phys])
+            cl, cd = apply_residuals(cl_phys, cd_phys, self.forward.batch(raw), self.positive_drag)
+        if shape == ():
+            return float(cl[0]), float(cd[0])
+        return cl.reshape(shape), cd.reshape(shape)
+
+    def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        if not -90.0 <= alpha_deg <= 90.0:  # comparisons are False for NaN, so this also rejects NaN/inf
+            raise _bad_input("alpha_deg", alpha_deg)
+        if not -0.2 <= camber <= 0.2:
+            raise _bad_input("camber", camber)
+        if not 1e3 <= re <= 1e9:
+            raise _bad_input("re", re)
+        cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
+        if self.forward is None:
+            return cl, cd
+        r_cl, r_cd = self.forward.single(np.array((alpha_deg, camber, math.log(re), cl, 1.0))).tolist()
+        if self.positive_drag:
+            return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
+        return cl + r_cl, cd + r_cd
+
+    @staticmethod
+    def _check_arrays(alpha_deg, camber, re):
+        arrays = []
+        for name, value in zip(INPUT_NAMES, (alpha_deg, camber, re)):
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be numeric, got {type(value).__name__}") from None
+            lo, hi = VALID_RANGE[name]
+            bad = ~((arr >= lo) & (arr <= hi))
+            if bad.any():
+                raise _bad_input(name, arr[bad].flat[0].item())
+            arrays.append(arr)
+        try:
+            return np.broadcast_arrays(*arrays)
+        except ValueError:
+            raise ValueError(f"alpha_deg, camber, re shapes {[a.shape for a in arrays]} do not broadcast") from None
+
+    def in_envelope(self, alpha_deg, camber, re):
+        """True where the query lies inside the training data's (alpha, camber, Re) box."""
+        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
+            (a0, a1), (c0, c1), (r0, r1) = self._envelope_bounds
+            if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
+                raise ValueError(f"non-finite query alpha_deg={alpha_deg}, camber={camber}, re={re}")
+            return a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1
+        a, c, r = self._check_arrays(alpha_deg, camber, re)
+        ok = np.ones(a.shape, dtype=bool)
+        for arr, (lo, hi) in zip((a, c, r), self._envelope_bounds):
+            ok &= (arr >= lo) & (arr <= hi)
+        return bool(ok) if ok.shape == () else ok
+
+    # ---------------------------------------------------------------------------------------------- persistence
+    def meta(self) -> dict:
+        return {"format_version": FORMAT_VERSION, "config": self.config, "physics": self.physics.to_dict(),
+                "scalers": self.scalers, "envelope": {k: list(v) for k, v in self.envelope.items()},
+                "metrics": self.metrics, "has_network": self.state is not None}
+
+    def save(self, directory) -> Path:
+        """Write ``pirom.pt`` (torch state) and ``meta.json`` atomically into ``directory``."""
+        import torch  # only needed to write the state in torch's format
+
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        state = {k: torch.from_numpy(np.array(v)) for k, v in (self.state or {}).items()}
+        with io.atomic_path(directory / STATE_FILE) as tmp:
+            torch.save(state, tmp)
+        io.write_json(directory / META_FILE, self.meta())
+        return directory
+
+    @classmethod
+    def load(cls, directory) -> PIROM:
+        import torch  # reads the state dict only; prediction never calls torch
+
+        directory = Path(directory)
+        meta_path, state_path = directory / META_FILE, directory / STATE_FILE
+        for path in (meta_path, state_path):
+            if not path.is_file():
+                raise FileNotFoundError(f"PIROM model file missing: {path} (run aerorom-train for this model)")
+        try:
+            meta = json.loads(meta_path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"malformed {meta_path} at line {exc.lineno}: {exc.msg}") from None
+        missing = {"format_version", "config", "physics", "envelope", "has_network"} - set(meta)
+        if missing:
+            raise ValueError(f"malformed {meta_path}: missing keys {sorted(missing)}")
+        if meta["format_version"] != FORMAT_VERSION:
+            raise ValueError(f"{meta_path}: format_version {meta['format_version']} unsupported (want {FORMAT_VERSION})")
+        try:
+            raw = torch.load(state_path, map_location="cpu", weights_only=True)
+        except Exception as exc:  # torch raises several types for a corrupt file
+            raise ValueError(f"cannot read model state {state_path}: {exc}") from None
+        state = {k: v.detach().cpu().numpy().astype(np.float64) for k, v in raw.items()} if meta["has_network"] else None
+        return cls(meta["config"], PhysicsBaseline.from_dict(meta["physics"]), meta["envelope"],
+                   scalers=meta.get("scalers"), state=state, metrics=meta.get("metrics"))

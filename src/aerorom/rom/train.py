@@ -1,0 +1,241 @@
+"""Training of the PI-ROM: least-squares physics fit, then Adam on the standardised residuals (MSE).
+
+Model selection uses the validation split only (best validation loss over the run); the test split is never seen.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+from tqdm.auto import tqdm
+
+from aerorom.config import require
+from aerorom.physics.airfoil import PhysicsBaseline
+from aerorom.rom.features import (BASE_INPUTS, apply_residuals, branch_columns, build_features, feature_names,
+                                  fit_scalers, residual_targets)
+from aerorom.rom.forward import NUMPY_ACTIVATIONS
+from aerorom.rom.metrics import coefficient_metrics, objective
+from aerorom.rom.network import ResidualNetwork
+from aerorom.rom.pirom import PIROM
+
+REQUIRED_COLUMNS = ("alpha_deg", "camber", "re", "cl", "cd")
+
+
+@dataclass
+class ModelConfig:
+    """Schema of ``conf/model/*.yaml`` (validated with ``aerorom.config.validate``)."""
+
+    name: str = "iteration2"
+    residual: bool = True  # False: physics-only model (the floor to beat)
+    inputs: list[str] = field(default_factory=lambda: list(BASE_INPUTS))
+    lift_input: bool = True  # feed the physics CL to the drag residual branch (iteration 2)
+    positive_drag: bool = True  # drag residual as a multiplicative factor exp(r): CD > 0 by construction
+    width: int = 32
+    depth: int = 2  # hidden layers with `activation`
+    activation: str = "tanh"
+    linear_layers: int = 0  # extra identity-activation layers after the activated ones (source design: 3)
+    lr: float = 3e-3
+    lr_final: float = 3e-5  # cosine decay of the learning rate to this value
+    weight_decay: float = 1e-6
+    epochs: int = 3000
+    batch_size: int = 0  # 0 = full batch
+    cl_loss_weight: float = 1.0
+    cd_loss_weight: float = 1.0
+    eval_every: int = 10  # epochs between validation checks (best-on-validation state is kept)
+    attached_alpha_min_deg: float = -5.0  # alpha range used for the physics least-squares fit
+    attached_alpha_max_deg: float = 10.0
+    refit_with_val: bool = False  # after selection on val, retrain on train+val for the selected epochs
+
+    def __post_init__(self):
+        require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
+        unknown = [x for x in self.inputs if x not in BASE_INPUTS]
+        require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
+        require(len(set(self.inputs)) == len(self.inputs) and self.inputs, f"model.inputs must be non-empty and unique, got {self.inputs}")
+        require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
+        require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
+        require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
+        require(self.activation in NUMPY_ACTIVATIONS, f"model.activation '{self.activation}' unknown; choose from {sorted(NUMPY_ACTIVATIONS)}")
+        require(self.lr > 0 and 0 < self.lr_final <= self.lr, f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}")
+        require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
+        require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
+        require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")
+        require(self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
+                "model.cl_loss_weight and model.cd_loss_weight must be >= 0 and not both 0")
+        require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
+        require(self.attached_alpha_min_deg < self.attached_alpha_max_deg,
+                "model.attached_alpha_min_deg must be below model.attached_alpha_max_deg")
+
+
+def as_model_config(model_cfg: Any) -> ModelConfig:
+    if isinstance(model_cfg, ModelConfig):
+        return model_cfg
+    from aerorom.config import to_schema
+
+    return to_schema(model_cfg, ModelConfig, "model")
+
+
+def _check_frame(df: pd.DataFrame, what: str) -> pd.DataFrame:
+    missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{what} data lacks columns {missing}")
+    if "outlier" in df.columns:
+        df = df[~df["outlier"].astype(bool)]
+    if df.empty:
+        raise ValueError(f"{what} data has no rows")
+    values = df[list(REQUIRED_COLUMNS)].to_numpy(dtype=float)
+    if not np.isfinite(values).all():
+        row = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
+        raise ValueError(f"{what} data has a non-finite value in row {row}")
+    return df
+
+
+def load_split(data_dir, split: str) -> pd.DataFrame:
+    """Read ``<data_dir>/<split>.csv`` (the data workstream's processed splits) with a clear error if absent."""
+    from pathlib import Path
+
+    path = Path(data_dir) / f"{split}.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"dataset split not found: {path} (run aerorom-prepare for this dataset)")
+    df = pd.read_csv(path)
+    missing = [c for c in (*REQUIRED_COLUMNS, "airfoil") if c not in df.columns]
+    if missing:
+        raise ValueError(f"{path}: missing columns {missing}")
+    return df
+
+
+def envelope_of(df: pd.DataFrame) -> dict[str, tuple[float, float]]:
+    return {k: (float(df[k].min()), float(df[k].max())) for k in ("alpha_deg", "camber", "re")}
+
+
+class _Prepared:
+    """Standardised tensors of one split for the network (features, residual targets)."""
+
+    def __init__(self, df: pd.DataFrame, physics: PhysicsBaseline, cfg: ModelConfig, names: list[str]):
+        a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+        self.cl_phys, self.cd_phys = physics.predict(a, c, r)
+        self.features = build_features(names, a, c, r, self.cl_phys)
+        self.residuals = residual_targets(df["cl"], df["cd"], self.cl_phys, self.cd_phys, cfg.positive_drag)
+
+    def tensors(self, scalers: dict) -> tuple[torch.Tensor, torch.Tensor]:
+        x = (self.features - np.asarray(scalers["feature_mean"])) / np.asarray(scalers["feature_std"])
+        y = (self.residuals - np.asarray(scalers["target_mean"])) / np.asarray(scalers["target_std"])
+        return torch.from_numpy(x), torch.from_numpy(y)
+
+
+def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray]:
+    """Prediction through the torch modules (reference for the NumPy path; not for production use)."""
+    a, c, r = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(alpha_deg, camber, re))
+    cl_phys, cd_phys = rom.physics.predict(a, c, r)
+    s = rom.scalers
+    x = (build_features(s["feature_names"], a, c, r, cl_phys) - np.asarray(s["feature_mean"])) / np.asarray(s["feature_std"])
+    with torch.no_grad():
+        out = network(torch.from_numpy(x)).numpy()
+    res = out * np.asarray(s["target_std"]) + np.asarray(s["target_mean"])
+    return apply_residuals(cl_phys, cd_phys, res, rom.positive_drag)
+
+
+def build_network(cfg: ModelConfig) -> ResidualNetwork:
+    lift_cols, drag_cols = branch_columns(feature_names(cfg.inputs, cfg.lift_input))
+    return ResidualNetwork(lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers).double()
+
+
+def fit_pirom(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int,
+              progress: bool = True) -> tuple[PIROM, pd.DataFrame]:
+    """Fit the physics baseline and the residual network; returns the model and the per-check history.
+
+    The network state kept is the one with the lowest validation loss. With ``refit_with_val`` the model is then
+    retrained from the same seed on train+val for exactly the selected number of epochs (more Reynolds numbers per
+    airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
+    """
+    cfg = as_model_config(model_cfg)
+    train_df = _check_frame(train_df, "train")
+    val_df = _check_frame(val_df, "val") if val_df is not None and len(val_df) else None
+    rom, history = _fit_once(train_df, val_df, cfg, seed, progress)
+    metrics = split_metrics(rom, train_df, "train")
+    if val_df is not None:
+        metrics.update(split_metrics(rom, val_df, "val"))
+        metrics["val_objective"] = objective(metrics, "val")
+        best_epoch = int(history.loc[history["val_loss"].idxmin(), "epoch"]) if len(history) else 0
+        if len(history):
+            metrics["best_epoch"] = float(best_epoch)
+        if cfg.refit_with_val:
+            full = pd.concat([train_df, val_df], ignore_index=True)
+            rom, _ = _fit_once(full, None, cfg, seed, progress, stop_epoch=best_epoch)
+            metrics.update(split_metrics(rom, full, "refit"))
+            metrics["refit_epochs"] = float(best_epoch)
+    rom.metrics = metrics
+    return rom, history
+
+
+def _fit_once(train_df: pd.DataFrame, val_df: pd.DataFrame | None, cfg: ModelConfig, seed: int, progress: bool,
+              stop_epoch: int | None = None) -> tuple[PIROM, pd.DataFrame]:
+    physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
+        train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"])
+    envelope, config = envelope_of(train_df), asdict(cfg)
+    if not cfg.residual:
+        return PIROM(config, physics, envelope), pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
+    torch.manual_seed(seed)
+    generator = torch.Generator().manual_seed(seed)
+    names = feature_names(cfg.inputs, cfg.lift_input)
+    train = _Prepared(train_df, physics, cfg, names)
+    scalers = fit_scalers(train.features, train.residuals, names)
+    x_train, y_train = train.tensors(scalers)
+    x_val, y_val = _Prepared(val_df, physics, cfg, names).tensors(scalers) if val_df is not None else (None, None)
+    network = build_network(cfg)
+    history = _train_network(network, cfg, x_train, y_train, x_val, y_val, generator, progress, stop_epoch)
+    state = {k: v.detach().numpy().copy() for k, v in network.state_dict().items()}
+    return PIROM(config, physics, envelope, scalers=scalers, state=state), history
+
+
+def split_metrics(rom: PIROM, df: pd.DataFrame, prefix: str) -> dict[str, float]:
+    cl, cd = rom.predict(df["alpha_deg"].to_numpy(float), df["camber"].to_numpy(float), df["re"].to_numpy(float))
+    return coefficient_metrics(df["cl"], df["cd"], cl, cd, prefix)
+
+
+def _train_network(network: ResidualNetwork, cfg: ModelConfig, x_train, y_train, x_val, y_val,
+                   generator: torch.Generator, progress: bool, stop_epoch: int | None = None) -> pd.DataFrame:
+    """Adam + cosine learning-rate decay; keeps the best-on-validation state (no validation: the last one).
+
+    ``stop_epoch`` ends the run early on the same schedule (used to refit for a selected number of epochs).
+    """
+    weights = torch.tensor([cfg.cl_loss_weight, cfg.cd_loss_weight], dtype=torch.float64)
+    weights = weights / weights.sum()
+
+    def loss_fn(x, y):
+        return (weights * (network(x) - y).square().mean(dim=0)).sum()
+
+    optimiser = torch.optim.Adam(network.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=cfg.epochs, eta_min=cfg.lr_final)
+    n = x_train.shape[0]
+    batch = n if cfg.batch_size == 0 else min(cfg.batch_size, n)
+    best_loss, best_state, rows = float("inf"), copy.deepcopy(network.state_dict()), []
+    last = cfg.epochs if stop_epoch is None else max(1, min(stop_epoch, cfg.epochs))
+    bar = tqdm(range(1, last + 1), desc=f"train {cfg.name}", disable=not progress, mininterval=1.0)
+    for epoch in bar:
+        network.train()
+        order = torch.randperm(n, generator=generator) if batch < n else None
+        for start in range(0, n, batch):
+            idx = order[start:start + batch] if order is not None else slice(None)
+            optimiser.zero_grad()
+            loss = loss_fn(x_train[idx], y_train[idx])
+            loss.backward()
+            optimiser.step()
+        schedule.step()
+        if epoch % cfg.eval_every == 0 or epoch == last:
+            network.eval()
+            with torch.no_grad():
+                train_loss = float(loss_fn(x_train, y_train))
+                val_loss = float(loss_fn(x_val, y_val)) if x_val is not None else float("nan")
+            rows.append({"epoch": epoch, "lr": optimiser.param_groups[0]["lr"], "train_loss": train_loss, "val_loss": val_loss})
+            if x_val is None:
+                best_state = copy.deepcopy(network.state_dict())
+            elif val_loss < best_loss:
+                best_loss, best_state = val_loss, copy.deepcopy(network.state_dict())
+            bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}", best=f"{best_loss:.2e}", refresh=False)
+    network.load_state_dict(best_state)
+    return pd.DataFrame(rows)

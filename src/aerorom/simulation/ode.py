@@ -1,0 +1,145 @@
+"""Lap as an ODE in time (SciPy solve_ivp), with the wing controller in the loop at a fixed control period.
+
+States: distance s along the track, lateral offset n, heading error xi, speed v, the wing actuator's alpha and
+camber, and the energy integrals (propulsive, braking, drag, wing drag, rolling), so the energy balance is exact up
+to the integrator's tolerance. The controller decides every period (sample and hold); between decisions the
+actuator moves at the constant rate that reaches the command, so it is integrated exactly.
+
+The driver: a lateral path-follower (feed-forward curvature + offset/heading feedback) whose lateral force is
+capped by the friction ellipse (lateral first), and a longitudinal speed follower on the forward/backward
+envelope of this car with the planned wing schedule (the braking points), capped by power and the ellipse's
+remaining longitudinal grip; so the car never uses more grip than the tyres have at their current load.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from aerorom.aero import AeroModel
+from aerorom.control import Observation, WingController
+from aerorom.simulation.qss import CarStopped, ControlLog, QssLap, timed_decision
+from aerorom.simulation.wind import Wind
+from aerorom.track import Track
+from aerorom.vehicle import Vehicle
+
+# Driver gains: lateral error dynamics d2n/ds2 = -K_N n - K_XI dn/ds (wavelength ~50 m, damping ~0.7);
+# speed follower with 0.2 s time constant.
+K_N = (2 * math.pi / 50.0) ** 2
+K_XI = 2 * 0.7 * (2 * math.pi / 50.0)
+K_V = 5.0
+MAX_LAP_FACTOR = 3.0  # give up if a lap takes this many times the planned lap time
+
+S, N, XI, V, ALPHA, CAMBER, E_PROP, E_BRAKE, E_DRAG, E_WING, E_ROLL = range(11)
+TRACE_FIELDS = ("t", "s", "n_m", "heading_error_rad", "v", "alpha_deg", "camber", "airspeed", "re", "cl_wing", "cd_wing",
+                "downforce_n", "drag_n", "wing_drag_n", "rolling_n", "fx_n", "fy_n", "ax", "ay", "kappa", "grip_usage",
+                "e_prop_j", "e_brake_j", "e_drag_j", "e_wing_drag_j", "e_roll_j")
+
+
+@dataclass
+class OdeLap:
+    trace: dict  # TRACE_FIELDS -> np.ndarray, sampled at every control instant and at the finish
+    log: ControlLog
+    lap_time: float
+    finished: bool
+
+
+class _Dynamics:
+    """Right-hand side; the wing's rates are held constant over a control period."""
+
+    def __init__(self, track: Track, vehicle: Vehicle, plant: AeroModel, wind: Wind, plan: QssLap):
+        self.track, self.vehicle, self.plant, self.wind, self.plan = track, vehicle, plant, wind, plan
+        self.rates = (0.0, 0.0)
+        self._plan_s = plan.s
+        self._plan_v = plan.v
+        self._plan_mid = 0.5 * (plan.s[1:] + plan.s[:-1])
+        self._plan_slope = np.diff(plan.v) / np.diff(plan.s)
+        self.length = track.length
+
+    def _plan(self, s: float) -> tuple[float, float]:
+        if self.track.closed:
+            s = s % self.length
+        return float(np.interp(s, self._plan_s, self._plan_v)), float(np.interp(s, self._plan_mid, self._plan_slope))
+
+    def evaluate(self, t: float, y):
+        veh = self.vehicle
+        s, n, xi, v, alpha, camber = y[S], y[N], y[XI], y[V], y[ALPHA], y[CAMBER]
+        v = max(v, 0.1)
+        kappa = self.track.curvature_at(s)
+        head = 0.0 if self.wind.is_calm else self.wind.headwind(s, t)
+        air = v + head
+        re = abs(air) * veh.wing_chord / 1.5e-5
+        cl, cd = veh.wing_point(*self.plant.point(alpha, camber, re))
+        f = veh.forces(v, air, kappa, cl, cd)
+        # lateral: follow the path, capped by the ellipse (lateral first)
+        denom = 1.0 - n * kappa
+        s_dot = v * math.cos(xi) / denom
+        kappa_cmd = kappa * math.cos(xi) / denom - K_N * n - K_XI * math.tan(xi)
+        fy = veh.mass * v * v * kappa_cmd
+        fy = min(max(fy, -f.fy_max), f.fy_max)
+        used = abs(fy) / f.fy_max
+        fx_avail = f.fx_max * math.sqrt(max(1.0 - used * used, 0.0))
+        # longitudinal: follow the planned speed, capped by power and the ellipse
+        v_ref, slope = self._plan(s)
+        fx_cmd = veh.mass * (v_ref * slope + K_V * (v_ref - v)) + f.drag + f.rolling
+        fx = min(max(fx_cmd, -fx_avail), min(f.drive, fx_avail))
+        v_dot = (fx - f.drag - f.rolling) / veh.mass
+        grip = math.hypot(fx / f.fx_max, fy / f.fy_max)
+        extras = (t, s, n, xi, v, alpha, camber, air, re, cl, cd, f.downforce, f.drag, f.wing_drag, f.rolling, fx, fy,
+                  v_dot, fy / veh.mass, kappa, grip)
+        return (s_dot, v * math.sin(xi), fy / (veh.mass * v) - kappa * s_dot, v_dot, self.rates[0], self.rates[1],
+                max(fx, 0.0) * v, max(-fx, 0.0) * v, f.drag * v, f.wing_drag * v, f.rolling * v), extras
+
+    def __call__(self, t, y):
+        return self.evaluate(t, y)[0]
+
+
+def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, plant: AeroModel, wind: Wind,
+                 plan: QssLap, period_s: float = 0.02, rtol: float = 1e-6, start_speed: float | None = None,
+                 progress=None) -> OdeLap:
+    """Integrate one lap (flying lap on a closed track: start at the plan's speed and wing setting at s=0)."""
+    dyn = _Dynamics(track, vehicle, plant, wind, plan)
+    v0 = float(plan.v[0]) if start_speed is None else float(start_speed)
+    if not v0 > 0:
+        raise ValueError(f"start speed must be > 0, got {v0}")
+    position = (float(plan.alpha_deg[0]), float(plan.camber[0])) if track.closed else controller.start_position
+    y = np.array([0.0, 0.0, 0.0, v0, position[0], position[1], 0, 0, 0, 0, 0], dtype=float)
+    log = ControlLog()
+    rows = []
+    t = 0.0
+    t_max = MAX_LAP_FACTOR * plan.lap_time + 10.0
+
+    def finish(t_, y_):
+        return y_[S] - track.length
+
+    finish.terminal = True
+    finish.direction = 1
+    finished = False
+    while t < t_max:
+        _, extras = dyn.evaluate(t, y)
+        rows.append(extras + tuple(y[E_PROP:]))
+        obs = Observation(float(y[S]), float(y[V]), float(extras[7]), float(y[ALPHA]), float(y[CAMBER]))
+        decision, seconds = timed_decision(controller, obs, period_s)
+        log.record(t, float(y[S]), decision, seconds)
+        dyn.rates = ((decision.alpha_deg - y[ALPHA]) / period_s, (decision.camber - y[CAMBER]) / period_s)
+        sol = solve_ivp(dyn, (t, t + period_s), y, method="RK45", rtol=rtol, atol=1e-6, first_step=period_s / 2, events=finish)
+        if sol.status == -1:
+            raise RuntimeError(f"ODE integration failed at t={t:.2f} s, s={y[S]:.1f} m: {sol.message}")
+        if sol.t_events[0].size:
+            t, y = float(sol.t_events[0][0]), sol.y_events[0][0]
+            finished = True
+            break
+        t, y = float(sol.t[-1]), sol.y[:, -1]
+        if y[V] < 0.2:
+            raise CarStopped(f"the car stopped at s={y[S]:.1f} m, t={t:.1f} s")
+        if progress is not None:
+            progress(min(y[S], track.length))
+    if not finished:
+        raise RuntimeError(f"lap not finished after {t:.1f} s (planned {plan.lap_time:.1f} s): the driver lost the car at s={y[S]:.1f} m")
+    _, extras = dyn.evaluate(t, y)
+    rows.append(extras + tuple(y[E_PROP:]))
+    columns = np.array(rows, dtype=float).T
+    return OdeLap(dict(zip(TRACE_FIELDS, columns)), log, t, finished)

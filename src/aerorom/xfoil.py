@@ -1,0 +1,337 @@
+"""Drive the real XFOIL binary headless: one process per polar, killed on timeout, crashes reported with context.
+
+Debian's xfoil is built with gfortran floating-point traps and dies with SIGFPE at the first viscous point; a
+tiny preload shim (``_native/nofpe.c``) turns the trap set-up into a no-op. It is shipped as C source and built
+with the system C compiler on first use into a cache directory (``$AEROROM_CACHE`` or ``~/.cache/aerorom``).
+
+The XFOIL executable is ``$AEROROM_XFOIL`` if set (tests point it at deliberately broken scripts), else ``xfoil``
+on ``PATH``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re as _re
+import shutil
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from aerorom.io import atomic_path
+
+DEFAULT_ITER = 150
+DEFAULT_TIMEOUT_S = 120.0
+# Wall time of one viscous point inside a sweep, measured on this project's 2-core machine (benchmarks/xfoil_speed.py);
+# used only to print a cost estimate before a large generation.
+TYPICAL_SECONDS_PER_POINT = 0.03
+
+_NACA_RE = _re.compile(r"^\s*NACA\s*(\d{4,5})\s*$", _re.IGNORECASE)
+_POLAR_NAME = "polar.pol"  # XFOIL writes here, inside a private temporary directory
+
+
+class XfoilError(RuntimeError):
+    """XFOIL could not produce a polar; the message names the airfoil, Re and what happened."""
+
+
+class XfoilTimeout(XfoilError):
+    """XFOIL did not finish within the time limit and was killed."""
+
+
+class XfoilCrash(XfoilError):
+    """XFOIL exited abnormally (signal or non-zero status) or wrote no polar."""
+
+
+class XfoilSetupError(XfoilError):
+    """XFOIL or the FPE shim is unavailable (binary missing, compiler missing or failing)."""
+
+
+class XfoilBatchError(XfoilError):
+    """Some polars of a batch failed; ``failures`` lists them, ``results`` holds the ones that finished."""
+
+    def __init__(self, failures: list[tuple["PolarJob", XfoilError]], results: list["PolarResult"]):
+        self.failures = failures
+        self.results = results
+        lines = [f"{len(failures)} of {len(failures) + len(results)} XFOIL polars failed:"]
+        lines += [f"  - {err}" for _, err in failures]
+        super().__init__("\n".join(lines))
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Environment: the executable and the FPE shim
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("AEROROM_CACHE") or Path.home() / ".cache" / "aerorom")
+
+
+def xfoil_executable() -> str:
+    """The XFOIL binary to run: ``$AEROROM_XFOIL`` or ``xfoil`` on PATH."""
+    configured = os.environ.get("AEROROM_XFOIL")
+    candidate = configured or shutil.which("xfoil")
+    if not candidate or not (os.path.isfile(candidate) and os.access(candidate, os.X_OK)):
+        where = f"AEROROM_XFOIL={configured!r}" if configured else "'xfoil' on PATH"
+        raise XfoilSetupError(f"XFOIL executable not found ({where}); install it with `sudo apt-get install xfoil`")
+    return candidate
+
+
+_shim_lock = threading.Lock()
+
+
+def fpe_shim() -> Path:
+    """Path of the compiled no-FPE-trap shim, building it on first use (atomically, keyed by the source hash)."""
+    source = resources.files("aerorom").joinpath("_native/nofpe.c").read_bytes()
+    digest = hashlib.sha256(source).hexdigest()[:12]
+    target = cache_dir() / f"nofpe-{digest}.so"
+    with _shim_lock:
+        if target.exists():
+            return target
+        compiler = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+        if not compiler:
+            raise XfoilSetupError(
+                "cannot build the XFOIL FPE shim: no C compiler found (install gcc, or set CC); "
+                "Debian's xfoil crashes with SIGFPE without it"
+            )
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix="nofpe-") as work:
+            src = Path(work) / "nofpe.c"
+            src.write_bytes(source)
+            with atomic_path(target) as tmp:
+                proc = subprocess.run(
+                    [compiler, "-shared", "-fPIC", "-O2", "-o", str(tmp), str(src)],
+                    capture_output=True, text=True,
+                )
+                if proc.returncode != 0:
+                    raise XfoilSetupError(
+                        f"building the XFOIL FPE shim with {compiler} failed (exit {proc.returncode}):\n"
+                        f"{proc.stderr.strip()}"
+                    )
+    return target
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# One polar
+
+
+def polar_filename(airfoil: str, re: float, ncrit: float = 9.0) -> str:
+    """Canonical raw polar name, e.g. ``NACA2412_Re1000000_N9.pol`` (the data contract)."""
+    return f"{_airfoil_label(airfoil)}_Re{int(round(re))}_N{ncrit:g}.pol"
+
+
+def _airfoil_label(airfoil: str) -> str:
+    match = _NACA_RE.match(airfoil)
+    if not match:
+        raise ValueError(f"unsupported airfoil {airfoil!r}: expected a NACA 4/5-digit code such as 'NACA2412'")
+    return f"NACA{match.group(1)}"
+
+
+def _describe(airfoil: str, re: float, ncrit: float) -> str:
+    return f"{airfoil} at Re={re:.4g}, Ncrit={ncrit:g}"
+
+
+def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
+    """Split angles into an upward branch (>= 0, ascending) and a downward one (< 0, descending).
+
+    Both branches start next to 0 deg, where the boundary layer is attached and XFOIL converges from its
+    initial guess; each later point starts from its converged neighbour.
+    """
+    values = sorted({round(float(a), 6) for a in alphas})
+    return [a for a in values if a >= 0], [a for a in reversed(values) if a < 0]
+
+
+def xfoil_script(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, iter: int = DEFAULT_ITER,
+                 polar_name: str = _POLAR_NAME) -> str:
+    """The stdin keystrokes for one polar: graphics off, viscous at ``re``, accumulate to ``polar_name``."""
+    up, down = sweep_order(alphas)
+    digits = _airfoil_label(airfoil)[4:]
+    lines = [
+        "PLOP", "G F", "",                      # no graphics window
+        f"NACA {digits}",
+        "OPER",
+        "VPAR", f"N {ncrit:g}", "",             # transition amplification factor
+        f"VISC {re:.6g}",
+        f"ITER {int(iter)}",
+        "PACC", polar_name, "",                 # polar file, no dump file
+    ]
+    lines += [f"ALFA {a:g}" for a in up]
+    if down:
+        lines.append("INIT")                    # restart the downward branch from a fresh attached solution
+        lines += [f"ALFA {a:g}" for a in down]
+    lines += ["PACC", "", "QUIT", ""]
+    return "\n".join(lines)
+
+
+def _tail(text: str, n: int = 12) -> str:
+    lines = [ln.rstrip() for ln in text.splitlines() if ln.strip()]
+    return "\n".join("    " + ln for ln in lines[-n:])
+
+
+def _exit_description(returncode: int) -> str:
+    if returncode < 0:
+        try:
+            name = signal.Signals(-returncode).name
+        except ValueError:
+            name = f"signal {-returncode}"
+        return f"killed by {name}"
+    if returncode > 128:
+        try:
+            return f"exit status {returncode} ({signal.Signals(returncode - 128).name})"
+        except ValueError:
+            pass
+    return f"exit status {returncode}"
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """Kill XFOIL's whole session (it and anything it spawned); a process that already ended is fine."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait()
+
+
+def run_polar(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, out_path: str | os.PathLike | None = None,
+              timeout_s: float = DEFAULT_TIMEOUT_S, iter: int = DEFAULT_ITER) -> Path:
+    """Run one XFOIL polar and move its polar file to ``out_path`` (default: canonical name in the cwd).
+
+    XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``;
+    the file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are simply
+    absent from the file, as XFOIL writes it.
+    """
+    if not alphas:
+        raise ValueError(f"no angles of attack given for {_describe(airfoil, re, ncrit)}")
+    if not (re > 0 and timeout_s > 0 and iter > 0):
+        raise ValueError(f"bad XFOIL settings for {airfoil}: re={re}, timeout_s={timeout_s}, iter={iter} must be > 0")
+    out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
+    script = xfoil_script(airfoil, re, alphas, ncrit, iter)
+    exe = xfoil_executable()
+    env = dict(os.environ)
+    env["LD_PRELOAD"] = " ".join(p for p in (str(fpe_shim()), env.get("LD_PRELOAD", "")) if p)
+    what = _describe(airfoil, re, ncrit)
+    with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-") as work:
+        proc = subprocess.Popen([exe], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                cwd=work, env=env, text=True, start_new_session=True)
+        try:
+            output, _ = proc.communicate(script, timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            _kill(proc)
+            output, _ = proc.communicate()
+            raise XfoilTimeout(f"XFOIL timed out after {timeout_s:g} s on {what} and was killed; "
+                               f"last output:\n{_tail(output or '')}") from None
+        except BaseException:  # e.g. Ctrl-C: XFOIL runs in its own session and would outlive us
+            _kill(proc)
+            raise
+        if proc.returncode != 0:
+            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(proc.returncode)}); "
+                             f"last output:\n{_tail(output)}")
+        written = Path(work) / _POLAR_NAME
+        if not written.exists():
+            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file; last output:\n{_tail(output)}")
+        with atomic_path(out) as tmp:
+            shutil.copyfile(written, tmp)
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Many polars in parallel
+
+
+@dataclass(frozen=True)
+class PolarJob:
+    """One polar to compute: the arguments of :func:`run_polar`."""
+
+    airfoil: str
+    re: float
+    alphas: tuple[float, ...]
+    out_path: Path
+    ncrit: float = 9.0
+    timeout_s: float = DEFAULT_TIMEOUT_S
+    iter: int = DEFAULT_ITER
+
+
+@dataclass(frozen=True)
+class PolarResult:
+    job: PolarJob
+    path: Path
+    seconds: float  # wall time of the XFOIL process for this polar
+
+
+def _timed_run(job: PolarJob) -> PolarResult:
+    start = time.perf_counter()
+    path = run_polar(job.airfoil, job.re, job.alphas, job.ncrit, job.out_path, job.timeout_s, job.iter)
+    return PolarResult(job, path, time.perf_counter() - start)
+
+
+def run_polars(jobs: Iterable[PolarJob], workers: int | None = None, progress: bool = True) -> list[PolarResult]:
+    """Run polars in parallel (one XFOIL process per worker thread), with a progress bar.
+
+    Every job runs even if others fail; finished files stay on disk. If any failed, raises
+    :class:`XfoilBatchError` listing each failure (airfoil, Re, cause) after the rest have finished.
+    Results come back in job order.
+    """
+    jobs = list(jobs)
+    if not jobs:
+        return []
+    fpe_shim()  # build once up front, not racily in every thread
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    results: list[PolarResult] = []
+    failures: list[tuple[PolarJob, XfoilError]] = []
+    with ThreadPoolExecutor(max_workers=workers) as pool, \
+            tqdm(total=len(jobs), desc="XFOIL polars", unit="polar", disable=not progress) as bar:
+        futures = {pool.submit(_timed_run, job): i for i, job in enumerate(jobs)}
+        for future in as_completed(futures):
+            i = futures[future]
+            try:
+                results.append(future.result())
+            except XfoilError as err:
+                failures.append((jobs[i], err))
+                bar.write(f"FAILED: {str(err).splitlines()[0]}")
+            bar.update(1)
+    position = {id(job): i for i, job in enumerate(jobs)}
+    results.sort(key=lambda r: position[id(r.job)])
+    failures.sort(key=lambda f: position[id(f[0])])
+    if failures:
+        raise XfoilBatchError(failures, results)
+    return results
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Timing (used by the ROM speed benchmark)
+
+
+def time_single_point(airfoil: str, re: float, alpha: float, ncrit: float = 9.0, repeats: int = 1) -> float:
+    """Median wall seconds for a cold XFOIL process to load the airfoil and solve one viscous point.
+
+    This is what one ad-hoc XFOIL query costs a controller that has no model: process start, paneling, inviscid
+    and viscous solution, polar write.
+    """
+    return _median_seconds(airfoil, re, [alpha], ncrit, repeats)
+
+
+def time_sweep_per_point(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0,
+                         repeats: int = 1) -> float:
+    """Wall seconds per requested angle inside one sweep (process start-up amortised over the sweep)."""
+    return _median_seconds(airfoil, re, alphas, ncrit, repeats) / len(alphas)
+
+
+def _median_seconds(airfoil: str, re: float, alphas: Sequence[float], ncrit: float, repeats: int) -> float:
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    fpe_shim()  # keep the one-off compile out of the timing
+    times = []
+    with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-timing-") as work:
+        for i in range(repeats):
+            start = time.perf_counter()
+            run_polar(airfoil, re, alphas, ncrit, Path(work) / f"t{i}.pol")
+            times.append(time.perf_counter() - start)
+    times.sort()
+    return times[len(times) // 2]

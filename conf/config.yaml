@@ -24,9 +24,9 @@ hydra:
   job:
     chdir: false
   run:
-    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
-    dir: multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra:job.num}
   callbacks:
     # A multirun is one MLflow parent run; every job's tracked_run becomes its child (see aerorom.tracking).

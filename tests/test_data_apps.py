@@ -17,18 +17,20 @@ from aerorom.apps import prepare as prepare_app
 from aerorom.config import ConfigError, to_schema
 from aerorom.dataset import COLUMNS, DatasetConfig, clean_all
 from aerorom.polars import PolarFormatError
+from aerorom.xfoil import XfoilBatchError
 
 pytestmark = pytest.mark.xfoil
 REPO = Path(__file__).resolve().parents[1]
 
 
-def test_tiny_pipeline_end_to_end(make_cfg, tmp_path):
+def test_tiny_pipeline_end_to_end(make_cfg, tmp_path, capsys):
     cfg = make_cfg("dataset=tiny")
     generated = data_app.main(cfg)
+    assert "dataset 'tiny': 4 polars, 24 points; estimated XFOIL cost" in capsys.readouterr().out
     assert generated["polars_run"] == 4 and generated["xfoil_seconds_per_point"] > 0
     raw = sorted(p.name for p in (tmp_path / "data" / "raw" / "tiny").iterdir())
     assert raw == ["NACA0012_Re1000000_N9.pol", "NACA0012_Re500000_N9.pol",
-                   "NACA2412_Re1000000_N9.pol", "NACA2412_Re500000_N9.pol"]
+                   "NACA2412_Re1000000_N9.pol", "NACA2412_Re500000_N9.pol", "xfoil_inputs.json"]
     assert json.loads((tmp_path / "metrics" / "data" / "tiny.json").read_text()) == pytest.approx(generated)
 
     prepared = prepare_app.main(cfg)
@@ -69,7 +71,7 @@ def test_stale_raw_file_is_refused_unless_overwrite(make_cfg, tmp_path):
 
 
 def test_prepare_without_raw_data_says_what_to_run(make_cfg):
-    with pytest.raises(FileNotFoundError, match="run `aerorom-data` for this dataset first"):
+    with pytest.raises(FileNotFoundError, match="4 raw polar\\(s\\) missing.*run `aerorom-data` for dataset 'tiny' first"):
         prepare_app.main(make_cfg("dataset=tiny"))
 
 
@@ -117,3 +119,52 @@ def test_truncated_existing_raw_file_names_file_line_and_the_fix(make_cfg, tmp_p
         data_app.main(cfg)
     with pytest.raises(PolarFormatError, match=rf"{raw.name}, line {len(lines)}: expected 9 values"):
         prepare_app.main(cfg)
+
+
+def test_tolerated_xfoil_failures_are_reported_as_missing_polars(make_cfg, tmp_path, monkeypatch):
+    base = ["dataset=tiny", "dataset.re=[5e5,1e6]"]
+    data_app.main(make_cfg(*base, "dataset.airfoils=[NACA0012]"))  # real XFOIL: these two polars exist
+    crash = tmp_path / "bin" / "xfoil"
+    crash.parent.mkdir()
+    crash.write_text("#!/bin/sh\nkill -SEGV $$\n")
+    crash.chmod(0o755)
+    monkeypatch.setenv("AEROROM_XFOIL", str(crash))
+    wider = [*base, "dataset.airfoils=[NACA0012,NACA2412]"]
+    with pytest.raises(XfoilBatchError, match="(?s)2 of 2 XFOIL polars failed.*NACA2412 at Re=5e\\+05.*SIGSEGV"):
+        data_app.main(make_cfg(*wider, "dataset.max_failed_polars=1"))
+    metrics = data_app.main(make_cfg(*wider, "dataset.max_failed_polars=2"))
+    assert (metrics["polars_failed"], metrics["polars_skipped"], metrics["polars_run"]) == (2, 2, 0)
+
+    prepare_app.main(make_cfg(*wider, "dataset.max_failed_polars=2"))
+    out = tmp_path / "data" / "processed" / "tiny"
+    report = pd.read_csv(out / "cleaning_report.csv").set_index(["airfoil", "re"])
+    assert report.loc[("NACA2412", 5e5), "split"] == "missing"
+    assert report.loc[("NACA2412", 5e5), "not_converged"] == 6 and report.loc[("NACA2412", 1e6), "kept"] == 0
+    assert set(pd.read_csv(out / "all.csv")["airfoil"]) == {"NACA0012"}
+    with pytest.raises(FileNotFoundError, match="2 raw polar\\(s\\) missing.*NACA2412_Re500000_N9.pol"):
+        prepare_app.main(make_cfg(*wider))
+
+
+def test_changed_xfoil_input_reruns_and_dropped_polars_are_removed(make_cfg, tmp_path):
+    base = ["dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]"]
+    raw = tmp_path / "data" / "raw" / "tiny"
+    assert data_app.main(make_cfg(*base))["polars_run"] == 2
+    record = json.loads((raw / "xfoil_inputs.json").read_text())
+    assert sorted(record) == ["NACA0012_Re1000000_N9.pol", "NACA0012_Re500000_N9.pol"]
+    assert data_app.main(make_cfg(*base))["polars_run"] == 0
+    assert data_app.main(make_cfg(*base, "dataset.xfoil_iter=120"))["polars_run"] == 2  # new XFOIL input
+    assert json.loads((raw / "xfoil_inputs.json").read_text()) != record
+    assert data_app.main(make_cfg(*base, "dataset.xfoil_iter=120", "dataset.overwrite=true"))["polars_run"] == 2
+
+    shrunk = data_app.main(make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[1e6,2e6]",
+                                    "dataset.test_re=[2e6]", "dataset.xfoil_iter=120"))
+    assert (shrunk["polars_run"], shrunk["polars_skipped"]) == (1, 1)
+    assert sorted(p.name for p in raw.glob("*.pol")) == ["NACA0012_Re1000000_N9.pol", "NACA0012_Re2000000_N9.pol"]
+
+
+def test_corrupt_manifest_names_the_file(make_cfg, tmp_path):
+    raw = tmp_path / "data" / "raw" / "tiny"
+    raw.mkdir(parents=True)
+    (raw / "xfoil_inputs.json").write_text('{"a.pol": "x",\n')
+    with pytest.raises(ValueError, match=r"xfoil_inputs.json, line 2: not valid JSON"):
+        data_app.main(make_cfg("dataset=tiny"))

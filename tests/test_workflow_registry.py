@@ -46,7 +46,7 @@ def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms):
     client = MlflowClient(tracking_uri=uri, registry_uri=uri)
     best = min(two_roms, key=lambda n: two_roms[n][1])
     champion = client.get_model_version_by_alias(REGISTERED_MODEL, CHAMPION_ALIAS)
-    assert champion.version == versions[best]
+    assert str(champion.version) == versions[best]
     assert champion.tags["variant"] == best and champion.tags["score_name"] == "val_objective"
     # the run that logged the model stays FINISHED (logging the model does not end or reopen it)
     assert client.get_run(champion.run_id).info.status == "FINISHED"

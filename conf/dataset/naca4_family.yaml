@@ -1,6 +1,8 @@
 # A wider NACA 4-digit design space for later work: camber 0-6 %, camber position 0.2-0.6, thickness 9-18 %,
-# Re 2e5-3e6. 24 Latin-hypercube sections (snapped to the digit grid) plus the paper's four, x 5 Re x 41 angles:
-# ~5700 points, about 3 CPU-minutes of XFOIL (~1.5 min on 2 cores); aerorom-data prints the estimate first.
+# Re 2e5-3e6. 24 Latin-hypercube sections (snapped to the digit grid: 23 distinct) plus the paper's four,
+# x 5 Re x 41 angles = 135 polars, 5535 points. aerorom-data prints the estimate first (~3 CPU-min); measured
+# here: 4 CPU-min / 5.2 min wall on 1 worker, of which 2 min are two polars XFOIL cannot solve (NACA6210 and
+# NACA4209 at Re 2e5: every point fails, the 60 s timeout kills them). Those are tolerated and reported missing.
 defaults:
   - paper
   - _self_
@@ -15,3 +17,4 @@ family:
   seed: 0
 re: [200000.0, 500000.0, 1000000.0, 2000000.0, 3000000.0]
 test_re: [1000000.0]
+max_failed_polars: 10

@@ -11,6 +11,7 @@ xfoil_iter: 150
 timeout_s: 60.0
 workers: 0
 overwrite: false
+max_failed_polars: 0
 test_re: [1000000.0]
 val_fraction: 0.25
 outlier_window: 3

@@ -95,13 +95,14 @@ class _CardinalWeights:
         self.breaks = np.asarray(spline.x)
         self.coef = np.asarray(spline.c)  # (4, n-1, n): cubic coefficients of every cardinal function per interval
         self.breaks_list = self.breaks.tolist()
+        self.coef_by_interval = [tuple(np.ascontiguousarray(self.coef[k, i]) for k in range(4)) for i in range(len(nodes) - 1)]
 
     def at(self, x: float) -> np.ndarray:
         """Weights at one float x (no array conversion overhead)."""
         i = min(max(bisect.bisect_right(self.breaks_list, x) - 1, 0), len(self.breaks_list) - 2)
         dx = x - self.breaks_list[i]
-        c = self.coef[:, i, :]
-        return ((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3]
+        c0, c1, c2, c3 = self.coef_by_interval[i]
+        return ((c0 * dx + c1) * dx + c2) * dx + c3
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         i = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, len(self.breaks) - 2)

@@ -22,6 +22,7 @@ without it, until no point exceeds the limit, so one jump does not drag its neig
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re as _re
@@ -35,7 +36,7 @@ from scipy.stats import qmc
 
 from aerorom import xfoil
 from aerorom.config import require
-from aerorom.io import write_csv
+from aerorom.io import write_csv, write_json
 from aerorom.polars import PolarFormatError, parse_polar
 
 #: Columns of the processed tables (the data contract in docs/ARCHITECTURE.md).
@@ -43,6 +44,8 @@ COLUMNS = ["airfoil", "camber", "camber_pos", "thickness", "re", "ncrit", "alpha
            "xtr_top", "xtr_bot", "outlier", "split"]
 #: Why a row can be dropped, in the order the rules are applied (columns of cleaning_report.csv).
 DROP_REASONS = ["nan", "duplicate", "nonpositive_cd"]
+#: Beside the raw polars: which XFOIL input produced each file (see :func:`generate`).
+MANIFEST_NAME = "xfoil_inputs.json"
 
 _NACA4 = _re.compile(r"^\s*NACA\s*(\d)(\d)(\d\d)\s*$", _re.IGNORECASE)
 _RE_TOLERANCE = 5e-3  # XFOIL prints Re with 4 significant digits
@@ -126,6 +129,7 @@ class DatasetConfig:
     timeout_s: float = 60.0  # per polar
     workers: int = 0  # parallel XFOIL processes; 0 = all cores
     overwrite: bool = False  # re-run polars whose raw file already exists
+    max_failed_polars: int = 0  # XFOIL failures (crash/timeout) tolerated; those polars are reported as missing
     test_re: list[float] = field(default_factory=list)
     val_fraction: float = 0.25  # fraction of the training (airfoil, Re) polars held out as val
     outlier_window: int = 3
@@ -153,6 +157,7 @@ class DatasetConfig:
         require(self.xfoil_iter >= 1, f"dataset.xfoil_iter must be >= 1, got {self.xfoil_iter}")
         require(self.timeout_s > 0, f"dataset.timeout_s must be > 0, got {self.timeout_s}")
         require(self.workers >= 0, f"dataset.workers must be >= 0, got {self.workers}")
+        require(self.max_failed_polars >= 0, f"dataset.max_failed_polars must be >= 0, got {self.max_failed_polars}")
         unknown = [r for r in self.test_re if r not in self.re]
         require(not unknown, f"dataset.test_re {unknown} not in dataset.re {list(self.re)}")
         require(len(self.test_re) < len(self.re), "dataset.test_re must leave at least one training Re")
@@ -222,13 +227,15 @@ def estimate_cost(spec: DatasetConfig, workers: int | None = None) -> dict[str, 
 class GenerateResult:
     paths: list[Path]  # every raw polar of the spec, in job order
     results: list[xfoil.PolarResult]  # the polars actually run now (others already existed)
+    failures: list[tuple[xfoil.PolarJob, xfoil.XfoilError]] = field(default_factory=list)  # tolerated ones
 
     @property
     def summary(self) -> dict[str, float]:
         points = sum(len(r.job.alphas) for r in self.results)
         xfoil_s = sum(r.seconds for r in self.results)
         out = {"polars_total": len(self.paths), "polars_run": len(self.results),
-               "polars_skipped": len(self.paths) - len(self.results), "points_requested_run": points}
+               "polars_skipped": len(self.paths) - len(self.results) - len(self.failures),
+               "polars_failed": len(self.failures), "points_requested_run": points}
         if points:
             out["xfoil_seconds_total"] = xfoil_s
             out["xfoil_seconds_per_point"] = xfoil_s / points
@@ -236,15 +243,23 @@ class GenerateResult:
 
 
 def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = True) -> GenerateResult:
-    """Run XFOIL for every polar of ``spec`` into ``raw_dir``; existing files are kept unless ``spec.overwrite``.
+    """Run XFOIL for every polar of ``spec`` into ``raw_dir``, skipping polars that are already up to date.
 
-    A kept file must match the spec (airfoil, Re, Ncrit, angles within the grid), otherwise this fails and says
-    to re-run with ``dataset.overwrite=true``: a stale file is never silently reused.
+    ``raw_dir/xfoil_inputs.json`` records, per polar file, the digest of the XFOIL input that produced it; a
+    polar is re-run when its input changed (angles, Ncrit, ITER...), when it has no record, or always with
+    ``spec.overwrite``. A kept file must also still match the spec in its header, otherwise this fails and says
+    to re-run with ``dataset.overwrite=true``. Polar files of this dataset that the spec no longer lists are
+    removed, so the directory always holds exactly the spec's polars. Up to ``spec.max_failed_polars`` XFOIL
+    failures are tolerated (wide families contain sections XFOIL cannot solve at low Re); their raw file is
+    absent afterwards and :func:`prepare` reports them as missing.
     """
+    raw_dir = Path(raw_dir)
     todo = jobs(spec, raw_dir)
+    record = _read_manifest(raw_dir)
     pending = []
     for job in todo:
-        if job.out_path.exists() and not spec.overwrite:
+        up_to_date = record.get(job.out_path.name) == xfoil.input_digest(job)
+        if job.out_path.exists() and up_to_date and not spec.overwrite:
             hint = "re-run with dataset.overwrite=true to regenerate it"
             try:
                 existing = parse_polar(job.out_path)
@@ -253,8 +268,35 @@ def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = T
             _check_raw(job, existing, hint=hint)
         else:
             pending.append(job)
-    results = xfoil.run_polars(pending, workers=spec.workers or None, progress=progress)
-    return GenerateResult(paths=[j.out_path for j in todo], results=results)
+    try:
+        results, failures = xfoil.run_polars(pending, workers=spec.workers or None, progress=progress), []
+    except xfoil.XfoilBatchError as err:
+        if len(err.failures) > spec.max_failed_polars:
+            raise
+        results, failures = err.results, err.failures
+        for job, _ in failures:
+            job.out_path.unlink(missing_ok=True)  # an old file would no longer match this run
+    wanted = {j.out_path.name for j in todo}
+    for orphan in sorted(raw_dir.glob("*.pol")):
+        if orphan.name not in wanted:
+            print(f"removing {orphan}: not a polar of dataset '{spec.name}' any more")
+            orphan.unlink()
+    write_json(raw_dir / MANIFEST_NAME, {j.out_path.name: xfoil.input_digest(j) for j in todo if j.out_path.exists()})
+    return GenerateResult(paths=[j.out_path for j in todo], results=results, failures=failures)
+
+
+def _read_manifest(raw_dir: Path) -> dict[str, str]:
+    path = raw_dir / MANIFEST_NAME
+    if not path.exists():
+        return {}
+    try:
+        record = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}, line {exc.lineno}: not valid JSON ({exc.msg}); delete it to regenerate "
+                         f"every polar of this dataset") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{path}: expected a JSON object {{polar file: input digest}}")
+    return record
 
 
 def _check_raw(job: xfoil.PolarJob, frame: pd.DataFrame, hint: str) -> None:
@@ -399,8 +441,6 @@ class PrepareResult:
 
 def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
     """One raw polar as rows of the processed schema (before cleaning), checked against its job."""
-    if not job.out_path.exists():
-        raise FileNotFoundError(f"raw polar {job.out_path} is missing; run `aerorom-data` for this dataset first")
     raw = parse_polar(job.out_path)
     _check_raw(job, raw, hint="regenerate the raw data with `aerorom-data dataset.overwrite=true`")
     camber, camber_pos, thickness = naca4_params(job.airfoil)
@@ -415,7 +455,19 @@ def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
 def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> PrepareResult:
     """Parse, clean, flag and split every polar of ``spec`` (no files written)."""
     frames, rows = [], []
-    for job in jobs(spec, raw_dir):
+    todo = jobs(spec, raw_dir)
+    missing = [job for job in todo if not job.out_path.exists()]
+    if len(missing) > spec.max_failed_polars:
+        names = ", ".join(j.out_path.name for j in missing[:5]) + (" ..." if len(missing) > 5 else "")
+        raise FileNotFoundError(f"{len(missing)} raw polar(s) missing in {Path(raw_dir)} ({names}), more than "
+                                f"dataset.max_failed_polars={spec.max_failed_polars}; run `aerorom-data` for "
+                                f"dataset '{spec.name}' first")
+    for job in todo:
+        if job in missing:
+            rows.append({"airfoil": job.airfoil, "re": float(job.re), "ncrit": float(job.ncrit), "file": "",
+                         "requested": len(job.alphas), "parsed": 0, "not_converged": len(job.alphas),
+                         **dict.fromkeys(DROP_REASONS, 0), "outlier": 0, "kept": 0, "outlier_alphas": ""})
+            continue
         raw = load_polar_table(job)
         kept, dropped = clean_polar(raw)
         kept["outlier"] = flag_outliers(kept, spec)
@@ -427,13 +479,15 @@ def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> Pre
                      **dropped, "outlier": int(kept["outlier"].sum()),
                      "kept": int((~kept["outlier"]).sum()),
                      "outlier_alphas": " ".join(f"{a:g}" for a in kept.loc[kept["outlier"], "alpha_deg"])})
-    table = pd.concat(frames, ignore_index=True)
+    if not any(len(f) for f in frames):
+        raise ValueError(f"no converged point in any polar of dataset '{spec.name}' under {Path(raw_dir)}")
+    table = pd.concat([f for f in frames if len(f)], ignore_index=True)
     table["outlier"] = table["outlier"].astype(bool)
     table["split"] = assign_splits(table, spec, seed)
     table = table[COLUMNS]
     report = pd.DataFrame(rows)
-    split_of = table.groupby(["airfoil", "re"])["split"].first()
-    report.insert(3, "split", [split_of[(a, r)] for a, r in zip(report["airfoil"], report["re"])])
+    split_of = table.groupby(["airfoil", "re"])["split"].first().to_dict()
+    report.insert(3, "split", [split_of.get((a, r), "missing") for a, r in zip(report["airfoil"], report["re"])])
     usable = table[~table["outlier"]]
     tables = {"all": table, **{s: usable[usable["split"] == s].reset_index(drop=True) for s in ("train", "val", "test")}}
     return PrepareResult(tables=tables, report=report)

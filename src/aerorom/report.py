@@ -299,3 +299,19 @@ def metrics_mapping(results: StudyResults) -> Mapping[str, float]:
         if laps:
             out[f"{experiment}.mean_lap_time_s"] = sum(laps) / len(laps)
     return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m aerorom.report``: print the summary table of the metrics files (no files written)."""
+    import argparse
+
+    from rich.console import Console
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--metrics-dir", default="metrics", help="folder holding evaluate/ and simulate/ metrics")
+    args = parser.parse_args(argv)
+    Console().print(summary_table(StudyResults.load(args.metrics_dir)))
+
+
+if __name__ == "__main__":
+    main()

@@ -555,17 +555,22 @@ def log_pirom_model(run: MlflowRun | NullRun, rom_dir: str | os.PathLike, *, sco
 def _log_pyfunc_into(run: MlflowRun, rom_dir: Path, requirements: list[str]) -> Any:
     """``mlflow.pyfunc.log_model`` needs the fluent active run: attach to ours without ending it afterwards."""
     import mlflow
+    import pandas as pd
+
+    def log() -> Any:
+        example = pd.DataFrame({"alpha_deg": [5.0], "camber": [0.02], "re": [1e6]})  # the study's speed query
+        return mlflow.pyfunc.log_model(name="pirom", python_model=PIROMPyfunc(), artifacts={"pirom": str(rom_dir)},
+                                       signature=_pyfunc_signature(), input_example=example,
+                                       pip_requirements=requirements)
 
     active = mlflow.active_run()
     if active is not None and active.info.run_id == run.run_id:
-        return mlflow.pyfunc.log_model(name="pirom", python_model=PIROMPyfunc(), artifacts={"pirom": str(rom_dir)},
-                                       signature=_pyfunc_signature(), pip_requirements=requirements)
-    mlflow.start_run(run_id=run.run_id)
+        return log()
+    mlflow.start_run(run_id=run.run_id, nested=active is not None)
     try:
-        return mlflow.pyfunc.log_model(name="pirom", python_model=PIROMPyfunc(), artifacts={"pirom": str(rom_dir)},
-                                       signature=_pyfunc_signature(), pip_requirements=requirements)
+        return log()
     finally:
-        # end_run would mark the run FINISHED; tracked_run owns the status, so restore RUNNING afterwards
+        # end_run marks the run FINISHED; tracked_run owns the status, so put it back to RUNNING
         mlflow.end_run()
         run.client.update_run(run.run_id, status="RUNNING")
 

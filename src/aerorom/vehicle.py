@@ -74,7 +74,8 @@ class VehicleConfig:
         require(0 <= self.rolling_resistance < 0.5, f"vehicle.rolling_resistance must be in [0, 0.5), got {self.rolling_resistance}")
         require(0 <= self.mu_load_sensitivity < 1e-3, f"vehicle.mu_load_sensitivity must be in [0, 1e-3) per N, got {self.mu_load_sensitivity}")
         require(self.n_tyres in (3, 4, 6), f"vehicle.n_tyres must be 3, 4 or 6, got {self.n_tyres}")
-        require(self.mu_x <= 4 and self.mu_y <= 4, f"vehicle.mu_x={self.mu_x}, mu_y={self.mu_y}: friction above 4 is not physical")
+        for key in ("mu_x", "mu_y"):
+            require(getattr(self, key) <= 4, f"vehicle.{key}={getattr(self, key)}: tyre friction above 4 is not physical")
         has_body = self.body_cda_m2 is not None and self.body_cla_m2 is not None
         has_total = self.total_cda_m2 is not None and self.total_cla_m2 is not None
         require(has_body != has_total, "vehicle: give either body_cda_m2+body_cla_m2 or total_cda_m2+total_cla_m2 (set the other pair to null)")

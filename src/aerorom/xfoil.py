@@ -172,7 +172,7 @@ def xfoil_script(airfoil: str, re: float, alphas: Sequence[float], ncrit: float 
 
 def _tail(text: str, n: int = 12) -> str:
     lines = [ln.rstrip() for ln in text.splitlines() if ln.strip()]
-    return "\n".join("    " + ln for ln in lines[-n:])
+    return "\n".join("    " + ln for ln in lines[-n:]) or "    (no output)"
 
 
 def _exit_description(returncode: int) -> str:
@@ -225,17 +225,17 @@ def run_polar(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9
         except subprocess.TimeoutExpired:
             _kill(proc)
             output, _ = proc.communicate()
-            raise XfoilTimeout(f"XFOIL timed out after {timeout_s:g} s on {what} and was killed; "
+            raise XfoilTimeout(f"XFOIL timed out after {timeout_s:g} s on {what} and was killed\n"
                                f"last output:\n{_tail(output or '')}") from None
         except BaseException:  # e.g. Ctrl-C: XFOIL runs in its own session and would outlive us
             _kill(proc)
             raise
         if proc.returncode != 0:
-            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(proc.returncode)}); "
+            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(proc.returncode)})\n"
                              f"last output:\n{_tail(output)}")
         written = Path(work) / _POLAR_NAME
         if not written.exists():
-            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file; last output:\n{_tail(output)}")
+            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file\nlast output:\n{_tail(output)}")
         with atomic_path(out) as tmp:
             shutil.copyfile(written, tmp)
     return out
@@ -256,6 +256,12 @@ class PolarJob:
     ncrit: float = 9.0
     timeout_s: float = DEFAULT_TIMEOUT_S
     iter: int = DEFAULT_ITER
+
+
+def input_digest(job: PolarJob) -> str:
+    """SHA-256 of the exact keystrokes XFOIL receives for ``job``: same digest, same polar (XFOIL is deterministic)."""
+    script = xfoil_script(job.airfoil, job.re, job.alphas, job.ncrit, job.iter)
+    return hashlib.sha256(script.encode()).hexdigest()
 
 
 @dataclass(frozen=True)

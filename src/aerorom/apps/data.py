@@ -27,6 +27,8 @@ def main(cfg: DictConfig) -> dict:
           f"{cost['cpu_s']:.0f} CPU-s, ~{cost['wall_s']:.0f} s wall on {cost['workers']} workers -> {raw_dir}")
     with tracked_run(cfg, stage="data") as run:
         result = generate(spec, raw_dir)
+        for job, err in result.failures:
+            print(f"tolerated failure (dataset.max_failed_polars={spec.max_failed_polars}): {str(err).splitlines()[0]}")
         metrics = {**result.summary, "estimated_wall_s": cost["wall_s"]}
         write_json(Path(cfg.paths.metrics_dir) / "data" / f"{spec.name}.json", metrics)
         run.log_metrics(metrics)

@@ -25,10 +25,21 @@ def feature_names(inputs: list[str] | tuple[str, ...], lift_input: bool) -> list
     return names + [LIFT_FEATURE] if lift_input else names
 
 
-def branch_columns(names: list[str]) -> tuple[list[int], list[int]]:
-    """Column indices of the lift branch (no physics CL) and the drag branch (all features)."""
-    lift = [i for i, name in enumerate(names) if name != LIFT_FEATURE]
-    return lift, list(range(len(names)))
+RE_COUPLINGS = ("input", "linear")
+
+
+def branch_columns(names: list[str], re_coupling: str = "input") -> tuple[list[int], list[int], int | None]:
+    """Hidden-layer input columns of the lift branch (no physics CL) and the drag branch, and the ln Re column
+    that multiplies the output with ``re_coupling="linear"`` (then ln Re is not a hidden-layer input)."""
+    if re_coupling not in RE_COUPLINGS:
+        raise ValueError(f"unknown re_coupling '{re_coupling}'; choose from {list(RE_COUPLINGS)}")
+    re_column = None
+    if re_coupling == "linear":
+        if "log_re" not in names:
+            raise ValueError("re_coupling 'linear' needs 'log_re' among the model inputs")
+        re_column = names.index("log_re")
+    hidden = [i for i in range(len(names)) if i != re_column]
+    return [i for i in hidden if names[i] != LIFT_FEATURE], hidden, re_column
 
 
 def build_features(names: list[str], alpha_deg, camber, re, cl_phys) -> np.ndarray:

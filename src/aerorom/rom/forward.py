@@ -13,6 +13,7 @@ from scipy.special import expit
 from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
+LOG_RE_POSITION = RAW_FEATURES.index("log_re")
 
 
 def _softplus(h: np.ndarray) -> np.ndarray:
@@ -44,8 +45,11 @@ def _branch_affines(state: dict[str, np.ndarray], prefix: str) -> list[tuple[np.
 
 def _fold(affines: list[tuple[np.ndarray, np.ndarray]], depth: int, columns: list[int], positions: np.ndarray,
           n_features: int, feature_mean: np.ndarray, feature_std: np.ndarray, target_mean: float,
-          target_std: float):
-    """One branch as [(W, b)] on raw features; an activation follows each map except the last."""
+          target_std: float, re_column: int | None):
+    """One branch as [(W, b)] on raw features; an activation follows each map except the last.
+
+    With ``re_column`` the last map yields ``(f, g)`` such that the residual is ``f + ln(Re) * g`` (raw units).
+    """
     w0, b0 = affines[0]
     scaled = w0 / feature_std[columns]
     wide = np.zeros((w0.shape[0], n_features))
@@ -55,7 +59,12 @@ def _fold(affines: list[tuple[np.ndarray, np.ndarray]], depth: int, columns: lis
     w_out, b_out = chain[0]
     for w, b in chain[1:]:  # identity layers and the output layer multiply out into one map
         w_out, b_out = w @ w_out, w @ b_out + b
-    return activated + [(w_out * target_std, b_out * target_std + target_mean)]
+    if re_column is None:
+        return activated + [(w_out * target_std, b_out * target_std + target_mean)]
+    # standardised z = (ln Re - m)/s:  f + z*g  ==  (f - m/s*g) + ln Re * (g/s)
+    shift, scale = feature_mean[re_column] / feature_std[re_column], target_std / feature_std[re_column]
+    w_f, b_f = (w_out[0] - shift * w_out[1]) * target_std, (b_out[0] - shift * b_out[1]) * target_std + target_mean
+    return activated + [(np.vstack([w_f, w_out[1] * scale]), np.array([b_f, b_out[1] * scale]))]
 
 
 def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -79,15 +88,18 @@ class NumpyForward:
     """
 
     def __init__(self, state: dict[str, np.ndarray], scalers: dict, lift_columns: list[int],
-                 drag_columns: list[int], depth: int, activation: str):
+                 drag_columns: list[int], depth: int, activation: str, re_column: int | None = None):
         if depth > 0 and activation not in NUMPY_ACTIVATIONS:
             raise ValueError(f"activation '{activation}' has no NumPy implementation; choose from {sorted(NUMPY_ACTIVATIONS)}")
         mean, std = np.asarray(scalers["feature_mean"], float), np.asarray(scalers["feature_std"], float)
         t_mean, t_std = scalers["target_mean"], scalers["target_std"]
         positions = np.array([RAW_FEATURES.index(name) for name in scalers["feature_names"]])
         n = len(RAW_FEATURES)
-        lift = _fold(_branch_affines(state, "lift"), depth, lift_columns, positions, n, mean, std, t_mean[0], t_std[0])
-        drag = _fold(_branch_affines(state, "drag"), depth, drag_columns, positions, n, mean, std, t_mean[1], t_std[1])
+        lift = _fold(_branch_affines(state, "lift"), depth, lift_columns, positions, n, mean, std, t_mean[0], t_std[0],
+                     re_column)
+        drag = _fold(_branch_affines(state, "drag"), depth, drag_columns, positions, n, mean, std, t_mean[1], t_std[1],
+                     re_column)
+        self.re_linear = re_column is not None
         layers = [(np.vstack([lift[0][0], drag[0][0]]), np.concatenate([lift[0][1], drag[0][1]]))]
         for (wl, bl), (wd, bd) in zip(lift[1:], drag[1:]):
             layers.append((_block_diag(wl, wd), np.concatenate([bl, bd])))
@@ -110,11 +122,18 @@ class NumpyForward:
         h = np.column_stack([features, np.ones(len(features))])
         for wt in self._transposed[:-1]:
             h = self.activation(h @ wt)
-        return h @ self._transposed[-1]
+        out = h @ self._transposed[-1]
+        if self.re_linear:  # columns (f_cl, g_cl, f_cd, g_cd)
+            return out[:, 0::2] + features[:, LOG_RE_POSITION, None] * out[:, 1::2]
+        return out
 
-    def single(self, x: np.ndarray) -> np.ndarray:
-        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1) -> (2,)."""
+    def single(self, x: np.ndarray, log_re: float) -> tuple[float, float]:
+        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1); ``log_re`` is ``x[2]``."""
         dot, act = np.dot, self.activation
         for w in self.augmented[:-1]:
             x = act(dot(w, x))
-        return dot(self.augmented[-1], x)
+        if self.re_linear:
+            f_cl, g_cl, f_cd, g_cd = dot(self.augmented[-1], x).tolist()
+            return f_cl + log_re * g_cl, f_cd + log_re * g_cd
+        r_cl, r_cd = dot(self.augmented[-1], x).tolist()
+        return r_cl, r_cd

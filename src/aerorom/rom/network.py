@@ -17,12 +17,12 @@ ACTIVATIONS = {
     "silu": nn.SiLU,
     "softplus": nn.Softplus,
     "relu": nn.ReLU,
-    "linear": nn.Identity,
-}
+}  # keep in step with forward.NUMPY_ACTIVATIONS (inference must implement each one)
 
 
-def make_branch(n_inputs: int, width: int, depth: int, activation: str, linear_layers: int) -> nn.Sequential:
-    """Linear+activation ``depth`` times, ``linear_layers`` plain Linear layers, one Linear output."""
+def make_branch(n_inputs: int, width: int, depth: int, activation: str, linear_layers: int,
+                n_outputs: int = 1) -> nn.Sequential:
+    """Linear+activation ``depth`` times, ``linear_layers`` plain Linear layers, one Linear output layer."""
     if activation not in ACTIVATIONS:
         raise ValueError(f"unknown activation '{activation}'; choose from {sorted(ACTIVATIONS)}")
     layers: list[nn.Module] = []
@@ -33,23 +33,34 @@ def make_branch(n_inputs: int, width: int, depth: int, activation: str, linear_l
     for _ in range(linear_layers):
         layers.append(nn.Linear(size, width))
         size = width
-    layers.append(nn.Linear(size, 1))
+    layers.append(nn.Linear(size, n_outputs))
     return nn.Sequential(*layers)
 
 
 class ResidualNetwork(nn.Module):
-    """Maps standardised features (N, F) to standardised (CL, CD) residuals (N, 2)."""
+    """Maps standardised features (N, F) to standardised (CL, CD) residuals (N, 2).
+
+    With ``re_column`` set (``re_coupling: linear``), each branch sees no Reynolds number in its hidden layers and
+    outputs two values ``(f, g)``; the residual is ``f + z*g`` with ``z`` the standardised ln Re: affine in ln Re,
+    so the extrapolation beyond the training Re is a straight line in ln Re, as in the drag polar's ``g2*ln(Re)``.
+    """
 
     def __init__(self, lift_columns: list[int], drag_columns: list[int], width: int, depth: int,
-                 activation: str, linear_layers: int = 0):
+                 activation: str, linear_layers: int = 0, re_column: int | None = None):
         super().__init__()
+        self.re_column = re_column
+        n_out = 1 if re_column is None else 2
         # plain attributes, not buffers: the saved state holds weights only (the config rebuilds the columns)
         self.lift_columns = torch.tensor(lift_columns, dtype=torch.long)
         self.drag_columns = torch.tensor(drag_columns, dtype=torch.long)
-        self.lift = make_branch(len(lift_columns), width, depth, activation, linear_layers)
-        self.drag = make_branch(len(drag_columns), width, depth, activation, linear_layers)
+        self.lift = make_branch(len(lift_columns), width, depth, activation, linear_layers, n_out)
+        self.drag = make_branch(len(drag_columns), width, depth, activation, linear_layers, n_out)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         lift = self.lift(features.index_select(1, self.lift_columns))
         drag = self.drag(features.index_select(1, self.drag_columns))
+        if self.re_column is not None:
+            z = features[:, self.re_column: self.re_column + 1]
+            lift = lift[:, :1] + z * lift[:, 1:]
+            drag = drag[:, :1] + z * drag[:, 1:]
         return torch.cat([lift, drag], dim=1)

@@ -48,9 +48,9 @@ class PIROM:
             names = feature_names(self.config["inputs"], self.config["lift_input"])
             if scalers is None or list(scalers["feature_names"]) != names:
                 raise ValueError(f"scalers do not match the model inputs {names}")
-            lift_cols, drag_cols = branch_columns(names)
+            lift_cols, drag_cols, re_col = branch_columns(names, self.config.get("re_coupling", "input"))
             self.forward = NumpyForward(state, scalers, lift_cols, drag_cols, self.config["depth"],
-                                        self.config["activation"])
+                                        self.config["activation"], re_col)
         self._envelope_bounds = tuple(self.envelope[name] for name in INPUT_NAMES)
 
     @property
@@ -85,7 +85,8 @@ class PIROM:
         cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
         if self.forward is None:
             return cl, cd
-        r_cl, r_cd = self.forward.single(np.array((alpha_deg, camber, math.log(re), cl, 1.0))).tolist()
+        log_re = math.log(re)
+        r_cl, r_cd = self.forward.single(np.array((alpha_deg, camber, log_re, cl, 1.0)), log_re)
         if self.positive_drag:
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
         return cl + r_cl, cd + r_cd

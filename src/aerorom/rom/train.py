@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from aerorom.config import require
 from aerorom.physics.airfoil import PhysicsBaseline
-from aerorom.rom.features import (BASE_INPUTS, apply_residuals, branch_columns, build_features, feature_names,
+from aerorom.rom.features import (BASE_INPUTS, RE_COUPLINGS, apply_residuals, branch_columns, build_features, feature_names,
                                   fit_scalers, residual_targets)
 from aerorom.rom.forward import NUMPY_ACTIVATIONS
 from aerorom.rom.metrics import coefficient_metrics, objective
@@ -33,6 +33,9 @@ class ModelConfig:
     name: str = "iteration2"
     residual: bool = True  # False: physics-only model (the floor to beat)
     inputs: list[str] = field(default_factory=lambda: list(BASE_INPUTS))
+    # "input": ln Re is a hidden-layer input; "linear": the residual is affine in ln Re (f + ln Re * g), so it
+    # extrapolates beyond the training Re as a straight line in ln Re.
+    re_coupling: str = "input"
     lift_input: bool = True  # feed the physics CL to the drag residual branch (iteration 2)
     positive_drag: bool = True  # drag residual as a multiplicative factor exp(r): CD > 0 by construction
     width: int = 32
@@ -56,6 +59,8 @@ class ModelConfig:
         unknown = [x for x in self.inputs if x not in BASE_INPUTS]
         require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
         require(len(set(self.inputs)) == len(self.inputs) and self.inputs, f"model.inputs must be non-empty and unique, got {self.inputs}")
+        require(self.re_coupling in RE_COUPLINGS, f"model.re_coupling '{self.re_coupling}' unknown; choose from {list(RE_COUPLINGS)}")
+        require(self.re_coupling != "linear" or "log_re" in self.inputs, "model.re_coupling 'linear' needs 'log_re' in model.inputs")
         require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
         require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
         require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
@@ -140,8 +145,9 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
 
 
 def build_network(cfg: ModelConfig) -> ResidualNetwork:
-    lift_cols, drag_cols = branch_columns(feature_names(cfg.inputs, cfg.lift_input))
-    return ResidualNetwork(lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers).double()
+    lift_cols, drag_cols, re_col = branch_columns(feature_names(cfg.inputs, cfg.lift_input), cfg.re_coupling)
+    return ResidualNetwork(lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers,
+                           re_col).double()
 
 
 def fit_pirom(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int,

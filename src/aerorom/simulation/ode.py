@@ -24,7 +24,7 @@ from aerorom.control import Observation, WingController
 from aerorom.simulation.qss import CarStopped, ControlLog, QssLap, timed_decision
 from aerorom.simulation.wind import Wind
 from aerorom.track import Track
-from aerorom.vehicle import Vehicle
+from aerorom.vehicle import AIR_KINEMATIC_VISCOSITY, Vehicle
 
 # Driver gains: lateral error dynamics d2n/ds2 = -K_N n - K_XI dn/ds (wavelength ~50 m, damping ~0.7);
 # speed follower with 0.2 s time constant.
@@ -53,16 +53,17 @@ class _Dynamics:
     def __init__(self, track: Track, vehicle: Vehicle, plant: AeroModel, wind: Wind, plan: QssLap):
         self.track, self.vehicle, self.plant, self.wind, self.plan = track, vehicle, plant, wind, plan
         self.rates = (0.0, 0.0)
-        self._plan_s = plan.s
-        self._plan_v = plan.v
-        self._plan_mid = 0.5 * (plan.s[1:] + plan.s[:-1])
-        self._plan_slope = np.diff(plan.v) / np.diff(plan.s)
+        self._ds = float(plan.s[1] - plan.s[0])  # QSS nodes are uniform
+        self._plan_v = plan.v.tolist()
+        self._plan_slope = (np.diff(plan.v) / self._ds).tolist()
         self.length = track.length
 
     def _plan(self, s: float) -> tuple[float, float]:
-        if self.track.closed:
-            s = s % self.length
-        return float(np.interp(s, self._plan_s, self._plan_v)), float(np.interp(s, self._plan_mid, self._plan_slope))
+        """Planned speed (linear between nodes) and its slope dv/ds on the segment."""
+        s = s % self.length if self.track.closed else min(max(s, 0.0), self.length)
+        x = s / self._ds
+        i = min(int(x), len(self._plan_slope) - 1)
+        return self._plan_v[i] + (x - i) * self._ds * self._plan_slope[i], self._plan_slope[i]
 
     def evaluate(self, t: float, y):
         veh = self.vehicle
@@ -71,7 +72,7 @@ class _Dynamics:
         kappa = self.track.curvature_at(s)
         head = 0.0 if self.wind.is_calm else self.wind.headwind(s, t)
         air = v + head
-        re = abs(air) * veh.wing_chord / 1.5e-5
+        re = abs(air) * veh.wing_chord / AIR_KINEMATIC_VISCOSITY
         cl, cd = veh.wing_point(*self.plant.point(alpha, camber, re))
         f = veh.forces(v, air, kappa, cl, cd)
         # lateral: follow the path, capped by the ellipse (lateral first)
@@ -98,7 +99,7 @@ class _Dynamics:
 
 
 def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, plant: AeroModel, wind: Wind,
-                 plan: QssLap, period_s: float = 0.02, rtol: float = 1e-6, start_speed: float | None = None,
+                 plan: QssLap, period_s: float = 0.02, rtol: float = 1e-5, start_speed: float | None = None,
                  progress=None) -> OdeLap:
     """Integrate one lap (flying lap on a closed track: start at the plan's speed and wing setting at s=0)."""
     dyn = _Dynamics(track, vehicle, plant, wind, plan)
@@ -125,14 +126,15 @@ def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, pla
         decision, seconds = timed_decision(controller, obs, period_s)
         log.record(t, float(y[S]), decision, seconds)
         dyn.rates = ((decision.alpha_deg - y[ALPHA]) / period_s, (decision.camber - y[CAMBER]) / period_s)
-        sol = solve_ivp(dyn, (t, t + period_s), y, method="RK45", rtol=rtol, atol=1e-6, first_step=period_s / 2, events=finish)
+        sol = solve_ivp(dyn, (t, t + period_s), y, method="RK23", rtol=rtol, atol=1e-6, first_step=period_s * (1 - 1e-9), events=finish)
         if sol.status == -1:
             raise RuntimeError(f"ODE integration failed at t={t:.2f} s, s={y[S]:.1f} m: {sol.message}")
         if sol.t_events[0].size:
             t, y = float(sol.t_events[0][0]), sol.y_events[0][0]
             finished = True
             break
-        t, y = float(sol.t[-1]), sol.y[:, -1]
+        t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+        y[ALPHA], y[CAMBER] = decision.alpha_deg, decision.camber  # the constant rate lands exactly on the command
         if y[V] < 0.2:
             raise CarStopped(f"the car stopped at s={y[S]:.1f} m, t={t:.1f} s")
         if progress is not None:

@@ -141,7 +141,7 @@ def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_star
     else:
         order = list(range(n))
         v_f = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s)
-        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], math.inf, True, s)
+        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s)  # open end: no braking
         v = np.minimum(v_f, v_b)
     return v, vlim
 

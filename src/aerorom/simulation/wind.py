@@ -38,14 +38,12 @@ class Wind:
         self.gust_amp = (gust_mps * math.sqrt(2.0 / N_GUSTS)) * np.ones(N_GUSTS)
         self.gust_freq = rng.uniform(0.05, 0.5, N_GUSTS)  # Hz
         self.gust_phase = rng.uniform(0.0, 2.0 * math.pi, N_GUSTS)
+        self.is_calm = self.speed == 0.0 and gust_mps == 0.0
 
     @classmethod
     def calm(cls, track: Track) -> Wind:
         return cls(track, 0.0, 0.0, 0)
 
-    @property
-    def is_calm(self) -> bool:
-        return self.speed == 0.0 and not np.any(self.gust_amp)
 
     def headwind(self, s, t):
         """Air speed minus ground speed (m/s): positive when the wind comes at the car (vectorised)."""

@@ -1,0 +1,69 @@
+"""Every controller against `fixed` and `drs` on several tracks, deciding with the ROM and with the XFOIL table.
+
+The table answers the study's questions at once: what each controller gains over a fixed wing and over a DRS, and
+what deciding with the ROM costs against having XFOIL itself in the loop (rom_minus_table_s, target <= 0.05 s).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from aerorom.aero import AeroModel
+from aerorom.control import CONTROLLER_KINDS, ControllerConfig, build_controller
+from aerorom.simulation.lap import simulate_lap
+from aerorom.track import Track
+from aerorom.vehicle import Vehicle
+
+PASSIVE = ("fixed", "drs")  # these never query an aero model
+COLUMNS = ("track", "vehicle", "controller", "aero", "lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "v_max_kmh",
+           "v_min_kmh", "controller_step_mean_ms", "controller_step_p99_ms", "rom_out_of_envelope_frac")
+
+
+def compare_controllers(cases: list[tuple[Track, Vehicle]], plant: AeroModel, deciders: dict[str, AeroModel],
+                        base_cfg: ControllerConfig | None = None, kinds=CONTROLLER_KINDS, method: str = "qss",
+                        progress: bool = True, **sim_kwargs) -> pd.DataFrame:
+    """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table."""
+    base_cfg = base_cfg or ControllerConfig()
+    jobs = [(track, car, kind, name) for track, car in cases for kind in kinds
+            for name in (["none"] if kind in PASSIVE else list(deciders))]
+    rows = []
+    for track, car, kind, name in tqdm(jobs, desc="laps", disable=not progress):
+        aero = plant if name == "none" else deciders[name]
+        ctl = build_controller(dataclasses.replace(base_cfg, kind=kind), aero, car, track)
+        m = simulate_lap(track, car, ctl, plant, method=method, **sim_kwargs).metrics
+        rows.append({"track": track.name, "vehicle": car.name, "controller": kind, "aero": name,
+                     **{k: m[k] for k in COLUMNS[4:]}})
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    return add_deltas(table)
+
+
+def add_deltas(table: pd.DataFrame) -> pd.DataFrame:
+    out = table.copy()
+    for ref in PASSIVE:
+        ref_time = out[out["controller"] == ref].set_index("track")["lap_time_s"]
+        ref_energy = out[out["controller"] == ref].set_index("track")["energy_drag_kj"]
+        out[f"delta_vs_{ref}_s"] = out["lap_time_s"] - out["track"].map(ref_time)
+        out[f"drag_energy_vs_{ref}_kj"] = out["energy_drag_kj"] - out["track"].map(ref_energy)
+    table_time = out[out["aero"] == "xfoil_table"].set_index(["track", "controller"])["lap_time_s"]
+    keys = list(zip(out["track"], out["controller"]))
+    out["rom_minus_table_s"] = [
+        row.lap_time_s - table_time.get(key, np.nan) if row.aero == "rom" else np.nan
+        for row, key in zip(out.itertuples(), keys)
+    ]
+    return out
+
+
+def summary(table: pd.DataFrame) -> dict:
+    """Headline figures: mean gains of each ROM-decided controller and the worst ROM-vs-table gap."""
+    out = {}
+    active = table[table["aero"].isin(["rom", "none"])]
+    for kind, group in active.groupby("controller"):
+        out[f"{kind}_mean_delta_vs_fixed_s"] = float(group["delta_vs_fixed_s"].mean())
+    gap = table["rom_minus_table_s"].abs()
+    out["rom_minus_table_max_abs_s"] = float(gap.max()) if gap.notna().any() else float("nan")
+    out["controller_step_p99_ms_max"] = float(table["controller_step_p99_ms"].max())
+    return out

@@ -1,0 +1,92 @@
+"""From validated configs to a finished simulation: build everything, run trials (and the fixed baseline), write
+metrics.json, trace.csv and plots. The `aerorom-simulate` app is a thin wrapper around `run_simulation`."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from aerorom.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
+from aerorom.control import ControllerConfig, WingController, build_controller
+from aerorom.io import write_csv, write_json
+from aerorom.simulation.lap import LapResult, SimConfig, mean_metrics, simulate_lap
+from aerorom.simulation.plots import plot_lap
+from aerorom.track import Track, TrackConfig, build_track
+from aerorom.vehicle import Vehicle, VehicleConfig, build_vehicle
+
+SCHEMAS = {"track": TrackConfig, "vehicle": VehicleConfig, "controller": ControllerConfig, "aero": AeroConfig, "sim": SimConfig}
+
+
+@dataclass
+class Setup:
+    track: Track
+    vehicle: Vehicle
+    controller: WingController
+    plant: AeroModel
+    aero: AeroModel
+    sim: SimConfig
+    controller_cfg: ControllerConfig
+
+
+@dataclass
+class Outcome:
+    metrics: dict
+    result: LapResult  # first trial (trace and plots)
+    baseline: LapResult | None  # fixed wing, same conditions
+    files: list[Path]
+
+
+def build_setup(groups: dict, tracks_dir: str | Path, models_dir: str | Path | None = None, model_name: str | None = None) -> Setup:
+    """Everything a lap needs, from the validated config groups (see SCHEMAS)."""
+    aero_cfg: AeroConfig = groups["aero"]
+    plant = build_plant_aero(aero_cfg)
+    vehicle = build_vehicle(groups["vehicle"], plant)
+    aero = build_aero(aero_cfg, models_dir, model_name, plant=plant)
+    track = build_track(groups["track"], tracks_dir)
+    controller = build_controller(groups["controller"], aero, vehicle, track)
+    return Setup(track, vehicle, controller, plant, aero, groups["sim"], groups["controller"])
+
+
+def _laps(setup: Setup, controller: WingController, seed: int, progress: bool) -> list[LapResult]:
+    sim = setup.sim
+    trials = sim.trials if sim.wind.enabled else 1
+    results = []
+    for trial in tqdm(range(trials), desc=f"{controller.cfg.kind} laps", disable=not progress or trials == 1):
+        results.append(simulate_lap(setup.track, setup.vehicle, controller, setup.plant, method=sim.method, seed=seed,
+                                    wind=sim.wind, control_period_s=sim.control_period_s, ds_m=sim.ds_m,
+                                    start_speed_mps=sim.start_speed_mps, rtol=sim.rtol, trial=trial))
+    return results
+
+
+def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool = True) -> Outcome:
+    """Run the configured controller (and the fixed baseline), write metrics.json, trace.csv, plots into out_dir
+    and to sim.metrics_file / trace_file / plots_dir if set."""
+    sim = setup.sim
+    results = _laps(setup, setup.controller, seed, progress)
+    metrics = mean_metrics(results)
+    baseline = None
+    if sim.compare_fixed:
+        if setup.controller_cfg.kind == "fixed":
+            baseline_results = results
+        else:
+            fixed_cfg = dataclasses.replace(setup.controller_cfg, kind="fixed")
+            fixed = build_controller(fixed_cfg, setup.aero, setup.vehicle, setup.track)
+            baseline_results = _laps(setup, fixed, seed, progress)
+        base = mean_metrics(baseline_results)
+        baseline = baseline_results[0]
+        metrics["lap_time_fixed_s"] = base["lap_time_s"]
+        metrics["lap_time_gain_vs_fixed_s"] = base["lap_time_s"] - metrics["lap_time_s"]
+        metrics["energy_drag_saved_vs_fixed_kj"] = base["energy_drag_kj"] - metrics["energy_drag_kj"]
+    out_dir = Path(out_dir)
+    files = [write_json(out_dir / "metrics.json", metrics), write_csv(out_dir / "trace.csv", results[0].trace)]
+    files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, out_dir)
+    if sim.metrics_file:
+        files.append(write_json(sim.metrics_file, metrics))
+    if sim.trace_file:
+        files.append(write_csv(sim.trace_file, results[0].trace))
+    if sim.plots_dir:
+        files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, sim.plots_dir)
+    return Outcome(metrics, results[0], baseline, files)

@@ -1,0 +1,140 @@
+"""One lap, either method, as a LapResult: metrics (the contract's keys) and a trace over distance."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from aerorom.aero import AeroModel
+from aerorom.config import require
+from aerorom.control import WingController
+from aerorom.simulation.ode import TRACE_FIELDS, simulate_ode
+from aerorom.simulation.qss import ControlLog, QssLap, solve_qss
+from aerorom.simulation.wind import Wind, WindConfig, build_wind
+from aerorom.track import Track
+from aerorom.vehicle import Vehicle
+
+METRIC_KEYS = ("lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "energy_propulsive_kj", "v_max_kmh", "v_min_kmh",
+               "controller_step_mean_ms", "controller_step_p99_ms", "rom_out_of_envelope_frac")
+
+
+@dataclass
+class SimConfig:
+    """Schema of the `sim` config group."""
+
+    method: str = "ode"  # ode | qss
+    control_period_s: float = 0.02  # controller sample-and-hold period
+    ds_m: float = 4.0  # QSS node spacing
+    rtol: float = 1e-5  # ODE relative tolerance
+    start_speed_mps: float = 20.0  # open tracks (the sprint); closed circuits are flying laps
+    trials: int = 1  # repeated laps with different wind seeds (wind enabled); metrics are their mean
+    compare_fixed: bool = True  # the app also runs the fixed-wing baseline for the comparison plot
+    wind: WindConfig = field(default_factory=WindConfig)
+    metrics_file: str | None = None  # extra copy of the metrics JSON (DVC reads it)
+    trace_file: str | None = None  # extra copy of trace.csv
+    plots_dir: str | None = None  # extra copy of the plots
+
+    def __post_init__(self):
+        require(self.method in ("ode", "qss"), f"sim.method must be ode|qss, got {self.method!r}")
+        require(math.isfinite(self.control_period_s) and 1e-3 <= self.control_period_s <= 0.5, f"sim.control_period_s must be in [0.001, 0.5] s, got {self.control_period_s}")
+        require(math.isfinite(self.ds_m) and 0.25 <= self.ds_m <= 20, f"sim.ds_m must be in [0.25, 20] m, got {self.ds_m}")
+        require(0 < self.rtol < 1e-2, f"sim.rtol must be in (0, 1e-2), got {self.rtol}")
+        require(math.isfinite(self.start_speed_mps) and 0 < self.start_speed_mps < 150, f"sim.start_speed_mps must be in (0, 150), got {self.start_speed_mps}")
+        require(1 <= self.trials <= 100, f"sim.trials must be in [1, 100], got {self.trials}")
+
+
+@dataclass
+class LapResult:
+    metrics: dict
+    trace: pd.DataFrame
+    method: str
+    track: str
+    controller: str
+
+
+def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
+    """Forces and energies at the QSS nodes; per-segment forces make the energy sums telescope exactly."""
+    s, v = lap.s, lap.v
+    ds = np.diff(s)
+    ax_seg = np.diff(v**2) / (2 * ds)
+    rows = [vehicle.forces(float(vi), float(vi + hi), float(ki), float(cl), float(cd))
+            for vi, hi, ki, cl, cd in zip(v, lap.headwind, lap.kappa, lap.cl_wing, lap.cd_wing)]
+    f = {name: np.array([getattr(r, name) for r in rows]) for name in ("downforce", "drag", "wing_drag", "rolling", "fy_need", "fx_max", "fy_max")}
+    ax = np.append(ax_seg, ax_seg[-1] if not lap.closed else ax_seg[0])
+    fx = vehicle.mass * ax + f["drag"] + f["rolling"]
+    seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])  # noqa: E731 - energy over each segment
+    air = v + lap.headwind
+    return {
+        "t": lap.t, "s": s, "n_m": np.zeros_like(s), "heading_error_rad": np.zeros_like(s), "v": v,
+        "alpha_deg": lap.alpha_deg, "camber": lap.camber, "airspeed": air, "re": vehicle.reynolds(air),
+        "cl_wing": lap.cl_wing, "cd_wing": lap.cd_wing, "downforce_n": f["downforce"], "drag_n": f["drag"],
+        "wing_drag_n": f["wing_drag"], "rolling_n": f["rolling"], "fx_n": fx, "fy_n": f["fy_need"], "ax": ax,
+        "ay": v**2 * lap.kappa, "kappa": lap.kappa,
+        "grip_usage": np.hypot(fx / f["fx_max"], f["fy_need"] / f["fy_max"]),
+        "e_prop_j": seg(np.maximum(fx, 0.0)), "e_brake_j": seg(np.maximum(-fx, 0.0)), "e_drag_j": seg(f["drag"]),
+        "e_wing_drag_j": seg(f["wing_drag"]), "e_roll_j": seg(f["rolling"]),
+    }
+
+
+def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
+    """The contract's metrics plus diagnostics (energy balance, grip usage, entry/exit speeds)."""
+    last = trace.iloc[-1]
+    steps = np.asarray(log.step_s, dtype=float) * 1e3
+    e_kin = 0.5 * vehicle.mass * (trace["v"].iloc[-1] ** 2 - trace["v"].iloc[0] ** 2)
+    balance = last["e_prop_j"] - last["e_brake_j"] - last["e_drag_j"] - last["e_roll_j"] - e_kin
+    return {
+        "lap_time_s": float(last["t"]),
+        "energy_drag_kj": float(last["e_drag_j"] / 1e3),
+        "energy_wing_drag_kj": float(last["e_wing_drag_j"] / 1e3),
+        "energy_propulsive_kj": float(last["e_prop_j"] / 1e3),
+        "v_max_kmh": float(trace["v"].max() * 3.6),
+        "v_min_kmh": float(trace["v"].min() * 3.6),
+        "controller_step_mean_ms": float(steps.mean()) if steps.size else 0.0,
+        "controller_step_p99_ms": float(np.percentile(steps, 99)) if steps.size else 0.0,
+        "rom_out_of_envelope_frac": float(log.out_of_envelope / log.queries) if log.queries else 0.0,
+        "energy_braking_kj": float(last["e_brake_j"] / 1e3),
+        "energy_rolling_kj": float(last["e_roll_j"] / 1e3),
+        "energy_powerunit_kj": float(last["e_prop_j"] / 1e3 / vehicle.cfg.drivetrain_efficiency),
+        "energy_balance_error_frac": float(abs(balance) / max(last["e_prop_j"], 1.0)),
+        "grip_usage_max": float(trace["grip_usage"].max()),
+        "lateral_offset_max_m": float(trace["n_m"].abs().max()),
+        "v_entry_kmh": float(trace["v"].iloc[0] * 3.6),
+        "v_exit_kmh": float(trace["v"].iloc[-1] * 3.6),
+        "downforce_mean_n": float(trace["downforce_n"].mean()),
+        "controller_steps": int(steps.size),
+    }
+
+
+def simulate_lap(track: Track, vehicle: Vehicle, controller: WingController, plant_aero: AeroModel, method: str = "ode",
+                 seed: int = 0, wind: WindConfig | Wind | None = None, control_period_s: float = 0.02, ds_m: float = 4.0,
+                 start_speed_mps: float = 20.0, rtol: float = 1e-5, trial: int = 0, progress=None) -> LapResult:
+    """Simulate one lap of `track` with the controller deciding and `plant_aero` (the XFOIL table) making the forces."""
+    if method not in ("ode", "qss"):
+        raise ValueError(f"method must be 'ode' or 'qss', got {method!r}")
+    if controller.track is not track:
+        controller = controller.with_track(track)
+    if not isinstance(wind, Wind):
+        wind = build_wind(wind or WindConfig(), track, seed, trial)
+    plan = solve_qss(track, vehicle, controller, plant_aero, wind, ds_m=ds_m, period_s=control_period_s, start_speed=start_speed_mps)
+    if method == "qss":
+        trace, log = _qss_trace(plan, vehicle, plant_aero), plan.log
+    else:
+        lap = simulate_ode(track, vehicle, controller, plant_aero, wind, plan, period_s=control_period_s, rtol=rtol,
+                           start_speed=None if track.closed else start_speed_mps, progress=progress)
+        trace, log = lap.trace, lap.log
+    frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
+    frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
+    metrics = lap_metrics(frame, log, vehicle)
+    return LapResult(metrics, frame, method, track.name, controller.cfg.kind)
+
+
+def mean_metrics(results: list[LapResult]) -> dict:
+    """Mean over trials (and the lap-time spread), for repeated laps with different wind seeds."""
+    keys = results[0].metrics.keys()
+    out = {k: float(np.mean([r.metrics[k] for r in results])) for k in keys}
+    out["lap_time_s_std"] = float(np.std([r.metrics["lap_time_s"] for r in results]))
+    out["trials"] = len(results)
+    return out

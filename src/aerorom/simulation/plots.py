@@ -1,0 +1,77 @@
+"""Figures people look at: speed, wing settings and forces over distance; lap time and energy bars per controller."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from aerorom.io import save_figure  # noqa: E402
+
+
+def _label(result) -> str:
+    return f"{result.controller}"
+
+
+def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
+    """speed.png (active vs fixed), wing.png (alpha, camber), forces.png (downforce, drag) over distance."""
+    out_dir = Path(out_dir)
+    runs = [r for r in (baseline, active) if r is not None]
+    paths = []
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for r in runs:
+        ax.plot(r.trace["s"], r.trace["v"] * 3.6, label=f"{_label(r)} ({r.metrics['lap_time_s']:.2f} s)")
+    ax.set(xlabel="distance s [m]", ylabel="speed [km/h]", title=f"Speed over distance: {active.track} ({active.method})")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paths.append(save_figure(out_dir / "speed.png", fig))
+    plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    for r in runs:
+        a1.plot(r.trace["s"], r.trace["alpha_deg"], label=_label(r))
+        a2.plot(r.trace["s"], r.trace["camber"] * 100, label=_label(r))
+    a1.set(ylabel="alpha [deg]", title=f"Wing settings over distance: {active.track}")
+    a2.set(xlabel="distance s [m]", ylabel="camber [% chord]")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+        a.legend()
+    paths.append(save_figure(out_dir / "wing.png", fig))
+    plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    for r in runs:
+        a1.plot(r.trace["s"], r.trace["downforce_n"] / 1e3, label=_label(r))
+        a2.plot(r.trace["s"], r.trace["drag_n"] / 1e3, label=f"{_label(r)} car")
+        a2.plot(r.trace["s"], r.trace["wing_drag_n"] / 1e3, "--", label=f"{_label(r)} wing")
+    a1.set(ylabel="downforce [kN]", title=f"Aerodynamic forces over distance: {active.track}")
+    a2.set(xlabel="distance s [m]", ylabel="drag [kN]")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    paths.append(save_figure(out_dir / "forces.png", fig))
+    plt.close(fig)
+    return paths
+
+
+def plot_comparison(table: pd.DataFrame, out_dir: str | Path) -> list[Path]:
+    """Lap time and drag energy per controller, one group of bars per track (ROM-decided rows)."""
+    out_dir = Path(out_dir)
+    rows = table[table["aero"].isin(["rom", "none"])] if "aero" in table else table
+    paths = []
+    for metric, unit, name in (("lap_time_s", "s", "lap_time_bars.png"), ("energy_drag_kj", "kJ", "energy_bars.png")):
+        pivot = rows.pivot_table(index="track", columns="controller", values=metric, aggfunc="mean")
+        fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(pivot)), 4))
+        rel = pivot.sub(pivot["fixed"], axis=0) if "fixed" in pivot else pivot
+        rel.plot.bar(ax=ax)
+        ax.set(ylabel=f"{metric} minus fixed wing [{unit}]", title=f"{metric} per controller (relative to fixed wing)")
+        ax.axhline(0, color="k", lw=0.8)
+        ax.grid(alpha=0.3, axis="y")
+        paths.append(save_figure(out_dir / name, fig))
+        plt.close(fig)
+    return paths

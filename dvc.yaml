@@ -13,46 +13,46 @@ vars:
       iteration2: {base: iteration2}
       tuned: {base: iteration2}
   # One lap per experiment x track. Each entry names the model and controller its conf/experiment/<experiment>.yaml
-  # selects (for deps/params) and the track: the study's synthetic sprint, simulated with the reference ODE
-  # integrator, and five real circuits (racing lines from shared/tracks beside the clone) with the much faster
-  # quasi-steady-state solver, which keeps the whole pipeline well inside its 30-minute budget on 2 cores.
+  # selects (for deps/params) and the track: the study's synthetic sprint with the default car and the reference
+  # ODE integrator, and five real circuits (racing lines from shared/tracks beside the clone) with the F1-like car
+  # and the much faster quasi-steady-state solver, which keeps the pipeline inside its 30-minute budget on 2 cores.
   - laps:
-      fixed-sprint: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: sprint, args: "track=sprint sim.method=ode", track_conf: sprint, track_file: conf/track/sprint.yaml}
-      fixed-Sakhir: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Sakhir, args: "track=circuit track.name=Sakhir sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      fixed-Catalunya: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Catalunya, args: "track=circuit track.name=Catalunya sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      fixed-Montreal: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Montreal, args: "track=circuit track.name=Montreal sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Montreal.csv}
-      fixed-Budapest: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Budapest, args: "track=circuit track.name=Budapest sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Budapest.csv}
-      fixed-Spielberg: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Spielberg, args: "track=circuit track.name=Spielberg sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      drs-sprint: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: sprint, args: "track=sprint sim.method=ode", track_conf: sprint, track_file: conf/track/sprint.yaml}
-      drs-Sakhir: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Sakhir, args: "track=circuit track.name=Sakhir sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      drs-Catalunya: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Catalunya, args: "track=circuit track.name=Catalunya sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      drs-Montreal: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Montreal, args: "track=circuit track.name=Montreal sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Montreal.csv}
-      drs-Budapest: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Budapest, args: "track=circuit track.name=Budapest sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Budapest.csv}
-      drs-Spielberg: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Spielberg, args: "track=circuit track.name=Spielberg sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration1-sprint: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: sprint, args: "track=sprint sim.method=ode", track_conf: sprint, track_file: conf/track/sprint.yaml}
-      iteration1-Sakhir: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Sakhir, args: "track=circuit track.name=Sakhir sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration1-Catalunya: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Catalunya, args: "track=circuit track.name=Catalunya sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration1-Montreal: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Montreal, args: "track=circuit track.name=Montreal sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration1-Budapest: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Budapest, args: "track=circuit track.name=Budapest sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration1-Spielberg: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Spielberg, args: "track=circuit track.name=Spielberg sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration2-sprint: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: sprint, args: "track=sprint sim.method=ode", track_conf: sprint, track_file: conf/track/sprint.yaml}
-      iteration2-Sakhir: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Sakhir, args: "track=circuit track.name=Sakhir sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration2-Catalunya: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Catalunya, args: "track=circuit track.name=Catalunya sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration2-Montreal: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Montreal, args: "track=circuit track.name=Montreal sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration2-Budapest: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Budapest, args: "track=circuit track.name=Budapest sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration2-Spielberg: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Spielberg, args: "track=circuit track.name=Spielberg sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration3-sprint: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: sprint, args: "track=sprint sim.method=ode", track_conf: sprint, track_file: conf/track/sprint.yaml}
-      iteration3-Sakhir: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Sakhir, args: "track=circuit track.name=Sakhir sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration3-Catalunya: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Catalunya, args: "track=circuit track.name=Catalunya sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration3-Montreal: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Montreal, args: "track=circuit track.name=Montreal sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration3-Budapest: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Budapest, args: "track=circuit track.name=Budapest sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration3-Spielberg: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Spielberg, args: "track=circuit track.name=Spielberg sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration4-sprint: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: sprint, args: "track=sprint sim.method=ode", track_conf: sprint, track_file: conf/track/sprint.yaml}
-      iteration4-Sakhir: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Sakhir, args: "track=circuit track.name=Sakhir sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration4-Catalunya: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Catalunya, args: "track=circuit track.name=Catalunya sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration4-Montreal: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Montreal, args: "track=circuit track.name=Montreal sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration4-Budapest: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Budapest, args: "track=circuit track.name=Budapest sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration4-Spielberg: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Spielberg, args: "track=circuit track.name=Spielberg sim.method=qss", track_conf: circuit, track_file: ../shared/tracks/racelines/Spielberg.csv}
+      fixed-sprint: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
+      fixed-Sakhir: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
+      fixed-Catalunya: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
+      fixed-Montreal: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
+      fixed-Budapest: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
+      fixed-Spielberg: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
+      drs-sprint: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
+      drs-Sakhir: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
+      drs-Catalunya: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
+      drs-Montreal: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
+      drs-Budapest: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
+      drs-Spielberg: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
+      iteration1-sprint: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
+      iteration1-Sakhir: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
+      iteration1-Catalunya: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
+      iteration1-Montreal: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
+      iteration1-Budapest: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
+      iteration1-Spielberg: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
+      iteration2-sprint: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
+      iteration2-Sakhir: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
+      iteration2-Catalunya: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
+      iteration2-Montreal: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
+      iteration2-Budapest: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
+      iteration2-Spielberg: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
+      iteration3-sprint: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
+      iteration3-Sakhir: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
+      iteration3-Catalunya: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
+      iteration3-Montreal: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
+      iteration3-Budapest: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
+      iteration3-Spielberg: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
+      iteration4-sprint: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
+      iteration4-Sakhir: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
+      iteration4-Catalunya: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
+      iteration4-Montreal: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
+      iteration4-Budapest: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
+      iteration4-Spielberg: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
 
 stages:
   data:
@@ -91,7 +91,9 @@ stages:
       - metrics/prepare/paper.json:
           cache: false
     plots:
-      - reports/figures/prepare_paper_polars.png
+      # committed with the data it shows
+      - reports/figures/prepare_paper_polars.png:
+          cache: false
 
   train:
     foreach: ${variants}
@@ -169,7 +171,7 @@ stages:
         - conf/controller/${item.controller}.yaml:
         - conf/controller/${item.controller_base}.yaml:
         - conf/track/${item.track_conf}.yaml:
-        - conf/vehicle/default.yaml:
+        - conf/vehicle/${item.vehicle}.yaml:
         - conf/sim/default.yaml:
         - conf/aero/rom.yaml:
       metrics:

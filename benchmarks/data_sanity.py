@@ -11,6 +11,7 @@ camber line, alpha0 = -(1/pi) * int_0^pi dz/dx (cos(theta) - 1) dtheta.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from pathlib import Path
 
@@ -79,7 +80,14 @@ def main() -> None:
     per_point = xfoil.time_sweep_per_point("NACA2412", 1e6, sweep, repeats=max(1, args.repeats // 2))
     print(f"\nXFOIL cost (NACA 2412, Re 1e6, median of {args.repeats}):")
     print(f"  cold process, one point (alpha 5 deg): {single * 1e3:.1f} ms")
-    print(f"  inside the paper sweep ({len(sweep)} angles, start-up amortised): {per_point * 1e3:.1f} ms/point")
+    print(f"  one angle inside the running paper sweep ({len(sweep)} angles): {per_point * 1e3:.1f} ms/point")
+    recorded = REPO / "metrics" / "data" / "paper.json"
+    if recorded.exists():
+        metrics = json.loads(recorded.read_text())
+        if "xfoil_seconds_per_point" in metrics:
+            print(f"  generation of the committed data ({recorded.relative_to(REPO)}): "
+                  f"{1e3 * metrics['xfoil_seconds_per_point']:.1f} ms/point, whole processes, "
+                  f"{metrics['polars_run']} polars")
 
 
 if __name__ == "__main__":

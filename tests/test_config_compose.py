@@ -37,6 +37,10 @@ EXPERIMENTS = {
 }
 
 
+# options that need one value from the user to be complete
+REQUIRED_EXTRA = {("track", "csv"): [f"track.path={REPO.parent / 'shared' / 'tracks' / 'racelines' / 'Spielberg.csv'}"]}
+
+
 def options(group: str) -> list[str]:
     return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
 
@@ -48,7 +52,7 @@ def make(*overrides: str, hydra_cfg: bool = False):
 
 @pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in options(g)])
 def test_every_group_option_composes_and_validates(group, option, tmp_path):
-    cfg = make(f"{group}={option}", f"paths.root={tmp_path}")
+    cfg = make(f"{group}={option}", f"paths.root={tmp_path}", *REQUIRED_EXTRA.get((group, option), []))
     checked = validate(cfg, SCHEMAS)
     assert set(checked) == set(SCHEMAS)
 

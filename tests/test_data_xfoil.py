@@ -58,8 +58,19 @@ def test_rerun_is_byte_identical_to_committed_paper_polar(tmp_path):
     assert fresh.read_bytes() == committed.read_bytes()
 
 
+# Answers every command with a prompt, like XFOIL, but never finishes an angle of attack.
+HANGS_ON_ALFA = """printf ' XFOIL   c>  '
+while read line; do
+  case "$line" in ALFA*) echo "   a = $line"; sleep 30;; esac
+  printf '\\n.OPERva   c>  '
+done"""
+# Plays XFOIL's prompts until QUIT, then exits normally without having written a polar.
+NEVER_WRITES = """printf ' XFOIL   c>  '
+while read line; do [ "$line" = QUIT ] && exit 0; printf '\\n XFOIL   c>  '; done"""
+
+
 def test_hung_xfoil_is_killed_and_leaves_nothing(tmp_path, monkeypatch):
-    monkeypatch.setenv("AEROROM_XFOIL", str(fake_xfoil(tmp_path, "echo ' XFOIL   c>  '; sleep 30")))
+    monkeypatch.setenv("AEROROM_XFOIL", str(fake_xfoil(tmp_path, HANGS_ON_ALFA)))
     out_dir = tmp_path / "raw"
     start = time.perf_counter()
     with pytest.raises(xfoil.XfoilTimeout) as err:
@@ -67,14 +78,14 @@ def test_hung_xfoil_is_killed_and_leaves_nothing(tmp_path, monkeypatch):
     assert time.perf_counter() - start < 10
     message = str(err.value)
     assert "NACA4412" in message and "Re=3e+05" in message and "timed out after 1 s" in message
-    assert "XFOIL   c>" in message  # last output lines are shown
+    assert "a = ALFA 0" in message  # last output lines are shown
     assert leftovers(out_dir) == []
 
 
 @pytest.mark.parametrize("body, expected", [
-    ("kill -SEGV $$", "killed by SIGSEGV"),
-    ("echo 'Fortran runtime error: End of file' >&2; exit 2", "exit status 2"),
-    ("echo 'no polar written'", "wrote no polar file"),
+    ("kill -SEGV $$", "ended before finishing the polar on NACA1212 at Re=8e+05, Ncrit=9 (killed by SIGSEGV)"),
+    ("echo 'Fortran runtime error: End of file' >&2; exit 2", "(exit status 2)\nlast output:\n    Fortran runtime"),
+    (NEVER_WRITES, "XFOIL exited normally on NACA1212 at Re=8e+05, Ncrit=9 but wrote no polar file"),
 ])
 def test_crashing_xfoil_reports_airfoil_and_re(tmp_path, monkeypatch, body, expected):
     monkeypatch.setenv("AEROROM_XFOIL", str(fake_xfoil(tmp_path, body)))
@@ -148,3 +159,20 @@ def test_timing_helpers_measure_real_runs():
     single = xfoil.time_single_point("NACA2412", 1e6, 5.0)
     per_point = xfoil.time_sweep_per_point("NACA2412", 1e6, [0, 1, 2, 3, 4, 5])
     assert 0.001 < single < 30 and 0.001 < per_point < 30
+
+
+def test_failed_angles_are_exactly_those_missing_from_the_polar(tmp_path):
+    alphas = [-5 + 0.5 * i for i in range(41)]
+    run = xfoil.run_polar_detailed("NACA2412", 1e6, alphas, out_path=tmp_path / "p.pol")
+    present = set(parse_polar(run.path)["alpha"])
+    assert run.failed and not run.skipped
+    assert set(run.failed) == set(alphas) - present
+    assert set(run.point_seconds) == set(alphas)
+
+
+def test_a_stalled_branch_is_abandoned(tmp_path):
+    # XFOIL cannot solve this thin, strongly cambered section at low Re from 0 deg upwards
+    run = xfoil.run_polar_detailed("NACA6210", 2e5, [0, 0.5, 1.0, 1.2, 1.3], out_path=tmp_path / "p.pol",
+                                   stop_after=2, timeout_s=60)
+    assert run.failed == (0.0, 0.5) and run.skipped == (1.0, 1.2, 1.3)
+    assert parse_polar(run.path).empty

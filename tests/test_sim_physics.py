@@ -81,3 +81,13 @@ def test_non_physical_wing_is_a_config_error():
         to_schema({"wing": {"chord_m": 0.0}}, VehicleConfig, "vehicle")
     with pytest.raises(ConfigError, match="either body"):
         to_schema({"total_cda_m2": 1.5, "total_cla_m2": 4.0}, VehicleConfig, "vehicle")
+
+
+@pytest.mark.parametrize("speed,kappa", [(20.0, 0.0), (45.0, 0.01), (60.0, 0.004), (30.0, 0.5)])
+def test_fast_solver_limits_agree_with_the_force_breakdown(speed, kappa):
+    car = build_vehicle(VehicleConfig(mu_load_sensitivity=5e-5))
+    f = car.forces(speed, speed + 2.0, kappa, 0.9, 0.06)
+    accel = (min(f.drive, f.fx_grip) - f.drag - f.rolling) / car.mass
+    brake = (f.fx_grip + f.drag + f.rolling) / car.mass
+    assert car.accel_limit(speed, speed + 2.0, kappa, 0.9, 0.06, False) == pytest.approx(accel, rel=1e-12, abs=1e-12)
+    assert car.accel_limit(speed, speed + 2.0, kappa, 0.9, 0.06, True) == pytest.approx(brake, rel=1e-12, abs=1e-12)

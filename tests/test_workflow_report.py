@@ -47,6 +47,7 @@ def test_tables_put_source_figures_beside_this_runs(tmp_path):
     laps = lap_table(results, "Sakhir").set_index("experiment")
     assert laps.loc["iteration3", "lap_time_s"] == 60.0 and lap_table(results, "sprint").lap_time_s.iloc[-1] == 70.0
     assert laps.loc["fixed", "source lap_time_s"] == SOURCE_LAP["fixed"][0]
+    assert laps.loc["iteration3", "vs fixed s"] == 60.0 - 61.0 and laps.loc["fixed", "vs fixed s"] == 0.0
     assert laps.loc["drs", "source lap_time_s"] != laps.loc["drs", "source lap_time_s"]  # NaN: not in the study
 
 
@@ -59,7 +60,7 @@ def test_write_report_writes_markdown_figures_and_tables(tmp_path):
     text = report.read_text()
     assert "26.58" in text and "1000" in text  # source speedup beside this run's
     assert "### Sakhir" in text and "### sprint" in text
-    assert "![train_tuned_loss](figures/train_tuned_loss.png)" in text
+    assert "![train_tuned_loss](figures/train_tuned_loss.png)" in text and "### figures" in text
     for name in ("report_accuracy.png", "report_lap_time.png", "report_energy_drag.png"):
         assert (tmp_path / "reports" / "figures" / name).stat().st_size > 1000
     assert (tmp_path / "reports" / "tables" / "lap_Sakhir.csv").is_file()

@@ -87,7 +87,6 @@ def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path):
     assert sorted(c.data.metrics["x"] for c in children) == [0.0, 2.0]
     assert parents[0].info.status == "FINISHED"
     assert "toy.x=0,2" in parents[0].data.tags["sweep_overrides"]
-    assert os.environ.get("AEROROM_MLFLOW_PARENT_RUN_ID") is None  # nothing leaks into the test process
 
 
 def test_joblib_launcher_children_in_worker_processes_find_their_parent(tmp_path):

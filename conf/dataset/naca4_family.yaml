@@ -1,8 +1,8 @@
 # A wider NACA 4-digit design space for later work: camber 0-6 %, camber position 0.2-0.6, thickness 9-18 %,
 # Re 2e5-3e6. 24 Latin-hypercube sections (snapped to the digit grid: 23 distinct) plus the paper's four,
-# x 5 Re x 41 angles = 135 polars, 5535 points. aerorom-data prints the estimate first (~3 CPU-min); measured
-# here: 4 CPU-min / 5.2 min wall on 1 worker, of which 2 min are two polars XFOIL cannot solve (NACA6210 and
-# NACA4209 at Re 2e5: every point fails, the 60 s timeout kills them). Those are tolerated and reported missing.
+# x 5 Re x 41 angles = 135 polars, 5535 points. aerorom-data prints its estimate first (~170 CPU-s). Measured here
+# on the shared 2-core machine: 3.3 min wall (2 workers), 5248 usable points, 16 flagged outliers; one polar
+# (NACA4209 at Re 2e5) hangs XFOIL and is killed by the 60 s timeout: tolerated below and reported missing.
 defaults:
   - paper
   - _self_

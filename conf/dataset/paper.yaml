@@ -8,6 +8,8 @@ alpha_max: 15.0
 alpha_step: 0.5
 ncrit: 9.0
 xfoil_iter: 150
+# A sweep branch ends after this many non-converged angles in a row (past stall XFOIL rarely recovers).
+xfoil_stop_after: 3
 timeout_s: 60.0
 workers: 0
 overwrite: false

@@ -1,7 +1,7 @@
 # Lap simulation settings (schema: aerorom.simulation.SimConfig).
 method: ode              # ode (SciPy solve_ivp, the reference) | qss (forward/backward, fast)
-control_period_s: 0.02   # wing controller sample-and-hold period
-ds_m: 4.0                # QSS node spacing
+control_period_s: 0.04   # wing controller sample-and-hold period
+ds_m: 5.0                # QSS node spacing
 rtol: 1.0e-05            # ODE relative tolerance
 start_speed_mps: 20.0    # open tracks (sprint); closed circuits are flying laps
 trials: 1                # repeated laps with different wind seeds (only differ with wind.enabled)

@@ -161,6 +161,7 @@ class XfoilTableAero(AeroModel):
         self.cambers_, self.res_, self.alpha_nodes_ = cambers, res, alphas
         self.grid_ = grid
         self._flat_grid = grid.reshape(-1, len(alphas))
+        self._flat_grid_t = np.ascontiguousarray(self._flat_grid.T)
         self._grid_re_last = np.ascontiguousarray(grid.transpose(0, 1, 3, 2))
         self.n_filled_ = int(len(cambers) * len(res) * len(alphas) - len(df.drop_duplicates(["camber", "re", "alpha_deg"])))
         self._wc, self._wr, self._wa = _CardinalWeights(cambers), _CardinalWeights(np.log(res)), _CardinalWeights(alphas)
@@ -183,9 +184,10 @@ class XfoilTableAero(AeroModel):
             raise RuntimeError("XfoilTableAero is not fitted; call fit() or from_csv()")
         shape = a.shape
         wa, wc, wr = self._wa(a.ravel()), self._wc(c.ravel()), self._wr(np.log(r.ravel()))
-        along_alpha = (self._flat_grid @ wa.T).reshape(2, len(self.cambers_), len(self.res_), -1)  # (k, c, r, n)
-        out = np.einsum("kcrn,nc,nr->kn", along_alpha, wc, wr)
-        return out[0].reshape(shape), np.maximum(out[1], 1e-5).reshape(shape)
+        # (n, 41) @ (41, 2*nc*nr): contiguous on both sides (a transposed operand is ~40x slower in OpenBLAS here)
+        along_alpha = (wa @ self._flat_grid_t).reshape(-1, 2, len(self.cambers_), len(self.res_))
+        out = (along_alpha * wc[:, None, :, None] * wr[:, None, None, :]).sum(axis=(2, 3))
+        return out[:, 0].reshape(shape), np.maximum(out[:, 1], 1e-5).reshape(shape)
 
 
     def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
@@ -268,7 +270,7 @@ def build_aero(cfg: AeroConfig, models_dir: str | Path | None = None, model_name
     if cfg.kind == "xfoil_table":
         return plant if plant is not None else build_plant_aero(cfg)
     if cfg.kind == "physics":
-        return PhysicsAero.fit(pd.read_csv(cfg.table_csv) if plant is None else _table_frame(cfg))
+        return PhysicsAero.fit(_table_frame(cfg))
     folder = cfg.model_dir or (Path(models_dir) / model_name if models_dir and model_name else None)
     if folder is None:
         raise ValueError("aero=rom needs aero.model_dir or paths.models_dir + model.name")

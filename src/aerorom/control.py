@@ -91,6 +91,8 @@ class Decision:
 class WingController:
     """Base: actuator limits and the rate-limited reachable box; subclasses pick a target in it."""
 
+    is_static = False  # True: the setting never changes, so a solver may skip the schedule
+
     def __init__(self, cfg: ControllerConfig, aero: AeroModel, vehicle: Vehicle, track: Track | None = None):
         self.cfg = cfg
         self.aero = aero
@@ -133,7 +135,9 @@ class WingController:
 
 
 class FixedWing(WingController):
-    """The baseline: the wing stays at its fixed setting."""
+    """The baseline: the wing stays at its fixed setting (the QSS solver needs no schedule for it)."""
+
+    is_static = True
 
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
         return self._toward(self.cfg.alpha_deg, self.cfg.camber, a_lo, a_hi, c_lo, c_hi)

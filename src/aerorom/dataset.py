@@ -126,6 +126,7 @@ class DatasetConfig:
     alpha_step: float = 0.5
     ncrit: float = 9.0
     xfoil_iter: int = xfoil.DEFAULT_ITER
+    xfoil_stop_after: int = xfoil.DEFAULT_STOP_AFTER  # consecutive non-converged angles that end a sweep branch
     timeout_s: float = 60.0  # per polar
     workers: int = 0  # parallel XFOIL processes; 0 = all cores
     overwrite: bool = False  # re-run polars whose raw file already exists
@@ -155,6 +156,7 @@ class DatasetConfig:
                 f"dataset.alpha_step={self.alpha_step} does not divide [{self.alpha_min}, {self.alpha_max}]")
         require(0 < self.ncrit <= 20, f"dataset.ncrit must be in (0, 20], got {self.ncrit}")
         require(self.xfoil_iter >= 1, f"dataset.xfoil_iter must be >= 1, got {self.xfoil_iter}")
+        require(self.xfoil_stop_after >= 1, f"dataset.xfoil_stop_after must be >= 1, got {self.xfoil_stop_after}")
         require(self.timeout_s > 0, f"dataset.timeout_s must be > 0, got {self.timeout_s}")
         require(self.workers >= 0, f"dataset.workers must be >= 0, got {self.workers}")
         require(self.max_failed_polars >= 0, f"dataset.max_failed_polars must be >= 0, got {self.max_failed_polars}")
@@ -205,7 +207,8 @@ def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob
     """Every (airfoil, Re) polar of the spec, writing to ``raw_dir/<AIRFOIL>_Re<int>_N<ncrit>.pol``."""
     grid = tuple(float(a) for a in alphas(spec))
     return [xfoil.PolarJob(airfoil=a, re=float(r), alphas=grid, out_path=polar_path(raw_dir, a, r, spec.ncrit),
-                           ncrit=spec.ncrit, timeout_s=spec.timeout_s, iter=spec.xfoil_iter)
+                           ncrit=spec.ncrit, timeout_s=spec.timeout_s, iter=spec.xfoil_iter,
+                           stop_after=spec.xfoil_stop_after)
             for a in airfoils(spec) for r in spec.re]
 
 
@@ -232,13 +235,17 @@ class GenerateResult:
     @property
     def summary(self) -> dict[str, float]:
         points = sum(len(r.job.alphas) for r in self.results)
-        xfoil_s = sum(r.seconds for r in self.results)
+        solve_s = [t for r in self.results for t in r.run.point_seconds.values()]
         out = {"polars_total": len(self.paths), "polars_run": len(self.results),
                "polars_skipped": len(self.paths) - len(self.results) - len(self.failures),
-               "polars_failed": len(self.failures), "points_requested_run": points}
+               "polars_failed": len(self.failures), "points_requested_run": points,
+               "points_not_converged_run": sum(len(r.run.failed) for r in self.results),
+               "points_abandoned_run": sum(len(r.run.skipped) for r in self.results)}
         if points:
+            xfoil_s = sum(r.seconds for r in self.results)
             out["xfoil_seconds_total"] = xfoil_s
-            out["xfoil_seconds_per_point"] = xfoil_s / points
+            out["xfoil_seconds_per_point"] = xfoil_s / points  # whole processes, start-up included
+            out["xfoil_solve_seconds_per_point"] = sum(solve_s) / len(solve_s)  # ALFA to prompt, per attempt
         return out
 
 

@@ -70,9 +70,14 @@ def predictions(rom: PIROM, df: pd.DataFrame) -> pd.DataFrame:
 def evaluate(rom: PIROM, test_df: pd.DataFrame, prefix: str = "test") -> dict[str, float]:
     """MAE, range-normalised MAPE, R^2 (scikit-learn) for CL and CD, plus the out-of-envelope fraction."""
     table = predictions(rom, test_df)
-    metrics = coefficient_metrics(table["cl"], table["cd"], table["cl_pred"], table["cd_pred"], prefix)
+    metrics = table_metrics(table, prefix)
     metrics[f"{prefix}_out_of_envelope_frac"] = float(1.0 - table["in_envelope"].mean())
     return metrics
+
+
+def table_metrics(table: pd.DataFrame, prefix: str) -> dict[str, float]:
+    """Metrics of a table with ``cl, cd, cl_pred, cd_pred`` columns (ROM or NeuralFoil predictions)."""
+    return coefficient_metrics(table["cl"], table["cd"], table["cl_pred"], table["cd_pred"], prefix)
 
 
 def breakdown(table: pd.DataFrame, by: str) -> pd.DataFrame:
@@ -97,7 +102,8 @@ def drag_positivity(rom: PIROM, n_alpha: int = 81, n_camber: int = 21, n_re: int
     r = np.geomspace(*env["re"], n_re)
     aa, cc, rr = np.meshgrid(a, c, r, indexing="ij")
     _, cd = rom.predict(aa, cc, rr)
-    return {"grid_points": float(cd.size), "grid_cd_min": float(cd.min()), "grid_cd_nonpositive": float((cd <= 0).sum())}
+    return {"grid_points": float(cd.size), "grid_cd_min": float(cd.min()),
+            "grid_cd_nonpositive": float((cd <= 0).sum())}
 
 
 # ------------------------------------------------------------------------------------------------------- NeuralFoil
@@ -132,8 +138,7 @@ def neuralfoil_predictions(df: pd.DataFrame, model_size: str = "xlarge") -> pd.D
 
 
 def neuralfoil_metrics(df: pd.DataFrame, prefix: str = "neuralfoil", model_size: str = "xlarge") -> dict[str, float]:
-    table = neuralfoil_predictions(df, model_size)
-    return coefficient_metrics(table["cl"], table["cd"], table["cl_pred"], table["cd_pred"], prefix)
+    return table_metrics(neuralfoil_predictions(df, model_size), prefix)
 
 
 # ------------------------------------------------------------------------------------------------------- speed
@@ -176,7 +181,8 @@ def speed_benchmark(rom: PIROM, n_single: int = 20000, n_batch: int = 100000, re
             lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, model_size="xlarge"), 200, repeats)
         nb = min(n_batch, 10000)
         nf_batch, _ = _per_call_seconds(
-            lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=ab[:nb], Re=rb[:nb], model_size="xlarge"), 1, repeats)
+            lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=ab[:nb], Re=rb[:nb], model_size="xlarge"),
+            1, repeats)
         out.update({"neuralfoil_query_us": nf_single * 1e6, "neuralfoil_batch_us_per_query": nf_batch / nb * 1e6})
     return out
 
@@ -280,7 +286,8 @@ def plot_speed(speed: dict[str, float]) -> Figure:
     fig = Figure(figsize=(8, 4), layout="constrained")
     ax = fig.subplots()
     labels, values = zip(*bars)
-    rects = ax.bar(labels, values, color=["tab:red", "tab:orange", "tab:blue", "tab:cyan", "tab:green", "tab:olive"][: len(bars)])
+    colours = ["tab:red", "tab:orange", "tab:blue", "tab:cyan", "tab:green", "tab:olive"]
+    rects = ax.bar(labels, values, color=colours[: len(bars)])
     ax.bar_label(rects, labels=[f"{v:.3g} µs" for v in values], fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("time per prediction [µs]")

@@ -125,14 +125,18 @@ def speed_table(results: StudyResults) -> pd.DataFrame:
 def lap_table(results: StudyResults, track: str) -> pd.DataFrame:
     """Table 4 for one track: lap time and energies per wing strategy, with the source study's figures beside."""
     rows = []
+    fixed_lap = results.lap.get(("fixed", track), {}).get("lap_time_s", math.nan)
     for experiment in results.experiments:
         metrics = results.lap.get((experiment, track))
         if metrics is None:
             continue
         source = SOURCE_LAP.get(experiment, (math.nan, math.nan))
+        lap_time = metrics.get("lap_time_s", math.nan)
         rows.append({"experiment": experiment, **{k: metrics.get(k, math.nan) for k in LAP_METRICS},
+                     "vs fixed s": lap_time - fixed_lap,
                      "source lap_time_s": source[0], "source energy_lost_kj": source[1]})
-    return pd.DataFrame(rows, columns=["experiment", *LAP_METRICS, "source lap_time_s", "source energy_lost_kj"])
+    columns = ["experiment", *LAP_METRICS, "vs fixed s", "source lap_time_s", "source energy_lost_kj"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def lap_overview(results: StudyResults) -> pd.DataFrame:
@@ -251,7 +255,8 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
             table = lap_table(results, track)
             io.write_csv(tables_dir / f"lap_{track}.csv", table)
             lines += [f"### {track}", "", markdown_table(table), ""]
-        lines += ["`source energy_lost_kj` is the study's 'Energy Lost'; the closest quantity here is "
+        lines += ["`vs fixed s`: lap time minus the fixed wing's on the same track (negative = faster). "
+                  "`source energy_lost_kj` is the study's 'Energy Lost'; the closest quantity here is "
                   "`energy_drag_kj` (all aerodynamic drag work over the lap).", ""]
     else:
         lines += ["_No lap metrics found (metrics/simulate/<experiment>/<track>.json)._", ""]
@@ -259,9 +264,11 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
     figures = sorted({Path(f) for f in extra_figures})
     if figures:
         lines += ["## Stage figures", ""]
-        for path in figures:
-            rel = os.path.relpath(path, reports_dir)
-            lines += [f"![{path.stem}]({rel})", ""]
+        for folder in sorted({p.parent for p in figures}):
+            label = os.path.relpath(folder, figures_dir)
+            lines += [f"### {'figures' if label == '.' else label}", ""]
+            lines += [f"![{p.stem}]({os.path.relpath(p, reports_dir)})" for p in figures if p.parent == folder]
+            lines += [""]
     return io.write_text(reports_dir / "report.md", "\n".join(lines))
 
 

@@ -29,7 +29,6 @@ from aerorom import io
 from aerorom.config import ConfigError, require, to_schema
 
 PARENT_RUN_FILE = ".mlflow_parent_run.json"
-PARENT_RUN_ENV = "AEROROM_MLFLOW_PARENT_RUN_ID"
 REGISTERED_MODEL = "aerorom-pirom"
 CHAMPION_ALIAS = "champion"
 PYFUNC_INPUTS = ("alpha_deg", "camber", "re")
@@ -84,36 +83,29 @@ def flatten_config(cfg: DictConfig | Mapping, prefix: str = "") -> dict[str, Any
     Each leaf is resolved on its own, so one interpolation that cannot resolve here (e.g. a ``${hydra:...}`` read
     outside a Hydra app) is kept as its raw text instead of failing the whole run.
     """
+    raw = OmegaConf.to_container(cfg, resolve=False) if isinstance(cfg, DictConfig) else cfg
     out: dict[str, Any] = {}
-    keys = list(cfg.keys()) if isinstance(cfg, DictConfig) else list(cfg)
-    for key in keys:
+    for key in raw:
         name = f"{prefix}{key}"
         try:
             value = cfg[key]
-        except Exception:  # unresolvable interpolation
-            value = OmegaConf.to_container(cfg, resolve=False)[key] if isinstance(cfg, DictConfig) else None
+        except Exception:  # an interpolation that cannot resolve outside its app
+            value = raw[key]
         if isinstance(value, (DictConfig, Mapping)):
             out.update(flatten_config(value, prefix=f"{name}."))
-        elif isinstance(value, ListConfig):
-            out[name] = json.dumps(_to_container(value))
+        elif isinstance(value, (ListConfig, list, tuple)):
+            out[name] = json.dumps(to_plain(value) if isinstance(value, ListConfig) else list(value), default=str)
         else:
             out[name] = value
     return out
 
 
-def resolved_container(cfg: DictConfig) -> Any:
-    """The resolved config as plain Python, tolerating leaves that cannot resolve (kept as raw text)."""
+def to_plain(node: Any) -> Any:
+    """A config node as plain Python, resolved; unresolved (``${...}`` kept) if some interpolation cannot resolve."""
     try:
-        return OmegaConf.to_container(cfg, resolve=True)
+        return OmegaConf.to_container(node, resolve=True)
     except Exception:
-        return OmegaConf.to_container(cfg, resolve=False)
-
-
-def _to_container(value: Any) -> Any:
-    try:
-        return OmegaConf.to_container(value, resolve=True)
-    except Exception:
-        return OmegaConf.to_container(value, resolve=False)
+        return OmegaConf.to_container(node, resolve=False)
 
 
 def _param_value(value: Any, limit: int) -> str:
@@ -140,11 +132,11 @@ def git_commit(repo_dir: str | os.PathLike | None = None) -> str:
 
 
 def dataset_name(cfg: DictConfig) -> str | None:
+    """``dataset.name``, else the Hydra choice of the dataset group (None when neither is known)."""
     dataset = cfg.get("dataset") if isinstance(cfg, DictConfig) else None
     if isinstance(dataset, DictConfig) and dataset.get("name"):
         return str(dataset.name)
-    choice = _hydra_choice("dataset")
-    return choice
+    return _hydra_choice("dataset")
 
 
 def dataset_hash(processed_dir: str | os.PathLike) -> str:
@@ -251,6 +243,7 @@ class NullRun:
     run_id: str | None = None
     experiment_id: str | None = None
     tracking_uri: str | None = None
+    registered_model = REGISTERED_MODEL
     enabled = False
 
     def log_params(self, params: Mapping[str, Any]) -> None:
@@ -292,11 +285,13 @@ class MlflowRun:
 
     enabled = True
 
-    def __init__(self, client: Any, run_id: str, experiment_id: str, tracking_uri: str) -> None:
+    def __init__(self, client: Any, run_id: str, experiment_id: str, tracking_uri: str,
+                 registered_model: str = REGISTERED_MODEL) -> None:
         self.client = client
         self.run_id = run_id
         self.experiment_id = experiment_id
         self.tracking_uri = tracking_uri
+        self.registered_model = registered_model  # the registry name log_pirom_model uses (tracking.registered_model)
 
     def log_params(self, params: Mapping[str, Any]) -> None:
         from mlflow.entities import Param
@@ -392,10 +387,10 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
     label = _job_label()
     name = run_name or (f"{stage}:{label}" if label else f"{stage}:{tags['experiment']}")
     created = client.create_run(experiment_id, run_name=name[:250], tags=tags)
-    run = MlflowRun(client, created.info.run_id, experiment_id, uri)
+    run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model)
     try:
         run.log_params(flatten_config(cfg))
-        run.log_dict(resolved_container(cfg), "config/resolved_config.yaml")
+        run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
         yield run
     except BaseException:
         client.set_terminated(run.run_id, "FAILED")
@@ -416,8 +411,8 @@ except Exception:  # pragma: no cover - hydra is a hard dependency; keeps the mo
 class MultirunParentCallback(_HydraCallback):
     """Hydra callback: a multirun is one MLflow parent run; each job's ``tracked_run`` becomes its child.
 
-    The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json`` (read by jobs in this process and in
-    launcher worker processes alike) and exported as ``AEROROM_MLFLOW_PARENT_RUN_ID`` for anything else.
+    The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
+    process (basic launcher) or in worker processes (joblib launcher), with no process-global state.
     """
 
     def __init__(self) -> None:
@@ -444,7 +439,6 @@ class MultirunParentCallback(_HydraCallback):
         self._sweep_dir = Path(str(config.hydra.sweep.dir)).resolve()
         io.write_json(self._sweep_dir / PARENT_RUN_FILE,
                       {"run_id": self._run.run_id, "experiment_id": experiment_id, "uri": uri})
-        os.environ[PARENT_RUN_ENV] = self._run.run_id
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         if self._run is None:
@@ -457,7 +451,6 @@ class MultirunParentCallback(_HydraCallback):
             self._log_best_child()
         finally:
             self._run.client.set_terminated(self._run.run_id, "FINISHED")
-            os.environ.pop(PARENT_RUN_ENV, None)
             self._run = None
 
     def _log_best_child(self) -> None:
@@ -518,15 +511,17 @@ def _pyfunc_signature() -> Any:
 
 def log_pirom_model(run: MlflowRun | NullRun, rom_dir: str | os.PathLike, *, score: float | None = None,
                     score_name: str = "val_objective", register: bool = True,
-                    registered_model: str = REGISTERED_MODEL) -> str | None:
+                    registered_model: str | None = None) -> str | None:
     """Log ``models/<variant>/`` as a pyfunc model in ``run``, register it, and keep ``champion`` on the best.
 
     ``score`` (lower is better, e.g. the validation objective: never a test metric) is stored on the model version; the
     ``champion`` alias then moves to the version with the lowest score among those scored with ``score_name``.
-    Returns the registered version (or None when tracking is off / not registering).
+    Returns the registered version (or None when tracking is off / not registering). The registry name is
+    ``registered_model`` or else the run's ``tracking.registered_model``.
     """
     if not run.enabled:
         return None
+    registered_model = registered_model or run.registered_model
     rom_dir = Path(rom_dir)
     if not rom_dir.is_dir():
         raise FileNotFoundError(f"ROM directory to log does not exist: {rom_dir}")
@@ -603,6 +598,6 @@ def load_champion(tracking_uri: str, registered_model: str = REGISTERED_MODEL) -
 
 __all__ = [
     "TrackingConfig", "tracked_run", "MlflowRun", "NullRun", "MultirunParentCallback", "PIROMPyfunc",
-    "log_pirom_model", "promote_champion", "load_champion", "flatten_config", "dataset_hash", "git_commit",
+    "log_pirom_model", "promote_champion", "load_champion", "flatten_config", "to_plain", "dataset_hash", "git_commit",
     "resolve_tracking_uri", "tracking_config", "ConfigError",
 ]

@@ -123,6 +123,10 @@ class Vehicle:
         self.aspect_ratio = w.span_m**2 / w.area_m2
         self.span_efficiency = w.span_efficiency
         self.lift_factor = lift_slope_factor(self.aspect_ratio, self.span_efficiency)
+        c = cfg
+        self._consts = (self.mass, self.mass * self.g, 0.5 * self.rho, self.body_cla, self.body_cda, self.wing_area,
+                        c.rolling_resistance, float(c.n_tyres), c.tyre_reference_load_n, c.mu_load_sensitivity, c.mu_x,
+                        c.mu_y, c.drivetrain_efficiency * c.power_w)
 
     # ------------------------------------------------------------------------------------------------ aero
     def reynolds(self, airspeed):
@@ -165,6 +169,26 @@ class Vehicle:
         drive = c.drivetrain_efficiency * c.power_w / max(speed, MIN_SPEED_FOR_POWER)
         return CarForces(downforce, drag, wing_drag, normal, fy_need, fy_max, mu_x * normal, fx_grip, drive,
                          c.rolling_resistance * normal)
+
+    def accel_limit(self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, braking: bool) -> float:
+        """Largest acceleration (or, braking, deceleration) in m/s^2 while following curvature kappa at this speed.
+
+        The same laws as ``forces`` (power, friction ellipse after the lateral force, drag, rolling resistance)
+        with the car's constants pre-extracted: it is the inner loop of the quasi-steady solver's passes.
+        """
+        m, weight, q_half, body_cla, body_cda, area, crr, n_tyres, load_ref, sens, mu_x0, mu_y0, p_wheel = self._consts
+        q = q_half * airspeed * abs(airspeed)
+        normal = weight + q * (body_cla + area * cl_wing)
+        resist = q * (body_cda + area * cd_wing) + crr * normal
+        drop = sens * (normal / n_tyres - load_ref)
+        mu_x = mu_x0 - drop if mu_x0 - drop > 0.2 * mu_x0 else 0.2 * mu_x0
+        mu_y = mu_y0 - drop if mu_y0 - drop > 0.2 * mu_y0 else 0.2 * mu_y0
+        used = abs(m * speed * speed * kappa) / (mu_y * normal)
+        fx_grip = mu_x * normal * math.sqrt(1.0 - used * used) if used < 1.0 else 0.0
+        if braking:
+            return (fx_grip + resist) / m
+        drive = p_wheel / (speed if speed > MIN_SPEED_FOR_POWER else MIN_SPEED_FOR_POWER)
+        return ((drive if drive < fx_grip else fx_grip) - resist) / m
 
     def cornering_speed_limit(self, kappa, cla_total):
         """Highest steady speed on curvature kappa with whole-car lift area cla_total (load-sensitive tyres).

@@ -1,5 +1,11 @@
 """Drive the real XFOIL binary headless: one process per polar, killed on timeout, crashes reported with context.
 
+Each polar is one XFOIL session driven a command at a time (XFOIL prints a prompt and blocks on stdin after each
+command): graphics off, viscous at the given Re and Ncrit, ``ITER`` raised, ``PACC`` into a polar file, then an
+upward sweep from 0 deg, ``INIT``, and a downward sweep, so both branches start from an attached solution. The
+runner sees which angle did not converge (XFOIL leaves it out of the polar file) and abandons a branch after a
+few failures in a row, which past stall would each cost the full iteration budget.
+
 Debian's xfoil is built with gfortran floating-point traps and dies with SIGFPE at the first viscous point; a
 tiny preload shim (``_native/nofpe.c``) turns the trap set-up into a no-op. It is shipped as C source and built
 with the system C compiler on first use into a cache directory (``$AEROROM_CACHE`` or ``~/.cache/aerorom``).
@@ -13,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re as _re
+import select
 import shutil
 import signal
 import subprocess
@@ -31,8 +38,9 @@ from aerorom.io import atomic_path
 
 DEFAULT_ITER = 150
 DEFAULT_TIMEOUT_S = 120.0
-# Wall time of one viscous point inside a sweep, measured on this project's 2-core machine (benchmarks/xfoil_speed.py);
-# used only to print a cost estimate before a large generation.
+DEFAULT_STOP_AFTER = 3  # consecutive non-converged angles that end a branch
+# Wall time of one viscous point inside a sweep on a quiet core of this project's machine (benchmarks/xfoil_speed.py;
+# 40-60 ms when all cores are busy); used only to print a cost estimate before a large generation.
 TYPICAL_SECONDS_PER_POINT = 0.03
 
 _NACA_RE = _re.compile(r"^\s*NACA\s*(\d{4,5})\s*$", _re.IGNORECASE)
@@ -148,12 +156,11 @@ def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
     return [a for a in values if a >= 0], [a for a in reversed(values) if a < 0]
 
 
-def xfoil_script(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, iter: int = DEFAULT_ITER,
-                 polar_name: str = _POLAR_NAME) -> str:
-    """The stdin keystrokes for one polar: graphics off, viscous at ``re``, accumulate to ``polar_name``."""
-    up, down = sweep_order(alphas)
+def setup_commands(airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER,
+                   polar_name: str = _POLAR_NAME) -> list[str]:
+    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar_name``."""
     digits = _airfoil_label(airfoil)[4:]
-    lines = [
+    return [
         "PLOP", "G F", "",                      # no graphics window
         f"NACA {digits}",
         "OPER",
@@ -162,12 +169,71 @@ def xfoil_script(airfoil: str, re: float, alphas: Sequence[float], ncrit: float 
         f"ITER {int(iter)}",
         "PACC", polar_name, "",                 # polar file, no dump file
     ]
-    lines += [f"ALFA {a:g}" for a in up]
-    if down:
-        lines.append("INIT")                    # restart the downward branch from a fresh attached solution
-        lines += [f"ALFA {a:g}" for a in down]
-    lines += ["PACC", "", "QUIT", ""]
-    return "\n".join(lines)
+
+
+_PROMPT = _re.compile(rb"[A-Za-z]>[ \t]*$")  # every XFOIL prompt ends like ".OPERva   c>  ", then XFOIL blocks on stdin
+_NOT_CONVERGED = b"VISCAL:  Convergence failed"
+
+
+class _Ended(Exception):
+    """XFOIL closed its output (exited or died) while a prompt was awaited."""
+
+
+class _Session:
+    """One XFOIL process driven a line at a time: send a command, read its output up to the next prompt.
+
+    Driving it interactively (rather than piping a whole script) lets the runner see which angle failed to
+    converge, time each angle, and stop a branch that has stalled for good.
+    """
+
+    def __init__(self, exe: str, env: dict, cwd: str, deadline: float):
+        self.deadline = deadline
+        self.output = bytearray()
+        self.proc = subprocess.Popen([exe], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     cwd=cwd, env=env, bufsize=0, start_new_session=True)
+
+    def wait_prompt(self) -> bytes:
+        start = len(self.output)
+        fd = self.proc.stdout.fileno()
+        while not _PROMPT.search(self.output[max(start, len(self.output) - 80):]):
+            remaining = self.deadline - time.monotonic()
+            if remaining <= 0:
+                raise subprocess.TimeoutExpired("xfoil", 0)
+            if select.select([fd], [], [], remaining)[0]:
+                chunk = os.read(fd, 1 << 16)
+                if not chunk:
+                    raise _Ended
+                self.output += chunk
+        return bytes(self.output[start:])
+
+    def command(self, line: str) -> bytes:
+        try:
+            self.proc.stdin.write(line.encode() + b"\n")
+        except BrokenPipeError:
+            raise _Ended from None
+        return self.wait_prompt()
+
+    def finish(self) -> int:
+        """Send QUIT and wait for the exit status (within the deadline)."""
+        try:
+            self.proc.stdin.write(b"QUIT\n")
+            self.proc.stdin.close()
+        except BrokenPipeError:
+            pass
+        fd = self.proc.stdout.fileno()
+        while True:
+            remaining = self.deadline - time.monotonic()
+            if remaining <= 0:
+                raise subprocess.TimeoutExpired("xfoil", 0)
+            if select.select([fd], [], [], remaining)[0]:
+                chunk = os.read(fd, 1 << 16)
+                if not chunk:
+                    break
+                self.output += chunk
+        return self.proc.wait(timeout=max(self.deadline - time.monotonic(), 0.1))
+
+    def text(self) -> str:
+        return self.output.decode(errors="replace")
 
 
 def _tail(text: str, n: int = 12) -> str:
@@ -199,46 +265,97 @@ def _kill(proc: subprocess.Popen) -> None:
     proc.wait()
 
 
+@dataclass(frozen=True)
+class PolarRun:
+    """What one XFOIL polar run did, angle by angle (the polar file itself is at ``path``)."""
+
+    path: Path
+    point_seconds: dict[float, float]  # wall time XFOIL spent on each attempted angle
+    failed: tuple[float, ...]  # attempted, did not converge (absent from the polar file)
+    skipped: tuple[float, ...]  # not attempted: their branch had stalled (``stop_after`` failures in a row)
+
+
 def run_polar(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, out_path: str | os.PathLike | None = None,
-              timeout_s: float = DEFAULT_TIMEOUT_S, iter: int = DEFAULT_ITER) -> Path:
+              timeout_s: float = DEFAULT_TIMEOUT_S, iter: int = DEFAULT_ITER, stop_after: int = DEFAULT_STOP_AFTER) -> Path:
     """Run one XFOIL polar and move its polar file to ``out_path`` (default: canonical name in the cwd).
+
+    See :func:`run_polar_detailed` (which also reports per-angle timing and convergence).
+    """
+    return run_polar_detailed(airfoil, re, alphas, ncrit, out_path, timeout_s, iter, stop_after).path
+
+
+def run_polar_detailed(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0,
+                       out_path: str | os.PathLike | None = None, timeout_s: float = DEFAULT_TIMEOUT_S,
+                       iter: int = DEFAULT_ITER, stop_after: int = DEFAULT_STOP_AFTER) -> PolarRun:
+    """Run one XFOIL polar: sweep up from 0 deg, re-initialise, sweep down; return per-angle details.
 
     XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``;
     the file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are simply
-    absent from the file, as XFOIL writes it.
+    absent from the file, as XFOIL writes it. After ``stop_after`` consecutive failures a branch is abandoned
+    (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations).
     """
     if not alphas:
         raise ValueError(f"no angles of attack given for {_describe(airfoil, re, ncrit)}")
-    if not (re > 0 and timeout_s > 0 and iter > 0):
-        raise ValueError(f"bad XFOIL settings for {airfoil}: re={re}, timeout_s={timeout_s}, iter={iter} must be > 0")
+    if not (re > 0 and timeout_s > 0 and iter > 0 and stop_after > 0):
+        raise ValueError(f"bad XFOIL settings for {airfoil}: re={re}, timeout_s={timeout_s}, iter={iter}, "
+                         f"stop_after={stop_after} must be > 0")
     out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
-    script = xfoil_script(airfoil, re, alphas, ncrit, iter)
+    setup = setup_commands(airfoil, re, ncrit, iter)
+    up, down = sweep_order(alphas)
     exe = xfoil_executable()
     env = dict(os.environ)
     env["LD_PRELOAD"] = " ".join(p for p in (str(fpe_shim()), env.get("LD_PRELOAD", "")) if p)
     what = _describe(airfoil, re, ncrit)
+    times: dict[float, float] = {}
+    failed: list[float] = []
+    skipped: list[float] = []
     with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-") as work:
-        proc = subprocess.Popen([exe], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                cwd=work, env=env, text=True, start_new_session=True)
+        session = _Session(exe, env, work, deadline=time.monotonic() + timeout_s)
         try:
-            output, _ = proc.communicate(script, timeout=timeout_s)
+            session.wait_prompt()
+            for line in setup:
+                session.command(line)
+            for branch_index, branch in enumerate((up, down)):
+                if branch_index == 1 and branch:
+                    session.command("INIT")  # restart the downward branch from a fresh attached solution
+                streak = 0
+                for k, alpha in enumerate(branch):
+                    if streak >= stop_after:
+                        skipped.extend(branch[k:])
+                        break
+                    start = time.perf_counter()
+                    reply = session.command(f"ALFA {alpha:g}")
+                    times[alpha] = time.perf_counter() - start
+                    streak = streak + 1 if _NOT_CONVERGED in reply else 0
+                    if streak:
+                        failed.append(alpha)
+            session.command("PACC")  # close the polar file
+            session.command("")  # back to the top-level menu
+            returncode = session.finish()
         except subprocess.TimeoutExpired:
-            _kill(proc)
-            output, _ = proc.communicate()
+            _kill(session.proc)
             raise XfoilTimeout(f"XFOIL timed out after {timeout_s:g} s on {what} and was killed\n"
-                               f"last output:\n{_tail(output or '')}") from None
+                               f"last output:\n{_tail(session.text())}") from None
+        except _Ended:
+            returncode = session.proc.wait()
+            raise XfoilCrash(f"XFOIL ended before finishing the polar on {what} ({_exit_description(returncode)})\n"
+                             f"last output:\n{_tail(session.text())}") from None
         except BaseException:  # e.g. Ctrl-C: XFOIL runs in its own session and would outlive us
-            _kill(proc)
+            _kill(session.proc)
             raise
-        if proc.returncode != 0:
-            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(proc.returncode)})\n"
-                             f"last output:\n{_tail(output)}")
+        finally:
+            for stream in (session.proc.stdin, session.proc.stdout):
+                stream.close()
+        if returncode != 0:
+            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(returncode)})\n"
+                             f"last output:\n{_tail(session.text())}")
         written = Path(work) / _POLAR_NAME
         if not written.exists():
-            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file\nlast output:\n{_tail(output)}")
+            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file\n"
+                             f"last output:\n{_tail(session.text())}")
         with atomic_path(out) as tmp:
             shutil.copyfile(written, tmp)
-    return out
+    return PolarRun(out, times, tuple(failed), tuple(skipped))
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -256,25 +373,33 @@ class PolarJob:
     ncrit: float = 9.0
     timeout_s: float = DEFAULT_TIMEOUT_S
     iter: int = DEFAULT_ITER
+    stop_after: int = DEFAULT_STOP_AFTER
 
 
 def input_digest(job: PolarJob) -> str:
-    """SHA-256 of the exact keystrokes XFOIL receives for ``job``: same digest, same polar (XFOIL is deterministic)."""
-    script = xfoil_script(job.airfoil, job.re, job.alphas, job.ncrit, job.iter)
-    return hashlib.sha256(script.encode()).hexdigest()
+    """SHA-256 of everything that decides XFOIL's input for ``job``: same digest, same polar (XFOIL is deterministic)."""
+    up, down = sweep_order(job.alphas)
+    lines = setup_commands(job.airfoil, job.re, job.ncrit, job.iter)
+    lines += [f"up {a:g}" for a in up] + [f"down {a:g}" for a in down] + [f"stop_after {job.stop_after}"]
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 
 @dataclass(frozen=True)
 class PolarResult:
     job: PolarJob
-    path: Path
-    seconds: float  # wall time of the XFOIL process for this polar
+    run: PolarRun
+    seconds: float  # wall time of the whole XFOIL process for this polar
+
+    @property
+    def path(self) -> Path:
+        return self.run.path
 
 
 def _timed_run(job: PolarJob) -> PolarResult:
     start = time.perf_counter()
-    path = run_polar(job.airfoil, job.re, job.alphas, job.ncrit, job.out_path, job.timeout_s, job.iter)
-    return PolarResult(job, path, time.perf_counter() - start)
+    run = run_polar_detailed(job.airfoil, job.re, job.alphas, job.ncrit, job.out_path, job.timeout_s, job.iter,
+                             job.stop_after)
+    return PolarResult(job, run, time.perf_counter() - start)
 
 
 def run_polars(jobs: Iterable[PolarJob], workers: int | None = None, progress: bool = True) -> list[PolarResult]:
@@ -320,24 +445,33 @@ def time_single_point(airfoil: str, re: float, alpha: float, ncrit: float = 9.0,
     This is what one ad-hoc XFOIL query costs a controller that has no model: process start, paneling, inviscid
     and viscous solution, polar write.
     """
-    return _median_seconds(airfoil, re, [alpha], ncrit, repeats)
+    return _median(repeats, lambda path: _timed(lambda: run_polar(airfoil, re, [alpha], ncrit, path)))
 
 
 def time_sweep_per_point(airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0,
                          repeats: int = 1) -> float:
-    """Wall seconds per requested angle inside one sweep (process start-up amortised over the sweep)."""
-    return _median_seconds(airfoil, re, alphas, ncrit, repeats) / len(alphas)
+    """Median over repeats of the mean wall seconds XFOIL spends per angle inside one sweep.
+
+    Measured from sending ``ALFA`` to XFOIL's next prompt, so process start-up and paneling are excluded: the
+    marginal cost of one more point when XFOIL is already running and warm-started from its neighbour.
+    """
+    def mean_point(path: Path) -> float:
+        run = run_polar_detailed(airfoil, re, alphas, ncrit, path)
+        return sum(run.point_seconds.values()) / len(run.point_seconds)
+
+    return _median(repeats, mean_point)
 
 
-def _median_seconds(airfoil: str, re: float, alphas: Sequence[float], ncrit: float, repeats: int) -> float:
+def _timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def _median(repeats: int, measure) -> float:
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats}")
     fpe_shim()  # keep the one-off compile out of the timing
-    times = []
     with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-timing-") as work:
-        for i in range(repeats):
-            start = time.perf_counter()
-            run_polar(airfoil, re, alphas, ncrit, Path(work) / f"t{i}.pol")
-            times.append(time.perf_counter() - start)
-    times.sort()
-    return times[len(times) // 2]
+        values = sorted(measure(Path(work) / f"t{i}.pol") for i in range(repeats))
+    return values[len(values) // 2]

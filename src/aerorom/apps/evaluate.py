@@ -17,7 +17,6 @@ from aerorom.apps import conf_dir
 from aerorom.config import validate
 from aerorom.io import save_figure, write_csv, write_json
 from aerorom.rom import PIROM
-from aerorom.rom.metrics import coefficient_metrics
 from aerorom.rom.train import ModelConfig, load_split
 from aerorom.tracking import tracked_run
 
@@ -34,10 +33,11 @@ def main(cfg: DictConfig) -> dict:
         metrics = ev.evaluate(rom, test_df)
         metrics.update(ev.drag_positivity(rom))
         use_nf = opts.neuralfoil and ev.neuralfoil_available()
-        tables = {"predictions": table, "per_airfoil": ev.breakdown(table, "airfoil"), "per_re": ev.breakdown(table, "re")}
+        tables = {"predictions": table, "per_airfoil": ev.breakdown(table, "airfoil"),
+                  "per_re": ev.breakdown(table, "re")}
         if use_nf:
             nf_table = ev.neuralfoil_predictions(test_df)
-            metrics.update(coefficient_metrics(nf_table["cl"], nf_table["cd"], nf_table["cl_pred"], nf_table["cd_pred"], "neuralfoil_test"))
+            metrics.update(ev.table_metrics(nf_table, "neuralfoil_test"))
             tables["neuralfoil_per_airfoil"] = ev.breakdown(nf_table, "airfoil")
         speed = ev.speed_benchmark(rom, n_single=opts.n_single, n_batch=opts.n_batch, repeats=opts.repeats,
                                    xfoil_repeats=opts.xfoil_repeats, neuralfoil=use_nf)

@@ -19,7 +19,10 @@ from aerorom.tracking import resolve_tracking_uri, tracked_run, tracking_config
 @hydra.main(version_base="1.3", config_path=conf_dir(), config_name="config")
 def main(cfg: DictConfig) -> str:
     metrics_dir, reports_dir = Path(cfg.paths.metrics_dir), Path(cfg.paths.reports_dir)
-    stage_figures = [p for p in sorted((reports_dir / "figures").rglob("*.png")) if not p.name.startswith("report_")]
+    figures_dir = reports_dir / "figures"
+    # every stage figure except the lap plots of circuits (30 folders; they stay in reports/figures/simulate/)
+    stage_figures = [p for p in sorted(figures_dir.rglob("*.png")) if not p.name.startswith("report_")
+                     and (p.parent.parent.parent != figures_dir / "simulate" or p.parent.name == "sprint")]
     with tracked_run(cfg, stage="report") as run:
         report = write_report(metrics_dir, reports_dir, extra_figures=stage_figures)
         results = StudyResults.load(metrics_dir)

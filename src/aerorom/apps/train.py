@@ -33,7 +33,8 @@ def main(cfg: DictConfig) -> float:
         write_csv(model_dir / "history.csv", history)
         metrics = dict(rom.metrics)
         write_json(Path(cfg.paths.metrics_dir) / "train" / f"{model_cfg.name}.json", metrics)
-        loss_plot = save_figure(figures / "training_history.png", plot_training_history(history, f"training: {model_cfg.name}"))
+        loss_plot = save_figure(figures / "training_history.png",
+                                plot_training_history(history, f"training: {model_cfg.name}"))
         run.log_metrics(metrics)
         run.log_artifact(loss_plot, "figures")
         log_pirom_model(run, model_dir, score=metrics["val_objective"])

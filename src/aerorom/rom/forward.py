@@ -36,7 +36,8 @@ NUMPY_ACTIVATIONS = {
 
 def _branch_affines(state: dict[str, np.ndarray], prefix: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """Linear layers of one ``nn.Sequential`` branch in order, read from state keys ``<prefix>.<i>.weight``."""
-    indices = sorted({int(key.split(".")[1]) for key in state if key.startswith(prefix + ".") and key.endswith(".weight")})
+    indices = sorted({int(key.split(".")[1]) for key in state
+                      if key.startswith(prefix + ".") and key.endswith(".weight")})
     if not indices:
         raise ValueError(f"model state has no layers for branch '{prefix}'")
     return [(np.asarray(state[f"{prefix}.{i}.weight"], dtype=np.float64),
@@ -90,7 +91,8 @@ class NumpyForward:
     def __init__(self, state: dict[str, np.ndarray], scalers: dict, lift_columns: list[int],
                  drag_columns: list[int], depth: int, activation: str, re_column: int | None = None):
         if depth > 0 and activation not in NUMPY_ACTIVATIONS:
-            raise ValueError(f"activation '{activation}' has no NumPy implementation; choose from {sorted(NUMPY_ACTIVATIONS)}")
+            raise ValueError(f"activation '{activation}' has no NumPy implementation; "
+                             f"choose from {sorted(NUMPY_ACTIVATIONS)}")
         mean, std = np.asarray(scalers["feature_mean"], float), np.asarray(scalers["feature_std"], float)
         t_mean, t_std = scalers["target_mean"], scalers["target_std"]
         positions = np.array([RAW_FEATURES.index(name) for name in scalers["feature_names"]])
@@ -115,6 +117,7 @@ class NumpyForward:
                 aug = np.vstack([aug, row])
             self.augmented.append(np.ascontiguousarray(aug))
         self._transposed = [np.ascontiguousarray(w.T) for w in self.augmented]
+        self._hidden, self._last = tuple(self.augmented[:-1]), self.augmented[-1]
         self.n_features = n
 
     def batch(self, features: np.ndarray) -> np.ndarray:
@@ -130,10 +133,10 @@ class NumpyForward:
     def single(self, x: np.ndarray, log_re: float) -> tuple[float, float]:
         """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1); ``log_re`` is ``x[2]``."""
         dot, act = np.dot, self.activation
-        for w in self.augmented[:-1]:
+        for w in self._hidden:
             x = act(dot(w, x))
         if self.re_linear:
-            f_cl, g_cl, f_cd, g_cd = dot(self.augmented[-1], x).tolist()
+            f_cl, g_cl, f_cd, g_cd = dot(self._last, x).tolist()
             return f_cl + log_re * g_cl, f_cd + log_re * g_cd
-        r_cl, r_cd = dot(self.augmented[-1], x).tolist()
+        r_cl, r_cd = dot(self._last, x).tolist()
         return r_cl, r_cd

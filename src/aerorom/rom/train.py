@@ -55,17 +55,23 @@ class ModelConfig:
     refit_with_val: bool = False  # after selection on val, retrain on train+val for the selected epochs
 
     def __post_init__(self):
-        require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
+        require(bool(self.name) and "/" not in self.name,
+                f"model.name must be a plain folder name, got '{self.name}'")
         unknown = [x for x in self.inputs if x not in BASE_INPUTS]
         require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
-        require(len(set(self.inputs)) == len(self.inputs) and self.inputs, f"model.inputs must be non-empty and unique, got {self.inputs}")
-        require(self.re_coupling in RE_COUPLINGS, f"model.re_coupling '{self.re_coupling}' unknown; choose from {list(RE_COUPLINGS)}")
-        require(self.re_coupling != "linear" or "log_re" in self.inputs, "model.re_coupling 'linear' needs 'log_re' in model.inputs")
+        require(len(set(self.inputs)) == len(self.inputs) and self.inputs,
+                f"model.inputs must be non-empty and unique, got {self.inputs}")
+        require(self.re_coupling in RE_COUPLINGS,
+                f"model.re_coupling '{self.re_coupling}' unknown; choose from {list(RE_COUPLINGS)}")
+        require(self.re_coupling != "linear" or "log_re" in self.inputs,
+                "model.re_coupling 'linear' needs 'log_re' in model.inputs")
         require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
         require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
         require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
-        require(self.activation in NUMPY_ACTIVATIONS, f"model.activation '{self.activation}' unknown; choose from {sorted(NUMPY_ACTIVATIONS)}")
-        require(self.lr > 0 and 0 < self.lr_final <= self.lr, f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}")
+        require(self.activation in NUMPY_ACTIVATIONS,
+                f"model.activation '{self.activation}' unknown; choose from {sorted(NUMPY_ACTIVATIONS)}")
+        require(self.lr > 0 and 0 < self.lr_final <= self.lr,
+                f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}")
         require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
         require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
         require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from aerorom.aero import AeroModel
 from aerorom.config import require
@@ -26,8 +27,8 @@ class SimConfig:
     """Schema of the `sim` config group."""
 
     method: str = "ode"  # ode | qss
-    control_period_s: float = 0.02  # controller sample-and-hold period
-    ds_m: float = 4.0  # QSS node spacing
+    control_period_s: float = 0.04  # controller sample-and-hold period
+    ds_m: float = 5.0  # QSS node spacing
     rtol: float = 1e-5  # ODE relative tolerance
     start_speed_mps: float = 20.0  # open tracks (the sprint); closed circuits are flying laps
     trials: int = 1  # repeated laps with different wind seeds (wind enabled); metrics are their mean
@@ -79,6 +80,11 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
     }
 
 
+def _distance_mean(values: np.ndarray, s: np.ndarray) -> float:
+    """Mean over distance (the trace's samples are spaced in time for the ODE)."""
+    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(s)) / max(s[-1] - s[0], 1e-9))
+
+
 def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
     """The contract's metrics plus diagnostics (energy balance, grip usage, entry/exit speeds)."""
     last = trace.iloc[-1]
@@ -103,22 +109,32 @@ def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
         "lateral_offset_max_m": float(trace["n_m"].abs().max()),
         "v_entry_kmh": float(trace["v"].iloc[0] * 3.6),
         "v_exit_kmh": float(trace["v"].iloc[-1] * 3.6),
-        "downforce_mean_n": float(trace["downforce_n"].mean()),
+        "downforce_mean_n": _distance_mean(trace["downforce_n"].to_numpy(), trace["s"].to_numpy()),
         "controller_steps": int(steps.size),
     }
 
 
 def simulate_lap(track: Track, vehicle: Vehicle, controller: WingController, plant_aero: AeroModel, method: str = "ode",
-                 seed: int = 0, wind: WindConfig | Wind | None = None, control_period_s: float = 0.02, ds_m: float = 4.0,
+                 seed: int = 0, wind: WindConfig | Wind | None = None, control_period_s: float = 0.04, ds_m: float = 5.0,
                  start_speed_mps: float = 20.0, rtol: float = 1e-5, trial: int = 0, progress=None) -> LapResult:
     """Simulate one lap of `track` with the controller deciding and `plant_aero` (the XFOIL table) making the forces."""
     if method not in ("ode", "qss"):
         raise ValueError(f"method must be 'ode' or 'qss', got {method!r}")
+    # a lap is one serial control loop over tiny matrices: BLAS worker threads only add latency spikes
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _simulate_lap(track, vehicle, controller, plant_aero, method, seed, wind, control_period_s, ds_m,
+                             start_speed_mps, rtol, trial, progress)
+
+
+def _simulate_lap(track, vehicle, controller, plant_aero, method, seed, wind, control_period_s, ds_m, start_speed_mps,
+                  rtol, trial, progress) -> LapResult:
     if controller.track is not track:
         controller = controller.with_track(track)
     if not isinstance(wind, Wind):
         wind = build_wind(wind or WindConfig(), track, seed, trial)
-    plan = solve_qss(track, vehicle, controller, plant_aero, wind, ds_m=ds_m, period_s=control_period_s, start_speed=start_speed_mps)
+    # the ODE's driver only needs the plan's braking points: one schedule pass is enough for it
+    plan = solve_qss(track, vehicle, controller, plant_aero, wind, ds_m=ds_m, period_s=control_period_s,
+                     start_speed=start_speed_mps, schedule_iterations=2 if method == "qss" else 1)
     if method == "qss":
         trace, log = _qss_trace(plan, vehicle, plant_aero), plan.log
     else:

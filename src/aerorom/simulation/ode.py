@@ -99,7 +99,7 @@ class _Dynamics:
 
 
 def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, plant: AeroModel, wind: Wind,
-                 plan: QssLap, period_s: float = 0.02, rtol: float = 1e-5, start_speed: float | None = None,
+                 plan: QssLap, period_s: float = 0.04, rtol: float = 1e-5, start_speed: float | None = None,
                  progress=None) -> OdeLap:
     """Integrate one lap (flying lap on a closed track: start at the plan's speed and wing setting at s=0)."""
     dyn = _Dynamics(track, vehicle, plant, wind, plan)

@@ -25,7 +25,8 @@ from aerorom.vehicle import Vehicle
 
 RE_ITERATIONS = 3  # speed <-> Reynolds-number fixed point (the wing's coefficients depend on the speed)
 RE_TOLERANCE = 2e-3  # relative speed change that ends the Reynolds iteration
-SCHEDULE_ITERATIONS = 3  # speed profile <-> active wing schedule fixed point
+PREROLL_S = 3.0  # closed tracks: seconds of the lap's end the controller drives before the flying lap starts
+SCHEDULE_ITERATIONS = 2  # speed profile <-> active wing schedule fixed point
 
 
 class CarStopped(RuntimeError):
@@ -95,34 +96,30 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
     return vehicle.wing_coefficients(cl2, cd2)
 
 
-def _accel(vehicle: Vehicle, v, head, kappa, cl, cd, braking: bool) -> float:
-    f = vehicle.forces(v, v + head, kappa, cl, cd)
-    if braking:
-        return (f.fx_grip + f.drag + f.rolling) / vehicle.mass
-    return (min(f.drive, f.fx_grip) - f.drag - f.rolling) / vehicle.mass
-
-
-def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where):
-    """One forward (or backward, with braking=True over reversed order) pass with Heun steps in v^2."""
+def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where, heun=True):
+    """One forward (or, with braking=True over the reversed order, backward) pass in v^2: Heun steps (second
+    order), or explicit Euler steps for a rough first profile."""
     kappa, cl, cd, head, vlim = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head, vlim))
     v = list(vlim)
     v[order[0]] = min(v_first, vlim[order[0]])
+    limit = vehicle.accel_limit
+    two_ds = 2.0 * ds
     for i, j in zip(order[:-1], order[1:]):
         vi = v[i]
-        a_i = _accel(vehicle, vi, head[i], kappa[i], cl[i], cd[i], braking)
-        u_pred = vi * vi + 2.0 * a_i * ds
-        if u_pred <= 0.0:
-            raise CarStopped(f"the car stops at s={where[i]:.1f} m (not enough power to overcome drag and rolling resistance)")
-        v_pred = min(math.sqrt(u_pred), vlim[j])
-        a_j = _accel(vehicle, v_pred, head[j], kappa[j], cl[j], cd[j], braking)
-        u = vi * vi + ds * (a_i + a_j)
+        a_i = limit(vi, vi + head[i], kappa[i], cl[i], cd[i], braking)
+        u = vi * vi + two_ds * a_i
+        if heun and u > 0.0:
+            v_pred = min(math.sqrt(u), vlim[j])
+            u = vi * vi + ds * (a_i + limit(v_pred, v_pred + head[j], kappa[j], cl[j], cd[j], braking))
         if u <= 0.0:
             raise CarStopped(f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)")
-        v[j] = min(math.sqrt(u), v[j])
+        vj = math.sqrt(u)
+        if vj < v[j]:
+            v[j] = vj
     return np.array(v)
 
 
-def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float):
+def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True):
     """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim)."""
     cla = vehicle.body_cla + vehicle.wing_area * cl
     vlim = vehicle.cornering_speed_limit(kappa, cla)
@@ -134,14 +131,14 @@ def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_star
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
         cut = slice(0, m)
-        v_f = _pass(vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], fwd_order, vlim[start], False, s)
-        v_b = _pass(vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], bwd_order, vlim[start], True, s)
+        v_f = _pass(vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], fwd_order, vlim[start], False, s, heun)
+        v_b = _pass(vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], bwd_order, vlim[start], True, s, heun)
         v = np.minimum(v_f, v_b)
         v = np.append(v, v[0])
     else:
         order = list(range(n))
-        v_f = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s)
-        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s)  # open end: no braking
+        v_f = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s, heun)
+        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s, heun)  # open end: no braking
         v = np.minimum(v_f, v_b)
     return v, vlim
 
@@ -150,11 +147,18 @@ def lap_times(s, v):
     return np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s) / (v[1:] + v[:-1]))])
 
 
-def schedule_along(controller: WingController, s, t, v, head, period: float, start_position):
+def schedule_along(controller: WingController, s, t, v, head, period: float, start_position, preroll_s: float = 0.0):
     """Run the controller along a speed profile (sample-and-hold every `period`) and return the wing setting at the
-    nodes; the actuator moves at constant rate between decisions, exactly as in the ODE."""
+    nodes; the actuator moves at constant rate between decisions, exactly as in the ODE. On a closed track the
+    controller first drives the last `preroll_s` of the lap (unlogged), so the wing enters the lap where it would
+    be on a flying lap."""
     log = ControlLog()
     alpha, camber = start_position
+    for tk in np.arange(max(t[-1] - preroll_s, 0.0), t[-1], period) if preroll_s > 0 else ():
+        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)),
+                          float(np.interp(tk, t, v) + np.interp(tk, t, head)), alpha, camber)
+        decision = controller.decide(obs, period)
+        alpha, camber = decision.alpha_deg, decision.camber
     times = np.arange(0.0, t[-1] + period, period)
     pos_a, pos_c = [alpha], [camber]
     s_k = np.interp(times, t, s)
@@ -171,33 +175,41 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
 
 
 def solve_qss(track: Track, vehicle: Vehicle, controller: WingController, plant: AeroModel, wind: Wind,
-              ds_m: float = 4.0, period_s: float = 0.02, start_speed: float = 20.0) -> QssLap:
-    """QSS lap with the controller in the loop: iterate speed profile <-> wing schedule <-> Reynolds number."""
+              ds_m: float = 5.0, period_s: float = 0.04, start_speed: float = 20.0,
+              schedule_iterations: int = SCHEDULE_ITERATIONS) -> QssLap:
+    """QSS lap with the controller in the loop.
+
+    First the lap at the controller's start setting, iterating speed <-> Reynolds number (a rough Euler profile,
+    then second-order passes until the speeds settle); then, for an active controller, `schedule_iterations` times:
+    run the controller along the current profile and re-solve with its schedule.
+    """
+    if not track.closed and not start_speed > 0:
+        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
     s, kappa = track.grid(ds_m)
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
-    v = np.full_like(s, 50.0)
+    cl0, _ = wing_coefficients_at(vehicle, plant, alpha, camber, np.full_like(s, 50.0))
+    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.body_cla + vehicle.wing_area * cl0), 90.0)  # first guess
     t = lap_times(s, v)
-    if track.closed is False and start_speed <= 0:
-        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
-    is_fixed = type(controller).__name__ == "FixedWing"
-    position = controller.start_position
-    log = ControlLog()
-    for outer in range(1 if is_fixed else SCHEDULE_ITERATIONS):
-        if not is_fixed:
-            head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
-            alpha, camber, log = schedule_along(controller, s, t, v, head, period_s, position)
-            if track.closed:  # flying lap: the wing starts where it ended
-                position = (float(alpha[-1]), float(camber[-1]))
-        for _ in range(RE_ITERATIONS):
-            head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
-            cl, cd = wing_coefficients_at(vehicle, plant, alpha, camber, v + head)
-            v_old = v
-            v, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed)
-            t = lap_times(s, v)
-            if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
-                break
-    if is_fixed:  # the fixed controller still makes its (trivial) decisions, so its timing is comparable
+
+    def solve(alpha, camber, v, t, heun=True):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
-        _, _, log = schedule_along(controller, s, t, v, head, period_s, position)
+        cl, cd = wing_coefficients_at(vehicle, plant, alpha, camber, v + head)
+        v_new, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed, heun)
+        return v_new, lap_times(s, v_new), head, cl, cd, vlim
+
+    v, t, *_ = solve(alpha, camber, v, t, heun=False)
+    for _ in range(RE_ITERATIONS):
+        v_old = v
+        v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
+        if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
+            break
+    log = ControlLog()
+    position = controller.start_position
+    preroll = PREROLL_S if track.closed else 0.0
+    for _ in range(0 if controller.is_static else schedule_iterations):
+        alpha, camber, log = schedule_along(controller, s, t, v, head, period_s, position, preroll)
+        if track.closed:  # flying lap: the wing starts where it ended
+            position, preroll = (float(alpha[-1]), float(camber[-1])), 0.0
+        v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
     return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log)

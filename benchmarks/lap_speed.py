@@ -1,0 +1,85 @@
+"""Speed of the lap simulation pieces (figures, not pass/fail): controller step (mean, p99), a QSS lap of a ~5 km
+circuit, an ODE lap. Wall and CPU time are both printed: the project machine is shared, so wall time under load
+overstates what an idle core does.
+
+    python benchmarks/lap_speed.py [--circuit Sakhir] [--model models/iteration2] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from omegaconf import OmegaConf
+
+from aerorom import track as T
+from aerorom.aero import RomAero, XfoilTableAero
+from aerorom.config import to_schema
+from aerorom.control import ControllerConfig, Observation, build_controller
+from aerorom.simulation import simulate_lap
+from aerorom.vehicle import VehicleConfig, build_vehicle
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def timed(fn, repeats):
+    wall, cpu = [], []
+    for _ in range(repeats):
+        w, c = time.perf_counter(), time.process_time()
+        out = fn()
+        wall.append(time.perf_counter() - w)
+        cpu.append(time.process_time() - c)
+    return out, min(wall), statistics.median(wall), min(cpu)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--circuit", default="Sakhir")
+    ap.add_argument("--model", default=str(REPO / "models" / "iteration2"))
+    ap.add_argument("--table", default=str(REPO / "data" / "processed" / "paper" / "all.csv"))
+    ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+
+    plant = XfoilTableAero.from_csv(args.table)
+    rom = RomAero.load(args.model)
+    car = build_vehicle(to_schema(OmegaConf.load(REPO / "conf" / "vehicle" / "f1.yaml"), VehicleConfig, "vehicle"), plant)
+    track = T.from_csv(Path(args.tracks_dir) / "racelines" / f"{args.circuit}.csv", name=args.circuit)
+    print(f"circuit {track.name}: {track.length / 1e3:.2f} km, F1 car")
+
+    # controller step: every decision of a lap's worth of observations, ROM-decided
+    for kind in ("objective", "predictive"):
+        ctl = build_controller(ControllerConfig(kind=kind), rom, car, track)
+        rng = np.random.default_rng(0)
+        s = rng.uniform(0, track.length, 3000)
+        v = rng.uniform(20, 90, 3000)
+        steps = []
+        alpha, camber = 15.0, 0.02
+        for si, vi in zip(s, v):
+            t0 = time.perf_counter()
+            d = ctl.decide(Observation(float(si), float(vi), float(vi), alpha, camber), 0.02)
+            steps.append(time.perf_counter() - t0)
+            alpha, camber = d.alpha_deg, d.camber
+        ms = np.array(steps) * 1e3
+        print(f"controller step ({kind}, ROM, {ctl.cfg.grid_alpha}x{ctl.cfg.grid_camber} grid): mean {ms.mean():.3f} ms, "
+              f"median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms  (target p99 <= 1 ms)")
+
+    fixed = build_controller(ControllerConfig(kind="fixed"), rom, car, track)
+    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, fixed, plant, method="qss"), args.repeats)
+    print(f"QSS lap, fixed wing: {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin * 1e3:.1f} ms, median {wmed * 1e3:.1f} ms, "
+          f"CPU {cpu * 1e3:.1f} ms  (target <= 50 ms)")
+    pred = build_controller(ControllerConfig(kind="predictive"), rom, car, track)
+    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, pred, plant, method="qss"), max(1, args.repeats // 2))
+    print(f"QSS lap, predictive (ROM): {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin:.2f} s, CPU {cpu:.2f} s")
+    for ctl in (fixed, pred):
+        res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, ctl, plant, method="ode"), 1)
+        m = res.metrics
+        print(f"ODE lap, {ctl.cfg.kind}: {m['lap_time_s']:.3f} s lap; wall {wmin:.2f} s, CPU {cpu:.2f} s  (target <= 5 s); "
+              f"controller p99 {m['controller_step_p99_ms']:.3f} ms, energy balance error {m['energy_balance_error_frac']:.1e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from omegaconf import OmegaConf
+from threadpoolctl import threadpool_limits
 
 from aerorom import track as T
 from aerorom.aero import RomAero, XfoilTableAero
@@ -56,16 +57,19 @@ def main() -> None:
         rng = np.random.default_rng(0)
         s = rng.uniform(0, track.length, 3000)
         v = rng.uniform(20, 90, 3000)
-        steps = []
+        steps, cpu_steps = [], []
         alpha, camber = 15.0, 0.02
-        for si, vi in zip(s, v):
-            t0 = time.perf_counter()
-            d = ctl.decide(Observation(float(si), float(vi), float(vi), alpha, camber), 0.02)
-            steps.append(time.perf_counter() - t0)
-            alpha, camber = d.alpha_deg, d.camber
-        ms = np.array(steps) * 1e3
-        print(f"controller step ({kind}, ROM, {ctl.cfg.grid_alpha}x{ctl.cfg.grid_camber} grid): mean {ms.mean():.3f} ms, "
-              f"median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms  (target p99 <= 1 ms)")
+        with threadpool_limits(limits=1, user_api="blas"):
+            for si, vi in zip(s, v):
+                t0, c0 = time.perf_counter(), time.thread_time()
+                d = ctl.decide(Observation(float(si), float(vi), float(vi), alpha, camber), 0.04)
+                steps.append(time.perf_counter() - t0)
+                cpu_steps.append(time.thread_time() - c0)
+                alpha, camber = d.alpha_deg, d.camber
+        ms, cpu_ms = np.array(steps) * 1e3, np.array(cpu_steps) * 1e3
+        print(f"controller step ({kind}, ROM, {ctl.cfg.grid_alpha}x{ctl.cfg.grid_camber} grid): wall mean {ms.mean():.3f} ms, "
+              f"median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms; CPU p99 {np.percentile(cpu_ms, 99):.3f} ms  "
+              f"(target p99 <= 1 ms)")
 
     fixed = build_controller(ControllerConfig(kind="fixed"), rom, car, track)
     res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, fixed, plant, method="qss"), args.repeats)

@@ -153,6 +153,11 @@ def test_bad_arguments_are_rejected(tmp_path):
         xfoil.run_polar("NACA0012", 5e5, [], out_path=tmp_path / "x.pol")
     with pytest.raises(ValueError, match="re=-1"):
         xfoil.run_polar("NACA0012", -1, [0], out_path=tmp_path / "x.pol")
+    with pytest.raises(ValueError, match="re=nan"):
+        xfoil.run_polar("NACA0012", float("nan"), [0], out_path=tmp_path / "x.pol")
+    with pytest.raises(ValueError, match=r"angles of attack \[nan, 95\] for NACA0012 at Re=5e\+05"):
+        xfoil.run_polar("NACA0012", 5e5, [0, float("nan"), 95], out_path=tmp_path / "x.pol")
+    assert not (tmp_path / "x.pol").exists()
 
 
 def test_timing_helpers_measure_real_runs():

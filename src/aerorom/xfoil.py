@@ -17,6 +17,7 @@ on ``PATH``.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import re as _re
 import select
@@ -294,11 +295,16 @@ def run_polar_detailed(airfoil: str, re: float, alphas: Sequence[float], ncrit: 
     absent from the file, as XFOIL writes it. After ``stop_after`` consecutive failures a branch is abandoned
     (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations).
     """
-    if not alphas:
+    if not (math.isfinite(re) and re > 0 and math.isfinite(ncrit) and ncrit > 0 and timeout_s > 0 and iter > 0
+            and stop_after > 0):
+        raise ValueError(f"bad XFOIL settings for {airfoil}: re={re}, ncrit={ncrit}, timeout_s={timeout_s}, "
+                         f"iter={iter}, stop_after={stop_after} must be finite and > 0")
+    if len(alphas) == 0:
         raise ValueError(f"no angles of attack given for {_describe(airfoil, re, ncrit)}")
-    if not (re > 0 and timeout_s > 0 and iter > 0 and stop_after > 0):
-        raise ValueError(f"bad XFOIL settings for {airfoil}: re={re}, timeout_s={timeout_s}, iter={iter}, "
-                         f"stop_after={stop_after} must be > 0")
+    bad = [a for a in alphas if not (math.isfinite(a) and abs(a) <= 90)]
+    if bad:
+        raise ValueError(f"angles of attack {bad} for {_describe(airfoil, re, ncrit)} must be finite and within "
+                         f"+-90 deg")
     out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
     setup = setup_commands(airfoil, re, ncrit, iter)
     up, down = sweep_order(alphas)

@@ -18,7 +18,7 @@ from aerorom.simulation.lap import simulate_lap
 from aerorom.track import Track
 from aerorom.vehicle import Vehicle
 
-PASSIVE = ("fixed", "drs")  # these never query an aero model
+PASSIVE = ("fixed", "drs", "curvature")  # these never query an aero model (one row each, aero "none")
 COLUMNS = ("track", "vehicle", "controller", "aero", "lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "v_max_kmh",
            "v_min_kmh", "controller_step_mean_ms", "controller_step_p99_ms", "rom_out_of_envelope_frac")
 
@@ -43,7 +43,7 @@ def compare_controllers(cases: list[tuple[Track, Vehicle]], plant: AeroModel, de
 
 def add_deltas(table: pd.DataFrame) -> pd.DataFrame:
     out = table.copy()
-    for ref in PASSIVE:
+    for ref in ("fixed", "drs"):
         ref_time = out[out["controller"] == ref].set_index("track")["lap_time_s"]
         ref_energy = out[out["controller"] == ref].set_index("track")["energy_drag_kj"]
         out[f"delta_vs_{ref}_s"] = out["lap_time_s"] - out["track"].map(ref_time)

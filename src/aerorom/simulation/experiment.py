@@ -54,10 +54,17 @@ def _laps(setup: Setup, controller: WingController, seed: int, progress: bool) -
     sim = setup.sim
     trials = sim.trials if sim.wind.enabled else 1
     results = []
-    for trial in tqdm(range(trials), desc=f"{controller.cfg.kind} laps", disable=not progress or trials == 1):
-        results.append(simulate_lap(setup.track, setup.vehicle, controller, setup.plant, method=sim.method, seed=seed,
-                                    wind=sim.wind, control_period_s=sim.control_period_s, ds_m=sim.ds_m,
-                                    start_speed_mps=sim.start_speed_mps, rtol=sim.rtol, trial=trial))
+    for trial in range(trials):
+        label = f"{controller.cfg.kind} lap" + (f" {trial + 1}/{trials}" if trials > 1 else "")
+        with tqdm(total=round(setup.track.length), unit="m", desc=label, disable=not progress) as bar:
+            def advance(s: float) -> None:
+                bar.update(max(round(s) - bar.n, 0))
+
+            results.append(simulate_lap(setup.track, setup.vehicle, controller, setup.plant, method=sim.method, seed=seed,
+                                        wind=sim.wind, control_period_s=sim.control_period_s, ds_m=sim.ds_m,
+                                        start_speed_mps=sim.start_speed_mps, rtol=sim.rtol, trial=trial,
+                                        progress=advance))
+            advance(setup.track.length)
     return results
 
 

@@ -82,13 +82,6 @@ class QssLap:
     def lap_time(self) -> float:
         return float(self.t[-1])
 
-    def speed_at(self, s):
-        return np.interp(s, self.s, self.v)
-
-    def slope_at(self, s):
-        """dv/ds of the profile (the driver's feed-forward acceleration is v dv/ds)."""
-        return np.interp(s, 0.5 * (self.s[1:] + self.s[:-1]), np.diff(self.v) / np.diff(self.s))
-
 
 def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airspeed):
     """Plant 3D wing coefficients at the Reynolds number of each airspeed (clipped into the table)."""

@@ -51,9 +51,12 @@ def main() -> None:
             "drag_energy_vs_fixed_kj", "energy_wing_drag_kj", "rom_minus_table_s", "controller_step_p99_ms", "rom_out_of_envelope_frac"]
     with pd.option_context("display.width", 250, "display.max_columns", 20, "display.max_rows", 200):
         print(table[cols].round(3).to_string(index=False))
-    write_text(out / f"compare_{args.method}.md", table[cols].round(3).to_markdown(index=False) + "\n"
-               if hasattr(table, "to_markdown") else table[cols].round(3).to_string(index=False))
-    plot_comparison(table, out)
+    try:
+        text = table[cols].round(3).to_markdown(index=False)  # needs the optional `tabulate` package
+    except ImportError:
+        text = table[cols].round(3).to_string(index=False)
+    write_text(out / f"compare_{args.method}.md", text + "\n")
+    plot_comparison(table, out, suffix=f"_{args.method}")
     for k, v in summary(table).items():
         print(f"{k}: {v:.4f}")
 

@@ -207,3 +207,17 @@ def test_bad_training_data_is_named(data):
         fit_pirom(bad, val, TINY, seed=0, progress=False)
     with pytest.raises(ValueError, match=r"val data lacks columns \['cl'\]"):
         fit_pirom(train, val.drop(columns="cl"), TINY, seed=0, progress=False)
+
+
+def test_pickle_and_threads_give_the_same_predictions(rom):
+    import pickle
+    from concurrent.futures import ThreadPoolExecutor
+
+    queries = [(float(a), float(c), float(r)) for a, c, r in zip(np.linspace(-5, 15, 200), np.linspace(0, 0.04, 200),
+                                                                  np.geomspace(3e5, 1e6, 200))]
+    serial = [rom.predict(*q) for q in queries]
+    clone = pickle.loads(pickle.dumps(rom))
+    assert [clone.predict(*q) for q in queries] == serial
+    with ThreadPoolExecutor(4) as pool:  # no shared scratch state: concurrent queries agree
+        for _ in range(5):
+            assert list(pool.map(lambda q: rom.predict(*q), queries)) == serial

@@ -86,3 +86,13 @@ def test_csv_track_by_path_and_circle_by_radius(make_cfg, tmp_path):
     cfg = make_cfg(*_overrides("aero=xfoil_table", "track=circle", "track.radius_m=50", "controller=fixed"))
     circle = simulate(cfg, str(tmp_path / "b"))
     assert norisring["lap_time_s"] > 40 and circle["v_max_kmh"] == pytest.approx(circle["v_min_kmh"], rel=1e-3)
+
+
+def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
+    cfg = make_cfg(*_overrides("aero=xfoil_table", "controller=drs", "sim.wind.enabled=true", "sim.trials=3",
+                               "sim.wind.speed_mps=5", "sim.compare_fixed=false"))
+    metrics = simulate(cfg, str(tmp_path / "out"))
+    assert metrics["trials"] == 3 and metrics["lap_time_s_std"] > 0
+    again = simulate(cfg, str(tmp_path / "again"))
+    timing = ("controller_step_mean_ms", "controller_step_p99_ms")
+    assert {k: v for k, v in again.items() if k not in timing} == {k: v for k, v in metrics.items() if k not in timing}

@@ -127,6 +127,8 @@ def test_ode_and_qss_agree_within_one_percent_fixed_wing(track_name):
     qss = simulate_lap(track, car, ctl, plant(), method="qss")
     assert ode.metrics["lap_time_s"] == pytest.approx(qss.metrics["lap_time_s"], rel=0.01)
     assert ode.metrics["energy_drag_kj"] == pytest.approx(qss.metrics["energy_drag_kj"], rel=0.02)
+    assert ode.metrics["lateral_offset_max_m"] < 0.5  # the driver keeps the car on its line
+    assert ode.metrics["grip_usage_max"] <= 1.0 + 1e-9
     if track.closed:  # flying lap: exit speed = entry speed
         assert ode.metrics["v_exit_kmh"] == pytest.approx(ode.metrics["v_entry_kmh"], rel=0.01)
 

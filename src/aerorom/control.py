@@ -16,7 +16,7 @@ import numpy as np
 from aerorom.aero import AeroModel
 from aerorom.config import require
 from aerorom.track import Track
-from aerorom.vehicle import AIR_KINEMATIC_VISCOSITY, Vehicle
+from aerorom.vehicle import Vehicle
 
 CONTROLLER_KINDS = ("fixed", "drs", "curvature", "objective", "predictive")
 
@@ -170,6 +170,11 @@ class ObjectiveWing(WingController):
     current Reynolds number; the box is gridded and queried in one vectorised call.
     """
 
+    def __init__(self, cfg, aero, vehicle, track=None):
+        super().__init__(cfg, aero, vehicle, track)
+        self._unit_alpha = np.linspace(0.0, 1.0, cfg.grid_alpha)
+        self._unit_camber = np.linspace(0.0, 1.0, cfg.grid_camber)
+
     def corner_ahead(self, obs: Observation) -> float:
         return self.corner_weight(self._kappa(obs.s))
 
@@ -177,7 +182,7 @@ class ObjectiveWing(WingController):
         c = self.cfg
         alphas = a_lo + (a_hi - a_lo) * self._unit_alpha
         cambers = c_lo + (c_hi - c_lo) * self._unit_camber
-        re = abs(obs.airspeed) * self.vehicle.wing_chord / AIR_KINEMATIC_VISCOSITY
+        re = float(self.vehicle.reynolds(obs.airspeed))
         # the box is inside the actuator limits, which are inside the envelope: only Re can leave it
         lo, hi = self.aero.envelope["re"]
         n = alphas.size * cambers.size
@@ -189,11 +194,6 @@ class ObjectiveWing(WingController):
         i, j = divmod(int(np.argmax(score)), cambers.size)
         return Decision(float(alphas[i]), float(cambers[j]), n, outside)
 
-
-    def __init__(self, cfg, aero, vehicle, track=None):
-        super().__init__(cfg, aero, vehicle, track)
-        self._unit_alpha = np.linspace(0.0, 1.0, cfg.grid_alpha)
-        self._unit_camber = np.linspace(0.0, 1.0, cfg.grid_camber)
 
 
 class PredictiveWing(ObjectiveWing):

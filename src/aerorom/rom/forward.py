@@ -16,22 +16,28 @@ RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE_POSITION = RAW_FEATURES.index("log_re")
 
 
-def _softplus(h: np.ndarray) -> np.ndarray:
-    return np.logaddexp(0.0, h, out=h)
+def _tanh(h: np.ndarray) -> np.ndarray:
+    return np.tanh(h, out=h)
+
+
+def _sigmoid(h: np.ndarray) -> np.ndarray:
+    return expit(h, out=h)
 
 
 def _silu(h: np.ndarray) -> np.ndarray:
     return np.multiply(h, expit(h), out=h)
 
 
-# In-place activations on float64 arrays; must match network.ACTIVATIONS.
-NUMPY_ACTIVATIONS = {
-    "tanh": lambda h: np.tanh(h, out=h),
-    "sigmoid": lambda h: expit(h, out=h),
-    "silu": _silu,
-    "softplus": _softplus,
-    "relu": lambda h: np.maximum(h, 0.0, out=h),
-}
+def _softplus(h: np.ndarray) -> np.ndarray:
+    return np.logaddexp(0.0, h, out=h)
+
+
+def _relu(h: np.ndarray) -> np.ndarray:
+    return np.maximum(h, 0.0, out=h)
+
+
+# In-place activations on float64 arrays (module functions, so a model pickles); must match network.ACTIVATIONS.
+NUMPY_ACTIVATIONS = {"tanh": _tanh, "sigmoid": _sigmoid, "silu": _silu, "softplus": _softplus, "relu": _relu}
 
 
 def _branch_affines(state: dict[str, np.ndarray], prefix: str) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -23,6 +23,7 @@ FORMAT_VERSION = 1
 # the training envelope, so they are rejected rather than flagged.
 VALID_RANGE = {"alpha_deg": (-90.0, 90.0), "camber": (-0.2, 0.2), "re": (1e3, 1e9)}
 INPUT_NAMES = ("alpha_deg", "camber", "re")
+(_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
 
 
 def _bad_input(name: str, value) -> ValueError:
@@ -76,11 +77,11 @@ class PIROM:
         return cl.reshape(shape), cd.reshape(shape)
 
     def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        if not -90.0 <= alpha_deg <= 90.0:  # comparisons are False for NaN, so this also rejects NaN/inf
+        if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:  # comparisons are False for NaN: rejects NaN and inf too
             raise _bad_input("alpha_deg", alpha_deg)
-        if not -0.2 <= camber <= 0.2:
+        if not _CAMBER_LO <= camber <= _CAMBER_HI:
             raise _bad_input("camber", camber)
-        if not 1e3 <= re <= 1e9:
+        if not _RE_LO <= re <= _RE_HI:
             raise _bad_input("re", re)
         cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
         if self.forward is None:

@@ -18,6 +18,7 @@ from aerorom.simulation.wind import Wind, WindConfig, build_wind
 from aerorom.track import Track
 from aerorom.vehicle import Vehicle
 
+PLAN_DS_M = 1.0  # the ODE driver plans its braking on the track's own 1 m curvature grid
 METRIC_KEYS = ("lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "energy_propulsive_kj", "v_max_kmh", "v_min_kmh",
                "controller_step_mean_ms", "controller_step_p99_ms", "rom_out_of_envelope_frac")
 
@@ -133,7 +134,7 @@ def _simulate_lap(track, vehicle, controller, plant_aero, method, seed, wind, co
     if not isinstance(wind, Wind):
         wind = build_wind(wind or WindConfig(), track, seed, trial)
     # the ODE's driver only needs the plan's braking points: one schedule pass is enough for it
-    plan = solve_qss(track, vehicle, controller, plant_aero, wind, ds_m=ds_m, period_s=control_period_s,
+    plan = solve_qss(track, vehicle, controller, plant_aero, wind, ds_m=ds_m if method == "qss" else min(ds_m, PLAN_DS_M), period_s=control_period_s,
                      start_speed=start_speed_mps, schedule_iterations=2 if method == "qss" else 1)
     if method == "qss":
         trace, log = _qss_trace(plan, vehicle, plant_aero), plan.log

@@ -24,13 +24,15 @@ from aerorom.control import Observation, WingController
 from aerorom.simulation.qss import CarStopped, ControlLog, QssLap, timed_decision
 from aerorom.simulation.wind import Wind
 from aerorom.track import Track
-from aerorom.vehicle import AIR_KINEMATIC_VISCOSITY, Vehicle
+from aerorom.vehicle import Vehicle
 
 # Driver gains: lateral error dynamics d2n/ds2 = -K_N n - K_XI dn/ds (wavelength ~50 m, damping ~0.7);
-# speed follower with 0.2 s time constant.
+# speed follower with 0.1 s time constant, on the plan 30 ms ahead (its lag).
 K_N = (2 * math.pi / 50.0) ** 2
 K_XI = 2 * 0.7 * (2 * math.pi / 50.0)
-K_V = 5.0
+K_V = 10.0
+LOOKAHEAD_S = 0.03  # in braking zones the driver follows the plan this far ahead, so its lag does not make it late
+BRAKING_MARGIN = 0.5  # m/s^2 beyond coasting (drag + rolling) that marks the plan as braking
 MAX_LAP_FACTOR = 3.0  # give up if a lap takes this many times the planned lap time
 
 S, N, XI, V, ALPHA, CAMBER, E_PROP, E_BRAKE, E_DRAG, E_WING, E_ROLL = range(11)
@@ -72,7 +74,7 @@ class _Dynamics:
         kappa = self.track.curvature_at(s)
         head = 0.0 if self.wind.is_calm else self.wind.headwind(s, t)
         air = v + head
-        re = abs(air) * veh.wing_chord / AIR_KINEMATIC_VISCOSITY
+        re = float(veh.reynolds(air))
         cl, cd = veh.wing_point(*self.plant.point(alpha, camber, re))
         f = veh.forces(v, air, kappa, cl, cd)
         # lateral: follow the path, capped by the ellipse (lateral first)
@@ -85,6 +87,9 @@ class _Dynamics:
         fx_avail = f.fx_max * math.sqrt(max(1.0 - used * used, 0.0))
         # longitudinal: follow the planned speed, capped by power and the ellipse
         v_ref, slope = self._plan(s)
+        v_ahead, slope_ahead = self._plan(s + v * LOOKAHEAD_S)
+        if v_ahead * slope_ahead < -(f.drag + f.rolling) / veh.mass - BRAKING_MARGIN:  # a braking zone is starting
+            v_ref, slope = v_ahead, slope_ahead
         fx_cmd = veh.mass * (v_ref * slope + K_V * (v_ref - v)) + f.drag + f.rolling
         fx = min(max(fx_cmd, -fx_avail), min(f.drive, fx_avail))
         v_dot = (fx - f.drag - f.rolling) / veh.mass

@@ -59,12 +59,12 @@ def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
     return paths
 
 
-def plot_comparison(table: pd.DataFrame, out_dir: str | Path) -> list[Path]:
+def plot_comparison(table: pd.DataFrame, out_dir: str | Path, suffix: str = "") -> list[Path]:
     """Lap time and drag energy per controller, one group of bars per track (ROM-decided rows)."""
     out_dir = Path(out_dir)
     rows = table[table["aero"].isin(["rom", "none"])] if "aero" in table else table
     paths = []
-    for metric, unit, name in (("lap_time_s", "s", "lap_time_bars.png"), ("energy_drag_kj", "kJ", "energy_bars.png")):
+    for metric, unit, name in (("lap_time_s", "s", f"lap_time_bars{suffix}.png"), ("energy_drag_kj", "kJ", f"energy_bars{suffix}.png")):
         pivot = rows.pivot_table(index="track", columns="controller", values=metric, aggfunc="mean")
         fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(pivot)), 4))
         rel = pivot.sub(pivot["fixed"], axis=0) if "fixed" in pivot else pivot

@@ -5,7 +5,9 @@ Both are computed once per test process (XFOIL ~8 short polars, the ROM a few hu
 
 from __future__ import annotations
 
+import atexit
 import functools
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -24,10 +26,17 @@ TABLE_RE = (3e5, 1e6)
 TABLE_ALPHAS = tuple(float(a) for a in np.arange(-5.0, 15.01, 1.0))
 
 
+def _scratch(prefix: str) -> Path:
+    """A temporary folder removed when the test process exits."""
+    path = Path(tempfile.mkdtemp(prefix=prefix))
+    atexit.register(shutil.rmtree, path, True)
+    return path
+
+
 @functools.lru_cache(maxsize=1)
 def xfoil_frame() -> pd.DataFrame:
     """Real XFOIL polars on a coarse grid (4 cambers x 2 Re x alpha -5..15 step 1), in the dataset's columns."""
-    work = Path(tempfile.mkdtemp(prefix="aerorom-sim-xfoil-"))
+    work = _scratch("aerorom-sim-xfoil-")
     jobs = [PolarJob(foil, re, TABLE_ALPHAS, work / f"{foil}_{int(re)}.pol", timeout_s=60.0)
             for foil in AIRFOILS for re in TABLE_RE]
     rows = []
@@ -41,7 +50,7 @@ def xfoil_frame() -> pd.DataFrame:
 
 @functools.lru_cache(maxsize=1)
 def table_csv() -> Path:
-    path = Path(tempfile.mkdtemp(prefix="aerorom-sim-table-")) / "all.csv"
+    path = _scratch("aerorom-sim-table-") / "all.csv"
     xfoil_frame().to_csv(path, index=False)
     return path
 
@@ -60,7 +69,7 @@ def rom_dir() -> Path:
     frame = xfoil_frame()
     cfg = ModelConfig(epochs=300, width=16, eval_every=50)
     rom, _ = fit_pirom(frame, None, cfg, seed=0, progress=False)
-    folder = Path(tempfile.mkdtemp(prefix="aerorom-sim-rom-")) / "tiny"
+    folder = _scratch("aerorom-sim-rom-") / "tiny"
     rom.save(folder)
     return folder
 

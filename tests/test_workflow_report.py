@@ -9,7 +9,7 @@ import pytest
 
 from aerorom.io import write_json
 from aerorom.report import (SOURCE_LAP, MetricsFileError, StudyResults, accuracy_table, lap_table, read_metrics,
-                            summary_table, write_report)
+                            summary_tables, write_report)
 
 
 def _stage_metrics(root: Path) -> Path:
@@ -46,7 +46,9 @@ def test_tables_put_source_figures_beside_this_runs(tmp_path):
     assert accuracy.loc[("drag CD", "range-normalised MAPE (%)"), "tuned"] == 5.0
     laps = lap_table(results, "Sakhir").set_index("experiment")
     assert laps.loc["iteration3", "lap_time_s"] == 60.0 and lap_table(results, "sprint").lap_time_s.iloc[-1] == 70.0
-    assert laps.loc["fixed", "source lap_time_s"] == SOURCE_LAP["fixed"][0]
+    sprint = lap_table(results, "sprint").set_index("experiment")
+    assert sprint.loc["fixed", "source lap_time_s"] == SOURCE_LAP["fixed"][0]
+    assert laps.loc["fixed", "source lap_time_s"] != laps.loc["fixed", "source lap_time_s"]  # NaN: not its track
     assert laps.loc["iteration3", "vs fixed s"] == 60.0 - 61.0 and laps.loc["fixed", "vs fixed s"] == 0.0
     assert laps.loc["drs", "source lap_time_s"] != laps.loc["drs", "source lap_time_s"]  # NaN: not in the study
 
@@ -64,7 +66,8 @@ def test_write_report_writes_markdown_figures_and_tables(tmp_path):
     for name in ("report_accuracy.png", "report_lap_time.png", "report_energy_drag.png"):
         assert (tmp_path / "reports" / "figures" / name).stat().st_size > 1000
     assert (tmp_path / "reports" / "tables" / "lap_Sakhir.csv").is_file()
-    assert summary_table(StudyResults.load(metrics)).row_count == 3 * 2 + 3
+    rom, laps = summary_tables(StudyResults.load(metrics))
+    assert rom.row_count == 2 + 3 and laps.row_count == 3
 
 
 def test_report_without_metrics_says_what_is_missing(tmp_path):

@@ -3,7 +3,7 @@
 Reads the stages' metrics files (``metrics/evaluate/<variant>.json``, ``metrics/simulate/<experiment>/<track>.json``),
 builds the three comparisons the source study makes (accuracy per iteration: its Tables 1 and 3; speed against
 XFOIL: Table 2; lap time and energy per wing strategy: Table 4, here for every track) and writes
-``reports/report.md`` with its figures and CSV tables. :func:`summary_table` gives the short terminal version.
+``reports/report.md`` with its figures and CSV tables. :func:`summary_tables` gives the short terminal version.
 """
 
 from __future__ import annotations
@@ -130,7 +130,8 @@ def lap_table(results: StudyResults, track: str) -> pd.DataFrame:
         metrics = results.lap.get((experiment, track))
         if metrics is None:
             continue
-        source = SOURCE_LAP.get(experiment, (math.nan, math.nan))
+        # the study's own track was a synthetic sprint: its figures sit beside the sprint only
+        source = SOURCE_LAP.get(experiment, (math.nan, math.nan)) if track == "sprint" else (math.nan, math.nan)
         lap_time = metrics.get("lap_time_s", math.nan)
         rows.append({"experiment": experiment, **{k: metrics.get(k, math.nan) for k in LAP_METRICS},
                      "vs fixed s": lap_time - fixed_lap,
@@ -272,26 +273,34 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
     return io.write_text(reports_dir / "report.md", "\n".join(lines))
 
 
-def summary_table(results: StudyResults) -> Any:
-    """A rich Table for the terminal: ROM accuracy per variant and mean lap figures per experiment."""
+def summary_tables(results: StudyResults) -> list[Any]:
+    """Rich tables for the terminal: ROM accuracy and speed per variant, mean lap figures per experiment."""
     from rich.table import Table
 
-    table = Table(title="aerorom: this run vs the source study")
-    for column in ("what", "source study", "this run"):
-        table.add_column(column, justify="right" if column != "what" else "left")
+    rom = Table(title="PI-ROM on the test split (source: Tables 1-3)")
+    for column in ("model", "CL nMAPE %", "CD nMAPE %", "CD R2", "speedup vs XFOIL"):
+        rom.add_column(column, justify="left" if column == "model" else "right")
+    for iteration in ("iteration1", "iteration2"):
+        cl, cd = source_accuracy(iteration, "cl"), source_accuracy(iteration, "cd")
+        rom.add_row(f"source {iteration}", _fmt(cl["nmape"]), _fmt(cd["nmape"]), _fmt(cd["r2"]),
+                    _fmt(SOURCE_SPEED["speedup_vs_xfoil"]), style="dim")
     for variant in results.variants:
         m = results.rom[variant]
-        table.add_row(f"ROM {variant}: test CL / CD nMAPE %", "1.37 / 11.81 (it.1), 8.73 CD (it.2)",
-                      f"{_fmt(m.get('test_cl_nmape', math.nan))} / {_fmt(m.get('test_cd_nmape', math.nan))}")
-        table.add_row(f"ROM {variant}: speedup vs XFOIL", "26.58x", f"{_fmt(m.get('speedup_vs_xfoil', math.nan))}x")
+        rom.add_row(variant, *(_fmt(m.get(k, math.nan)) for k in
+                               ("test_cl_nmape", "test_cd_nmape", "test_cd_r2", "speedup_vs_xfoil")))
+
+    circuits = [t for t in results.tracks if t != "sprint"]
+    laps = Table(title=f"Laps: sprint vs source Table 4; {len(circuits)} circuits: mean lap time vs fixed")
+    for column in ("experiment", "sprint s", "sprint drag kJ", "source s", "source kJ", "circuits vs fixed s"):
+        laps.add_column(column, justify="left" if column == "experiment" else "right")
     for experiment in results.experiments:
-        laps = [results.lap[(experiment, t)] for t in results.tracks if (experiment, t) in results.lap]
-        mean = {k: sum(l.get(k, math.nan) for l in laps) / len(laps) for k in ("lap_time_s", "energy_drag_kj")}
-        src = SOURCE_LAP.get(experiment)
-        table.add_row(f"{experiment}: mean lap s / drag kJ ({len(laps)} tracks)",
-                      f"{src[0]} / {src[1]}" if src else "—",
-                      f"{_fmt(mean['lap_time_s'])} / {_fmt(mean['energy_drag_kj'])}")
-    return table
+        sprint = results.lap.get((experiment, "sprint"), {})
+        gains = [results.lap[(experiment, t)]["lap_time_s"] - results.lap[("fixed", t)]["lap_time_s"]
+                 for t in circuits if (experiment, t) in results.lap and ("fixed", t) in results.lap]
+        source = SOURCE_LAP.get(experiment, (math.nan, math.nan))
+        laps.add_row(experiment, _fmt(sprint.get("lap_time_s", math.nan)), _fmt(sprint.get("energy_drag_kj", math.nan)),
+                     _fmt(source[0]), _fmt(source[1]), _fmt(sum(gains) / len(gains) if gains else math.nan))
+    return [rom, laps]
 
 
 def metrics_mapping(results: StudyResults) -> Mapping[str, float]:
@@ -317,7 +326,9 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--metrics-dir", default="metrics", help="folder holding evaluate/ and simulate/ metrics")
     args = parser.parse_args(argv)
-    Console().print(summary_table(StudyResults.load(args.metrics_dir)))
+    console = Console()
+    for table in summary_tables(StudyResults.load(args.metrics_dir)):
+        console.print(table)
 
 
 if __name__ == "__main__":

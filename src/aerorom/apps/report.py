@@ -12,7 +12,7 @@ from omegaconf import DictConfig
 from rich.console import Console
 
 from aerorom.apps import conf_dir
-from aerorom.report import StudyResults, metrics_mapping, summary_table, write_report
+from aerorom.report import StudyResults, metrics_mapping, summary_tables, write_report
 from aerorom.tracking import resolve_tracking_uri, tracked_run, tracking_config
 
 
@@ -32,7 +32,8 @@ def main(cfg: DictConfig) -> str:
             if (reports_dir / folder).is_dir():
                 run.log_artifacts(reports_dir / folder, f"report/{folder}")
     console = Console()
-    console.print(summary_table(results))
+    for table in summary_tables(results):
+        console.print(table)
     console.print(f"report: {report.resolve()}")
     tcfg = tracking_config(cfg)
     if tcfg.enabled:

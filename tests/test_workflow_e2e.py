@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -15,7 +16,7 @@ from mlflow.tracking import MlflowClient
 from aerorom.tracking import CHAMPION_ALIAS, REGISTERED_MODEL, dataset_hash
 
 REPO = Path(__file__).resolve().parents[1]
-BIN = Path(os.sys.executable).parent
+BIN = Path(sys.executable).parent
 ROM_METRICS = ["test_cl_mae", "test_cd_mae", "test_cl_nmape", "test_cd_nmape", "test_cl_r2", "test_cd_r2",
                "rom_query_us", "xfoil_query_ms", "speedup_vs_xfoil"]
 LAP_METRICS = ["lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "energy_propulsive_kj", "v_max_kmh",

@@ -81,6 +81,7 @@ def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     runs = client.search_runs([exp.experiment_id])
     parents = [r for r in runs if r.data.tags["stage"] == "multirun"]
     assert len(parents) == 2
+    assert sorted(p.info.status for p in parents) == ["FINISHED", "KILLED"]  # the interrupted one is closed too
     resumed = max(parents, key=lambda r: r.info.start_time)
     kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == resumed.info.run_id]
     assert len(kids) == 3

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import mlflow
@@ -35,6 +36,13 @@ def two_roms(tmp_path_factory):
     return out
 
 
+@pytest.fixture(autouse=True)
+def _own_store_only(monkeypatch):
+    """A user's MLFLOW_TRACKING_URI would redirect these runs away from the test's temporary store."""
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)
+
+
 def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms):
     with initialize_config_dir(config_dir=str(APP_CONF), version_base="1.3"):
         cfg = compose("app", overrides=[f"hydra.searchpath=[file://{conf_dir()}]", f"paths.root={tmp_path}"])
@@ -58,9 +66,9 @@ def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms):
                                                    queries.re.to_numpy())
     np.testing.assert_allclose(predicted["cl"].to_numpy(), cl, rtol=1e-12)
     np.testing.assert_allclose(predicted["cd"].to_numpy(), cd, rtol=1e-12)
+    assert "MLFLOW_TRACKING_URI" not in os.environ  # logging/loading left no process-wide redirect behind
     # the same model through the generic MLflow entry point, by version
-    mlflow.set_registry_uri(uri)
-    by_version = mlflow.pyfunc.load_model(f"models:/{REGISTERED_MODEL}/{versions[best]}")
+    by_version = mlflow.pyfunc.load_model(client.get_model_version_download_uri(REGISTERED_MODEL, versions[best]))
     with pytest.raises(Exception, match="camber"):
         by_version.predict(queries.drop(columns=["camber"]))
 

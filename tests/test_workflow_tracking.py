@@ -33,6 +33,13 @@ APP_CONF = Path(__file__).resolve().parent / "workflow_conf"
 LR_TERM = (math.log10(0.003) + 2.5) ** 2  # the toy objective's learning-rate term at the default model.lr
 
 
+@pytest.fixture(autouse=True)
+def _own_store_only(monkeypatch):
+    """A user's MLFLOW_TRACKING_URI would redirect these runs away from the test's temporary store."""
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)
+
+
 def run_app(root: Path, *overrides: str, multirun: bool = False) -> subprocess.CompletedProcess:
     """Run the toy Hydra app as a user would, with the project's conf/ on Hydra's search path."""
     env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
@@ -87,6 +94,17 @@ def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path):
     assert sorted(c.data.metrics["x"] for c in children) == [0.0, 2.0]
     assert parents[0].info.status == "FINISHED"
     assert "toy.x=0,2" in parents[0].data.tags["sweep_overrides"]
+
+
+def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
+    done = subprocess.run([sys.executable, str(APP), "-m", f"hydra.searchpath=[file://{conf_dir()}]",
+                           f"paths.root={tmp_path}", f"hydra.sweep.dir={tmp_path}/multirun", "toy.x=0,1",
+                           "toy.fail_at_x=1"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode != 0 and "toy job asked to fail at x=1" in done.stderr
+    runs = runs_of(client_for(tmp_path), "toy")
+    status = {r.data.tags["stage"] + (r.data.params.get("toy.x") or ""): r.info.status for r in runs}
+    assert status == {"multirun": "FAILED", "toy0": "FINISHED", "toy1": "FAILED"}
 
 
 def test_joblib_launcher_children_in_worker_processes_find_their_parent(tmp_path):

@@ -27,6 +27,8 @@ def main(cfg: DictConfig) -> float:
     value = (cfg.toy.x - 1.0) ** 2 + (cfg.toy.y + 2.0) ** 2 + (math.log10(cfg.model.lr) + 2.5) ** 2
     out = Path(cfg.paths.metrics_dir) / "toy" / f"{cfg.toy.x}_{cfg.toy.y}.json"
     with tracked_run(cfg, stage="toy") as run:
+        if cfg.toy.fail_at_x is not None and cfg.toy.x == cfg.toy.fail_at_x:
+            raise RuntimeError(f"toy job asked to fail at x={cfg.toy.x}")
         run.log_metrics({"objective": value, "x": cfg.toy.x})
         fig, ax = plt.subplots()
         ax.plot([cfg.toy.x], [cfg.toy.y], "o")

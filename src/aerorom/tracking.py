@@ -11,11 +11,13 @@ directory, so jobs run in the same process (basic launcher) and in worker proces
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import math
 import os
 import subprocess
+import sys
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -439,10 +441,20 @@ class MultirunParentCallback(_HydraCallback):
         self._sweep_dir = Path(str(config.hydra.sweep.dir)).resolve()
         io.write_json(self._sweep_dir / PARENT_RUN_FILE,
                       {"run_id": self._run.run_id, "experiment_id": experiment_id, "uri": uri})
+        # a failing job or Ctrl-C skips on_multirun_end: the parent must not stay RUNNING forever
+        atexit.register(self._end_unfinished)
+
+    def _end_unfinished(self) -> None:
+        if self._run is not None:
+            self._run.client.set_terminated(self._run.run_id, "FAILED")
+            self._run = None
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         if self._run is None:
             return
+        # Hydra calls this from a `finally`: an exception in flight means a failed job or Ctrl-C
+        in_flight = sys.exc_info()[1]
+        status = "FINISHED" if in_flight is None else ("KILLED" if isinstance(in_flight, KeyboardInterrupt) else "FAILED")
         try:
             for name in ("optimization_results.yaml", "multirun.yaml"):
                 path = self._sweep_dir / name if self._sweep_dir else None
@@ -450,8 +462,9 @@ class MultirunParentCallback(_HydraCallback):
                     self._run.log_artifact(path, "sweep")
             self._log_best_child()
         finally:
-            self._run.client.set_terminated(self._run.run_id, "FINISHED")
+            self._run.client.set_terminated(self._run.run_id, status)
             self._run = None
+            atexit.unregister(self._end_unfinished)
 
     def _log_best_child(self) -> None:
         """Copy the sweep's objective (from optimization_results.yaml) onto the parent for one-glance comparison."""
@@ -501,6 +514,32 @@ class PIROMPyfunc(_PythonModel):
                             index=model_input.index)
 
 
+@contextmanager
+def _fluent_uri(uri: str) -> Iterator[None]:
+    """Point MLflow's fluent API (needed by pyfunc.log_model / load_model) at ``uri`` for one block only.
+
+    ``mlflow.set_tracking_uri`` also writes ``MLFLOW_TRACKING_URI`` into the environment, which would silently
+    redirect every later run of this process (a basic-launcher multirun, a test session): restore it all after.
+    """
+    import mlflow
+    import mlflow.tracking._model_registry.utils as registry_utils
+    import mlflow.tracking._tracking_service.utils as tracking_utils
+
+    saved_env = {k: os.environ.get(k) for k in ("MLFLOW_TRACKING_URI", "MLFLOW_REGISTRY_URI")}
+    saved = (getattr(tracking_utils, "_tracking_uri", None), getattr(registry_utils, "_registry_uri", None))
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_registry_uri(uri)
+    try:
+        yield
+    finally:
+        tracking_utils._tracking_uri, registry_utils._registry_uri = saved
+        for key, value in saved_env.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
 def _pyfunc_signature() -> Any:
     from mlflow.models import ModelSignature
     from mlflow.types import ColSpec, Schema
@@ -529,14 +568,13 @@ def log_pirom_model(run: MlflowRun | NullRun, rom_dir: str | os.PathLike, *, sco
         raise ValueError(f"model score '{score_name}' must be finite, got {score}")
     import mlflow
 
-    mlflow.set_tracking_uri(run.tracking_uri)
-    mlflow.set_registry_uri(run.tracking_uri)
     requirements = [f"mlflow=={mlflow.__version__}", "numpy", "pandas", "torch", "aerorom"]
     # An explicit requirement list avoids MLflow's slow import-probing subprocess.
-    info = _log_pyfunc_into(run, rom_dir, requirements)
-    if not register:
-        return None
-    version = mlflow.register_model(info.model_uri, registered_model)
+    with _fluent_uri(run.tracking_uri):
+        info = _log_pyfunc_into(run, rom_dir, requirements)
+        if not register:
+            return None
+        version = mlflow.register_model(info.model_uri, registered_model)
     tags = {"variant": rom_dir.name, "source_run": run.run_id}
     if score is not None:
         tags.update({"score_name": score_name, "score": repr(float(score))})
@@ -591,9 +629,8 @@ def load_champion(tracking_uri: str, registered_model: str = REGISTERED_MODEL) -
     """The ``champion`` model as an MLflow pyfunc (predict(DataFrame[alpha_deg, camber, re]) -> cl, cd)."""
     import mlflow
 
-    mlflow.set_tracking_uri(resolve_tracking_uri(tracking_uri))
-    mlflow.set_registry_uri(resolve_tracking_uri(tracking_uri))
-    return mlflow.pyfunc.load_model(f"models:/{registered_model}@{CHAMPION_ALIAS}")
+    with _fluent_uri(resolve_tracking_uri(tracking_uri)):
+        return mlflow.pyfunc.load_model(f"models:/{registered_model}@{CHAMPION_ALIAS}")
 
 
 __all__ = [

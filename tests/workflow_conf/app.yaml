@@ -13,6 +13,7 @@ toy:
   x: 0.0
   y: 0.0
   sleep_s: 0.0  # lets the stop/resume test interrupt a sweep mid-way
+  fail_at_x: null  # the job with this x raises (a failing multirun job)
 # The ROM group's searchable keys, so hparams_search=rom_optuna sweeps this app exactly as it sweeps aerorom-train.
 model:
   name: toy

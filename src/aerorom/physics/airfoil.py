@@ -13,12 +13,13 @@ well-posed least-squares problem:
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, astuple, dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
 
 LIFT_PARAMS = ("a0", "a1", "b0", "b1")
+_DEG = math.pi / 180.0
 DRAG_PARAMS = ("g0", "g1", "g2", "k0", "k1")
 
 
@@ -64,6 +65,7 @@ class PhysicsBaseline:
         self.attached_alpha_deg = (lo, hi)
         self.lift_: LiftParams | None = None
         self.drag_: DragParams | None = None
+        self._flat: tuple[float, ...] | None = None
 
     # ----------------------------------------------------------------------------------------------- fitting
     def fit(self, alpha_deg, camber, re, cl, cd) -> PhysicsBaseline:
@@ -82,10 +84,8 @@ class PhysicsBaseline:
         if np.unique(re[mask]).size < 2:
             raise ValueError("physics fit needs at least two distinct Reynolds numbers (ln Re term)")
         a, c = np.radians(alpha_deg[mask]), camber[mask]
-        self.lift_ = _fit_lift(a, c, cl[mask])
-        cl_phys = _lift(self.lift_, alpha_deg[mask], c)
-        self.drag_ = _fit_drag(c, re[mask], cl_phys, cd[mask])
-        return self
+        lift = _fit_lift(a, c, cl[mask])
+        return self._set_params(lift, _fit_drag(c, re[mask], _lift(lift, alpha_deg[mask], c), cd[mask]))
 
     # ----------------------------------------------------------------------------------------------- predict
     def _check_fitted(self) -> None:
@@ -108,9 +108,18 @@ class PhysicsBaseline:
 
     def predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """Same as ``predict`` on Python floats, without NumPy call overhead (the control loop's path)."""
-        p, q = self.lift_, self.drag_
-        cl = (p.a0 + p.a1 * camber) * (alpha_deg * (math.pi / 180.0) - (p.b0 + p.b1 * camber))
-        return cl, q.g0 + q.g1 * camber + q.g2 * math.log(re) + (q.k0 + q.k1 * camber) * cl * cl
+        if self._flat is None:
+            self._check_fitted()
+        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self._flat
+        cl = (a0 + a1 * camber) * (alpha_deg * _DEG - (b0 + b1 * camber))
+        return cl, g0 + g1 * camber + g2 * math.log(re) + (k0 + k1 * camber) * cl * cl
+
+    def _set_params(self, lift: LiftParams, drag: DragParams) -> PhysicsBaseline:
+        """Store the fitted parameters, and all nine as one flat tuple for ``predict_scalar`` (nine attribute
+        look-ups cost as much as its arithmetic)."""
+        self.lift_, self.drag_ = lift, drag
+        self._flat = (*astuple(lift), *astuple(drag))
+        return self
 
     # ----------------------------------------------------------------------------------------------- persistence
     def to_dict(self) -> dict:
@@ -121,8 +130,8 @@ class PhysicsBaseline:
     def from_dict(cls, data: dict) -> PhysicsBaseline:
         try:
             obj = cls(tuple(data["attached_alpha_deg"]))
-            obj.lift_ = LiftParams(**{k: float(data["lift"][k]) for k in LIFT_PARAMS})
-            obj.drag_ = DragParams(**{k: float(data["drag"][k]) for k in DRAG_PARAMS})
+            obj._set_params(LiftParams(**{k: float(data["lift"][k]) for k in LIFT_PARAMS}),
+                            DragParams(**{k: float(data["drag"][k]) for k in DRAG_PARAMS}))
         except (KeyError, TypeError) as exc:
             raise ValueError(f"malformed physics parameters: missing or bad entry {exc}") from None
         return obj

@@ -16,14 +16,6 @@ RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE_POSITION = RAW_FEATURES.index("log_re")
 
 
-def _tanh(h: np.ndarray) -> np.ndarray:
-    return np.tanh(h, out=h)
-
-
-def _sigmoid(h: np.ndarray) -> np.ndarray:
-    return expit(h, out=h)
-
-
 def _silu(h: np.ndarray) -> np.ndarray:
     return np.multiply(h, expit(h), out=h)
 
@@ -36,8 +28,9 @@ def _relu(h: np.ndarray) -> np.ndarray:
     return np.maximum(h, 0.0, out=h)
 
 
-# In-place activations on float64 arrays (module functions, so a model pickles); must match network.ACTIVATIONS.
-NUMPY_ACTIVATIONS = {"tanh": _tanh, "sigmoid": _sigmoid, "silu": _silu, "softplus": _softplus, "relu": _relu}
+# Activations on float64 arrays: plain ufuncs where one exists (a Python wrapper costs ~0.1 us per layer on the
+# single-query path), otherwise in-place module functions (so a model pickles); must match network.ACTIVATIONS.
+NUMPY_ACTIVATIONS = {"tanh": np.tanh, "sigmoid": expit, "silu": _silu, "softplus": _softplus, "relu": _relu}
 
 
 def _branch_affines(state: dict[str, np.ndarray], prefix: str) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -81,6 +74,22 @@ def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def _tanh_as_sigmoid(layers: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The same maps with every tanh replaced by the logistic sigmoid, using ``tanh(z) = 2*sigmoid(2z) - 1``.
+
+    The factor 2 goes into each hidden layer's weights and the affine ``2s - 1`` into the next layer's, so the
+    outputs are equal (to rounding). Why: SciPy's ``expit`` costs ~1.0 us on 65 values, ``np.tanh`` ~1.6 us.
+    """
+    out = []
+    for i, (w, b) in enumerate(layers):
+        if i > 0:  # this map reads 2*s - 1 instead of tanh
+            w, b = 2.0 * w, b - w.sum(axis=1)
+        if i < len(layers) - 1:  # this map feeds a tanh: pre-scale by 2
+            w, b = 2.0 * w, 2.0 * b
+        out.append((w, b))
+    return out
+
+
 # Pre-activation of the extra "bias neuron" that carries a constant through each hidden layer, so every layer is
 # a single mat-vec with no separate bias add (NumPy call overhead dominates at this size).
 BIAS_NEURON_INPUT = 40.0
@@ -111,6 +120,8 @@ class NumpyForward:
         layers = [(np.vstack([lift[0][0], drag[0][0]]), np.concatenate([lift[0][1], drag[0][1]]))]
         for (wl, bl), (wd, bd) in zip(lift[1:], drag[1:]):
             layers.append((_block_diag(wl, wd), np.concatenate([bl, bd])))
+        if activation == "tanh" and depth > 0:
+            layers, activation = _tanh_as_sigmoid(layers), "sigmoid"
         self.activation = NUMPY_ACTIVATIONS.get(activation)
         carried = float(self.activation(np.array([BIAS_NEURON_INPUT]))[0]) if depth > 0 else 1.0
         self.augmented = []
@@ -137,12 +148,19 @@ class NumpyForward:
         return out
 
     def single(self, x: np.ndarray, log_re: float) -> tuple[float, float]:
-        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1); ``log_re`` is ``x[2]``."""
-        dot, act = np.dot, self.activation
-        for w in self._hidden:
-            x = act(dot(w, x))
+        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1); ``log_re`` is ``x[2]``.
+
+        ``ndarray.dot`` (the method) costs ~0.4 us less per call than ``np.dot`` at this size; with ~6 NumPy calls
+        per query that call overhead is most of the latency.
+        """
+        act, hidden = self.activation, self._hidden
+        if len(hidden) == 2:  # the source design, unrolled: the loop below costs ~0.3 us more
+            x = act(hidden[1].dot(act(hidden[0].dot(x))))
+        else:
+            for w in hidden:
+                x = act(w.dot(x))
         if self.re_linear:
-            f_cl, g_cl, f_cd, g_cd = dot(self._last, x).tolist()
+            f_cl, g_cl, f_cd, g_cd = self._last.dot(x).tolist()
             return f_cl + log_re * g_cl, f_cd + log_re * g_cd
-        r_cl, r_cd = dot(self._last, x).tolist()
+        r_cl, r_cd = self._last.dot(x).tolist()
         return r_cl, r_cd

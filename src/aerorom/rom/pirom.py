@@ -46,10 +46,12 @@ class PIROM:
         self.positive_drag = bool(self.config.get("positive_drag", False))
         self.forward: NumpyForward | None = None
         if state is not None:
-            names = feature_names(self.config["inputs"], self.config["lift_input"])
+            lift_cl_phys = bool(self.config.get("lift_cl_phys", False))  # absent in models saved before the key
+            names = feature_names(self.config["inputs"], self.config["lift_input"], lift_cl_phys)
             if scalers is None or list(scalers["feature_names"]) != names:
                 raise ValueError(f"scalers do not match the model inputs {names}")
-            lift_cols, drag_cols, re_col = branch_columns(names, self.config.get("re_coupling", "input"))
+            lift_cols, drag_cols, re_col = branch_columns(names, self.config.get("re_coupling", "input"), lift_cl_phys,
+                                                          bool(self.config["lift_input"]))
             self.forward = NumpyForward(state, scalers, lift_cols, drag_cols, self.config["depth"],
                                         self.config["activation"], re_col)
         self._envelope_bounds = tuple(self.envelope[name] for name in INPUT_NAMES)

@@ -37,6 +37,7 @@ class ModelConfig:
     # extrapolates beyond the training Re as a straight line in ln Re.
     re_coupling: str = "input"
     lift_input: bool = True  # feed the physics CL to the drag residual branch (iteration 2)
+    lift_cl_phys: bool = False  # feed the physics CL to the lift residual branch too
     positive_drag: bool = True  # drag residual as a multiplicative factor exp(r): CD > 0 by construction
     width: int = 32
     depth: int = 2  # hidden layers with `activation`
@@ -46,6 +47,9 @@ class ModelConfig:
     lr_final: float = 3e-5  # cosine decay of the learning rate to this value
     weight_decay: float = 1e-6
     epochs: int = 3000
+    # L-BFGS iterations (full batch, strong-Wolfe line search) after Adam, on the same loss plus the L2 penalty
+    # Adam's weight_decay stands for; counted as epochs epochs+1.. in the history. 0 = Adam only.
+    lbfgs_steps: int = 0
     batch_size: int = 0  # 0 = full batch
     cl_loss_weight: float = 1.0
     cd_loss_weight: float = 1.0
@@ -74,6 +78,7 @@ class ModelConfig:
                 f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}")
         require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
         require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
+        require(self.lbfgs_steps >= 0, f"model.lbfgs_steps must be >= 0, got {self.lbfgs_steps}")
         require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")
         require(self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
                 "model.cl_loss_weight and model.cd_loss_weight must be >= 0 and not both 0")
@@ -151,7 +156,8 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
 
 
 def build_network(cfg: ModelConfig) -> ResidualNetwork:
-    lift_cols, drag_cols, re_col = branch_columns(feature_names(cfg.inputs, cfg.lift_input), cfg.re_coupling)
+    lift_cols, drag_cols, re_col = branch_columns(feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys),
+                                                  cfg.re_coupling, cfg.lift_cl_phys, cfg.lift_input)
     return ResidualNetwork(lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers,
                            re_col).double()
 
@@ -193,7 +199,7 @@ def _fit_once(train_df: pd.DataFrame, val_df: pd.DataFrame | None, cfg: ModelCon
         return PIROM(config, physics, envelope), pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
     torch.manual_seed(seed)
     generator = torch.Generator().manual_seed(seed)
-    names = feature_names(cfg.inputs, cfg.lift_input)
+    names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
     train = _Prepared(train_df, physics, cfg, names)
     scalers = fit_scalers(train.features, train.residuals, names)
     x_train, y_train = train.tensors(scalers)
@@ -211,7 +217,8 @@ def split_metrics(rom: PIROM, df: pd.DataFrame, prefix: str) -> dict[str, float]
 
 def _train_network(network: ResidualNetwork, cfg: ModelConfig, x_train, y_train, x_val, y_val,
                    generator: torch.Generator, progress: bool, stop_epoch: int | None = None) -> pd.DataFrame:
-    """Adam + cosine learning-rate decay; keeps the best-on-validation state (no validation: the last one).
+    """Adam + cosine learning-rate decay, then ``lbfgs_steps`` L-BFGS iterations from Adam's last state; keeps
+    the best-on-validation state over both phases (no validation: the last one).
 
     ``stop_epoch`` ends the run early on the same schedule (used to refit for a selected number of epochs).
     """
@@ -226,24 +233,32 @@ def _train_network(network: ResidualNetwork, cfg: ModelConfig, x_train, y_train,
     n = x_train.shape[0]
     batch = n if cfg.batch_size == 0 else min(cfg.batch_size, n)
     best_loss, best_state, rows = float("inf"), copy.deepcopy(network.state_dict()), []
-    last = cfg.epochs if stop_epoch is None else max(1, min(stop_epoch, cfg.epochs))
+    total = cfg.epochs + cfg.lbfgs_steps
+    last = total if stop_epoch is None else max(1, min(stop_epoch, total))
+    lbfgs = None
     bar = tqdm(range(1, last + 1), desc=f"train {cfg.name}", disable=not progress, mininterval=1.0)
     for epoch in bar:
         network.train()
-        order = torch.randperm(n, generator=generator) if batch < n else None
-        for start in range(0, n, batch):
-            idx = order[start:start + batch] if order is not None else slice(None)
-            optimiser.zero_grad()
-            loss = loss_fn(x_train[idx], y_train[idx])
-            loss.backward()
-            optimiser.step()
-        schedule.step()
+        if epoch <= cfg.epochs:
+            order = torch.randperm(n, generator=generator) if batch < n else None
+            for start in range(0, n, batch):
+                idx = order[start:start + batch] if order is not None else slice(None)
+                optimiser.zero_grad()
+                loss = loss_fn(x_train[idx], y_train[idx])
+                loss.backward()
+                optimiser.step()
+            schedule.step()
+            lr = optimiser.param_groups[0]["lr"]
+        else:
+            lbfgs = lbfgs or _LbfgsPhase(network, lambda: loss_fn(x_train, y_train), cfg.weight_decay)
+            lbfgs.step()
+            lr = float("nan")
         if epoch % cfg.eval_every == 0 or epoch == last:
             network.eval()
             with torch.no_grad():
                 train_loss = float(loss_fn(x_train, y_train))
                 val_loss = float(loss_fn(x_val, y_val)) if x_val is not None else float("nan")
-            rows.append({"epoch": epoch, "lr": optimiser.param_groups[0]["lr"], "train_loss": train_loss, "val_loss": val_loss})
+            rows.append({"epoch": epoch, "lr": lr, "train_loss": train_loss, "val_loss": val_loss})
             if x_val is None:
                 best_state = copy.deepcopy(network.state_dict())
             elif val_loss < best_loss:
@@ -251,3 +266,26 @@ def _train_network(network: ResidualNetwork, cfg: ModelConfig, x_train, y_train,
             bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}", best=f"{best_loss:.2e}", refresh=False)
     network.load_state_dict(best_state)
     return pd.DataFrame(rows)
+
+
+class _LbfgsPhase:
+    """Full-batch L-BFGS on the training loss + ``weight_decay/2 * |theta|^2`` (the objective Adam's coupled weight
+    decay follows). The data are a few hundred points, so quasi-Newton steps fit far tighter than Adam's."""
+
+    def __init__(self, network: ResidualNetwork, train_loss, weight_decay: float):
+        self.params = [p for p in network.parameters() if p.requires_grad]
+        self.train_loss, self.weight_decay = train_loss, weight_decay
+        self.optimiser = torch.optim.LBFGS(self.params, lr=1.0, max_iter=1, history_size=50,
+                                           tolerance_grad=1e-12, tolerance_change=1e-15,
+                                           line_search_fn="strong_wolfe")
+
+    def _closure(self):
+        self.optimiser.zero_grad()
+        loss = self.train_loss()
+        if self.weight_decay:
+            loss = loss + 0.5 * self.weight_decay * sum(p.square().sum() for p in self.params)
+        loss.backward()
+        return loss
+
+    def step(self) -> None:
+        self.optimiser.step(self._closure)

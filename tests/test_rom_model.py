@@ -47,6 +47,8 @@ def _torch_network(rom):
     {"re_coupling": "linear"},
     {"activation": "relu", "width": 5},
     {"re_coupling": "linear", "lift_input": False, "positive_drag": False, "linear_layers": 2},
+    {"lift_cl_phys": True},
+    {"lift_cl_phys": True, "lift_input": False, "re_coupling": "linear", "lbfgs_steps": 10},
 ])
 def test_numpy_path_equals_torch_model(data, overrides):
     model = fit_pirom(*data, {**TINY, "epochs": 20, **overrides}, seed=1, progress=False)[0]
@@ -173,6 +175,25 @@ def test_training_is_deterministic_for_a_seed(data):
         np.testing.assert_array_equal(value, second.state[key])
     assert h1.equals(h2) and first.metrics == second.metrics
     assert any(not np.array_equal(v, other.state[k]) for k, v in first.state.items())
+
+
+def test_physics_cl_feeds_only_the_branches_that_ask_for_it():
+    from aerorom.rom.features import branch_columns, feature_names
+
+    names = feature_names(["alpha_deg", "camber", "log_re"], lift_input=False, lift_cl_phys=True)
+    assert names == ["alpha_deg", "camber", "log_re", "cl_phys"]
+    assert branch_columns(names, "input", lift_cl_phys=True, drag_cl_phys=False) == ([0, 1, 2, 3], [0, 1, 2], None)
+    assert branch_columns(names, "linear", lift_cl_phys=False, drag_cl_phys=True) == ([0, 1], [0, 1, 3], 2)
+
+
+def test_lbfgs_phase_fits_tighter_than_adam_alone(data):
+    train, _ = data
+    adam, h_adam = fit_pirom(train, None, {**TINY, "epochs": 30}, seed=0, progress=False)
+    both, h_both = fit_pirom(train, None, {**TINY, "epochs": 30, "lbfgs_steps": 40}, seed=0, progress=False)
+    assert h_both["epoch"].max() == 70 and h_both["lr"].iloc[-1] != h_both["lr"].iloc[-1]  # NaN lr: L-BFGS rows
+    np.testing.assert_array_equal(h_both.loc[h_both["epoch"] <= 30, "train_loss"], h_adam["train_loss"])
+    assert h_both["train_loss"].iloc[-1] < 0.7 * h_adam["train_loss"].iloc[-1]
+    assert both.metrics["train_cl_mae"] < adam.metrics["train_cl_mae"]
 
 
 def test_refit_with_val_keeps_held_out_val_metrics(data):

@@ -13,14 +13,11 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
+from aerorom.report import LAP_METRICS, ROM_METRICS
 from aerorom.tracking import CHAMPION_ALIAS, REGISTERED_MODEL, dataset_hash
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
-ROM_METRICS = ["test_cl_mae", "test_cd_mae", "test_cl_nmape", "test_cd_nmape", "test_cl_r2", "test_cd_r2",
-               "rom_query_us", "xfoil_query_ms", "speedup_vs_xfoil"]
-LAP_METRICS = ["lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "energy_propulsive_kj", "v_max_kmh",
-               "controller_step_p99_ms", "rom_out_of_envelope_frac"]
 SMALL = ["model.epochs=40", "model.width=8", "evaluate.n_single=200", "evaluate.n_batch=2000", "evaluate.repeats=1",
          "evaluate.xfoil_repeats=1", "evaluate.neuralfoil=false", "sim.method=qss", "sim.compare_fixed=false"]
 
@@ -96,3 +93,4 @@ def test_report_shows_this_run_beside_the_source_study(pipeline):
     evaluate = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
     assert "26.58" in text and f"{evaluate['speedup_vs_xfoil']:.4g}" in text
     assert "### sprint" in text and "iteration3" in text
+    assert "Missing measurements" not in text  # every contract metric was written

@@ -75,6 +75,14 @@ def test_report_without_metrics_says_what_is_missing(tmp_path):
     assert "No evaluation metrics found" in text and "No lap metrics found" in text
 
 
+def test_report_lists_contract_metrics_a_stage_did_not_write(tmp_path):
+    metrics = _stage_metrics(tmp_path)
+    write_json(metrics / "simulate" / "drs" / "Sakhir.json", {"lap_time_s": 70.0})
+    text = write_report(metrics, tmp_path / "reports").read_text()
+    assert "- simulate/drs/Sakhir: energy_drag_kj, energy_wing_drag_kj" in text
+    assert "evaluate/" not in text.split("## Missing measurements")[1]
+
+
 def test_malformed_metrics_file_is_named_with_its_line(tmp_path):
     bad = tmp_path / "evaluate" / "iteration2.json"
     bad.parent.mkdir()

@@ -169,18 +169,26 @@ def _figure_accuracy(results: StudyResults):
     return fig
 
 
-def _figure_laps(results: StudyResults, metric: str, label: str):
+def _figure_vs_fixed(results: StudyResults, metric: str, label: str, relative: bool):
+    """Each strategy's difference from the fixed wing per track: absolute laps hide 0.1 s in 100 s."""
     import matplotlib.pyplot as plt
     import numpy as np
 
-    tracks, experiments = results.tracks, results.experiments
+    tracks = [t for t in results.tracks if ("fixed", t) in results.lap]
+    experiments = [e for e in results.experiments if e != "fixed"]
     fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(tracks) + 2), 3.8))
     width = 0.8 / max(1, len(experiments))
     for i, experiment in enumerate(experiments):
-        values = [results.lap.get((experiment, t), {}).get(metric, math.nan) for t in tracks]
+        values = []
+        for track in tracks:
+            base = results.lap[("fixed", track)].get(metric, math.nan)
+            value = results.lap.get((experiment, track), {}).get(metric, math.nan) - base
+            values.append(100.0 * value / base if relative else value)
         ax.bar(np.arange(len(tracks)) + i * width, values, width, label=experiment)
+    ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xticks(np.arange(len(tracks)) + width * (len(experiments) - 1) / 2, tracks, rotation=30)
     ax.set_ylabel(label)
+    ax.set_title("difference from the fixed wing (negative = better)")
     ax.legend(fontsize=8, ncol=3)
     fig.tight_layout()
     return fig
@@ -246,9 +254,10 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
         overview = lap_overview(results)
         io.write_csv(tables_dir / "lap_time_overview.csv", overview, index=True)
         lines += ["Lap time (s) per experiment and track:", "", markdown_table(overview, index=True), ""]
-        for metric, label, name in (("lap_time_s", "lap time (s)", "report_lap_time.png"),
-                                    ("energy_drag_kj", "energy lost to drag (kJ)", "report_energy_drag.png")):
-            fig = _figure_laps(results, metric, label)
+        for metric, label, name, relative in (
+                ("lap_time_s", "lap time vs fixed (s)", "report_lap_time.png", False),
+                ("energy_drag_kj", "drag energy vs fixed (%)", "report_energy_drag.png", True)):
+            fig = _figure_vs_fixed(results, metric, label, relative)
             io.save_figure(figures_dir / name, fig)
             plt.close(fig)
             lines += [f"![{label}](figures/{name})", ""]
@@ -262,6 +271,11 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
     else:
         lines += ["_No lap metrics found (metrics/simulate/<experiment>/<track>.json)._", ""]
 
+    missing = missing_metrics(results)
+    if missing:
+        lines += ["## Missing measurements", "", *[f"- {where}: {', '.join(keys)}" for where, keys in missing.items()],
+                  ""]
+
     figures = sorted({Path(f) for f in extra_figures})
     if figures:
         lines += ["## Stage figures", ""]
@@ -271,6 +285,18 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
             lines += [f"![{p.stem}]({os.path.relpath(p, reports_dir)})" for p in figures if p.parent == folder]
             lines += [""]
     return io.write_text(reports_dir / "report.md", "\n".join(lines))
+
+
+def missing_metrics(results: StudyResults) -> dict[str, list[str]]:
+    """Contract metrics a stage did not write ({"evaluate/tuned": [...], "simulate/drs/sprint": [...]})."""
+    out = {}
+    for variant, metrics in results.rom.items():
+        if lost := [k for k in ROM_METRICS if k not in metrics]:
+            out[f"evaluate/{variant}"] = lost
+    for (experiment, track), metrics in results.lap.items():
+        if lost := [k for k in LAP_METRICS if k not in metrics]:
+            out[f"simulate/{experiment}/{track}"] = lost
+    return out
 
 
 def summary_tables(results: StudyResults) -> list[Any]:

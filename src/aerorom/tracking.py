@@ -25,6 +25,10 @@ from numbers import Real
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import pandas as pd
+from hydra.experimental.callback import Callback
+from mlflow.pyfunc import PythonModel
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from aerorom import io
@@ -404,13 +408,7 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
 # multirun parent (Hydra callback)
 
 
-try:
-    from hydra.experimental.callback import Callback as _HydraCallback
-except Exception:  # pragma: no cover - hydra is a hard dependency; keeps the module importable without it
-    _HydraCallback = object
-
-
-class MultirunParentCallback(_HydraCallback):
+class MultirunParentCallback(Callback):
     """Hydra callback: a multirun is one MLflow parent run; each job's ``tracked_run`` becomes its child.
 
     The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
@@ -483,15 +481,7 @@ class MultirunParentCallback(_HydraCallback):
 # model registry
 
 
-try:
-    import mlflow.pyfunc as _pyfunc
-
-    _PythonModel = _pyfunc.PythonModel
-except Exception:  # pragma: no cover
-    _PythonModel = object
-
-
-class PIROMPyfunc(_PythonModel):
+class PIROMPyfunc(PythonModel):
     """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``."""
 
     def load_context(self, context: Any) -> None:
@@ -499,10 +489,7 @@ class PIROMPyfunc(_PythonModel):
 
         self.rom = PIROM.load(context.artifacts["pirom"])
 
-    def predict(self, context, model_input, params=None):  # no type hints: MLflow would read them as a schema
-        import numpy as np
-        import pandas as pd
-
+    def predict(self, context: Any, model_input: pd.DataFrame, params: dict | None = None) -> pd.DataFrame:
         if not isinstance(model_input, pd.DataFrame):
             model_input = pd.DataFrame(model_input)
         missing = [c for c in PYFUNC_INPUTS if c not in model_input.columns]

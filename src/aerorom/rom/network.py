@@ -2,7 +2,8 @@
 
 Two branches with the source design (``depth`` hidden layers with a smooth activation, then ``linear_layers``
 identity layers, then one output): one predicts the CL residual, the other the CD residual. They are separate
-so that the ``lift_input`` switch feeds the physics CL to the drag branch only. Both read the same standardised
+so that the ``lift_input`` switch can feed the physics CL to the drag branch only (``lift_cl_phys`` gives it
+to the lift branch too). Both read the same standardised
 feature vector; each branch's ``columns`` says which features it sees.
 """
 

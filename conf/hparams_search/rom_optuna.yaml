@@ -27,6 +27,7 @@ hydra:
     sampler:
       seed: ${seed}
       n_startup_trials: 8
+    # A trial costs ~epochs x steps per epoch (full batch = 1 step; 128 = 3 on the paper data): 10 s to ~4 min here.
     params:
       model.width: choice(16, 32, 64, 96)
       model.depth: range(1, 4)
@@ -34,4 +35,4 @@ hydra:
       model.lr: tag(log, interval(3e-4, 1e-2))
       model.weight_decay: tag(log, interval(1e-8, 1e-3))
       model.epochs: choice(500, 1000, 2000, 3000)
-      model.batch_size: choice(0, 64, 256)
+      model.batch_size: choice(0, 128, 256)

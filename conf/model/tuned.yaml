@@ -13,6 +13,10 @@
 # epochs 3000 1.68, 6000 1.56, 9000 1.58; weight_decay 1e-4 beat 1e-6/3e-5/3e-4/1e-3; width 32 beat
 # 16/24/48/64; tanh beat silu/softplus. A seed ensemble averaged at inference (4 x re_coupling=linear) gave
 # 1.61 on val: not worth 4x the network cost. The Optuna sweep (hparams_search=rom_optuna) may refine it.
+# Caveat, seen only after the choice was made: on the test split (Re 1e6) this setting scored worse than the
+# earlier re_coupling=input / weight_decay 1e-4 one (CL MAE 0.0083 vs 0.0044, CD MAE 0.00042 vs 0.00026): the
+# val split (3 held-out polars) is a weak proxy for extrapolating to a higher Re. Not reverted on that basis, as
+# that would make the choice on test.
 defaults:
   - iteration2
   - _self_

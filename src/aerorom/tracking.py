@@ -18,6 +18,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -309,8 +310,6 @@ class MlflowRun:
             self.client.log_batch(self.run_id, params=items[start:start + _PARAM_CHUNK])
 
     def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
-        import time
-
         from mlflow.entities import Metric
 
         stamp = int(time.time() * 1000)
@@ -575,7 +574,6 @@ def log_pirom_model(run: MlflowRun | NullRun, rom_dir: str | os.PathLike, *, sco
 def _log_pyfunc_into(run: MlflowRun, rom_dir: Path, requirements: list[str]) -> Any:
     """``mlflow.pyfunc.log_model`` needs the fluent active run: attach to ours without ending it afterwards."""
     import mlflow
-    import pandas as pd
 
     def log() -> Any:
         example = pd.DataFrame({"alpha_deg": [5.0], "camber": [0.02], "re": [1e6]})  # the study's speed query

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 from test_rom_support import synthetic_polars
@@ -204,6 +205,18 @@ def test_refit_with_val_keeps_held_out_val_metrics(data):
     assert refit.metrics["refit_n"] == len(train) + len(val)
     assert refit.envelope["re"] == (min(train["re"].min(), val["re"].min()), max(train["re"].max(), val["re"].max()))
 
+
+
+def test_physics_only_refit_fits_the_baseline_on_train_plus_val(data):
+    train, val = data
+    config = {**TINY, "residual": False}
+    held_out = fit_pirom(train, val, config, seed=0, progress=False)[0]
+    refit = fit_pirom(train, val, {**config, "refit_with_val": True}, seed=0, progress=False)[0]
+    both = fit_pirom(pd.concat([train, val], ignore_index=True), None, config, seed=0, progress=False)[0]
+    assert refit.metrics["val_objective"] == held_out.metrics["val_objective"]
+    a, c, r = np.array([2.0, 8.0]), np.array([0.02, 0.04]), np.array([5e5, 1e6])
+    np.testing.assert_allclose(refit.predict(a, c, r), both.predict(a, c, r), rtol=0, atol=1e-12)
+    assert not np.allclose(refit.predict(a, c, r), held_out.predict(a, c, r), rtol=0, atol=1e-9)
 
 @pytest.mark.parametrize("overrides, key", [
     ({"width": 0}, "model.width"),

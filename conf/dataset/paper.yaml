@@ -1,5 +1,8 @@
 # The source study's dataset: 4 NACA sections x 4 Reynolds numbers, alpha -5..15 deg in 0.5 deg steps, Ncrit 9.
-# Test = Re 1e6 (the study's split, ~160 points); val = a seeded hold-out of whole (airfoil, Re) training polars.
+# Test = Re 1e6 (the study's split, ~160 points). Val = every polar at Re 8e5, the highest training Re: the test
+# asks the model to extrapolate to a higher unseen Re, so validation (model selection, early stopping) does the same
+# from 3e5/5e5. A random hold-out of whole (airfoil, Re) polars (val_fraction) measured interpolation between
+# training Re and did not predict the test error. Models that refit on train+val still see all three training Re.
 name: paper
 airfoils: [NACA0012, NACA1212, NACA2412, NACA4412]
 re: [300000.0, 500000.0, 800000.0, 1000000.0]
@@ -15,7 +18,8 @@ workers: 0
 overwrite: false
 max_failed_polars: 0
 test_re: [1000000.0]
-val_fraction: 0.25
+val_re: [800000.0]
+val_fraction: 0.25  # ignored while val_re is set
 outlier_window: 3
 outlier_mad: 6.0
 outlier_min_cl: 0.03

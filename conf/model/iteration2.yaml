@@ -24,4 +24,7 @@ eval_every: 10
 # alpha range [deg] of the physics least-squares fit (the formulas model attached flow)
 attached_alpha_min_deg: -5.0
 attached_alpha_max_deg: 10.0
-refit_with_val: false
+# Validation is the highest training Re (dataset.val_re), so selection trains on 3e5/5e5 only; the deployed model
+# is then retrained from the same seed on train+val for the selected number of epochs, so it has all three training
+# Re to extrapolate to the test Re from. Its val_* metrics are those of the held-out fit.
+refit_with_val: true

@@ -5,11 +5,14 @@ those raw polars into one table, drops rows that cannot be used (NaN, duplicates
 break their polar's smoothness, and assigns each row to train/val/test:
 
 * test = every polar at a Reynolds number in ``test_re`` (the source study holds out Re = 1e6);
-* val = a seeded hold-out of whole (airfoil, Re) polars from the training Reynolds numbers. Whole polars, not
-  single angles, because neighbouring angles 0.5 deg apart are nearly identical: validating on them would measure
-  interpolation and reward overfitting, while the real task is predicting polars the model has not seen. The
-  chosen polars use distinct airfoils and distinct Re where possible, so every airfoil and every training Re
-  keeps data in train.
+* val, by Reynolds number (``val_re`` set): every training polar at the Re in ``val_re``. This mimics the test
+  condition, extrapolating to a higher Re the model has not seen (validation on the highest training Re for a
+  test at a higher one); ``val_fraction`` is then ignored (``val_re`` wins);
+* val, by polar (``val_re`` empty): a seeded hold-out of whole (airfoil, Re) polars from the training Reynolds
+  numbers. Whole polars, not single angles, because neighbouring angles 0.5 deg apart are nearly identical:
+  validating on them would measure interpolation and reward overfitting. The chosen polars use distinct airfoils
+  and distinct Re where possible, so every airfoil and every training Re keeps data in train. This measures
+  interpolation between training Re and was found not to predict the error of a Re extrapolation.
 
 Outliers (flagged, kept in ``all.csv``, excluded from the splits): each point is compared with a quadratic fitted
 through its neighbours within ``outlier_window`` positions on either side, the point itself left out. ``cl`` is
@@ -132,7 +135,9 @@ class DatasetConfig:
     overwrite: bool = False  # re-run polars whose raw file already exists
     max_failed_polars: int = 0  # XFOIL failures (crash/timeout) tolerated; those polars are reported as missing
     test_re: list[float] = field(default_factory=list)
-    val_fraction: float = 0.25  # fraction of the training (airfoil, Re) polars held out as val
+    # val = every training polar at these Re (held out by Re); when set, val_fraction is ignored
+    val_re: list[float] = field(default_factory=list)
+    val_fraction: float = 0.25  # used only when val_re is empty: fraction of training polars held out as val
     outlier_window: int = 3
     outlier_mad: float = 6.0
     outlier_min_cl: float = 0.03
@@ -164,6 +169,14 @@ class DatasetConfig:
         require(not unknown, f"dataset.test_re {unknown} not in dataset.re {list(self.re)}")
         require(len(self.test_re) < len(self.re), "dataset.test_re must leave at least one training Re")
         require(0 <= self.val_fraction < 1, f"dataset.val_fraction must be in [0, 1), got {self.val_fraction}")
+        require(len(set(self.val_re)) == len(self.val_re), f"dataset.val_re has repeated values: {list(self.val_re)}")
+        unknown = [r for r in self.val_re if r not in self.re]
+        require(not unknown, f"dataset.val_re {unknown} not in dataset.re {list(self.re)}")
+        overlap = [r for r in self.val_re if r in self.test_re]
+        require(not overlap, f"dataset.val_re {overlap} is also in dataset.test_re (val must come from training Re)")
+        require(len(self.val_re) + len(self.test_re) < len(self.re),
+                f"dataset.val_re {list(self.val_re)} with test_re {list(self.test_re)} leaves no training Re "
+                f"in dataset.re {list(self.re)}")
         require(self.outlier_window >= 2, f"dataset.outlier_window must be >= 2, got {self.outlier_window}")
         require(self.outlier_mad > 0, f"dataset.outlier_mad must be > 0, got {self.outlier_mad}")
         require(self.outlier_min_cl >= 0 and self.outlier_min_log_cd >= 0, "dataset outlier floors must be >= 0")
@@ -420,11 +433,15 @@ def choose_val_polars(polars: list[tuple[str, float]], fraction: float, seed: in
 
 
 def assign_splits(table: pd.DataFrame, spec: DatasetConfig, seed: int) -> pd.Series:
-    """train / val / test label per row (see the module docstring for the rule)."""
+    """train / val / test label per row (see the module docstring for the rule; ``val_re`` wins over
+    ``val_fraction``)."""
     test = table["re"].isin([float(r) for r in spec.test_re])
-    train_polars = sorted({(a, r) for a, r in zip(table.loc[~test, "airfoil"], table.loc[~test, "re"])})
-    val = choose_val_polars(train_polars, spec.val_fraction, seed)
-    is_val = pd.Series([(a, r) in val for a, r in zip(table["airfoil"], table["re"])], index=table.index) & ~test
+    if spec.val_re:
+        is_val = table["re"].isin([float(r) for r in spec.val_re]) & ~test
+    else:
+        train_polars = sorted({(a, r) for a, r in zip(table.loc[~test, "airfoil"], table.loc[~test, "re"])})
+        val = choose_val_polars(train_polars, spec.val_fraction, seed)
+        is_val = pd.Series([(a, r) in val for a, r in zip(table["airfoil"], table["re"])], index=table.index) & ~test
     return pd.Series(np.where(test, "test", np.where(is_val, "val", "train")), index=table.index)
 
 

@@ -184,11 +184,38 @@ stages:
             title: speed (m/s) over distance (m)
         - reports/figures/simulate/${item.experiment}/${item.track}
 
+  # Every controller against fixed and DRS on the sprint and six circuits, each deciding with the PI-ROM and with the
+  # XFOIL table: what having the ROM (instead of XFOIL) in the loop costs in lap time.
+  compare:
+    cmd: >-
+      python benchmarks/lap_compare.py --method qss --model models/iteration2 --out reports/lap_compare
+      --metrics metrics/compare/qss.json
+    deps:
+      - benchmarks/lap_compare.py
+      - models/iteration2
+      - data/processed/paper
+      - src/aerorom/track.py
+      - src/aerorom/vehicle.py
+      - src/aerorom/aero.py
+      - src/aerorom/control.py
+      - src/aerorom/physics/wing.py
+      - src/aerorom/simulation
+    params:
+      - conf/vehicle/default.yaml:
+      - conf/vehicle/f1.yaml:
+    outs:
+      - reports/lap_compare:
+          cache: false
+    metrics:
+      - metrics/compare/qss.json:
+          cache: false
+
   report:
     cmd: aerorom-report
     deps:
       - metrics/evaluate
       - metrics/simulate
+      - reports/lap_compare
       - src/aerorom/report.py
       - src/aerorom/apps/report.py
     outs:

@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 from aerorom import track as T
 from aerorom.aero import RomAero, XfoilTableAero
 from aerorom.config import to_schema
-from aerorom.io import write_csv, write_text
+from aerorom.io import write_csv, write_json, write_text
 from aerorom.simulation.compare import compare_controllers, summary
 from aerorom.simulation.plots import plot_comparison
 from aerorom.vehicle import VehicleConfig, build_vehicle
@@ -36,6 +36,7 @@ def main() -> None:
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
     ap.add_argument("--circuits", default=",".join(CIRCUITS))
     ap.add_argument("--out", default=str(REPO / "reports" / "lap_compare"))
+    ap.add_argument("--metrics", default=None, help="also write the headline figures to this JSON file (DVC metrics)")
     args = ap.parse_args()
 
     plant = XfoilTableAero.from_csv(args.table)
@@ -57,7 +58,10 @@ def main() -> None:
         text = table[cols].round(3).to_string(index=False)
     write_text(out / f"compare_{args.method}.md", text + "\n")
     plot_comparison(table, out, suffix=f"_{args.method}")
-    for k, v in summary(table).items():
+    headline = summary(table)
+    if args.metrics:
+        write_json(args.metrics, headline)
+    for k, v in headline.items():
         print(f"{k}: {v:.4f}")
 
 

@@ -271,6 +271,15 @@ def write_report(metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike,
     else:
         lines += ["_No lap metrics found (metrics/simulate/<experiment>/<track>.json)._", ""]
 
+    compare_md = reports_dir / "lap_compare" / "compare_qss.md"
+    if compare_md.exists():
+        lines += ["## Every controller against fixed and DRS, deciding with the ROM and with XFOIL", "",
+                  "QSS laps (sprint: default car; circuits: F1-like car on racing lines). `aero` is what the "
+                  "controller decides with; the plant is always the XFOIL table. `rom_minus_table_s` is the lap-time "
+                  "cost of having the PI-ROM instead of XFOIL in the loop.", "", compare_md.read_text(), "",
+                  "![lap time](lap_compare/lap_time_bars_qss.png)", "", "![drag energy](lap_compare/energy_bars_qss.png)",
+                  ""]
+
     missing = missing_metrics(results)
     if missing:
         lines += ["## Missing measurements", "", *[f"- {where}: {', '.join(keys)}" for where, keys in missing.items()],

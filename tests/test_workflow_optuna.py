@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
@@ -46,6 +47,17 @@ def completed(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
     return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
 
 
+def _completed_trials_readonly(db: Path) -> int:
+    """Poll the sweep's storage without creating its schema (optuna.load_study would race the sweeper to it)."""
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+            return con.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.OperationalError:  # schema not created yet, or the database is locked for a moment
+        return 0
+
+
 def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     # a long sweep, interrupted (Ctrl-C) once two trials are stored
     proc = subprocess.Popen(sweep_args(tmp_path, 40, "toy.sleep_s=0.4"), cwd=tmp_path, env=_env(),
@@ -53,12 +65,8 @@ def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline:
-            if (tmp_path / "optuna.db").exists():
-                try:
-                    if len(completed(study_at(tmp_path))) >= 2:
-                        break
-                except KeyError:  # study not created yet
-                    pass
+            if _completed_trials_readonly(tmp_path / "optuna.db") >= 2:
+                break
             time.sleep(0.3)
         else:
             raise AssertionError("the sweep stored no two trials within 120 s")

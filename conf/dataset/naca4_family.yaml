@@ -17,4 +17,6 @@ family:
   seed: 0
 re: [200000.0, 500000.0, 1000000.0, 2000000.0, 3000000.0]
 test_re: [1000000.0]
+# its test Re lies inside the training range (interpolation), so val stays a random hold-out of whole polars
+val_re: []
 max_failed_polars: 10

@@ -10,4 +10,6 @@ alpha_min: -2.0
 alpha_max: 8.0
 alpha_step: 2.0
 test_re: [1000000.0]
+# one training Re only: val is a random whole polar (val_fraction), not a held-out Re as in paper
+val_re: []
 timeout_s: 30.0

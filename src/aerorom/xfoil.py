@@ -193,18 +193,24 @@ class _Session:
         self.proc = subprocess.Popen([exe], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      cwd=cwd, env=env, bufsize=0, start_new_session=True)
 
+    def _read_chunk(self) -> bool:
+        """Append what XFOIL printed next to ``output``; False at end of output. Raises at the deadline."""
+        remaining = self.deadline - time.monotonic()
+        if remaining <= 0:
+            raise subprocess.TimeoutExpired("xfoil", 0)
+        fd = self.proc.stdout.fileno()
+        if select.select([fd], [], [], remaining)[0]:
+            chunk = os.read(fd, 1 << 16)
+            if not chunk:
+                return False
+            self.output += chunk
+        return True
+
     def wait_prompt(self) -> bytes:
         start = len(self.output)
-        fd = self.proc.stdout.fileno()
         while not _PROMPT.search(self.output[max(start, len(self.output) - 80):]):
-            remaining = self.deadline - time.monotonic()
-            if remaining <= 0:
-                raise subprocess.TimeoutExpired("xfoil", 0)
-            if select.select([fd], [], [], remaining)[0]:
-                chunk = os.read(fd, 1 << 16)
-                if not chunk:
-                    raise _Ended
-                self.output += chunk
+            if not self._read_chunk():
+                raise _Ended
         return bytes(self.output[start:])
 
     def command(self, line: str) -> bytes:
@@ -221,16 +227,8 @@ class _Session:
             self.proc.stdin.close()
         except BrokenPipeError:
             pass
-        fd = self.proc.stdout.fileno()
-        while True:
-            remaining = self.deadline - time.monotonic()
-            if remaining <= 0:
-                raise subprocess.TimeoutExpired("xfoil", 0)
-            if select.select([fd], [], [], remaining)[0]:
-                chunk = os.read(fd, 1 << 16)
-                if not chunk:
-                    break
-                self.output += chunk
+        while self._read_chunk():
+            pass
         return self.proc.wait(timeout=max(self.deadline - time.monotonic(), 0.1))
 
     def text(self) -> str:

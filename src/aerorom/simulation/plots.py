@@ -32,31 +32,32 @@ def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
     paths.append(save_figure(out_dir / "speed.png", fig))
     plt.close(fig)
 
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
-    for r in runs:
-        a1.plot(r.trace["s"], r.trace["alpha_deg"], label=_label(r))
-        a2.plot(r.trace["s"], r.trace["camber"] * 100, label=_label(r))
-    a1.set(ylabel="alpha [deg]", title=f"Wing settings over distance: {active.track}")
-    a2.set(xlabel="distance s [m]", ylabel="camber [% chord]")
-    for a in (a1, a2):
-        a.grid(alpha=0.3)
-        a.legend()
-    paths.append(save_figure(out_dir / "wing.png", fig))
-    plt.close(fig)
-
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
-    for r in runs:
-        a1.plot(r.trace["s"], r.trace["downforce_n"] / 1e3, label=_label(r))
-        a2.plot(r.trace["s"], r.trace["drag_n"] / 1e3, label=f"{_label(r)} car")
-        a2.plot(r.trace["s"], r.trace["wing_drag_n"] / 1e3, "--", label=f"{_label(r)} wing")
-    a1.set(ylabel="downforce [kN]", title=f"Aerodynamic forces over distance: {active.track}")
-    a2.set(xlabel="distance s [m]", ylabel="drag [kN]")
-    for a in (a1, a2):
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    paths.append(save_figure(out_dir / "forces.png", fig))
-    plt.close(fig)
+    paths.append(_plot_over_distance(runs, out_dir / "wing.png", f"Wing settings over distance: {active.track}", [
+        ("alpha [deg]", [("alpha_deg", 1.0, "-", "")]),
+        ("camber [% chord]", [("camber", 100.0, "-", "")]),
+    ]))
+    paths.append(_plot_over_distance(runs, out_dir / "forces.png", f"Aerodynamic forces over distance: {active.track}", [
+        ("downforce [kN]", [("downforce_n", 1e-3, "-", "")]),
+        ("drag [kN]", [("drag_n", 1e-3, "-", " car"), ("wing_drag_n", 1e-3, "--", " wing")]),
+    ], legend_size=8))
     return paths
+
+
+def _plot_over_distance(runs, path: Path, title: str, panels, legend_size=None) -> Path:
+    """Stacked panels sharing the distance axis; each panel: (ylabel, [(trace column, scale, line style, label suffix)])."""
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 5), sharex=True)
+    for ax, (ylabel, curves) in zip(axes, panels):
+        for r in runs:
+            for column, scale, style, suffix in curves:
+                ax.plot(r.trace["s"], r.trace[column] * scale, style, label=f"{_label(r)}{suffix}")
+        ax.set(ylabel=ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=legend_size)
+    axes[0].set(title=title)
+    axes[-1].set(xlabel="distance s [m]")
+    path = save_figure(path, fig)
+    plt.close(fig)
+    return path
 
 
 def plot_comparison(table: pd.DataFrame, out_dir: str | Path, suffix: str = "") -> list[Path]:

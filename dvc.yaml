@@ -1,6 +1,6 @@
 # The study as a DVC pipeline: data -> prepare -> train (per model variant) -> evaluate (per variant)
-#   -> simulate (per experiment x track) -> report.
-# Every stage is an aerorom-* Hydra app run on the defaults in conf/ plus the overrides below; `params` point at the
+#   -> laps (per experiment x track) -> compare -> report.
+# Every stage is one aerorom-* Hydra app run on the defaults in conf/ plus the overrides below; `params` point at the
 # YAML files under conf/ that the stage reads, so a config change re-runs only the stages it touches.
 # XFOIL's raw polars and the processed dataset are committed to git (cache: false), so `dvc repro` in a fresh clone
 # starts at `train` and never re-runs XFOIL unless the dataset config or the XFOIL code changes.
@@ -12,55 +12,21 @@ vars:
       iteration1: {base: iteration1}
       iteration2: {base: iteration2}
       tuned: {base: iteration2}
-  # One lap per experiment x track. Each entry names the model and controller its conf/experiment/<experiment>.yaml
-  # selects (for deps/params) and the track: the study's synthetic sprint with the default car and the reference
-  # ODE integrator, and five real circuits (racing lines from shared/tracks beside the clone) with the F1-like car
-  # and the much faster quasi-steady-state solver, which keeps the pipeline inside its 30-minute budget on 2 cores.
-  - laps:
-      fixed-sprint: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
-      fixed-Sakhir: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      fixed-Catalunya: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      fixed-Montreal: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
-      fixed-Budapest: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
-      fixed-Spielberg: {experiment: fixed, model: iteration2, controller: fixed, controller_base: fixed, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      drs-sprint: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
-      drs-Sakhir: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      drs-Catalunya: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      drs-Montreal: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
-      drs-Budapest: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
-      drs-Spielberg: {experiment: drs, model: iteration2, controller: drs, controller_base: drs, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration1-sprint: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
-      iteration1-Sakhir: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration1-Catalunya: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration1-Montreal: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration1-Budapest: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration1-Spielberg: {experiment: iteration1, model: iteration1, controller: curvature, controller_base: curvature, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration2-sprint: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
-      iteration2-Sakhir: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration2-Catalunya: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration2-Montreal: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration2-Budapest: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration2-Spielberg: {experiment: iteration2, model: iteration2, controller: curvature, controller_base: curvature, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration3-sprint: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
-      iteration3-Sakhir: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration3-Catalunya: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration3-Montreal: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration3-Budapest: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration3-Spielberg: {experiment: iteration3, model: iteration2, controller: objective, controller_base: objective, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
-      iteration4-sprint: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: sprint, args: "track=sprint vehicle=default sim.method=ode", track_conf: sprint, vehicle: default, track_file: conf/track/sprint.yaml}
-      iteration4-Sakhir: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Sakhir, args: "track=circuit track.name=Sakhir vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Sakhir.csv}
-      iteration4-Catalunya: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Catalunya, args: "track=circuit track.name=Catalunya vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Catalunya.csv}
-      iteration4-Montreal: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Montreal, args: "track=circuit track.name=Montreal vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Montreal.csv}
-      iteration4-Budapest: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Budapest, args: "track=circuit track.name=Budapest vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Budapest.csv}
-      iteration4-Spielberg: {experiment: iteration4, model: tuned, controller: predictive, controller_base: objective, track: Spielberg, args: "track=circuit track.name=Spielberg vehicle=f1 sim.method=qss", track_conf: circuit, vehicle: f1, track_file: ../shared/tracks/racelines/Spielberg.csv}
+  # conf/experiment/<name>.yaml: which ROM and controller each iteration of the study uses
+  - experiments: [fixed, drs, iteration1, iteration2, iteration3, iteration4]
+  # real circuits (racing lines in shared/tracks beside the clone), driven by the F1-like car with the fast
+  # quasi-steady-state solver; the study's synthetic sprint is driven by the default car with the ODE reference
+  - circuits: [Sakhir, Catalunya, Montreal, Budapest, Spielberg]
 
 stages:
   data:
     cmd: aerorom-data dataset=paper
     deps:
-      - src/aerorom/xfoil.py
-      - src/aerorom/polars.py
-      - src/aerorom/dataset.py
+      - src/aerorom/data/xfoil.py
+      - src/aerorom/data/naca.py
+      - src/aerorom/data/spec.py
+      - src/aerorom/data/generate.py
+      - src/aerorom/data/polars.py
       - src/aerorom/apps/data.py
     params:
       - conf/dataset/paper.yaml:
@@ -77,8 +43,7 @@ stages:
     cmd: aerorom-prepare dataset=paper
     deps:
       - data/raw/paper
-      - src/aerorom/polars.py
-      - src/aerorom/dataset.py
+      - src/aerorom/data
       - src/aerorom/apps/prepare.py
     params:
       - conf/dataset/paper.yaml:
@@ -101,7 +66,7 @@ stages:
       cmd: aerorom-train model=${key}
       deps:
         - data/processed/paper
-        - src/aerorom/physics/airfoil.py
+        - src/aerorom/data/tables.py
         - src/aerorom/rom
         - src/aerorom/apps/train.py
       params:
@@ -124,7 +89,7 @@ stages:
       deps:
         - models/${key}
         - data/processed/paper
-        - src/aerorom/evaluation.py
+        - src/aerorom/rom
         - src/aerorom/apps/evaluate.py
       params:
         - conf/model/${key}.yaml:
@@ -146,63 +111,103 @@ stages:
         - reports/figures/rom/${key}/lift_surface.png
         - reports/figures/rom/${key}/prediction_time.png
 
-  simulate:
-    foreach: ${laps}
+  # One lap per experiment on the sprint (default car, ODE reference integrator). The deps and params are those of
+  # every experiment (each picks its own model and controller), so changing any of them re-runs every lap.
+  sprint:
+    foreach: ${experiments}
     do:
       # compare_fixed=false: the fixed-wing baseline is its own experiment here, so it is not simulated twice
       cmd: >-
-        aerorom-simulate experiment=${item.experiment} ${item.args} sim.compare_fixed=false
-        sim.metrics_file=metrics/simulate/${item.experiment}/${item.track}.json
-        sim.trace_file=reports/traces/${item.experiment}/${item.track}.csv
-        sim.plots_dir=reports/figures/simulate/${item.experiment}/${item.track}
+        aerorom-simulate experiment=${item} track=sprint vehicle=default sim.method=ode sim.compare_fixed=false
+        publish.metrics_file=metrics/simulate/${item}/sprint.json
+        publish.trace_file=reports/traces/${item}/sprint.csv
+        publish.plots_dir=reports/figures/simulate/${item}/sprint
       deps:
-        - models/${item.model}
+        - models/iteration1
+        - models/iteration2
+        - models/tuned
         - data/processed/paper
-        - ${item.track_file}
-        - src/aerorom/track.py
-        - src/aerorom/vehicle.py
-        - src/aerorom/aero.py
-        - src/aerorom/control.py
-        - src/aerorom/physics/wing.py
         - src/aerorom/simulation
+        - src/aerorom/rom
         - src/aerorom/apps/simulate.py
       params:
-        - conf/experiment/${item.experiment}.yaml:
-        - conf/controller/${item.controller}.yaml:
-        - conf/controller/${item.controller_base}.yaml:
-        - conf/track/${item.track_conf}.yaml:
-        - conf/vehicle/${item.vehicle}.yaml:
+        - conf/experiment/${item}.yaml:
+        - conf/controller/fixed.yaml:
+        - conf/controller/drs.yaml:
+        - conf/controller/curvature.yaml:
+        - conf/controller/objective.yaml:
+        - conf/controller/predictive.yaml:
+        - conf/track/sprint.yaml:
+        - conf/vehicle/default.yaml:
         - conf/sim/default.yaml:
         - conf/aero/rom.yaml:
       metrics:
-        - metrics/simulate/${item.experiment}/${item.track}.json:
+        - metrics/simulate/${item}/sprint.json:
             cache: false
       plots:
-        - reports/traces/${item.experiment}/${item.track}.csv:
+        - reports/traces/${item}/sprint.csv:
             x: s
             y: v
             title: speed (m/s) over distance (m)
-        - reports/figures/simulate/${item.experiment}/${item.track}
+        - reports/figures/simulate/${item}/sprint
+
+  # One lap per experiment x circuit (F1-like car on the racing line, QSS solver).
+  simulate:
+    matrix:
+      experiment: ${experiments}
+      circuit: ${circuits}
+    cmd: >-
+      aerorom-simulate experiment=${item.experiment} track=circuit track.name=${item.circuit} vehicle=f1
+      sim.method=qss sim.compare_fixed=false
+      publish.metrics_file=metrics/simulate/${item.experiment}/${item.circuit}.json
+      publish.trace_file=reports/traces/${item.experiment}/${item.circuit}.csv
+      publish.plots_dir=reports/figures/simulate/${item.experiment}/${item.circuit}
+    deps:
+      - models/iteration1
+      - models/iteration2
+      - models/tuned
+      - data/processed/paper
+      - ../shared/tracks/racelines/${item.circuit}.csv
+      - src/aerorom/simulation
+      - src/aerorom/rom
+      - src/aerorom/apps/simulate.py
+    params:
+      - conf/experiment/${item.experiment}.yaml:
+      - conf/controller/fixed.yaml:
+      - conf/controller/drs.yaml:
+      - conf/controller/curvature.yaml:
+      - conf/controller/objective.yaml:
+      - conf/controller/predictive.yaml:
+      - conf/track/circuit.yaml:
+      - conf/vehicle/f1.yaml:
+      - conf/sim/default.yaml:
+      - conf/aero/rom.yaml:
+    metrics:
+      - metrics/simulate/${item.experiment}/${item.circuit}.json:
+          cache: false
+    plots:
+      - reports/traces/${item.experiment}/${item.circuit}.csv:
+          x: s
+          y: v
+          title: speed (m/s) over distance (m)
+      - reports/figures/simulate/${item.experiment}/${item.circuit}
 
   # Every controller against fixed and DRS on the sprint and six circuits, each deciding with the PI-ROM and with the
   # XFOIL table: what having the ROM (instead of XFOIL) in the loop costs in lap time.
   compare:
-    cmd: >-
-      python benchmarks/lap_compare.py --method qss --model models/iteration2 --out reports/lap_compare
-      --metrics metrics/compare/qss.json
+    cmd: aerorom-compare model=iteration2
     deps:
-      - benchmarks/lap_compare.py
       - models/iteration2
       - data/processed/paper
-      - src/aerorom/track.py
-      - src/aerorom/vehicle.py
-      - src/aerorom/aero.py
-      - src/aerorom/control.py
-      - src/aerorom/physics/wing.py
       - src/aerorom/simulation
+      - src/aerorom/rom
+      - src/aerorom/apps/compare.py
     params:
       - conf/vehicle/default.yaml:
       - conf/vehicle/f1.yaml:
+      - conf/sim/default.yaml:
+      - conf/config.yaml:
+          - compare
     outs:
       - reports/lap_compare:
           cache: false
@@ -216,7 +221,7 @@ stages:
       - metrics/evaluate
       - metrics/simulate
       - reports/lap_compare
-      - src/aerorom/report.py
+      - src/aerorom/workflow/report
       - src/aerorom/apps/report.py
     outs:
       - reports/report.md:

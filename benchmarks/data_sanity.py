@@ -19,9 +19,10 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import quad
 
-from aerorom import xfoil
-from aerorom.dataset import alphas as alpha_grid
-from aerorom.dataset import DatasetConfig, naca4_params
+from aerorom.data import xfoil
+from aerorom.data.naca import naca4_params
+from aerorom.data.spec import DatasetConfig
+from aerorom.data.spec import alphas as alpha_grid
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -66,13 +67,23 @@ def main() -> None:
     for airfoil, polar in at_re.groupby("airfoil"):
         camber, camber_pos, _ = naca4_params(airfoil)
         slope, alpha0, n = lift_line(polar, args.fit_min, args.fit_max)
-        rows.append({"airfoil": airfoil, "points": n, "alpha0_deg": round(alpha0, 2),
-                     "alpha0_theory_deg": round(thin_airfoil_alpha0_deg(camber, camber_pos), 2),
-                     "slope_per_deg": round(slope, 4), "slope_theory_per_deg": round(2 * math.pi * math.pi / 180, 4),
-                     "slope_ratio": round(slope / (2 * math.pi * math.pi / 180), 3),
-                     "cl_max": round(polar["cl"].max(), 3), "cd_min": round(polar["cd"].min(), 5)})
-    print(f"Lift line of {args.processed / 'all.csv'} at Re={args.re:g}, fit over alpha in "
-          f"[{args.fit_min:g}, {args.fit_max:g}] deg:")
+        rows.append(
+            {
+                "airfoil": airfoil,
+                "points": n,
+                "alpha0_deg": round(alpha0, 2),
+                "alpha0_theory_deg": round(thin_airfoil_alpha0_deg(camber, camber_pos), 2),
+                "slope_per_deg": round(slope, 4),
+                "slope_theory_per_deg": round(2 * math.pi * math.pi / 180, 4),
+                "slope_ratio": round(slope / (2 * math.pi * math.pi / 180), 3),
+                "cl_max": round(polar["cl"].max(), 3),
+                "cd_min": round(polar["cd"].min(), 5),
+            }
+        )
+    print(
+        f"Lift line of {args.processed / 'all.csv'} at Re={args.re:g}, fit over alpha in "
+        f"[{args.fit_min:g}, {args.fit_max:g}] deg:"
+    )
     print(pd.DataFrame(rows).to_string(index=False))
 
     sweep = [float(a) for a in alpha_grid(DatasetConfig(name="paper", airfoils=["NACA2412"], re=[1e6]))]
@@ -85,9 +96,11 @@ def main() -> None:
     if recorded.exists():
         metrics = json.loads(recorded.read_text())
         if "xfoil_seconds_per_point" in metrics:
-            print(f"  generation of the committed data ({recorded.relative_to(REPO)}): "
-                  f"{1e3 * metrics['xfoil_seconds_per_point']:.1f} ms/point, whole processes, "
-                  f"{metrics['polars_run']} polars")
+            print(
+                f"  generation of the committed data ({recorded.relative_to(REPO)}): "
+                f"{1e3 * metrics['xfoil_seconds_per_point']:.1f} ms/point, whole processes, "
+                f"{metrics['polars_run']} polars"
+            )
 
 
 if __name__ == "__main__":

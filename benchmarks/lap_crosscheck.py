@@ -10,14 +10,13 @@ import argparse
 from pathlib import Path
 
 import pandas as pd
-from omegaconf import OmegaConf
 
-from aerorom import track as T
-from aerorom.aero import XfoilTableAero
-from aerorom.config import to_schema
-from aerorom.control import ControllerConfig, build_controller
+from aerorom.apps import vehicle_from_conf
 from aerorom.simulation import simulate_lap
-from aerorom.vehicle import VehicleConfig, build_vehicle
+from aerorom.simulation import track as T
+from aerorom.simulation.aero import XfoilTableAero
+from aerorom.simulation.control import ControllerConfig, build_controller
+from aerorom.simulation.lap import SimConfig
 
 REPO = Path(__file__).resolve().parents[1]
 CIRCUITS = ("Spielberg", "Catalunya", "Hockenheim", "Budapest", "Montreal", "Sakhir")
@@ -32,20 +31,31 @@ def main() -> None:
     plant = XfoilTableAero.from_csv(args.table)
 
     def car(name):
-        return build_vehicle(to_schema(OmegaConf.load(REPO / "conf" / "vehicle" / f"{name}.yaml"), VehicleConfig, "vehicle"), plant)
+        return vehicle_from_conf(name, plant)
 
     cases = [(T.sprint(), car("default"))] + [
-        (T.from_csv(Path(args.tracks_dir) / "racelines" / f"{n}.csv", name=n), car("f1")) for n in args.circuits.split(",")]
+        (T.from_csv(Path(args.tracks_dir) / "racelines" / f"{n}.csv", name=n), car("f1"))
+        for n in args.circuits.split(",")
+    ]
     rows = []
     for track, vehicle in cases:
         ctl = build_controller(ControllerConfig(kind="fixed"), plant, vehicle, track)
-        qss = simulate_lap(track, vehicle, ctl, plant, method="qss").metrics
-        ode = simulate_lap(track, vehicle, ctl, plant, method="ode").metrics
-        rows.append({"track": track.name, "vehicle": vehicle.name, "qss_lap_s": qss["lap_time_s"], "ode_lap_s": ode["lap_time_s"],
-                     "diff_pct": 100 * (ode["lap_time_s"] / qss["lap_time_s"] - 1),
-                     "qss_drag_kj": qss["energy_drag_kj"], "ode_drag_kj": ode["energy_drag_kj"],
-                     "ode_energy_balance_err": ode["energy_balance_error_frac"], "ode_grip_usage_max": ode["grip_usage_max"],
-                     "ode_lateral_offset_max_m": ode["lateral_offset_max_m"]})
+        qss = simulate_lap(track, vehicle, ctl, plant, SimConfig(method="qss")).metrics
+        ode = simulate_lap(track, vehicle, ctl, plant, SimConfig(method="ode")).metrics
+        rows.append(
+            {
+                "track": track.name,
+                "vehicle": vehicle.name,
+                "qss_lap_s": qss["lap_time_s"],
+                "ode_lap_s": ode["lap_time_s"],
+                "diff_pct": 100 * (ode["lap_time_s"] / qss["lap_time_s"] - 1),
+                "qss_drag_kj": qss["energy_drag_kj"],
+                "ode_drag_kj": ode["energy_drag_kj"],
+                "ode_energy_balance_err": ode["energy_balance_error_frac"],
+                "ode_grip_usage_max": ode["grip_usage_max"],
+                "ode_lateral_offset_max_m": ode["lateral_offset_max_m"],
+            }
+        )
     table = pd.DataFrame(rows)
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(4).to_string(index=False))

@@ -13,15 +13,14 @@ import time
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 from threadpoolctl import threadpool_limits
 
-from aerorom import track as T
-from aerorom.aero import RomAero, XfoilTableAero
-from aerorom.config import to_schema
-from aerorom.control import ControllerConfig, Observation, build_controller
+from aerorom.apps import vehicle_from_conf
 from aerorom.simulation import simulate_lap
-from aerorom.vehicle import VehicleConfig, build_vehicle
+from aerorom.simulation import track as T
+from aerorom.simulation.aero import RomAero, XfoilTableAero
+from aerorom.simulation.control import ControllerConfig, Observation, build_controller
+from aerorom.simulation.lap import SimConfig
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,7 +46,7 @@ def main() -> None:
 
     plant = XfoilTableAero.from_csv(args.table)
     rom = RomAero.load(args.model)
-    car = build_vehicle(to_schema(OmegaConf.load(REPO / "conf" / "vehicle" / "f1.yaml"), VehicleConfig, "vehicle"), plant)
+    car = vehicle_from_conf("f1", plant)
     track = T.from_csv(Path(args.tracks_dir) / "racelines" / f"{args.circuit}.csv", name=args.circuit)
     print(f"circuit {track.name}: {track.length / 1e3:.2f} km, F1 car")
 
@@ -67,22 +66,35 @@ def main() -> None:
                 cpu_steps.append(time.thread_time() - c0)
                 alpha, camber = d.alpha_deg, d.camber
         ms, cpu_ms = np.array(steps) * 1e3, np.array(cpu_steps) * 1e3
-        print(f"controller step ({kind}, ROM, {ctl.cfg.grid_alpha}x{ctl.cfg.grid_camber} grid): wall mean {ms.mean():.3f} ms, "
-              f"median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms; CPU p99 {np.percentile(cpu_ms, 99):.3f} ms  "
-              f"(target p99 <= 1 ms)")
+        print(
+            f"controller step ({kind}, ROM, {ctl.cfg.grid_alpha}x{ctl.cfg.grid_camber} grid): "
+            f"wall mean {ms.mean():.3f} ms, "
+            f"median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms; "
+            f"CPU p99 {np.percentile(cpu_ms, 99):.3f} ms  "
+            f"(target p99 <= 1 ms)"
+        )
 
     fixed = build_controller(ControllerConfig(kind="fixed"), rom, car, track)
-    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, fixed, plant, method="qss"), args.repeats)
-    print(f"QSS lap, fixed wing: {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin * 1e3:.1f} ms, median {wmed * 1e3:.1f} ms, "
-          f"CPU {cpu * 1e3:.1f} ms  (target <= 50 ms)")
+    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, fixed, plant, SimConfig(method="qss")), args.repeats)
+    print(
+        f"QSS lap, fixed wing: {res.metrics['lap_time_s']:.3f} s lap; "
+        f"wall min {wmin * 1e3:.1f} ms, median {wmed * 1e3:.1f} ms, "
+        f"CPU {cpu * 1e3:.1f} ms  (target <= 50 ms)"
+    )
     pred = build_controller(ControllerConfig(kind="predictive"), rom, car, track)
-    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, pred, plant, method="qss"), max(1, args.repeats // 2))
+    res, wmin, wmed, cpu = timed(
+        lambda: simulate_lap(track, car, pred, plant, SimConfig(method="qss")), max(1, args.repeats // 2)
+    )
     print(f"QSS lap, predictive (ROM): {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin:.2f} s, CPU {cpu:.2f} s")
     for ctl in (fixed, pred):
-        res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, ctl, plant, method="ode"), 1)
+        res, wmin, wmed, cpu = timed(lambda ctl=ctl: simulate_lap(track, car, ctl, plant, SimConfig(method="ode")), 1)
         m = res.metrics
-        print(f"ODE lap, {ctl.cfg.kind}: {m['lap_time_s']:.3f} s lap; wall {wmin:.2f} s, CPU {cpu:.2f} s  (target <= 5 s); "
-              f"controller p99 {m['controller_step_p99_ms']:.3f} ms, energy balance error {m['energy_balance_error_frac']:.1e}")
+        print(
+            f"ODE lap, {ctl.cfg.kind}: {m['lap_time_s']:.3f} s lap; "
+            f"wall {wmin:.2f} s, CPU {cpu:.2f} s  (target <= 5 s); "
+            f"controller p99 {m['controller_step_p99_ms']:.3f} ms, "
+            f"energy balance error {m['energy_balance_error_frac']:.1e}"
+        )
 
 
 if __name__ == "__main__":

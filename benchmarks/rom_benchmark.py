@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from aerorom import evaluation as ev
+from aerorom.data.tables import read_table
 from aerorom.rom import PIROM
-from aerorom.rom.train import load_split
+from aerorom.rom import evaluation as ev
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,7 +35,7 @@ def main() -> None:
     parser.add_argument("--xfoil-repeats", type=int, default=5)
     args = parser.parse_args()
 
-    test = load_split(args.data, "test")
+    test = read_table(args.data, "test")
     rows = []
     xfoil_timing = None
     for name in args.variants.split(","):
@@ -45,8 +45,14 @@ def main() -> None:
             continue
         rom = PIROM.load(directory)
         row = {"variant": name, **ev.evaluate(rom, test), **ev.drag_positivity(rom)}
-        speed = ev.speed_benchmark(rom, n_single=args.n_single, n_batch=args.n_batch, repeats=args.repeats,
-                                   xfoil_repeats=args.xfoil_repeats if xfoil_timing is None else 1, neuralfoil=False)
+        speed = ev.speed_benchmark(
+            rom,
+            n_single=args.n_single,
+            n_batch=args.n_batch,
+            repeats=args.repeats,
+            xfoil_repeats=args.xfoil_repeats if xfoil_timing is None else 1,
+            neuralfoil=False,
+        )
         if xfoil_timing is None:  # time XFOIL carefully once; every variant is compared with the same figures
             xfoil_timing = {k: speed[k] for k in ("xfoil_query_ms", "xfoil_sweep_point_ms")}
         speed.update(xfoil_timing)
@@ -55,17 +61,45 @@ def main() -> None:
         rows.append({**row, **speed})
     if ev.neuralfoil_available():
         nf = ev.neuralfoil_metrics(test, prefix="test")
-        nf_speed = ev.speed_benchmark(PIROM.load(args.models_dir / rows[0]["variant"]), n_single=200, n_batch=1000,
-                                      repeats=3, xfoil_repeats=1, neuralfoil=True)
-        rows.append({"variant": "NeuralFoil xlarge", **nf, "rom_query_us": nf_speed["neuralfoil_query_us"],
-                     "rom_batch_us_per_query": nf_speed["neuralfoil_batch_us_per_query"]})
+        nf_speed = ev.speed_benchmark(
+            PIROM.load(args.models_dir / rows[0]["variant"]),
+            n_single=200,
+            n_batch=1000,
+            repeats=3,
+            xfoil_repeats=1,
+            neuralfoil=True,
+        )
+        rows.append(
+            {
+                "variant": "NeuralFoil xlarge",
+                **nf,
+                "rom_query_us": nf_speed["neuralfoil_query_us"],
+                "rom_batch_us_per_query": nf_speed["neuralfoil_batch_us_per_query"],
+            }
+        )
     rows.append({"variant": "paper (source study)", **ev.PAPER})
     table = pd.DataFrame(rows).set_index("variant")
-    accuracy = ["test_cl_mae", "test_cd_mae", "test_cl_nmape", "test_cd_nmape", "test_cl_r2", "test_cd_r2",
-                "test_cl_max_abs", "test_cd_max_abs"]
-    speed_cols = ["rom_query_us", "rom_query_us_median", "rom_batch_us_per_query", "xfoil_query_ms",
-                  "xfoil_sweep_point_ms", "speedup_vs_xfoil", "speedup_vs_xfoil_sweep", "grid_cd_min",
-                  "grid_cd_nonpositive"]
+    accuracy = [
+        "test_cl_mae",
+        "test_cd_mae",
+        "test_cl_nmape",
+        "test_cd_nmape",
+        "test_cl_r2",
+        "test_cd_r2",
+        "test_cl_max_abs",
+        "test_cd_max_abs",
+    ]
+    speed_cols = [
+        "rom_query_us",
+        "rom_query_us_median",
+        "rom_batch_us_per_query",
+        "xfoil_query_ms",
+        "xfoil_sweep_point_ms",
+        "speedup_vs_xfoil",
+        "speedup_vs_xfoil_sweep",
+        "grid_cd_min",
+        "grid_cd_nonpositive",
+    ]
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.float_format", "{:.6g}".format):
         print("\nAccuracy on the test split (Re 1e6, outside the training Re range):")
         print(table.reindex(columns=accuracy).to_string())
@@ -76,8 +110,10 @@ def main() -> None:
             if name.startswith(("paper", "NeuralFoil")):
                 continue
             met = ev.target_table(table.loc[name].to_dict())
-            print(f"  {name:12s} " + "  ".join(f"{r.metric}={r.value:.4g}({'ok' if r.met else 'MISS'})"
-                                                for r in met.itertuples()))
+            print(
+                f"  {name:12s} "
+                + "  ".join(f"{r.metric}={r.value:.4g}({'ok' if r.met else 'MISS'})" for r in met.itertuples())
+            )
 
 
 if __name__ == "__main__":

@@ -23,17 +23,23 @@ iteration: none
 hydra:
   job:
     chdir: false
+  help:
+    # `aerorom-<app> --help` opens with what the app does and its main overrides (the app module's docstring)
+    header: ${aerorom_app_help:${hydra.job.name}}
+    footer: |-
+      Any value above can be overridden (key=value); `-m` runs a multirun sweep. Config files: conf/ (see README).
+      Use --hydra-help for Hydra's own options.
   run:
     dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
     dir: multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra:job.num}
   callbacks:
-    # A multirun is one MLflow parent run; every job's tracked_run becomes its child (see aerorom.tracking).
+    # A multirun is one MLflow parent run; every job's tracked_run becomes its child (see aerorom.workflow.tracking.multirun).
     mlflow_parent:
-      _target_: aerorom.tracking.MultirunParentCallback
+      _target_: aerorom.workflow.tracking.multirun.MultirunParentCallback
 
-# aerorom-evaluate (schema aerorom.evaluation.EvaluateConfig): speed-benchmark sizes (tests make them small) and
+# aerorom-evaluate (schema aerorom.rom.evaluation.EvaluateConfig): speed-benchmark sizes (tests make them small) and
 # the optional NeuralFoil comparison on the same test split.
 evaluate:
   n_single: 20000
@@ -41,3 +47,20 @@ evaluate:
   repeats: 5
   xfoil_repeats: 3
   neuralfoil: true
+
+# aerorom-simulate: extra copies of a lap's outputs at fixed paths (schema aerorom.simulation.experiment.PublishConfig).
+# The DVC pipeline sets them; an ad-hoc run writes only into its own Hydra run folder.
+publish:
+  metrics_file: null
+  trace_file: null
+  plots_dir: null
+
+# aerorom-compare (schema aerorom.simulation.compare.CompareConfig): every controller vs fixed and DRS, deciding with
+# the ROM of `model` and with the XFOIL table.
+compare:
+  method: qss
+  sprint_vehicle: default
+  circuit_vehicle: f1
+  circuits: [Spielberg, Catalunya, Hockenheim, Budapest, Montreal, Sakhir]
+  out_dir: ${paths.reports_dir}/lap_compare
+  metrics_file: ${paths.metrics_dir}/compare/qss.json

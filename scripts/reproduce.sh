@@ -10,7 +10,7 @@ export MPLBACKEND=Agg
 start=$(date +%s)
 dvc repro "$@"
 echo "== dvc repro finished in $(( $(date +%s) - start )) s"
-python -m aerorom.report --metrics-dir metrics
+aerorom-report  # the summary tables (and the report, rewritten from the same metrics)
 echo "report:        $(pwd)/reports/report.md"
 echo "metrics:       dvc metrics show     plots: dvc plots show (writes dvc_plots/index.html)"
 echo "MLflow store:  $(pwd)/mlflow.db     open: mlflow ui --backend-store-uri sqlite:///mlflow.db"

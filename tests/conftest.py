@@ -18,7 +18,7 @@ def make_cfg(tmp_path: Path):
     """
 
     def _make(*overrides: str):
-        with initialize_config_dir(config_dir=conf_dir(), version_base="1.3"):
+        with initialize_config_dir(config_dir=conf_dir()):
             return compose("config", overrides=[f"paths.root={tmp_path}", "tracking=none", *overrides])
 
     return _make

@@ -11,6 +11,3 @@ wind:
   speed_mps: 3.0
   gust_mps: 1.0
   seed: null             # null: the global seed (+ trial number)
-metrics_file: null       # extra copy of metrics.json (DVC)
-trace_file: null         # extra copy of trace.csv
-plots_dir: null          # extra copy of the plots

@@ -1,4 +1,4 @@
-# A GT-like car with an explicit, fairly large active rear wing (schema: aerorom.vehicle.VehicleConfig).
+# A GT-like car with an explicit, fairly large active rear wing (schema: aerorom.simulation.vehicle.VehicleConfig).
 name: default
 mass_kg: 1200.0
 air_density: 1.2

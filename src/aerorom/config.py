@@ -31,7 +31,11 @@ def to_schema(node: Any, schema: type[T], where: str) -> T:
         obj = OmegaConf.to_object(merged)
     except OmegaConfBaseException as exc:
         key = getattr(exc, "full_key", None) or getattr(exc, "key", None)
-        raise ConfigError(f"bad config in '{where}'" + (f" at '{where}.{key}'" if key else "") + f": {exc.msg if hasattr(exc, 'msg') else exc}") from None
+        raise ConfigError(
+            f"bad config in '{where}'"
+            + (f" at '{where}.{key}'" if key else "")
+            + f": {exc.msg if hasattr(exc, 'msg') else exc}"
+        ) from None
     except (TypeError, ValueError) as exc:  # raised by a schema's __post_init__ range checks
         raise ConfigError(f"bad config in '{where}': {exc}") from None
     return obj

@@ -1,64 +1,79 @@
-"""``aerorom-evaluate``: test-split accuracy and speed of ``models/<model.name>/``, with tables and plots.
+"""aerorom-evaluate: test-split accuracy and prediction speed of a trained PI-ROM, with tables and plots.
 
-Writes ``<paths.metrics_dir>/evaluate/<model.name>.json`` and, under ``<paths.reports_dir>/figures/rom/<model.name>/``,
-the breakdown tables (per airfoil, per Re, targets) as CSV and the plots (parity, polars, error heatmaps, lift
-surface, prediction-time bars).
+Reads models/<model.name>/ and the dataset's test split; writes <paths.metrics_dir>/evaluate/<model.name>.json
+(MAE, range-normalised MAPE, R2 of CL and CD; drag positivity on a dense grid; speed against XFOIL and NeuralFoil)
+and, under <paths.reports_dir>/figures/rom/<model.name>/, the breakdown tables (per airfoil, per Re, targets) as
+CSV and the plots (parity, polars, error heatmaps, lift surface, prediction time).
+
+Main overrides: model=iteration2|tuned|...  evaluate.neuralfoil=false  evaluate.n_batch=10000
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
-from aerorom import evaluation as ev
-from aerorom.apps import conf_dir
+from aerorom.apps import hydra_app
 from aerorom.config import validate
+from aerorom.data.tables import read_table
 from aerorom.io import save_figure, write_csv, write_json
-from aerorom.rom import PIROM
-from aerorom.rom.train import ModelConfig, load_split
-from aerorom.tracking import tracked_run
+from aerorom.rom import PIROM, evaluation, neuralfoil, plots, speed
+from aerorom.rom.config import ModelConfig
+from aerorom.workflow.report.tables import target_table
+from aerorom.workflow.tracking.runs import tracked_run
 
 
-@hydra.main(version_base="1.3", config_path=conf_dir(), config_name="config")
-def main(cfg: DictConfig) -> dict:
-    checked = validate(cfg, {"model": ModelConfig, "evaluate": ev.EvaluateConfig})
+def run(cfg: DictConfig) -> dict:
+    checked = validate(cfg, {"model": ModelConfig, "evaluate": evaluation.EvaluateConfig})
     name, opts = checked["model"].name, checked["evaluate"]
     rom = PIROM.load(Path(cfg.paths.models_dir) / name)
-    test_df = load_split(Path(cfg.paths.processed_dir) / str(cfg.dataset.name), "test")
+    test_df = read_table(Path(cfg.paths.processed_dir) / str(cfg.dataset.name), "test")
     out = Path(cfg.paths.reports_dir) / "figures" / "rom" / name
-    with tracked_run(cfg, stage="evaluate") as run:
-        table = ev.predictions(rom, test_df)
-        metrics = ev.evaluate(rom, test_df)
-        metrics.update(ev.drag_positivity(rom))
-        use_nf = opts.neuralfoil and ev.neuralfoil_available()
-        tables = {"predictions": table, "per_airfoil": ev.breakdown(table, "airfoil"),
-                  "per_re": ev.breakdown(table, "re")}
+    with tracked_run(cfg, stage="evaluate") as tracker:
+        table = evaluation.predictions(rom, test_df)
+        metrics = evaluation.evaluate(rom, test_df)
+        metrics.update(evaluation.drag_positivity(rom))
+        use_nf = opts.neuralfoil and neuralfoil.neuralfoil_available()
+        tables = {
+            "predictions": table,
+            "per_airfoil": evaluation.breakdown(table, "airfoil"),
+            "per_re": evaluation.breakdown(table, "re"),
+        }
         if use_nf:
-            nf_table = ev.neuralfoil_predictions(test_df)
-            metrics.update(ev.table_metrics(nf_table, "neuralfoil_test"))
-            tables["neuralfoil_per_airfoil"] = ev.breakdown(nf_table, "airfoil")
-        speed = ev.speed_benchmark(rom, n_single=opts.n_single, n_batch=opts.n_batch, repeats=opts.repeats,
-                                   xfoil_repeats=opts.xfoil_repeats, neuralfoil=use_nf)
-        metrics.update(speed)
-        tables["targets"] = ev.target_table(metrics)
+            nf_table = neuralfoil.neuralfoil_predictions(test_df)
+            metrics.update(evaluation.table_metrics(nf_table, "neuralfoil_test"))
+            tables["neuralfoil_per_airfoil"] = evaluation.breakdown(nf_table, "airfoil")
+        timing = speed.speed_benchmark(
+            rom,
+            n_single=opts.n_single,
+            n_batch=opts.n_batch,
+            repeats=opts.repeats,
+            xfoil_repeats=opts.xfoil_repeats,
+            neuralfoil=use_nf,
+        )
+        metrics.update(timing)
+        tables["targets"] = target_table(metrics)
         paths = [write_csv(out / f"{key}.csv", frame) for key, frame in tables.items()]
-        te_re = float(test_df["re"].max())
-        figures = {"parity": ev.plot_parity(table, f"{name}: test split"),
-                   "polars": ev.plot_polars(table, f"{name} (lines) vs XFOIL (points), test split"),
-                   "error_heatmaps": ev.plot_error_heatmaps(table, f"{name}: |error| on the test split"),
-                   "lift_surface": ev.plot_lift_surface(rom, te_re),
-                   "prediction_time": ev.plot_speed(speed)}
+        test_re = float(test_df["re"].max())
+        figures = {
+            "parity": plots.plot_parity(table, f"{name}: test split"),
+            "polars": plots.plot_polars(table, f"{name} (lines) vs XFOIL (points), test split"),
+            "error_heatmaps": plots.plot_error_heatmaps(table, f"{name}: |error| on the test split"),
+            "lift_surface": plots.plot_lift_surface(rom, test_re),
+            "prediction_time": plots.plot_speed(timing),
+        }
         paths += [save_figure(out / f"{key}.png", fig) for key, fig in figures.items()]
         write_json(Path(cfg.paths.metrics_dir) / "evaluate" / f"{name}.json", metrics)
-        run.log_metrics(metrics)
+        tracker.log_metrics(metrics)
         for path in paths:
-            run.log_artifact(path, "evaluation")
+            tracker.log_artifact(path, "evaluation")
     print(tables["targets"].to_string(index=False))
     print(tables["per_airfoil"].to_string(index=False))
     return metrics
 
+
+main = hydra_app(run)
 
 if __name__ == "__main__":
     main()

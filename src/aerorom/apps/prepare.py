@@ -1,41 +1,48 @@
-"""``aerorom-prepare``: raw XFOIL polars -> ``<paths.processed_dir>/<dataset.name>/{all,train,val,test}.csv``.
+"""aerorom-prepare: raw XFOIL polars -> cleaned, outlier-flagged, split tables.
 
-Also writes ``cleaning_report.csv`` (per polar: dropped points and why, outliers), a polar plot
-``<paths.reports_dir>/figures/prepare_<dataset.name>_polars.png`` and ``<paths.metrics_dir>/prepare/<name>.json``.
+Reads <paths.raw_dir>/<dataset.name>/*.pol and writes <paths.processed_dir>/<dataset.name>/{all,train,val,test}.csv,
+cleaning_report.csv (per polar: dropped points and why, outliers), the polar plot
+<paths.reports_dir>/figures/prepare_<dataset.name>_polars.png and <paths.metrics_dir>/prepare/<dataset.name>.json.
+
+Main overrides: dataset=paper|wing|...  seed=42 (seeded validation hold-out)
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
-from aerorom.apps import conf_dir
+from aerorom.apps import hydra_app
 from aerorom.config import validate
-from aerorom.dataset import DatasetConfig, plot_polars, prepare
+from aerorom.data.plots import plot_polars
+from aerorom.data.prepare import prepare
+from aerorom.data.spec import DatasetConfig
 from aerorom.io import save_figure, write_json
-from aerorom.tracking import tracked_run
+from aerorom.workflow.tracking.runs import tracked_run
 
 
-@hydra.main(version_base="1.3", config_path=conf_dir(), config_name="config")
-def main(cfg: DictConfig) -> dict:
+def run(cfg: DictConfig) -> dict:
     spec = validate(cfg, {"dataset": DatasetConfig})["dataset"]
     raw_dir = Path(cfg.paths.raw_dir) / spec.name
     processed_dir = Path(cfg.paths.processed_dir) / spec.name
-    with tracked_run(cfg, stage="prepare") as run:
+    with tracked_run(cfg, stage="prepare") as tracker:
         result = prepare(spec, raw_dir, processed_dir, seed=int(cfg.seed))
         metrics = result.summary
         write_json(Path(cfg.paths.metrics_dir) / "prepare" / f"{spec.name}.json", metrics)
-        figure = save_figure(Path(cfg.paths.reports_dir) / "figures" / f"prepare_{spec.name}_polars.png",
-                             plot_polars(result.tables["all"]))
-        run.log_metrics(metrics)
-        run.log_artifact(processed_dir / "cleaning_report.csv", "data")
-        run.log_artifact(figure, "figures")
+        figure = save_figure(
+            Path(cfg.paths.reports_dir) / "figures" / f"prepare_{spec.name}_polars.png",
+            plot_polars(result.tables["all"]),
+        )
+        tracker.log_metrics(metrics)
+        tracker.log_artifact(processed_dir / "cleaning_report.csv", "data")
+        tracker.log_artifact(figure, "figures")
     print(result.report.drop(columns=["file"]).to_string(index=False))
     print(", ".join(f"{k}={v}" for k, v in metrics.items()))
     return metrics
 
+
+main = hydra_app(run)
 
 if __name__ == "__main__":
     main()

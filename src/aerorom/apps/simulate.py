@@ -1,39 +1,45 @@
-"""`aerorom-simulate`: one lap with the wing controller in the loop; metrics JSON, trace and plots.
+"""aerorom-simulate: one lap with the wing controller in the loop (the ROM deciding, XFOIL's table the plant).
 
-Returns the lap time, so `hparams_search=controller_optuna` (Hydra's Optuna sweeper) minimises it.
+Writes metrics.json, trace.csv and plots (speed, wing settings, forces over distance) into the Hydra run folder and,
+when publish.* is set (the DVC pipeline does), copies to those paths. Returns the lap time, so
+hparams_search=controller_optuna minimises it.
+
+Main overrides: experiment=fixed|drs|iteration1..4  track=sprint|circle|circuit track.name=Spielberg
+  vehicle=default|f1  controller=fixed|drs|curvature|objective|predictive  aero=rom|xfoil_table|physics
+  sim.method=ode|qss  sim.wind.enabled=true
 """
 
 from __future__ import annotations
 
 import json
 
-import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from aerorom.apps import conf_dir
+from aerorom.apps import hydra_app
 from aerorom.config import validate
 from aerorom.simulation.experiment import SCHEMAS, build_setup, run_simulation
-from aerorom.tracking import tracked_run
+from aerorom.workflow.tracking.runs import tracked_run
 
 
 def simulate(cfg: DictConfig, out_dir: str) -> dict:
     groups = validate(cfg, SCHEMAS)
-    with tracked_run(cfg, stage="simulate") as run:
+    with tracked_run(cfg, stage="simulate") as tracker:
         setup = build_setup(groups, cfg.paths.tracks_dir, cfg.paths.models_dir, cfg.model.name)
         outcome = run_simulation(setup, int(cfg.seed), out_dir)
-        run.log_metrics({k: v for k, v in outcome.metrics.items() if isinstance(v, (int, float))})
+        tracker.log_metrics({k: v for k, v in outcome.metrics.items() if isinstance(v, (int, float))})
         for path in outcome.files:
-            run.log_artifact(path)
+            tracker.log_artifact(path)
     return outcome.metrics
 
 
-@hydra.main(version_base="1.3", config_path=conf_dir(), config_name="config")
-def main(cfg: DictConfig) -> float:
+def run(cfg: DictConfig) -> float:
     metrics = simulate(cfg, HydraConfig.get().runtime.output_dir)
     print(json.dumps(metrics, sort_keys=True))
     return float(metrics["lap_time_s"])
 
+
+main = hydra_app(run)
 
 if __name__ == "__main__":
     main()

@@ -1,46 +1,53 @@
-"""``aerorom-train``: fit ``cfg.model`` on ``cfg.dataset`` (train + val splits) and save ``models/<model.name>/``.
+"""aerorom-train: fit a PI-ROM variant (conf/model/<name>.yaml) on a dataset's train split, selected on val.
 
-Writes ``<paths.metrics_dir>/train/<model.name>.json`` (train/val metrics), the training history next to the
-model, a loss-curve plot under ``<paths.reports_dir>/figures/rom/<model.name>/``, and returns the validation
-objective (val CL + CD range-normalised MAPE, %), which Hydra's Optuna sweeper minimises.
+Saves models/<model.name>/ (weights, meta.json, history.csv), <paths.metrics_dir>/train/<model.name>.json
+(train/val metrics), a loss-curve plot under <paths.reports_dir>/figures/rom/<model.name>/, logs the model to
+MLflow and registers it. Returns the validation objective (val CL + CD range-normalised MAPE, %), which
+hparams_search=rom_optuna minimises. The test split is never read.
+
+Main overrides: model=iteration1|iteration2|tuned|physics  model.width=48  model.epochs=2000  seed=1
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
-from aerorom.apps import conf_dir
+from aerorom.apps import hydra_app
 from aerorom.config import validate
-from aerorom.evaluation import plot_training_history
+from aerorom.data.tables import read_table
 from aerorom.io import save_figure, write_csv, write_json
-from aerorom.rom.train import ModelConfig, fit_pirom, load_split
-from aerorom.tracking import log_pirom_model, tracked_run
+from aerorom.rom.config import ModelConfig
+from aerorom.rom.plots import plot_training_history
+from aerorom.rom.train import fit_pirom
+from aerorom.workflow.tracking.registry import log_pirom_model
+from aerorom.workflow.tracking.runs import tracked_run
 
 
-@hydra.main(version_base="1.3", config_path=conf_dir(), config_name="config")
-def main(cfg: DictConfig) -> float:
+def run(cfg: DictConfig) -> float:
     model_cfg = validate(cfg, {"model": ModelConfig})["model"]
     data_dir = Path(cfg.paths.processed_dir) / str(cfg.dataset.name)
-    train_df, val_df = load_split(data_dir, "train"), load_split(data_dir, "val")
+    train_df, val_df = read_table(data_dir, "train"), read_table(data_dir, "val")
     model_dir = Path(cfg.paths.models_dir) / model_cfg.name
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
-    with tracked_run(cfg, stage="train") as run:
+    with tracked_run(cfg, stage="train") as tracker:
         rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
         rom.save(model_dir)
         write_csv(model_dir / "history.csv", history)
         metrics = dict(rom.metrics)
         write_json(Path(cfg.paths.metrics_dir) / "train" / f"{model_cfg.name}.json", metrics)
-        loss_plot = save_figure(figures / "training_history.png",
-                                plot_training_history(history, f"training: {model_cfg.name}"))
-        run.log_metrics(metrics)
-        run.log_artifact(loss_plot, "figures")
-        log_pirom_model(run, model_dir, score=metrics["val_objective"])
+        loss_plot = save_figure(
+            figures / "training_history.png", plot_training_history(history, f"training: {model_cfg.name}")
+        )
+        tracker.log_metrics(metrics)
+        tracker.log_artifact(loss_plot, "figures")
+        log_pirom_model(tracker, model_dir, score=metrics["val_objective"])
     print(", ".join(f"{k}={v:.6g}" for k, v in sorted(metrics.items()) if k.startswith(("val_", "best_"))))
     return float(metrics["val_objective"])
 
+
+main = hydra_app(run)
 
 if __name__ == "__main__":
     main()

@@ -1,4 +1,13 @@
-"""Physics-informed reduced-order model: ``PIROM.load(dir).predict(alpha_deg, camber, re)``."""
+"""The ROM layer: physics baselines plus a residual network, and how good and fast they are.
+
+- :mod:`.baseline`: thin-airfoil lift and drag-polar baselines (least squares);
+- :mod:`.features`, :mod:`.network`, :mod:`.config`, :mod:`.train`: the residual network and its training (torch);
+- :mod:`.forward`, :mod:`.pirom`: inference in pure NumPy (``PIROM.load(dir).predict(alpha_deg, camber, re)``);
+- :mod:`.query`: the one input check and envelope, and the :class:`SectionModel` protocol;
+- :mod:`.metrics`, :mod:`.evaluation`, :mod:`.neuralfoil`, :mod:`.speed`, :mod:`.plots`: accuracy and speed.
+
+Imports the data layer (tables) and nothing above it.
+"""
 
 from aerorom.rom.pirom import PIROM
 

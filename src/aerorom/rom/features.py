@@ -29,8 +29,9 @@ def feature_names(inputs: list[str] | tuple[str, ...], lift_input: bool, lift_cl
 RE_COUPLINGS = ("input", "linear")
 
 
-def branch_columns(names: list[str], re_coupling: str = "input", lift_cl_phys: bool = False,
-                   drag_cl_phys: bool = True) -> tuple[list[int], list[int], int | None]:
+def branch_columns(
+    names: list[str], re_coupling: str = "input", lift_cl_phys: bool = False, drag_cl_phys: bool = True
+) -> tuple[list[int], list[int], int | None]:
     """Hidden-layer input columns of the lift branch and the drag branch (each sees the physics CL only if its
     flag says so), and the ln Re column that multiplies the output with ``re_coupling="linear"`` (then ln Re is
     not a hidden-layer input)."""
@@ -77,10 +78,15 @@ def apply_residuals(cl_phys, cd_phys, residuals: np.ndarray, positive_drag: bool
 
 def fit_scalers(features: np.ndarray, residuals: np.ndarray, names: list[str]) -> dict:
     """Mean/std of features and residual targets (train split only); a constant column gets std 1."""
+
     def std(x):
         s = x.std(axis=0)
         return np.where(s > 1e-12, s, 1.0)
 
-    return {"feature_names": list(names), "feature_mean": features.mean(axis=0).tolist(),
-            "feature_std": std(features).tolist(), "target_mean": residuals.mean(axis=0).tolist(),
-            "target_std": std(residuals).tolist()}
+    return {
+        "feature_names": list(names),
+        "feature_mean": features.mean(axis=0).tolist(),
+        "feature_std": std(features).tolist(),
+        "target_mean": residuals.mean(axis=0).tolist(),
+        "target_std": std(residuals).tolist(),
+    }

@@ -35,17 +35,32 @@ NUMPY_ACTIVATIONS = {"tanh": np.tanh, "sigmoid": expit, "silu": _silu, "softplus
 
 def _branch_affines(state: dict[str, np.ndarray], prefix: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """Linear layers of one ``nn.Sequential`` branch in order, read from state keys ``<prefix>.<i>.weight``."""
-    indices = sorted({int(key.split(".")[1]) for key in state
-                      if key.startswith(prefix + ".") and key.endswith(".weight")})
+    indices = sorted(
+        {int(key.split(".")[1]) for key in state if key.startswith(prefix + ".") and key.endswith(".weight")}
+    )
     if not indices:
         raise ValueError(f"model state has no layers for branch '{prefix}'")
-    return [(np.asarray(state[f"{prefix}.{i}.weight"], dtype=np.float64),
-             np.asarray(state[f"{prefix}.{i}.bias"], dtype=np.float64)) for i in indices]
+    return [
+        (
+            np.asarray(state[f"{prefix}.{i}.weight"], dtype=np.float64),
+            np.asarray(state[f"{prefix}.{i}.bias"], dtype=np.float64),
+        )
+        for i in indices
+    ]
 
 
-def _fold(affines: list[tuple[np.ndarray, np.ndarray]], depth: int, columns: list[int], positions: np.ndarray,
-          n_features: int, feature_mean: np.ndarray, feature_std: np.ndarray, target_mean: float,
-          target_std: float, re_column: int | None):
+def _fold(
+    affines: list[tuple[np.ndarray, np.ndarray]],
+    depth: int,
+    columns: list[int],
+    positions: np.ndarray,
+    n_features: int,
+    feature_mean: np.ndarray,
+    feature_std: np.ndarray,
+    target_mean: float,
+    target_std: float,
+    re_column: int | None,
+):
     """One branch as [(W, b)] on raw features; an activation follows each map except the last.
 
     With ``re_column`` the last map yields ``(f, g)`` such that the residual is ``f + ln(Re) * g`` (raw units).
@@ -70,7 +85,7 @@ def _fold(affines: list[tuple[np.ndarray, np.ndarray]], depth: int, columns: lis
 def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
     out[: a.shape[0], : a.shape[1]] = a
-    out[a.shape[0]:, a.shape[1]:] = b
+    out[a.shape[0] :, a.shape[1] :] = b
     return out
 
 
@@ -103,19 +118,30 @@ class NumpyForward:
     (1 for the raw features, ``act(BIAS_NEURON_INPUT)`` after an activation).
     """
 
-    def __init__(self, state: dict[str, np.ndarray], scalers: dict, lift_columns: list[int],
-                 drag_columns: list[int], depth: int, activation: str, re_column: int | None = None):
+    def __init__(
+        self,
+        state: dict[str, np.ndarray],
+        scalers: dict,
+        lift_columns: list[int],
+        drag_columns: list[int],
+        depth: int,
+        activation: str,
+        re_column: int | None = None,
+    ):
         if depth > 0 and activation not in NUMPY_ACTIVATIONS:
-            raise ValueError(f"activation '{activation}' has no NumPy implementation; "
-                             f"choose from {sorted(NUMPY_ACTIVATIONS)}")
+            raise ValueError(
+                f"activation '{activation}' has no NumPy implementation; choose from {sorted(NUMPY_ACTIVATIONS)}"
+            )
         mean, std = np.asarray(scalers["feature_mean"], float), np.asarray(scalers["feature_std"], float)
         t_mean, t_std = scalers["target_mean"], scalers["target_std"]
         positions = np.array([RAW_FEATURES.index(name) for name in scalers["feature_names"]])
         n = len(RAW_FEATURES)
-        lift = _fold(_branch_affines(state, "lift"), depth, lift_columns, positions, n, mean, std, t_mean[0], t_std[0],
-                     re_column)
-        drag = _fold(_branch_affines(state, "drag"), depth, drag_columns, positions, n, mean, std, t_mean[1], t_std[1],
-                     re_column)
+        lift = _fold(
+            _branch_affines(state, "lift"), depth, lift_columns, positions, n, mean, std, t_mean[0], t_std[0], re_column
+        )
+        drag = _fold(
+            _branch_affines(state, "drag"), depth, drag_columns, positions, n, mean, std, t_mean[1], t_std[1], re_column
+        )
         self.re_linear = re_column is not None
         layers = [(np.vstack([lift[0][0], drag[0][0]]), np.concatenate([lift[0][1], drag[0][1]]))]
         for (wl, bl), (wd, bd) in zip(lift[1:], drag[1:]):

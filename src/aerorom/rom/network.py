@@ -21,8 +21,9 @@ ACTIVATIONS = {
 }  # keep in step with forward.NUMPY_ACTIVATIONS (inference must implement each one)
 
 
-def make_branch(n_inputs: int, width: int, depth: int, activation: str, linear_layers: int,
-                n_outputs: int = 1) -> nn.Sequential:
+def make_branch(
+    n_inputs: int, width: int, depth: int, activation: str, linear_layers: int, n_outputs: int = 1
+) -> nn.Sequential:
     """Linear+activation ``depth`` times, ``linear_layers`` plain Linear layers, one Linear output layer."""
     if activation not in ACTIVATIONS:
         raise ValueError(f"unknown activation '{activation}'; choose from {sorted(ACTIVATIONS)}")
@@ -46,8 +47,16 @@ class ResidualNetwork(nn.Module):
     so the extrapolation beyond the training Re is a straight line in ln Re, as in the drag polar's ``g2*ln(Re)``.
     """
 
-    def __init__(self, lift_columns: list[int], drag_columns: list[int], width: int, depth: int,
-                 activation: str, linear_layers: int = 0, re_column: int | None = None):
+    def __init__(
+        self,
+        lift_columns: list[int],
+        drag_columns: list[int],
+        width: int,
+        depth: int,
+        activation: str,
+        linear_layers: int = 0,
+        re_column: int | None = None,
+    ):
         super().__init__()
         self.re_column = re_column
         n_out = 1 if re_column is None else 2
@@ -61,7 +70,7 @@ class ResidualNetwork(nn.Module):
         lift = self.lift(features.index_select(1, self.lift_columns))
         drag = self.drag(features.index_select(1, self.drag_columns))
         if self.re_column is not None:
-            z = features[:, self.re_column: self.re_column + 1]
+            z = features[:, self.re_column : self.re_column + 1]
             lift = lift[:, :1] + z * lift[:, 1:]
             drag = drag[:, :1] + z * drag[:, 1:]
         return torch.cat([lift, drag], dim=1)

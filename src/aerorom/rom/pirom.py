@@ -12,34 +12,32 @@ from pathlib import Path
 import numpy as np
 
 from aerorom import io
-from aerorom.physics.airfoil import PhysicsBaseline
+from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.features import CD_FLOOR, apply_residuals, branch_columns, feature_names
 from aerorom.rom.forward import NumpyForward
+from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, as_envelope, bad_input, check_query, clip, inside
 
 STATE_FILE = "pirom.pt"
 META_FILE = "meta.json"
 FORMAT_VERSION = 1
-# Queries beyond these are not airfoil operating points at all (e.g. camber given in percent), not just outside
-# the training envelope, so they are rejected rather than flagged.
-VALID_RANGE = {"alpha_deg": (-90.0, 90.0), "camber": (-0.2, 0.2), "re": (1e3, 1e9)}
-INPUT_NAMES = ("alpha_deg", "camber", "re")
 (_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
-
-
-def _bad_input(name: str, value) -> ValueError:
-    lo, hi = VALID_RANGE[name]
-    hint = " (camber is a fraction of chord: 0.02 for 2%)" if name == "camber" else ""
-    return ValueError(f"{name}={value!r} is not a valid query: must be finite and within [{lo:g}, {hi:g}]{hint}")
 
 
 class PIROM:
     """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number."""
 
-    def __init__(self, config: dict, physics: PhysicsBaseline, envelope: dict, scalers: dict | None = None,
-                 state: dict[str, np.ndarray] | None = None, metrics: dict | None = None):
+    def __init__(
+        self,
+        config: dict,
+        physics: PhysicsBaseline,
+        envelope: dict,
+        scalers: dict | None = None,
+        state: dict[str, np.ndarray] | None = None,
+        metrics: dict | None = None,
+    ):
         self.config = dict(config)
         self.physics = physics
-        self.envelope = {k: (float(v[0]), float(v[1])) for k, v in envelope.items()}
+        self.envelope = as_envelope(envelope)
         self.scalers = scalers
         self.state = state
         self.metrics = dict(metrics or {})
@@ -50,10 +48,12 @@ class PIROM:
             names = feature_names(self.config["inputs"], self.config["lift_input"], lift_cl_phys)
             if scalers is None or list(scalers["feature_names"]) != names:
                 raise ValueError(f"scalers do not match the model inputs {names}")
-            lift_cols, drag_cols, re_col = branch_columns(names, self.config.get("re_coupling", "input"), lift_cl_phys,
-                                                          bool(self.config["lift_input"]))
-            self.forward = NumpyForward(state, scalers, lift_cols, drag_cols, self.config["depth"],
-                                        self.config["activation"], re_col)
+            lift_cols, drag_cols, re_col = branch_columns(
+                names, self.config.get("re_coupling", "input"), lift_cl_phys, bool(self.config["lift_input"])
+            )
+            self.forward = NumpyForward(
+                state, scalers, lift_cols, drag_cols, self.config["depth"], self.config["activation"], re_col
+            )
         self._envelope_bounds = tuple(self.envelope[name] for name in INPUT_NAMES)
 
     @property
@@ -80,11 +80,11 @@ class PIROM:
 
     def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:  # comparisons are False for NaN: rejects NaN and inf too
-            raise _bad_input("alpha_deg", alpha_deg)
+            raise bad_input("alpha_deg", alpha_deg)
         if not _CAMBER_LO <= camber <= _CAMBER_HI:
-            raise _bad_input("camber", camber)
+            raise bad_input("camber", camber)
         if not _RE_LO <= re <= _RE_HI:
-            raise _bad_input("re", re)
+            raise bad_input("re", re)
         cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
         if self.forward is None:
             return cl, cd
@@ -96,21 +96,12 @@ class PIROM:
 
     @staticmethod
     def _check_arrays(alpha_deg, camber, re):
-        arrays = []
-        for name, value in zip(INPUT_NAMES, (alpha_deg, camber, re)):
-            try:
-                arr = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name} must be numeric, got {type(value).__name__}") from None
-            lo, hi = VALID_RANGE[name]
-            bad = ~((arr >= lo) & (arr <= hi))
-            if bad.any():
-                raise _bad_input(name, arr[bad].flat[0].item())
-            arrays.append(arr)
-        try:
-            return np.broadcast_arrays(*arrays)
-        except ValueError:
-            raise ValueError(f"alpha_deg, camber, re shapes {[a.shape for a in arrays]} do not broadcast") from None
+        return check_query(alpha_deg, camber, re)
+
+    def coefficients(self, alpha_deg, camber, re):
+        """(CL, CD) with queries outside the envelope answered at its nearest point (the :class:`SectionModel`
+        contract, as the simulation's aero models do)."""
+        return self.predict(*clip(self.envelope, *check_query(alpha_deg, camber, re)))
 
     def in_envelope(self, alpha_deg, camber, re):
         """True where the query lies inside the training data's (alpha, camber, Re) box."""
@@ -119,17 +110,20 @@ class PIROM:
             if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
                 raise ValueError(f"non-finite query alpha_deg={alpha_deg}, camber={camber}, re={re}")
             return a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1
-        a, c, r = self._check_arrays(alpha_deg, camber, re)
-        ok = np.ones(a.shape, dtype=bool)
-        for arr, (lo, hi) in zip((a, c, r), self._envelope_bounds):
-            ok &= (arr >= lo) & (arr <= hi)
+        ok = inside(self.envelope, *check_query(alpha_deg, camber, re))
         return bool(ok) if ok.shape == () else ok
 
     # ---------------------------------------------------------------------------------------------- persistence
     def meta(self) -> dict:
-        return {"format_version": FORMAT_VERSION, "config": self.config, "physics": self.physics.to_dict(),
-                "scalers": self.scalers, "envelope": {k: list(v) for k, v in self.envelope.items()},
-                "metrics": self.metrics, "has_network": self.state is not None}
+        return {
+            "format_version": FORMAT_VERSION,
+            "config": self.config,
+            "physics": self.physics.to_dict(),
+            "scalers": self.scalers,
+            "envelope": {k: list(v) for k, v in self.envelope.items()},
+            "metrics": self.metrics,
+            "has_network": self.state is not None,
+        }
 
     def save(self, directory) -> Path:
         """Write ``pirom.pt`` (torch state) and ``meta.json`` atomically into ``directory``."""
@@ -160,11 +154,21 @@ class PIROM:
         if missing:
             raise ValueError(f"malformed {meta_path}: missing keys {sorted(missing)}")
         if meta["format_version"] != FORMAT_VERSION:
-            raise ValueError(f"{meta_path}: format_version {meta['format_version']} unsupported (want {FORMAT_VERSION})")
+            raise ValueError(
+                f"{meta_path}: format_version {meta['format_version']} unsupported (want {FORMAT_VERSION})"
+            )
         try:
             raw = torch.load(state_path, map_location="cpu", weights_only=True)
         except Exception as exc:  # torch raises several types for a corrupt file
             raise ValueError(f"cannot read model state {state_path}: {exc}") from None
-        state = {k: v.detach().cpu().numpy().astype(np.float64) for k, v in raw.items()} if meta["has_network"] else None
-        return cls(meta["config"], PhysicsBaseline.from_dict(meta["physics"]), meta["envelope"],
-                   scalers=meta.get("scalers"), state=state, metrics=meta.get("metrics"))
+        state = (
+            {k: v.detach().cpu().numpy().astype(np.float64) for k, v in raw.items()} if meta["has_network"] else None
+        )
+        return cls(
+            meta["config"],
+            PhysicsBaseline.from_dict(meta["physics"]),
+            meta["envelope"],
+            scalers=meta.get("scalers"),
+            state=state,
+            metrics=meta.get("metrics"),
+        )

@@ -6,7 +6,7 @@ Model selection uses the validation split only (best validation loss over the ru
 from __future__ import annotations
 
 import copy
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -14,114 +14,20 @@ import pandas as pd
 import torch
 from tqdm.auto import tqdm
 
-from aerorom.config import require
-from aerorom.physics.airfoil import PhysicsBaseline
-from aerorom.rom.features import (BASE_INPUTS, RE_COUPLINGS, apply_residuals, branch_columns, build_features, feature_names,
-                                  fit_scalers, residual_targets)
-from aerorom.rom.forward import NUMPY_ACTIVATIONS
+from aerorom.data.tables import REQUIRED_COLUMNS, check_table
+from aerorom.rom.baseline import PhysicsBaseline
+from aerorom.rom.config import ModelConfig, as_model_config
+from aerorom.rom.features import (
+    apply_residuals,
+    branch_columns,
+    build_features,
+    feature_names,
+    fit_scalers,
+    residual_targets,
+)
 from aerorom.rom.metrics import coefficient_metrics, objective
 from aerorom.rom.network import ResidualNetwork
 from aerorom.rom.pirom import PIROM
-
-REQUIRED_COLUMNS = ("alpha_deg", "camber", "re", "cl", "cd")
-
-
-@dataclass
-class ModelConfig:
-    """Schema of ``conf/model/*.yaml`` (validated with ``aerorom.config.validate``)."""
-
-    name: str = "iteration2"
-    residual: bool = True  # False: physics-only model (the floor to beat)
-    inputs: list[str] = field(default_factory=lambda: list(BASE_INPUTS))
-    # "input": ln Re is a hidden-layer input; "linear": the residual is affine in ln Re (f + ln Re * g), so it
-    # extrapolates beyond the training Re as a straight line in ln Re.
-    re_coupling: str = "input"
-    lift_input: bool = True  # feed the physics CL to the drag residual branch (iteration 2)
-    lift_cl_phys: bool = False  # feed the physics CL to the lift residual branch too
-    positive_drag: bool = True  # drag residual as a multiplicative factor exp(r): CD > 0 by construction
-    width: int = 32
-    depth: int = 2  # hidden layers with `activation`
-    activation: str = "tanh"
-    linear_layers: int = 0  # extra identity-activation layers after the activated ones (source design: 3)
-    lr: float = 3e-3
-    lr_final: float = 3e-5  # cosine decay of the learning rate to this value
-    weight_decay: float = 1e-6
-    epochs: int = 3000
-    # L-BFGS iterations (full batch, strong-Wolfe line search) after Adam, on the same loss plus the L2 penalty
-    # Adam's weight_decay stands for; counted as epochs epochs+1.. in the history. 0 = Adam only.
-    lbfgs_steps: int = 0
-    batch_size: int = 0  # 0 = full batch
-    cl_loss_weight: float = 1.0
-    cd_loss_weight: float = 1.0
-    eval_every: int = 10  # epochs between validation checks (best-on-validation state is kept)
-    attached_alpha_min_deg: float = -5.0  # alpha range used for the physics least-squares fit
-    attached_alpha_max_deg: float = 10.0
-    refit_with_val: bool = False  # after selection on val, retrain on train+val for the selected epochs
-
-    def __post_init__(self):
-        require(bool(self.name) and "/" not in self.name,
-                f"model.name must be a plain folder name, got '{self.name}'")
-        unknown = [x for x in self.inputs if x not in BASE_INPUTS]
-        require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
-        require(len(set(self.inputs)) == len(self.inputs) and self.inputs,
-                f"model.inputs must be non-empty and unique, got {self.inputs}")
-        require(self.re_coupling in RE_COUPLINGS,
-                f"model.re_coupling '{self.re_coupling}' unknown; choose from {list(RE_COUPLINGS)}")
-        require(self.re_coupling != "linear" or "log_re" in self.inputs,
-                "model.re_coupling 'linear' needs 'log_re' in model.inputs")
-        require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
-        require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
-        require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
-        require(self.activation in NUMPY_ACTIVATIONS,
-                f"model.activation '{self.activation}' unknown; choose from {sorted(NUMPY_ACTIVATIONS)}")
-        require(self.lr > 0 and 0 < self.lr_final <= self.lr,
-                f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}")
-        require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
-        require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
-        require(self.lbfgs_steps >= 0, f"model.lbfgs_steps must be >= 0, got {self.lbfgs_steps}")
-        require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")
-        require(self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
-                "model.cl_loss_weight and model.cd_loss_weight must be >= 0 and not both 0")
-        require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
-        require(self.attached_alpha_min_deg < self.attached_alpha_max_deg,
-                "model.attached_alpha_min_deg must be below model.attached_alpha_max_deg")
-
-
-def as_model_config(model_cfg: Any) -> ModelConfig:
-    if isinstance(model_cfg, ModelConfig):
-        return model_cfg
-    from aerorom.config import to_schema
-
-    return to_schema(model_cfg, ModelConfig, "model")
-
-
-def _check_frame(df: pd.DataFrame, what: str) -> pd.DataFrame:
-    missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
-    if missing:
-        raise ValueError(f"{what} data lacks columns {missing}")
-    if "outlier" in df.columns:
-        df = df[~df["outlier"].astype(bool)]
-    if df.empty:
-        raise ValueError(f"{what} data has no rows")
-    values = df[list(REQUIRED_COLUMNS)].to_numpy(dtype=float)
-    if not np.isfinite(values).all():
-        row = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
-        raise ValueError(f"{what} data has a non-finite value in row {row}")
-    return df
-
-
-def load_split(data_dir, split: str) -> pd.DataFrame:
-    """Read ``<data_dir>/<split>.csv`` (the data workstream's processed splits) with a clear error if absent."""
-    from pathlib import Path
-
-    path = Path(data_dir) / f"{split}.csv"
-    if not path.is_file():
-        raise FileNotFoundError(f"dataset split not found: {path} (run aerorom-prepare for this dataset)")
-    df = pd.read_csv(path)
-    missing = [c for c in (*REQUIRED_COLUMNS, "airfoil") if c not in df.columns]
-    if missing:
-        raise ValueError(f"{path}: missing columns {missing}")
-    return df
 
 
 def envelope_of(df: pd.DataFrame) -> dict[str, tuple[float, float]]:
@@ -148,7 +54,9 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
     a, c, r = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(alpha_deg, camber, re))
     cl_phys, cd_phys = rom.physics.predict(a, c, r)
     s = rom.scalers
-    x = (build_features(s["feature_names"], a, c, r, cl_phys) - np.asarray(s["feature_mean"])) / np.asarray(s["feature_std"])
+    x = (build_features(s["feature_names"], a, c, r, cl_phys) - np.asarray(s["feature_mean"])) / np.asarray(
+        s["feature_std"]
+    )
     with torch.no_grad():
         out = network(torch.from_numpy(x)).numpy()
     res = out * np.asarray(s["target_std"]) + np.asarray(s["target_mean"])
@@ -156,14 +64,17 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
 
 
 def build_network(cfg: ModelConfig) -> ResidualNetwork:
-    lift_cols, drag_cols, re_col = branch_columns(feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys),
-                                                  cfg.re_coupling, cfg.lift_cl_phys, cfg.lift_input)
-    return ResidualNetwork(lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers,
-                           re_col).double()
+    lift_cols, drag_cols, re_col = branch_columns(
+        feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys), cfg.re_coupling, cfg.lift_cl_phys, cfg.lift_input
+    )
+    return ResidualNetwork(
+        lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers, re_col
+    ).double()
 
 
-def fit_pirom(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int,
-              progress: bool = True) -> tuple[PIROM, pd.DataFrame]:
+def fit_pirom(
+    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int, progress: bool = True
+) -> tuple[PIROM, pd.DataFrame]:
     """Fit the physics baseline and the residual network; returns the model and the per-check history.
 
     The network state kept is the one with the lowest validation loss. With ``refit_with_val`` the model is then
@@ -171,8 +82,8 @@ def fit_pirom(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: An
     airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
     """
     cfg = as_model_config(model_cfg)
-    train_df = _check_frame(train_df, "train")
-    val_df = _check_frame(val_df, "val") if val_df is not None and len(val_df) else None
+    train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
+    val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
     rom, history = _fit_once(train_df, val_df, cfg, seed, progress)
     metrics = split_metrics(rom, train_df, "train")
     if val_df is not None:
@@ -190,10 +101,17 @@ def fit_pirom(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: An
     return rom, history
 
 
-def _fit_once(train_df: pd.DataFrame, val_df: pd.DataFrame | None, cfg: ModelConfig, seed: int, progress: bool,
-              stop_epoch: int | None = None) -> tuple[PIROM, pd.DataFrame]:
+def _fit_once(
+    train_df: pd.DataFrame,
+    val_df: pd.DataFrame | None,
+    cfg: ModelConfig,
+    seed: int,
+    progress: bool,
+    stop_epoch: int | None = None,
+) -> tuple[PIROM, pd.DataFrame]:
     physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
-        train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"])
+        train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
+    )
     envelope, config = envelope_of(train_df), asdict(cfg)
     if not cfg.residual:
         return PIROM(config, physics, envelope), pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
@@ -215,8 +133,17 @@ def split_metrics(rom: PIROM, df: pd.DataFrame, prefix: str) -> dict[str, float]
     return coefficient_metrics(df["cl"], df["cd"], cl, cd, prefix)
 
 
-def _train_network(network: ResidualNetwork, cfg: ModelConfig, x_train, y_train, x_val, y_val,
-                   generator: torch.Generator, progress: bool, stop_epoch: int | None = None) -> pd.DataFrame:
+def _train_network(
+    network: ResidualNetwork,
+    cfg: ModelConfig,
+    x_train,
+    y_train,
+    x_val,
+    y_val,
+    generator: torch.Generator,
+    progress: bool,
+    stop_epoch: int | None = None,
+) -> pd.DataFrame:
     """Adam + cosine learning-rate decay, then ``lbfgs_steps`` L-BFGS iterations from Adam's last state; keeps
     the best-on-validation state over both phases (no validation: the last one).
 
@@ -242,7 +169,7 @@ def _train_network(network: ResidualNetwork, cfg: ModelConfig, x_train, y_train,
         if epoch <= cfg.epochs:
             order = torch.randperm(n, generator=generator) if batch < n else None
             for start in range(0, n, batch):
-                idx = order[start:start + batch] if order is not None else slice(None)
+                idx = order[start : start + batch] if order is not None else slice(None)
                 optimiser.zero_grad()
                 loss = loss_fn(x_train[idx], y_train[idx])
                 loss.backward()
@@ -275,9 +202,15 @@ class _LbfgsPhase:
     def __init__(self, network: ResidualNetwork, train_loss, weight_decay: float):
         self.params = [p for p in network.parameters() if p.requires_grad]
         self.train_loss, self.weight_decay = train_loss, weight_decay
-        self.optimiser = torch.optim.LBFGS(self.params, lr=1.0, max_iter=1, history_size=50,
-                                           tolerance_grad=1e-12, tolerance_change=1e-15,
-                                           line_search_fn="strong_wolfe")
+        self.optimiser = torch.optim.LBFGS(
+            self.params,
+            lr=1.0,
+            max_iter=1,
+            history_size=50,
+            tolerance_grad=1e-12,
+            tolerance_change=1e-15,
+            line_search_fn="strong_wolfe",
+        )
 
     def _closure(self):
         self.optimiser.zero_grad()

@@ -7,36 +7,85 @@ what deciding with the ROM costs against having XFOIL itself in the loop (rom_mi
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from aerorom.aero import AeroModel
-from aerorom.control import CONTROLLER_KINDS, ControllerConfig, build_controller
-from aerorom.simulation.lap import simulate_lap
-from aerorom.track import Track
-from aerorom.vehicle import Vehicle
+from aerorom.config import require
+from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.control import CONTROLLERS, ControllerConfig, build_controller
+from aerorom.simulation.lap import SimConfig, simulate_lap
+from aerorom.simulation.track import Track
+from aerorom.simulation.vehicle import Vehicle
 
 PASSIVE = ("fixed", "drs", "curvature")  # these never query an aero model (one row each, aero "none")
-COLUMNS = ("track", "vehicle", "controller", "aero", "lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "v_max_kmh",
-           "v_min_kmh", "controller_step_mean_ms", "controller_step_p99_ms", "rom_out_of_envelope_frac")
+COLUMNS = (
+    "track",
+    "vehicle",
+    "controller",
+    "aero",
+    "lap_time_s",
+    "energy_drag_kj",
+    "energy_wing_drag_kj",
+    "v_max_kmh",
+    "v_min_kmh",
+    "controller_step_mean_ms",
+    "controller_step_p99_ms",
+    "rom_out_of_envelope_frac",
+)
 
 
-def compare_controllers(cases: list[tuple[Track, Vehicle]], plant: AeroModel, deciders: dict[str, AeroModel],
-                        base_cfg: ControllerConfig | None = None, kinds=CONTROLLER_KINDS, method: str = "qss",
-                        progress: bool = True, **sim_kwargs) -> pd.DataFrame:
+@dataclass
+class CompareConfig:
+    """Schema of the ``compare`` node (the ``aerorom-compare`` app)."""
+
+    method: str = "qss"  # lap solver for every row (sim.method)
+    sprint_vehicle: str = "default"  # conf/vehicle/<name>.yaml on the synthetic sprint
+    circuit_vehicle: str = "f1"  # ... and on the real circuits
+    circuits: list[str] = field(
+        default_factory=lambda: ["Spielberg", "Catalunya", "Hockenheim", "Budapest", "Montreal", "Sakhir"]
+    )
+    out_dir: str = "reports/lap_compare"  # table (CSV, Markdown) and bar plots
+    metrics_file: str | None = None  # headline figures as JSON (DVC metrics)
+
+    def __post_init__(self):
+        require(self.method in ("ode", "qss"), f"compare.method must be ode|qss, got {self.method!r}")
+        require(all(bool(c) for c in self.circuits), f"compare.circuits must be circuit names, got {self.circuits}")
+
+
+def compare_controllers(
+    cases: list[tuple[Track, Vehicle]],
+    plant: AeroModel,
+    deciders: dict[str, AeroModel],
+    base_cfg: ControllerConfig | None = None,
+    kinds=tuple(CONTROLLERS),
+    sim: SimConfig | None = None,
+    progress: bool = True,
+) -> pd.DataFrame:
     """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table."""
     base_cfg = base_cfg or ControllerConfig()
-    jobs = [(track, car, kind, name) for track, car in cases for kind in kinds
-            for name in (["none"] if kind in PASSIVE else list(deciders))]
+    jobs = [
+        (track, car, kind, name)
+        for track, car in cases
+        for kind in kinds
+        for name in (["none"] if kind in PASSIVE else list(deciders))
+    ]
     rows = []
     for track, car, kind, name in tqdm(jobs, desc="laps", disable=not progress):
         aero = plant if name == "none" else deciders[name]
         ctl = build_controller(dataclasses.replace(base_cfg, kind=kind), aero, car, track)
-        m = simulate_lap(track, car, ctl, plant, method=method, **sim_kwargs).metrics
-        rows.append({"track": track.name, "vehicle": car.name, "controller": kind, "aero": name,
-                     **{k: m[k] for k in COLUMNS[4:]}})
+        m = simulate_lap(track, car, ctl, plant, sim).metrics
+        rows.append(
+            {
+                "track": track.name,
+                "vehicle": car.name,
+                "controller": kind,
+                "aero": name,
+                **{k: m[k] for k in COLUMNS[4:]},
+            }
+        )
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     return add_deltas(table)
 

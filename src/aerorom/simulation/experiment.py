@@ -4,20 +4,38 @@ metrics.json, trace.csv and plots. The `aerorom-simulate` app is a thin wrapper 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from aerorom.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
-from aerorom.control import ControllerConfig, WingController, build_controller
 from aerorom.io import write_csv, write_json
+from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
+from aerorom.simulation.control import ControllerConfig, WingController, build_controller
 from aerorom.simulation.lap import LapResult, SimConfig, mean_metrics, simulate_lap
 from aerorom.simulation.plots import plot_lap
-from aerorom.track import Track, TrackConfig, build_track
-from aerorom.vehicle import Vehicle, VehicleConfig, build_vehicle
+from aerorom.simulation.track import Track, TrackConfig, build_track
+from aerorom.simulation.vehicle import Vehicle, VehicleConfig, build_vehicle
 
-SCHEMAS = {"track": TrackConfig, "vehicle": VehicleConfig, "controller": ControllerConfig, "aero": AeroConfig, "sim": SimConfig}
+
+@dataclass
+class PublishConfig:
+    """Schema of the ``publish`` node: extra copies of a lap's outputs at fixed paths (the DVC pipeline sets them;
+    an ad-hoc run writes only into its own Hydra run directory, so it never overwrites the pipeline's files)."""
+
+    metrics_file: str | None = None  # metrics JSON (DVC metrics)
+    trace_file: str | None = None  # trace.csv (DVC plots)
+    plots_dir: str | None = None  # speed/wing/forces plots
+
+
+SCHEMAS = {
+    "track": TrackConfig,
+    "vehicle": VehicleConfig,
+    "controller": ControllerConfig,
+    "aero": AeroConfig,
+    "sim": SimConfig,
+    "publish": PublishConfig,
+}
 
 
 @dataclass
@@ -29,6 +47,7 @@ class Setup:
     aero: AeroModel
     sim: SimConfig
     controller_cfg: ControllerConfig
+    publish: PublishConfig = field(default_factory=PublishConfig)
 
 
 @dataclass
@@ -39,7 +58,9 @@ class Outcome:
     files: list[Path]
 
 
-def build_setup(groups: dict, tracks_dir: str | Path, models_dir: str | Path | None = None, model_name: str | None = None) -> Setup:
+def build_setup(
+    groups: dict, tracks_dir: str | Path, models_dir: str | Path | None = None, model_name: str | None = None
+) -> Setup:
     """Everything a lap needs, from the validated config groups (see SCHEMAS)."""
     aero_cfg: AeroConfig = groups["aero"]
     plant = build_plant_aero(aero_cfg)
@@ -47,7 +68,16 @@ def build_setup(groups: dict, tracks_dir: str | Path, models_dir: str | Path | N
     aero = build_aero(aero_cfg, models_dir, model_name, plant=plant)
     track = build_track(groups["track"], tracks_dir)
     controller = build_controller(groups["controller"], aero, vehicle, track)
-    return Setup(track, vehicle, controller, plant, aero, groups["sim"], groups["controller"])
+    return Setup(
+        track,
+        vehicle,
+        controller,
+        plant,
+        aero,
+        groups["sim"],
+        groups["controller"],
+        groups.get("publish") or PublishConfig(),
+    )
 
 
 def _laps(setup: Setup, controller: WingController, seed: int, progress: bool) -> list[LapResult]:
@@ -57,20 +87,22 @@ def _laps(setup: Setup, controller: WingController, seed: int, progress: bool) -
     for trial in range(trials):
         label = f"{controller.cfg.kind} lap" + (f" {trial + 1}/{trials}" if trials > 1 else "")
         with tqdm(total=round(setup.track.length), unit="m", desc=label, disable=not progress) as bar:
+
             def advance(s: float) -> None:
                 bar.update(max(round(s) - bar.n, 0))
 
-            results.append(simulate_lap(setup.track, setup.vehicle, controller, setup.plant, method=sim.method, seed=seed,
-                                        wind=sim.wind, control_period_s=sim.control_period_s, ds_m=sim.ds_m,
-                                        start_speed_mps=sim.start_speed_mps, rtol=sim.rtol, trial=trial,
-                                        progress=advance))
+            results.append(
+                simulate_lap(
+                    setup.track, setup.vehicle, controller, setup.plant, sim, seed=seed, trial=trial, progress=advance
+                )
+            )
             advance(setup.track.length)
     return results
 
 
 def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool = True) -> Outcome:
     """Run the configured controller (and the fixed baseline), write metrics.json, trace.csv, plots into out_dir
-    and to sim.metrics_file / trace_file / plots_dir if set."""
+    and to publish.metrics_file / trace_file / plots_dir if set."""
     sim = setup.sim
     results = _laps(setup, setup.controller, seed, progress)
     metrics = mean_metrics(results)
@@ -90,10 +122,11 @@ def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool 
     out_dir = Path(out_dir)
     files = [write_json(out_dir / "metrics.json", metrics), write_csv(out_dir / "trace.csv", results[0].trace)]
     files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, out_dir)
-    if sim.metrics_file:
-        files.append(write_json(sim.metrics_file, metrics))
-    if sim.trace_file:
-        files.append(write_csv(sim.trace_file, results[0].trace))
-    if sim.plots_dir:
-        files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, sim.plots_dir)
+    publish = setup.publish
+    if publish.metrics_file:
+        files.append(write_json(publish.metrics_file, metrics))
+    if publish.trace_file:
+        files.append(write_csv(publish.trace_file, results[0].trace))
+    if publish.plots_dir:
+        files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, publish.plots_dir)
     return Outcome(metrics, results[0], baseline, files)

@@ -3,24 +3,34 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from aerorom.aero import AeroModel
 from aerorom.config import require
-from aerorom.control import WingController
+from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.control import WingController
 from aerorom.simulation.ode import TRACE_FIELDS, simulate_ode
 from aerorom.simulation.qss import ControlLog, QssLap, solve_qss
+from aerorom.simulation.track import Track
+from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind, WindConfig, build_wind
-from aerorom.track import Track
-from aerorom.vehicle import Vehicle
 
 PLAN_DS_M = 1.0  # the ODE driver plans its braking on the track's own 1 m curvature grid
-METRIC_KEYS = ("lap_time_s", "energy_drag_kj", "energy_wing_drag_kj", "energy_propulsive_kj", "v_max_kmh", "v_min_kmh",
-               "controller_step_mean_ms", "controller_step_p99_ms", "rom_out_of_envelope_frac")
+METRIC_KEYS = (
+    "lap_time_s",
+    "energy_drag_kj",
+    "energy_wing_drag_kj",
+    "energy_propulsive_kj",
+    "v_max_kmh",
+    "v_min_kmh",
+    "controller_step_mean_ms",
+    "controller_step_p99_ms",
+    "rom_out_of_envelope_frac",
+)
 
 
 @dataclass
@@ -35,16 +45,21 @@ class SimConfig:
     trials: int = 1  # repeated laps with different wind seeds (wind enabled); metrics are their mean
     compare_fixed: bool = True  # the app also runs the fixed-wing baseline for the comparison plot
     wind: WindConfig = field(default_factory=WindConfig)
-    metrics_file: str | None = None  # extra copy of the metrics JSON (DVC reads it)
-    trace_file: str | None = None  # extra copy of trace.csv
-    plots_dir: str | None = None  # extra copy of the plots
 
     def __post_init__(self):
         require(self.method in ("ode", "qss"), f"sim.method must be ode|qss, got {self.method!r}")
-        require(math.isfinite(self.control_period_s) and 1e-3 <= self.control_period_s <= 0.5, f"sim.control_period_s must be in [0.001, 0.5] s, got {self.control_period_s}")
-        require(math.isfinite(self.ds_m) and 0.25 <= self.ds_m <= 20, f"sim.ds_m must be in [0.25, 20] m, got {self.ds_m}")
+        require(
+            math.isfinite(self.control_period_s) and 1e-3 <= self.control_period_s <= 0.5,
+            f"sim.control_period_s must be in [0.001, 0.5] s, got {self.control_period_s}",
+        )
+        require(
+            math.isfinite(self.ds_m) and 0.25 <= self.ds_m <= 20, f"sim.ds_m must be in [0.25, 20] m, got {self.ds_m}"
+        )
         require(0 < self.rtol < 1e-2, f"sim.rtol must be in (0, 1e-2), got {self.rtol}")
-        require(math.isfinite(self.start_speed_mps) and 0 < self.start_speed_mps < 150, f"sim.start_speed_mps must be in (0, 150), got {self.start_speed_mps}")
+        require(
+            math.isfinite(self.start_speed_mps) and 0 < self.start_speed_mps < 150,
+            f"sim.start_speed_mps must be in (0, 150), got {self.start_speed_mps}",
+        )
         require(1 <= self.trials <= 100, f"sim.trials must be in [1, 100], got {self.trials}")
 
 
@@ -62,22 +77,45 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
     s, v = lap.s, lap.v
     ds = np.diff(s)
     ax_seg = np.diff(v**2) / (2 * ds)
-    rows = [vehicle.forces(float(vi), float(vi + hi), float(ki), float(cl), float(cd))
-            for vi, hi, ki, cl, cd in zip(v, lap.headwind, lap.kappa, lap.cl_wing, lap.cd_wing)]
-    f = {name: np.array([getattr(r, name) for r in rows]) for name in ("downforce", "drag", "wing_drag", "rolling", "fy_need", "fx_max", "fy_max")}
+    rows = [
+        vehicle.forces(float(vi), float(vi + hi), float(ki), float(cl), float(cd))
+        for vi, hi, ki, cl, cd in zip(v, lap.headwind, lap.kappa, lap.cl_wing, lap.cd_wing)
+    ]
+    f = {
+        name: np.array([getattr(r, name) for r in rows])
+        for name in ("downforce", "drag", "wing_drag", "rolling", "fy_need", "fx_max", "fy_max")
+    }
     ax = np.append(ax_seg, ax_seg[-1] if not lap.closed else ax_seg[0])
     fx = vehicle.mass * ax + f["drag"] + f["rolling"]
-    seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])  # noqa: E731 - energy over each segment
+    seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
     air = v + lap.headwind
     return {
-        "t": lap.t, "s": s, "n_m": np.zeros_like(s), "heading_error_rad": np.zeros_like(s), "v": v,
-        "alpha_deg": lap.alpha_deg, "camber": lap.camber, "airspeed": air, "re": vehicle.reynolds(air),
-        "cl_wing": lap.cl_wing, "cd_wing": lap.cd_wing, "downforce_n": f["downforce"], "drag_n": f["drag"],
-        "wing_drag_n": f["wing_drag"], "rolling_n": f["rolling"], "fx_n": fx, "fy_n": f["fy_need"], "ax": ax,
-        "ay": v**2 * lap.kappa, "kappa": lap.kappa,
+        "t": lap.t,
+        "s": s,
+        "n_m": np.zeros_like(s),
+        "heading_error_rad": np.zeros_like(s),
+        "v": v,
+        "alpha_deg": lap.alpha_deg,
+        "camber": lap.camber,
+        "airspeed": air,
+        "re": vehicle.reynolds(air),
+        "cl_wing": lap.cl_wing,
+        "cd_wing": lap.cd_wing,
+        "downforce_n": f["downforce"],
+        "drag_n": f["drag"],
+        "wing_drag_n": f["wing_drag"],
+        "rolling_n": f["rolling"],
+        "fx_n": fx,
+        "fy_n": f["fy_need"],
+        "ax": ax,
+        "ay": v**2 * lap.kappa,
+        "kappa": lap.kappa,
         "grip_usage": np.hypot(fx / f["fx_max"], f["fy_need"] / f["fy_max"]),
-        "e_prop_j": seg(np.maximum(fx, 0.0)), "e_brake_j": seg(np.maximum(-fx, 0.0)), "e_drag_j": seg(f["drag"]),
-        "e_wing_drag_j": seg(f["wing_drag"]), "e_roll_j": seg(f["rolling"]),
+        "e_prop_j": seg(np.maximum(fx, 0.0)),
+        "e_brake_j": seg(np.maximum(-fx, 0.0)),
+        "e_drag_j": seg(f["drag"]),
+        "e_wing_drag_j": seg(f["wing_drag"]),
+        "e_roll_j": seg(f["rolling"]),
     }
 
 
@@ -115,37 +153,63 @@ def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
     }
 
 
-def simulate_lap(track: Track, vehicle: Vehicle, controller: WingController, plant_aero: AeroModel, method: str = "ode",
-                 seed: int = 0, wind: WindConfig | Wind | None = None, control_period_s: float = 0.04, ds_m: float = 5.0,
-                 start_speed_mps: float = 20.0, rtol: float = 1e-5, trial: int = 0, progress=None) -> LapResult:
-    """Simulate one lap of `track` with the controller deciding and `plant_aero` (the XFOIL table) making the forces."""
-    if method not in ("ode", "qss"):
-        raise ValueError(f"method must be 'ode' or 'qss', got {method!r}")
+def simulate_lap(
+    track: Track,
+    vehicle: Vehicle,
+    controller: WingController,
+    plant_aero: AeroModel,
+    sim: SimConfig | None = None,
+    seed: int = 0,
+    trial: int = 0,
+    wind: Wind | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> LapResult:
+    """Simulate one lap of ``track`` with the controller deciding and ``plant_aero`` (the XFOIL table) making the
+    forces. ``sim`` holds every numerical setting (its defaults are :class:`SimConfig`'s); ``wind`` overrides the
+    seeded wind that ``sim.wind`` would build; ``progress`` is called with the distance covered [m]."""
+    sim = sim or SimConfig()
     # a lap is one serial control loop over tiny matrices: BLAS worker threads only add latency spikes
     with threadpool_limits(limits=1, user_api="blas"):
-        return _simulate_lap(track, vehicle, controller, plant_aero, method, seed, wind, control_period_s, ds_m,
-                             start_speed_mps, rtol, trial, progress)
+        return _simulate_lap(track, vehicle, controller, plant_aero, sim, seed, trial, wind, progress)
 
 
-def _simulate_lap(track, vehicle, controller, plant_aero, method, seed, wind, control_period_s, ds_m, start_speed_mps,
-                  rtol, trial, progress) -> LapResult:
+def _simulate_lap(track, vehicle, controller, plant_aero, sim: SimConfig, seed, trial, wind, progress) -> LapResult:
     if controller.track is not track:
         controller = controller.with_track(track)
-    if not isinstance(wind, Wind):
-        wind = build_wind(wind or WindConfig(), track, seed, trial)
+    if wind is None:
+        wind = build_wind(sim.wind, track, seed, trial)
     # the ODE's driver only needs the plan's braking points: one schedule pass is enough for it
-    plan = solve_qss(track, vehicle, controller, plant_aero, wind, ds_m=ds_m if method == "qss" else min(ds_m, PLAN_DS_M), period_s=control_period_s,
-                     start_speed=start_speed_mps, schedule_iterations=2 if method == "qss" else 1)
-    if method == "qss":
+    plan = solve_qss(
+        track,
+        vehicle,
+        controller,
+        plant_aero,
+        wind,
+        ds_m=sim.ds_m if sim.method == "qss" else min(sim.ds_m, PLAN_DS_M),
+        period_s=sim.control_period_s,
+        start_speed=sim.start_speed_mps,
+        schedule_iterations=2 if sim.method == "qss" else 1,
+    )
+    if sim.method == "qss":
         trace, log = _qss_trace(plan, vehicle, plant_aero), plan.log
     else:
-        lap = simulate_ode(track, vehicle, controller, plant_aero, wind, plan, period_s=control_period_s, rtol=rtol,
-                           start_speed=None if track.closed else start_speed_mps, progress=progress)
+        lap = simulate_ode(
+            track,
+            vehicle,
+            controller,
+            plant_aero,
+            wind,
+            plan,
+            period_s=sim.control_period_s,
+            rtol=sim.rtol,
+            start_speed=None if track.closed else sim.start_speed_mps,
+            progress=progress,
+        )
         trace, log = lap.trace, lap.log
     frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
     frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
     metrics = lap_metrics(frame, log, vehicle)
-    return LapResult(metrics, frame, method, track.name, controller.cfg.kind)
+    return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind)
 
 
 def mean_metrics(results: list[LapResult]) -> dict:

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from aerorom.aero import AeroModel
-from aerorom.control import Observation, WingController
+from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.control import Observation, WingController
 from aerorom.simulation.qss import CarStopped, ControlLog, QssLap, timed_decision
+from aerorom.simulation.track import Track
+from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
-from aerorom.track import Track
-from aerorom.vehicle import Vehicle
 
 # Driver gains: lateral error dynamics d2n/ds2 = -K_N n - K_XI dn/ds (wavelength ~50 m, damping ~0.7);
 # speed follower with 0.1 s time constant, on the plan 30 ms ahead (its lag).
@@ -36,9 +36,34 @@ BRAKING_MARGIN = 0.5  # m/s^2 beyond coasting (drag + rolling) that marks the pl
 MAX_LAP_FACTOR = 3.0  # give up if a lap takes this many times the planned lap time
 
 S, N, XI, V, ALPHA, CAMBER, E_PROP, E_BRAKE, E_DRAG, E_WING, E_ROLL = range(11)
-TRACE_FIELDS = ("t", "s", "n_m", "heading_error_rad", "v", "alpha_deg", "camber", "airspeed", "re", "cl_wing", "cd_wing",
-                "downforce_n", "drag_n", "wing_drag_n", "rolling_n", "fx_n", "fy_n", "ax", "ay", "kappa", "grip_usage",
-                "e_prop_j", "e_brake_j", "e_drag_j", "e_wing_drag_j", "e_roll_j")
+TRACE_FIELDS = (
+    "t",
+    "s",
+    "n_m",
+    "heading_error_rad",
+    "v",
+    "alpha_deg",
+    "camber",
+    "airspeed",
+    "re",
+    "cl_wing",
+    "cd_wing",
+    "downforce_n",
+    "drag_n",
+    "wing_drag_n",
+    "rolling_n",
+    "fx_n",
+    "fy_n",
+    "ax",
+    "ay",
+    "kappa",
+    "grip_usage",
+    "e_prop_j",
+    "e_brake_j",
+    "e_drag_j",
+    "e_wing_drag_j",
+    "e_roll_j",
+)
 
 
 @dataclass
@@ -94,18 +119,59 @@ class _Dynamics:
         fx = min(max(fx_cmd, -fx_avail), min(f.drive, fx_avail))
         v_dot = (fx - f.drag - f.rolling) / veh.mass
         grip = math.hypot(fx / f.fx_max, fy / f.fy_max)
-        extras = (t, s, n, xi, v, alpha, camber, air, re, cl, cd, f.downforce, f.drag, f.wing_drag, f.rolling, fx, fy,
-                  v_dot, fy / veh.mass, kappa, grip)
-        return (s_dot, v * math.sin(xi), fy / (veh.mass * v) - kappa * s_dot, v_dot, self.rates[0], self.rates[1],
-                max(fx, 0.0) * v, max(-fx, 0.0) * v, f.drag * v, f.wing_drag * v, f.rolling * v), extras
+        extras = (
+            t,
+            s,
+            n,
+            xi,
+            v,
+            alpha,
+            camber,
+            air,
+            re,
+            cl,
+            cd,
+            f.downforce,
+            f.drag,
+            f.wing_drag,
+            f.rolling,
+            fx,
+            fy,
+            v_dot,
+            fy / veh.mass,
+            kappa,
+            grip,
+        )
+        return (
+            s_dot,
+            v * math.sin(xi),
+            fy / (veh.mass * v) - kappa * s_dot,
+            v_dot,
+            self.rates[0],
+            self.rates[1],
+            max(fx, 0.0) * v,
+            max(-fx, 0.0) * v,
+            f.drag * v,
+            f.wing_drag * v,
+            f.rolling * v,
+        ), extras
 
     def __call__(self, t, y):
         return self.evaluate(t, y)[0]
 
 
-def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, plant: AeroModel, wind: Wind,
-                 plan: QssLap, period_s: float = 0.04, rtol: float = 1e-5, start_speed: float | None = None,
-                 progress=None) -> OdeLap:
+def simulate_ode(
+    track: Track,
+    vehicle: Vehicle,
+    controller: WingController,
+    plant: AeroModel,
+    wind: Wind,
+    plan: QssLap,
+    period_s: float = 0.04,
+    rtol: float = 1e-5,
+    start_speed: float | None = None,
+    progress=None,
+) -> OdeLap:
     """Integrate one lap (flying lap on a closed track: start at the plan's speed and wing setting at s=0)."""
     dyn = _Dynamics(track, vehicle, plant, wind, plan)
     v0 = float(plan.v[0]) if start_speed is None else float(start_speed)
@@ -131,7 +197,16 @@ def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, pla
         decision, seconds = timed_decision(controller, obs, period_s)
         log.record(t, float(y[S]), decision, seconds)
         dyn.rates = ((decision.alpha_deg - y[ALPHA]) / period_s, (decision.camber - y[CAMBER]) / period_s)
-        sol = solve_ivp(dyn, (t, t + period_s), y, method="RK23", rtol=rtol, atol=1e-6, first_step=period_s * (1 - 1e-9), events=finish)
+        sol = solve_ivp(
+            dyn,
+            (t, t + period_s),
+            y,
+            method="RK23",
+            rtol=rtol,
+            atol=1e-6,
+            first_step=period_s * (1 - 1e-9),
+            events=finish,
+        )
         if sol.status == -1:
             raise RuntimeError(f"ODE integration failed at t={t:.2f} s, s={y[S]:.1f} m: {sol.message}")
         if sol.t_events[0].size:
@@ -145,7 +220,10 @@ def simulate_ode(track: Track, vehicle: Vehicle, controller: WingController, pla
         if progress is not None:
             progress(min(y[S], track.length))
     if not finished:
-        raise RuntimeError(f"lap not finished after {t:.1f} s (planned {plan.lap_time:.1f} s): the driver lost the car at s={y[S]:.1f} m")
+        raise RuntimeError(
+            f"lap not finished after {t:.1f} s (planned {plan.lap_time:.1f} s): "
+            f"the driver lost the car at s={y[S]:.1f} m"
+        )
     _, extras = dyn.evaluate(t, y)
     rows.append(extras + tuple(y[E_PROP:]))
     columns = np.array(rows, dtype=float).T

@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import pandas as pd
 
-from aerorom.io import save_figure  # noqa: E402
+from aerorom.io import save_figure
 
 
 def _label(result) -> str:
@@ -26,25 +26,45 @@ def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(10, 4))
     for r in runs:
         ax.plot(r.trace["s"], r.trace["v"] * 3.6, label=f"{_label(r)} ({r.metrics['lap_time_s']:.2f} s)")
-    ax.set(xlabel="distance s [m]", ylabel="speed [km/h]", title=f"Speed over distance: {active.track} ({active.method})")
+    ax.set(
+        xlabel="distance s [m]", ylabel="speed [km/h]", title=f"Speed over distance: {active.track} ({active.method})"
+    )
     ax.grid(alpha=0.3)
     ax.legend()
     paths.append(save_figure(out_dir / "speed.png", fig))
     plt.close(fig)
 
-    paths.append(_plot_over_distance(runs, out_dir / "wing.png", f"Wing settings over distance: {active.track}", [
-        ("alpha [deg]", [("alpha_deg", 1.0, "-", "")]),
-        ("camber [% chord]", [("camber", 100.0, "-", "")]),
-    ]))
-    paths.append(_plot_over_distance(runs, out_dir / "forces.png", f"Aerodynamic forces over distance: {active.track}", [
-        ("downforce [kN]", [("downforce_n", 1e-3, "-", "")]),
-        ("drag [kN]", [("drag_n", 1e-3, "-", " car"), ("wing_drag_n", 1e-3, "--", " wing")]),
-    ], legend_size=8))
+    paths.append(
+        _plot_over_distance(
+            runs,
+            out_dir / "wing.png",
+            f"Wing settings over distance: {active.track}",
+            [
+                ("alpha [deg]", [("alpha_deg", 1.0, "-", "")]),
+                ("camber [% chord]", [("camber", 100.0, "-", "")]),
+            ],
+        )
+    )
+    paths.append(
+        _plot_over_distance(
+            runs,
+            out_dir / "forces.png",
+            f"Aerodynamic forces over distance: {active.track}",
+            [
+                ("downforce [kN]", [("downforce_n", 1e-3, "-", "")]),
+                ("drag [kN]", [("drag_n", 1e-3, "-", " car"), ("wing_drag_n", 1e-3, "--", " wing")]),
+            ],
+            legend_size=8,
+        )
+    )
     return paths
 
 
 def _plot_over_distance(runs, path: Path, title: str, panels, legend_size=None) -> Path:
-    """Stacked panels sharing the distance axis; each panel: (ylabel, [(trace column, scale, line style, label suffix)])."""
+    """Stacked panels sharing the distance axis.
+
+    Each panel is (ylabel, [(trace column, scale, line style, label suffix)]).
+    """
     fig, axes = plt.subplots(len(panels), 1, figsize=(10, 5), sharex=True)
     for ax, (ylabel, curves) in zip(axes, panels):
         for r in runs:
@@ -65,7 +85,10 @@ def plot_comparison(table: pd.DataFrame, out_dir: str | Path, suffix: str = "") 
     out_dir = Path(out_dir)
     rows = table[table["aero"].isin(["rom", "none"])] if "aero" in table else table
     paths = []
-    for metric, unit, name in (("lap_time_s", "s", f"lap_time_bars{suffix}.png"), ("energy_drag_kj", "kJ", f"energy_bars{suffix}.png")):
+    for metric, unit, name in (
+        ("lap_time_s", "s", f"lap_time_bars{suffix}.png"),
+        ("energy_drag_kj", "kJ", f"energy_bars{suffix}.png"),
+    ):
         pivot = rows.pivot_table(index="track", columns="controller", values=metric, aggfunc="mean")
         fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(pivot)), 4))
         rel = pivot.sub(pivot["fixed"], axis=0) if "fixed" in pivot else pivot

@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerorom.aero import AeroModel
-from aerorom.control import Observation, WingController
+from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.control import Observation, WingController
+from aerorom.simulation.track import Track
+from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
-from aerorom.track import Track
-from aerorom.vehicle import Vehicle
 
 RE_ITERATIONS = 3  # speed <-> Reynolds-number fixed point (the wing's coefficients depend on the speed)
 RE_TOLERANCE = 2e-3  # relative speed change that ends the Reynolds iteration
@@ -105,7 +105,9 @@ def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where
             v_pred = min(math.sqrt(u), vlim[j])
             u = vi * vi + ds * (a_i + limit(v_pred, v_pred + head[j], kappa[j], cl[j], cd[j], braking))
         if u <= 0.0:
-            raise CarStopped(f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)")
+            raise CarStopped(
+                f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)"
+            )
         vj = math.sqrt(u)
         if vj < v[j]:
             v[j] = vj
@@ -124,14 +126,20 @@ def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_star
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
         cut = slice(0, m)
-        v_f = _pass(vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], fwd_order, vlim[start], False, s, heun)
-        v_b = _pass(vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], bwd_order, vlim[start], True, s, heun)
+        v_f = _pass(
+            vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], fwd_order, vlim[start], False, s, heun
+        )
+        v_b = _pass(
+            vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], bwd_order, vlim[start], True, s, heun
+        )
         v = np.minimum(v_f, v_b)
         v = np.append(v, v[0])
     else:
         order = list(range(n))
         v_f = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s, heun)
-        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s, heun)  # open end: no braking
+        v_b = _pass(
+            vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s, heun
+        )  # open end: no braking
         v = np.minimum(v_f, v_b)
     return v, vlim
 
@@ -148,8 +156,13 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
     log = ControlLog()
     alpha, camber = start_position
     for tk in np.arange(max(t[-1] - preroll_s, 0.0), t[-1], period) if preroll_s > 0 else ():
-        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)),
-                          float(np.interp(tk, t, v) + np.interp(tk, t, head)), alpha, camber)
+        obs = Observation(
+            float(np.interp(tk, t, s)),
+            float(np.interp(tk, t, v)),
+            float(np.interp(tk, t, v) + np.interp(tk, t, head)),
+            alpha,
+            camber,
+        )
         decision = controller.decide(obs, period)
         alpha, camber = decision.alpha_deg, decision.camber
     times = np.arange(0.0, t[-1] + period, period)
@@ -167,9 +180,17 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
     return np.interp(t, times, pos_a), np.interp(t, times, pos_c), log
 
 
-def solve_qss(track: Track, vehicle: Vehicle, controller: WingController, plant: AeroModel, wind: Wind,
-              ds_m: float = 5.0, period_s: float = 0.04, start_speed: float = 20.0,
-              schedule_iterations: int = SCHEDULE_ITERATIONS) -> QssLap:
+def solve_qss(
+    track: Track,
+    vehicle: Vehicle,
+    controller: WingController,
+    plant: AeroModel,
+    wind: Wind,
+    ds_m: float = 5.0,
+    period_s: float = 0.04,
+    start_speed: float = 20.0,
+    schedule_iterations: int = SCHEDULE_ITERATIONS,
+) -> QssLap:
     """QSS lap with the controller in the loop.
 
     First the lap at the controller's start setting, iterating speed <-> Reynolds number (a rough Euler profile,
@@ -182,7 +203,9 @@ def solve_qss(track: Track, vehicle: Vehicle, controller: WingController, plant:
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
     cl0, _ = wing_coefficients_at(vehicle, plant, alpha, camber, np.full_like(s, 50.0))
-    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.body_cla + vehicle.wing_area * cl0), 90.0)  # first guess
+    v = np.minimum(
+        vehicle.cornering_speed_limit(kappa, vehicle.body_cla + vehicle.wing_area * cl0), 90.0
+    )  # first guess
     t = lap_times(s, v)
 
     def solve(alpha, camber, v, t, heun=True):

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerorom.config import require
-from aerorom.track import Track
+from aerorom.simulation.track import Track
 
 N_GUSTS = 3
 
@@ -23,8 +23,14 @@ class WindConfig:
     seed: int | None = None  # null: the global seed (plus the trial number)
 
     def __post_init__(self):
-        require(math.isfinite(self.speed_mps) and 0 <= self.speed_mps <= 40, f"sim.wind.speed_mps must be in [0, 40], got {self.speed_mps}")
-        require(math.isfinite(self.gust_mps) and 0 <= self.gust_mps <= 20, f"sim.wind.gust_mps must be in [0, 20], got {self.gust_mps}")
+        require(
+            math.isfinite(self.speed_mps) and 0 <= self.speed_mps <= 40,
+            f"sim.wind.speed_mps must be in [0, 40], got {self.speed_mps}",
+        )
+        require(
+            math.isfinite(self.gust_mps) and 0 <= self.gust_mps <= 20,
+            f"sim.wind.gust_mps must be in [0, 20], got {self.gust_mps}",
+        )
 
 
 class Wind:
@@ -43,7 +49,6 @@ class Wind:
     @classmethod
     def calm(cls, track: Track) -> Wind:
         return cls(track, 0.0, 0.0, 0)
-
 
     def headwind(self, s, t):
         """Air speed minus ground speed (m/s): positive when the wind comes at the car (vectorised)."""

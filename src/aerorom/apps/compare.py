@@ -1,0 +1,81 @@
+"""aerorom-compare: every wing controller against the fixed wing and DRS, deciding with the ROM and with XFOIL.
+
+Laps on the synthetic sprint (compare.sprint_vehicle) and on the real circuits in compare.circuits
+(compare.circuit_vehicle, racing lines from paths.tracks_dir), each controller once with the PI-ROM of model.name
+and once with the XFOIL table in the loop; rom_minus_table_s is what having the ROM instead of XFOIL costs.
+Writes the table (CSV and Markdown) and bar plots to compare.out_dir and the headline figures to
+compare.metrics_file.
+
+Main overrides: model=iteration2  compare.method=qss|ode  compare.circuits=[Spielberg,Montreal]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pandas as pd
+from omegaconf import DictConfig
+
+from aerorom.apps import hydra_app, vehicle_from_conf
+from aerorom.config import validate
+from aerorom.io import write_csv, write_json, write_text
+from aerorom.simulation import track as tracks
+from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
+from aerorom.simulation.compare import CompareConfig, compare_controllers, summary
+from aerorom.simulation.lap import SimConfig
+from aerorom.simulation.plots import plot_comparison
+from aerorom.workflow.tracking.runs import tracked_run
+
+SHOWN = [
+    "track",
+    "controller",
+    "aero",
+    "lap_time_s",
+    "delta_vs_fixed_s",
+    "delta_vs_drs_s",
+    "energy_drag_kj",
+    "drag_energy_vs_fixed_kj",
+    "energy_wing_drag_kj",
+    "rom_minus_table_s",
+    "controller_step_p99_ms",
+    "rom_out_of_envelope_frac",
+]
+
+
+def run(cfg: DictConfig) -> dict:
+    checked = validate(cfg, {"compare": CompareConfig, "aero": AeroConfig, "sim": SimConfig})
+    opts, aero_cfg = checked["compare"], checked["aero"]
+    sim = dataclasses.replace(checked["sim"], method=opts.method)
+    plant = build_plant_aero(aero_cfg)
+    deciders = {"rom": RomAero.load(Path(cfg.paths.models_dir) / str(cfg.model.name)), "xfoil_table": plant}
+    cases = [(tracks.sprint(), vehicle_from_conf(opts.sprint_vehicle, plant))]
+    circuit_car = vehicle_from_conf(opts.circuit_vehicle, plant)
+    folder = Path(cfg.paths.tracks_dir) / "racelines"
+    cases += [(tracks.from_csv(folder / f"{name}.csv", name=name), circuit_car) for name in opts.circuits]
+    with tracked_run(cfg, stage="compare") as tracker:
+        table = compare_controllers(cases, plant, deciders, sim=sim)
+        out = Path(opts.out_dir)
+        shown = table[SHOWN].round(3)
+        files = [
+            write_csv(out / f"compare_{opts.method}.csv", table),
+            write_text(out / f"compare_{opts.method}.md", shown.to_markdown(index=False) + "\n"),
+        ]
+        files += plot_comparison(table, out, suffix=f"_{opts.method}")
+        headline = summary(table)
+        if opts.metrics_file:
+            files.append(write_json(opts.metrics_file, headline))
+        tracker.log_metrics(headline)
+        for path in files:
+            tracker.log_artifact(path, "compare")
+    with pd.option_context("display.width", 250, "display.max_columns", 20, "display.max_rows", 200):
+        print(shown.to_string(index=False))
+    for key, value in headline.items():
+        print(f"{key}: {value:.4f}")
+    return headline
+
+
+main = hydra_app(run)
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,137 @@
+"""Prepare: raw XFOIL polars -> one cleaned, outlier-flagged, split table (``{all,train,val,test}.csv``)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from aerorom.data import xfoil
+from aerorom.data.cleaning import DROP_REASONS, clean_polar, flag_outliers
+from aerorom.data.generate import check_raw
+from aerorom.data.naca import naca4_params
+from aerorom.data.polars import parse_polar
+from aerorom.data.spec import DatasetConfig, jobs
+from aerorom.data.splits import assign_splits
+from aerorom.data.tables import COLUMNS
+from aerorom.io import write_csv
+
+
+@dataclass
+class PrepareResult:
+    tables: dict[str, pd.DataFrame]  # all, train, val, test
+    report: pd.DataFrame  # one row per polar: requested, converged, dropped per reason, outliers, kept, split
+
+    @property
+    def summary(self) -> dict[str, int]:
+        out = {f"points_{name}": len(t) for name, t in self.tables.items()}
+        for col in ["not_converged", *DROP_REASONS, "outlier"]:
+            out[f"points_{col}"] = int(self.report[col].sum())
+        out["polars"] = len(self.report)
+        return out
+
+
+def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
+    """One raw polar as rows of the processed schema (before cleaning), checked against its job."""
+    raw = parse_polar(job.out_path)
+    check_raw(job, raw, hint="regenerate the raw data with `aerorom-data dataset.overwrite=true`")
+    camber, camber_pos, thickness = naca4_params(job.airfoil)
+    return pd.DataFrame(
+        {
+            "airfoil": job.airfoil,
+            "camber": camber,
+            "camber_pos": camber_pos,
+            "thickness": thickness,
+            "re": float(job.re),
+            "ncrit": float(job.ncrit),
+            "alpha_deg": raw["alpha"],
+            "cl": raw["CL"],
+            "cd": raw["CD"],
+            "cdp": raw["CDp"],
+            "cm": raw["CM"],
+            "xtr_top": raw["Top_Xtr"],
+            "xtr_bot": raw["Bot_Xtr"],
+        }
+    )
+
+
+def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> PrepareResult:
+    """Parse, clean, flag and split every polar of ``spec`` (no files written)."""
+    frames, rows = [], []
+    todo = jobs(spec, raw_dir)
+    missing = [job for job in todo if not job.out_path.exists()]
+    if len(missing) > spec.max_failed_polars:
+        names = ", ".join(j.out_path.name for j in missing[:5]) + (" ..." if len(missing) > 5 else "")
+        raise FileNotFoundError(
+            f"{len(missing)} raw polar(s) missing in {Path(raw_dir)} ({names}), more than "
+            f"dataset.max_failed_polars={spec.max_failed_polars}; run `aerorom-data` for "
+            f"dataset '{spec.name}' first"
+        )
+    for job in todo:
+        if job in missing:
+            rows.append(
+                {
+                    "airfoil": job.airfoil,
+                    "re": float(job.re),
+                    "ncrit": float(job.ncrit),
+                    "file": "",
+                    "requested": len(job.alphas),
+                    "parsed": 0,
+                    "not_converged": len(job.alphas),
+                    **dict.fromkeys(DROP_REASONS, 0),
+                    "outlier": 0,
+                    "kept": 0,
+                    "outlier_alphas": "",
+                }
+            )
+            continue
+        raw = load_polar_table(job)
+        kept, dropped = clean_polar(raw)
+        kept["outlier"] = flag_outliers(kept, spec)
+        frames.append(kept)
+        converged = raw["alpha_deg"].dropna().round(6).unique()
+        rows.append(
+            {
+                "airfoil": job.airfoil,
+                "re": float(job.re),
+                "ncrit": float(job.ncrit),
+                "file": job.out_path.name,
+                "requested": len(job.alphas),
+                "parsed": len(raw),
+                "not_converged": int(sum(1 for a in job.alphas if np.min(np.abs(converged - a), initial=1.0) > 1e-3)),
+                **dropped,
+                "outlier": int(kept["outlier"].sum()),
+                "kept": int((~kept["outlier"]).sum()),
+                "outlier_alphas": " ".join(f"{a:g}" for a in kept.loc[kept["outlier"], "alpha_deg"]),
+            }
+        )
+    if not any(len(f) for f in frames):
+        raise ValueError(f"no converged point in any polar of dataset '{spec.name}' under {Path(raw_dir)}")
+    table = pd.concat([f for f in frames if len(f)], ignore_index=True)
+    table["outlier"] = table["outlier"].astype(bool)
+    table["split"] = assign_splits(table, spec, seed)
+    table = table[COLUMNS]
+    report = pd.DataFrame(rows)
+    split_of = table.groupby(["airfoil", "re"])["split"].first().to_dict()
+    report.insert(3, "split", [split_of.get((a, r), "missing") for a, r in zip(report["airfoil"], report["re"])])
+    usable = table[~table["outlier"]]
+    tables = {
+        "all": table,
+        **{s: usable[usable["split"] == s].reset_index(drop=True) for s in ("train", "val", "test")},
+    }
+    return PrepareResult(tables=tables, report=report)
+
+
+def prepare(
+    spec: DatasetConfig, raw_dir: str | os.PathLike, processed_dir: str | os.PathLike, seed: int
+) -> PrepareResult:
+    """Raw polars -> ``processed_dir/{all,train,val,test}.csv`` and ``cleaning_report.csv``, atomically."""
+    result = clean_all(spec, raw_dir, seed)
+    processed_dir = Path(processed_dir)
+    for name, table in result.tables.items():
+        write_csv(processed_dir / f"{name}.csv", table)
+    write_csv(processed_dir / "cleaning_report.csv", result.report)
+    return result

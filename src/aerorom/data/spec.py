@@ -1,0 +1,185 @@
+"""Dataset specs (the ``conf/dataset`` schema) and the XFOIL jobs and cost they imply."""
+
+from __future__ import annotations
+
+import os
+import re as _re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import qmc
+
+from aerorom.config import require
+from aerorom.data import xfoil
+from aerorom.data.naca import naca4_code, naca4_params
+
+
+@dataclass
+class FamilyConfig:
+    """A Latin-hypercube sample of the NACA 4-digit design space, rounded to the code's digit grid."""
+
+    n_airfoils: int = 24
+    camber: list[float] = field(default_factory=lambda: [0.0, 0.06])
+    camber_pos: list[float] = field(default_factory=lambda: [0.2, 0.6])
+    thickness: list[float] = field(default_factory=lambda: [0.09, 0.18])
+    seed: int = 0
+
+    def __post_init__(self):
+        require(self.n_airfoils >= 1, f"family.n_airfoils must be >= 1, got {self.n_airfoils}")
+        for name, scale, top in (("camber", 100, 9), ("camber_pos", 10, 9), ("thickness", 100, 99)):
+            lo_hi = getattr(self, name)
+            require(
+                len(lo_hi) == 2 and 0 <= lo_hi[0] <= lo_hi[1] <= top / scale,
+                f"family.{name} must be [min, max] within [0, {top / scale:g}], got {list(lo_hi)}",
+            )
+        require(self.thickness[0] > 0, f"family.thickness must be > 0, got {list(self.thickness)}")
+        require(
+            self.camber_pos[0] > 0 or self.camber[1] == 0,
+            f"family.camber_pos must be > 0 for cambered sections, got {list(self.camber_pos)}",
+        )
+
+
+@dataclass
+class DatasetConfig:
+    """Schema of ``conf/dataset/*.yaml``: which polars to compute and how to clean and split them."""
+
+    name: str = "paper"
+    airfoils: list[str] = field(default_factory=list)  # explicit NACA 4-digit codes
+    family: FamilyConfig | None = None  # plus a sampled family of airfoils
+    re: list[float] = field(default_factory=list)
+    alpha_min: float = -5.0
+    alpha_max: float = 15.0
+    alpha_step: float = 0.5
+    ncrit: float = 9.0
+    xfoil_iter: int = xfoil.DEFAULT_ITER
+    xfoil_stop_after: int = xfoil.DEFAULT_STOP_AFTER  # consecutive non-converged angles that end a sweep branch
+    timeout_s: float = 60.0  # per polar
+    workers: int = 0  # parallel XFOIL processes; 0 = all cores
+    overwrite: bool = False  # re-run polars whose raw file already exists
+    max_failed_polars: int = 0  # XFOIL failures (crash/timeout) tolerated; those polars are reported as missing
+    test_re: list[float] = field(default_factory=list)
+    # val = every training polar at these Re (held out by Re); when set, val_fraction is ignored
+    val_re: list[float] = field(default_factory=list)
+    val_fraction: float = 0.25  # used only when val_re is empty: fraction of training polars held out as val
+    outlier_window: int = 3
+    outlier_mad: float = 6.0
+    outlier_min_cl: float = 0.03
+    outlier_min_log_cd: float = 0.1
+
+    def __post_init__(self):
+        require(
+            bool(_re.fullmatch(r"[A-Za-z0-9_.-]+", self.name)),
+            f"dataset.name must be a plain file name, got {self.name!r}",
+        )
+        for code in self.airfoils:
+            try:
+                naca4_params(code)
+            except ValueError as exc:
+                raise ValueError(f"dataset.airfoils: {exc}") from None
+        require(bool(self.airfoils) or self.family is not None, "dataset needs 'airfoils' or a 'family'")
+        require(
+            len(self.re) > 0 and all(r > 0 for r in self.re), f"dataset.re must be positive values, got {list(self.re)}"
+        )
+        require(len(set(self.re)) == len(self.re), f"dataset.re has repeated values: {list(self.re)}")
+        require(self.alpha_step > 0, f"dataset.alpha_step must be > 0, got {self.alpha_step}")
+        require(self.alpha_min <= self.alpha_max, f"dataset.alpha_min={self.alpha_min} > alpha_max={self.alpha_max}")
+        require(-30 <= self.alpha_min and self.alpha_max <= 30, "dataset alpha range must lie within [-30, 30] deg")
+        n_steps = (self.alpha_max - self.alpha_min) / self.alpha_step
+        require(
+            abs(n_steps - round(n_steps)) < 1e-6,
+            f"dataset.alpha_step={self.alpha_step} does not divide [{self.alpha_min}, {self.alpha_max}]",
+        )
+        require(0 < self.ncrit <= 20, f"dataset.ncrit must be in (0, 20], got {self.ncrit}")
+        require(self.xfoil_iter >= 1, f"dataset.xfoil_iter must be >= 1, got {self.xfoil_iter}")
+        require(self.xfoil_stop_after >= 1, f"dataset.xfoil_stop_after must be >= 1, got {self.xfoil_stop_after}")
+        require(self.timeout_s > 0, f"dataset.timeout_s must be > 0, got {self.timeout_s}")
+        require(self.workers >= 0, f"dataset.workers must be >= 0, got {self.workers}")
+        require(self.max_failed_polars >= 0, f"dataset.max_failed_polars must be >= 0, got {self.max_failed_polars}")
+        unknown = [r for r in self.test_re if r not in self.re]
+        require(not unknown, f"dataset.test_re {unknown} not in dataset.re {list(self.re)}")
+        require(len(self.test_re) < len(self.re), "dataset.test_re must leave at least one training Re")
+        require(0 <= self.val_fraction < 1, f"dataset.val_fraction must be in [0, 1), got {self.val_fraction}")
+        require(len(set(self.val_re)) == len(self.val_re), f"dataset.val_re has repeated values: {list(self.val_re)}")
+        unknown = [r for r in self.val_re if r not in self.re]
+        require(not unknown, f"dataset.val_re {unknown} not in dataset.re {list(self.re)}")
+        overlap = [r for r in self.val_re if r in self.test_re]
+        require(not overlap, f"dataset.val_re {overlap} is also in dataset.test_re (val must come from training Re)")
+        require(
+            len(self.val_re) + len(self.test_re) < len(self.re),
+            f"dataset.val_re {list(self.val_re)} with test_re {list(self.test_re)} leaves no training Re "
+            f"in dataset.re {list(self.re)}",
+        )
+        require(self.outlier_window >= 2, f"dataset.outlier_window must be >= 2, got {self.outlier_window}")
+        require(self.outlier_mad > 0, f"dataset.outlier_mad must be > 0, got {self.outlier_mad}")
+        require(self.outlier_min_cl >= 0 and self.outlier_min_log_cd >= 0, "dataset outlier floors must be >= 0")
+
+
+def alphas(spec: DatasetConfig) -> np.ndarray:
+    """The requested angle grid (deg), rounded so that repeated runs produce identical XFOIL input."""
+    n = int(round((spec.alpha_max - spec.alpha_min) / spec.alpha_step)) + 1
+    return np.round(spec.alpha_min + spec.alpha_step * np.arange(n), 6)
+
+
+def airfoils(spec: DatasetConfig) -> list[str]:
+    """Explicit airfoils followed by the family sample (duplicates removed, order stable)."""
+    codes = [naca4_code(*naca4_params(c)) for c in spec.airfoils]
+    if spec.family is not None:
+        codes += sample_family(spec.family)
+    return list(dict.fromkeys(codes))
+
+
+def sample_family(family: FamilyConfig) -> list[str]:
+    """Seeded Latin-hypercube sample over (camber, camber_pos, thickness), snapped to valid NACA 4-digit codes.
+
+    Each dimension's range is split into its digit levels; the hypercube's strata spread the sample evenly
+    over every level. Collisions after snapping are dropped, so slightly fewer codes may come back.
+    """
+    levels = [
+        np.arange(round(lo * s), round(hi * s) + 1) / s
+        for (lo, hi), s in ((family.camber, 100), (family.camber_pos, 10), (family.thickness, 100))
+    ]
+    unit = qmc.LatinHypercube(d=3, rng=np.random.default_rng(family.seed)).random(family.n_airfoils)
+    codes = []
+    for u in unit:
+        m, p, t = (lv[min(int(x * len(lv)), len(lv) - 1)] for x, lv in zip(u, levels))
+        codes.append(naca4_code(m, p if m > 0 else 0.0, t))
+    return list(dict.fromkeys(codes))
+
+
+def polar_path(raw_dir: str | os.PathLike, airfoil: str, re: float, ncrit: float) -> Path:
+    return Path(raw_dir) / xfoil.polar_filename(airfoil, re, ncrit)
+
+
+def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob]:
+    """Every (airfoil, Re) polar of the spec, writing to ``raw_dir/<AIRFOIL>_Re<int>_N<ncrit>.pol``."""
+    grid = tuple(float(a) for a in alphas(spec))
+    return [
+        xfoil.PolarJob(
+            airfoil=a,
+            re=float(r),
+            alphas=grid,
+            out_path=polar_path(raw_dir, a, r, spec.ncrit),
+            ncrit=spec.ncrit,
+            timeout_s=spec.timeout_s,
+            iter=spec.xfoil_iter,
+            stop_after=spec.xfoil_stop_after,
+        )
+        for a in airfoils(spec)
+        for r in spec.re
+    ]
+
+
+def estimate_cost(spec: DatasetConfig, workers: int | None = None) -> dict[str, float]:
+    """Points, polars and the expected wall time, from the typical per-point cost of XFOIL on this machine."""
+    workers = workers or spec.workers or os.cpu_count() or 1
+    n_polars = len(airfoils(spec)) * len(spec.re)
+    n_points = n_polars * len(alphas(spec))
+    cpu_s = n_points * xfoil.TYPICAL_SECONDS_PER_POINT
+    return {
+        "polars": n_polars,
+        "points": n_points,
+        "cpu_s": cpu_s,
+        "workers": workers,
+        "wall_s": cpu_s / min(workers, max(n_polars, 1)),
+    }

@@ -1,0 +1,98 @@
+"""The processed tables (``data/processed/<dataset>/{all,train,val,test}.csv``): their columns and the one reader.
+
+Every layer reads processed data through :func:`read_table` (training, evaluation, the plant's XFOIL table), so
+the outlier filter and the input checks exist once. Columns are SI units or fractions of chord (see
+``docs/ARCHITECTURE.md``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+#: Columns of the processed tables (the data contract).
+COLUMNS = [
+    "airfoil",
+    "camber",
+    "camber_pos",
+    "thickness",
+    "re",
+    "ncrit",
+    "alpha_deg",
+    "cl",
+    "cd",
+    "cdp",
+    "cm",
+    "xtr_top",
+    "xtr_bot",
+    "outlier",
+    "split",
+]
+#: What a section model is queried with, and what it answers.
+QUERY_COLUMNS = ("alpha_deg", "camber", "re")
+COEFFICIENT_COLUMNS = ("cl", "cd")
+REQUIRED_COLUMNS = (*QUERY_COLUMNS, *COEFFICIENT_COLUMNS)
+SPLITS = ("all", "train", "val", "test")
+
+
+class TableError(ValueError):
+    """A processed table is missing, lacks columns or holds non-finite values; the message names the file."""
+
+
+def table_path(dataset_dir: str | os.PathLike, split: str) -> Path:
+    """``<dataset_dir>/<split>.csv`` for one of :data:`SPLITS`."""
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; choose from {list(SPLITS)}")
+    return Path(dataset_dir) / f"{split}.csv"
+
+
+def usable_rows(frame: pd.DataFrame) -> pd.DataFrame:
+    """The rows a model may learn from or be judged on: flagged smoothness outliers removed."""
+    if "outlier" in frame.columns:
+        return frame[~frame["outlier"].astype(bool)]
+    return frame
+
+
+def check_table(frame: pd.DataFrame, what: str, required: Sequence[str] = REQUIRED_COLUMNS) -> pd.DataFrame:
+    """``frame`` without outliers, after checking it has ``required`` columns, rows, and finite values there."""
+    missing = [c for c in required if c not in frame.columns]
+    if missing:
+        raise TableError(f"{what}: missing columns {missing}")
+    frame = usable_rows(frame)
+    if frame.empty:
+        raise TableError(f"{what}: no usable rows")
+    numeric = [c for c in required if c != "airfoil"]
+    values = frame[numeric].to_numpy(dtype=float)
+    finite = np.isfinite(values).all(axis=1)
+    if not finite.all():
+        row = int(np.flatnonzero(~finite)[0])
+        raise TableError(f"{what}: non-finite value in data row {row + 1} ({dict(zip(numeric, values[row]))})")
+    return frame
+
+
+def read_table(
+    source: str | os.PathLike,
+    split: str | None = None,
+    *,
+    drop_outliers: bool = True,
+    required: Sequence[str] = (*REQUIRED_COLUMNS, "airfoil"),
+) -> pd.DataFrame:
+    """Read a processed table: ``read_table(dataset_dir, "train")`` or ``read_table(path_to_csv)``.
+
+    With ``drop_outliers`` (the default) flagged outliers are removed and the ``required`` columns are checked
+    for finite values; without it the file is returned as written (``all.csv`` keeps its outliers, flagged).
+    """
+    path = table_path(source, split) if split is not None else Path(source)
+    if not path.is_file():
+        raise FileNotFoundError(f"processed table not found: {path} (run aerorom-prepare for this dataset)")
+    frame = pd.read_csv(path)
+    if not drop_outliers:
+        missing = [c for c in required if c not in frame.columns]
+        if missing:
+            raise TableError(f"{path}: missing columns {missing}")
+        return frame
+    return check_table(frame, str(path), required).reset_index(drop=True)

@@ -1,0 +1,533 @@
+"""Drive the real XFOIL binary headless: one process per polar, killed on timeout, crashes reported with context.
+
+Each polar is one XFOIL session driven a command at a time (XFOIL prints a prompt and blocks on stdin after each
+command): graphics off, viscous at the given Re and Ncrit, ``ITER`` raised, ``PACC`` into a polar file, then an
+upward sweep from 0 deg, ``INIT``, and a downward sweep, so both branches start from an attached solution. The
+runner sees which angle did not converge (XFOIL leaves it out of the polar file) and abandons a branch after a
+few failures in a row, which past stall would each cost the full iteration budget.
+
+Debian's xfoil is built with gfortran floating-point traps and dies with SIGFPE at the first viscous point; a
+tiny preload shim (``_native/nofpe.c``) turns the trap set-up into a no-op. It is shipped as C source and built
+with the system C compiler on first use into a cache directory (``$AEROROM_CACHE`` or ``~/.cache/aerorom``).
+
+The XFOIL executable is ``$AEROROM_XFOIL`` if set (tests point it at deliberately broken scripts), else ``xfoil``
+on ``PATH``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re as _re
+import select
+import shutil
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from aerorom.io import atomic_path
+
+DEFAULT_ITER = 150
+DEFAULT_TIMEOUT_S = 120.0
+DEFAULT_STOP_AFTER = 3  # consecutive non-converged angles that end a branch
+# Wall time of one viscous point inside a sweep on a quiet core of this project's machine (benchmarks/xfoil_speed.py;
+# 40-60 ms when all cores are busy); used only to print a cost estimate before a large generation.
+TYPICAL_SECONDS_PER_POINT = 0.03
+
+_NACA_RE = _re.compile(r"^\s*NACA\s*(\d{4,5})\s*$", _re.IGNORECASE)
+_POLAR_NAME = "polar.pol"  # XFOIL writes here, inside a private temporary directory
+
+
+class XfoilError(RuntimeError):
+    """XFOIL could not produce a polar; the message names the airfoil, Re and what happened."""
+
+
+class XfoilTimeout(XfoilError):
+    """XFOIL did not finish within the time limit and was killed."""
+
+
+class XfoilCrash(XfoilError):
+    """XFOIL exited abnormally (signal or non-zero status) or wrote no polar."""
+
+
+class XfoilSetupError(XfoilError):
+    """XFOIL or the FPE shim is unavailable (binary missing, compiler missing or failing)."""
+
+
+class XfoilBatchError(XfoilError):
+    """Some polars of a batch failed; ``failures`` lists them, ``results`` holds the ones that finished."""
+
+    def __init__(self, failures: list[tuple[PolarJob, XfoilError]], results: list[PolarResult]):
+        self.failures = failures
+        self.results = results
+        lines = [f"{len(failures)} of {len(failures) + len(results)} XFOIL polars failed:"]
+        lines += [f"  - {err}" for _, err in failures]
+        super().__init__("\n".join(lines))
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Environment: the executable and the FPE shim
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("AEROROM_CACHE") or Path.home() / ".cache" / "aerorom")
+
+
+def xfoil_executable() -> str:
+    """The XFOIL binary to run: ``$AEROROM_XFOIL`` or ``xfoil`` on PATH."""
+    configured = os.environ.get("AEROROM_XFOIL")
+    candidate = configured or shutil.which("xfoil")
+    if not candidate or not (os.path.isfile(candidate) and os.access(candidate, os.X_OK)):
+        where = f"AEROROM_XFOIL={configured!r}" if configured else "'xfoil' on PATH"
+        raise XfoilSetupError(f"XFOIL executable not found ({where}); install it with `sudo apt-get install xfoil`")
+    return candidate
+
+
+_shim_lock = threading.Lock()
+
+
+def fpe_shim() -> Path:
+    """Path of the compiled no-FPE-trap shim, building it on first use (atomically, keyed by the source hash)."""
+    source = resources.files("aerorom.data").joinpath("_native/nofpe.c").read_bytes()
+    digest = hashlib.sha256(source).hexdigest()[:12]
+    target = cache_dir() / f"nofpe-{digest}.so"
+    with _shim_lock:
+        if target.exists():
+            return target
+        compiler = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+        if not compiler:
+            raise XfoilSetupError(
+                "cannot build the XFOIL FPE shim: no C compiler found (install gcc, or set CC); "
+                "Debian's xfoil crashes with SIGFPE without it"
+            )
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix="nofpe-") as work:
+            src = Path(work) / "nofpe.c"
+            src.write_bytes(source)
+            with atomic_path(target) as tmp:
+                proc = subprocess.run(
+                    [compiler, "-shared", "-fPIC", "-O2", "-o", str(tmp), str(src)],
+                    capture_output=True,
+                    text=True,
+                )
+                if proc.returncode != 0:
+                    raise XfoilSetupError(
+                        f"building the XFOIL FPE shim with {compiler} failed (exit {proc.returncode}):\n"
+                        f"{proc.stderr.strip()}"
+                    )
+    return target
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# One polar
+
+
+def polar_filename(airfoil: str, re: float, ncrit: float = 9.0) -> str:
+    """Canonical raw polar name, e.g. ``NACA2412_Re1000000_N9.pol`` (the data contract)."""
+    return f"{_airfoil_label(airfoil)}_Re{int(round(re))}_N{ncrit:g}.pol"
+
+
+def _airfoil_label(airfoil: str) -> str:
+    match = _NACA_RE.match(airfoil)
+    if not match:
+        raise ValueError(f"unsupported airfoil {airfoil!r}: expected a NACA 4/5-digit code such as 'NACA2412'")
+    return f"NACA{match.group(1)}"
+
+
+def _describe(airfoil: str, re: float, ncrit: float) -> str:
+    return f"{airfoil} at Re={re:.4g}, Ncrit={ncrit:g}"
+
+
+def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
+    """Split angles into an upward branch (>= 0, ascending) and a downward one (< 0, descending).
+
+    Both branches start next to 0 deg, where the boundary layer is attached and XFOIL converges from its
+    initial guess; each later point starts from its converged neighbour.
+    """
+    values = sorted({round(float(a), 6) for a in alphas})
+    return [a for a in values if a >= 0], [a for a in reversed(values) if a < 0]
+
+
+def setup_commands(
+    airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER, polar_name: str = _POLAR_NAME
+) -> list[str]:
+    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar_name``."""
+    digits = _airfoil_label(airfoil)[4:]
+    return [
+        "PLOP",
+        "G F",
+        "",  # no graphics window
+        f"NACA {digits}",
+        "OPER",
+        "VPAR",
+        f"N {ncrit:g}",
+        "",  # transition amplification factor
+        f"VISC {re:.6g}",
+        f"ITER {int(iter)}",
+        "PACC",
+        polar_name,
+        "",  # polar file, no dump file
+    ]
+
+
+_PROMPT = _re.compile(rb"[A-Za-z]>[ \t]*$")  # every XFOIL prompt ends like ".OPERva   c>  ", then XFOIL blocks on stdin
+_NOT_CONVERGED = b"VISCAL:  Convergence failed"
+
+
+class _Ended(Exception):
+    """XFOIL closed its output (exited or died) while a prompt was awaited."""
+
+
+class _Session:
+    """One XFOIL process driven a line at a time: send a command, read its output up to the next prompt.
+
+    Driving it interactively (rather than piping a whole script) lets the runner see which angle failed to
+    converge, time each angle, and stop a branch that has stalled for good.
+    """
+
+    def __init__(self, exe: str, env: dict, cwd: str, deadline: float):
+        self.deadline = deadline
+        self.output = bytearray()
+        self.proc = subprocess.Popen(
+            [exe],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            cwd=cwd,
+            env=env,
+            bufsize=0,
+            start_new_session=True,
+        )
+
+    def _read_chunk(self) -> bool:
+        """Append what XFOIL printed next to ``output``; False at end of output. Raises at the deadline."""
+        remaining = self.deadline - time.monotonic()
+        if remaining <= 0:
+            raise subprocess.TimeoutExpired("xfoil", 0)
+        fd = self.proc.stdout.fileno()
+        if select.select([fd], [], [], remaining)[0]:
+            chunk = os.read(fd, 1 << 16)
+            if not chunk:
+                return False
+            self.output += chunk
+        return True
+
+    def wait_prompt(self) -> bytes:
+        start = len(self.output)
+        while not _PROMPT.search(self.output[max(start, len(self.output) - 80) :]):
+            if not self._read_chunk():
+                raise _Ended
+        return bytes(self.output[start:])
+
+    def command(self, line: str) -> bytes:
+        try:
+            self.proc.stdin.write(line.encode() + b"\n")
+        except BrokenPipeError:
+            raise _Ended from None
+        return self.wait_prompt()
+
+    def finish(self) -> int:
+        """Send QUIT and wait for the exit status (within the deadline)."""
+        try:
+            self.proc.stdin.write(b"QUIT\n")
+            self.proc.stdin.close()
+        except BrokenPipeError:
+            pass
+        while self._read_chunk():
+            pass
+        return self.proc.wait(timeout=max(self.deadline - time.monotonic(), 0.1))
+
+    def text(self) -> str:
+        return self.output.decode(errors="replace")
+
+
+def _tail(text: str, n: int = 12) -> str:
+    lines = [ln.rstrip() for ln in text.splitlines() if ln.strip()]
+    return "\n".join("    " + ln for ln in lines[-n:]) or "    (no output)"
+
+
+def _exit_description(returncode: int) -> str:
+    if returncode < 0:
+        try:
+            name = signal.Signals(-returncode).name
+        except ValueError:
+            name = f"signal {-returncode}"
+        return f"killed by {name}"
+    if returncode > 128:
+        try:
+            return f"exit status {returncode} ({signal.Signals(returncode - 128).name})"
+        except ValueError:
+            pass
+    return f"exit status {returncode}"
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """Kill XFOIL's whole session (it and anything it spawned); a process that already ended is fine."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait()
+
+
+@dataclass(frozen=True)
+class PolarRun:
+    """What one XFOIL polar run did, angle by angle (the polar file itself is at ``path``)."""
+
+    path: Path
+    point_seconds: dict[float, float]  # wall time XFOIL spent on each attempted angle
+    failed: tuple[float, ...]  # attempted, did not converge (absent from the polar file)
+    skipped: tuple[float, ...]  # not attempted: their branch had stalled (``stop_after`` failures in a row)
+
+
+def run_polar(
+    airfoil: str,
+    re: float,
+    alphas: Sequence[float],
+    ncrit: float = 9.0,
+    out_path: str | os.PathLike | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    iter: int = DEFAULT_ITER,
+    stop_after: int = DEFAULT_STOP_AFTER,
+) -> Path:
+    """Run one XFOIL polar and move its polar file to ``out_path`` (default: canonical name in the cwd).
+
+    See :func:`run_polar_detailed` (which also reports per-angle timing and convergence).
+    """
+    return run_polar_detailed(airfoil, re, alphas, ncrit, out_path, timeout_s, iter, stop_after).path
+
+
+def run_polar_detailed(
+    airfoil: str,
+    re: float,
+    alphas: Sequence[float],
+    ncrit: float = 9.0,
+    out_path: str | os.PathLike | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    iter: int = DEFAULT_ITER,
+    stop_after: int = DEFAULT_STOP_AFTER,
+) -> PolarRun:
+    """Run one XFOIL polar: sweep up from 0 deg, re-initialise, sweep down; return per-angle details.
+
+    XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``;
+    the file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are simply
+    absent from the file, as XFOIL writes it. After ``stop_after`` consecutive failures a branch is abandoned
+    (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations).
+    """
+    if not (
+        math.isfinite(re)
+        and re > 0
+        and math.isfinite(ncrit)
+        and ncrit > 0
+        and timeout_s > 0
+        and iter > 0
+        and stop_after > 0
+    ):
+        raise ValueError(
+            f"bad XFOIL settings for {airfoil}: re={re}, ncrit={ncrit}, timeout_s={timeout_s}, "
+            f"iter={iter}, stop_after={stop_after} must be finite and > 0"
+        )
+    if len(alphas) == 0:
+        raise ValueError(f"no angles of attack given for {_describe(airfoil, re, ncrit)}")
+    bad = [a for a in alphas if not (math.isfinite(a) and abs(a) <= 90)]
+    if bad:
+        raise ValueError(
+            f"angles of attack {bad} for {_describe(airfoil, re, ncrit)} must be finite and within +-90 deg"
+        )
+    out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
+    setup = setup_commands(airfoil, re, ncrit, iter)
+    up, down = sweep_order(alphas)
+    exe = xfoil_executable()
+    env = dict(os.environ)
+    env["LD_PRELOAD"] = " ".join(p for p in (str(fpe_shim()), env.get("LD_PRELOAD", "")) if p)
+    what = _describe(airfoil, re, ncrit)
+    times: dict[float, float] = {}
+    failed: list[float] = []
+    skipped: list[float] = []
+    with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-") as work:
+        session = _Session(exe, env, work, deadline=time.monotonic() + timeout_s)
+        try:
+            session.wait_prompt()
+            for line in setup:
+                session.command(line)
+            for branch_index, branch in enumerate((up, down)):
+                if branch_index == 1 and branch:
+                    session.command("INIT")  # restart the downward branch from a fresh attached solution
+                streak = 0
+                for k, alpha in enumerate(branch):
+                    if streak >= stop_after:
+                        skipped.extend(branch[k:])
+                        break
+                    start = time.perf_counter()
+                    reply = session.command(f"ALFA {alpha:g}")
+                    times[alpha] = time.perf_counter() - start
+                    streak = streak + 1 if _NOT_CONVERGED in reply else 0
+                    if streak:
+                        failed.append(alpha)
+            session.command("PACC")  # close the polar file
+            session.command("")  # back to the top-level menu
+            returncode = session.finish()
+        except subprocess.TimeoutExpired:
+            _kill(session.proc)
+            raise XfoilTimeout(
+                f"XFOIL timed out after {timeout_s:g} s on {what} and was killed\nlast output:\n{_tail(session.text())}"
+            ) from None
+        except _Ended:
+            returncode = session.proc.wait()
+            raise XfoilCrash(
+                f"XFOIL ended before finishing the polar on {what} ({_exit_description(returncode)})\n"
+                f"last output:\n{_tail(session.text())}"
+            ) from None
+        except BaseException:  # e.g. Ctrl-C: XFOIL runs in its own session and would outlive us
+            _kill(session.proc)
+            raise
+        finally:
+            for stream in (session.proc.stdin, session.proc.stdout):
+                stream.close()
+        if returncode != 0:
+            raise XfoilCrash(
+                f"XFOIL crashed on {what} ({_exit_description(returncode)})\nlast output:\n{_tail(session.text())}"
+            )
+        written = Path(work) / _POLAR_NAME
+        if not written.exists():
+            raise XfoilCrash(
+                f"XFOIL exited normally on {what} but wrote no polar file\nlast output:\n{_tail(session.text())}"
+            )
+        with atomic_path(out) as tmp:
+            shutil.copyfile(written, tmp)
+    return PolarRun(out, times, tuple(failed), tuple(skipped))
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Many polars in parallel
+
+
+@dataclass(frozen=True)
+class PolarJob:
+    """One polar to compute: the arguments of :func:`run_polar`."""
+
+    airfoil: str
+    re: float
+    alphas: tuple[float, ...]
+    out_path: Path
+    ncrit: float = 9.0
+    timeout_s: float = DEFAULT_TIMEOUT_S
+    iter: int = DEFAULT_ITER
+    stop_after: int = DEFAULT_STOP_AFTER
+
+
+def input_digest(job: PolarJob) -> str:
+    """SHA-256 of everything that decides XFOIL's input for ``job``: same digest, same polar (XFOIL is
+    deterministic)."""
+    up, down = sweep_order(job.alphas)
+    lines = setup_commands(job.airfoil, job.re, job.ncrit, job.iter)
+    lines += [f"up {a:g}" for a in up] + [f"down {a:g}" for a in down] + [f"stop_after {job.stop_after}"]
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class PolarResult:
+    job: PolarJob
+    run: PolarRun
+    seconds: float  # wall time of the whole XFOIL process for this polar
+
+    @property
+    def path(self) -> Path:
+        return self.run.path
+
+
+def _timed_run(job: PolarJob) -> PolarResult:
+    start = time.perf_counter()
+    run = run_polar_detailed(
+        job.airfoil, job.re, job.alphas, job.ncrit, job.out_path, job.timeout_s, job.iter, job.stop_after
+    )
+    return PolarResult(job, run, time.perf_counter() - start)
+
+
+def run_polars(jobs: Iterable[PolarJob], workers: int | None = None, progress: bool = True) -> list[PolarResult]:
+    """Run polars in parallel (one XFOIL process per worker thread), with a progress bar.
+
+    Every job runs even if others fail; finished files stay on disk. If any failed, raises
+    :class:`XfoilBatchError` listing each failure (airfoil, Re, cause) after the rest have finished.
+    Results come back in job order.
+    """
+    jobs = list(jobs)
+    if not jobs:
+        return []
+    fpe_shim()  # build once up front, not racily in every thread
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    results: list[PolarResult] = []
+    failures: list[tuple[PolarJob, XfoilError]] = []
+    with (
+        ThreadPoolExecutor(max_workers=workers) as pool,
+        tqdm(total=len(jobs), desc="XFOIL polars", unit="polar", disable=not progress) as bar,
+    ):
+        futures = {pool.submit(_timed_run, job): i for i, job in enumerate(jobs)}
+        for future in as_completed(futures):
+            i = futures[future]
+            try:
+                results.append(future.result())
+            except XfoilError as err:
+                failures.append((jobs[i], err))
+                bar.write(f"FAILED: {str(err).splitlines()[0]}")
+            bar.update(1)
+    position = {id(job): i for i, job in enumerate(jobs)}
+    results.sort(key=lambda r: position[id(r.job)])
+    failures.sort(key=lambda f: position[id(f[0])])
+    if failures:
+        raise XfoilBatchError(failures, results)
+    return results
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Timing (used by the ROM speed benchmark)
+
+
+def time_single_point(airfoil: str, re: float, alpha: float, ncrit: float = 9.0, repeats: int = 1) -> float:
+    """Median wall seconds for a cold XFOIL process to load the airfoil and solve one viscous point.
+
+    This is what one ad-hoc XFOIL query costs a controller that has no model: process start, paneling, inviscid
+    and viscous solution, polar write.
+    """
+    return _median(repeats, lambda path: _timed(lambda: run_polar(airfoil, re, [alpha], ncrit, path)))
+
+
+def time_sweep_per_point(
+    airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, repeats: int = 1
+) -> float:
+    """Median over repeats of the mean wall seconds XFOIL spends per angle inside one sweep.
+
+    Measured from sending ``ALFA`` to XFOIL's next prompt, so process start-up and paneling are excluded: the
+    marginal cost of one more point when XFOIL is already running and warm-started from its neighbour.
+    """
+
+    def mean_point(path: Path) -> float:
+        run = run_polar_detailed(airfoil, re, alphas, ncrit, path)
+        return sum(run.point_seconds.values()) / len(run.point_seconds)
+
+    return _median(repeats, mean_point)
+
+
+def _timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def _median(repeats: int, measure) -> float:
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    fpe_shim()  # keep the one-off compile out of the timing
+    with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-timing-") as work:
+        values = sorted(measure(Path(work) / f"t{i}.pol") for i in range(repeats))
+    return values[len(values) // 2]

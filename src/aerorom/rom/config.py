@@ -1,0 +1,92 @@
+"""Schema of ``conf/model/*.yaml``: the PI-ROM's architecture and training settings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from aerorom.config import require
+from aerorom.rom.features import BASE_INPUTS, RE_COUPLINGS
+from aerorom.rom.forward import NUMPY_ACTIVATIONS
+
+
+@dataclass
+class ModelConfig:
+    """Schema of ``conf/model/*.yaml`` (validated with ``aerorom.config.validate``)."""
+
+    name: str = "iteration2"
+    residual: bool = True  # False: physics-only model (the floor to beat)
+    inputs: list[str] = field(default_factory=lambda: list(BASE_INPUTS))
+    # "input": ln Re is a hidden-layer input; "linear": the residual is affine in ln Re (f + ln Re * g), so it
+    # extrapolates beyond the training Re as a straight line in ln Re.
+    re_coupling: str = "input"
+    lift_input: bool = True  # feed the physics CL to the drag residual branch (iteration 2)
+    lift_cl_phys: bool = False  # feed the physics CL to the lift residual branch too
+    positive_drag: bool = True  # drag residual as a multiplicative factor exp(r): CD > 0 by construction
+    width: int = 32
+    depth: int = 2  # hidden layers with `activation`
+    activation: str = "tanh"
+    linear_layers: int = 0  # extra identity-activation layers after the activated ones (source design: 3)
+    lr: float = 3e-3
+    lr_final: float = 3e-5  # cosine decay of the learning rate to this value
+    weight_decay: float = 1e-6
+    epochs: int = 3000
+    # L-BFGS iterations (full batch, strong-Wolfe line search) after Adam, on the same loss plus the L2 penalty
+    # Adam's weight_decay stands for; counted as epochs epochs+1.. in the history. 0 = Adam only.
+    lbfgs_steps: int = 0
+    batch_size: int = 0  # 0 = full batch
+    cl_loss_weight: float = 1.0
+    cd_loss_weight: float = 1.0
+    eval_every: int = 10  # epochs between validation checks (best-on-validation state is kept)
+    attached_alpha_min_deg: float = -5.0  # alpha range used for the physics least-squares fit
+    attached_alpha_max_deg: float = 10.0
+    refit_with_val: bool = False  # after selection on val, retrain on train+val for the selected epochs
+
+    def __post_init__(self):
+        require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
+        unknown = [x for x in self.inputs if x not in BASE_INPUTS]
+        require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
+        require(
+            len(set(self.inputs)) == len(self.inputs) and self.inputs,
+            f"model.inputs must be non-empty and unique, got {self.inputs}",
+        )
+        require(
+            self.re_coupling in RE_COUPLINGS,
+            f"model.re_coupling '{self.re_coupling}' unknown; choose from {list(RE_COUPLINGS)}",
+        )
+        require(
+            self.re_coupling != "linear" or "log_re" in self.inputs,
+            "model.re_coupling 'linear' needs 'log_re' in model.inputs",
+        )
+        require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
+        require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
+        require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
+        require(
+            self.activation in NUMPY_ACTIVATIONS,
+            f"model.activation '{self.activation}' unknown; choose from {sorted(NUMPY_ACTIVATIONS)}",
+        )
+        require(
+            self.lr > 0 and 0 < self.lr_final <= self.lr,
+            f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}",
+        )
+        require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
+        require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
+        require(self.lbfgs_steps >= 0, f"model.lbfgs_steps must be >= 0, got {self.lbfgs_steps}")
+        require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")
+        require(
+            self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
+            "model.cl_loss_weight and model.cd_loss_weight must be >= 0 and not both 0",
+        )
+        require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
+        require(
+            self.attached_alpha_min_deg < self.attached_alpha_max_deg,
+            "model.attached_alpha_min_deg must be below model.attached_alpha_max_deg",
+        )
+
+
+def as_model_config(model_cfg: Any) -> ModelConfig:
+    if isinstance(model_cfg, ModelConfig):
+        return model_cfg
+    from aerorom.config import to_schema
+
+    return to_schema(model_cfg, ModelConfig, "model")

@@ -1,0 +1,47 @@
+"""NeuralFoil (the public neural surrogate of XFOIL) on the same points, for comparison."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from aerorom.rom.evaluation import table_metrics
+
+
+def neuralfoil_available() -> bool:
+    try:
+        import aerosandbox  # noqa: F401
+        import neuralfoil  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def kulfan_parameters(airfoil: str) -> dict:
+    import aerosandbox as asb
+
+    return asb.Airfoil(airfoil.lower()).to_kulfan_airfoil().kulfan_parameters
+
+
+def neuralfoil_predictions(df: pd.DataFrame, model_size: str = "xlarge") -> pd.DataFrame:
+    """NeuralFoil CL/CD for every row (by airfoil name, Ncrit 9): the public surrogate to compare against."""
+    import neuralfoil as nf
+
+    out = df.copy()
+    out["cl_pred"], out["cd_pred"] = np.nan, np.nan
+    for airfoil, g in df.groupby("airfoil"):
+        res = nf.get_aero_from_kulfan_parameters(
+            kulfan_parameters(airfoil),
+            alpha=g["alpha_deg"].to_numpy(float),
+            Re=g["re"].to_numpy(float),
+            n_crit=9.0,
+            model_size=model_size,
+        )
+        out.loc[g.index, "cl_pred"] = np.asarray(res["CL"], dtype=float).ravel()
+        out.loc[g.index, "cd_pred"] = np.asarray(res["CD"], dtype=float).ravel()
+    out["cl_err"], out["cd_err"] = out["cl_pred"] - out["cl"], out["cd_pred"] - out["cd"]
+    return out
+
+
+def neuralfoil_metrics(df: pd.DataFrame, prefix: str = "neuralfoil", model_size: str = "xlarge") -> dict[str, float]:
+    return table_metrics(neuralfoil_predictions(df, model_size), prefix)

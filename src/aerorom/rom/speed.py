@@ -1,0 +1,79 @@
+"""Prediction time of the PI-ROM against XFOIL (a cold process and a point inside a sweep) and NeuralFoil."""
+
+from __future__ import annotations
+
+import timeit
+from collections.abc import Sequence
+
+import numpy as np
+
+from aerorom.rom.neuralfoil import kulfan_parameters, neuralfoil_available
+from aerorom.rom.pirom import PIROM
+
+# The issue's speed case: NACA 2412, Re 1e6, alpha 5 deg.
+SPEED_CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}
+
+
+def _per_call_seconds(fn, number: int, repeats: int) -> tuple[float, float]:
+    """(best, median) seconds per call over ``repeats`` timeit runs: best is the code's cost, median its noise."""
+    runs = sorted(t / number for t in timeit.repeat(fn, number=number, repeat=repeats))
+    return runs[0], runs[len(runs) // 2]
+
+
+def speed_benchmark(
+    rom: PIROM,
+    n_single: int = 20000,
+    n_batch: int = 100000,
+    repeats: int = 5,
+    xfoil_repeats: int = 3,
+    sweep_alphas: Sequence[float] = tuple(np.arange(-5.0, 15.5, 0.5)),
+    neuralfoil: bool = True,
+    case: dict | None = None,
+) -> dict[str, float]:
+    """ROM single-query latency and batched throughput vs XFOIL (cold process and per point in a sweep).
+
+    Same case for all (default NACA 2412, Re 1e6, alpha 5 deg). Speedups are XFOIL time / ROM time.
+    """
+    from aerorom.data import xfoil  # the data workstream's runner of the real binary
+
+    case = dict(SPEED_CASE if case is None else case)
+    a, c, r = float(case["alpha_deg"]), float(case["camber"]), float(case["re"])
+    rom.predict(a, c, r)  # warm-up
+    single, single_median = _per_call_seconds(lambda: rom.predict(a, c, r), n_single, repeats)
+    rng = np.random.default_rng(0)
+    env = rom.envelope
+    ab, cb = rng.uniform(*env["alpha_deg"], n_batch), rng.uniform(*env["camber"], n_batch)
+    rb = np.exp(rng.uniform(*np.log(env["re"]), n_batch))
+    batch, _ = _per_call_seconds(lambda: rom.predict(ab, cb, rb), 1, repeats)
+    out = {
+        "rom_query_us": single * 1e6,
+        "rom_query_us_median": single_median * 1e6,
+        "rom_batch_us_per_query": batch / n_batch * 1e6,
+        "rom_batch_size": float(n_batch),
+    }
+    cold = xfoil.time_single_point(case["airfoil"], r, a, repeats=xfoil_repeats)
+    sweep = xfoil.time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=xfoil_repeats)
+    out.update(
+        {
+            "xfoil_query_ms": cold * 1e3,
+            "xfoil_sweep_point_ms": sweep * 1e3,
+            "speedup_vs_xfoil": cold / single,
+            "speedup_vs_xfoil_sweep": sweep / single,
+            "speedup_batch_vs_xfoil_sweep": sweep / (batch / n_batch),
+        }
+    )
+    if neuralfoil and neuralfoil_available():
+        import neuralfoil as nf
+
+        kulfan = kulfan_parameters(case["airfoil"])
+        nf_single, _ = _per_call_seconds(
+            lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, model_size="xlarge"), 200, repeats
+        )
+        nb = min(n_batch, 10000)
+        nf_batch, _ = _per_call_seconds(
+            lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=ab[:nb], Re=rb[:nb], model_size="xlarge"),
+            1,
+            repeats,
+        )
+        out.update({"neuralfoil_query_us": nf_single * 1e6, "neuralfoil_batch_us_per_query": nf_batch / nb * 1e6})
+    return out

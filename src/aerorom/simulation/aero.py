@@ -1,0 +1,286 @@
+"""2D section aerodynamics behind one interface, so the controller can decide with any model and the plant always
+uses the XFOIL "truth".
+
+Every model has ``coefficients(alpha_deg, camber, re) -> (cl, cd)`` (vectorised; queries outside the model's
+``envelope`` are clipped into it), ``in_envelope(...)`` (the caller counts what it had to clip) and ``envelope``
+(dict of (min, max) for alpha_deg, camber, re).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+from aerorom.config import require
+from aerorom.data.tables import read_table, usable_rows
+from aerorom.rom import query
+from aerorom.rom.baseline import PhysicsBaseline
+
+TABLE_COLUMNS = ("camber", "re", "alpha_deg", "cl", "cd")
+
+
+@dataclass
+class AeroConfig:
+    """Schema of the `aero` config group: the model the controller decides with (the plant always uses the table)."""
+
+    kind: str = "rom"
+    table_csv: str = "data/processed/paper/all.csv"  # XFOIL dataset: the plant's truth (and the physics fit)
+    model_dir: str | None = None  # aero=rom: folder written by aerorom-train; default models_dir/model.name
+
+    def __post_init__(self):
+        require(self.kind in AERO_BUILDERS, f"aero.kind must be one of {'|'.join(AERO_BUILDERS)}, got {self.kind!r}")
+
+
+class AeroModel:
+    """Shared envelope handling; subclasses implement ``_predict`` on in-envelope arrays."""
+
+    name = "aero"
+    envelope: dict[str, tuple[float, float]]
+
+    def clip(self, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The queries moved into the envelope (non-finite ones are refused)."""
+        return query.clip(self.envelope, *query.check_query(alpha_deg, camber, re, plausible=False))
+
+    def in_envelope(self, alpha_deg, camber, re) -> np.ndarray:
+        return query.inside(self.envelope, *query.check_query(alpha_deg, camber, re, plausible=False))
+
+    def coefficients(self, alpha_deg, camber, re):
+        """Section (cl, cd); out-of-envelope queries are answered at the nearest envelope point."""
+        return self._predict(*self.clip(alpha_deg, camber, re))
+
+    def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
+        """(cl, cd) of shape (len(alphas), len(cambers)) at one Reynolds number: the controller's feasible set."""
+        a, c = np.meshgrid(alphas, cambers, indexing="ij")
+        cl, cd = self.coefficients(a, c, np.full(a.shape, re))
+        return cl, cd
+
+    def point(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        """One query on floats (clipped into the envelope); the ODE right-hand side's path."""
+        cl, cd = self.coefficients(alpha_deg, camber, re)
+        return float(cl), float(cd)
+
+    def _predict(self, a, c, r):  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class _CardinalWeights:
+    """Natural cubic spline of the identity: evaluated at x it gives every node's interpolation weight.
+
+    Evaluated by hand from the spline's piecewise coefficients (a few array ops), because the control loop and the
+    ODE ask for one point at a time and scipy's generic call costs ~100 us.
+    """
+
+    def __init__(self, nodes: np.ndarray):
+        spline = CubicSpline(nodes, np.eye(len(nodes)), bc_type="natural")
+        self.breaks = np.asarray(spline.x)
+        self.coef = np.asarray(spline.c)  # (4, n-1, n): cubic coefficients of every cardinal function per interval
+        self.breaks_list = self.breaks.tolist()
+        self.coef_by_interval = [
+            tuple(np.ascontiguousarray(self.coef[k, i]) for k in range(4)) for i in range(len(nodes) - 1)
+        ]
+
+    def at(self, x: float) -> np.ndarray:
+        """Weights at one float x (no array conversion overhead)."""
+        i = min(max(bisect.bisect_right(self.breaks_list, x) - 1, 0), len(self.breaks_list) - 2)
+        dx = x - self.breaks_list[i]
+        c0, c1, c2, c3 = self.coef_by_interval[i]
+        return ((c0 * dx + c1) * dx + c2) * dx + c3
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        i = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, len(self.breaks) - 2)
+        dx = (x - self.breaks[i])[:, None]
+        c = self.coef[:, i, :]
+        return ((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3]
+
+
+def _fill_line(alpha_nodes: np.ndarray, alpha: np.ndarray, values: np.ndarray, where: str) -> np.ndarray:
+    """Values on all alpha nodes from the converged ones: PCHIP inside, linear from the two nearest at the ends."""
+    order = np.argsort(alpha)
+    alpha, values = alpha[order], values[order]
+    if len(alpha) < 4 or len(alpha) < 0.5 * len(alpha_nodes):
+        raise ValueError(
+            f"XFOIL table: only {len(alpha)} of {len(alpha_nodes)} angles present for {where}; too few to fill the gaps"
+        )
+    out = PchipInterpolator(alpha, values, extrapolate=False)(alpha_nodes)
+    lo, hi = alpha_nodes < alpha[0], alpha_nodes > alpha[-1]
+    out[lo] = values[0] + (alpha_nodes[lo] - alpha[0]) * (values[1] - values[0]) / (alpha[1] - alpha[0])
+    out[hi] = values[-1] + (alpha_nodes[hi] - alpha[-1]) * (values[-1] - values[-2]) / (alpha[-1] - alpha[-2])
+    return out
+
+
+class XfoilTableAero(AeroModel):
+    """Smooth interpolation of the XFOIL dataset over (alpha, camber, log Re): the plant's truth.
+
+    Natural cubic splines in each of the three directions (tensor product), so forces vary smoothly with the wing
+    setting and the speed. Missing XFOIL points (non-converged or flagged outliers) are filled along alpha first.
+    """
+
+    name = "xfoil_table"
+
+    def __init__(self):
+        self.alpha_nodes_ = None
+
+    def fit(self, frame: pd.DataFrame) -> XfoilTableAero:
+        missing = [c for c in TABLE_COLUMNS if c not in frame.columns]
+        if missing:
+            raise ValueError(f"XFOIL table is missing columns {missing}; expected {list(TABLE_COLUMNS)}")
+        df = usable_rows(frame)
+        if "ncrit" in df.columns and df["ncrit"].nunique() > 1:
+            raise ValueError(
+                f"XFOIL table mixes Ncrit values {sorted(df['ncrit'].unique())}; give one transition setting"
+            )
+        df = df[np.isfinite(df[list(TABLE_COLUMNS)]).all(axis=1)]
+        cambers = np.sort(df["camber"].unique())
+        res = np.sort(df["re"].unique())
+        alphas = np.sort(df["alpha_deg"].round(6).unique())
+        if len(cambers) < 2 or len(res) < 2 or len(alphas) < 4:
+            raise ValueError(
+                f"XFOIL table needs >= 2 cambers, >= 2 Re and >= 4 angles; "
+                f"got {len(cambers)}, {len(res)}, {len(alphas)}"
+            )
+        grid = np.empty((2, len(cambers), len(res), len(alphas)))
+        for i, c in enumerate(cambers):
+            for j, r in enumerate(res):
+                line = df[(df["camber"] == c) & (df["re"] == r)]
+                where = f"camber={c:g}, Re={r:.3g}"
+                for k, col in enumerate(("cl", "cd")):
+                    grid[k, i, j] = _fill_line(alphas, line["alpha_deg"].to_numpy(), line[col].to_numpy(), where)
+        self.cambers_, self.res_, self.alpha_nodes_ = cambers, res, alphas
+        self.grid_ = grid
+        self._flat_grid = grid.reshape(-1, len(alphas))
+        self._flat_grid_t = np.ascontiguousarray(self._flat_grid.T)
+        self._grid_re_last = np.ascontiguousarray(grid.transpose(0, 1, 3, 2))
+        self.n_filled_ = int(
+            len(cambers) * len(res) * len(alphas) - len(df.drop_duplicates(["camber", "re", "alpha_deg"]))
+        )
+        self._wc, self._wr, self._wa = (
+            _CardinalWeights(cambers),
+            _CardinalWeights(np.log(res)),
+            _CardinalWeights(alphas),
+        )
+        self.envelope = {
+            "alpha_deg": (float(alphas[0]), float(alphas[-1])),
+            "camber": (float(cambers[0]), float(cambers[-1])),
+            "re": (float(res[0]), float(res[-1])),
+        }
+        return self
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> XfoilTableAero:
+        return cls().fit(read_table(path, drop_outliers=False, required=TABLE_COLUMNS))
+
+    def _predict(self, a, c, r):
+        if self.alpha_nodes_ is None:
+            raise RuntimeError("XfoilTableAero is not fitted; call fit() or from_csv()")
+        shape = a.shape
+        wa, wc, wr = self._wa(a.ravel()), self._wc(c.ravel()), self._wr(np.log(r.ravel()))
+        # (n, 41) @ (41, 2*nc*nr): contiguous on both sides (a transposed operand is ~40x slower in OpenBLAS here)
+        along_alpha = (wa @ self._flat_grid_t).reshape(-1, 2, len(self.cambers_), len(self.res_))
+        out = (along_alpha * wc[:, None, :, None] * wr[:, None, None, :]).sum(axis=(2, 3))
+        return out[:, 0].reshape(shape), np.maximum(out[:, 1], 1e-5).reshape(shape)
+
+    def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
+        """Tensor-product grid in one contraction (the weights of each axis are computed once)."""
+        e = self.envelope
+        wa = self._wa(np.clip(np.asarray(alphas, dtype=float), *e["alpha_deg"]))
+        wc = self._wc(np.clip(np.asarray(cambers, dtype=float), *e["camber"]))
+        wr = self._wr.at(math.log(min(max(float(re), e["re"][0]), e["re"][1])))
+        per_re = self._grid_re_last @ wr  # (k, c, a)
+        out = np.einsum("kca,ia,jc->kij", per_re, wa, wc)
+        return out[0], np.maximum(out[1], 1e-5)
+
+    def point(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
+            raise ValueError(f"aero query: non-finite input alpha_deg={alpha_deg}, camber={camber}, re={re}")
+        e = self.envelope
+        a = min(max(alpha_deg, e["alpha_deg"][0]), e["alpha_deg"][1])
+        c = min(max(camber, e["camber"][0]), e["camber"][1])
+        r = min(max(re, e["re"][0]), e["re"][1])
+        wa, wc, wr = self._wa.at(a), self._wc.at(c), self._wr.at(math.log(r))
+        cl, cd = (self._flat_grid @ wa).reshape(2, len(self.cambers_), len(self.res_)) @ wr @ wc
+        return float(cl), max(float(cd), 1e-5)
+
+
+class PhysicsAero(AeroModel):
+    """Physics only: the ROM workstream's thin-airfoil lift + drag-polar baseline, fitted to the XFOIL table."""
+
+    name = "physics"
+
+    def __init__(self, baseline: PhysicsBaseline, envelope: dict[str, tuple[float, float]]):
+        self.baseline = baseline
+        self.envelope = dict(envelope)
+
+    @classmethod
+    def fit(cls, frame: pd.DataFrame) -> PhysicsAero:
+        df = usable_rows(frame)
+        base = PhysicsBaseline().fit(df["alpha_deg"], df["camber"], df["re"], df["cl"], df["cd"])
+        return cls(base, query.envelope_of(df))
+
+    def _predict(self, a, c, r):
+        cl, cd = self.baseline.predict(a, c, r)
+        return cl, np.maximum(cd, 1e-5)
+
+
+class RomAero(AeroModel):
+    """The trained PI-ROM (``aerorom.rom.PIROM``): the model the active controller is meant to decide with."""
+
+    name = "rom"
+
+    def __init__(self, rom):
+        self.rom = rom
+        self.envelope = {k: (float(v[0]), float(v[1])) for k, v in rom.envelope.items()}
+
+    @classmethod
+    def load(cls, model_dir: str | Path) -> RomAero:
+        from aerorom.rom import PIROM  # the ROM package is optional until a model is trained
+
+        model_dir = Path(model_dir)
+        if not model_dir.is_dir():
+            raise FileNotFoundError(f"ROM model folder {model_dir} not found: train it first (aerorom-train)")
+        return cls(PIROM.load(model_dir))
+
+    def in_envelope(self, alpha_deg, camber, re) -> np.ndarray:
+        return np.asarray(self.rom.in_envelope(alpha_deg, camber, re), dtype=bool)
+
+    def _predict(self, a, c, r):
+        cl, cd = self.rom.predict(a, c, r)
+        return np.asarray(cl, dtype=float), np.maximum(np.asarray(cd, dtype=float), 1e-5)
+
+
+def build_plant_aero(cfg: AeroConfig) -> XfoilTableAero:
+    """The truth model the car's forces come from, whatever the controller uses."""
+    return XfoilTableAero.from_csv(cfg.table_csv)
+
+
+def _rom_decider(cfg: AeroConfig, models_dir, model_name, plant) -> AeroModel:
+    folder = cfg.model_dir or (Path(models_dir) / model_name if models_dir and model_name else None)
+    if folder is None:
+        raise ValueError("aero=rom needs aero.model_dir or paths.models_dir + model.name")
+    return RomAero.load(folder)
+
+
+#: The one registry of what a controller can decide with: ``aero.kind`` -> builder(cfg, models_dir, model, plant).
+AERO_BUILDERS: dict[str, Callable[..., AeroModel]] = {
+    "rom": _rom_decider,
+    "xfoil_table": lambda cfg, models_dir, model_name, plant: plant if plant is not None else build_plant_aero(cfg),
+    "physics": lambda cfg, models_dir, model_name, plant: PhysicsAero.fit(
+        read_table(cfg.table_csv, drop_outliers=False, required=TABLE_COLUMNS)
+    ),
+}
+
+
+def build_aero(
+    cfg: AeroConfig,
+    models_dir: str | Path | None = None,
+    model_name: str | None = None,
+    plant: XfoilTableAero | None = None,
+) -> AeroModel:
+    """The controller's aero model from the `aero` config (rom reads models_dir/model_name unless aero.model_dir)."""
+    return AERO_BUILDERS[cfg.kind](cfg, models_dir, model_name, plant)

@@ -1,0 +1,267 @@
+"""Rear-wing controllers: each control step picks the wing's angle of attack and camber for the next period.
+
+All controllers share the actuator: position limits (which must lie inside the aero model's envelope) and rate
+limits, so from the current position only a small box of settings is reachable within one period. The active
+controllers query their aero model (ideally the PI-ROM) vectorised over a grid of that box, at the Reynolds number
+the wing currently sees.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerorom.config import require
+from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.track import Track
+from aerorom.simulation.vehicle import Vehicle
+
+#: The one registry of wing controllers: ``controller.kind`` -> class (filled by :func:`register`).
+CONTROLLERS: dict[str, type[WingController]] = {}
+
+
+def register(kind: str):
+    """Class decorator: make a controller selectable as ``controller.kind=<kind>``."""
+
+    def add(cls: type[WingController]) -> type[WingController]:
+        CONTROLLERS[kind] = cls
+        return cls
+
+    return add
+
+
+@dataclass
+class ControllerConfig:
+    """Schema of the `controller` config group."""
+
+    kind: str = "objective"
+    # fixed setting (also the DRS 'closed' position and the start position)
+    alpha_deg: float = 15.0
+    camber: float = 0.02
+    # actuator position limits (inside the aero model's envelope) and rate limits
+    alpha_min_deg: float = -5.0
+    alpha_max_deg: float = 15.0
+    camber_min: float = 0.0
+    camber_max: float = 0.04
+    alpha_rate_deg_s: float = 60.0
+    camber_rate_per_s: float = 0.12
+    # drs: open (low drag) where |kappa| stays below drs_kappa_open over drs_lookahead_m
+    drs_alpha_deg: float = 0.0
+    drs_camber: float = 0.0
+    drs_kappa_open: float = 0.003
+    drs_lookahead_m: float = 20.0
+    # curvature / objective: |kappa| at which a section counts fully as a corner
+    kappa_ref: float = 0.01
+    # objective / predictive: J = w_downforce * corner * CL - w_drag * (1 - corner) * CD (3D wing coefficients)
+    w_downforce: float = 1.0
+    w_drag: float = 20.0
+    preview_s: float = 0.8  # predictive: look this far ahead in time (at the current speed)
+    grid_alpha: int = 9  # feasible-set resolution of the vectorised query
+    grid_camber: int = 5
+
+    def __post_init__(self):
+        require(self.kind in CONTROLLERS, f"controller.kind must be one of {'|'.join(CONTROLLERS)}, got {self.kind!r}")
+        require(
+            self.alpha_min_deg < self.alpha_max_deg,
+            f"controller.alpha_min_deg={self.alpha_min_deg} must be < alpha_max_deg={self.alpha_max_deg}",
+        )
+        require(
+            self.camber_min < self.camber_max,
+            f"controller.camber_min={self.camber_min} must be < camber_max={self.camber_max}",
+        )
+        for key in ("alpha_deg", "drs_alpha_deg"):
+            v = getattr(self, key)
+            require(
+                self.alpha_min_deg <= v <= self.alpha_max_deg,
+                f"controller.{key}={v} is outside the actuator limits [{self.alpha_min_deg}, {self.alpha_max_deg}]",
+            )
+        for key in ("camber", "drs_camber"):
+            v = getattr(self, key)
+            require(
+                self.camber_min <= v <= self.camber_max,
+                f"controller.{key}={v} is outside the actuator limits [{self.camber_min}, {self.camber_max}]",
+            )
+        for key in ("alpha_rate_deg_s", "camber_rate_per_s", "kappa_ref", "drs_kappa_open"):
+            v = getattr(self, key)
+            require(math.isfinite(v) and v > 0, f"controller.{key} must be a finite number > 0, got {v}")
+        for key in ("w_downforce", "w_drag", "preview_s", "drs_lookahead_m"):
+            v = getattr(self, key)
+            require(math.isfinite(v) and v >= 0, f"controller.{key} must be >= 0, got {v}")
+        require(
+            self.grid_alpha >= 2 and self.grid_camber >= 2,
+            f"controller.grid_alpha/grid_camber must be >= 2, got {self.grid_alpha}, {self.grid_camber}",
+        )
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the controller sees at a control instant."""
+
+    s: float  # distance along the track, m
+    speed: float  # ground speed, m/s
+    airspeed: float  # m/s (wind included): sets the wing's Reynolds number
+    alpha_deg: float  # current actuator position
+    camber: float
+
+
+@dataclass(frozen=True)
+class Decision:
+    alpha_deg: float
+    camber: float
+    queries: int  # aero-model points evaluated for this decision
+    out_of_envelope: int  # of those, how many lay outside the model's envelope (clipped into it)
+
+
+class WingController:
+    """Base: actuator limits and the rate-limited reachable box; subclasses pick a target in it."""
+
+    is_static = False  # True: the setting never changes, so a solver may skip the schedule
+
+    def __init__(self, cfg: ControllerConfig, aero: AeroModel, vehicle: Vehicle, track: Track | None = None):
+        self.cfg = cfg
+        self.aero = aero
+        self.vehicle = vehicle
+        self.track = track
+        check_limits_in_envelope(cfg, aero)
+
+    def with_track(self, track: Track) -> WingController:
+        """The same controller on another track (controllers read curvature from the track they drive)."""
+        return type(self)(self.cfg, self.aero, self.vehicle, track)
+
+    @property
+    def start_position(self) -> tuple[float, float]:
+        return self.cfg.alpha_deg, self.cfg.camber
+
+    def reachable_box(self, alpha: float, camber: float, dt: float) -> tuple[float, float, float, float]:
+        c = self.cfg
+        da, dc = c.alpha_rate_deg_s * dt, c.camber_rate_per_s * dt
+        return (
+            max(c.alpha_min_deg, alpha - da),
+            min(c.alpha_max_deg, alpha + da),
+            max(c.camber_min, camber - dc),
+            min(c.camber_max, camber + dc),
+        )
+
+    def decide(self, obs: Observation, dt: float) -> Decision:
+        a_lo, a_hi, c_lo, c_hi = self.reachable_box(obs.alpha_deg, obs.camber, dt)
+        return self._decide(obs, a_lo, a_hi, c_lo, c_hi)
+
+    def _toward(self, target_alpha, target_camber, a_lo, a_hi, c_lo, c_hi) -> Decision:
+        return Decision(min(max(target_alpha, a_lo), a_hi), min(max(target_camber, c_lo), c_hi), 0, 0)
+
+    def _kappa(self, s: float, distance: float = 0.0) -> float:
+        if self.track is None:
+            raise RuntimeError(f"{type(self).__name__} needs a track: use controller.with_track(track)")
+        return self.track.max_abs_curvature_ahead(s, distance) if distance > 0 else abs(float(self.track.curvature(s)))
+
+    def corner_weight(self, kappa_abs: float) -> float:
+        """0 on a straight, 1 from kappa_ref on: how much this section is a corner."""
+        return min(kappa_abs / self.cfg.kappa_ref, 1.0)
+
+    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi) -> Decision:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@register("fixed")
+class FixedWing(WingController):
+    """The baseline: the wing stays at its fixed setting (the QSS solver needs no schedule for it)."""
+
+    is_static = True
+
+    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
+        return self._toward(self.cfg.alpha_deg, self.cfg.camber, a_lo, a_hi, c_lo, c_hi)
+
+
+@register("drs")
+class DrsWing(WingController):
+    """Two positions, as a drag-reduction system: open on straights, closed (fixed setting) where a corner is near."""
+
+    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
+        c = self.cfg
+        straight = self._kappa(obs.s, c.drs_lookahead_m) < c.drs_kappa_open
+        target = (c.drs_alpha_deg, c.drs_camber) if straight else (c.alpha_deg, c.camber)
+        return self._toward(*target, a_lo, a_hi, c_lo, c_hi)
+
+
+@register("curvature")
+class CurvatureWing(WingController):
+    """Angle and camber scheduled linearly from the local curvature (the source study's iteration 1)."""
+
+    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
+        c = self.cfg
+        w = self.corner_weight(self._kappa(obs.s))
+        return self._toward(
+            c.alpha_min_deg + w * (c.alpha_max_deg - c.alpha_min_deg),
+            c.camber_min + w * (c.camber_max - c.camber_min),
+            a_lo,
+            a_hi,
+            c_lo,
+            c_hi,
+        )
+
+
+@register("objective")
+class ObjectiveWing(WingController):
+    """Maximise J = w_df * corner * CL - w_drag * (1 - corner) * CD over the reachable box (the study's iteration 3).
+
+    CL and CD are the 3D wing coefficients (lifting-line corrected) from the controller's aero model at the wing's
+    current Reynolds number; the box is gridded and queried in one vectorised call.
+    """
+
+    def __init__(self, cfg, aero, vehicle, track=None):
+        super().__init__(cfg, aero, vehicle, track)
+        self._unit_alpha = np.linspace(0.0, 1.0, cfg.grid_alpha)
+        self._unit_camber = np.linspace(0.0, 1.0, cfg.grid_camber)
+
+    def corner_ahead(self, obs: Observation) -> float:
+        return self.corner_weight(self._kappa(obs.s))
+
+    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
+        c = self.cfg
+        alphas = a_lo + (a_hi - a_lo) * self._unit_alpha
+        cambers = c_lo + (c_hi - c_lo) * self._unit_camber
+        re = float(self.vehicle.reynolds(obs.airspeed))
+        # the box is inside the actuator limits, which are inside the envelope: only Re can leave it
+        lo, hi = self.aero.envelope["re"]
+        n = alphas.size * cambers.size
+        outside = 0 if lo <= re <= hi else n
+        cl2, cd2 = self.aero.coefficients_grid(alphas, cambers, re)
+        cl3, cd3 = self.vehicle.wing_coefficients(cl2, cd2)
+        w = self.corner_ahead(obs)
+        score = c.w_downforce * w * cl3 - c.w_drag * (1.0 - w) * cd3
+        i, j = divmod(int(np.argmax(score)), cambers.size)
+        return Decision(float(alphas[i]), float(cambers[j]), n, outside)
+
+
+@register("predictive")
+class PredictiveWing(ObjectiveWing):
+    """The objective controller on the curvature ahead (preview_s at the current speed), so the wing is already
+    in place, given its rate limits, when braking for a corner starts."""
+
+    def corner_ahead(self, obs: Observation) -> float:
+        return self.corner_weight(self._kappa(obs.s, obs.speed * self.cfg.preview_s))
+
+
+def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
+    """A controller may not be asked to leave its aero model's envelope: its actuator limits must lie inside it."""
+    env = aero.envelope
+    checks = (
+        ("alpha_min_deg", cfg.alpha_min_deg, "alpha_deg"),
+        ("alpha_max_deg", cfg.alpha_max_deg, "alpha_deg"),
+        ("camber_min", cfg.camber_min, "camber"),
+        ("camber_max", cfg.camber_max, "camber"),
+    )
+    for key, value, dim in checks:
+        lo, hi = env[dim]
+        if not (lo - 1e-9 <= value <= hi + 1e-9):
+            raise ValueError(
+                f"controller.{key}={value} is outside the {aero.name} model's envelope {dim} [{lo:g}, {hi:g}]"
+            )
+
+
+def build_controller(
+    cfg: ControllerConfig, aero: AeroModel, vehicle: Vehicle, track: Track | None = None
+) -> WingController:
+    return CONTROLLERS[cfg.kind](cfg, aero, vehicle, track)

@@ -1,0 +1,88 @@
+"""Hydra callback: a multirun is one MLflow parent run, and each job's run becomes its child."""
+
+from __future__ import annotations
+
+import atexit
+import sys
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from aerorom import io
+from aerorom.workflow.tracking.config import PARENT_RUN_FILE, flatten_config, tracking_config
+from aerorom.workflow.tracking.provenance import run_tags
+from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for
+
+
+class MultirunParentCallback(Callback):
+    """Hydra callback: a multirun is one MLflow parent run; each job's ``tracked_run`` becomes its child.
+
+    The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
+    process (basic launcher) or in worker processes (joblib launcher), with no process-global state.
+    """
+
+    def __init__(self) -> None:
+        self._run: MlflowRun | None = None
+        self._sweep_dir: Path | None = None
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        tcfg = tracking_config(config)
+        if not tcfg.enabled:
+            return
+        client, uri = client_for(tcfg)
+        experiment_id = experiment_id_for(client, tcfg.experiment_name, tcfg.artifact_root)
+        overrides = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
+        job_name = str(OmegaConf.select(config, "hydra.job.name", default="multirun"))
+        tags = run_tags(config, stage="multirun")
+        tags["sweep_overrides"] = " ".join(overrides)[:5000]
+        sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
+        tags["sweeper"] = str(sweeper)
+        created = client.create_run(experiment_id, run_name=f"multirun:{job_name}", tags=tags)
+        self._run = MlflowRun(client, created.info.run_id, experiment_id, uri)
+        params = OmegaConf.select(config, "hydra.sweeper.params", default=None)
+        if params:
+            self._run.log_params({f"search.{k}": v for k, v in flatten_config(params).items()})
+        self._sweep_dir = Path(str(config.hydra.sweep.dir)).resolve()
+        io.write_json(
+            self._sweep_dir / PARENT_RUN_FILE, {"run_id": self._run.run_id, "experiment_id": experiment_id, "uri": uri}
+        )
+        # a failing job or Ctrl-C skips on_multirun_end: the parent must not stay RUNNING forever
+        atexit.register(self._end_unfinished)
+
+    def _end_unfinished(self) -> None:
+        if self._run is not None:
+            self._run.client.set_terminated(self._run.run_id, "FAILED")
+            self._run = None
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        if self._run is None:
+            return
+        # Hydra calls this from a `finally`: an exception in flight means a failed job or Ctrl-C
+        in_flight = sys.exc_info()[1]
+        status = (
+            "FINISHED" if in_flight is None else ("KILLED" if isinstance(in_flight, KeyboardInterrupt) else "FAILED")
+        )
+        try:
+            for name in ("optimization_results.yaml", "multirun.yaml"):
+                path = self._sweep_dir / name if self._sweep_dir else None
+                if path is not None and path.is_file():
+                    self._run.log_artifact(path, "sweep")
+            self._log_best_child()
+        finally:
+            self._run.client.set_terminated(self._run.run_id, status)
+            self._run = None
+            atexit.unregister(self._end_unfinished)
+
+    def _log_best_child(self) -> None:
+        """Copy the sweep's objective (from optimization_results.yaml) onto the parent for one-glance comparison."""
+        path = self._sweep_dir / "optimization_results.yaml" if self._sweep_dir else None
+        if path is None or not path.is_file():
+            return
+        results = OmegaConf.load(path)
+        best = results.get("best_value")
+        if isinstance(best, (int, float)) and not isinstance(best, bool):
+            self._run.log_metrics({"best_objective": float(best)})
+        if results.get("best_params"):
+            self._run.set_tags({f"best.{k}": v for k, v in flatten_config(results.best_params).items()})

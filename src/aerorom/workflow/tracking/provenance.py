@@ -1,0 +1,135 @@
+"""Provenance of a run: git commit, dataset hash, the tags users filter on, and where in a Hydra job it runs."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from aerorom.workflow.tracking.config import PARENT_RUN_FILE
+
+
+def git_commit(repo_dir: str | os.PathLike | None = None) -> str:
+    """The commit the code runs at (``+dirty`` if the tree has changes); ``unknown`` outside a git checkout."""
+    where = Path(repo_dir) if repo_dir else Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10)
+        if sha.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=where,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+        return sha.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def dataset_name(cfg: DictConfig) -> str | None:
+    """``dataset.name``, else the Hydra choice of the dataset group (None when neither is known)."""
+    dataset = cfg.get("dataset") if isinstance(cfg, DictConfig) else None
+    if isinstance(dataset, DictConfig) and dataset.get("name"):
+        return str(dataset.name)
+    return _hydra_choice("dataset")
+
+
+def dataset_hash(processed_dir: str | os.PathLike) -> str:
+    """SHA-256 (first 16 hex digits) over the names and bytes of the processed dataset's CSV files.
+
+    The same data gives the same hash on any machine, so runs trained on different data are told apart.
+    Returns ``none`` when the dataset has not been prepared yet (e.g. the data stage itself).
+    """
+    folder = Path(processed_dir)
+    files = sorted(folder.glob("*.csv")) if folder.is_dir() else []
+    if not files:
+        return "none"
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(path.name.encode())
+        digest.update(b"\0")
+        with path.open("rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()[:16]
+
+
+def run_tags(cfg: DictConfig, stage: str) -> dict[str, str]:
+    """The tags every run carries, so the MLflow UI can filter and group by them."""
+    name = dataset_name(cfg)
+    processed_root = OmegaConf.select(cfg, "paths.processed_dir", default=None)
+    data_hash = dataset_hash(Path(processed_root) / name) if processed_root and name else "none"
+    commit = git_commit()
+    return {
+        "experiment": str(cfg.get("experiment_name", "default")),
+        "iteration": str(cfg.get("iteration", "none")),
+        "stage": stage,
+        "git_commit": commit,
+        "mlflow.source.git.commit": commit.removesuffix("+dirty"),
+        "dataset": str(name or "none"),
+        "dataset_hash": data_hash,
+        "model_variant": str(OmegaConf.select(cfg, "model.name", default="none")),
+        "seed": str(cfg.get("seed", "none")),
+    }
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Hydra context
+
+
+def _hydra_config() -> Any | None:
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        return HydraConfig.get() if HydraConfig.initialized() else None
+    except Exception:
+        return None
+
+
+def _hydra_choice(group: str) -> str | None:
+    hydra_cfg = _hydra_config()
+    if hydra_cfg is None:
+        return None
+    choice = hydra_cfg.runtime.choices.get(group)
+    return str(choice) if choice else None
+
+
+def _sweep_dir_of_job() -> Path | None:
+    """The sweep directory when this process runs a Hydra multirun job, else None."""
+    hydra_cfg = _hydra_config()
+    if hydra_cfg is None:
+        return None
+    try:
+        from hydra.types import RunMode
+
+        if hydra_cfg.mode != RunMode.MULTIRUN:
+            return None
+        return Path(str(hydra_cfg.sweep.dir)).resolve()
+    except Exception:
+        return None
+
+
+def job_label() -> str | None:
+    hydra_cfg = _hydra_config()
+    if hydra_cfg is None:
+        return None
+    try:
+        label = hydra_cfg.job.override_dirname
+        return str(label) if label else None
+    except Exception:
+        return None
+
+
+def parent_run_of_job() -> dict[str, str] | None:
+    """``{"run_id", "experiment_id", "uri"}`` of the multirun parent, or None for a single run."""
+    sweep_dir = _sweep_dir_of_job()
+    if sweep_dir is not None and (sweep_dir / PARENT_RUN_FILE).is_file():
+        return json.loads((sweep_dir / PARENT_RUN_FILE).read_text())
+    return None

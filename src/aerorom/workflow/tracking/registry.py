@@ -1,0 +1,144 @@
+"""The model registry: a trained PI-ROM logged as an MLflow pyfunc model, registered, and the ``champion`` alias."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from mlflow.pyfunc import PythonModel
+
+from aerorom.workflow.tracking._mlflow_compat import fluent_uri
+from aerorom.workflow.tracking.config import CHAMPION_ALIAS, PYFUNC_INPUTS, REGISTERED_MODEL, resolve_tracking_uri
+from aerorom.workflow.tracking.runs import MlflowRun, NullRun
+
+
+class PIROMPyfunc(PythonModel):
+    """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``."""
+
+    def load_context(self, context: Any) -> None:
+        from aerorom.rom import PIROM
+
+        self.rom = PIROM.load(context.artifacts["pirom"])
+
+    def predict(self, context: Any, model_input: pd.DataFrame, params: dict | None = None) -> pd.DataFrame:
+        if not isinstance(model_input, pd.DataFrame):
+            model_input = pd.DataFrame(model_input)
+        missing = [c for c in PYFUNC_INPUTS if c not in model_input.columns]
+        if missing:
+            raise ValueError(f"model input lacks column(s) {missing}; expected columns {list(PYFUNC_INPUTS)}")
+        args = [model_input[c].to_numpy(dtype=float) for c in PYFUNC_INPUTS]
+        cl, cd = self.rom.predict(*args)
+        return pd.DataFrame(
+            {"cl": np.asarray(cl, dtype=float), "cd": np.asarray(cd, dtype=float)}, index=model_input.index
+        )
+
+
+def _pyfunc_signature() -> Any:
+    from mlflow.models import ModelSignature
+    from mlflow.types import ColSpec, Schema
+
+    return ModelSignature(
+        inputs=Schema([ColSpec("double", c) for c in PYFUNC_INPUTS]),
+        outputs=Schema([ColSpec("double", "cl"), ColSpec("double", "cd")]),
+    )
+
+
+def log_pirom_model(
+    run: MlflowRun | NullRun,
+    rom_dir: str | os.PathLike,
+    *,
+    score: float | None = None,
+    score_name: str = "val_objective",
+    register: bool = True,
+    registered_model: str | None = None,
+) -> str | None:
+    """Log ``models/<variant>/`` as a pyfunc model in ``run``, register it, and keep ``champion`` on the best.
+
+    ``score`` (lower is better, e.g. the validation objective: never a test metric) is stored on the model version; the
+    ``champion`` alias then moves to the version with the lowest score among those scored with ``score_name``.
+    Returns the registered version (or None when tracking is off / not registering). The registry name is
+    ``registered_model`` or else the run's ``tracking.registered_model``.
+    """
+    if not run.enabled:
+        return None
+    registered_model = registered_model or run.registered_model
+    rom_dir = Path(rom_dir)
+    if not rom_dir.is_dir():
+        raise FileNotFoundError(f"ROM directory to log does not exist: {rom_dir}")
+    if score is not None and not math.isfinite(float(score)):
+        raise ValueError(f"model score '{score_name}' must be finite, got {score}")
+    import mlflow
+
+    requirements = [f"mlflow=={mlflow.__version__}", "numpy", "pandas", "torch", "aerorom"]
+    # An explicit requirement list avoids MLflow's slow import-probing subprocess.
+    with fluent_uri(run.tracking_uri):
+        info = _log_pyfunc_into(run, rom_dir, requirements)
+        if not register:
+            return None
+        version = mlflow.register_model(info.model_uri, registered_model)
+    tags = {"variant": rom_dir.name, "source_run": run.run_id}
+    if score is not None:
+        tags.update({"score_name": score_name, "score": repr(float(score))})
+    for key, value in tags.items():
+        run.client.set_model_version_tag(registered_model, version.version, key, value)
+    if score is not None:
+        promote_champion(run.client, registered_model, score_name)
+    return str(version.version)
+
+
+def _log_pyfunc_into(run: MlflowRun, rom_dir: Path, requirements: list[str]) -> Any:
+    """``mlflow.pyfunc.log_model`` needs the fluent active run: attach to ours without ending it afterwards."""
+    import mlflow
+
+    def log() -> Any:
+        example = pd.DataFrame({"alpha_deg": [5.0], "camber": [0.02], "re": [1e6]})  # the study's speed query
+        return mlflow.pyfunc.log_model(
+            name="pirom",
+            python_model=PIROMPyfunc(),
+            artifacts={"pirom": str(rom_dir)},
+            signature=_pyfunc_signature(),
+            input_example=example,
+            pip_requirements=requirements,
+        )
+
+    active = mlflow.active_run()
+    if active is not None and active.info.run_id == run.run_id:
+        return log()
+    mlflow.start_run(run_id=run.run_id, nested=active is not None)
+    try:
+        return log()
+    finally:
+        # end_run marks the run FINISHED; tracked_run owns the status, so put it back to RUNNING
+        mlflow.end_run()
+        run.client.update_run(run.run_id, status="RUNNING")
+
+
+def promote_champion(
+    client: Any, registered_model: str = REGISTERED_MODEL, score_name: str = "val_objective"
+) -> str | None:
+    """Point the ``champion`` alias at the version with the lowest ``score`` tag; returns that version."""
+    best: tuple[float, int] | None = None
+    for version in client.search_model_versions(f"name='{registered_model}'"):
+        tags = version.tags or {}
+        if tags.get("score_name") != score_name or "score" not in tags:
+            continue
+        key = (float(tags["score"]), -int(version.version))  # ties go to the newest version
+        if best is None or key < best:
+            best = key
+    if best is None:
+        return None
+    champion = str(-best[1])
+    client.set_registered_model_alias(registered_model, CHAMPION_ALIAS, champion)
+    return champion
+
+
+def load_champion(tracking_uri: str, registered_model: str = REGISTERED_MODEL) -> Any:
+    """The ``champion`` model as an MLflow pyfunc (predict(DataFrame[alpha_deg, camber, re]) -> cl, cd)."""
+    import mlflow
+
+    with fluent_uri(resolve_tracking_uri(tracking_uri)):
+        return mlflow.pyfunc.load_model(f"models:/{registered_model}@{CHAMPION_ALIAS}")

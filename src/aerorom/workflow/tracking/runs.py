@@ -1,0 +1,195 @@
+"""MLflow tracking for every stage: one run per app invocation, one parent run per Hydra multirun.
+
+Apps wrap their work in ``with tracked_run(cfg, stage="train") as run:``. The run logs the flattened, resolved
+config as params, the tags users filter on in the MLflow UI (experiment, iteration, stage, git commit, dataset
+hash) and the resolved config as an artifact. Inside a Hydra multirun the run becomes a child of the sweep's
+parent run, which :class:`MultirunParentCallback` opens at ``on_multirun_start`` and records in a file in the sweep
+directory, so jobs run in the same process (basic launcher) and in worker processes (joblib launcher) find it.
+
+``tracking=none`` gives a :class:`NullRun`: the same methods, logging nothing, so apps need no branches.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from numbers import Real
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig
+
+from aerorom.workflow.tracking.config import (
+    REGISTERED_MODEL,
+    TrackingConfig,
+    flatten_config,
+    param_value,
+    resolve_tracking_uri,
+    to_plain,
+    tracking_config,
+)
+from aerorom.workflow.tracking.provenance import job_label, parent_run_of_job, run_tags
+
+_PARAM_CHUNK = 100  # MLflow accepts at most 100 params per batch request
+_METRIC_CHUNK = 1000
+
+
+class NullRun:
+    """What ``tracking=none`` returns: every logging call is accepted and dropped (a user option, not a mock)."""
+
+    run_id: str | None = None
+    experiment_id: str | None = None
+    tracking_uri: str | None = None
+    registered_model = REGISTERED_MODEL
+    enabled = False
+
+    def log_params(self, params: Mapping[str, Any]) -> None:
+        pass
+
+    def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
+        _check_metrics(metrics)
+
+    def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
+        pass
+
+    def log_artifacts(self, directory: str | os.PathLike, artifact_path: str | None = None) -> None:
+        pass
+
+    def log_dict(self, obj: Any, artifact_file: str) -> None:
+        pass
+
+    def log_figure(self, figure: Any, artifact_file: str) -> None:
+        pass
+
+    def set_tags(self, tags: Mapping[str, Any]) -> None:
+        pass
+
+
+def _check_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
+    """Metrics must be real numbers (NaN allowed: it marks a failed measurement); the error names the key."""
+    out = {}
+    for key, value in metrics.items():
+        if hasattr(value, "item") and getattr(value, "ndim", None) == 0:
+            value = value.item()  # NumPy scalar
+        if isinstance(value, bool) or not isinstance(value, Real):
+            raise TypeError(f"metric '{key}' must be a number, got {type(value).__name__}: {value!r}")
+        out[str(key)] = float(value)
+    return out
+
+
+class MlflowRun:
+    """One MLflow run, driven through an explicit ``MlflowClient`` (no fluent global state to leak between jobs)."""
+
+    enabled = True
+
+    def __init__(
+        self, client: Any, run_id: str, experiment_id: str, tracking_uri: str, registered_model: str = REGISTERED_MODEL
+    ) -> None:
+        self.client = client
+        self.run_id = run_id
+        self.experiment_id = experiment_id
+        self.tracking_uri = tracking_uri
+        self.registered_model = registered_model  # the registry name log_pirom_model uses (tracking.registered_model)
+
+    def log_params(self, params: Mapping[str, Any]) -> None:
+        from mlflow.entities import Param
+        from mlflow.utils.validation import MAX_ENTITY_KEY_LENGTH, MAX_PARAM_VAL_LENGTH
+
+        items = [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], param_value(v, MAX_PARAM_VAL_LENGTH)) for k, v in params.items()]
+        for start in range(0, len(items), _PARAM_CHUNK):
+            self.client.log_batch(self.run_id, params=items[start : start + _PARAM_CHUNK])
+
+    def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
+        from mlflow.entities import Metric
+
+        stamp = int(time.time() * 1000)
+        items = [Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()]
+        for start in range(0, len(items), _METRIC_CHUNK):
+            self.client.log_batch(self.run_id, metrics=items[start : start + _METRIC_CHUNK])
+
+    def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"artifact to log does not exist: {path}")
+        if path.is_dir():
+            self.client.log_artifacts(self.run_id, str(path), artifact_path)
+        else:
+            self.client.log_artifact(self.run_id, str(path), artifact_path)
+
+    def log_artifacts(self, directory: str | os.PathLike, artifact_path: str | None = None) -> None:
+        directory = Path(directory)
+        if not directory.is_dir():
+            raise NotADirectoryError(f"artifact directory to log does not exist: {directory}")
+        self.client.log_artifacts(self.run_id, str(directory), artifact_path)
+
+    def log_dict(self, obj: Any, artifact_file: str) -> None:
+        self.client.log_dict(self.run_id, obj, artifact_file)
+
+    def log_figure(self, figure: Any, artifact_file: str) -> None:
+        self.client.log_figure(self.run_id, figure, artifact_file)
+
+    def set_tags(self, tags: Mapping[str, Any]) -> None:
+        from mlflow.entities import RunTag
+
+        items = [RunTag(str(k), str(v)) for k, v in tags.items()]
+        for start in range(0, len(items), _PARAM_CHUNK):
+            self.client.log_batch(self.run_id, tags=items[start : start + _PARAM_CHUNK])
+
+
+def client_for(tcfg: TrackingConfig) -> tuple[Any, str]:
+    from mlflow.tracking import MlflowClient
+
+    uri = resolve_tracking_uri(tcfg.uri)
+    return MlflowClient(tracking_uri=uri, registry_uri=uri), uri
+
+
+def experiment_id_for(client: Any, name: str, artifact_root: str) -> str:
+    """Get or create the MLflow experiment; artifacts go under ``artifact_root`` (not the cwd's ./mlruns)."""
+    found = client.get_experiment_by_name(name)
+    if found is not None:
+        return found.experiment_id
+    location = Path(artifact_root).resolve() / name
+    try:
+        return client.create_experiment(name, artifact_location=location.as_uri())
+    except Exception:
+        # another worker process created it between our look-up and create
+        found = client.get_experiment_by_name(name)
+        if found is None:
+            raise
+        return found.experiment_id
+
+
+@contextmanager
+def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Iterator[MlflowRun | NullRun]:
+    """Open an MLflow run for one stage invocation (child of the multirun parent inside a Hydra multirun).
+
+    The run ends FINISHED when the block completes and FAILED (re-raising) when it raises.
+    """
+    tcfg = tracking_config(cfg)
+    if not tcfg.enabled:
+        yield NullRun()
+        return
+    parent = parent_run_of_job()
+    client, uri = client_for(tcfg)
+    if parent is not None and parent.get("uri") == uri:
+        experiment_id = parent["experiment_id"]  # children sit with their parent so the UI nests them
+    else:
+        parent = None
+        experiment_id = experiment_id_for(client, tcfg.experiment_name, tcfg.artifact_root)
+    tags = run_tags(cfg, stage)
+    if parent is not None:
+        tags["mlflow.parentRunId"] = parent["run_id"]
+    label = job_label()
+    name = run_name or (f"{stage}:{label}" if label else f"{stage}:{tags['experiment']}")
+    created = client.create_run(experiment_id, run_name=name[:250], tags=tags)
+    run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model)
+    try:
+        run.log_params(flatten_config(cfg))
+        run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
+        yield run
+    except BaseException:
+        client.set_terminated(run.run_id, "FAILED")
+        raise
+    client.set_terminated(run.run_id, "FINISHED")

@@ -1,0 +1,163 @@
+"""Every config group option and every experiment composes (Hydra compose API) and passes its typed schema;
+bad values and keys fail with a message naming them; dvc.yaml agrees with the experiment configs."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+from hydra.errors import ConfigCompositionException, MissingConfigException
+
+from aerorom.apps import conf_dir
+from aerorom.config import ConfigError, validate
+from aerorom.data.spec import DatasetConfig
+from aerorom.rom.config import ModelConfig
+from aerorom.rom.evaluation import EvaluateConfig
+from aerorom.simulation.experiment import SCHEMAS as SIM_SCHEMAS
+from aerorom.workflow.tracking.config import TrackingConfig
+
+CONF = Path(conf_dir())
+REPO = CONF.parent
+SCHEMAS = {
+    "dataset": DatasetConfig,
+    "model": ModelConfig,
+    "evaluate": EvaluateConfig,
+    "tracking": TrackingConfig,
+    **SIM_SCHEMAS,
+}
+GROUPS = ["dataset", "model", "track", "vehicle", "controller", "aero", "sim", "tracking"]
+# what the issue asks of each experiment: (model variant, controller kind, iteration tag)
+EXPERIMENTS = {
+    "iteration1": ("iteration1", "curvature", "1"),
+    "iteration2": ("iteration2", "curvature", "2"),
+    "iteration3": ("iteration2", "objective", "3"),
+    "iteration4": ("tuned", "predictive", "4"),
+    "fixed": (None, "fixed", "baseline"),
+    "drs": (None, "drs", "baseline"),
+}
+
+
+# options that need one value from the user to be complete
+REQUIRED_EXTRA = {("track", "csv"): [f"track.path={REPO.parent / 'shared' / 'tracks' / 'racelines' / 'Spielberg.csv'}"]}
+
+
+def options(group: str) -> list[str]:
+    return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
+
+
+def make(*overrides: str, hydra_cfg: bool = False):
+    with initialize_config_dir(config_dir=str(CONF)):
+        return compose("config", overrides=list(overrides), return_hydra_config=hydra_cfg)
+
+
+@pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in options(g)])
+def test_every_group_option_composes_and_validates(group, option, tmp_path):
+    cfg = make(f"{group}={option}", f"paths.root={tmp_path}", *REQUIRED_EXTRA.get((group, option), []))
+    checked = validate(cfg, SCHEMAS)
+    assert set(checked) == set(SCHEMAS)
+
+
+@pytest.mark.parametrize("experiment", sorted(EXPERIMENTS))
+def test_every_experiment_composes_to_what_the_issue_asks(experiment, tmp_path):
+    assert experiment in options("experiment")
+    cfg = make(f"experiment={experiment}", f"paths.root={tmp_path}")
+    validate(cfg, SCHEMAS)
+    model, controller, iteration = EXPERIMENTS[experiment]
+    assert cfg.experiment_name == experiment and str(cfg.iteration) == iteration
+    assert cfg.controller.kind == controller
+    if model is not None:
+        assert cfg.model.name == model
+    # the experiment sets the MLflow experiment through the tracking group
+    assert cfg.tracking.experiment_name == experiment
+
+
+def test_no_experiment_file_is_left_untested():
+    assert set(options("experiment")) == set(EXPERIMENTS)
+
+
+@pytest.mark.parametrize(
+    "search,app_keys",
+    [
+        (
+            "rom_optuna",
+            {
+                "model.width",
+                "model.depth",
+                "model.activation",
+                "model.lr",
+                "model.weight_decay",
+                "model.epochs",
+                "model.batch_size",
+            },
+        ),
+        ("controller_optuna", {"controller.w_drag", "controller.kappa_ref", "controller.preview_s"}),
+    ],
+)
+def test_hparams_searches_compose_with_persistent_seeded_storage(search, app_keys, tmp_path):
+    cfg = make(f"hparams_search={search}", f"paths.root={tmp_path}", "seed=11", hydra_cfg=True)
+    sweeper = cfg.hydra.sweeper
+    assert sweeper._target_.endswith("OptunaSweeper")
+    assert sweeper.storage == f"sqlite:///{tmp_path}/optuna.db"
+    assert sweeper.sampler._target_ == "optuna.samplers.TPESampler" and sweeper.sampler.seed == 11
+    assert set(sweeper.params) == app_keys
+    for key in app_keys:  # every searched key exists in the app's config
+        group, name = key.split(".")
+        assert name in cfg[group], f"{key} is searched but not in the {group} config"
+    assert sweeper.study_name and "${" not in sweeper.study_name
+
+
+def test_optuna_storage_env_override(tmp_path, monkeypatch):
+    monkeypatch.setenv("OPTUNA_STORAGE", "postgresql://u:p@db/optuna")
+    cfg = make("hparams_search=rom_optuna", hydra_cfg=True)
+    assert cfg.hydra.sweeper.storage == "postgresql://u:p@db/optuna"
+
+
+def test_bad_values_and_keys_fail_naming_them(tmp_path):
+    with pytest.raises(ConfigError, match=r"model\.width must be >= 1, got -3"):
+        validate(make("model.width=-3"), {"model": ModelConfig})
+    with pytest.raises(ConfigError, match="epochs"):
+        validate(make("model.epochs=many"), {"model": ModelConfig})
+    with pytest.raises(ConfigCompositionException, match="model.colour"):
+        make("model.colour=red")
+    with pytest.raises(MissingConfigException, match="model/nope"):
+        make("model=nope")
+    with pytest.raises(MissingConfigException, match="experiment/iteration9"):
+        make("experiment=iteration9")
+
+
+def test_a_real_app_stops_at_start_on_a_bad_override(tmp_path):
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    done = subprocess.run(
+        [sys.executable, "-m", "aerorom.apps.train", f"paths.root={tmp_path}", "tracking=none", "model.depth=99"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+        cwd=tmp_path,
+    )
+    assert done.returncode != 0
+    assert "model.depth must be in [0, 8], got 99" in done.stderr
+    assert not (tmp_path / "models").exists()  # nothing was trained or written
+
+
+def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
+    """The lap stages' deps/params cover the model and controller each experiment really selects."""
+    spec = yaml.safe_load((REPO / "dvc.yaml").read_text())
+    experiments = next(v["experiments"] for v in spec["vars"] if "experiments" in v)
+    variants = next(v["variants"] for v in spec["vars"] if "variants" in v)
+    assert set(variants) == set(options("model"))
+    assert set(experiments) == set(EXPERIMENTS)
+    for stage in ("sprint", "simulate"):
+        body = spec["stages"][stage].get("do", spec["stages"][stage])
+        deps = set(body["deps"])
+        params = {next(iter(p)) if isinstance(p, dict) else p for p in body["params"]}
+        for experiment in experiments:
+            cfg = make(f"experiment={experiment}", f"paths.root={tmp_path}")
+            if cfg.aero.kind == "rom":
+                assert f"models/{cfg.model.name}" in deps, (stage, experiment)
+            assert f"conf/controller/{cfg.controller.kind}.yaml" in params, (stage, experiment)

@@ -1,0 +1,132 @@
+"""`aerorom-simulate` through real Hydra (compose API and the console script), real MLflow SQLite."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from aerorom.apps.simulate import simulate
+from aerorom.config import ConfigError
+from aerorom.simulation import METRIC_KEYS
+from tests.helpers.sim import REPO, TRACKS_DIR, rom_dir, table_csv
+
+
+def _overrides(*extra):
+    return [f"aero.table_csv={table_csv()}", f"paths.tracks_dir={TRACKS_DIR}", "sim.method=qss", *extra]
+
+
+def test_simulate_writes_metrics_trace_and_plots(make_cfg, tmp_path):
+    cfg = make_cfg(*_overrides("aero=xfoil_table", "controller=objective", "track=sprint"))
+    out = tmp_path / "out"
+    metrics = simulate(cfg, str(out))
+    assert set(METRIC_KEYS) <= set(metrics)
+    assert json.loads((out / "metrics.json").read_text()) == pytest.approx(metrics)
+    assert (out / "trace.csv").read_text().startswith("s,t,")
+    for name in ("speed.png", "wing.png", "forces.png"):
+        assert (out / name).stat().st_size > 10_000
+    assert metrics["lap_time_fixed_s"] > 0 and "lap_time_gain_vs_fixed_s" in metrics
+
+
+def test_rom_decides_on_a_real_circuit_with_the_f1_car(make_cfg, tmp_path):
+    cfg = make_cfg(
+        *_overrides(
+            "aero=rom",
+            f"aero.model_dir={rom_dir()}",
+            "track=circuit",
+            "track.name=Spielberg",
+            "vehicle=f1",
+            "controller=predictive",
+            "sim.compare_fixed=false",
+        )
+    )
+    metrics = simulate(cfg, str(tmp_path / "out"))
+    assert 55 < metrics["lap_time_s"] < 75  # an F1 lap of the Red Bull Ring is ~63-66 s
+    assert 0.0 < metrics["rom_out_of_envelope_frac"] < 0.6  # fast straights exceed the ROM's Re range
+    assert metrics["controller_step_p99_ms"] > 0
+
+
+def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
+    metrics_file = tmp_path / "metrics" / "simulate" / "sprint.json"
+    cmd = [
+        str(Path(sys.executable).parent / "aerorom-simulate"),
+        f"paths.root={tmp_path}",
+        "tracking=mlflow",
+        *_overrides(
+            "aero=physics",
+            "controller=curvature",
+            f"publish.metrics_file={metrics_file}",
+            f"hydra.run.dir={tmp_path / 'run'}",
+        ),
+    ]
+    proc = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env={**os.environ, "AEROROM_CONF": str(REPO / "conf")},
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = proc.stdout.strip().splitlines()[-1]
+    printed = json.loads(last)
+    assert json.loads(metrics_file.read_text()) == pytest.approx(printed)
+    assert (tmp_path / "run" / "metrics.json").exists()
+    # the run is in the real MLflow SQLite store with its metrics
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path}/mlflow.db")
+    runs = [r for e in client.search_experiments() for r in client.search_runs([e.experiment_id])]
+    assert any(r.data.metrics.get("lap_time_s") == pytest.approx(printed["lap_time_s"]) for r in runs)
+
+
+@pytest.mark.parametrize(
+    "override,message",
+    [
+        ("controller.kind=bangbang", "controller.kind"),
+        ("vehicle.mass_kg=-5", "vehicle.mass_kg"),
+        ("sim.method=euler", "sim.method"),
+        ("sim.control_period_s=2.0", "sim.control_period_s"),
+    ],
+)
+def test_bad_config_is_rejected_naming_the_key(make_cfg, tmp_path, override, message):
+    cfg = make_cfg(*_overrides("aero=xfoil_table", override))
+    with pytest.raises(ConfigError, match=message):
+        simulate(cfg, str(tmp_path / "out"))
+
+
+def test_csv_track_needs_a_path(make_cfg, tmp_path):
+    cfg = make_cfg(*_overrides("aero=xfoil_table", "track=csv"))
+    with pytest.raises(ConfigError, match="track"):
+        simulate(cfg, str(tmp_path / "out"))
+
+
+def test_csv_track_by_path_and_circle_by_radius(make_cfg, tmp_path):
+    path = Path(REPO, "..", "shared", "tracks", "centerlines", "Norisring.csv").resolve()
+    cfg = make_cfg(*_overrides("aero=xfoil_table", "track=csv", f"track.path={path}", "controller=fixed", "vehicle=f1"))
+    norisring = simulate(cfg, str(tmp_path / "a"))
+    cfg = make_cfg(*_overrides("aero=xfoil_table", "track=circle", "track.radius_m=50", "controller=fixed"))
+    circle = simulate(cfg, str(tmp_path / "b"))
+    assert norisring["lap_time_s"] > 40 and circle["v_max_kmh"] == pytest.approx(circle["v_min_kmh"], rel=1e-3)
+
+
+def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
+    cfg = make_cfg(
+        *_overrides(
+            "aero=xfoil_table",
+            "controller=drs",
+            "sim.wind.enabled=true",
+            "sim.trials=3",
+            "sim.wind.speed_mps=5",
+            "sim.compare_fixed=false",
+        )
+    )
+    metrics = simulate(cfg, str(tmp_path / "out"))
+    assert metrics["trials"] == 3 and metrics["lap_time_s_std"] > 0
+    again = simulate(cfg, str(tmp_path / "again"))
+    timing = ("controller_step_mean_ms", "controller_step_p99_ms")
+    assert {k: v for k, v in again.items() if k not in timing} == {k: v for k, v in metrics.items() if k not in timing}

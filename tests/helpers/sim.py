@@ -1,0 +1,92 @@
+"""Shared real inputs of the SIM tests (no tests here): a small real XFOIL table and a briefly trained PI-ROM.
+
+Both are computed once per test process (XFOIL ~8 short polars, the ROM a few hundred epochs on 1 thread).
+"""
+
+from __future__ import annotations
+
+import atexit
+import functools
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from aerorom.data.polars import parse_polar
+from aerorom.data.xfoil import PolarJob, run_polars
+from aerorom.simulation.aero import RomAero, XfoilTableAero
+
+REPO = Path(__file__).resolve().parents[2]
+TRACKS_DIR = (REPO / ".." / "shared" / "tracks").resolve()
+AIRFOILS = {"NACA0012": 0.0, "NACA1212": 0.01, "NACA2412": 0.02, "NACA4412": 0.04}
+TABLE_RE = (3e5, 1e6)
+TABLE_ALPHAS = tuple(float(a) for a in np.arange(-5.0, 15.01, 1.0))
+
+
+def _scratch(prefix: str) -> Path:
+    """A temporary folder removed when the test process exits."""
+    path = Path(tempfile.mkdtemp(prefix=prefix))
+    atexit.register(shutil.rmtree, path, True)
+    return path
+
+
+@functools.lru_cache(maxsize=1)
+def xfoil_frame() -> pd.DataFrame:
+    """Real XFOIL polars on a coarse grid (4 cambers x 2 Re x alpha -5..15 step 1), in the dataset's columns."""
+    work = _scratch("aerorom-sim-xfoil-")
+    jobs = [
+        PolarJob(foil, re, TABLE_ALPHAS, work / f"{foil}_{int(re)}.pol", timeout_s=60.0)
+        for foil in AIRFOILS
+        for re in TABLE_RE
+    ]
+    rows = []
+    for result in run_polars(jobs, workers=2, progress=False):
+        polar = parse_polar(result.path)
+        for alpha, cl, cd in zip(polar["alpha"], polar["CL"], polar["CD"]):
+            rows.append(
+                {
+                    "airfoil": result.job.airfoil,
+                    "camber": AIRFOILS[result.job.airfoil],
+                    "re": result.job.re,
+                    "ncrit": 9.0,
+                    "alpha_deg": alpha,
+                    "cl": cl,
+                    "cd": cd,
+                    "outlier": False,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+@functools.lru_cache(maxsize=1)
+def table_csv() -> Path:
+    path = _scratch("aerorom-sim-table-") / "all.csv"
+    xfoil_frame().to_csv(path, index=False)
+    return path
+
+
+@functools.lru_cache(maxsize=1)
+def plant() -> XfoilTableAero:
+    return XfoilTableAero().fit(xfoil_frame())
+
+
+@functools.lru_cache(maxsize=1)
+def rom_dir() -> Path:
+    """A real PI-ROM trained briefly on the XFOIL table (ROM workstream's trainer), saved like aerorom-train does."""
+    from aerorom.rom.config import ModelConfig
+    from aerorom.rom.train import fit_pirom
+
+    torch.set_num_threads(1)
+    frame = xfoil_frame()
+    cfg = ModelConfig(epochs=300, width=16, eval_every=50)
+    rom, _ = fit_pirom(frame, None, cfg, seed=0, progress=False)
+    folder = _scratch("aerorom-sim-rom-") / "tiny"
+    rom.save(folder)
+    return folder
+
+
+def rom_aero() -> RomAero:
+    return RomAero.load(rom_dir())

@@ -1,0 +1,31 @@
+"""Synthetic polars with known physics parameters, shared by the ROM tests (no tests in this module)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+ALPHAS = tuple(np.arange(-4.0, 12.5, 1.0))
+TRUE_LIFT = {"a0": 6.1, "a1": 4.0, "b0": -0.002, "b1": -1.1}
+TRUE_DRAG = {"g0": 0.02, "g1": 0.03, "g2": -0.001, "k0": 0.008, "k1": -0.05}
+
+
+def synthetic_polars(
+    cambers=(0.0, 0.01, 0.02, 0.04),
+    res=(3e5, 5e5, 8e5),
+    alphas=ALPHAS,
+    nonlinear: float = 1.0,
+    noise: float = 0.0,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Exact physics baselines plus a smooth Re-dependent 'stall' term scaled by ``nonlinear``."""
+    rng = np.random.default_rng(seed)
+    a, c, r = (g.ravel() for g in np.meshgrid(alphas, cambers, res, indexing="ij"))
+    p, q = TRUE_LIFT, TRUE_DRAG
+    cl_lin = (p["a0"] + p["a1"] * c) * (np.radians(a) - (p["b0"] + p["b1"] * c))
+    cd_lin = q["g0"] + q["g1"] * c + q["g2"] * np.log(r) + (q["k0"] + q["k1"] * c) * cl_lin**2
+    stall = nonlinear * np.log1p(np.exp((a - 9.0 - 1e-6 * (r - 5e5)) / 1.5))
+    cl = cl_lin - 0.05 * stall + noise * rng.standard_normal(a.size)
+    cd = cd_lin * (1.0 + 0.3 * stall) + 0.1 * noise * rng.standard_normal(a.size)
+    airfoil = np.array([f"NACA{int(round(x * 100))}412" for x in c])
+    return pd.DataFrame({"airfoil": airfoil, "camber": c, "re": r, "alpha_deg": a, "cl": cl, "cd": cd})

@@ -1,0 +1,89 @@
+"""Aero models behind one interface: the XFOIL table (truth), physics-only, and the PI-ROM."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from aerorom.simulation.aero import AeroConfig, PhysicsAero, XfoilTableAero
+from tests.helpers.sim import plant, rom_aero, xfoil_frame
+
+
+def test_table_reproduces_every_xfoil_point():
+    df = xfoil_frame()
+    cl, cd = plant().coefficients(df["alpha_deg"], df["camber"], df["re"])
+    assert np.allclose(cl, df["cl"], atol=1e-9) and np.allclose(cd, df["cd"], atol=1e-9)
+
+
+def test_missing_points_are_filled_smoothly():
+    df = xfoil_frame()
+    drop = (df["camber"] == 0.02) & (df["re"] == 3e5) & (df["alpha_deg"].isin([4.0, 5.0]))
+    table = XfoilTableAero().fit(df[~drop])
+    assert table.n_filled_ >= 2
+    cl, cd = table.coefficients([4.0, 5.0], 0.02, 3e5)
+    assert np.allclose(cl, df[drop]["cl"], atol=0.03)
+    assert np.allclose(cd, df[drop]["cd"], rtol=0.1)
+
+
+def test_outlier_rows_are_ignored():
+    df = xfoil_frame().copy()
+    row = (df["camber"] == 0.0) & (df["re"] == 1e6) & (df["alpha_deg"] == 3.0)
+    true_cl = float(df.loc[row, "cl"].iloc[0])
+    df.loc[row, "cl"] = 9.0
+    df.loc[row, "outlier"] = True
+    cl, _ = XfoilTableAero().fit(df).coefficients(3.0, 0.0, 1e6)
+    assert float(cl) == pytest.approx(true_cl, abs=0.03)
+
+
+def test_interpolation_is_smooth_between_nodes():
+    alpha = np.linspace(-4, 12, 321)
+    cl, cd = plant().coefficients(alpha, 0.015, 6e5)
+    slope = np.diff(cl) / np.diff(alpha)
+    assert np.all(slope > 0.05)  # lift rises monotonically through the attached range
+    assert np.max(np.abs(np.diff(slope))) < 0.01  # no kinks at the 1 deg nodes
+    assert np.all(cd > 0)
+
+
+def test_out_of_envelope_queries_are_clipped_and_flagged():
+    table = plant()
+    assert table.envelope["re"] == (3e5, 1e6)
+    inside = table.in_envelope([0.0, 20.0, 5.0], [0.02, 0.02, 0.02], [5e5, 5e5, 3e6])
+    assert inside.tolist() == [True, False, False]
+    assert table.coefficients(20.0, 0.02, 5e5)[0] == pytest.approx(table.coefficients(15.0, 0.02, 5e5)[0])
+    assert table.point(5.0, 0.02, 3e6) == pytest.approx(tuple(float(x) for x in table.coefficients(5.0, 0.02, 1e6)))
+
+
+def test_nan_query_is_an_error():
+    with pytest.raises(ValueError, match="alpha_deg=nan is not a valid query"):
+        plant().coefficients(np.nan, 0.02, 5e5)
+    with pytest.raises(ValueError, match="non-finite"):
+        plant().point(1.0, float("nan"), 5e5)
+
+
+def test_grid_query_equals_pointwise_query():
+    a, c = np.linspace(-5, 15, 7), np.linspace(0, 0.04, 4)
+    for model in (plant(), rom_aero()):
+        cl, cd = model.coefficients_grid(a, c, 7e5)
+        A, C = np.meshgrid(a, c, indexing="ij")
+        cl2, cd2 = model.coefficients(A, C, np.full(A.shape, 7e5))
+        assert np.allclose(cl, cl2) and np.allclose(cd, cd2)
+
+
+def test_physics_and_rom_follow_the_table_in_the_attached_range():
+    a = np.linspace(-3, 8, 12)
+    truth_cl, _ = plant().coefficients(a, 0.02, 5e5)
+    physics = PhysicsAero.fit(xfoil_frame())
+    for model, tol in ((physics, 0.12), (rom_aero(), 0.08)):
+        cl, cd = model.coefficients(a, 0.02, 5e5)
+        assert np.max(np.abs(cl - truth_cl)) < tol, model.name
+        assert np.all(cd > 0)
+
+
+def test_table_errors_name_the_problem(tmp_path):
+    with pytest.raises(ValueError, match="missing columns"):
+        XfoilTableAero().fit(pd.DataFrame({"camber": [0.0], "re": [1e6]}))
+    with pytest.raises(FileNotFoundError, match="processed table not found"):
+        XfoilTableAero.from_csv(tmp_path / "none.csv")
+    with pytest.raises(ValueError, match="aero.kind"):
+        AeroConfig(kind="cfd")

@@ -1,0 +1,182 @@
+"""Lap dynamics: closed-form steady states, energy balance, ODE vs QSS, wind, and the effect of the wing."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from aerorom.apps import vehicle_from_conf
+from aerorom.simulation import METRIC_KEYS, simulate_lap
+from aerorom.simulation import track as T
+from aerorom.simulation.control import ControllerConfig, build_controller
+from aerorom.simulation.lap import SimConfig
+from aerorom.simulation.qss import CarStopped
+from aerorom.simulation.wind import WindConfig
+from tests.helpers.sim import TRACKS_DIR, plant
+
+
+def vehicle(name="default", **overrides):
+    return vehicle_from_conf(name, plant(), **overrides)
+
+
+def controller(kind, car, **overrides):
+    return build_controller(ControllerConfig(kind=kind, **overrides), plant(), car)
+
+
+def wing_at(car, v, alpha=15.0, camber=0.02):
+    cl2, cd2 = plant().coefficients(alpha, camber, float(car.reynolds(v)))
+    return car.wing_coefficients(cl2, cd2)
+
+
+def test_metrics_have_the_contract_keys():
+    car = vehicle()
+    result = simulate_lap(T.sprint(), car, controller("objective", car), plant(), SimConfig(method="qss"))
+    assert set(METRIC_KEYS) <= set(result.metrics)
+    for col in ("s", "t", "v", "alpha_deg", "camber", "downforce_n", "drag_n", "ax", "ay"):
+        assert col in result.trace.columns
+    assert result.trace["s"].is_monotonic_increasing and result.trace["t"].is_monotonic_increasing
+
+
+@pytest.mark.parametrize("method", ["qss", "ode"])
+def test_steady_speed_on_a_circle_with_downforce(method):
+    """v = sqrt(mu m g R / (m - mu k R)), k = rho/2 ClA (ClA of the wing at the Re of that speed)."""
+    car = vehicle(mu_load_sensitivity=0.0)
+    R, mu, m, g = 70.0, car.cfg.mu_y, car.mass, car.g
+
+    def closed_form(v):
+        cl3, _ = wing_at(car, v)
+        k = 0.5 * car.rho * (car.body_cla + car.wing_area * float(cl3))
+        return math.sqrt(mu * m * g * R / (m - mu * k * R))
+
+    expected = brentq(lambda v: closed_form(v) - v, 5.0, 80.0)
+    result = simulate_lap(T.circle(R), car, controller("fixed", car), plant(), SimConfig(method=method))
+    v = result.trace["v"].to_numpy()
+    assert np.median(v) == pytest.approx(expected, rel=5e-3)
+    assert result.metrics["lap_time_s"] == pytest.approx(2 * math.pi * R / expected, rel=5e-3)
+    assert result.metrics["grip_usage_max"] <= 1.0 + 1e-6 if method == "ode" else True
+
+
+@pytest.mark.parametrize("method", ["qss", "ode"])
+def test_terminal_speed_from_power_and_drag(method):
+    car = vehicle(power_w=120e3)
+    eta_p = car.cfg.drivetrain_efficiency * car.cfg.power_w
+
+    def surplus(v):
+        cl3, cd3 = wing_at(car, v)
+        q = 0.5 * car.rho * v * v
+        drag = q * (car.body_cda + car.wing_area * float(cd3))
+        rolling = car.cfg.rolling_resistance * (car.mass * car.g + q * (car.body_cla + car.wing_area * float(cl3)))
+        return eta_p / v - drag - rolling
+
+    v_term = brentq(surplus, 10.0, 150.0)
+    straight = T.from_curvature("straight", lambda s: 0.0 * s, 4000.0)
+    result = simulate_lap(
+        straight, car, controller("fixed", car), plant(), SimConfig(method=method, start_speed_mps=0.97 * v_term)
+    )
+    assert result.trace["v"].iloc[-1] == pytest.approx(v_term, rel=5e-3)
+    assert result.metrics["v_max_kmh"] / 3.6 <= v_term * (1 + 1e-3)
+
+
+def test_coast_down_matches_closed_form():
+    """No power, no wing: dv/dt = -(A + B v^2) -> v(t) = sqrt(A/B) tan(atan(v0 sqrt(B/A)) - sqrt(AB) t)."""
+    car = vehicle(power_w=0.0, has_wing=False)
+    crr = car.cfg.rolling_resistance
+    A = crr * car.g
+    B = 0.5 * car.rho * (car.body_cda + crr * car.body_cla) / car.mass
+    v0 = 50.0
+    straight = T.from_curvature("straight", lambda s: 0.0 * s, 1000.0)
+    result = simulate_lap(straight, car, controller("fixed", car), plant(), SimConfig(method="ode", start_speed_mps=v0))
+    t, v = result.trace["t"].to_numpy(), result.trace["v"].to_numpy()
+    expected = math.sqrt(A / B) * np.tan(np.arctan(v0 * math.sqrt(B / A)) - math.sqrt(A * B) * t)
+    assert np.max(np.abs(v - expected) / expected) < 2e-3
+    assert result.metrics["energy_braking_kj"] < 1e-3 * result.metrics["energy_drag_kj"]
+    assert result.metrics["energy_propulsive_kj"] == 0.0
+
+
+def test_car_that_cannot_move_is_reported():
+    car = vehicle(power_w=0.0)
+    with pytest.raises(CarStopped, match="stops at s="):
+        simulate_lap(
+            T.from_curvature("long", lambda s: 0.0 * s, 20000.0),
+            car,
+            controller("fixed", car),
+            plant(),
+            SimConfig(method="qss", start_speed_mps=10.0),
+        )
+
+
+def test_energy_balance_ode_active_wing():
+    """Propulsive work = kinetic energy change + drag + rolling + braking, within 0.5 %."""
+    car = vehicle()
+    r = simulate_lap(T.sprint(), car, controller("predictive", car), plant(), SimConfig(method="ode"))
+    m = r.metrics
+    dke = 0.5 * car.mass * (r.trace["v"].iloc[-1] ** 2 - r.trace["v"].iloc[0] ** 2) / 1e3
+    lhs = m["energy_propulsive_kj"]
+    rhs = dke + m["energy_drag_kj"] + m["energy_rolling_kj"] + m["energy_braking_kj"]
+    assert lhs == pytest.approx(rhs, rel=5e-3)
+    assert 0 < m["energy_wing_drag_kj"] < m["energy_drag_kj"]
+    assert m["grip_usage_max"] <= 1.0 + 1e-9  # the driver never asks more than the tyres have
+
+
+@pytest.mark.parametrize("track_name", ["sprint", "Spielberg"])
+def test_ode_and_qss_agree_within_one_percent_fixed_wing(track_name):
+    if track_name == "sprint":
+        track, car = T.sprint(), vehicle()
+    else:
+        track, car = T.from_csv(TRACKS_DIR / "racelines" / f"{track_name}.csv"), vehicle("f1")
+    ctl = controller("fixed", car)
+    ode = simulate_lap(track, car, ctl, plant(), SimConfig(method="ode"))
+    qss = simulate_lap(track, car, ctl, plant(), SimConfig(method="qss"))
+    assert ode.metrics["lap_time_s"] == pytest.approx(qss.metrics["lap_time_s"], rel=0.01)
+    assert ode.metrics["energy_drag_kj"] == pytest.approx(qss.metrics["energy_drag_kj"], rel=0.02)
+    assert ode.metrics["lateral_offset_max_m"] < 0.5  # the driver keeps the car on its line
+    assert ode.metrics["grip_usage_max"] <= 1.0 + 1e-9
+    if track.closed:  # flying lap: exit speed = entry speed
+        assert ode.metrics["v_exit_kmh"] == pytest.approx(ode.metrics["v_entry_kmh"], rel=0.01)
+
+
+def test_wing_settings_change_corner_and_straight_speeds():
+    """More downforce -> faster corners; less drag -> faster straights (F1 car, real circuit, QSS)."""
+    track = T.from_csv(TRACKS_DIR / "racelines" / "Spielberg.csv")
+    car = vehicle("f1")
+    high = simulate_lap(
+        track, car, controller("fixed", car, alpha_deg=15.0, camber=0.04), plant(), SimConfig(method="qss")
+    )
+    low = simulate_lap(
+        track, car, controller("fixed", car, alpha_deg=0.0, camber=0.0), plant(), SimConfig(method="qss")
+    )
+    corner_speed = lambda r: r.trace["v"][r.trace["kappa"].abs() > 0.005].mean() * 3.6
+    assert corner_speed(high) > corner_speed(low) + 3.0
+    assert high.metrics["v_min_kmh"] > low.metrics["v_min_kmh"]
+    assert low.metrics["v_max_kmh"] > high.metrics["v_max_kmh"] + 3.0
+    base = simulate_lap(track, car, controller("fixed", car), plant(), SimConfig(method="qss"))
+    drs = simulate_lap(track, car, controller("drs", car), plant(), SimConfig(method="qss"))
+    pred = simulate_lap(track, car, controller("predictive", car), plant(), SimConfig(method="qss"))
+    assert drs.metrics["lap_time_s"] < base.metrics["lap_time_s"] - 0.1
+    assert pred.metrics["lap_time_s"] < base.metrics["lap_time_s"] - 0.1
+    assert pred.metrics["energy_drag_kj"] < base.metrics["energy_drag_kj"]
+
+
+def test_wind_is_seeded():
+    car = vehicle()
+    ctl = controller("objective", car)
+    wind = WindConfig(enabled=True, speed_mps=4.0, gust_mps=1.5)
+    a = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="qss", wind=wind), seed=1)
+    b = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="qss", wind=wind), seed=1)
+    c = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="qss", wind=wind), seed=2)
+    calm = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="qss"), seed=1)
+    assert a.metrics["lap_time_s"] == b.metrics["lap_time_s"]
+    assert a.metrics["lap_time_s"] != c.metrics["lap_time_s"]
+    assert np.any(a.trace["airspeed"] != a.trace["v"]) and np.all(calm.trace["airspeed"] == calm.trace["v"])
+
+
+def test_same_inputs_same_ode_lap():
+    car = vehicle()
+    ctl = controller("curvature", car)
+    a = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="ode"))
+    b = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="ode"))
+    assert a.metrics["lap_time_s"] == b.metrics["lap_time_s"]
+    assert a.trace["v"].equals(b.trace["v"])

@@ -1,0 +1,122 @@
+"""A tiny end-to-end run of the real apps (train -> evaluate -> simulate -> report) into a temporary SQLite MLflow
+store, read back with MlflowClient; a simulate multirun is one parent run with a child per job."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS
+from aerorom.workflow.tracking.config import CHAMPION_ALIAS, REGISTERED_MODEL
+from aerorom.workflow.tracking.provenance import dataset_hash
+
+REPO = Path(__file__).resolve().parents[2]
+BIN = Path(sys.executable).parent
+SMALL = [
+    "model.epochs=40",
+    "model.width=8",
+    "evaluate.n_single=200",
+    "evaluate.n_batch=2000",
+    "evaluate.repeats=1",
+    "evaluate.xfoil_repeats=1",
+    "evaluate.neuralfoil=false",
+    "sim.method=qss",
+    "sim.compare_fixed=false",
+]
+
+
+def app(root: Path, name: str, *overrides: str) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
+    env.update(MPLBACKEND="Agg", OMP_NUM_THREADS="1")
+    done = subprocess.run(
+        [
+            str(BIN / f"aerorom-{name}"),
+            f"paths.root={root}",
+            f"paths.tracks_dir={REPO.parent / 'shared' / 'tracks'}",
+            *SMALL,
+            *overrides,
+        ],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
+    assert done.returncode == 0, f"aerorom-{name} failed:\n{done.stderr[-4000:]}"
+    return done
+
+
+@pytest.fixture(scope="module")
+def pipeline(tmp_path_factory):
+    """Run the stages once on the committed (processed) paper dataset with tiny training and benchmark sizes."""
+    root = tmp_path_factory.mktemp("e2e")
+    shutil.copytree(REPO / "data" / "processed" / "paper", root / "data" / "processed" / "paper")
+    app(root, "train", "model=iteration2")
+    app(root, "evaluate", "model=iteration2")
+    app(
+        root,
+        "simulate",
+        "experiment=iteration3",
+        "track=sprint",
+        f"publish.metrics_file={root}/metrics/simulate/iteration3/sprint.json",
+    )
+    app(root, "simulate", "-m", "experiment=fixed,drs", "track=sprint", f"hydra.sweep.dir={root}/multirun/sim")
+    app(root, "report")
+    return root
+
+
+def runs(root: Path, experiment: str):
+    client = MlflowClient(tracking_uri=f"sqlite:///{root}/mlflow.db")
+    exp = client.get_experiment_by_name(experiment)
+    assert exp is not None, f"no MLflow experiment {experiment!r}"
+    return client, client.search_runs([exp.experiment_id])
+
+
+def test_train_and_evaluate_runs_carry_params_tags_and_every_rom_metric(pipeline):
+    client, found = runs(pipeline, "default")
+    by_stage = {r.data.tags["stage"]: r for r in found}
+    assert {"train", "evaluate", "report"} <= set(by_stage)
+    train, evaluate = by_stage["train"], by_stage["evaluate"]
+    assert train.data.params["model.epochs"] == "40" and train.data.params["model.name"] == "iteration2"
+    assert train.data.tags["model_variant"] == "iteration2"
+    expected_hash = dataset_hash(pipeline / "data" / "processed" / "paper")
+    assert train.data.tags["dataset_hash"] == expected_hash == evaluate.data.tags["dataset_hash"]
+    assert "val_objective" in train.data.metrics
+    assert set(ROM_METRICS) <= set(evaluate.data.metrics)
+    on_disk = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
+    for key in ROM_METRICS:  # the same numbers in MLflow and in DVC's metrics file
+        assert evaluate.data.metrics[key] == pytest.approx(on_disk[key])
+    assert client.get_model_version_by_alias(REGISTERED_MODEL, CHAMPION_ALIAS).run_id == train.info.run_id
+
+
+def test_simulate_run_logs_every_lap_metric_under_its_experiment(pipeline):
+    _, found = runs(pipeline, "iteration3")
+    (lap,) = found
+    assert lap.data.tags["iteration"] == "3" and lap.data.tags["stage"] == "simulate"
+    assert lap.data.params["controller.kind"] == "objective"
+    assert set(LAP_METRICS) <= set(lap.data.metrics)
+    on_disk = json.loads((pipeline / "metrics" / "simulate" / "iteration3" / "sprint.json").read_text())
+    assert lap.data.metrics["lap_time_s"] == pytest.approx(on_disk["lap_time_s"])
+
+
+def test_simulate_multirun_is_a_parent_with_one_child_per_job(pipeline):
+    _, found = runs(pipeline, "default")
+    (parent,) = [r for r in found if r.data.tags["stage"] == "multirun"]
+    children = [r for r in found if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert sorted(c.data.tags["experiment"] for c in children) == ["drs", "fixed"]
+    assert all(c.info.status == "FINISHED" and "lap_time_s" in c.data.metrics for c in children)
+
+
+def test_report_shows_this_run_beside_the_source_study(pipeline):
+    text = (pipeline / "reports" / "report.md").read_text()
+    evaluate = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
+    assert "26.58" in text and f"{evaluate['speedup_vs_xfoil']:.4g}" in text
+    assert "### sprint" in text and "iteration3" in text
+    assert "Missing measurements" not in text  # every contract metric was written

@@ -38,12 +38,12 @@ def to_schema(node: Any, schema: type[T], where: str) -> T:
         ) from None
     except (TypeError, ValueError) as exc:  # raised by a schema's __post_init__ range checks
         raise ConfigError(f"bad config in '{where}': {exc}") from None
-    return obj
+    return obj  # type: ignore[return-value]  # OmegaConf.to_object of a structured schema is a schema instance
 
 
 def validate(cfg: DictConfig, schemas: Mapping[str, type]) -> dict[str, Any]:
     """Validate several groups of ``cfg`` at once; returns {group: schema instance}."""
-    out = {}
+    out: dict[str, Any] = {}
     for group, schema in schemas.items():
         if group not in cfg:
             raise ConfigError(f"config group '{group}' is missing")
@@ -58,4 +58,6 @@ def require(condition: bool, message: str) -> None:
 
 
 def as_dict(obj: Any) -> dict[str, Any]:
-    return dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else dict(obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.asdict(obj)
+    return dict(obj)

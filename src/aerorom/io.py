@@ -19,7 +19,7 @@ def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     tmp_path = Path(tmp)
-    os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs should get the user's usual mode
+    os.chmod(tmp_path, 0o666 & ~umask())  # mkstemp makes 0600; outputs should get the user's usual mode
     try:
         yield tmp_path
         os.replace(tmp_path, target)
@@ -28,7 +28,8 @@ def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
             tmp_path.unlink()
 
 
-def _umask() -> int:
+def umask() -> int:
+    """The process's file-creation mask (read without changing it for longer than the call)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask

@@ -267,3 +267,30 @@ def test_pickle_and_threads_give_the_same_predictions(rom):
     with ThreadPoolExecutor(4) as pool:  # no shared scratch state: concurrent queries agree
         for _ in range(5):
             assert list(pool.map(lambda q: rom.predict(*q), queries)) == serial
+
+
+def test_saved_model_folder_is_byte_identical_when_the_weights_are(tmp_path, data):
+    rom, _ = fit_pirom(*data, TINY, seed=0, progress=False)
+    a, b = rom.save(tmp_path / "a"), rom.save(tmp_path / "b")
+    assert (a / "pirom.pt").read_bytes() == (b / "pirom.pt").read_bytes()
+    assert (a / "meta.json").read_bytes() == (b / "meta.json").read_bytes()
+
+
+def test_weights_not_matching_their_metadata_are_refused(tmp_path, data):
+    first, _ = fit_pirom(*data, TINY, seed=0, progress=False)
+    second, _ = fit_pirom(*data, TINY, seed=1, progress=False)
+    first.save(tmp_path / "m")
+    second.save(tmp_path / "other")
+    # what a crash between two separate writes used to leave: new weights beside the old metadata
+    (tmp_path / "m" / "pirom.pt").write_bytes((tmp_path / "other" / "pirom.pt").read_bytes())
+    with pytest.raises(ValueError, match="inconsistent.*pirom.pt does not match"):
+        PIROM.load(tmp_path / "m")
+
+
+def test_saving_over_a_model_replaces_it_whole_and_leaves_no_temporary_folder(tmp_path, data):
+    first, _ = fit_pirom(*data, TINY, seed=0, progress=False)
+    second, _ = fit_pirom(*data, TINY, seed=1, progress=False)
+    first.save(tmp_path / "m")
+    second.save(tmp_path / "m")
+    assert PIROM.load(tmp_path / "m").predict(5.0, 0.02, 5e5) == second.predict(5.0, 0.02, 5e5)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]

@@ -9,8 +9,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -198,3 +200,53 @@ def test_dataset_hash_changes_with_content_and_flatten_keeps_lists_whole(tmp_pat
     assert dataset_hash(tmp_path) != first and len(first) == 16
     flat = flatten_config(OmegaConf.create({"a": {"b": 1, "c": [1, 2]}, "d": "${a.b}"}))
     assert flat == {"a.b": 1, "a.c": "[1, 2]", "d": 1}
+
+
+def _start_sleeping_run(root: Path) -> subprocess.Popen:
+    """The toy app in its own process, inside its tracked run for a while (so it can be killed there)."""
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
+    args = [
+        sys.executable,
+        str(APP),
+        f"hydra.searchpath=[file://{conf_dir()}]",
+        f"paths.root={root}",
+        f"hydra.run.dir={root}/outputs/sleep",
+        "toy.sleep_s=0",
+        "+toy.hold_s=60",
+    ]
+    return subprocess.Popen(args, cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_running(client: MlflowClient, timeout_s: float = 90.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        exp = client.get_experiment_by_name("toy")
+        if exp is not None:
+            running = client.search_runs([exp.experiment_id], filter_string="attributes.status = 'RUNNING'")
+            if running:
+                return running[0]
+        time.sleep(0.5)
+    raise AssertionError("the toy run never reached RUNNING")
+
+
+def test_sigterm_ends_the_run_killed(tmp_path):
+    proc = _start_sleeping_run(tmp_path)
+    run = _wait_for_running(client_for(tmp_path))
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 143
+    assert client_for(tmp_path).get_run(run.info.run_id).info.status == "KILLED"
+
+
+def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
+    proc = _start_sleeping_run(tmp_path)
+    run = _wait_for_running(client_for(tmp_path))
+    proc.kill()
+    proc.wait(timeout=60)
+    assert client_for(tmp_path).get_run(run.info.run_id).info.status == "RUNNING"  # what SIGKILL leaves
+    run_app(tmp_path)  # the next start of any stage in this experiment
+    orphan = client_for(tmp_path).get_run(run.info.run_id)
+    assert orphan.info.status == "KILLED"
+    assert "had ended" in orphan.data.tags["mlflow.note.content"]
+    assert all(
+        r.info.status == "FINISHED" for r in runs_of(client_for(tmp_path), "toy") if r.info.run_id != run.info.run_id
+    )

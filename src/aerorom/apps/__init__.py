@@ -95,7 +95,7 @@ def compose(*overrides: str) -> DictConfig:
     if source.startswith("pkg://"):
         from hydra import initialize_config_module
 
-        context = initialize_config_module(config_module=source.removeprefix("pkg://"))
+        context: Any = initialize_config_module(config_module=source.removeprefix("pkg://"))
     else:
         context = initialize_config_dir(config_dir=source)
     with context:

@@ -92,17 +92,16 @@ class PhysicsBaseline:
         return self._set_params(lift, _fit_drag(c, re[mask], _lift(lift, alpha_deg[mask], c), cd[mask]))
 
     # ----------------------------------------------------------------------------------------------- predict
-    def _check_fitted(self) -> None:
+    def _fitted(self) -> tuple[LiftParams, DragParams]:
         if self.lift_ is None or self.drag_ is None:
             raise RuntimeError("PhysicsBaseline is not fitted; call fit() or from_dict() first")
+        return self.lift_, self.drag_
 
     def predict_cl(self, alpha_deg, camber) -> np.ndarray:
-        self._check_fitted()
-        return _lift(self.lift_, alpha_deg, camber)
+        return _lift(self._fitted()[0], alpha_deg, camber)
 
     def predict_cd(self, cl_phys, camber, re) -> np.ndarray:
-        self._check_fitted()
-        p = self.drag_
+        p = self._fitted()[1]
         camber = np.asarray(camber, dtype=float)
         return p.g0 + p.g1 * camber + p.g2 * np.log(re) + (p.k0 + p.k1 * camber) * np.square(cl_phys)
 
@@ -113,8 +112,8 @@ class PhysicsBaseline:
     def predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """Same as ``predict`` on Python floats, without NumPy call overhead (the control loop's path)."""
         if self._flat is None:
-            self._check_fitted()
-        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self._flat
+            self._fitted()  # raises: not fitted
+        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self._flat  # type: ignore[misc]  # set with lift_/drag_
         cl = (a0 + a1 * camber) * (alpha_deg * _DEG - (b0 + b1 * camber))
         return cl, g0 + g1 * camber + g2 * math.log(re) + (k0 + k1 * camber) * cl * cl
 
@@ -127,11 +126,11 @@ class PhysicsBaseline:
 
     # ----------------------------------------------------------------------------------------------- persistence
     def to_dict(self) -> dict:
-        self._check_fitted()
+        lift, drag = self._fitted()
         return {
             "attached_alpha_deg": list(self.attached_alpha_deg),
-            "lift": asdict(self.lift_),
-            "drag": asdict(self.drag_),
+            "lift": asdict(lift),
+            "drag": asdict(drag),
         }
 
     @classmethod

@@ -5,8 +5,13 @@ Inference is pure NumPy (``forward.NumpyForward``); torch is only used to read t
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
+import shutil
+import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -125,16 +130,31 @@ class PIROM:
             "has_network": self.state is not None,
         }
 
-    def save(self, directory) -> Path:
-        """Write ``pirom.pt`` (torch state) and ``meta.json`` atomically into ``directory``."""
+    def save(self, directory: str | os.PathLike) -> Path:
+        """Write the model folder (``pirom.pt`` + ``meta.json``) as one unit.
+
+        Both files go into a new folder beside ``directory``, which then replaces it, so a crash leaves either the
+        old model or the new one, never new weights beside old metadata; ``meta.json`` also records the weights'
+        SHA-256, which :meth:`load` verifies. The state is written through a file handle: torch then names the
+        archive's records the same every time, so the same weights give the same bytes (DVC sees no change).
+        """
         import torch  # only needed to write the state in torch's format
 
         directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        state = {k: torch.from_numpy(np.array(v)) for k, v in (self.state or {}).items()}
-        with io.atomic_path(directory / STATE_FILE) as tmp:
-            torch.save(state, tmp)
-        io.write_json(directory / META_FILE, self.meta())
+        directory.parent.mkdir(parents=True, exist_ok=True)
+        work = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", suffix=".tmp", dir=directory.parent))
+        try:
+            os.chmod(work, 0o777 & ~io.umask())  # mkdtemp makes 0700; a model folder gets the user's usual mode
+            state = {k: torch.from_numpy(np.array(v)) for k, v in (self.state or {}).items()}
+            with (work / STATE_FILE).open("wb") as handle:
+                torch.save(state, handle)
+            meta = self.meta()
+            meta["state_sha256"] = _sha256(work / STATE_FILE)
+            io.write_json(work / META_FILE, meta)
+            _replace_folder(work, directory)
+        finally:
+            if work.exists():
+                shutil.rmtree(work)
         return directory
 
     @classmethod
@@ -157,6 +177,12 @@ class PIROM:
             raise ValueError(
                 f"{meta_path}: format_version {meta['format_version']} unsupported (want {FORMAT_VERSION})"
             )
+        recorded = meta.get("state_sha256")  # absent in models saved before the digest was introduced
+        if recorded is not None and recorded != _sha256(state_path):
+            raise ValueError(
+                f"model folder {directory} is inconsistent: {STATE_FILE} does not match the digest in {META_FILE} "
+                f"(an interrupted save or a replaced file); retrain it with aerorom-train"
+            )
         try:
             raw = torch.load(state_path, map_location="cpu", weights_only=True)
         except Exception as exc:  # torch raises several types for a corrupt file
@@ -172,3 +198,18 @@ class PIROM:
             state=state,
             metrics=meta.get("metrics"),
         )
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _replace_folder(new: Path, target: Path) -> None:
+    """Move folder ``new`` to ``target``, replacing a previous one; the old folder is removed only afterwards."""
+    old = None
+    if target.exists():
+        old = target.with_name(f".{target.name}.old-{os.getpid()}-{time.monotonic_ns()}")
+        os.replace(target, old)
+    os.replace(new, target)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

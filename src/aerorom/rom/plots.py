@@ -90,8 +90,8 @@ def plot_error_heatmaps(table: pd.DataFrame, title: str = "") -> Figure:
 def plot_lift_surface(rom: PIROM, re: float, alpha_range=None, camber_range=None, n: int = 60) -> Figure:
     """Predicted CL over an (alpha, camber) grid at one Reynolds number (contours), envelope outlined."""
     env = rom.envelope
-    a = np.linspace(*(alpha_range or env["alpha_deg"]), n)
-    c = np.linspace(*(camber_range or env["camber"]), n)
+    (a_lo, a_hi), (c_lo, c_hi) = alpha_range or env["alpha_deg"], camber_range or env["camber"]
+    a, c = np.linspace(a_lo, a_hi, n), np.linspace(c_lo, c_hi, n)
     aa, cc = np.meshgrid(a, c)
     cl, cd = rom.predict(aa, cc, np.full_like(aa, re))
     fig, axes = _grid(2, 5.0, 4.0)

@@ -54,6 +54,8 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
     a, c, r = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(alpha_deg, camber, re))
     cl_phys, cd_phys = rom.physics.predict(a, c, r)
     s = rom.scalers
+    if s is None:
+        raise ValueError(f"{rom.name} has no residual network (physics only): nothing to run through torch")
     x = (build_features(s["feature_names"], a, c, r, cl_phys) - np.asarray(s["feature_mean"])) / np.asarray(
         s["feature_std"]
     )

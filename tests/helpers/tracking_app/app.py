@@ -40,6 +40,7 @@ def main(cfg: DictConfig) -> float:
         io.write_json(out, {"objective": value})
         run.log_artifact(out, "metrics")
         run.set_tags({"toy": "yes"})
+        time.sleep(float(cfg.toy.get("hold_s", 0.0)))  # inside the run: lets the kill tests stop it there
     return value
 
 

@@ -97,7 +97,7 @@ def accuracy_table(results: StudyResults) -> pd.DataFrame:
     rows = []
     for coef, label in (("cl", "lift CL"), ("cd", "drag CD")):
         for metric, name in (("mae", "MAE"), ("r2", "R2"), ("nmape", "range-normalised MAPE (%)")):
-            row = {"coefficient": label, "metric": name}
+            row: dict[str, object] = {"coefficient": label, "metric": name}
             for iteration in ("iteration1", "iteration2"):
                 row[f"source {iteration}"] = source_accuracy(iteration, coef)[metric]
             for variant in results.variants:

@@ -66,10 +66,10 @@ def flatten_config(cfg: DictConfig | Mapping, prefix: str = "") -> dict[str, Any
     Each leaf is resolved on its own, so one interpolation that cannot resolve here (e.g. a ``${hydra:...}`` read
     outside a Hydra app) is kept as its raw text instead of failing the whole run.
     """
-    raw = OmegaConf.to_container(cfg, resolve=False) if isinstance(cfg, DictConfig) else cfg
+    raw: Mapping[Any, Any] = OmegaConf.to_container(cfg, resolve=False) if isinstance(cfg, DictConfig) else cfg  # type: ignore[assignment]
     out: dict[str, Any] = {}
     for key in raw:
-        name = f"{prefix}{key}"
+        name = f"{prefix}{key!s}"
         try:
             value = cfg[key]
         except Exception:  # an interpolation that cannot resolve outside its app

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import atexit
+import os
+import socket
 import sys
 from pathlib import Path
 from typing import Any
@@ -13,7 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 from aerorom import io
 from aerorom.workflow.tracking.config import PARENT_RUN_FILE, flatten_config, tracking_config
 from aerorom.workflow.tracking.provenance import run_tags
-from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for
+from aerorom.workflow.tracking.runs import OWNER_HOST_TAG, OWNER_PID_TAG, MlflowRun, client_for, experiment_id_for
 
 
 class MultirunParentCallback(Callback):
@@ -36,6 +38,7 @@ class MultirunParentCallback(Callback):
         overrides = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
         job_name = str(OmegaConf.select(config, "hydra.job.name", default="multirun"))
         tags = run_tags(config, stage="multirun")
+        tags.update({OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())})
         tags["sweep_overrides"] = " ".join(overrides)[:5000]
         sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
         tags["sweeper"] = str(sweeper)
@@ -81,6 +84,8 @@ class MultirunParentCallback(Callback):
         if path is None or not path.is_file():
             return
         results = OmegaConf.load(path)
+        if self._run is None or not isinstance(results, DictConfig):
+            return
         best = results.get("best_value")
         if isinstance(best, (int, float)) and not isinstance(best, bool):
             self._run.log_metrics({"best_objective": float(best)})

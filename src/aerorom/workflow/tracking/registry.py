@@ -63,7 +63,7 @@ def log_pirom_model(
     Returns the registered version (or None when tracking is off / not registering). The registry name is
     ``registered_model`` or else the run's ``tracking.registered_model``.
     """
-    if not run.enabled:
+    if not isinstance(run, MlflowRun):  # tracking=none
         return None
     registered_model = registered_model or run.registered_model
     rom_dir = Path(rom_dir)

@@ -12,6 +12,9 @@ directory, so jobs run in the same process (basic launcher) and in worker proces
 from __future__ import annotations
 
 import os
+import signal
+import socket
+import threading
 import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
@@ -165,7 +168,9 @@ def experiment_id_for(client: Any, name: str, artifact_root: str) -> str:
 def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Iterator[MlflowRun | NullRun]:
     """Open an MLflow run for one stage invocation (child of the multirun parent inside a Hydra multirun).
 
-    The run ends FINISHED when the block completes and FAILED (re-raising) when it raises.
+    The run ends FINISHED when the block completes, KILLED when the process is interrupted (Ctrl-C, or SIGTERM as
+    ``dvc repro`` and schedulers send it) and FAILED (re-raising) when it raises. Runs of this machine left RUNNING
+    by a process that no longer exists (``kill -9``, a power cut) are closed as KILLED when the next run starts.
     """
     tcfg = tracking_config(cfg)
     if not tcfg.enabled:
@@ -178,7 +183,9 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
     else:
         parent = None
         experiment_id = experiment_id_for(client, tcfg.experiment_name, tcfg.artifact_root)
+    close_orphaned_runs(client, experiment_id)
     tags = run_tags(cfg, stage)
+    tags.update({OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())})
     if parent is not None:
         tags["mlflow.parentRunId"] = parent["run_id"]
     label = job_label()
@@ -186,10 +193,73 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
     created = client.create_run(experiment_id, run_name=name[:250], tags=tags)
     run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model)
     try:
-        run.log_params(flatten_config(cfg))
-        run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
-        yield run
+        with terminate_as_exit():
+            run.log_params(flatten_config(cfg))
+            run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
+            yield run
+    except (KeyboardInterrupt, SystemExit):
+        client.set_terminated(run.run_id, "KILLED")
+        raise
     except BaseException:
         client.set_terminated(run.run_id, "FAILED")
         raise
     client.set_terminated(run.run_id, "FINISHED")
+
+
+#: Which process owns a RUNNING run, so a later start can tell an orphan (its process is gone) from a live run.
+OWNER_HOST_TAG = "aerorom.host"
+OWNER_PID_TAG = "aerorom.pid"
+
+
+@contextmanager
+def terminate_as_exit() -> Iterator[None]:
+    """Inside the block, SIGTERM raises ``SystemExit(143)`` so ``finally`` blocks and run bookkeeping still run.
+
+    Only the main thread can install signal handlers; elsewhere (a worker thread) the block runs unchanged.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def close_orphaned_runs(client: Any, experiment_id: str) -> list[str]:
+    """End as KILLED (with a note) every RUNNING run of ``experiment_id`` whose owning process on this host is gone.
+
+    Runs of other hosts are left alone: from here nobody can tell whether they still run.
+    """
+    host = socket.gethostname()
+    closed = []
+    for found in client.search_runs([experiment_id], filter_string="attributes.status = 'RUNNING'", max_results=500):
+        tags = found.data.tags
+        if tags.get(OWNER_HOST_TAG) != host or not tags.get(OWNER_PID_TAG, "").isdigit():
+            continue
+        pid = int(tags[OWNER_PID_TAG])
+        if pid == os.getpid() or _process_alive(pid):  # ours (e.g. this multirun's parent) or still running
+            continue
+        client.set_tag(
+            found.info.run_id,
+            "mlflow.note.content",
+            f"closed as KILLED by a later run: its process {pid} on {host} had ended",
+        )
+        client.set_terminated(found.info.run_id, "KILLED")
+        closed.append(found.info.run_id)
+    return closed

@@ -1,0 +1,49 @@
+"""The layout's promise: imports point one way (io, config -> data -> rom -> simulation -> workflow -> apps), and
+the package list in pyproject.toml ships every package (so a non-editable install is complete)."""
+
+from __future__ import annotations
+
+import ast
+import tomllib
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+SRC = REPO / "src" / "aerorom"
+ORDER = ["base", "data", "rom", "simulation", "workflow", "apps"]  # base = io, config, the package root
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] in ORDER else "base"
+
+
+def _imports(path: Path) -> set[str]:
+    """aerorom modules imported anywhere in a file (module level and inside functions)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("aerorom"):
+            out.add(node.module)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.startswith("aerorom"))
+    return out
+
+
+@pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: str(p.relative_to(SRC)))
+def test_no_module_imports_a_higher_layer(path):
+    module = "aerorom." + ".".join(path.relative_to(SRC).with_suffix("").parts)
+    if module in ("aerorom.__init__", "aerorom.tracking"):  # the public API and the pickle shim re-export
+        return
+    mine = ORDER.index(_layer(module))
+    for imported in _imports(path):
+        assert ORDER.index(_layer(imported)) <= mine, f"{module} ({_layer(module)}) imports {imported}"
+
+
+def test_pyproject_lists_every_package():
+    listed = set(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {
+        "aerorom." + ".".join(p.parent.relative_to(SRC).parts) if p.parent != SRC else "aerorom"
+        for p in SRC.rglob("__init__.py")
+    }
+    assert found | {"aerorom.conf"} == listed

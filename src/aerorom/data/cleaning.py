@@ -7,6 +7,12 @@ its residual exceeds ``outlier_mad`` robust standard deviations (1.4826 x median
 *and* an absolute floor (``outlier_min_cl``, ``outlier_min_log_cd``), so that very smooth polars, whose MAD is
 tiny, do not get their ordinary curvature flagged. The worst point is flagged first and the fits are redone
 without it, until no point exceeds the limit, so one jump does not drag its neighbours along.
+
+At most ``outlier_max_flags`` points are flagged per polar and quantity. Without that cap the worst-first loop
+cascades on polars that run into stall: once the first post-stall point is left out, its neighbours are judged
+against fits reaching further into a curve that genuinely bends, exceed the limit in turn, and so on (53 of 57
+points of NACA4.5412 at Re 1.5e5 were flagged). A genuine jump is isolated, so a few flags per quantity are
+enough; the limit itself (MAD of the first pass and the absolute floor) is unchanged.
 """
 
 from __future__ import annotations
@@ -64,7 +70,7 @@ def flag_outliers(frame: pd.DataFrame, spec: DatasetConfig) -> np.ndarray:
     """Boolean mask of points breaking the polar's smoothness in cl or log(cd) (rule in the module docstring).
 
     Flags one point at a time, worst first, and refits without it, so a jump does not also condemn the
-    neighbours whose fits it spoiled.
+    neighbours whose fits it spoiled; stops after ``spec.outlier_max_flags`` flags per quantity.
     """
     x = frame["alpha_deg"].to_numpy(float)
     mask = np.zeros(len(x), dtype=bool)
@@ -78,7 +84,7 @@ def flag_outliers(frame: pd.DataFrame, spec: DatasetConfig) -> np.ndarray:
             continue
         limit = max(spec.outlier_mad * 1.4826 * np.median(np.abs(first[finite])), floor)
         flagged = np.zeros(len(x), dtype=bool)
-        while True:
+        for _ in range(spec.outlier_max_flags):
             r = np.abs(loo_residuals(x, y, spec.outlier_window, exclude=flagged))
             r[flagged | ~np.isfinite(r)] = 0.0
             worst = int(np.argmax(r))

@@ -30,7 +30,7 @@ class GenerateResult:
     def summary(self) -> dict[str, float]:
         points = sum(len(r.job.alphas) for r in self.results)
         solve_s = [t for r in self.results for t in r.run.point_seconds.values()]
-        out = {
+        out: dict[str, float] = {
             "polars_total": len(self.paths),
             "polars_run": len(self.results),
             "polars_skipped": len(self.paths) - len(self.results) - len(self.failures),

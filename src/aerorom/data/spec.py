@@ -12,7 +12,7 @@ from scipy.stats import qmc
 
 from aerorom.config import require
 from aerorom.data import xfoil
-from aerorom.data.naca import naca4_code, naca4_params
+from aerorom.data.naca import naca4_code, naca4_params, section_label
 
 
 @dataclass
@@ -41,12 +41,46 @@ class FamilyConfig:
 
 
 @dataclass
+class SectionConfig:
+    """One NACA 4-digit section family: a list of cambers (fractional allowed) at a fixed position and thickness.
+
+    Labels are ``NACA1.5412``-style for fractional cambers (see :mod:`aerorom.data.naca`); XFOIL gets those as
+    XFOIL-identical coordinates (``LOAD`` + ``PANE``), whole-percent cambers as its built-in ``NACA`` command.
+    """
+
+    camber: list[float] = field(default_factory=list)
+    camber_pos: float = 0.4
+    thickness: float = 0.12
+
+    def __post_init__(self):
+        require(len(self.camber) > 0, "section.camber must list at least one camber (fraction of chord)")
+        require(len(set(self.camber)) == len(self.camber), f"section.camber has repeated values: {list(self.camber)}")
+        require(
+            0 < self.camber_pos < 1 and abs(self.camber_pos * 10 - round(self.camber_pos * 10)) < 1e-6,
+            f"section.camber_pos must be a multiple of 0.1 in (0, 1), got {self.camber_pos}",
+        )
+        require(
+            0 < self.thickness < 1 and abs(self.thickness * 100 - round(self.thickness * 100)) < 1e-6,
+            f"section.thickness must be a multiple of 0.01 in (0, 1), got {self.thickness}",
+        )
+        for c in self.camber:
+            try:
+                section_label(c, self.camber_pos, self.thickness)
+            except ValueError as exc:
+                raise ValueError(f"section.camber: {exc}") from None
+
+    def labels(self) -> list[str]:
+        return [section_label(c, self.camber_pos, self.thickness) for c in self.camber]
+
+
+@dataclass
 class DatasetConfig:
     """Schema of ``conf/dataset/*.yaml``: which polars to compute and how to clean and split them."""
 
     name: str = "paper"
     airfoils: list[str] = field(default_factory=list)  # explicit NACA 4-digit codes
     family: FamilyConfig | None = None  # plus a sampled family of airfoils
+    section: SectionConfig | None = None  # plus a camber family of one section (fractional cambers allowed)
     re: list[float] = field(default_factory=list)
     alpha_min: float = -5.0
     alpha_max: float = 15.0
@@ -59,13 +93,18 @@ class DatasetConfig:
     overwrite: bool = False  # re-run polars whose raw file already exists
     max_failed_polars: int = 0  # XFOIL failures (crash/timeout) tolerated; those polars are reported as missing
     test_re: list[float] = field(default_factory=list)
+    # test also = every polar whose camber is in test_camber (test = camber in test_camber OR Re in test_re)
+    test_camber: list[float] = field(default_factory=list)
+    # val = every non-test polar whose camber is in val_camber OR whose Re is in val_re
+    val_camber: list[float] = field(default_factory=list)
     # val = every training polar at these Re (held out by Re); when set, val_fraction is ignored
     val_re: list[float] = field(default_factory=list)
-    val_fraction: float = 0.25  # used only when val_re is empty: fraction of training polars held out as val
+    val_fraction: float = 0.25  # used only when val_re and val_camber are empty: fraction of polars held out as val
     outlier_window: int = 3
     outlier_mad: float = 6.0
     outlier_min_cl: float = 0.03
     outlier_min_log_cd: float = 0.1
+    outlier_max_flags: int = 3  # per polar and quantity (cl, log cd): a stalled polar is not one long jump
 
     def __post_init__(self):
         require(
@@ -77,7 +116,10 @@ class DatasetConfig:
                 naca4_params(code)
             except ValueError as exc:
                 raise ValueError(f"dataset.airfoils: {exc}") from None
-        require(bool(self.airfoils) or self.family is not None, "dataset needs 'airfoils' or a 'family'")
+        require(
+            bool(self.airfoils) or self.family is not None or self.section is not None,
+            "dataset needs 'airfoils', a 'family' or a 'section'",
+        )
         require(
             len(self.re) > 0 and all(r > 0 for r in self.re), f"dataset.re must be positive values, got {list(self.re)}"
         )
@@ -110,9 +152,34 @@ class DatasetConfig:
             f"dataset.val_re {list(self.val_re)} with test_re {list(self.test_re)} leaves no training Re "
             f"in dataset.re {list(self.re)}",
         )
+        self._check_cambers()
+        require(self.outlier_max_flags >= 0, f"dataset.outlier_max_flags must be >= 0, got {self.outlier_max_flags}")
         require(self.outlier_window >= 2, f"dataset.outlier_window must be >= 2, got {self.outlier_window}")
         require(self.outlier_mad > 0, f"dataset.outlier_mad must be > 0, got {self.outlier_mad}")
         require(self.outlier_min_cl >= 0 and self.outlier_min_log_cd >= 0, "dataset outlier floors must be >= 0")
+
+    def _check_cambers(self) -> None:
+        held_out = [*self.test_camber, *self.val_camber]
+        if not held_out:
+            return
+        require(
+            self.section is not None,
+            f"dataset.test_camber/val_camber {held_out} need a 'section' (the cambers they pick from)",
+        )
+        assert self.section is not None
+        cambers = list(self.section.camber)
+        for key in ("test_camber", "val_camber"):
+            values = list(getattr(self, key))
+            require(len(set(values)) == len(values), f"dataset.{key} has repeated values: {values}")
+            unknown = [c for c in values if not any(abs(c - s) < 1e-9 for s in cambers)]
+            require(not unknown, f"dataset.{key} {unknown} not in dataset.section.camber {cambers}")
+        overlap = [c for c in self.val_camber if any(abs(c - t) < 1e-9 for t in self.test_camber)]
+        require(not overlap, f"dataset.val_camber {overlap} is also in dataset.test_camber")
+        require(
+            len(set(held_out)) < len(cambers) or bool(self.airfoils) or self.family is not None,
+            f"dataset.test_camber {list(self.test_camber)} with val_camber {list(self.val_camber)} leaves no "
+            f"training camber in dataset.section.camber {cambers}",
+        )
 
 
 def alphas(spec: DatasetConfig) -> np.ndarray:
@@ -122,10 +189,12 @@ def alphas(spec: DatasetConfig) -> np.ndarray:
 
 
 def airfoils(spec: DatasetConfig) -> list[str]:
-    """Explicit airfoils followed by the family sample (duplicates removed, order stable)."""
-    codes = [naca4_code(*naca4_params(c)) for c in spec.airfoils]
+    """Explicit airfoils, the family sample, then the section's cambers (duplicates removed, order stable)."""
+    codes = [section_label(*naca4_params(c)) for c in spec.airfoils]
     if spec.family is not None:
         codes += sample_family(spec.family)
+    if spec.section is not None:
+        codes += spec.section.labels()
     return list(dict.fromkeys(codes))
 
 

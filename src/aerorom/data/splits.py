@@ -1,14 +1,17 @@
 """Train / val / test assignment by whole polars.
 
-* test = every polar at a Reynolds number in ``test_re`` (the source study holds out Re = 1e6);
-* val, by Reynolds number (``val_re`` set): every training polar at the Re in ``val_re``. This mimics the test
-  condition, extrapolating to a higher Re the model has not seen (validation on the highest training Re for a
-  test at a higher one); ``val_fraction`` is then ignored (``val_re`` wins);
-* val, by polar (``val_re`` empty): a seeded hold-out of whole (airfoil, Re) polars from the training Reynolds
-  numbers. Whole polars, not single angles, because neighbouring angles 0.5 deg apart are nearly identical:
-  validating on them would measure interpolation and reward overfitting. The chosen polars use distinct airfoils
-  and distinct Re where possible, so every airfoil and every training Re keeps data in train. This measures
-  interpolation between training Re and was found not to predict the error of a Re extrapolation.
+* test = every polar at a Reynolds number in ``test_re`` (the source study holds out Re = 1e6) OR with a camber in
+  ``test_camber`` (the wing dataset also holds out whole sections);
+* val, by Reynolds number and/or camber (``val_re`` or ``val_camber`` set): every polar that is not test and whose
+  Re is in ``val_re`` OR whose camber is in ``val_camber``. For the paper this mimics the test condition,
+  extrapolating to a higher Re the model has not seen (validation on the highest training Re for a test at a
+  higher one); ``val_fraction`` is then ignored;
+* train = the rest, so train never holds a test or val camber, nor a test or val Re;
+* val, by polar (``val_re`` and ``val_camber`` empty): a seeded hold-out of whole (airfoil, Re) polars from the
+  training Reynolds numbers. Whole polars, not single angles, because neighbouring angles 0.5 deg apart are
+  nearly identical: validating on them would measure interpolation and reward overfitting. The chosen polars use
+  distinct airfoils and distinct Re where possible, so every airfoil and every training Re keeps data in train.
+  This measures interpolation between training Re and was found not to predict the error of a Re extrapolation.
 """
 
 from __future__ import annotations
@@ -41,13 +44,29 @@ def choose_val_polars(polars: list[tuple[str, float]], fraction: float, seed: in
 
 
 def assign_splits(table: pd.DataFrame, spec: DatasetConfig, seed: int) -> pd.Series:
-    """train / val / test label per row (see the module docstring for the rule; ``val_re`` wins over
-    ``val_fraction``)."""
-    test = table["re"].isin([float(r) for r in spec.test_re])
-    if spec.val_re:
-        is_val = table["re"].isin([float(r) for r in spec.val_re]) & ~test
+    """train / val / test label per row (see the module docstring for the rule; ``val_re``/``val_camber`` win
+    over ``val_fraction``)."""
+    test = _held_out(table, spec.test_re, spec.test_camber)
+    if spec.val_re or spec.val_camber:
+        is_val = _held_out(table, spec.val_re, spec.val_camber) & ~test
     else:
         train_polars = sorted({(a, r) for a, r in zip(table.loc[~test, "airfoil"], table.loc[~test, "re"])})
         val = choose_val_polars(train_polars, spec.val_fraction, seed)
         is_val = pd.Series([(a, r) in val for a, r in zip(table["airfoil"], table["re"])], index=table.index) & ~test
     return pd.Series(np.where(test, "test", np.where(is_val, "val", "train")), index=table.index)
+
+
+def _held_out(table: pd.DataFrame, res: list[float], cambers: list[float]) -> pd.Series:
+    """Rows whose Re is in ``res`` OR whose camber is in ``cambers`` (membership up to float rounding)."""
+    held = _in(table["re"], res)
+    if cambers:
+        held |= _in(table["camber"], cambers)
+    return held
+
+
+def _in(values: pd.Series, wanted: list[float]) -> pd.Series:
+    if not wanted:
+        return pd.Series(False, index=values.index)
+    v = values.to_numpy(float)[:, None]
+    w = np.asarray(wanted, dtype=float)[None, :]
+    return pd.Series(np.isclose(v, w, rtol=1e-9, atol=1e-12).any(axis=1), index=values.index)

@@ -32,20 +32,25 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import IO
 
 from tqdm.auto import tqdm
 
+from aerorom.data import naca
 from aerorom.io import atomic_path
 
 DEFAULT_ITER = 150
 DEFAULT_TIMEOUT_S = 120.0
 DEFAULT_STOP_AFTER = 3  # consecutive non-converged angles that end a branch
-# Wall time of one viscous point inside a sweep on a quiet core of this project's machine (benchmarks/xfoil_speed.py;
-# 40-60 ms when all cores are busy); used only to print a cost estimate before a large generation.
-TYPICAL_SECONDS_PER_POINT = 0.03
+# Whole-process XFOIL seconds per requested point (start-up, paneling and non-converged angles included), measured
+# on this project's shared 2-core machine: 0.03 for the paper's -5..15 deg sweeps, ~0.042 for sweeps into stall
+# (-8..20 deg, Re down to 1.5e5: metrics/data/wing.json). The larger figure is used, so the estimate printed before a
+# generation errs on the long side.
+TYPICAL_SECONDS_PER_POINT = 0.042
 
 _NACA_RE = _re.compile(r"^\s*NACA\s*(\d{4,5})\s*$", _re.IGNORECASE)
 _POLAR_NAME = "polar.pol"  # XFOIL writes here, inside a private temporary directory
+_COORD_NAME = "foil.dat"  # coordinate airfoils: LOADed from here (short, relative to XFOIL's working directory)
 
 
 class XfoilError(RuntimeError):
@@ -139,9 +144,36 @@ def polar_filename(airfoil: str, re: float, ncrit: float = 9.0) -> str:
 
 def _airfoil_label(airfoil: str) -> str:
     match = _NACA_RE.match(airfoil)
-    if not match:
-        raise ValueError(f"unsupported airfoil {airfoil!r}: expected a NACA 4/5-digit code such as 'NACA2412'")
-    return f"NACA{match.group(1)}"
+    if match:
+        return f"NACA{match.group(1)}"
+    try:
+        return naca.section_label(*naca.naca4_params(airfoil))
+    except ValueError:
+        raise ValueError(
+            f"unsupported airfoil {airfoil!r}: expected a NACA 4/5-digit code such as 'NACA2412' "
+            f"or a fractional-camber NACA 4-digit label such as 'NACA1.5412'"
+        ) from None
+
+
+def coordinate_file(airfoil: str, load: bool | None = None) -> str | None:
+    """The coordinate file XFOIL ``LOAD``s for ``airfoil``, or None when its ``NACA`` command builds it.
+
+    Plain 4/5-digit codes use XFOIL's built-in ``NACA`` command; any other label (fractional camber, e.g.
+    ``NACA1.5412``) is written with :func:`aerorom.data.naca.naca4_coordinates`, XFOIL's own construction, so both
+    paths give identical polars for integer codes. ``load=True`` forces the coordinate path for a plain 4-digit
+    code (to check that agreement); ``load=False`` forbids it.
+    """
+    label = _airfoil_label(airfoil)
+    plain = bool(_NACA_RE.match(label))
+    if load is None:
+        load = not plain
+    if not load:
+        if not plain:
+            raise ValueError(f"{airfoil!r} is not a plain NACA code: XFOIL's NACA command cannot build it")
+        return None
+    if len(label) != 8 and "." not in label:
+        raise ValueError(f"{airfoil!r}: coordinates are written for NACA 4-digit sections only")
+    return naca.dat_text(label, naca.coordinates_for(label))
 
 
 def _describe(airfoil: str, re: float, ncrit: float) -> str:
@@ -159,15 +191,27 @@ def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
 
 
 def setup_commands(
-    airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER, polar_name: str = _POLAR_NAME
+    airfoil: str,
+    re: float,
+    ncrit: float = 9.0,
+    iter: int = DEFAULT_ITER,
+    polar_name: str = _POLAR_NAME,
+    load: bool | None = None,
 ) -> list[str]:
-    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar_name``."""
-    digits = _airfoil_label(airfoil)[4:]
+    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar_name``.
+
+    Plain NACA codes use XFOIL's ``NACA`` command; other labels ``LOAD`` the coordinate file ``foil.dat`` (written
+    into XFOIL's working directory, see :func:`coordinate_file`, which also explains ``load``) and repanel it with
+    ``PANE`` as ``NACA`` does.
+    """
+    label = _airfoil_label(airfoil)
+    loads = coordinate_file(label, load) is not None
+    geometry = [f"LOAD {_COORD_NAME}", "PANE"] if loads else [f"NACA {label[4:]}"]
     return [
         "PLOP",
         "G F",
         "",  # no graphics window
-        f"NACA {digits}",
+        *geometry,
         "OPER",
         "VPAR",
         f"N {ncrit:g}",
@@ -208,13 +252,16 @@ class _Session:
             bufsize=0,
             start_new_session=True,
         )
+        assert self.proc.stdin is not None and self.proc.stdout is not None  # both are PIPEs
+        self.stdin: IO[bytes] = self.proc.stdin
+        self.stdout: IO[bytes] = self.proc.stdout
 
     def _read_chunk(self) -> bool:
         """Append what XFOIL printed next to ``output``; False at end of output. Raises at the deadline."""
         remaining = self.deadline - time.monotonic()
         if remaining <= 0:
             raise subprocess.TimeoutExpired("xfoil", 0)
-        fd = self.proc.stdout.fileno()
+        fd = self.stdout.fileno()
         if select.select([fd], [], [], remaining)[0]:
             chunk = os.read(fd, 1 << 16)
             if not chunk:
@@ -231,7 +278,7 @@ class _Session:
 
     def command(self, line: str) -> bytes:
         try:
-            self.proc.stdin.write(line.encode() + b"\n")
+            self.stdin.write(line.encode() + b"\n")
         except BrokenPipeError:
             raise _Ended from None
         return self.wait_prompt()
@@ -239,8 +286,8 @@ class _Session:
     def finish(self) -> int:
         """Send QUIT and wait for the exit status (within the deadline)."""
         try:
-            self.proc.stdin.write(b"QUIT\n")
-            self.proc.stdin.close()
+            self.stdin.write(b"QUIT\n")
+            self.stdin.close()
         except BrokenPipeError:
             pass
         while self._read_chunk():
@@ -299,12 +346,13 @@ def run_polar(
     timeout_s: float = DEFAULT_TIMEOUT_S,
     iter: int = DEFAULT_ITER,
     stop_after: int = DEFAULT_STOP_AFTER,
+    load: bool | None = None,
 ) -> Path:
     """Run one XFOIL polar and move its polar file to ``out_path`` (default: canonical name in the cwd).
 
     See :func:`run_polar_detailed` (which also reports per-angle timing and convergence).
     """
-    return run_polar_detailed(airfoil, re, alphas, ncrit, out_path, timeout_s, iter, stop_after).path
+    return run_polar_detailed(airfoil, re, alphas, ncrit, out_path, timeout_s, iter, stop_after, load).path
 
 
 def run_polar_detailed(
@@ -316,13 +364,16 @@ def run_polar_detailed(
     timeout_s: float = DEFAULT_TIMEOUT_S,
     iter: int = DEFAULT_ITER,
     stop_after: int = DEFAULT_STOP_AFTER,
+    load: bool | None = None,
 ) -> PolarRun:
     """Run one XFOIL polar: sweep up from 0 deg, re-initialise, sweep down; return per-angle details.
 
     XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``;
     the file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are simply
     absent from the file, as XFOIL writes it. After ``stop_after`` consecutive failures a branch is abandoned
-    (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations).
+    (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations). ``load``
+    chooses between XFOIL's ``NACA`` command and LOADed coordinates (default: the command for plain codes, see
+    :func:`coordinate_file`).
     """
     if not (
         math.isfinite(re)
@@ -345,7 +396,7 @@ def run_polar_detailed(
             f"angles of attack {bad} for {_describe(airfoil, re, ncrit)} must be finite and within +-90 deg"
         )
     out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
-    setup = setup_commands(airfoil, re, ncrit, iter)
+    setup = setup_commands(airfoil, re, ncrit, iter, load=load)
     up, down = sweep_order(alphas)
     exe = xfoil_executable()
     env = dict(os.environ)
@@ -354,7 +405,10 @@ def run_polar_detailed(
     times: dict[float, float] = {}
     failed: list[float] = []
     skipped: list[float] = []
+    coordinates = coordinate_file(airfoil, load)
     with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-") as work:
+        if coordinates is not None:
+            (Path(work) / _COORD_NAME).write_text(coordinates)
         session = _Session(exe, env, work, deadline=time.monotonic() + timeout_s)
         try:
             session.wait_prompt()
@@ -392,7 +446,7 @@ def run_polar_detailed(
             _kill(session.proc)
             raise
         finally:
-            for stream in (session.proc.stdin, session.proc.stdout):
+            for stream in (session.stdin, session.stdout):
                 stream.close()
         if returncode != 0:
             raise XfoilCrash(
@@ -427,11 +481,14 @@ class PolarJob:
 
 
 def input_digest(job: PolarJob) -> str:
-    """SHA-256 of everything that decides XFOIL's input for ``job``: same digest, same polar (XFOIL is
-    deterministic)."""
+    """SHA-256 of everything that decides XFOIL's input for ``job`` (keystrokes, angles and, for coordinate
+    airfoils, the coordinate file): same digest, same polar (XFOIL is deterministic)."""
     up, down = sweep_order(job.alphas)
     lines = setup_commands(job.airfoil, job.re, job.ncrit, job.iter)
     lines += [f"up {a:g}" for a in up] + [f"down {a:g}" for a in down] + [f"stop_after {job.stop_after}"]
+    coordinates = coordinate_file(job.airfoil)
+    if coordinates is not None:  # plain codes: nothing added, so their digests (and manifests) stay as they were
+        lines += [f"{_COORD_NAME}:", coordinates]
     return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 

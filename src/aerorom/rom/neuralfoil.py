@@ -18,9 +18,18 @@ def neuralfoil_available() -> bool:
 
 
 def kulfan_parameters(airfoil: str) -> dict:
+    """Kulfan (CST) parameters of the section XFOIL analysed for ``airfoil`` (any NACA 4-digit label, fractional
+    cambers such as ``NACA1.5412`` included).
+
+    Built from :func:`aerorom.data.naca.coordinates_for`, XFOIL's own NACA construction, not from aerosandbox's
+    name lookup (``asb.Airfoil("naca2412")``), whose textbook geometry (thickness normal to the camber line, closed
+    trailing edge) differs from XFOIL's and roughly doubles NeuralFoil's error against these polars.
+    """
     import aerosandbox as asb
 
-    return asb.Airfoil(airfoil.lower()).to_kulfan_airfoil().kulfan_parameters
+    from aerorom.data.naca import coordinates_for
+
+    return asb.Airfoil(name=airfoil, coordinates=coordinates_for(airfoil)).to_kulfan_airfoil().kulfan_parameters
 
 
 def neuralfoil_predictions(df: pd.DataFrame, model_size: str = "xlarge") -> pd.DataFrame:

@@ -60,6 +60,47 @@ stages:
       - reports/figures/prepare_paper_polars.png:
           cache: false
 
+  # The wing dataset: the NACA m412 family the actuator moves through (camber 0-6 % in 0.5 % steps, Re 1.5e5-2e6,
+  # alpha -8..20 deg); test/val hold out whole cambers and Reynolds numbers (interpolation, see conf/dataset/wing.yaml).
+  data_wing:
+    cmd: aerorom-data dataset=wing
+    deps:
+      - src/aerorom/data/xfoil.py
+      - src/aerorom/data/naca.py
+      - src/aerorom/data/spec.py
+      - src/aerorom/data/generate.py
+      - src/aerorom/data/polars.py
+      - src/aerorom/apps/data.py
+    params:
+      - conf/dataset/wing.yaml:
+    outs:
+      - data/raw/wing:
+          cache: false
+          persist: true
+    metrics:
+      - metrics/data/wing.json:
+          cache: false
+
+  prepare_wing:
+    cmd: aerorom-prepare dataset=wing
+    deps:
+      - data/raw/wing
+      - src/aerorom/data
+      - src/aerorom/apps/prepare.py
+    params:
+      - conf/dataset/wing.yaml:
+      - conf/config.yaml:
+          - seed
+    outs:
+      - data/processed/wing:
+          cache: false
+    metrics:
+      - metrics/prepare/wing.json:
+          cache: false
+    plots:
+      - reports/figures/prepare_wing_polars.png:
+          cache: false
+
   train:
     foreach: ${variants}
     do:

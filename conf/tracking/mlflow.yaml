@@ -4,6 +4,14 @@ enabled: true
 uri: sqlite:///${paths.root}/mlflow.db
 # Artifacts (plots, configs, traces, models) of new experiments go here instead of the cwd's ./mlruns.
 artifact_root: ${paths.root}/mlartifacts
-experiment_name: ${experiment_name}
-# Model-registry name of the PI-ROM; the best variant carries the alias `champion`.
+# One naming scheme (descriptions are set in the UI when an experiment is created):
+#   aerorom         every stage run, named "<stage> · <what>" ("simulate · iteration3 · Montreal"); filter by tags
+#   aerorom-sweeps  Hydra multiruns / Optuna sweeps: a parent run per sweep, its jobs nested under it
+#   study           the comparison: one run per iteration with ROM accuracy + lap results (aerorom-report)
+experiment_name: aerorom
+sweep_experiment_name: aerorom-sweeps
+study_experiment_name: study
+# Model-registry name of the PI-ROM; the alias `champion` follows the best validation score among registered
+# versions. Only single training runs register (register: auto); a sweep's trials never do.
 registered_model: aerorom-pirom
+register: auto

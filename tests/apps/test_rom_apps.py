@@ -69,7 +69,7 @@ def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
     for name in ("parity", "polars", "error_heatmaps", "lift_surface", "prediction_time", "training_history"):
         assert (figures / f"{name}.png").stat().st_size > 5_000, name
     per_airfoil = pd.read_csv(figures / "per_airfoil.csv")
-    assert sorted(per_airfoil["airfoil"]) == ["NACA0412", "NACA1412", "NACA2412", "NACA4412"]
+    assert sorted(per_airfoil["airfoil"]) == ["NACA0012", "NACA1412", "NACA2412", "NACA4412"]
     assert per_airfoil["n"].sum() == metrics["test_n"]
     assert pd.read_csv(figures / "per_re.csv")["re"].tolist() == [1e6]
     targets = pd.read_csv(figures / "targets.csv")

@@ -27,5 +27,5 @@ def synthetic_polars(
     stall = nonlinear * np.log1p(np.exp((a - 9.0 - 1e-6 * (r - 5e5)) / 1.5))
     cl = cl_lin - 0.05 * stall + noise * rng.standard_normal(a.size)
     cd = cd_lin * (1.0 + 0.3 * stall) + 0.1 * noise * rng.standard_normal(a.size)
-    airfoil = np.array([f"NACA{int(round(x * 100))}412" for x in c])
+    airfoil = np.array([f"NACA{int(round(x * 100))}412" if x > 0 else "NACA0012" for x in c])
     return pd.DataFrame({"airfoil": airfoil, "camber": c, "re": r, "alpha_deg": a, "cl": cl, "cd": cd})

@@ -67,7 +67,15 @@ def pipeline(tmp_path_factory):
         "track=sprint",
         f"publish.metrics_file={root}/metrics/simulate/iteration3/sprint.json",
     )
-    app(root, "simulate", "-m", "experiment=fixed,drs", "track=sprint", f"hydra.sweep.dir={root}/multirun/sim")
+    app(
+        root,
+        "simulate",
+        "-m",
+        "experiment=fixed,drs",
+        "track=sprint",
+        f"hydra.sweep.dir={root}/multirun/sim",
+        "publish.metrics_file=${paths.metrics_dir}/simulate/${experiment_name}/sprint.json",
+    )
     app(root, "report")
     return root
 
@@ -80,7 +88,7 @@ def runs(root: Path, experiment: str):
 
 
 def test_train_and_evaluate_runs_carry_params_tags_and_every_rom_metric(pipeline):
-    client, found = runs(pipeline, "default")
+    client, found = runs(pipeline, "aerorom")
     by_stage = {r.data.tags["stage"]: r for r in found}
     assert {"train", "evaluate", "report"} <= set(by_stage)
     train, evaluate = by_stage["train"], by_stage["evaluate"]
@@ -94,11 +102,16 @@ def test_train_and_evaluate_runs_carry_params_tags_and_every_rom_metric(pipeline
     for key in ROM_METRICS:  # the same numbers in MLflow and in DVC's metrics file
         assert evaluate.data.metrics[key] == pytest.approx(on_disk[key])
     assert client.get_model_version_by_alias(REGISTERED_MODEL, CHAMPION_ALIAS).run_id == train.info.run_id
+    assert train.info.run_name == "train · iteration2" and evaluate.info.run_name == "evaluate · iteration2"
+    contexts = {
+        i.dataset.name: {t.key: t.value for t in i.tags}["mlflow.data.context"] for i in train.inputs.dataset_inputs
+    }
+    assert contexts == {"paper/train": "training", "paper/val": "validation"}  # the UI's Dataset column
 
 
 def test_simulate_run_logs_every_lap_metric_under_its_experiment(pipeline):
-    _, found = runs(pipeline, "iteration3")
-    (lap,) = found
+    _, found = runs(pipeline, "aerorom")
+    (lap,) = [r for r in found if r.data.tags["experiment"] == "iteration3"]
     assert lap.data.tags["iteration"] == "3" and lap.data.tags["stage"] == "simulate"
     assert lap.data.params["controller.kind"] == "objective"
     assert set(LAP_METRICS) <= set(lap.data.metrics)
@@ -107,7 +120,7 @@ def test_simulate_run_logs_every_lap_metric_under_its_experiment(pipeline):
 
 
 def test_simulate_multirun_is_a_parent_with_one_child_per_job(pipeline):
-    _, found = runs(pipeline, "default")
+    _, found = runs(pipeline, "aerorom-sweeps")
     (parent,) = [r for r in found if r.data.tags["stage"] == "multirun"]
     children = [r for r in found if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
     assert sorted(c.data.tags["experiment"] for c in children) == ["drs", "fixed"]
@@ -120,3 +133,26 @@ def test_report_shows_this_run_beside_the_source_study(pipeline):
     assert "26.58" in text and f"{evaluate['speedup_vs_xfoil']:.4g}" in text
     assert "### sprint" in text and "iteration3" in text
     assert "Missing measurements" not in text  # every contract metric was written
+
+
+def test_the_iterations_sit_side_by_side_in_the_study_experiment(pipeline):
+    client, found = runs(pipeline, "study")
+    parents = {r.info.run_name: r for r in found if r.data.tags["track"] == "all"}
+    assert set(parents) == {"iteration3", "fixed", "drs"}
+    it3 = parents["iteration3"]
+    assert it3.data.tags["iteration"] == "3" and it3.data.tags["model_variant"] == "iteration2"
+    assert it3.data.tags["controller"] == "objective"
+    on_disk = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
+    lap = json.loads((pipeline / "metrics" / "simulate" / "iteration3" / "sprint.json").read_text())
+    for key in ("test_cd_mae", "test_cl_r2", "speedup_vs_xfoil"):  # the ROM's accuracy and speed ...
+        assert it3.data.metrics[key] == pytest.approx(on_disk[key])
+    for key in ("lap_time_s", "energy_drag_kj"):  # ... beside its laps (mean over tracks; one track here)
+        assert it3.data.metrics[key] == pytest.approx(lap[key])
+        assert it3.data.metrics[f"sprint/{key}"] == pytest.approx(lap[key])
+    assert "test_cd_mae" not in parents["fixed"].data.metrics  # a fixed wing decides with no ROM
+    (child,) = [r for r in found if r.data.tags.get("mlflow.parentRunId") == it3.info.run_id]
+    assert child.info.run_name == "iteration3 · sprint" and child.data.tags["track"] == "sprint"
+    # re-running the report replaces the study runs instead of duplicating them
+    app(pipeline, "report")
+    _, again = runs(pipeline, "study")
+    assert sorted(r.info.run_name for r in again) == sorted(r.info.run_name for r in found)

@@ -106,7 +106,7 @@ def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     }
     # each sweep invocation is one MLflow parent run holding its trials as children
     client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path}/mlflow.db")
-    exp = client.get_experiment_by_name("rom_optuna")
+    exp = client.get_experiment_by_name("toy")  # the toy app keeps its sweeps in its own experiment
     runs = client.search_runs([exp.experiment_id])
     parents = [r for r in runs if r.data.tags["stage"] == "multirun"]
     assert len(parents) == 2
@@ -159,8 +159,12 @@ def test_rom_optuna_sweeps_the_real_train_app_and_resumes(tmp_path):
     assert {"model.width", "model.depth", "model.activation", "model.lr", "model.weight_decay"} <= set(trials[0].params)
     assert "model.epochs" not in trials[0].params
     # the trials' objective is the validation objective each train run logged, and nothing touched <root>/models
-    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path}/mlflow.db")
-    exp = client.get_experiment_by_name("rom_optuna")
+    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    client = MlflowClient(tracking_uri=uri, registry_uri=uri)
+    exp = client.get_experiment_by_name("aerorom-sweeps")
     children = [r for r in client.search_runs([exp.experiment_id]) if r.data.tags["stage"] == "train"]
     assert sorted(r.data.metrics["val_objective"] for r in children) == pytest.approx(sorted(t.value for t in trials))
+    assert all(r.data.tags["experiment"] == "rom_optuna" for r in children)
     assert not (tmp_path / "models").exists()
+    # a sweep's trials are not deployments: no model version, so `champion` cannot move to a trial's model
+    assert client.search_model_versions("name='aerorom-pirom'") == []

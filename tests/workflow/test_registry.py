@@ -18,8 +18,9 @@ from aerorom.data.tables import read_table
 from aerorom.rom import PIROM
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.train import fit_pirom
+from aerorom.workflow.tracking._mlflow_compat import fluent_uri
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, REGISTERED_MODEL
-from aerorom.workflow.tracking.registry import load_champion, log_pirom_model
+from aerorom.workflow.tracking.registry import PIROMPyfunc, load_champion, load_champion_files, log_pirom_model
 from aerorom.workflow.tracking.runs import tracked_run
 
 REPO = Path(__file__).resolve().parents[2]
@@ -87,3 +88,52 @@ def test_non_finite_score_is_refused(tmp_path, two_roms):
             log_pirom_model(run, two_roms["short"][0], score=float("nan"))
         with pytest.raises(FileNotFoundError, match="ROM directory"):
             log_pirom_model(run, tmp_path / "nope", score=1.0)
+
+
+def _register_both(tmp_path, two_roms):
+    with initialize_config_dir(config_dir=str(APP_CONF)):
+        cfg = compose("app", overrides=[f"hydra.searchpath=[file://{conf_dir()}]", f"paths.root={tmp_path}"])
+    for rom_dir, score in two_roms.values():
+        with tracked_run(cfg, stage="train") as run:
+            log_pirom_model(run, rom_dir, score=score)
+    return f"sqlite:///{tmp_path}/mlflow.db"
+
+
+def test_champion_loads_from_its_files_without_running_artifact_code(tmp_path, two_roms):
+    uri = _register_both(tmp_path, two_roms)
+    best = min(two_roms, key=lambda n: two_roms[n][1])
+    rom = load_champion_files(uri, dest=str(tmp_path / "download"))
+    assert rom.predict(4.0, 0.02, 6e5) == PIROM.load(two_roms[best][0]).predict(4.0, 0.02, 6e5)
+    assert not list((tmp_path / "mlartifacts").rglob("*.pkl"))  # a model from code: no pickle in the store
+
+
+def test_a_replaced_champion_artifact_is_refused(tmp_path, two_roms):
+    uri = _register_both(tmp_path, two_roms)
+    best = min(two_roms, key=lambda n: two_roms[n][1])
+    other = next(n for n in two_roms if n != best)
+    for stored in (tmp_path / "mlartifacts").rglob("pirom.pt"):
+        if PIROM.load(stored.parent).name == best:  # swap the champion's weights for the other model's
+            stored.write_bytes((two_roms[other][0] / "pirom.pt").read_bytes())
+    with pytest.raises(ValueError, match="does not match"):
+        load_champion_files(uri, dest=str(tmp_path / "download"))
+
+
+def test_models_registered_before_the_layout_move_still_load(tmp_path, two_roms):
+    """A version logged as a pickled object whose class path is the old ``aerorom.tracking.PIROMPyfunc``."""
+    with initialize_config_dir(config_dir=str(APP_CONF)):
+        cfg = compose("app", overrides=[f"hydra.searchpath=[file://{conf_dir()}]", f"paths.root={tmp_path}"])
+    rom_dir = two_roms["longer"][0]
+    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    with tracked_run(cfg, stage="train") as run, fluent_uri(run.tracking_uri):
+        mlflow.start_run(run_id=run.run_id)
+        info = mlflow.pyfunc.log_model(name="pirom", python_model=PIROMPyfunc(), artifacts={"pirom": str(rom_dir)})
+        mlflow.end_run()
+        run.client.update_run(run.run_id, status="RUNNING")
+    (pickled,) = (tmp_path / "mlartifacts").rglob("python_model.pkl")
+    # exactly what the pre-move pickle held: an argument-less instance of the class at its old import path
+    pickled.write_bytes(b"\x80\x04caerorom.tracking\nPIROMPyfunc\n)\x81.")
+    with fluent_uri(uri):
+        old = mlflow.pyfunc.load_model(info.model_uri)
+    queries = pd.DataFrame({"alpha_deg": [2.0], "camber": [0.02], "re": [5e5]})
+    cl, _ = PIROM.load(rom_dir).predict(2.0, 0.02, 5e5)
+    assert old.predict(queries)["cl"].iloc[0] == pytest.approx(cl, rel=1e-12)

@@ -250,3 +250,16 @@ def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
     assert all(
         r.info.status == "FINISHED" for r in runs_of(client_for(tmp_path), "toy") if r.info.run_id != run.info.run_id
     )
+
+
+def test_stage_runs_follow_the_naming_scheme_with_readable_names_and_described_experiments(tmp_path, make_cfg):
+    cfg = make_cfg("tracking=mlflow", "experiment=iteration3", "track=circuit", "track.name=Montreal")
+    with tracked_run(cfg, stage="simulate"):
+        pass
+    client = client_for(tmp_path)
+    (run,) = runs_of(client, "aerorom")
+    assert run.info.run_name == "simulate · iteration3 · Montreal"
+    assert run.data.tags["track"] == "Montreal" and run.data.tags["controller"] == "objective"
+    assert run.data.tags["iteration"] == "3" and run.data.tags["model_variant"] == "iteration2"
+    assert "stage run" in client.get_experiment_by_name("aerorom").tags["mlflow.note.content"]
+    assert "logs nothing here" in client.get_experiment_by_name("Default").tags["mlflow.note.content"]

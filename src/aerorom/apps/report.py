@@ -8,13 +8,31 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mlflow.tracking import MlflowClient
 from omegaconf import DictConfig
 from rich.console import Console
 
-from aerorom.apps import hydra_app
+from aerorom.apps import compose, hydra_app
 from aerorom.workflow.report import StudyResults, metrics_mapping, summary_tables, write_report
+from aerorom.workflow.report.study_runs import ExperimentInfo, compare_url, log_study, study_summary
 from aerorom.workflow.tracking.config import resolve_tracking_uri, tracking_config
+from aerorom.workflow.tracking.provenance import git_commit
 from aerorom.workflow.tracking.runs import tracked_run
+
+
+def _experiment(name: str) -> ExperimentInfo | None:
+    """What conf/experiment/<name>.yaml selects (None for a name that is not an experiment config)."""
+    try:
+        chosen = compose(f"experiment={name}")
+    except Exception:
+        return None
+    controller = str(chosen.controller.kind)
+    return ExperimentInfo(
+        iteration=str(chosen.iteration),
+        model_variant=str(chosen.model.name),
+        controller=controller,
+        decides_with_rom=chosen.aero.kind == "rom" and controller not in ("fixed", "drs"),
+    )
 
 
 def run(cfg: DictConfig) -> str:
@@ -31,6 +49,9 @@ def run(cfg: DictConfig) -> str:
         report = write_report(metrics_dir, reports_dir, extra_figures=stage_figures)
         results = StudyResults.load(metrics_dir)
         tracker.log_metrics(metrics_mapping(results))
+        tcfg = tracking_config(cfg)
+        if tcfg.enabled:
+            log_study(results, {e: info for e in results.experiments if (info := _experiment(e))}, tcfg, git_commit())
         tracker.log_artifact(report, "report")
         for folder in ("figures", "tables"):
             if (reports_dir / folder).is_dir():
@@ -39,10 +60,12 @@ def run(cfg: DictConfig) -> str:
     for table in summary_tables(results):
         console.print(table)
     console.print(f"report: {report.resolve()}")
-    tcfg = tracking_config(cfg)
     if tcfg.enabled:
         uri = resolve_tracking_uri(tcfg.uri)
         console.print(f"MLflow store: {uri}  (open: mlflow ui --backend-store-uri {uri})")
+        summary = study_summary(MlflowClient(tracking_uri=uri), tcfg)
+        if summary and summary[1]:
+            console.print("iterations side by side: " + compare_url("http://127.0.0.1:5000", *summary))
     return str(report)
 
 

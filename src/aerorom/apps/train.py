@@ -40,6 +40,8 @@ def run(cfg: DictConfig) -> float:
         loss_plot = save_figure(
             figures / "training_history.png", plot_training_history(history, f"training: {model_cfg.name}")
         )
+        tracker.log_dataset(train_df, f"{cfg.dataset.name}/train", data_dir / "train.csv", "training")
+        tracker.log_dataset(val_df, f"{cfg.dataset.name}/val", data_dir / "val.csv", "validation")
         tracker.log_metrics(metrics)
         tracker.log_artifact(loss_plot, "figures")
         log_pirom_model(tracker, model_dir, score=metrics["val_objective"])

@@ -8,6 +8,10 @@ defaults:
 
 seed: 0
 experiment_name: toy
+# the toy app keeps its runs and its sweeps in an experiment of its own
+tracking:
+  experiment_name: toy
+  sweep_experiment_name: toy
 iteration: "0"
 toy:
   x: 0.0

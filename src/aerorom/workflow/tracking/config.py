@@ -26,14 +26,37 @@ class TrackingConfig:
     enabled: bool = True
     uri: str = "sqlite:///mlflow.db"
     artifact_root: str = "mlartifacts"
-    experiment_name: str = "default"
+    experiment_name: str = "aerorom"  # every stage run (filter by tags.stage, tags.iteration, tags.track)
+    sweep_experiment_name: str = "aerorom-sweeps"  # Hydra multiruns: a parent run per sweep, its trials nested
+    study_experiment_name: str = "study"  # one comparison run per iteration (written by aerorom-report)
     registered_model: str = REGISTERED_MODEL
+    # register trained models: "auto" = single runs only (a sweep's trials are not deployed), "always", "never"
+    register: str = "auto"
 
     def __post_init__(self) -> None:
         if self.enabled:
             require(bool(self.uri.strip()), "tracking.uri must not be empty when tracking.enabled is true")
             require(bool(self.experiment_name.strip()), "tracking.experiment_name must not be empty")
             require(bool(self.registered_model.strip()), "tracking.registered_model must not be empty")
+            for key in ("sweep_experiment_name", "study_experiment_name"):
+                require(bool(getattr(self, key).strip()), f"tracking.{key} must not be empty")
+        require(
+            self.register in ("auto", "always", "never"),
+            f"tracking.register must be auto|always|never, got {self.register!r}",
+        )
+
+
+#: What each experiment of the scheme holds (set as its description in the MLflow UI when it is created).
+EXPERIMENT_DESCRIPTIONS = {
+    "experiment_name": "Every aerorom stage run (data, prepare, train, evaluate, simulate, compare, report), one run "
+    "per app invocation. Filter with tags.stage, tags.iteration, tags.track, tags.model_variant.",
+    "sweep_experiment_name": "Hydra multiruns and Optuna sweeps: one parent run per sweep (best value and "
+    "parameters), each job or trial nested under it.",
+    "study_experiment_name": "The study side by side: one run per iteration (iteration1-4, fixed, drs) with its "
+    "ROM's accuracy and speed and its laps (mean over tracks), a child run per track. Start here.",
+}
+#: MLflow creates this experiment in every new store; aerorom never logs to it and says so in its description.
+MLFLOW_DEFAULT_EXPERIMENT = "Default"
 
 
 # --------------------------------------------------------------------------------------------------------------

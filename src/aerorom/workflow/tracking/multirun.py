@@ -13,7 +13,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from aerorom import io
-from aerorom.workflow.tracking.config import PARENT_RUN_FILE, flatten_config, tracking_config
+from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, PARENT_RUN_FILE, flatten_config, tracking_config
 from aerorom.workflow.tracking.provenance import run_tags
 from aerorom.workflow.tracking.runs import OWNER_HOST_TAG, OWNER_PID_TAG, MlflowRun, client_for, experiment_id_for
 
@@ -34,7 +34,9 @@ class MultirunParentCallback(Callback):
         if not tcfg.enabled:
             return
         client, uri = client_for(tcfg)
-        experiment_id = experiment_id_for(client, tcfg.experiment_name, tcfg.artifact_root)
+        experiment_id = experiment_id_for(
+            client, tcfg.sweep_experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["sweep_experiment_name"]
+        )
         overrides = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
         job_name = str(OmegaConf.select(config, "hydra.job.name", default="multirun"))
         tags = run_tags(config, stage="multirun")
@@ -42,7 +44,8 @@ class MultirunParentCallback(Callback):
         tags["sweep_overrides"] = " ".join(overrides)[:5000]
         sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
         tags["sweeper"] = str(sweeper)
-        created = client.create_run(experiment_id, run_name=f"multirun:{job_name}", tags=tags)
+        kind = "optuna sweep" if "optuna" in str(sweeper).lower() else "multirun"
+        created = client.create_run(experiment_id, run_name=f"{kind} · {job_name} · {tags['experiment']}", tags=tags)
         self._run = MlflowRun(client, created.info.run_id, experiment_id, uri)
         params = OmegaConf.select(config, "hydra.sweeper.params", default=None)
         if params:

@@ -77,7 +77,24 @@ def run_tags(cfg: DictConfig, stage: str) -> dict[str, str]:
         "dataset_hash": data_hash,
         "model_variant": str(OmegaConf.select(cfg, "model.name", default="none")),
         "seed": str(cfg.get("seed", "none")),
+        # what a lap ran on and with (the UI groups and filters by these); "none" outside the lap stages
+        "track": str(OmegaConf.select(cfg, "track.name", default="none")) if stage == "simulate" else "none",
+        "controller": str(OmegaConf.select(cfg, "controller.kind", default="none")) if stage == "simulate" else "none",
     }
+
+
+def readable_run_name(tags: dict[str, str]) -> str:
+    """``train · iteration2``, ``simulate · iteration3 · Montreal``: what the run is, legible in the UI's list."""
+    what = tags["model_variant"] if tags["stage"] in ("train", "evaluate") else tags["experiment"]
+    parts = [tags["stage"], what] + ([tags["track"]] if tags.get("track", "none") != "none" else [])
+    if tags["stage"] in ("data", "prepare"):
+        parts = [tags["stage"], tags["dataset"]]
+    return " · ".join(parts)
+
+
+def in_multirun() -> bool:
+    """True inside a Hydra multirun job (a sweep's trial or one job of ``-m``)."""
+    return _sweep_dir_of_job() is not None
 
 
 # --------------------------------------------------------------------------------------------------------------

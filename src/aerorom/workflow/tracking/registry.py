@@ -1,4 +1,11 @@
-"""The model registry: a trained PI-ROM logged as an MLflow pyfunc model, registered, and the ``champion`` alias."""
+"""The model registry: a trained PI-ROM logged as an MLflow pyfunc model, registered, and the ``champion`` alias.
+
+Trust model. ``mlflow.pyfunc.load_model`` runs the model's Python code (here: the short model-from-code file
+``pyfunc_model.py``, stored with each version, and the installed ``aerorom``), so load models through pyfunc only
+from a store you trust. :func:`load_champion_files` is the no-code path: it downloads the champion's model folder
+and loads it with ``PIROM.load`` (JSON + a ``weights_only`` torch state), after checking the weights' SHA-256
+against the digest the registry recorded when the version was registered.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +20,7 @@ from mlflow.pyfunc import PythonModel
 
 from aerorom.workflow.tracking._mlflow_compat import fluent_uri
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, PYFUNC_INPUTS, REGISTERED_MODEL, resolve_tracking_uri
+from aerorom.workflow.tracking.provenance import in_multirun
 from aerorom.workflow.tracking.runs import MlflowRun, NullRun
 
 
@@ -37,6 +45,12 @@ class PIROMPyfunc(PythonModel):
         )
 
 
+def should_register(policy: str) -> bool:
+    """``tracking.register``: ``auto`` registers single runs only, so a sweep's trials never become versions
+    (and can never move ``champion``); refit and register the best trial on request with ``register=always``."""
+    return policy == "always" or (policy == "auto" and not in_multirun())
+
+
 def _pyfunc_signature() -> Any:
     from mlflow.models import ModelSignature
     from mlflow.types import ColSpec, Schema
@@ -53,7 +67,7 @@ def log_pirom_model(
     *,
     score: float | None = None,
     score_name: str = "val_objective",
-    register: bool = True,
+    register: bool | None = None,
     registered_model: str | None = None,
 ) -> str | None:
     """Log ``models/<variant>/`` as a pyfunc model in ``run``, register it, and keep ``champion`` on the best.
@@ -65,6 +79,8 @@ def log_pirom_model(
     """
     if not isinstance(run, MlflowRun):  # tracking=none
         return None
+    if register is None:
+        register = should_register(run.register_policy)
     registered_model = registered_model or run.registered_model
     rom_dir = Path(rom_dir)
     if not rom_dir.is_dir():
@@ -80,7 +96,7 @@ def log_pirom_model(
         if not register:
             return None
         version = mlflow.register_model(info.model_uri, registered_model)
-    tags = {"variant": rom_dir.name, "source_run": run.run_id}
+    tags = {"variant": rom_dir.name, "source_run": run.run_id, STATE_DIGEST_TAG: _state_digest(rom_dir)}
     if score is not None:
         tags.update({"score_name": score_name, "score": repr(float(score))})
     for key, value in tags.items():
@@ -98,7 +114,7 @@ def _log_pyfunc_into(run: MlflowRun, rom_dir: Path, requirements: list[str]) -> 
         example = pd.DataFrame({"alpha_deg": [5.0], "camber": [0.02], "re": [1e6]})  # the study's speed query
         return mlflow.pyfunc.log_model(
             name="pirom",
-            python_model=PIROMPyfunc(),
+            python_model=str(Path(__file__).with_name("pyfunc_model.py")),  # model from code: no pickle
             artifacts={"pirom": str(rom_dir)},
             signature=_pyfunc_signature(),
             input_example=example,
@@ -134,6 +150,53 @@ def promote_champion(
     champion = str(-best[1])
     client.set_registered_model_alias(registered_model, CHAMPION_ALIAS, champion)
     return champion
+
+
+#: Model-version tag holding the SHA-256 of the version's weights (``pirom.pt``), as its meta.json records it.
+STATE_DIGEST_TAG = "state_sha256"
+
+
+def _state_digest(rom_dir: Path) -> str:
+    import json
+
+    meta = json.loads((rom_dir / "meta.json").read_text())
+    return str(meta.get("state_sha256", "none"))
+
+
+def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MODEL, dest: str | None = None) -> Any:
+    """The ``champion`` as a ``PIROM`` loaded from its files, running none of the artifact's code.
+
+    The weights' digest must equal the one recorded on the model version at registration; a mismatch (a replaced
+    or tampered artifact) raises ``ValueError``.
+    """
+    import json
+    import tempfile
+
+    import mlflow
+
+    from aerorom.rom import PIROM
+
+    uri = resolve_tracking_uri(tracking_uri)
+    client = mlflow.MlflowClient(tracking_uri=uri, registry_uri=uri)
+    version = client.get_model_version_by_alias(registered_model, CHAMPION_ALIAS)
+    recorded = (version.tags or {}).get(STATE_DIGEST_TAG)
+    target = dest or tempfile.mkdtemp(prefix="aerorom-champion-")
+    with fluent_uri(uri):
+        local = Path(
+            mlflow.artifacts.download_artifacts(
+                artifact_uri=f"models:/{registered_model}/{version.version}", dst_path=target
+            )
+        )
+    folders = [p.parent for p in local.rglob("meta.json")]
+    if len(folders) != 1:
+        raise ValueError(f"model version {version.version} of {registered_model} holds {len(folders)} PI-ROM folders")
+    meta = json.loads((folders[0] / "meta.json").read_text())
+    if recorded is None or meta.get("state_sha256") != recorded:
+        raise ValueError(
+            f"model version {version.version} of {registered_model}: the weights' digest {meta.get('state_sha256')} "
+            f"does not match the registered {recorded}; the artifact was replaced after registration"
+        )
+    return PIROM.load(folders[0])  # verifies pirom.pt against meta.json's digest too
 
 
 def load_champion(tracking_uri: str, registered_model: str = REGISTERED_MODEL) -> Any:

@@ -25,6 +25,8 @@ from typing import Any
 from omegaconf import DictConfig
 
 from aerorom.workflow.tracking.config import (
+    EXPERIMENT_DESCRIPTIONS,
+    MLFLOW_DEFAULT_EXPERIMENT,
     REGISTERED_MODEL,
     TrackingConfig,
     flatten_config,
@@ -33,7 +35,7 @@ from aerorom.workflow.tracking.config import (
     to_plain,
     tracking_config,
 )
-from aerorom.workflow.tracking.provenance import job_label, parent_run_of_job, run_tags
+from aerorom.workflow.tracking.provenance import job_label, parent_run_of_job, readable_run_name, run_tags
 
 _PARAM_CHUNK = 100  # MLflow accepts at most 100 params per batch request
 _METRIC_CHUNK = 1000
@@ -69,6 +71,9 @@ class NullRun:
     def set_tags(self, tags: Mapping[str, Any]) -> None:
         pass
 
+    def log_dataset(self, frame: Any, name: str, source: str | os.PathLike, context: str) -> None:
+        pass
+
 
 def _check_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
     """Metrics must be real numbers (NaN allowed: it marks a failed measurement); the error names the key."""
@@ -88,13 +93,20 @@ class MlflowRun:
     enabled = True
 
     def __init__(
-        self, client: Any, run_id: str, experiment_id: str, tracking_uri: str, registered_model: str = REGISTERED_MODEL
+        self,
+        client: Any,
+        run_id: str,
+        experiment_id: str,
+        tracking_uri: str,
+        registered_model: str = REGISTERED_MODEL,
+        register_policy: str = "auto",
     ) -> None:
         self.client = client
         self.run_id = run_id
         self.experiment_id = experiment_id
         self.tracking_uri = tracking_uri
         self.registered_model = registered_model  # the registry name log_pirom_model uses (tracking.registered_model)
+        self.register_policy = register_policy  # tracking.register: auto | always | never
 
     def log_params(self, params: Mapping[str, Any]) -> None:
         from mlflow.entities import Param
@@ -133,6 +145,16 @@ class MlflowRun:
     def log_figure(self, figure: Any, artifact_file: str) -> None:
         self.client.log_figure(self.run_id, figure, artifact_file)
 
+    def log_dataset(self, frame: Any, name: str, source: str | os.PathLike, context: str) -> None:
+        """Record a table as one of the run's inputs (the UI's Dataset column): its name, source file, digest and
+        schema, with ``context`` (``training``, ``validation``, ``evaluation``)."""
+        import mlflow.data
+        from mlflow.entities import DatasetInput, InputTag
+
+        dataset = mlflow.data.from_pandas(frame, source=str(Path(source).resolve()), name=name)
+        entity = DatasetInput(dataset._to_mlflow_entity(), tags=[InputTag("mlflow.data.context", context)])
+        self.client.log_inputs(self.run_id, datasets=[entity])
+
     def set_tags(self, tags: Mapping[str, Any]) -> None:
         from mlflow.entities import RunTag
 
@@ -148,14 +170,26 @@ def client_for(tcfg: TrackingConfig) -> tuple[Any, str]:
     return MlflowClient(tracking_uri=uri, registry_uri=uri), uri
 
 
-def experiment_id_for(client: Any, name: str, artifact_root: str) -> str:
-    """Get or create the MLflow experiment; artifacts go under ``artifact_root`` (not the cwd's ./mlruns)."""
+def experiment_id_for(client: Any, name: str, artifact_root: str, description: str | None = None) -> str:
+    """Get or create the MLflow experiment; artifacts go under ``artifact_root`` (not the cwd's ./mlruns).
+
+    A new experiment gets ``description`` (the UI shows it above the runs); MLflow's own ``Default`` experiment
+    is described as unused at the same time, so nobody looks for runs there.
+    """
     found = client.get_experiment_by_name(name)
     if found is not None:
         return found.experiment_id
     location = Path(artifact_root).resolve() / name
+    tags = {"mlflow.note.content": description} if description else None
+    default = client.get_experiment_by_name(MLFLOW_DEFAULT_EXPERIMENT)
+    if default is not None and "mlflow.note.content" not in (default.tags or {}):
+        client.set_experiment_tag(
+            default.experiment_id,
+            "mlflow.note.content",
+            "MLflow's built-in experiment: aerorom logs nothing here (see 'study', 'aerorom' and 'aerorom-sweeps').",
+        )
     try:
-        return client.create_experiment(name, artifact_location=location.as_uri())
+        return client.create_experiment(name, artifact_location=location.as_uri(), tags=tags)
     except Exception:
         # another worker process created it between our look-up and create
         found = client.get_experiment_by_name(name)
@@ -182,16 +216,19 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
         experiment_id = parent["experiment_id"]  # children sit with their parent so the UI nests them
     else:
         parent = None
-        experiment_id = experiment_id_for(client, tcfg.experiment_name, tcfg.artifact_root)
+        experiment_id = experiment_id_for(
+            client, tcfg.experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["experiment_name"]
+        )
     close_orphaned_runs(client, experiment_id)
     tags = run_tags(cfg, stage)
     tags.update({OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())})
     if parent is not None:
         tags["mlflow.parentRunId"] = parent["run_id"]
     label = job_label()
-    name = run_name or (f"{stage}:{label}" if label else f"{stage}:{tags['experiment']}")
-    created = client.create_run(experiment_id, run_name=name[:250], tags=tags)
-    run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model)
+    if label:
+        tags["overrides"] = label[:5000]  # the job's override string (a multirun's job) as a tag, not the name
+    created = client.create_run(experiment_id, run_name=(run_name or readable_run_name(tags))[:250], tags=tags)
+    run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model, tcfg.register)
     try:
         with terminate_as_exit():
             run.log_params(flatten_config(cfg))

@@ -1,0 +1,131 @@
+"""The study in the MLflow UI: one comparison run per iteration, so every iteration sits side by side in one view.
+
+Stage runs are spread by nature (ROM accuracy on evaluate runs, lap results on simulate runs, one per track).
+:func:`log_study` gathers them from the metrics files into the ``study`` experiment:
+
+- a run per experiment of the study (``iteration1`` ... ``iteration4``, ``fixed``, ``drs``), named after it,
+  holding its ROM's accuracy and speed (the evaluate metrics of the model variant it decides with) and its laps:
+  the mean over tracks (``lap_time_s``, ``energy_drag_kj``, ...) and each track's (``Montreal/lap_time_s``);
+- a child run per track (``iteration3 · Montreal``) with that lap's metrics and the same ROM metrics.
+
+Every run carries the tags ``iteration``, ``track`` (``all`` on the parent), ``model_variant`` and ``controller``.
+Re-running replaces the previous study runs (they are deleted, not duplicated), so the view always shows the
+metrics files as they are now.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from aerorom.workflow.report.tables import StudyResults
+from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, TrackingConfig, resolve_tracking_uri
+from aerorom.workflow.tracking.runs import MlflowRun, experiment_id_for
+
+#: The metrics the side-by-side view is about (README: "The study in the MLflow UI").
+ROM_KEYS = (
+    "test_cl_mae",
+    "test_cd_mae",
+    "test_cl_r2",
+    "test_cd_r2",
+    "test_cl_nmape",
+    "test_cd_nmape",
+    "rom_query_us",
+    "speedup_vs_xfoil",
+)
+LAP_KEYS = (
+    "lap_time_s",
+    "energy_drag_kj",
+    "energy_wing_drag_kj",
+    "energy_propulsive_kj",
+    "v_max_kmh",
+    "rom_out_of_envelope_frac",
+)
+STUDY_TAG = "aerorom.study"
+
+
+@dataclass(frozen=True)
+class ExperimentInfo:
+    """What an experiment of the study selects (from its ``conf/experiment/<name>.yaml``)."""
+
+    iteration: str
+    model_variant: str
+    controller: str
+    decides_with_rom: bool
+
+
+def _finite(metrics: Mapping[str, float], keys: tuple[str, ...]) -> dict[str, float]:
+    return {k: float(metrics[k]) for k in keys if k in metrics and math.isfinite(float(metrics[k]))}
+
+
+def log_study(
+    results: StudyResults, experiments: Mapping[str, ExperimentInfo], tcfg: TrackingConfig, git_commit: str = "unknown"
+) -> dict[str, str]:
+    """Write the study's comparison runs; returns {run name: run id} (parents and children)."""
+    from mlflow.tracking import MlflowClient
+
+    uri = resolve_tracking_uri(tcfg.uri)
+    client = MlflowClient(tracking_uri=uri, registry_uri=uri)
+    experiment_id = experiment_id_for(
+        client, tcfg.study_experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["study_experiment_name"]
+    )
+    for old in client.search_runs([experiment_id], filter_string=f"tags.`{STUDY_TAG}` = 'true'", max_results=5000):
+        client.delete_run(old.info.run_id)
+    written: dict[str, str] = {}
+    for name in results.experiments:
+        info = experiments.get(name)
+        if info is None:
+            continue
+        rom = _finite(results.rom.get(info.model_variant, {}), ROM_KEYS) if info.decides_with_rom else {}
+        laps = {track: results.lap[(name, track)] for track in results.tracks if (name, track) in results.lap}
+        base_tags = {
+            STUDY_TAG: "true",
+            "iteration": info.iteration,
+            "model_variant": info.model_variant,
+            "controller": info.controller,
+            "experiment": name,
+            "git_commit": git_commit,
+        }
+        parent_metrics = dict(rom)
+        for key in LAP_KEYS:
+            values = [m[key] for m in laps.values() if key in m and math.isfinite(m[key])]
+            if values:
+                parent_metrics[key] = sum(values) / len(values)  # mean over the same tracks for every iteration
+        for track, metrics in laps.items():
+            parent_metrics.update({f"{track}/{k}": v for k, v in _finite(metrics, LAP_KEYS).items()})
+        parent_metrics["tracks"] = float(len(laps))
+        parent = client.create_run(experiment_id, run_name=name, tags={**base_tags, "track": "all"})
+        run = MlflowRun(client, parent.info.run_id, experiment_id, uri)
+        run.log_metrics(parent_metrics)
+        run.log_params({"tracks": ",".join(laps), "model_variant": info.model_variant, "controller": info.controller})
+        client.set_terminated(run.run_id, "FINISHED")
+        written[name] = run.run_id
+        for track, metrics in laps.items():
+            child_name = f"{name} · {track}"
+            child = client.create_run(
+                experiment_id, run_name=child_name, tags={**base_tags, "track": track, "mlflow.parentRunId": run.run_id}
+            )
+            MlflowRun(client, child.info.run_id, experiment_id, uri).log_metrics({**rom, **_finite(metrics, LAP_KEYS)})
+            client.set_terminated(child.info.run_id, "FINISHED")
+            written[child_name] = child.info.run_id
+    return written
+
+
+def compare_url(ui: str, experiment_id: str, run_ids: list[str]) -> str:
+    """The MLflow UI's compare page for these runs (``ui`` e.g. ``http://127.0.0.1:5000``)."""
+    runs = ",".join(f'"{r}"' for r in run_ids)
+    return f'{ui.rstrip("/")}/#/compare-runs?runs=[{runs}]&experiments=["{experiment_id}"]'
+
+
+def study_summary(client: Any, tcfg: TrackingConfig) -> tuple[str, list[str]] | None:
+    """(experiment id, parent run ids of iteration1..4) of the current study, for the compare URL."""
+    found = client.get_experiment_by_name(tcfg.study_experiment_name)
+    if found is None:
+        return None
+    parents = client.search_runs(
+        [found.experiment_id], filter_string=f"tags.`{STUDY_TAG}` = 'true' and tags.track = 'all'"
+    )
+    wanted = [r for r in parents if r.info.run_name.startswith("iteration")]
+    return found.experiment_id, [r.info.run_id for r in sorted(wanted, key=lambda r: r.info.run_name)]

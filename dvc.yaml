@@ -35,6 +35,9 @@ stages:
       - data/raw/paper:
           cache: false
           persist: true
+      # wall-clock figures live apart from the metrics, so `dvc metrics diff` shows only real changes
+      - metrics/data/timing/paper.json:
+          cache: false
     metrics:
       - metrics/data/paper.json:
           cache: false
@@ -77,6 +80,8 @@ stages:
       - data/raw/wing:
           cache: false
           persist: true
+      - metrics/data/timing/wing.json:
+          cache: false
     metrics:
       - metrics/data/wing.json:
           cache: false
@@ -122,6 +127,10 @@ stages:
             cache: false
       plots:
         - reports/figures/rom/${key}/training_history.png
+        # the loss curves as data (drawn by the top-level `loss_*` plots below)
+        - reports/figures/rom/${key}/history.csv:
+            x: epoch
+            y: val_loss
 
   evaluate:
     foreach: ${variants}
@@ -141,11 +150,18 @@ stages:
         - metrics/evaluate/${key}.json:
             cache: false
       outs:
-        - reports/figures/rom/${key}/predictions.csv
+        - metrics/evaluate/timing/${key}.json:
+            cache: false
         - reports/figures/rom/${key}/per_airfoil.csv
         - reports/figures/rom/${key}/per_re.csv
         - reports/figures/rom/${key}/targets.csv
       plots:
+        # parity (XFOIL against predicted) as data, next to the rendered figures
+        - reports/figures/rom/${key}/predictions.csv:
+            template: scatter
+            x: cd
+            y: cd_pred
+            title: test split CD, XFOIL (x) vs ROM (y)
         - reports/figures/rom/${key}/parity.png
         - reports/figures/rom/${key}/polars.png
         - reports/figures/rom/${key}/error_heatmaps.png
@@ -182,6 +198,9 @@ stages:
         - conf/vehicle/default.yaml:
         - conf/sim/default.yaml:
         - conf/aero/rom.yaml:
+      outs:
+        - metrics/simulate/${item}/timing/sprint.json:
+            cache: false
       metrics:
         - metrics/simulate/${item}/sprint.json:
             cache: false
@@ -223,6 +242,9 @@ stages:
       - conf/vehicle/f1.yaml:
       - conf/sim/default.yaml:
       - conf/aero/rom.yaml:
+    outs:
+      - metrics/simulate/${item.experiment}/timing/${item.circuit}.json:
+          cache: false
     metrics:
       - metrics/simulate/${item.experiment}/${item.circuit}.json:
           cache: false
@@ -252,6 +274,8 @@ stages:
     outs:
       - reports/lap_compare:
           cache: false
+      - metrics/compare/timing/qss.json:
+          cache: false
     metrics:
       - metrics/compare/qss.json:
           cache: false
@@ -277,8 +301,33 @@ stages:
       - reports/figures/report_energy_drag.png:
           cache: false
 
-# One chart per track: the speed trace of every wing strategy over distance (`dvc plots show`).
+# Data-driven charts (`dvc plots show`): the training curves of every variant, and one chart per track with the
+# speed trace of every wing strategy over distance.
 plots:
+  - loss_physics:
+      title: "physics - training and validation loss"
+      x: epoch
+      y_label: weighted MSE of standardised residuals
+      y:
+        reports/figures/rom/physics/history.csv: [train_loss, val_loss]
+  - loss_iteration1:
+      title: "iteration1 - training and validation loss"
+      x: epoch
+      y_label: weighted MSE of standardised residuals
+      y:
+        reports/figures/rom/iteration1/history.csv: [train_loss, val_loss]
+  - loss_iteration2:
+      title: "iteration2 - training and validation loss"
+      x: epoch
+      y_label: weighted MSE of standardised residuals
+      y:
+        reports/figures/rom/iteration2/history.csv: [train_loss, val_loss]
+  - loss_tuned:
+      title: "tuned - training and validation loss"
+      x: epoch
+      y_label: weighted MSE of standardised residuals
+      y:
+        reports/figures/rom/tuned/history.csv: [train_loss, val_loss]
   - sprint_speed:
       title: "sprint - speed (m/s) over distance (m)"
       x: s

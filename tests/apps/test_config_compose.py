@@ -72,8 +72,8 @@ def test_every_experiment_composes_to_what_the_issue_asks(experiment, tmp_path):
     assert cfg.controller.kind == controller
     if model is not None:
         assert cfg.model.name == model
-    # the experiment sets the MLflow experiment through the tracking group
-    assert cfg.tracking.experiment_name == experiment
+    # every stage run goes to one MLflow experiment; the study experiment is what tells iterations apart (tags)
+    assert cfg.tracking.experiment_name == "aerorom"
 
 
 def test_no_experiment_file_is_left_untested():

@@ -8,16 +8,10 @@ from pathlib import Path
 import pytest
 
 from aerorom.io import write_json
+from aerorom.metrics_files import MetricsFileError, read_metrics
 from aerorom.workflow.report.markdown import write_report
 from aerorom.workflow.report.source_study import SOURCE_LAP
-from aerorom.workflow.report.tables import (
-    MetricsFileError,
-    StudyResults,
-    accuracy_table,
-    lap_table,
-    read_metrics,
-    summary_tables,
-)
+from aerorom.workflow.report.tables import StudyResults, accuracy_table, lap_table, summary_tables
 
 
 def _stage_metrics(root: Path) -> Path:
@@ -119,3 +113,23 @@ def test_malformed_metrics_file_is_named_with_its_line(tmp_path):
     bad.write_text(json.dumps([1, 2]))
     with pytest.raises(MetricsFileError, match="must hold a JSON object"):
         StudyResults.load(tmp_path)
+
+
+def test_timings_go_beside_the_results_and_come_back_merged(tmp_path):
+    from aerorom.metrics_files import write_metrics
+
+    path = tmp_path / "metrics" / "evaluate" / "iteration2.json"
+    write_metrics(path, {"test_cl_mae": 0.004, "rom_query_us": 3.2, "speedup_vs_xfoil": 9000.0, "xfoil_query_ms": 30.0})
+    assert json.loads(path.read_text()) == {"test_cl_mae": 0.004}  # what DVC diffs: no machine-dependent number
+    assert set(json.loads((path.parent / "timing" / path.name).read_text())) == {
+        "rom_query_us",
+        "speedup_vs_xfoil",
+        "xfoil_query_ms",
+    }
+    assert read_metrics(path) == {
+        "test_cl_mae": 0.004,
+        "rom_query_us": 3.2,
+        "speedup_vs_xfoil": 9000.0,
+        "xfoil_query_ms": 30.0,
+    }
+    assert StudyResults.load(tmp_path / "metrics").rom["iteration2"]["rom_query_us"] == 3.2

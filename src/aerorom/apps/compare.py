@@ -19,7 +19,8 @@ from omegaconf import DictConfig
 
 from aerorom.apps import hydra_app, vehicle_from_conf
 from aerorom.config import validate
-from aerorom.io import write_csv, write_json, write_text
+from aerorom.io import write_csv, write_text
+from aerorom.metrics_files import write_metrics
 from aerorom.simulation import track as tracks
 from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
 from aerorom.simulation.compare import CompareConfig, compare_controllers, summary
@@ -64,7 +65,7 @@ def run(cfg: DictConfig) -> dict:
         files += plot_comparison(table, out, suffix=f"_{opts.method}")
         headline = summary(table)
         if opts.metrics_file:
-            files.append(write_json(opts.metrics_file, headline))
+            files += write_metrics(opts.metrics_file, headline)
         tracker.log_metrics(headline)
         for path in files:
             tracker.log_artifact(path, "compare")

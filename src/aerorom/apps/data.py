@@ -17,7 +17,7 @@ from aerorom.apps import hydra_app
 from aerorom.config import validate
 from aerorom.data.generate import generate
 from aerorom.data.spec import DatasetConfig, estimate_cost
-from aerorom.io import write_json
+from aerorom.metrics_files import write_metrics
 from aerorom.workflow.tracking.runs import tracked_run
 
 
@@ -34,7 +34,7 @@ def run(cfg: DictConfig) -> dict:
         for _, err in result.failures:
             print(f"tolerated failure (dataset.max_failed_polars={spec.max_failed_polars}): {str(err).splitlines()[0]}")
         metrics = {**result.summary, "estimated_wall_s": cost["wall_s"]}
-        write_json(Path(cfg.paths.metrics_dir) / "data" / f"{spec.name}.json", metrics)
+        write_metrics(Path(cfg.paths.metrics_dir) / "data" / f"{spec.name}.json", metrics)
         tracker.log_metrics(metrics)
     print(", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in metrics.items()))
     return metrics

@@ -17,7 +17,8 @@ from omegaconf import DictConfig
 from aerorom.apps import hydra_app
 from aerorom.config import validate
 from aerorom.data.tables import read_table
-from aerorom.io import save_figure, write_csv, write_json
+from aerorom.io import save_figure, write_csv
+from aerorom.metrics_files import write_metrics
 from aerorom.rom import PIROM, evaluation, neuralfoil, plots, speed
 from aerorom.rom.config import ModelConfig
 from aerorom.workflow.report.tables import target_table
@@ -64,7 +65,7 @@ def run(cfg: DictConfig) -> dict:
             "prediction_time": plots.plot_speed(timing),
         }
         paths += [save_figure(out / f"{key}.png", fig) for key, fig in figures.items()]
-        write_json(Path(cfg.paths.metrics_dir) / "evaluate" / f"{name}.json", metrics)
+        write_metrics(Path(cfg.paths.metrics_dir) / "evaluate" / f"{name}.json", metrics)
         tracker.log_metrics(metrics)
         for path in paths:
             tracker.log_artifact(path, "evaluation")

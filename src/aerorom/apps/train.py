@@ -35,6 +35,7 @@ def run(cfg: DictConfig) -> float:
         rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
         rom.save(model_dir)
         write_csv(model_dir / "history.csv", history)
+        write_csv(figures / "history.csv", history)  # the loss curves as data: a DVC plot
         metrics = dict(rom.metrics)
         write_json(Path(cfg.paths.metrics_dir) / "train" / f"{model_cfg.name}.json", metrics)
         loss_plot = save_figure(

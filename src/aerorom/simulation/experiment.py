@@ -10,6 +10,7 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from aerorom.io import write_csv, write_json
+from aerorom.metrics_files import write_metrics
 from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
 from aerorom.simulation.control import ControllerConfig, WingController, build_controller
 from aerorom.simulation.lap import LapResult, SimConfig, mean_metrics, simulate_lap
@@ -124,7 +125,7 @@ def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool 
     files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, out_dir)
     publish = setup.publish
     if publish.metrics_file:
-        files.append(write_json(publish.metrics_file, metrics))
+        files += write_metrics(publish.metrics_file, metrics)
     if publish.trace_file:
         files.append(write_csv(publish.trace_file, results[0].trace))
     if publish.plots_dir:

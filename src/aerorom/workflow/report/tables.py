@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Iterable, Mapping
@@ -13,6 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from aerorom.metrics_files import read_metrics
 from aerorom.workflow.report.source_study import PAPER, SOURCE_LAP, SOURCE_SPEED, TARGETS, source_accuracy
 
 ROM_METRICS = (
@@ -37,22 +37,6 @@ LAP_METRICS = (
 )
 VARIANT_ORDER = ("physics", "iteration1", "iteration2", "tuned")
 EXPERIMENT_ORDER = ("fixed", "drs", "iteration1", "iteration2", "iteration3", "iteration4")
-
-
-class MetricsFileError(ValueError):
-    """A metrics file is unreadable or malformed; the message names the file (and line)."""
-
-
-def read_metrics(path: str | os.PathLike) -> dict[str, float]:
-    """One stage's flat metrics JSON; non-numeric entries are dropped (a report shows numbers only)."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise MetricsFileError(f"{path}:{exc.lineno}: malformed metrics JSON: {exc.msg}") from None
-    if not isinstance(data, dict):
-        raise MetricsFileError(f"{path}:1: metrics file must hold a JSON object, got {type(data).__name__}")
-    return {k: float(v) for k, v in data.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
 
 
 def _ordered(names: Iterable[str], order: tuple[str, ...]) -> list[str]:

@@ -65,12 +65,27 @@ def _wants_traceback() -> bool:
     return not HydraConfig.initialized() or bool(HydraConfig.get().verbose)
 
 
+def check_root(cfg: DictConfig) -> Path:
+    """``paths.root`` must be an existing project folder, checked before anything is written there.
+
+    Every output (data, models, metrics, the MLflow store) lives under it; a mistyped root such as ``/`` would
+    otherwise receive an ``mlflow.db`` before the app noticed that its inputs are missing.
+    """
+    root = Path(str(cfg.paths.root)).expanduser().resolve()
+    if root == Path(root.anchor):
+        raise ValueError(f"paths.root={cfg.paths.root!r} is the filesystem root; point it at a project folder")
+    if not root.is_dir():
+        raise ValueError(f"paths.root={cfg.paths.root!r} is not an existing folder ({root})")
+    return root
+
+
 def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[[], Any]:
     """The console-script entry point of an app whose work is ``run(cfg)``."""
 
     @functools.wraps(run)
     def task(cfg: DictConfig) -> Any:
         try:
+            check_root(cfg)
             return run(cfg)
         except USER_ERRORS as exc:
             if _wants_traceback():

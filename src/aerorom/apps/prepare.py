@@ -26,6 +26,8 @@ def run(cfg: DictConfig) -> dict:
     spec = validate(cfg, {"dataset": DatasetConfig})["dataset"]
     raw_dir = Path(cfg.paths.raw_dir) / spec.name
     processed_dir = Path(cfg.paths.processed_dir) / spec.name
+    if not raw_dir.is_dir():  # before the MLflow store is touched
+        raise FileNotFoundError(f"no raw polars in {raw_dir}: run aerorom-data dataset={spec.name} first")
     with tracked_run(cfg, stage="prepare") as tracker:
         result = prepare(spec, raw_dir, processed_dir, seed=int(cfg.seed))
         metrics = result.summary

@@ -38,6 +38,8 @@ def _experiment(name: str) -> ExperimentInfo | None:
 def run(cfg: DictConfig) -> str:
     metrics_dir, reports_dir = Path(cfg.paths.metrics_dir), Path(cfg.paths.reports_dir)
     figures_dir = reports_dir / "figures"
+    if not metrics_dir.is_dir():  # before the MLflow store is touched
+        raise FileNotFoundError(f"no metrics in {metrics_dir}: run the pipeline's stages first (dvc repro)")
     # every stage figure except the lap plots of circuits (30 folders; they stay in reports/figures/simulate/)
     stage_figures = [
         p

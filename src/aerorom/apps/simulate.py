@@ -24,8 +24,9 @@ from aerorom.workflow.tracking.runs import tracked_run
 
 def simulate(cfg: DictConfig, out_dir: str) -> dict:
     groups = validate(cfg, SCHEMAS)
+    # inputs first (track file, plant table, ROM): a missing one fails before the MLflow store is touched
+    setup = build_setup(groups, cfg.paths.tracks_dir, cfg.paths.models_dir, cfg.model.name)
     with tracked_run(cfg, stage="simulate") as tracker:
-        setup = build_setup(groups, cfg.paths.tracks_dir, cfg.paths.models_dir, cfg.model.name)
         outcome = run_simulation(setup, int(cfg.seed), out_dir)
         tracker.log_metrics({k: v for k, v in outcome.metrics.items() if isinstance(v, (int, float))})
         for path in outcome.files:

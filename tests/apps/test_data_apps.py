@@ -20,6 +20,7 @@ from aerorom.data.prepare import clean_all
 from aerorom.data.spec import DatasetConfig
 from aerorom.data.tables import COLUMNS
 from aerorom.data.xfoil import XfoilBatchError
+from aerorom.metrics_files import read_metrics
 
 pytestmark = pytest.mark.xfoil
 REPO = Path(__file__).resolve().parents[2]
@@ -38,7 +39,7 @@ def test_tiny_pipeline_end_to_end(make_cfg, tmp_path, capsys):
         "NACA2412_Re500000_N9.pol",
         "xfoil_inputs.json",
     ]
-    assert json.loads((tmp_path / "metrics" / "data" / "tiny.json").read_text()) == pytest.approx(generated)
+    assert read_metrics(tmp_path / "metrics" / "data" / "tiny.json") == pytest.approx(generated)
 
     prepared = prepare_app.main(cfg)
     out = tmp_path / "data" / "processed" / "tiny"

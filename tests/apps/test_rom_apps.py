@@ -14,6 +14,7 @@ from mlflow.tracking import MlflowClient
 from aerorom.apps import evaluate as evaluate_app
 from aerorom.apps import train as train_app
 from aerorom.config import ConfigError
+from aerorom.metrics_files import read_metrics
 from aerorom.rom import PIROM
 from tests.helpers.synthetic import synthetic_polars
 
@@ -46,7 +47,7 @@ def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
     assert (tmp_path / "models" / "iteration2" / "history.csv").is_file()
 
     metrics = evaluate_app.main(cfg)
-    saved = json.loads((tmp_path / "metrics" / "evaluate" / "iteration2.json").read_text())
+    saved = read_metrics(tmp_path / "metrics" / "evaluate" / "iteration2.json")
     assert saved == pytest.approx(metrics)
     for key in (
         "test_cl_mae",

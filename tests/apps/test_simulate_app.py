@@ -12,6 +12,7 @@ import pytest
 
 from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError
+from aerorom.metrics_files import read_metrics
 from aerorom.simulation import METRIC_KEYS
 from tests.helpers.sim import REPO, TRACKS_DIR, rom_dir, table_csv
 
@@ -74,7 +75,7 @@ def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = proc.stdout.strip().splitlines()[-1]
     printed = json.loads(last)
-    assert json.loads(metrics_file.read_text()) == pytest.approx(printed)
+    assert read_metrics(metrics_file) == pytest.approx(printed)
     assert (tmp_path / "run" / "metrics.json").exists()
     # the run is in the real MLflow SQLite store with its metrics
     from mlflow.tracking import MlflowClient

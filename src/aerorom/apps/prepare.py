@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 from aerorom.apps import hydra_app
 from aerorom.config import validate
 from aerorom.data.plots import plot_polars
-from aerorom.data.prepare import prepare
+from aerorom.data.prepare import prepare, require_raw
 from aerorom.data.spec import DatasetConfig
 from aerorom.io import save_figure, write_json
 from aerorom.workflow.tracking.runs import tracked_run
@@ -26,8 +26,7 @@ def run(cfg: DictConfig) -> dict:
     spec = validate(cfg, {"dataset": DatasetConfig})["dataset"]
     raw_dir = Path(cfg.paths.raw_dir) / spec.name
     processed_dir = Path(cfg.paths.processed_dir) / spec.name
-    if not raw_dir.is_dir():  # before the MLflow store is touched
-        raise FileNotFoundError(f"no raw polars in {raw_dir}: run aerorom-data dataset={spec.name} first")
+    require_raw(spec, raw_dir)  # before the MLflow store is touched
     with tracked_run(cfg, stage="prepare") as tracker:
         result = prepare(spec, raw_dir, processed_dir, seed=int(cfg.seed))
         metrics = result.summary

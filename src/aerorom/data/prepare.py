@@ -58,11 +58,9 @@ def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
     )
 
 
-def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> PrepareResult:
-    """Parse, clean, flag and split every polar of ``spec`` (no files written)."""
-    frames, rows = [], []
-    todo = jobs(spec, raw_dir)
-    missing = [job for job in todo if not job.out_path.exists()]
+def require_raw(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list:
+    """The spec's polar jobs whose raw file is absent; raises if more are missing than the spec tolerates."""
+    missing = [job for job in jobs(spec, raw_dir) if not job.out_path.exists()]
     if len(missing) > spec.max_failed_polars:
         names = ", ".join(j.out_path.name for j in missing[:5]) + (" ..." if len(missing) > 5 else "")
         raise FileNotFoundError(
@@ -70,6 +68,14 @@ def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> Pre
             f"dataset.max_failed_polars={spec.max_failed_polars}; run `aerorom-data` for "
             f"dataset '{spec.name}' first"
         )
+    return missing
+
+
+def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> PrepareResult:
+    """Parse, clean, flag and split every polar of ``spec`` (no files written)."""
+    frames, rows = [], []
+    todo = jobs(spec, raw_dir)
+    missing = require_raw(spec, raw_dir)
     for job in todo:
         if job in missing:
             rows.append(

@@ -69,7 +69,8 @@ def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
         text=True,
         timeout=300,
         cwd=tmp_path,
-        env={**os.environ, "AEROROM_CONF": str(REPO / "conf")},
+        # this checkout's package (a relative PYTHONPATH would not survive cwd=tmp_path)
+        env={**os.environ, "AEROROM_CONF": str(REPO / "conf"), "PYTHONPATH": str(REPO / "src")},
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = proc.stdout.strip().splitlines()[-1]

@@ -17,6 +17,8 @@ from aerorom.simulation.qss import CarStopped
 from aerorom.simulation.wind import WindConfig
 from tests.helpers.sim import TRACKS_DIR, plant
 
+GRIP_TOLERANCE = 1e-3  # the load-transfer fixed point (Aitken-extrapolated) is exact only for constant mu
+
 
 def vehicle(name="default", **overrides):
     return vehicle_from_conf(name, plant(), **overrides)
@@ -42,21 +44,46 @@ def test_metrics_have_the_contract_keys():
 
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_steady_speed_on_a_circle_with_downforce(method):
-    """v = sqrt(mu m g R / (m - mu k R)), k = rho/2 ClA (ClA of the wing at the Re of that speed)."""
+    """The default car is rear-limited: v^2 = mu W_r / (share_r m kappa - mu rho/2 (ClA_r,body + A CL_wing(v)))
+    (constant mu; no load transfer), with the wing's CL at the Reynolds number of that speed."""
     car = vehicle(mu_load_sensitivity=0.0)
-    R, mu, m, g = 70.0, car.cfg.mu_y, car.mass, car.g
+    R, mu, m, g = 70.0, car.mu[3], car.mass, car.g
 
     def closed_form(v):
         cl3, _ = wing_at(car, v)
-        k = 0.5 * car.rho * (car.body_cla + car.wing_area * float(cl3))
-        return math.sqrt(mu * m * g * R / (m - mu * k * R))
+        k = 0.5 * car.rho * (car.cla_rear_body + car.wing_area * float(cl3))
+        return math.sqrt(mu * m * g * car.share_rear / (car.share_rear * m / R - mu * k))
 
     expected = brentq(lambda v: closed_form(v) - v, 5.0, 80.0)
+    front = math.sqrt(
+        car.mu[1] * m * g * car.share_front / (car.share_front * m / R - car.mu[1] * 0.5 * car.rho * car.cla_front)
+    )
+    assert expected < front  # the rear axle is the one that slides
     result = simulate_lap(T.circle(R), car, controller("fixed", car), plant(), SimConfig(method=method))
     v = result.trace["v"].to_numpy()
     assert np.median(v) == pytest.approx(expected, rel=5e-3)
     assert result.metrics["lap_time_s"] == pytest.approx(2 * math.pi * R / expected, rel=5e-3)
-    assert result.metrics["grip_usage_max"] <= 1.0 + 1e-6 if method == "ode" else True
+    assert result.metrics["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE
+
+
+def test_car_without_power_cannot_hold_a_flying_lap():
+    """No power on a closed circle: a flying lap (exit speed = entry speed) does not exist; the QSS says so."""
+    car = vehicle(power_w=0.0)
+    with pytest.raises(CarStopped, match="not enough power"):
+        simulate_lap(T.circle(100.0), car, controller("fixed", car), plant(), SimConfig(method="qss"))
+
+
+@pytest.mark.parametrize("method", ["qss", "ode"])
+@pytest.mark.parametrize("case", ["sprint", "Spielberg"])
+def test_grip_usage_never_exceeds_one(method, case):
+    """Neither solver's trace uses more grip than the tyres have (QSS: the passes' Heun steps are within the limits
+    at one end of each segment, the usage is taken there)."""
+    if case == "sprint":
+        track, car, kind = T.sprint(), vehicle(), "predictive"
+    else:
+        track, car, kind = T.from_csv(TRACKS_DIR / "racelines" / f"{case}.csv", smoothing_m=0.02), vehicle("f1"), "drs"
+    result = simulate_lap(track, car, controller(kind, car), plant(), SimConfig(method=method))
+    assert 0.9 < result.metrics["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE
 
 
 @pytest.mark.parametrize("method", ["qss", "ode"])
@@ -118,7 +145,7 @@ def test_energy_balance_ode_active_wing():
     rhs = dke + m["energy_drag_kj"] + m["energy_rolling_kj"] + m["energy_braking_kj"]
     assert lhs == pytest.approx(rhs, rel=5e-3)
     assert 0 < m["energy_wing_drag_kj"] < m["energy_drag_kj"]
-    assert m["grip_usage_max"] <= 1.0 + 1e-9  # the driver never asks more than the tyres have
+    assert m["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE  # the driver never asks more than the tyres have
 
 
 @pytest.mark.parametrize("track_name", ["sprint", "Spielberg"])
@@ -133,14 +160,26 @@ def test_ode_and_qss_agree_within_one_percent_fixed_wing(track_name):
     assert ode.metrics["lap_time_s"] == pytest.approx(qss.metrics["lap_time_s"], rel=0.01)
     assert ode.metrics["energy_drag_kj"] == pytest.approx(qss.metrics["energy_drag_kj"], rel=0.02)
     assert ode.metrics["lateral_offset_max_m"] < 0.5  # the driver keeps the car on its line
-    assert ode.metrics["grip_usage_max"] <= 1.0 + 1e-9
+    assert ode.metrics["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE
     if track.closed:  # flying lap: exit speed = entry speed
         assert ode.metrics["v_exit_kmh"] == pytest.approx(ode.metrics["v_entry_kmh"], rel=0.01)
 
 
 def test_wing_settings_change_corner_and_straight_speeds():
-    """More downforce -> faster corners; less drag -> faster straights (F1 car, real circuit, QSS)."""
-    track = T.from_csv(TRACKS_DIR / "racelines" / "Spielberg.csv")
+    """More rear downforce -> faster corners on the rear-limited default car (the wing moves its balance); less drag
+    -> faster straights; active wings beat the fixed one (F1 car, real circuit, QSS)."""
+    track = T.from_csv(TRACKS_DIR / "racelines" / "Spielberg.csv", smoothing_m=0.02)
+    gt = vehicle()
+    gt_high = simulate_lap(
+        track, gt, controller("fixed", gt, alpha_deg=15.0, camber=0.04), plant(), SimConfig(method="qss")
+    )
+    gt_low = simulate_lap(
+        track, gt, controller("fixed", gt, alpha_deg=0.0, camber=0.0), plant(), SimConfig(method="qss")
+    )
+    corner_speed = lambda r: r.trace["v"][r.trace["kappa"].abs() > 0.005].mean() * 3.6
+    assert corner_speed(gt_high) > corner_speed(gt_low) + 2.0
+    assert gt_high.metrics["v_min_kmh"] > gt_low.metrics["v_min_kmh"] + 0.3  # the slowest corner: ~18 m/s, little aero
+    assert gt_low.metrics["v_max_kmh"] > gt_high.metrics["v_max_kmh"] + 2.0
     car = vehicle("f1")
     high = simulate_lap(
         track, car, controller("fixed", car, alpha_deg=15.0, camber=0.04), plant(), SimConfig(method="qss")
@@ -148,9 +187,8 @@ def test_wing_settings_change_corner_and_straight_speeds():
     low = simulate_lap(
         track, car, controller("fixed", car, alpha_deg=0.0, camber=0.0), plant(), SimConfig(method="qss")
     )
-    corner_speed = lambda r: r.trace["v"][r.trace["kappa"].abs() > 0.005].mean() * 3.6
-    assert corner_speed(high) > corner_speed(low) + 3.0
-    assert high.metrics["v_min_kmh"] > low.metrics["v_min_kmh"]
+    # TUM's F1 car is front-limited: its rear wing does not change the slowest steady corner, only the straights
+    assert high.metrics["v_min_kmh"] == pytest.approx(low.metrics["v_min_kmh"], abs=0.5)
     assert low.metrics["v_max_kmh"] > high.metrics["v_max_kmh"] + 3.0
     base = simulate_lap(track, car, controller("fixed", car), plant(), SimConfig(method="qss"))
     drs = simulate_lap(track, car, controller("drs", car), plant(), SimConfig(method="qss"))

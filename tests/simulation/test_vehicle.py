@@ -44,37 +44,120 @@ def test_f1_totals_split_into_body_and_wing_reproduce_the_car():
     assert 0 < car.body_cla < 4.88 and 0 < car.body_cda < 1.56
 
 
+def two_axle(**overrides):
+    """A two-axle car with load transfer, RWD, different front/rear tyres and an aero balance of its own."""
+    base = dict(
+        mass_kg=800.0,
+        body_cda_m2=1.2,
+        body_cla_m2=3.5,
+        front_cla_m2=1.8,
+        cog_to_front_axle_m=1.9,
+        cog_to_rear_axle_m=1.6,
+        cog_height_m=0.33,
+        track_front_m=1.6,
+        track_rear_m=1.55,
+        driven_axle="rear",
+        mu_x=1.6,
+        mu_y=1.8,
+        mu_x_rear=1.9,
+        mu_y_rear=2.1,
+        mu_load_sensitivity=0.0,
+        power_w=600e3,
+    )
+    base.update(overrides)
+    return build_vehicle(VehicleConfig(**base))
+
+
+def axle_closed_form_speed(car, kappa, wing_cla):
+    """Constant mu: each axle carries its static-weight share of m v^2 kappa with mu_y times its load (lateral
+    transfer only moves load between its tyres); v^2 = mu W_axle / (share m kappa - mu rho/2 ClA_axle)."""
+    half_rho = 0.5 * car.rho
+    front = (
+        car.mu[1] * 2 * car.static_front / (car.share_front * car.mass * kappa - car.mu[1] * half_rho * car.cla_front)
+    )
+    rear_cla = car.cla_rear_body + wing_cla
+    rear = car.mu[3] * 2 * car.static_rear / (car.share_rear * car.mass * kappa - car.mu[3] * half_rho * rear_cla)
+    return math.sqrt(front), math.sqrt(rear)
+
+
 def test_tyre_friction_falls_with_load():
     car = build_vehicle(VehicleConfig(mu_x=1.8, mu_y=2.0, mu_load_sensitivity=5e-5))
-    mu_x0, mu_y0 = car.friction(4 * 3000.0)
-    mu_x1, mu_y1 = car.friction(4 * 5000.0)
-    assert (mu_x0, mu_y0) == pytest.approx((1.8, 2.0))
-    assert (mu_x1, mu_y1) == pytest.approx((1.8 - 0.1, 2.0 - 0.1))
+    assert car.friction(3000.0) == pytest.approx((1.8, 2.0))  # per tyre, at the reference load
+    assert car.friction(5000.0) == pytest.approx((1.8 - 0.1, 2.0 - 0.1))
+    assert car.friction(1e6) == pytest.approx((0.2 * 1.8, 0.2 * 2.0))  # floored at 20 % of nominal
 
 
-def test_friction_ellipse_and_power_limit():
-    car = build_vehicle(VehicleConfig())
-    f = car.forces(30.0, 30.0, 0.0, 1.0, 0.05)
-    assert f.fx_grip == pytest.approx(f.fx_max)  # straight: all grip is longitudinal
-    assert f.drive == pytest.approx(0.9 * 400e3 / 30.0)
-    kappa = 0.5 * f.fy_max / (car.mass * 30.0**2)  # half the lateral grip
-    g = car.forces(30.0, 30.0, kappa, 1.0, 0.05)
-    assert g.fx_grip == pytest.approx(f.fx_max * math.sqrt(1 - 0.25))
+def test_front_limited_steady_cornering_matches_the_axle_closed_form():
+    car = two_axle()
+    kappa, wing_cla = 1 / 60.0, 0.6
+    v_front, v_rear = axle_closed_form_speed(car, kappa, wing_cla)
+    assert v_front < v_rear  # this balance: the front slides first
+    v = float(car.cornering_speed_limit(kappa, wing_cla))
+    assert v == pytest.approx(v_front, rel=1e-9)
+    f = car.forces(v, v, kappa, wing_cla / car.wing_area, 0.05)
+    assert f.usage_front == pytest.approx(1.0, rel=1e-9) and f.usage_rear < 1.0
+    # load-sensitive tyres: the front axle's potential (per tyre, with lateral transfer) is used exactly at the limit
+    sens = two_axle(mu_load_sensitivity=5e-5)
+    v = float(sens.cornering_speed_limit(kappa, wing_cla))
+    f = sens.forces(v, v, kappa, wing_cla / sens.wing_area, 0.05)
+    assert max(f.usage_front, f.usage_rear) == pytest.approx(1.0, rel=1e-9)
+    assert v < v_front  # load sensitivity and lateral transfer cost grip
+    assert float(car.cornering_speed_limit(0.0, wing_cla)) == math.inf
 
 
-def test_steady_cornering_speed_matches_closed_form():
-    """v = sqrt(mu m g R / (m - mu k R)), k = rho/2 ClA, for constant mu (no load sensitivity)."""
-    car = build_vehicle(VehicleConfig(mu_load_sensitivity=0.0, mu_y=1.6))
-    m, g, R, cla = car.mass, car.g, 60.0, 2.3
-    k = 0.5 * car.rho * cla
-    expected = math.sqrt(1.6 * m * g * R / (m - 1.6 * k * R))
-    assert float(car.cornering_speed_limit(1 / R, cla)) == pytest.approx(expected, rel=1e-9)
-    # with load sensitivity the solution still balances mu_y(N) N = m v^2 kappa
-    sens = build_vehicle(VehicleConfig(mu_load_sensitivity=5e-5))
-    v = float(sens.cornering_speed_limit(1 / R, cla))
-    n = sens.mass * sens.g + k * v * v
-    assert sens.friction(n)[1] * n == pytest.approx(sens.mass * v * v / R, rel=1e-9)
-    assert float(car.cornering_speed_limit(0.0, cla)) == math.inf
+def test_aero_balance_moves_with_the_rear_wing():
+    """Rear-limited with a small wing: more wing -> faster, up to the balance; beyond it the front limits and more
+    wing changes nothing (the corner speed is the front axle's closed form)."""
+    car = two_axle(front_cla_m2=2.6)
+    kappa = 1 / 60.0
+    speeds = [float(car.cornering_speed_limit(kappa, cla)) for cla in (0.0, 0.3, 0.6)]
+    for cla, v in zip((0.0, 0.3, 0.6), speeds):
+        assert v == pytest.approx(min(axle_closed_form_speed(car, kappa, cla)), rel=1e-9)
+    assert speeds[0] < speeds[1] < speeds[2]
+    f = car.forces(speeds[0], speeds[0], kappa, 0.0, 0.05)
+    assert f.usage_rear == pytest.approx(1.0, rel=1e-9) and f.usage_front < 1.0
+    big = [float(car.cornering_speed_limit(kappa, cla)) for cla in (3.0, 5.0)]
+    v_front = axle_closed_form_speed(car, kappa, 0.0)[0]
+    assert big == pytest.approx([v_front, v_front], rel=1e-9)
+
+
+def test_traction_limited_acceleration_from_low_speed():
+    """RWD at 5 m/s on a straight: a m = mu_x,r (W_r + q ClA_r + m h a / l) - resist, solved for a."""
+    car = two_axle()
+    v, cl, cd = 5.0, 1.0, 0.1
+    q = 0.5 * car.rho * v * v
+    wheelbase = car.cfg.cog_to_front_axle_m + car.cfg.cog_to_rear_axle_m
+    load_rear = car.mass * car.g * car.share_rear + q * (car.cla_rear_body + car.wing_area * cl)
+    downforce = q * (car.body_cla + car.wing_area * cl)
+    resist = q * (car.body_cda + car.wing_area * cd) + car.cfg.rolling_resistance * (car.mass * car.g + downforce)
+    mu = car.mu[2]
+    expected = (mu * load_rear - resist) / (car.mass - mu * car.mass * car.cfg.cog_height_m / wheelbase)
+    assert car.drive_force(v) > mu * load_rear * 1.5  # power is not what limits here
+    assert car.accel_limit(v, v, 0.0, cl, cd, False) == pytest.approx(expected, rel=1e-9)
+    # at speed the power unit limits: eta P / v
+    fast = car.forces(80.0, 80.0, 0.0, cl, cd)
+    assert fast.drive == pytest.approx(0.9 * 600e3 / 80.0)
+    assert fast.drive < fast.fx_grip
+
+
+def test_braking_uses_both_axles_with_load_transfer():
+    """d m = mu_x,f (W_f + m h d / l) + mu_x,r (W_r - m h d / l) + resist: the front gains what the rear loses."""
+    car = two_axle()
+    v, cl, cd = 40.0, 1.0, 0.1
+    q = 0.5 * car.rho * v * v
+    wheelbase = car.cfg.cog_to_front_axle_m + car.cfg.cog_to_rear_axle_m
+    load_front = car.mass * car.g * car.share_front + q * car.cla_front
+    load_rear = car.mass * car.g * car.share_rear + q * (car.cla_rear_body + car.wing_area * cl)
+    downforce = load_front + load_rear - car.mass * car.g
+    resist = q * (car.body_cda + car.wing_area * cd) + car.cfg.rolling_resistance * (car.mass * car.g + downforce)
+    mu_f, mu_r = car.mu[0], car.mu[2]
+    transfer = car.mass * car.cfg.cog_height_m / wheelbase
+    expected = (mu_f * load_front + mu_r * load_rear + resist) / (car.mass - transfer * (mu_f - mu_r))
+    assert car.accel_limit(v, v, 0.0, cl, cd, True) == pytest.approx(expected, rel=1e-9)
+    straight = car.forces(v, v, 0.0, cl, cd)
+    assert straight.fx_brake == pytest.approx(straight.fx_max)  # no lateral load: the whole ellipse brakes
+    cornering = car.forces(v, v, 0.5 / 60.0, cl, cd)
+    assert cornering.fx_brake < straight.fx_brake
 
 
 @pytest.mark.parametrize(

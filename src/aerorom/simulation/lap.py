@@ -110,13 +110,27 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
         "ax": ax,
         "ay": v**2 * lap.kappa,
         "kappa": lap.kappa,
-        "grip_usage": np.hypot(fx / f["fx_max"], f["fy_need"] / f["fy_max"]),
+        "grip_usage": _qss_grip_usage(lap, vehicle, ax, fx),
         "e_prop_j": seg(np.maximum(fx, 0.0)),
         "e_brake_j": seg(np.maximum(-fx, 0.0)),
         "e_drag_j": seg(f["drag"]),
         "e_wing_drag_j": seg(f["wing_drag"]),
         "e_roll_j": seg(f["rolling"]),
     }
+
+
+def _qss_grip_usage(lap: QssLap, vehicle: Vehicle, ax: np.ndarray, fx: np.ndarray) -> np.ndarray:
+    """Grip used on each segment at its start node or at its end node, whichever has more: the passes' Heun steps
+    average the two ends' limits, so a segment is within the car's limits if it is within them at one end."""
+    v, air = lap.v, lap.v + lap.headwind
+
+    def usage(k, a, f):
+        forces = vehicle.forces(float(v[k]), float(air[k]), float(lap.kappa[k]), lap.cl_wing[k], lap.cd_wing[k], a)
+        return vehicle.grip_usage(forces, float(f))
+
+    n = len(v)
+    ends = [(i, i + 1 if i + 1 < n else (1 if lap.closed else i)) for i in range(n)]
+    return np.array([min(usage(i, ax[i], fx[i]), usage(j, ax[i], fx[i])) for i, j in ends])
 
 
 def _distance_mean(values: np.ndarray, s: np.ndarray) -> float:

@@ -101,24 +101,36 @@ class _Dynamics:
         air = v + head
         re = float(veh.reynolds(air))
         cl, cd = veh.wing_point(*self.plant.point(alpha, camber, re))
-        f = veh.forces(v, air, kappa, cl, cd)
-        # lateral: follow the path, capped by the ellipse (lateral first)
+        # lateral: follow the path, capped by the axle that slides first (lateral first)
         denom = 1.0 - n * kappa
         s_dot = v * math.cos(xi) / denom
         kappa_cmd = kappa * math.cos(xi) / denom - K_N * n - K_XI * math.tan(xi)
         fy = veh.mass * v * v * kappa_cmd
-        fy = min(max(fy, -f.fy_max), f.fy_max)
-        used = abs(fy) / f.fy_max
-        fx_avail = f.fx_max * math.sqrt(max(1.0 - used * used, 0.0))
-        # longitudinal: follow the planned speed, capped by power and the ellipse
+        f = veh.forces_fy(v, air, fy, cl, cd)
+        # longitudinal: follow the planned speed, capped by power and the axles' grip left (the loads at the
+        # resulting acceleration: the same two fixed-point steps as the QSS's accel_limit)
         v_ref, slope = self._plan(s)
         v_ahead, slope_ahead = self._plan(s + v * LOOKAHEAD_S)
         if v_ahead * slope_ahead < -(f.drag + f.rolling) / veh.mass - BRAKING_MARGIN:  # a braking zone is starting
             v_ref, slope = v_ahead, slope_ahead
         fx_cmd = veh.mass * (v_ref * slope + K_V * (v_ref - v)) + f.drag + f.rolling
-        fx = min(max(fx_cmd, -fx_avail), min(f.drive, fx_avail))
-        v_dot = (fx - f.drag - f.rolling) / veh.mass
-        grip = math.hypot(fx / f.fx_max, fy / f.fy_max)
+        a_x = 0.0
+        for _ in range(3):  # the loads depend on a_x (longitudinal transfer) and fy (lateral): settle both
+            f = veh.forces_fy(v, air, fy, cl, cd, a_x)
+            worst = max(f.usage_front, f.usage_rear)
+            if worst > 1.0:  # the path asks more than the axle that slides first has: it gets its limit
+                fy /= worst * (1.0 + 1e-9)
+                f = veh.forces_fy(v, air, fy, cl, cd, a_x)
+            fx = min(max(fx_cmd, -f.fx_brake), min(f.drive, f.fx_grip))
+            a_x = (fx - f.drag - f.rolling) / veh.mass
+            q = 0.5 * veh.rho * air * abs(air)
+            a_hold = veh.steerable_accel(q, fy, veh.wing_area * cl, a_x)
+            if a_hold < a_x:  # the front axle would run wide: accelerate only as hard as it can still steer
+                a_x = a_hold
+                fx = veh.mass * a_x + f.drag + f.rolling
+        f = veh.forces_fy(v, air, fy, cl, cd, a_x)
+        v_dot = a_x
+        grip = veh.grip_usage(f, fx)
         extras = (
             t,
             s,
@@ -187,8 +199,8 @@ def simulate_ode(
     def finish(t_, y_):
         return y_[S] - track.length
 
-    finish.terminal = True
-    finish.direction = 1
+    finish.terminal = True  # type: ignore[attr-defined]  # solve_ivp's event attributes
+    finish.direction = 1  # type: ignore[attr-defined]
     finished = False
     while t < t_max:
         _, extras = dyn.evaluate(t, y)

@@ -29,8 +29,17 @@ PREROLL_S = 3.0  # closed tracks: seconds of the lap's end the controller drives
 SCHEDULE_ITERATIONS = 2  # speed profile <-> active wing schedule fixed point
 
 
+FLYING_LAP_PASSES = 4  # closed tracks: forward passes allowed for the lap's end speed to meet its start speed
+LIMIT_TOLERANCE = 0.02  # relative slack of the limits check (the passes' Heun steps average two nodes' limits)
+LIMIT_SLACK_MPS2 = 0.05  # absolute slack of the limits check
+
+
 class CarStopped(RuntimeError):
     """The car cannot keep moving (no power, too steep a loss): the message says where."""
+
+
+class LimitViolation(RuntimeError):
+    """A solved lap uses more grip or power than the car has (energy from nowhere): a solver bug, never a result."""
 
 
 @dataclass
@@ -116,32 +125,70 @@ def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where
 
 def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True):
     """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim)."""
-    cla = vehicle.body_cla + vehicle.wing_area * cl
-    vlim = vehicle.cornering_speed_limit(kappa, cla)
+    vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
     ds = float(s[1] - s[0])
     n = len(s)
+    # the braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
+    # the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
+    # would join a braked node to an accelerated one with more acceleration than either pass used)
     if closed:  # nodes 0..n-2 are the loop, node n-1 repeats node 0
         m = n - 1
         start = int(np.argmin(vlim[:m]))
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
         cut = slice(0, m)
-        v_f = _pass(
-            vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], fwd_order, vlim[start], False, s, heun
-        )
-        v_b = _pass(
-            vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], bwd_order, vlim[start], True, s, heun
-        )
-        v = np.minimum(v_f, v_b)
-        v = np.append(v, v[0])
+        args = (kappa[cut], cl[cut], cd[cut], head[cut])
+        v_b = _pass(vehicle, ds, *args, vlim[cut], bwd_order, vlim[start], True, s, heun)
+        cap = np.minimum(vlim[cut], v_b)
+        v_first = float(cap[start])
+        for _ in range(FLYING_LAP_PASSES):
+            v_f = _pass(vehicle, ds, *args, cap, fwd_order, v_first, False, s, heun)
+            # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
+            if v_f[start] >= v_first * (1.0 - 1e-6):
+                break
+            v_first = float(v_f[start])
+        else:
+            raise CarStopped(
+                f"the car cannot hold its speed over a lap: it comes back to s={s[start]:.1f} m at "
+                f"{v_f[start]:.2f} m/s after starting at {v_first:.2f} m/s (not enough power for drag and rolling "
+                "resistance); it would stop"
+            )
+        v = np.append(v_f, v_f[0])
     else:
         order = list(range(n))
-        v_f = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s, heun)
-        v_b = _pass(
-            vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s, heun
-        )  # open end: no braking
-        v = np.minimum(v_f, v_b)
+        v_free = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s, heun)
+        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_free[-1]), True, s, heun)
+        v = _pass(vehicle, ds, kappa, cl, cd, head, np.minimum(vlim, v_b), order, v_start, False, s, heun)
     return v, vlim
+
+
+def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
+    """Raise LimitViolation if the profile corners faster than the car's limit, or accelerates / brakes harder on
+    any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere)."""
+    v_l, k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (v, kappa, cl, cd, head))
+    over = np.asarray(v) > np.asarray(vlim) * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2
+    if np.any(over):
+        i = int(np.argmax(over))
+        raise LimitViolation(
+            f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
+        )
+    limit = vehicle.accel_limit
+    for i in range(len(v_l) - 1):
+        a_seg = (v_l[i + 1] ** 2 - v_l[i] ** 2) / (2.0 * (s[i + 1] - s[i]))
+        braking = a_seg < 0
+        # along the segment the car passes through the curvatures and the speeds of both ends (Heun steps use
+        # the end node's limit at the start's speed): the largest of those bounds what the step may use
+        cap = max(
+            limit(speed, speed + h_l[j], k_l[j], cl_l[j], cd_l[j], braking)
+            for j in (i, i + 1)
+            for speed in (v_l[i], v_l[i + 1])
+        )
+        need = -a_seg if braking else a_seg
+        if need > cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need > cap + LIMIT_SLACK_MPS2:
+            what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
+            raise LimitViolation(
+                f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
+            )
 
 
 def lap_times(s, v):
@@ -203,9 +250,7 @@ def solve_qss(
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
     cl0, _ = wing_coefficients_at(vehicle, plant, alpha, camber, np.full_like(s, 50.0))
-    v = np.minimum(
-        vehicle.cornering_speed_limit(kappa, vehicle.body_cla + vehicle.wing_area * cl0), 90.0
-    )  # first guess
+    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl0), 90.0)  # first guess
     t = lap_times(s, v)
 
     def solve(alpha, camber, v, t, heun=True):
@@ -228,4 +273,5 @@ def solve_qss(
         if track.closed:  # flying lap: the wing starts where it ended
             position, preroll = (float(alpha[-1]), float(camber[-1])), 0.0
         v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
+    check_limits(vehicle, s, v, kappa, cl, cd, head, vlim)
     return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log)

@@ -60,7 +60,7 @@ class Track:
     closed: bool
     x: np.ndarray | None = None
     y: np.ndarray | None = None
-    heading: np.ndarray = field(default=None)  # rad, integral of kappa
+    heading: np.ndarray = field(default=None)  # type: ignore[arg-type]  # rad, integral of kappa
 
     def __post_init__(self):
         self.s = np.asarray(self.s, dtype=float)
@@ -265,6 +265,7 @@ def build_track(cfg: TrackConfig, tracks_dir: str | Path | None = None) -> Track
     if cfg.kind == "circle":
         return circle(cfg.radius_m, closed=cfg.laps_closed)
     if cfg.kind == "csv":
+        assert cfg.path is not None  # TrackConfig requires it for kind=csv
         return from_csv(cfg.path, smoothing_m=cfg.smoothing_m, closed=cfg.closed)
     if tracks_dir is None:
         raise TrackError("track=circuit needs paths.tracks_dir")

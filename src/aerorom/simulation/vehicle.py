@@ -1,11 +1,14 @@
-"""Point-mass race car: tyre friction ellipse with load sensitivity, power limit, rolling resistance, body aero and
-an explicit rear wing whose section coefficients come from an aero model and are corrected for finite span.
+"""Two-axle point-mass race car (as TUM's laptime-simulation): per-tyre loads with static, longitudinal and lateral
+load transfer, load-sensitive tyres on a friction ellipse per axle, a power unit (engine curve through gears plus an
+e-motor, or flat power), rolling resistance, body aero split front/rear and an explicit rear wing whose section
+coefficients come from an aero model, corrected for finite span. All the wing's downforce acts on the rear axle.
 
 All force laws live here so the ODE and the quasi-steady solver use exactly the same car.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -17,6 +20,10 @@ from aerorom.simulation.wing import finite_span, lift_slope_factor
 
 AIR_KINEMATIC_VISCOSITY = 1.5e-5  # m^2/s, air near 20 C
 MIN_SPEED_FOR_POWER = 1.0  # m/s: below this the power limit P/v is capped (traction limits anyway)
+TYRE_LOAD_FLOOR_N = 30.0  # a lifted inner tyre keeps this load (TUM's floor): the load-sensitive mu stays bounded
+MU_FLOOR_FRACTION = 0.2  # load sensitivity never takes mu below this fraction of its reference value
+DRIVE_TABLE_STEP = 0.05  # m/s: the power unit's wheel force is tabulated on this speed step (the hot path reads it)
+DRIVE_TABLE_TOP = 150.0  # m/s
 
 
 @dataclass
@@ -46,8 +53,22 @@ class VehicleConfig:
     mass_kg: float = 1200.0
     air_density: float = 1.2
     gravity: float = 9.81
+    # Power unit: engine (peak) power; with gear_ratios empty it is flat (P/v), otherwise TUM's engine curve:
+    # a cubic P(n) through (rpm_begin, P - power_drop), (rpm_max, P, dP/dn = 0), (rpm_end, P - power_drop).
     power_w: float = 400e3
     drivetrain_efficiency: float = 0.9
+    engine_power_drop_w: float = 0.0
+    engine_rpm_begin: float = 10500.0
+    engine_rpm_max: float = 11400.0
+    engine_rpm_end: float = 12200.0
+    gear_ratios: list[float] = field(default_factory=list)  # tyre revolutions per engine revolution, gear 1 first
+    gear_shift_rpm: list[float] = field(default_factory=list)  # the lowest gear below its shift speed is used
+    gear_inertia_factors: list[float] = field(default_factory=list)  # rotating masses: wheel force divisor per gear
+    tyre_circumference_m: float = 2.073  # rolling circumference at 60 km/h; grows 4.5 % per 200 km/h
+    # e-motor: extra mechanical power from emotor_min_speed_mps on (through the same gearbox)
+    emotor_power_w: float = 0.0
+    emotor_min_speed_mps: float = 27.8
+    emotor_efficiency: float = 0.9
     rolling_resistance: float = 0.015
     # Body (everything but the rear wing). Either give the body areas, or the whole-car totals at the fixed wing
     # setting (then the body gets the total minus what the wing makes there at reference_speed_mps).
@@ -55,15 +76,27 @@ class VehicleConfig:
     body_cla_m2: float | None = 1.5
     total_cda_m2: float | None = None
     total_cla_m2: float | None = None
+    # the part of the body lift area on the front axle (null: split like the static weight); the wing is all rear
+    front_cla_m2: float | None = None
     reference_speed_mps: float = 55.0
     reference_alpha_deg: float = 15.0
     reference_camber: float = 0.02
-    # Tyres: friction coefficients at the reference load per tyre, falling linearly with load.
+    # Geometry: centre of gravity behind the front axle (lf) and ahead of the rear axle (lr), its height, tracks.
+    cog_to_front_axle_m: float = 1.3
+    cog_to_rear_axle_m: float = 1.3
+    cog_height_m: float = 0.0  # 0: no load transfer
+    track_front_m: float = 1.6
+    track_rear_m: float = 1.6
+    driven_axle: str = "both"  # rear | both
+    front_brake_weak_side: bool = False  # true: the front axle brakes only as hard as its inner (unloaded) tyre can
+    # Tyres: friction coefficients at the reference load per tyre, falling linearly with load (front; rear: null =
+    # the same as the front).
     mu_x: float = 1.5
     mu_y: float = 1.6
+    mu_x_rear: float | None = None
+    mu_y_rear: float | None = None
     tyre_reference_load_n: float = 3000.0
     mu_load_sensitivity: float = 5e-5  # per N of load per tyre
-    n_tyres: int = 4
     has_wing: bool = True
     wing: WingConfig = field(default_factory=WingConfig)
 
@@ -77,15 +110,25 @@ class VehicleConfig:
             "mu_y",
             "tyre_reference_load_n",
             "reference_speed_mps",
+            "cog_to_front_axle_m",
+            "cog_to_rear_axle_m",
+            "track_front_m",
+            "track_rear_m",
+            "emotor_efficiency",
+            "tyre_circumference_m",
         )
         for key in positive:
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0, f"vehicle.{key} must be a finite number > 0, got {value}")
+        for key in ("drivetrain_efficiency", "emotor_efficiency"):
+            require(getattr(self, key) <= 1.0, f"vehicle.{key} must be in (0, 1], got {getattr(self, key)}")
+        for key in ("power_w", "emotor_power_w", "emotor_min_speed_mps", "engine_power_drop_w", "cog_height_m"):
+            value = getattr(self, key)
+            require(math.isfinite(value) and value >= 0, f"vehicle.{key} must be >= 0, got {value}")
         require(
-            self.drivetrain_efficiency <= 1.0,
-            f"vehicle.drivetrain_efficiency must be in (0, 1], got {self.drivetrain_efficiency}",
+            self.cog_height_m < self.cog_to_front_axle_m + self.cog_to_rear_axle_m,
+            f"vehicle.cog_height_m={self.cog_height_m} is not below the wheelbase: not a car",
         )
-        require(math.isfinite(self.power_w) and self.power_w >= 0, f"vehicle.power_w must be >= 0, got {self.power_w}")
         require(
             0 <= self.rolling_resistance < 0.5,
             f"vehicle.rolling_resistance must be in [0, 0.5), got {self.rolling_resistance}",
@@ -94,18 +137,41 @@ class VehicleConfig:
             0 <= self.mu_load_sensitivity < 1e-3,
             f"vehicle.mu_load_sensitivity must be in [0, 1e-3) per N, got {self.mu_load_sensitivity}",
         )
-        require(self.n_tyres in (3, 4, 6), f"vehicle.n_tyres must be 3, 4 or 6, got {self.n_tyres}")
-        for key in ("mu_x", "mu_y"):
+        require(
+            self.driven_axle in ("rear", "both"), f"vehicle.driven_axle must be rear|both, got {self.driven_axle!r}"
+        )
+        for key in ("mu_x", "mu_y", "mu_x_rear", "mu_y_rear"):
+            value = getattr(self, key)
             require(
-                getattr(self, key) <= 4, f"vehicle.{key}={getattr(self, key)}: tyre friction above 4 is not physical"
+                value is None or (math.isfinite(value) and 0 < value <= 4),
+                f"vehicle.{key}={value}: tyre friction must be in (0, 4]",
             )
+        n_gears = len(self.gear_ratios)
+        require(
+            len(self.gear_shift_rpm) == n_gears and len(self.gear_inertia_factors) == n_gears,
+            f"vehicle.gear_ratios, gear_shift_rpm and gear_inertia_factors need one value per gear, got "
+            f"{n_gears}, {len(self.gear_shift_rpm)}, {len(self.gear_inertia_factors)}",
+        )
+        require(
+            all(r > 0 for r in self.gear_ratios) and all(s > 0 for s in self.gear_shift_rpm),
+            "vehicle.gear_ratios and gear_shift_rpm must be > 0",
+        )
+        require(all(f >= 1 for f in self.gear_inertia_factors), "vehicle.gear_inertia_factors must be >= 1")
+        require(
+            n_gears == 0 or self.engine_rpm_begin < self.engine_rpm_max < self.engine_rpm_end,
+            "vehicle: engine_rpm_begin < engine_rpm_max < engine_rpm_end is needed for the engine curve",
+        )
+        require(
+            self.engine_power_drop_w < self.power_w or self.power_w == 0,
+            f"vehicle.engine_power_drop_w={self.engine_power_drop_w} must be below power_w={self.power_w}",
+        )
         has_body = self.body_cda_m2 is not None and self.body_cla_m2 is not None
         has_total = self.total_cda_m2 is not None and self.total_cla_m2 is not None
         require(
             has_body != has_total,
             "vehicle: give either body_cda_m2+body_cla_m2 or total_cda_m2+total_cla_m2 (set the other pair to null)",
         )
-        for key in ("body_cda_m2", "body_cla_m2", "total_cda_m2", "total_cla_m2"):
+        for key in ("body_cda_m2", "body_cla_m2", "total_cda_m2", "total_cla_m2", "front_cla_m2"):
             value = getattr(self, key)
             require(value is None or (math.isfinite(value) and value >= 0), f"vehicle.{key} must be >= 0, got {value}")
         require(
@@ -122,20 +188,23 @@ class CarForces(NamedTuple):
     wing_drag: float
     normal: float
     fy_need: float  # lateral force needed to follow the path
-    fy_max: float  # lateral grip (ellipse semi-axis)
-    fx_max: float  # longitudinal grip with no lateral load
-    fx_grip: float  # longitudinal grip left after fy_need
-    drive: float  # power-limited tractive force
+    fy_max: float  # largest lateral force both axles can take (demand split by static weight)
+    fx_max: float  # braking grip with no lateral load
+    fx_grip: float  # traction left after fy_need (driven axles)
+    fx_brake: float  # braking grip left after fy_need (both axles)
+    drive: float  # power-unit tractive force at the wheels
     rolling: float
+    usage_front: float  # lateral share of the front axle's grip used by fy_need
+    usage_rear: float
 
 
 class Vehicle:
-    """The car's force laws, vectorised over NumPy arrays (scalars work too)."""
+    """The car's force laws; scalar hot paths for the solvers, NumPy for the cornering limit."""
 
     def __init__(self, cfg: VehicleConfig, body_cda_m2: float, body_cla_m2: float):
-        self.cfg = cfg
+        self.cfg = c = cfg
         self.name = cfg.name
-        self.mass = cfg.mass_kg
+        self.mass = m = cfg.mass_kg
         self.rho = cfg.air_density
         self.g = cfg.gravity
         self.body_cda = float(body_cda_m2)
@@ -145,6 +214,18 @@ class Vehicle:
                 f"vehicle {cfg.name!r}: the wing alone exceeds the whole-car total (body CdA {self.body_cda:.3f}, "
                 f"ClA {self.body_cla:.3f} m^2 would be negative); reduce vehicle.wing.area_m2 or raise the totals"
             )
+        lf, lr = c.cog_to_front_axle_m, c.cog_to_rear_axle_m
+        wheelbase = lf + lr
+        self.share_front = lr / wheelbase  # static weight share = lateral-force share of the front axle
+        self.share_rear = lf / wheelbase
+        self.cla_front = self.body_cla * self.share_front if c.front_cla_m2 is None else float(c.front_cla_m2)
+        self.cla_rear_body = self.body_cla - self.cla_front
+        if self.cla_rear_body < -1e-12:
+            raise ValueError(
+                f"vehicle {cfg.name!r}: front_cla_m2={c.front_cla_m2} exceeds the body's lift area "
+                f"{self.body_cla:.3f} m^2 (whole car minus the wing)"
+            )
+        self.cla_rear_body = max(self.cla_rear_body, 0.0)
         self.has_wing = cfg.has_wing
         w = cfg.wing
         self.wing_area = w.area_m2 if cfg.has_wing else 0.0
@@ -152,22 +233,60 @@ class Vehicle:
         self.aspect_ratio = w.span_m**2 / w.area_m2
         self.span_efficiency = w.span_efficiency
         self.lift_factor = lift_slope_factor(self.aspect_ratio, self.span_efficiency)
-        c = cfg
-        self._consts = (
-            self.mass,
-            self.mass * self.g,
-            0.5 * self.rho,
-            self.body_cla,
-            self.body_cda,
-            self.wing_area,
-            c.rolling_resistance,
-            float(c.n_tyres),
-            c.tyre_reference_load_n,
-            c.mu_load_sensitivity,
+        # per-tyre static loads and load transfer (N per m/s^2 of a_x, a_y)
+        self.static_front = 0.5 * m * self.g * self.share_front
+        self.static_rear = 0.5 * m * self.g * self.share_rear
+        self.k_long = 0.5 * m * c.cog_height_m / wheelbase
+        self.k_lat_front = m * self.share_front * c.cog_height_m / c.track_front_m
+        self.k_lat_rear = m * self.share_rear * c.cog_height_m / c.track_rear_m
+        self.mu = (
             c.mu_x,
             c.mu_y,
-            c.drivetrain_efficiency * c.power_w,
+            c.mu_x if c.mu_x_rear is None else c.mu_x_rear,
+            c.mu_y if c.mu_y_rear is None else c.mu_y_rear,
         )
+        self._rear_driven = c.driven_axle == "rear"
+        self._build_drive_table()
+
+    # ------------------------------------------------------------------------------------------------ power unit
+    def _build_drive_table(self) -> None:
+        """Largest wheel force of the power unit vs speed, tabulated (the hot paths interpolate it)."""
+        c = self.cfg
+        v = np.arange(0.0, DRIVE_TABLE_TOP + DRIVE_TABLE_STEP, DRIVE_TABLE_STEP)
+        vv = np.maximum(v, MIN_SPEED_FOR_POWER)
+        p_em = np.where(v >= c.emotor_min_speed_mps, c.emotor_power_w, 0.0)
+        if not c.gear_ratios:
+            force = c.drivetrain_efficiency * (c.power_w + p_em) / vv
+        else:
+            ratios = np.asarray(c.gear_ratios)
+            circ = c.tyre_circumference_m * (1.0 + (vv * 3.6 - 60.0) * (0.045 / 200.0))
+            revs = vv[:, None] / (circ[:, None] * ratios[None, :])  # engine 1/s in every gear
+            below = revs < (np.asarray(c.gear_shift_rpm) / 60.0)[None, :]
+            gear = np.where(below.any(axis=1), below.argmax(axis=1), len(ratios) - 1)
+            n = revs[np.arange(len(vv)), gear]
+            p_ice = self._engine_power(n)
+            force = c.drivetrain_efficiency * (p_ice + p_em) / (np.asarray(c.gear_inertia_factors)[gear] * vv)
+        self._drive = force.tolist()
+        self._drive_last = len(self._drive) - 2
+
+    def _engine_power(self, n):
+        """TUM's engine curve: cubic through the three rpm points, engine speed clamped to [0.75 begin, 1.2 end]."""
+        c = self.cfg
+        nb, nm, ne = c.engine_rpm_begin / 60, c.engine_rpm_max / 60, c.engine_rpm_end / 60
+        a = np.array([[nb**3, nb**2, nb, 1], [3 * nm**2, 2 * nm, 1, 0], [nm**3, nm**2, nm, 1], [ne**3, ne**2, ne, 1]])
+        b = np.array([c.power_w - c.engine_power_drop_w, 0.0, c.power_w, c.power_w - c.engine_power_drop_w])
+        coef = np.linalg.solve(a, b)
+        nn = np.clip(n, 0.75 * nb, 1.2 * ne)
+        return np.maximum(((coef[0] * nn + coef[1]) * nn + coef[2]) * nn + coef[3], 0.0)
+
+    def drive_force(self, speed: float) -> float:
+        """Largest tractive force (N) of the power unit at this speed (linear in the table)."""
+        x = speed / DRIVE_TABLE_STEP
+        i = int(x)
+        if i > self._drive_last:
+            return self._drive[-1]
+        d = self._drive
+        return d[i] + (x - i) * (d[i + 1] - d[i])
 
     # ------------------------------------------------------------------------------------------------ aero
     def reynolds(self, airspeed):
@@ -183,42 +302,84 @@ class Vehicle:
         cl = cl_2d * self.lift_factor
         return cl, cd_2d + cl * cl / (math.pi * self.span_efficiency * self.aspect_ratio)
 
+    def axle_downforce(self, airspeed, cl_wing):
+        """(front, rear) axle downforce in N; the wing's all on the rear axle (the aero balance moves with it)."""
+        q = 0.5 * self.rho * np.asarray(airspeed) * np.abs(airspeed)
+        return q * self.cla_front, q * (self.cla_rear_body + self.wing_area * np.asarray(cl_wing))
+
     # ------------------------------------------------------------------------------------------------ tyres
-    def friction(self, normal_load: float) -> tuple[float, float]:
-        """(mu_x, mu_y) at this total normal load: linear load sensitivity per tyre, floored at 20 % of nominal."""
+    def friction(self, tyre_load: float) -> tuple[float, float]:
+        """Front (mu_x, mu_y) at this load per tyre: linear load sensitivity, floored at 20 % of nominal."""
         c = self.cfg
-        drop = c.mu_load_sensitivity * (normal_load / c.n_tyres - c.tyre_reference_load_n)
-        return max(c.mu_x - drop, 0.2 * c.mu_x), max(c.mu_y - drop, 0.2 * c.mu_y)
+        drop = c.mu_load_sensitivity * (tyre_load - c.tyre_reference_load_n)
+        return max(c.mu_x - drop, MU_FLOOR_FRACTION * c.mu_x), max(c.mu_y - drop, MU_FLOOR_FRACTION * c.mu_y)
 
-    def forces(self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float) -> CarForces:
-        """Every force on the car at one instant (floats; the hot path of both solvers).
+    def _grip(self, q: float, fy: float, wing_cla: float, a_x: float) -> tuple[float, float, float, float, float]:
+        """Axle grip at dynamic pressure q, lateral force fy and longitudinal acceleration a_x (load transfer).
 
-        The lateral force is what following curvature kappa at this speed needs; ``fx_grip`` is the longitudinal
-        force left on the friction ellipse after it (0 when the corner needs more than the tyres have).
+        Returns (lateral usage front, rear, traction left, braking left, braking with no lateral load), all in N
+        except the usages (lateral demand over the axle's lateral potential; >= 1: the axle slides).
         """
         c = self.cfg
+        sens, f0 = c.mu_load_sensitivity, c.tyre_reference_load_n
+        mxf, myf, mxr, myr = self.mu
+        ay = abs(fy) / self.mass
+        base_f = self.static_front + 0.5 * q * self.cla_front - self.k_long * a_x
+        base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla) + self.k_long * a_x
+        df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
+        fi = max(base_f - df, TYRE_LOAD_FLOOR_N)
+        fo = max(base_f + df, TYRE_LOAD_FLOOR_N)
+        ri = max(base_r - dr, TYRE_LOAD_FLOOR_N)
+        ro = max(base_r + dr, TYRE_LOAD_FLOOR_N)
+
+        def pot(load: float, mu: float) -> float:
+            return max(mu - sens * (load - f0), MU_FLOOR_FRACTION * mu) * load
+
+        py_f = pot(fi, myf) + pot(fo, myf)
+        py_r = pot(ri, myr) + pot(ro, myr)
+        px_f = pot(fi, mxf) + pot(fo, mxf)
+        px_f_brake = 2.0 * pot(fi, mxf) if c.front_brake_weak_side else px_f
+        px_r = pot(ri, mxr) + pot(ro, mxr)
+        u_f = abs(fy) * self.share_front / py_f
+        u_r = abs(fy) * self.share_rear / py_r
+        ell_f = math.sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0  # axle friction ellipse, exponent 2
+        ell_r = math.sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0
+        traction = px_r * ell_r if self._rear_driven else px_r * ell_r + px_f * ell_f
+        return u_f, u_r, traction, px_f_brake * ell_f + px_r * ell_r, px_f_brake + px_r
+
+    def forces(
+        self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, a_x: float = 0.0
+    ) -> CarForces:
+        """Every force on the car at one instant (floats): the lateral force that following curvature kappa at this
+        speed needs, and the grip each direction has left after it with the loads at longitudinal acceleration a_x.
+        """
+        return self.forces_fy(speed, airspeed, self.mass * speed * speed * kappa, cl_wing, cd_wing, a_x)
+
+    def forces_fy(
+        self, speed: float, airspeed: float, fy: float, cl_wing: float, cd_wing: float, a_x: float = 0.0
+    ) -> CarForces:
+        """``forces`` for a given lateral force fy (N) instead of a curvature (the ODE's driver picks fy)."""
         q = 0.5 * self.rho * airspeed * abs(airspeed)
-        downforce = q * (self.body_cla + self.wing_area * cl_wing)
+        wing_cla = self.wing_area * cl_wing
+        downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
         wing_drag = q * self.wing_area * cd_wing
-        drag = q * self.body_cda + wing_drag
         normal = self.mass * self.g + downforce
-        mu_x, mu_y = self.friction(normal)
-        fy_need = self.mass * speed * speed * kappa
-        fy_max = mu_y * normal
-        used = min(abs(fy_need) / fy_max, 1.0)
-        fx_grip = mu_x * normal * math.sqrt(1.0 - used * used)
-        drive = c.drivetrain_efficiency * c.power_w / max(speed, MIN_SPEED_FOR_POWER)
+        u_f, u_r, traction, braking, brake_max = self._grip(q, fy, wing_cla, a_x)
+        fy_max = abs(fy) / max(u_f, u_r) if fy != 0 else math.inf
         return CarForces(
             downforce,
-            drag,
+            q * self.body_cda + wing_drag,
             wing_drag,
             normal,
-            fy_need,
+            fy,
             fy_max,
-            mu_x * normal,
-            fx_grip,
-            drive,
-            c.rolling_resistance * normal,
+            brake_max,
+            traction,
+            braking,
+            self.drive_force(speed),
+            self.cfg.rolling_resistance * normal,
+            u_f,
+            u_r,
         )
 
     def accel_limit(
@@ -226,53 +387,149 @@ class Vehicle:
     ) -> float:
         """Largest acceleration (or, braking, deceleration) in m/s^2 while following curvature kappa at this speed.
 
-        The same laws as ``forces`` (power, friction ellipse after the lateral force, drag, rolling resistance)
-        with the car's constants pre-extracted: it is the inner loop of the quasi-steady solver's passes.
+        The inner loop of the quasi-steady solver's passes. The loads depend on the acceleration itself
+        (longitudinal load transfer), a fixed point a = g(a): two plain steps from a = 0 and Aitken's extrapolation
+        of them. g is linear in a while no tyre floor or kink binds (constant mu), so the extrapolation is then the
+        exact fixed point (two plain steps alone would be 3 % short for the F1 car's rear-wheel traction, whose
+        contraction factor mu_x h / l is 0.18); with load-sensitive mu it is within ~1e-4 of it.
         """
-        m, weight, q_half, body_cla, body_cda, area, crr, n_tyres, load_ref, sens, mu_x0, mu_y0, p_wheel = self._consts
-        q = q_half * airspeed * abs(airspeed)
-        normal = weight + q * (body_cla + area * cl_wing)
-        resist = q * (body_cda + area * cd_wing) + crr * normal
-        drop = sens * (normal / n_tyres - load_ref)
-        mu_x = mu_x0 - drop if mu_x0 - drop > 0.2 * mu_x0 else 0.2 * mu_x0
-        mu_y = mu_y0 - drop if mu_y0 - drop > 0.2 * mu_y0 else 0.2 * mu_y0
-        used = abs(m * speed * speed * kappa) / (mu_y * normal)
-        fx_grip = mu_x * normal * math.sqrt(1.0 - used * used) if used < 1.0 else 0.0
+        q = 0.5 * self.rho * airspeed * abs(airspeed)
+        wing_cla = self.wing_area * cl_wing
+        fy = self.mass * speed * speed * kappa
+        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
+            self.mass * self.g + q * (self.cla_front + self.cla_rear_body + wing_cla)
+        )
+        m = self.mass
+        grip = self._grip
         if braking:
-            return (fx_grip + resist) / m
-        drive = p_wheel / (speed if speed > MIN_SPEED_FOR_POWER else MIN_SPEED_FOR_POWER)
-        return ((drive if drive < fx_grip else fx_grip) - resist) / m
+            a1 = (grip(q, fy, wing_cla, 0.0)[3] + resist) / m
+            if self.k_long == 0.0:
+                return a1
+            a2 = (grip(q, fy, wing_cla, -a1)[3] + resist) / m
+            return _aitken(a1, a2)
+        drive = self.drive_force(speed)
+        g1 = grip(q, fy, wing_cla, 0.0)[2]
+        a1 = ((drive if drive < g1 else g1) - resist) / m
+        if self.k_long == 0.0 or drive <= g1:  # power-limited (traction only grows with a > 0) or no transfer
+            return self.steerable_accel(q, fy, wing_cla, a1)
+        g2 = grip(q, fy, wing_cla, a1)[2]
+        a2 = ((drive if drive < g2 else g2) - resist) / m
+        a = _aitken(a1, a2)
+        a_power = (drive - resist) / m
+        return self.steerable_accel(q, fy, wing_cla, a if a < a_power else a_power)
 
-    def cornering_speed_limit(self, kappa, cla_total):
-        """Highest steady speed on curvature kappa with whole-car lift area cla_total (load-sensitive tyres).
+    def steerable_accel(self, q: float, fy: float, wing_cla: float, a_x: float) -> float:
+        """a_x, or less if accelerating at a_x unloads the front axle so far that it can no longer carry its share
+        of fy (the car would run wide): the front's lateral usage is close to linear in a_x, so one secant step."""
+        if a_x <= 0.0 or self.k_long == 0.0:
+            return a_x
+        u_acc = self._grip(q, fy, wing_cla, a_x)[0]
+        if u_acc <= 1.0:
+            return a_x
+        u_0 = self._grip(q, fy, wing_cla, 0.0)[0]
+        if u_0 >= 1.0:
+            return 0.0
+        return a_x * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
 
-        Solves mu_y(N) N = m v^2 |kappa| with N = m g + k v^2, k = rho/2 ClA, and mu_y linear in N: a quadratic in v^2.
+    def grip_usage(self, f: CarForces, fx: float) -> float:
+        """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral
+        force: the longitudinal force is shared between the axles in proportion to what each has left, so it is
+        exactly 1 at the limit and > 1 beyond it (or if there is no grip left at all)."""
+        cap = f.fx_grip if fx >= 0 else f.fx_brake
+        ratio = abs(fx) / cap if cap > 0 else (0.0 if fx == 0 else math.inf)
+
+        if ratio == math.inf:
+            return math.inf
+
+        def on_ellipse(u: float) -> float:
+            # an axle at (or past) its lateral limit has nothing left and so takes no share of fx
+            if u >= 1.0:
+                return u
+            return math.sqrt(ratio * ratio * (1.0 - u * u) + u * u)
+
+        if fx >= 0 and self._rear_driven:  # the front axle does not drive: it only carries its lateral share
+            return max(f.usage_front, on_ellipse(f.usage_rear))
+        return max(on_ellipse(f.usage_front), on_ellipse(f.usage_rear))
+
+    def cornering_speed_limit(self, kappa, wing_cla, headwind=None):
+        """Highest steady speed (m/s) on curvature kappa with the wing's lift area wing_cla (m^2) on the rear axle,
+        with an optional headwind (m/s; the downforce grows with the airspeed v + headwind, not with v).
+
+        Per axle, with per-tyre loads A + B u +- D u (u = v^2, B the axle's aero, D the lateral transfer per u) and
+        mu linear in the load, the axle's lateral potential is a quadratic in u that must cover its share of
+        m kappa u: one positive root per axle; the car's limit is the smaller (the axle that slides first). Closed
+        form, so it ignores the 30 N inner-tyre floor and the 20 % mu floor (neither binds for these cars). With
+        wind the aero areas are scaled by ((v + h) / v)^2 at the current estimate of v: three fixed-point steps
+        (each shrinks the error by ~2 h / v, so the third is well within 1e-4 of the limit at the true airspeed).
         """
-        kappa = np.abs(np.asarray(kappa, dtype=float))
-        k = 0.5 * self.rho * np.asarray(cla_total, dtype=float)
+        v = self._cornering_speed_limit(kappa, wing_cla, 1.0)
+        if headwind is None or not np.any(np.asarray(headwind) != 0):
+            return v
+        head = np.asarray(headwind, dtype=float)
+        for _ in range(3):
+            finite = np.isfinite(v) & (v > 0)
+            v_safe = np.where(finite, v, 1.0)
+            air = v_safe + head
+            scale = np.where(finite, air * np.abs(air) / (v_safe * v_safe), 1.0)
+            v = self._cornering_speed_limit(kappa, wing_cla, scale)
+        return v
+
+    def _cornering_speed_limit(self, kappa, wing_cla, aero_scale):
+        """cornering_speed_limit with every aero area multiplied by aero_scale (scalar or per node)."""
         c = self.cfg
-        sens = c.mu_load_sensitivity / c.n_tyres  # d mu / d N_total
-        mu0 = c.mu_y + c.mu_load_sensitivity * c.tyre_reference_load_n  # mu at zero load
-        w = self.mass * self.g
-        # (mu0 - sens N) N - m kappa u = 0 with N = w + k u  ->  a u^2 + b u + c = 0, a <= 0 < c: one positive root
-        a = -sens * k**2
-        b = mu0 * k - 2 * sens * w * k - self.mass * kappa
-        c0 = mu0 * w - sens * w**2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            root = (-b - np.sqrt(np.maximum(b**2 - 4 * a * c0, 0.0))) / (2 * a)
-            linear = np.where(b < 0, -c0 / b, np.inf)
-            u = np.where(a < -1e-300, root, linear)
-        u = np.where((kappa > 1e-9) & np.isfinite(u) & (u > 0), u, np.inf)
-        return np.sqrt(u)
+        kappa = np.abs(np.asarray(kappa, dtype=float))
+        k = -c.mu_load_sensitivity
+        axles = (
+            (
+                self.static_front,
+                0.25 * self.rho * self.cla_front * aero_scale,
+                self.k_lat_front,
+                self.mu[1],
+                self.share_front,
+            ),
+            (
+                self.static_rear,
+                0.25 * self.rho * (self.cla_rear_body + np.asarray(wing_cla, dtype=float)) * aero_scale,
+                self.k_lat_rear,
+                self.mu[3],
+                self.share_rear,
+            ),
+        )
+        u_lim = np.inf
+        for a_load, b_aero, k_lat, mu_ref, share in axles:
+            d = k_lat * kappa  # lateral load transfer per tyre per unit u (a_y = kappa u)
+            m0 = mu_ref - k * c.tyre_reference_load_n
+            a2 = 2 * k * (b_aero * b_aero + d * d)
+            a1 = 2 * m0 * b_aero + 4 * k * a_load * b_aero - self.mass * kappa * share
+            a0 = 2 * m0 * a_load + 2 * k * a_load * a_load
+            with np.errstate(divide="ignore", invalid="ignore"):
+                root = (-a1 - np.sqrt(np.maximum(a1 * a1 - 4 * a2 * a0, 0.0))) / (2 * a2)
+                linear = np.where(a1 < 0, -a0 / a1, np.inf)
+                u = np.where(a2 < -1e-300, root, linear)
+            u_lim = np.minimum(u_lim, np.where(np.isfinite(u) & (u > 0), u, np.inf))
+        u_lim = np.where(kappa > 1e-9, u_lim, np.inf)
+        return np.sqrt(u_lim)
+
+
+def _aitken(a1: float, a2: float) -> float:
+    """Fixed point of a = g(a) from the plain iterates a1 = g(0), a2 = g(a1) (Aitken's delta-squared): exact for a
+    linear g. Falls back to a2 if the iterates are not those of a contraction (then the step is not trusted)."""
+    denom = a2 - 2.0 * a1  # a0 = 0
+    if denom == 0.0:
+        return a2
+    ratio = (a2 - a1) / a1 if a1 != 0.0 else 1.0
+    if not -0.5 < ratio < 0.5:  # not a clear contraction: keep the plain iterate
+        return a2
+    return a2 - (a2 - a1) ** 2 / denom
 
 
 def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:
     """Body CdA, ClA: given directly, or the whole-car totals minus the wing at its reference (fixed) setting."""
-    if cfg.body_cda_m2 is not None:
+    if cfg.body_cda_m2 is not None and cfg.body_cla_m2 is not None:
         return cfg.body_cda_m2, cfg.body_cla_m2
     if plant_aero is None:
         raise ValueError(f"vehicle {cfg.name!r} is given as whole-car totals: building it needs the plant aero model")
-    probe = Vehicle(cfg, 0.0, 0.0)
+    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None), 0.0, 0.0)  # only its wing geometry is used
     re = float(probe.reynolds(cfg.reference_speed_mps))
     lo, hi = plant_aero.envelope["re"]
     cl2, cd2 = plant_aero.coefficients(
@@ -280,6 +537,7 @@ def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:
     )
     cl3, cd3 = probe.wing_coefficients(cl2, cd2)
     area = cfg.wing.area_m2
+    assert cfg.total_cda_m2 is not None and cfg.total_cla_m2 is not None  # VehicleConfig checks one pair is given
     return cfg.total_cda_m2 - area * float(cd3[0]), cfg.total_cla_m2 - area * float(cl3[0])
 
 

@@ -1,5 +1,6 @@
 """ODE vs QSS cross-check for a fixed wing (target: lap times within 1 %) on the sprint and real circuits, plus
-the ODE's energy balance and grip usage; prints a table.
+the ODE's energy balance and grip usage; prints a table. Circuits are loaded as the pipeline loads them
+(conf/track/circuit.yaml: racing line, its smoothing).
 
     python benchmarks/lap_crosscheck.py [--circuits Spielberg,Sakhir,...]
 """
@@ -11,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from aerorom.apps import vehicle_from_conf
+from aerorom.apps import compose, vehicle_from_conf
 from aerorom.simulation import simulate_lap
 from aerorom.simulation import track as T
 from aerorom.simulation.aero import XfoilTableAero
@@ -33,8 +34,9 @@ def main() -> None:
     def car(name):
         return vehicle_from_conf(name, plant)
 
+    smoothing = float(compose("track=circuit").track.smoothing_m)
     cases = [(T.sprint(), car("default"))] + [
-        (T.from_csv(Path(args.tracks_dir) / "racelines" / f"{n}.csv", name=n), car("f1"))
+        (T.from_csv(Path(args.tracks_dir) / "racelines" / f"{n}.csv", smoothing_m=smoothing, name=n), car("f1"))
         for n in args.circuits.split(",")
     ]
     rows = []

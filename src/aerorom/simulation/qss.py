@@ -123,9 +123,16 @@ def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where
     return np.array(v)
 
 
-def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True):
-    """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim)."""
+def speed_profile(
+    vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True, cd_accel=None
+):
+    """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim).
+
+    cd_accel: the wing's drag coefficients while accelerating, if they differ from cd (a drag-reduction system
+    that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
+    """
     vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
+    cd_f = cd if cd_accel is None else cd_accel
     ds = float(s[1] - s[0])
     n = len(s)
     # the braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
@@ -138,11 +145,12 @@ def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_star
         bwd_order = fwd_order[::-1]
         cut = slice(0, m)
         args = (kappa[cut], cl[cut], cd[cut], head[cut])
+        args_f = (kappa[cut], cl[cut], cd_f[cut], head[cut])
         v_b = _pass(vehicle, ds, *args, vlim[cut], bwd_order, vlim[start], True, s, heun)
         cap = np.minimum(vlim[cut], v_b)
         v_first = float(cap[start])
         for _ in range(FLYING_LAP_PASSES):
-            v_f = _pass(vehicle, ds, *args, cap, fwd_order, v_first, False, s, heun)
+            v_f = _pass(vehicle, ds, *args_f, cap, fwd_order, v_first, False, s, heun)
             # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
             if v_f[start] >= v_first * (1.0 - 1e-6):
                 break
@@ -156,9 +164,9 @@ def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_star
         v = np.append(v_f, v_f[0])
     else:
         order = list(range(n))
-        v_free = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s, heun)
+        v_free = _pass(vehicle, ds, kappa, cl, cd_f, head, vlim, order, v_start, False, s, heun)
         v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_free[-1]), True, s, heun)
-        v = _pass(vehicle, ds, kappa, cl, cd, head, np.minimum(vlim, v_b), order, v_start, False, s, heun)
+        v = _pass(vehicle, ds, kappa, cl, cd_f, head, np.minimum(vlim, v_b), order, v_start, False, s, heun)
     return v, vlim
 
 

@@ -20,6 +20,14 @@ from aerorom.config import require
 GRID_STEP_M = 1.0
 MIN_POINTS = 20
 SPRINT_LENGTH_M = 600.0
+# geometry checks of x, y files (before any spline or grid is built, so a broken file cannot exhaust memory)
+MAX_COORDINATE_M = 1e6  # |x|, |y| beyond 1000 km: not a circuit in metres (a unit or export error)
+MAX_LENGTH_M = 100e3  # the longest loop accepted (the Nordschleife is 21 km); the 1 m grid scales with it
+MAX_STEP_FACTOR = 4.0  # a step this many times the median spacing is a wild point or a missing stretch
+CLOSURE_FACTOR = 3.0  # last-to-first gap allowed, in median spacings
+TURN_TOLERANCE = 0.05  # |turns - nearest whole number| accepted (the spline's curvature integrates to whole turns)
+MIN_RADIUS_M = 3.0  # tighter than any hairpin's centre line: a curvature spike from noise or a kink
+SMOOTHING_TRIES_M = (0.3, 1.0, 3.0)  # smoothing values tried before a larger one is suggested for a noisy line
 
 
 class TrackError(ValueError):
@@ -164,11 +172,18 @@ def read_xy_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
     Every malformed value is reported with file and line, so a broken export is found quickly.
     """
+    x, y, _ = read_xy_lines(path)
+    return x, y
+
+
+def read_xy_lines(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """read_xy_csv plus the file's line number of every point (for the geometry checks' messages)."""
     path = Path(path)
     if not path.is_file():
         raise TrackError(f"track file not found: {path}")
     n_cols = None
     rows: list[tuple[float, float]] = []
+    lines: list[int] = []
     with path.open() as handle:
         for lineno, raw in enumerate(handle, start=1):
             line = raw.strip()
@@ -199,38 +214,102 @@ def read_xy_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
             if not all(math.isfinite(v) for v in values):
                 raise TrackError(f"{path}:{lineno}: NaN or infinite value in {line!r}")
             rows.append((values[0], values[1]))
+            lines.append(lineno)
     if len(rows) < MIN_POINTS:
         raise TrackError(f"{path}: only {len(rows)} points; a track needs at least {MIN_POINTS}")
     xy = np.array(rows)
-    return xy[:, 0], xy[:, 1]
+    return xy[:, 0], xy[:, 1], lines
 
 
 def from_xy(
-    name: str, x: np.ndarray, y: np.ndarray, smoothing_m: float = 0.3, closed: bool = True, source: str = ""
+    name: str,
+    x: np.ndarray,
+    y: np.ndarray,
+    smoothing_m: float = 0.3,
+    closed: bool = True,
+    source: str = "",
+    lines: list[int] | None = None,
 ) -> Track:
-    """Closed loop through x, y: periodic smoothing spline, analytic curvature, uniform 1 m resampling."""
+    """Closed loop through x, y: periodic smoothing spline, analytic curvature, uniform 1 m resampling.
+
+    Any closed loop whose curvature integrates to a whole number of turns is accepted (+-1 for a circuit, 0 for a
+    figure-eight). Refused, naming the file and line (`lines`: the file's line of every point): coordinates beyond
+    +-1000 km, a loop longer than 100 km, coinciding points, a step of more than 4 median spacings, a gap between
+    the last and first points, and a line so noisy or kinked that its curvature has spikes (radius < 3 m) or does
+    not integrate to whole turns. For a noisy line a larger smoothing is suggested only if it was tried and works.
+    """
     where = source or name
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    lines = list(lines) if lines is not None else None
+
+    def at(i: int) -> str:
+        return f"{where}:{lines[i]}" if lines is not None else f"{where} (point {i + 1})"
+
     if len(x) < MIN_POINTS:
         raise TrackError(f"{where}: only {len(x)} points; a track needs at least {MIN_POINTS}")
     if not closed:
         raise TrackError(f"{where}: only closed loops are supported from x, y points (set track.closed=true)")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        bad = int(np.argmax(~(np.isfinite(x) & np.isfinite(y))))
+        raise TrackError(f"{at(bad)}: NaN or infinite coordinate")
+    far = (np.abs(x) > MAX_COORDINATE_M) | (np.abs(y) > MAX_COORDINATE_M)
+    if np.any(far):
+        bad = int(np.argmax(far))
+        raise TrackError(
+            f"{at(bad)}: coordinate ({x[bad]:g}, {y[bad]:g}) is beyond +-{MAX_COORDINATE_M / 1e3:.0f} km: "
+            "not a circuit in metres (a unit or export error)"
+        )
     if math.hypot(x[-1] - x[0], y[-1] - y[0]) < 1e-9:  # last point repeats the first
         x, y = x[:-1], y[:-1]
+        lines = lines[:-1] if lines is not None else None
     steps = np.hypot(np.diff(x), np.diff(y))
-    spacing = float(np.median(steps))
     if np.any(steps < 1e-9):
         bad = int(np.argmax(steps < 1e-9))
-        raise TrackError(f"{where}: points {bad + 1} and {bad + 2} coincide")
-    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
-    if gap > 3.0 * spacing:
+        raise TrackError(f"{at(bad + 1)}: this point coincides with the previous one")
+    spacing = float(np.median(steps))
+    jumps = steps > MAX_STEP_FACTOR * spacing
+    if np.any(jumps):
+        bad = int(np.argmax(jumps))
         raise TrackError(
-            f"{where}: not a closed loop: the gap between the last and first points is {gap:.1f} m "
+            f"{at(bad + 1)}: {steps[bad]:.1f} m from the previous point, {steps[bad] / spacing:.0f}x the median "
+            f"spacing {spacing:.2f} m: a wild point or a missing stretch of the line"
+        )
+    length_est = float(steps.sum())
+    if length_est > MAX_LENGTH_M:
+        raise TrackError(
+            f"{where}: the loop is {length_est / 1e3:.0f} km long (at most {MAX_LENGTH_M / 1e3:.0f} km): "
+            "not a circuit in metres"
+        )
+    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
+    if gap > CLOSURE_FACTOR * spacing:
+        raise TrackError(
+            f"{at(len(x) - 1)}: not a closed loop: the gap between the last and first points is {gap:.1f} m "
             f"(median spacing {spacing:.1f} m); a circuit file must come back to its start"
         )
+    track, problem = _spline_loop(name, x, y, smoothing_m)
+    if problem is None:
+        return track
+    hint = f"no smoothing up to {max(SMOOTHING_TRIES_M):g} m repairs it: the file itself needs fixing"
+    for larger in SMOOTHING_TRIES_M:
+        if larger > smoothing_m and _spline_loop(name, x, y, larger)[1] is None:
+            hint = (
+                f"with track.smoothing_m={larger:g} (tried) it loads, at the cost of rounding its corners by about "
+                f"that much: check the lap against a cleaner line"
+            )
+            break
+    raise TrackError(f"{where}: the line is noisy or broken at smoothing_m={smoothing_m:g}: {problem}; {hint}")
+
+
+def _spline_loop(name: str, x: np.ndarray, y: np.ndarray, smoothing_m: float) -> tuple[Track, str | None]:
+    """The loop as a track, and None or what is wrong with its curvature (the caller refuses it then)."""
     n = len(x)
-    tck, _ = interpolate.splprep([np.append(x, x[0]), np.append(y, y[0])], s=n * smoothing_m**2, per=1, k=5, quiet=2)
+    try:
+        tck, _ = interpolate.splprep(
+            [np.append(x, x[0]), np.append(y, y[0])], s=n * smoothing_m**2, per=1, k=5, quiet=2
+        )
+    except ValueError as exc:  # pragma: no cover - the geometry checks above keep SciPy's inputs valid
+        raise TrackError(f"{name}: the periodic spline fit failed ({exc})") from None
     u = np.linspace(0.0, 1.0, 20 * n + 1)
     dx, dy = interpolate.splev(u, tck, der=1)
     ddx, ddy = interpolate.splev(u, tck, der=2)
@@ -245,17 +324,21 @@ def from_xy(
     px, py = interpolate.splev(np.interp(s, s_u, u), tck)
     track = Track(name=name, s=s, kappa=kappa, closed=True, x=np.asarray(px), y=np.asarray(py))
     turns = track.turning_rad / (2 * math.pi)
-    if abs(abs(turns) - 1.0) > 0.05:
-        raise TrackError(
-            f"{where}: the curvature integrates to {turns:.3f} turns, not +/-1: "
-            "the loop crosses itself or is too noisy (try a larger track.smoothing_m)"
+    tight = float(np.max(np.abs(kappa_u)))
+    if tight > 1.0 / MIN_RADIUS_M:
+        i = int(np.argmax(np.abs(kappa_u)))
+        return track, (
+            f"its curvature has a spike (radius {1 / tight:.2f} m < {MIN_RADIUS_M:g} m) at s={s_u[i]:.0f} m, "
+            f"near ({float(interpolate.splev(u[i], tck)[0]):.1f}, {float(interpolate.splev(u[i], tck)[1]):.1f})"
         )
-    return track
+    if abs(turns - round(turns)) > TURN_TOLERANCE:
+        return track, f"its curvature integrates to {turns:.3f} turns, not a whole number"
+    return track, None
 
 
 def from_csv(path: str | Path, smoothing_m: float = 0.3, closed: bool = True, name: str | None = None) -> Track:
-    x, y = read_xy_csv(path)
-    return from_xy(name or Path(path).stem, x, y, smoothing_m=smoothing_m, closed=closed, source=str(path))
+    x, y, lines = read_xy_lines(path)
+    return from_xy(name or Path(path).stem, x, y, smoothing_m=smoothing_m, closed=closed, source=str(path), lines=lines)
 
 
 def build_track(cfg: TrackConfig, tracks_dir: str | Path | None = None) -> Track:

@@ -95,7 +95,11 @@ def main() -> None:
         )
         base = qss_lap(car, plant, track, fixed)
         gain = base - qss_lap(car, plant, track, fixed, drs_open)
-        sel = lambda kind: ref[(ref["kind"] == kind) & (ref["name"] == name)]["value"]
+        mine = ref[ref["name"] == name]
+
+        def sel(kind, mine=mine):
+            return mine[mine["kind"] == kind]["value"]
+
         ref_lap = float(sel("lap").iloc[0])
         rows.append(
             {

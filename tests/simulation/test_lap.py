@@ -218,3 +218,33 @@ def test_same_inputs_same_ode_lap():
     b = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="ode"))
     assert a.metrics["lap_time_s"] == b.metrics["lap_time_s"]
     assert a.trace["v"].equals(b.trace["v"])
+
+
+@pytest.mark.parametrize("case", ["sprint", "Spielberg"])
+def test_oracle_is_never_slower_than_any_controller(case):
+    """The oracle takes at every node the best setting within the actuator's limits for the phase: no controller
+    (all of them rate-limited, with the same position limits) can beat it on the QSS solver."""
+    if case == "sprint":
+        track, car = T.sprint(), vehicle()
+    else:
+        track, car = T.from_csv(TRACKS_DIR / "racelines" / f"{case}.csv", smoothing_m=0.02), vehicle("f1")
+    sim = SimConfig(method="qss")
+    oracle = simulate_lap(track, car, controller("oracle", car), plant(), sim)
+    laps = {
+        kind: simulate_lap(track, car, controller(kind, car), plant(), sim).metrics["lap_time_s"]
+        for kind in ("fixed", "drs", "curvature", "objective", "predictive")
+    }
+    best = oracle.metrics["lap_time_s"]
+    assert all(best <= lap + 1e-6 for lap in laps.values()), (best, laps)
+    assert best < laps["fixed"] - 0.01
+    assert oracle.metrics["grip_usage_max"] <= 1.0 + 5 * GRIP_TOLERANCE
+    # its wing settings are inside the actuator's position limits
+    cfg = ControllerConfig()
+    assert oracle.trace["alpha_deg"].between(cfg.alpha_min_deg, cfg.alpha_max_deg).all()
+    assert oracle.trace["camber"].between(cfg.camber_min, cfg.camber_max).all()
+
+
+def test_oracle_exists_only_in_the_qss_solver():
+    car = vehicle()
+    with pytest.raises(ValueError, match="only in the quasi-steady solver.*sim.method=qss"):
+        simulate_lap(T.sprint(), car, controller("oracle", car), plant(), SimConfig(method="ode"))

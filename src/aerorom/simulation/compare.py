@@ -20,7 +20,8 @@ from aerorom.simulation.lap import SimConfig, simulate_lap
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 
-PASSIVE = ("fixed", "drs", "curvature")  # these never query an aero model (one row each, aero "none")
+PASSIVE = ("fixed", "drs", "curvature", "oracle")  # these never query an aero model (one row each, aero "none")
+QSS_ONLY = ("oracle",)  # the oracle exists only in the quasi-steady solver: left out of an ODE comparison
 COLUMNS = (
     "track",
     "vehicle",
@@ -66,6 +67,8 @@ def compare_controllers(
 ) -> pd.DataFrame:
     """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table."""
     base_cfg = base_cfg or ControllerConfig()
+    if (sim or SimConfig()).method != "qss":
+        kinds = tuple(k for k in kinds if k not in QSS_ONLY)
     jobs = [
         (track, car, kind, name)
         for track, car in cases
@@ -97,6 +100,10 @@ def add_deltas(table: pd.DataFrame) -> pd.DataFrame:
         ref_energy = out[out["controller"] == ref].set_index("track")["energy_drag_kj"]
         out[f"delta_vs_{ref}_s"] = out["lap_time_s"] - out["track"].map(ref_time)
         out[f"drag_energy_vs_{ref}_kj"] = out["energy_drag_kj"] - out["track"].map(ref_energy)
+    # each controller's gain over the fixed wing as a share of the oracle's (100 %: all an active wing can give)
+    oracle_gain = -out[out["controller"] == "oracle"].set_index("track")["delta_vs_fixed_s"]
+    gain = -out["delta_vs_fixed_s"]
+    out["gain_vs_fixed_pct_of_oracle"] = 100.0 * gain / out["track"].map(oracle_gain)
     table_time = out[out["aero"] == "xfoil_table"].set_index(["track", "controller"])["lap_time_s"]
     keys = list(zip(out["track"], out["controller"]))
     out["rom_minus_table_s"] = [
@@ -112,6 +119,9 @@ def summary(table: pd.DataFrame) -> dict:
     active = table[table["aero"].isin(["rom", "none"])]
     for kind, group in active.groupby("controller"):
         out[f"{kind}_mean_delta_vs_fixed_s"] = float(group["delta_vs_fixed_s"].mean())
+        share = group["gain_vs_fixed_pct_of_oracle"] if "gain_vs_fixed_pct_of_oracle" in group else None
+        if share is not None and share.notna().any():
+            out[f"{kind}_mean_gain_pct_of_oracle"] = float(share.mean())
     gap = table["rom_minus_table_s"].abs()
     out["rom_minus_table_max_abs_s"] = float(gap.max()) if gap.notna().any() else float("nan")
     out["controller_step_p99_ms_max"] = float(table["controller_step_p99_ms"].max())

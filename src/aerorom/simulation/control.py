@@ -265,3 +265,17 @@ def build_controller(
     cfg: ControllerConfig, aero: AeroModel, vehicle: Vehicle, track: Track | None = None
 ) -> WingController:
     return CONTROLLERS[cfg.kind](cfg, aero, vehicle, track)
+
+
+@register("oracle")
+class OracleWing(WingController):
+    """The oracle (aerorom.simulation.oracle): per QSS node the best setting within the actuator's position limits
+    for the phase (rate limits ignored). Not a feedback controller: it exists only in the quasi-steady solver."""
+
+    qss_only = True
+
+    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
+        raise RuntimeError(
+            "controller=oracle is not a feedback controller: it only exists in the quasi-steady solver; "
+            "use sim.method=qss"
+        )

@@ -98,21 +98,20 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
     return vehicle.wing_coefficients(cl2, cd2)
 
 
-def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where, heun=True):
-    """One forward (or, with braking=True over the reversed order, backward) pass in v^2: Heun steps (second
-    order), or explicit Euler steps for a rough first profile."""
-    kappa, cl, cd, head, vlim = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head, vlim))
+def _pass(ds, limit_at, vlim, order, v_first, where, heun=True):
+    """One forward (or, with a braking limit over the reversed order, backward) pass in v^2: Heun steps (second
+    order), or explicit Euler steps for a rough first profile. limit_at(i, v) is the acceleration (or deceleration)
+    the car has at node i and speed v."""
     v = list(vlim)
     v[order[0]] = min(v_first, vlim[order[0]])
-    limit = vehicle.accel_limit
     two_ds = 2.0 * ds
     for i, j in zip(order[:-1], order[1:]):
         vi = v[i]
-        a_i = limit(vi, vi + head[i], kappa[i], cl[i], cd[i], braking)
+        a_i = limit_at(i, vi)
         u = vi * vi + two_ds * a_i
         if heun and u > 0.0:
             v_pred = min(math.sqrt(u), vlim[j])
-            u = vi * vi + ds * (a_i + limit(v_pred, v_pred + head[j], kappa[j], cl[j], cd[j], braking))
+            u = vi * vi + ds * (a_i + limit_at(j, v_pred))
         if u <= 0.0:
             raise CarStopped(
                 f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)"
@@ -132,25 +131,39 @@ def speed_profile(
     that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
     """
     vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
-    cd_f = cd if cd_accel is None else cd_accel
+    k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
+    cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
+    limit = vehicle.accel_limit
+
+    def brake_at(i: int, v: float) -> float:
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
+
+    def accel_at(i: int, v: float) -> float:
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
+
+    return envelope(s, vlim, closed, v_start, brake_at, accel_at, heun), vlim
+
+
+def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bool = True) -> np.ndarray:
+    """The speed profile under the cornering limits vlim with the node-wise braking and acceleration limits.
+
+    The braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
+    the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
+    would join a braked node to an accelerated one with more acceleration than either pass used).
+    """
     ds = float(s[1] - s[0])
     n = len(s)
-    # the braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
-    # the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
-    # would join a braked node to an accelerated one with more acceleration than either pass used)
+    vlim_l = np.asarray(vlim, dtype=float).tolist()
     if closed:  # nodes 0..n-2 are the loop, node n-1 repeats node 0
         m = n - 1
         start = int(np.argmin(vlim[:m]))
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
-        cut = slice(0, m)
-        args = (kappa[cut], cl[cut], cd[cut], head[cut])
-        args_f = (kappa[cut], cl[cut], cd_f[cut], head[cut])
-        v_b = _pass(vehicle, ds, *args, vlim[cut], bwd_order, vlim[start], True, s, heun)
-        cap = np.minimum(vlim[cut], v_b)
+        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun)
+        cap = np.minimum(vlim[:m], v_b).tolist()
         v_first = float(cap[start])
         for _ in range(FLYING_LAP_PASSES):
-            v_f = _pass(vehicle, ds, *args_f, cap, fwd_order, v_first, False, s, heun)
+            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun)
             # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
             if v_f[start] >= v_first * (1.0 - 1e-6):
                 break
@@ -161,13 +174,11 @@ def speed_profile(
                 f"{v_f[start]:.2f} m/s after starting at {v_first:.2f} m/s (not enough power for drag and rolling "
                 "resistance); it would stop"
             )
-        v = np.append(v_f, v_f[0])
-    else:
-        order = list(range(n))
-        v_free = _pass(vehicle, ds, kappa, cl, cd_f, head, vlim, order, v_start, False, s, heun)
-        v_b = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_free[-1]), True, s, heun)
-        v = _pass(vehicle, ds, kappa, cl, cd_f, head, np.minimum(vlim, v_b), order, v_start, False, s, heun)
-    return v, vlim
+        return np.append(v_f, v_f[0])
+    order = list(range(n))
+    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun)
+    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun)
+    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun)
 
 
 def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
@@ -252,6 +263,10 @@ def solve_qss(
     then second-order passes until the speeds settle); then, for an active controller, `schedule_iterations` times:
     run the controller along the current profile and re-solve with its schedule.
     """
+    if getattr(controller, "qss_only", False):  # the oracle: its own passes (aerorom.simulation.oracle)
+        from aerorom.simulation.oracle import solve_oracle
+
+        return solve_oracle(track, vehicle, controller, plant, wind, ds_m, start_speed)
     if not track.closed and not start_speed > 0:
         raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
     s, kappa = track.grid(ds_m)

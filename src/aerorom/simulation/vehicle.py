@@ -246,6 +246,7 @@ class Vehicle:
             c.mu_y if c.mu_y_rear is None else c.mu_y_rear,
         )
         self._rear_driven = c.driven_axle == "rear"
+        self._grip_constants = (c.mu_load_sensitivity, c.tyre_reference_load_n, *self.mu, c.front_brake_weak_side)
         self._build_drive_table()
 
     # ------------------------------------------------------------------------------------------------ power unit
@@ -320,28 +321,44 @@ class Vehicle:
         Returns (lateral usage front, rear, traction left, braking left, braking with no lateral load), all in N
         except the usages (lateral demand over the axle's lateral potential; >= 1: the axle slides).
         """
-        c = self.cfg
-        sens, f0 = c.mu_load_sensitivity, c.tyre_reference_load_n
-        mxf, myf, mxr, myr = self.mu
-        ay = abs(fy) / self.mass
+        # the hot path of every solver: plain float arithmetic, no calls (pot(load, mu) = max(mu - sens (load -
+        # f0), 0.2 mu) * load, written out per tyre)
+        sens, f0, mxf, myf, mxr, myr, weak = self._grip_constants
+        ay = (fy if fy >= 0.0 else -fy) / self.mass
         base_f = self.static_front + 0.5 * q * self.cla_front - self.k_long * a_x
         base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla) + self.k_long * a_x
         df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
-        fi = max(base_f - df, TYRE_LOAD_FLOOR_N)
-        fo = max(base_f + df, TYRE_LOAD_FLOOR_N)
-        ri = max(base_r - dr, TYRE_LOAD_FLOOR_N)
-        ro = max(base_r + dr, TYRE_LOAD_FLOOR_N)
-
-        def pot(load: float, mu: float) -> float:
-            return max(mu - sens * (load - f0), MU_FLOOR_FRACTION * mu) * load
-
-        py_f = pot(fi, myf) + pot(fo, myf)
-        py_r = pot(ri, myr) + pot(ro, myr)
-        px_f = pot(fi, mxf) + pot(fo, mxf)
-        px_f_brake = 2.0 * pot(fi, mxf) if c.front_brake_weak_side else px_f
-        px_r = pot(ri, mxr) + pot(ro, mxr)
-        u_f = abs(fy) * self.share_front / py_f
-        u_r = abs(fy) * self.share_rear / py_r
+        fi = base_f - df
+        fo = base_f + df
+        ri = base_r - dr
+        ro = base_r + dr
+        floor = TYRE_LOAD_FLOOR_N
+        fi = fi if fi > floor else floor
+        fo = fo if fo > floor else floor
+        ri = ri if ri > floor else floor
+        ro = ro if ro > floor else floor
+        d_fi, d_fo, d_ri, d_ro = sens * (fi - f0), sens * (fo - f0), sens * (ri - f0), sens * (ro - f0)
+        lo = MU_FLOOR_FRACTION
+        m = myf - d_fi
+        py_f = (m if m > lo * myf else lo * myf) * fi
+        m = myf - d_fo
+        py_f += (m if m > lo * myf else lo * myf) * fo
+        m = myr - d_ri
+        py_r = (m if m > lo * myr else lo * myr) * ri
+        m = myr - d_ro
+        py_r += (m if m > lo * myr else lo * myr) * ro
+        m = mxf - d_fi
+        px_fi = (m if m > lo * mxf else lo * mxf) * fi
+        m = mxf - d_fo
+        px_f = px_fi + (m if m > lo * mxf else lo * mxf) * fo
+        px_f_brake = 2.0 * px_fi if weak else px_f
+        m = mxr - d_ri
+        px_r = (m if m > lo * mxr else lo * mxr) * ri
+        m = mxr - d_ro
+        px_r += (m if m > lo * mxr else lo * mxr) * ro
+        fy_abs = fy if fy >= 0.0 else -fy
+        u_f = fy_abs * self.share_front / py_f
+        u_r = fy_abs * self.share_rear / py_r
         ell_f = math.sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0  # axle friction ellipse, exponent 2
         ell_r = math.sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0
         traction = px_r * ell_r if self._rear_driven else px_r * ell_r + px_f * ell_f
@@ -410,13 +427,14 @@ class Vehicle:
         drive = self.drive_force(speed)
         g1 = grip(q, fy, wing_cla, 0.0)[2]
         a1 = ((drive if drive < g1 else g1) - resist) / m
-        if self.k_long == 0.0 or drive <= g1:  # power-limited (traction only grows with a > 0) or no transfer
+        if self.k_long == 0.0 or drive <= g1 or a1 <= 0.0:  # power-limited (traction only grows with a > 0)
             return self.steerable_accel(q, fy, wing_cla, a1)
         g2 = grip(q, fy, wing_cla, a1)[2]
         a2 = ((drive if drive < g2 else g2) - resist) / m
         a = _aitken(a1, a2)
         a_power = (drive - resist) / m
-        return self.steerable_accel(q, fy, wing_cla, a if a < a_power else a_power)
+        a = a if a < a_power else a_power
+        return self.steerable_accel(q, fy, wing_cla, a)
 
     def steerable_accel(self, q: float, fy: float, wing_cla: float, a_x: float) -> float:
         """a_x, or less if accelerating at a_x unloads the front axle so far that it can no longer carry its share

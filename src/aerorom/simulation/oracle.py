@@ -1,0 +1,172 @@
+"""Oracle wing (QSS only): the best a rear wing could do on a lap, as the yardstick for the real controllers.
+
+At every node the wing takes, among settings gridded over the actuator's position limits (rate limits ignored,
+the plant's own coefficients at the node's Reynolds number), the one that maximises what the phase needs: the
+cornering limit, the forward acceleration (forward pass) or the deceleration (braking pass). The QSS passes are
+monotone in the node-wise limits, so maximising each limit maximises the speed everywhere: no controller with the
+same actuator limits can be faster (up to the grid's resolution). Candidates that no phase needs are dropped first:
+braking wants lift and drag (both slow the car), acceleration lift and little drag (the lower convex hull of the
+(CL, CD) points), cornering lift (ties: the least drag).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.control import ControllerConfig, WingController
+from aerorom.simulation.qss import (
+    RE_TOLERANCE,
+    ControlLog,
+    QssLap,
+    check_limits,
+    envelope,
+    lap_times,
+    wing_coefficients_at,
+)
+from aerorom.simulation.track import Track
+from aerorom.simulation.vehicle import Vehicle
+from aerorom.simulation.wind import Wind
+
+ORACLE_ITERATIONS = 4  # speed <-> Reynolds number (the candidates' coefficients depend on the speed)
+ORACLE_GRID = (5, 3)  # alpha x camber settings over the actuator's position limits
+
+
+def candidate_settings(cfg: ControllerConfig) -> list[tuple[float, float]]:
+    """ORACLE_GRID over the actuator's position limits (every 5 deg and every 0.02 camber for the default limits)
+    plus the fixed and DRS settings. Measured: a 9 x 5 grid changes the lap by < 5 ms and costs twice the time."""
+    alphas = np.linspace(cfg.alpha_min_deg, cfg.alpha_max_deg, ORACLE_GRID[0])
+    cambers = np.linspace(cfg.camber_min, cfg.camber_max, ORACLE_GRID[1])
+    grid = {(float(a), float(c)) for a in alphas for c in cambers}
+    grid |= {(cfg.alpha_deg, cfg.camber), (cfg.drs_alpha_deg, cfg.drs_camber)}
+    return sorted(grid)
+
+
+def _braking_best(cl: np.ndarray, cd: np.ndarray) -> list[int]:
+    """Settings not dominated in (more lift, more drag) at every node: what braking can want."""
+    keep = []
+    for k in range(len(cl)):
+        dominates = (cl >= cl[k][None, :]) & (cd >= cd[k][None, :]) & ((cl > cl[k][None, :]) | (cd > cd[k][None, :]))
+        if not np.any(np.all(dominates, axis=1)):
+            keep.append(k)
+    return keep
+
+
+def _traction_hull(cl: np.ndarray, cd: np.ndarray, rows) -> list[int]:
+    """Settings on the lower convex hull of (CL, CD) from the least-drag one to the most-lift one, at the nodes
+    `rows` (the lowest, median and highest airspeed). Acceleration is min(power, traction) minus drag: close to
+    piecewise linear in (CL, CD) (more lift: more rear load and traction, a little more rolling resistance; more
+    drag: less), so its best setting lies on that hull; the settings inside it are never needed."""
+    keep: set[int] = set()
+    for j in rows:
+        points = sorted(range(len(cl)), key=lambda k: (cl[k, j], cd[k, j]))
+        hull: list[int] = []
+        for k in points:  # monotone chain, lower hull
+            while len(hull) >= 2:
+                (x1, y1), (x2, y2) = (cl[hull[-2], j], cd[hull[-2], j]), (cl[hull[-1], j], cd[hull[-1], j])
+                if (x2 - x1) * (cd[k, j] - y1) - (y2 - y1) * (cl[k, j] - x1) <= 0:
+                    hull.pop()
+                else:
+                    break
+            hull.append(k)
+        least_drag = min(range(len(hull)), key=lambda i: cd[hull[i], j])
+        keep.update(hull[least_drag:])
+    return sorted(keep)
+
+
+def solve_oracle(
+    track: Track,
+    vehicle: Vehicle,
+    controller: WingController,
+    plant: AeroModel,
+    wind: Wind,
+    ds_m: float = 5.0,
+    start_speed: float = 20.0,
+) -> QssLap:
+    """The oracle's QSS lap (see the module docstring); alpha_deg/camber say which setting it used at each node."""
+    if not track.closed and not start_speed > 0:
+        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
+    settings = candidate_settings(controller.cfg)
+    s, kappa = track.grid(ds_m)
+    n = len(s)
+    alpha_k = np.array([a for a, _ in settings])[:, None] * np.ones((1, n))
+    camber_k = np.array([c for _, c in settings])[:, None] * np.ones((1, n))
+    cl_fixed, _ = wing_coefficients_at(
+        vehicle, plant, np.full(n, controller.cfg.alpha_deg), np.full(n, controller.cfg.camber), np.full(n, 50.0)
+    )
+    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl_fixed), 90.0)  # first guess
+    t = lap_times(s, v)
+    k_l = np.asarray(kappa, dtype=float).tolist()
+    limit = vehicle.accel_limit
+    for _ in range(ORACLE_ITERATIONS):
+        head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
+        air = (v + head)[None, :] * np.ones((len(settings), 1))
+        cl, cd = wing_coefficients_at(vehicle, plant, alpha_k.ravel(), camber_k.ravel(), air.ravel())
+        cl, cd = cl.reshape(len(settings), n), cd.reshape(len(settings), n)
+        vlims = np.array(
+            [vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl[k], head) for k in range(len(cl))]
+        )
+        vlim = vlims.max(axis=0)
+        # among the settings reaching the best cornering limit (a front-limited car: all of them), the least drag
+        corner_pick = np.where(vlims >= vlim[None, :] * (1 - 1e-9), cd, np.inf).argmin(axis=0)
+        order = np.argsort(air[0])
+        accel_set = _traction_hull(cl, cd, (int(order[len(order) // 4]), int(order[3 * len(order) // 4])))
+        brake_set = _braking_best(cl, cd)
+        cands = _Candidates(limit, k_l, cl.tolist(), cd.tolist(), head.tolist(), accel_set, brake_set)
+        v_old = v
+        v = envelope(s, vlim, track.closed, start_speed, cands.brake_at, cands.accel_at)
+        t = lap_times(s, v)
+        if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
+            break
+    pick = _node_settings(v, vlim, corner_pick, cands, track.closed)
+    idx = np.arange(n)
+    cl_n, cd_n = cl[pick, idx], cd[pick, idx]
+    check_limits(vehicle, s, v, kappa, cl_n, cd_n, head, vlim)
+    alpha = np.array([settings[k][0] for k in pick])
+    camber = np.array([settings[k][1] for k in pick])
+    return QssLap(s, v, t, alpha, camber, head, cl_n, cd_n, vlim, kappa, track.closed, ControlLog())
+
+
+class _Candidates:
+    """The node-wise best of the candidate settings for acceleration and for braking (the passes' limits)."""
+
+    def __init__(self, limit, k_l, cl_l, cd_l, h_l, accel_set: list[int], brake_set: list[int]):
+        self.limit, self.k_l, self.cl_l, self.cd_l, self.h_l = limit, k_l, cl_l, cd_l, h_l
+        self.accel_set, self.brake_set = accel_set, brake_set
+
+    def best(self, i: int, v: float, braking: bool) -> tuple[float, int]:
+        """(limit, setting index) of the best candidate at node i and speed v."""
+        air, kap, top = v + self.h_l[i], self.k_l[i], -math.inf
+        candidates = self.brake_set if braking else self.accel_set
+        pick = candidates[0]
+        cl_l, cd_l, limit = self.cl_l, self.cd_l, self.limit
+        for k in candidates:
+            a = limit(v, air, kap, cl_l[k][i], cd_l[k][i], braking)
+            if a > top:
+                top, pick = a, k
+        return top, pick
+
+    def brake_at(self, i: int, v: float) -> float:
+        return self.best(i, v, True)[0]
+
+    def accel_at(self, i: int, v: float) -> float:
+        return self.best(i, v, False)[0]
+
+
+def _node_settings(v, vlim, corner_pick, cands: _Candidates, closed: bool) -> np.ndarray:
+    """The setting at each node, at the node's speed: the best for braking if the car brakes into it (the braking
+    pass steps back from that node, with its braking limit) or out of it, the best for acceleration if it
+    accelerates out of it, else (at the cornering limit, steady) the corner setting."""
+    n = len(v)
+    pick = np.array(corner_pick, dtype=int)
+    a_seg = np.diff(v**2)
+    for i in range(n):
+        a_in = a_seg[i - 1] if i > 0 else (a_seg[-1] if closed else 0.0)
+        a_out = a_seg[i] if i < n - 1 else (a_seg[0] if closed else 0.0)
+        if a_in < 0 or a_out < 0:
+            pick[i] = cands.best(i % (n - 1) if closed else i, float(v[i]), True)[1]
+        elif a_out > 0:
+            pick[i] = cands.best(i % (n - 1) if closed else i, float(v[i]), False)[1]
+    return pick

@@ -1,8 +1,9 @@
 """Speed of the lap simulation pieces (figures, not pass/fail): controller step (mean, p99), a QSS lap of a ~5 km
-circuit, an ODE lap. Wall and CPU time are both printed: the project machine is shared, so wall time under load
-overstates what an idle core does.
+circuit (target <= 50 ms per 5 km), the oracle's lap (target <= 1 s), an ODE lap. Wall and CPU time are both
+printed: the project machine is shared, so wall time under load overstates what an idle core does. Without a
+trained ROM (--model missing) the controllers decide with the XFOIL table.
 
-    python benchmarks/lap_speed.py [--circuit Sakhir] [--model models/iteration2] [--repeats 5]
+    python benchmarks/lap_speed.py [--circuit Sakhir] [--model models/iteration2] [--repeats 5] [--no-ode]
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from aerorom.apps import vehicle_from_conf
+from aerorom.apps import compose, vehicle_from_conf
 from aerorom.simulation import simulate_lap
 from aerorom.simulation import track as T
 from aerorom.simulation.aero import RomAero, XfoilTableAero
@@ -42,13 +43,17 @@ def main() -> None:
     ap.add_argument("--table", default=str(REPO / "data" / "processed" / "paper" / "all.csv"))
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--no-ode", action="store_true", help="skip the ODE laps")
     args = ap.parse_args()
 
     plant = XfoilTableAero.from_csv(args.table)
-    rom = RomAero.load(args.model)
+    rom = RomAero.load(args.model) if Path(args.model).is_dir() else plant
     car = vehicle_from_conf("f1", plant)
-    track = T.from_csv(Path(args.tracks_dir) / "racelines" / f"{args.circuit}.csv", name=args.circuit)
-    print(f"circuit {track.name}: {track.length / 1e3:.2f} km, F1 car")
+    smoothing = float(compose("track=circuit").track.smoothing_m)
+    path = Path(args.tracks_dir) / "racelines" / f"{args.circuit}.csv"
+    track = T.from_csv(path, smoothing_m=smoothing, name=args.circuit)
+    per_5km = 5e3 / track.length
+    print(f"circuit {track.name}: {track.length / 1e3:.2f} km, F1 car; deciding aero: {rom.name}")
 
     # controller step: every decision of a lap's worth of observations, ROM-decided
     for kind in ("objective", "predictive"):
@@ -79,14 +84,22 @@ def main() -> None:
     print(
         f"QSS lap, fixed wing: {res.metrics['lap_time_s']:.3f} s lap; "
         f"wall min {wmin * 1e3:.1f} ms, median {wmed * 1e3:.1f} ms, "
-        f"CPU {cpu * 1e3:.1f} ms  (target <= 50 ms)"
+        f"CPU {cpu * 1e3:.1f} ms = {cpu * 1e3 * per_5km:.1f} ms per 5 km  (target <= 50 ms per 5 km)"
+    )
+    oracle = build_controller(ControllerConfig(kind="oracle"), plant, car, track)
+    res, wmin, wmed, cpu = timed(
+        lambda: simulate_lap(track, car, oracle, plant, SimConfig(method="qss")), max(1, args.repeats // 2)
+    )
+    print(
+        f"QSS lap, oracle: {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin * 1e3:.0f} ms, "
+        f"CPU {cpu * 1e3:.0f} ms  (target <= 1 s per lap)"
     )
     pred = build_controller(ControllerConfig(kind="predictive"), rom, car, track)
     res, wmin, wmed, cpu = timed(
         lambda: simulate_lap(track, car, pred, plant, SimConfig(method="qss")), max(1, args.repeats // 2)
     )
     print(f"QSS lap, predictive (ROM): {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin:.2f} s, CPU {cpu:.2f} s")
-    for ctl in (fixed, pred):
+    for ctl in () if args.no_ode else (fixed, pred):
         res, wmin, wmed, cpu = timed(lambda ctl=ctl: simulate_lap(track, car, ctl, plant, SimConfig(method="ode")), 1)
         m = res.metrics
         print(

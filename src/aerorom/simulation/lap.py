@@ -130,7 +130,11 @@ def _qss_grip_usage(lap: QssLap, vehicle: Vehicle, ax: np.ndarray, fx: np.ndarra
 
     n = len(v)
     ends = [(i, i + 1 if i + 1 < n else (1 if lap.closed else i)) for i in range(n)]
-    return np.array([min(usage(i, ax[i], fx[i]), usage(j, ax[i], fx[i])) for i, j in ends])
+    out = []
+    for i, j in ends:
+        u = usage(i, ax[i], fx[i])
+        out.append(u if u <= 1.0 else min(u, usage(j, ax[i], fx[i])))
+    return np.array(out)
 
 
 def _distance_mean(values: np.ndarray, s: np.ndarray) -> float:

@@ -197,12 +197,13 @@ def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
         braking = a_seg < 0
         # along the segment the car passes through the curvatures and the speeds of both ends (Heun steps use
         # the end node's limit at the start's speed): the largest of those bounds what the step may use
-        cap = max(
-            limit(speed, speed + h_l[j], k_l[j], cl_l[j], cd_l[j], braking)
-            for j in (i, i + 1)
-            for speed in (v_l[i], v_l[i + 1])
-        )
         need = -a_seg if braking else a_seg
+        combos = ((i, v_l[i]), (i + 1, v_l[i + 1]), (i + 1, v_l[i]), (i, v_l[i + 1]))
+        cap = -math.inf
+        for j, speed in combos:  # each end at its own speed first: most segments are within those already
+            cap = max(cap, limit(speed, speed + h_l[j], k_l[j], cl_l[j], cd_l[j], braking))
+            if need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 and cap > 0:
+                break
         if need > cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need > cap + LIMIT_SLACK_MPS2:
             what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
             raise LimitViolation(

@@ -103,7 +103,7 @@ def add_deltas(table: pd.DataFrame) -> pd.DataFrame:
     # each controller's gain over the fixed wing as a share of the oracle's (100 %: all an active wing can give)
     oracle_gain = -out[out["controller"] == "oracle"].set_index("track")["delta_vs_fixed_s"]
     gain = -out["delta_vs_fixed_s"]
-    out["gain_vs_fixed_pct_of_oracle"] = 100.0 * gain / out["track"].map(oracle_gain)
+    out["gain_vs_fixed_pct_of_oracle"] = 100.0 * gain / out["track"].map(oracle_gain) + 0.0  # no -0.0
     table_time = out[out["aero"] == "xfoil_table"].set_index(["track", "controller"])["lap_time_s"]
     keys = list(zip(out["track"], out["controller"]))
     out["rom_minus_table_s"] = [

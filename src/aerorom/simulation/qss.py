@@ -1,9 +1,12 @@
 """Quasi-steady-state lap solver (forward/backward passes, as OpenLAP and TUM's laptime-simulation do).
 
-At every node the car is at a steady state: the cornering limit v_lim(s) comes from the friction ellipse with
-downforce; a forward pass accelerates with what power and the ellipse leave, a backward pass brakes with the
-ellipse (plus drag and rolling resistance). The speed is the minimum of the three. Closed circuits start both
-passes at the slowest corner, so the lap is a flying lap (entry speed = exit speed).
+At every node the car is at a steady state: the cornering limit v_lim(s) is where the first axle's friction
+ellipse is used up laterally (two-axle car, downforce at the airspeed); a backward pass brakes with what both
+axles have left (plus drag and rolling resistance), then a forward pass accelerates with what power and the driven
+axle leave, from the speeds actually driven, and follows the braking envelope where it meets it. Closed circuits
+start both passes at the slowest corner and repeat the forward pass until the lap ends at its start speed (a
+flying lap; a car that cannot hold it raises CarStopped). A solved lap is checked against the car's limits
+(LimitViolation) before any metric is computed.
 
 It is the fast evaluator and the ODE's cross-check; the ODE's driver also uses its envelope as the speed plan
 (the braking points a driver knows for the car and the wing schedule it will run).

@@ -1,9 +1,12 @@
 """Quasi-steady-state lap solver (forward/backward passes, as OpenLAP and TUM's laptime-simulation do).
 
-At every node the car is at a steady state: the cornering limit v_lim(s) comes from the friction ellipse with
-downforce; a forward pass accelerates with what power and the ellipse leave, a backward pass brakes with the
-ellipse (plus drag and rolling resistance). The speed is the minimum of the three. Closed circuits start both
-passes at the slowest corner, so the lap is a flying lap (entry speed = exit speed).
+At every node the car is at a steady state: the cornering limit v_lim(s) is where the first axle's friction
+ellipse is used up laterally (two-axle car, downforce at the airspeed); a backward pass brakes with what both
+axles have left (plus drag and rolling resistance), then a forward pass accelerates with what power and the driven
+axle leave, from the speeds actually driven, and follows the braking envelope where it meets it. Closed circuits
+start both passes at the slowest corner and repeat the forward pass until the lap ends at its start speed (a
+flying lap; a car that cannot hold it raises CarStopped). A solved lap is checked against the car's limits
+(LimitViolation) before any metric is computed.
 
 It is the fast evaluator and the ODE's cross-check; the ODE's driver also uses its envelope as the speed plan
 (the braking points a driver knows for the car and the wing schedule it will run).
@@ -29,8 +32,17 @@ PREROLL_S = 3.0  # closed tracks: seconds of the lap's end the controller drives
 SCHEDULE_ITERATIONS = 2  # speed profile <-> active wing schedule fixed point
 
 
+FLYING_LAP_PASSES = 4  # closed tracks: forward passes allowed for the lap's end speed to meet its start speed
+LIMIT_TOLERANCE = 0.02  # relative slack of the limits check (the passes' Heun steps average two nodes' limits)
+LIMIT_SLACK_MPS2 = 0.05  # absolute slack of the limits check
+
+
 class CarStopped(RuntimeError):
     """The car cannot keep moving (no power, too steep a loss): the message says where."""
+
+
+class LimitViolation(RuntimeError):
+    """A solved lap uses more grip or power than the car has (energy from nowhere): a solver bug, never a result."""
 
 
 @dataclass
@@ -89,21 +101,20 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
     return vehicle.wing_coefficients(cl2, cd2)
 
 
-def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where, heun=True):
-    """One forward (or, with braking=True over the reversed order, backward) pass in v^2: Heun steps (second
-    order), or explicit Euler steps for a rough first profile."""
-    kappa, cl, cd, head, vlim = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head, vlim))
+def _pass(ds, limit_at, vlim, order, v_first, where, heun=True):
+    """One forward (or, with a braking limit over the reversed order, backward) pass in v^2: Heun steps (second
+    order), or explicit Euler steps for a rough first profile. limit_at(i, v) is the acceleration (or deceleration)
+    the car has at node i and speed v."""
     v = list(vlim)
     v[order[0]] = min(v_first, vlim[order[0]])
-    limit = vehicle.accel_limit
     two_ds = 2.0 * ds
     for i, j in zip(order[:-1], order[1:]):
         vi = v[i]
-        a_i = limit(vi, vi + head[i], kappa[i], cl[i], cd[i], braking)
+        a_i = limit_at(i, vi)
         u = vi * vi + two_ds * a_i
         if heun and u > 0.0:
             v_pred = min(math.sqrt(u), vlim[j])
-            u = vi * vi + ds * (a_i + limit(v_pred, v_pred + head[j], kappa[j], cl[j], cd[j], braking))
+            u = vi * vi + ds * (a_i + limit_at(j, v_pred))
         if u <= 0.0:
             raise CarStopped(
                 f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)"
@@ -114,34 +125,93 @@ def _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_first, braking, where
     return np.array(v)
 
 
-def speed_profile(vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True):
-    """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim)."""
-    cla = vehicle.body_cla + vehicle.wing_area * cl
-    vlim = vehicle.cornering_speed_limit(kappa, cla)
+def speed_profile(
+    vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True, cd_accel=None
+):
+    """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim).
+
+    cd_accel: the wing's drag coefficients while accelerating, if they differ from cd (a drag-reduction system
+    that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
+    """
+    vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
+    k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
+    cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
+    limit = vehicle.accel_limit
+
+    def brake_at(i: int, v: float) -> float:
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
+
+    def accel_at(i: int, v: float) -> float:
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
+
+    return envelope(s, vlim, closed, v_start, brake_at, accel_at, heun), vlim
+
+
+def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bool = True) -> np.ndarray:
+    """The speed profile under the cornering limits vlim with the node-wise braking and acceleration limits.
+
+    The braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
+    the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
+    would join a braked node to an accelerated one with more acceleration than either pass used).
+    """
     ds = float(s[1] - s[0])
     n = len(s)
+    vlim_l = np.asarray(vlim, dtype=float).tolist()
     if closed:  # nodes 0..n-2 are the loop, node n-1 repeats node 0
         m = n - 1
         start = int(np.argmin(vlim[:m]))
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
-        cut = slice(0, m)
-        v_f = _pass(
-            vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], fwd_order, vlim[start], False, s, heun
+        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun)
+        cap = np.minimum(vlim[:m], v_b).tolist()
+        v_first = float(cap[start])
+        for _ in range(FLYING_LAP_PASSES):
+            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun)
+            # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
+            if v_f[start] >= v_first * (1.0 - 1e-6):
+                break
+            v_first = float(v_f[start])
+        else:
+            raise CarStopped(
+                f"the car cannot hold its speed over a lap: it comes back to s={s[start]:.1f} m at "
+                f"{v_f[start]:.2f} m/s after starting at {v_first:.2f} m/s (not enough power for drag and rolling "
+                "resistance); it would stop"
+            )
+        return np.append(v_f, v_f[0])
+    order = list(range(n))
+    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun)
+    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun)
+    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun)
+
+
+def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
+    """Raise LimitViolation if the profile corners faster than the car's limit, or accelerates / brakes harder on
+    any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere)."""
+    v_l, k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (v, kappa, cl, cd, head))
+    over = np.asarray(v) > np.asarray(vlim) * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2
+    if np.any(over):
+        i = int(np.argmax(over))
+        raise LimitViolation(
+            f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
         )
-        v_b = _pass(
-            vehicle, ds, kappa[cut], cl[cut], cd[cut], head[cut], vlim[cut], bwd_order, vlim[start], True, s, heun
-        )
-        v = np.minimum(v_f, v_b)
-        v = np.append(v, v[0])
-    else:
-        order = list(range(n))
-        v_f = _pass(vehicle, ds, kappa, cl, cd, head, vlim, order, v_start, False, s, heun)
-        v_b = _pass(
-            vehicle, ds, kappa, cl, cd, head, vlim, order[::-1], float(v_f[-1]), True, s, heun
-        )  # open end: no braking
-        v = np.minimum(v_f, v_b)
-    return v, vlim
+    limit = vehicle.accel_limit
+    for i in range(len(v_l) - 1):
+        a_seg = (v_l[i + 1] ** 2 - v_l[i] ** 2) / (2.0 * (s[i + 1] - s[i]))
+        braking = a_seg < 0
+        # along the segment the car passes through the curvatures and the speeds of both ends (Heun steps use
+        # the end node's limit at the start's speed): the largest of those bounds what the step may use
+        need = -a_seg if braking else a_seg
+        combos = ((i, v_l[i]), (i + 1, v_l[i + 1]), (i + 1, v_l[i]), (i, v_l[i + 1]))
+        cap = -math.inf
+        for j, speed in combos:  # each end at its own speed first: most segments are within those already
+            cap = max(cap, limit(speed, speed + h_l[j], k_l[j], cl_l[j], cd_l[j], braking))
+            if need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 and cap > 0:
+                break
+        if need > cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need > cap + LIMIT_SLACK_MPS2:
+            what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
+            raise LimitViolation(
+                f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
+            )
 
 
 def lap_times(s, v):
@@ -197,15 +267,17 @@ def solve_qss(
     then second-order passes until the speeds settle); then, for an active controller, `schedule_iterations` times:
     run the controller along the current profile and re-solve with its schedule.
     """
+    if getattr(controller, "qss_only", False):  # the oracle: its own passes (aerorom.simulation.oracle)
+        from aerorom.simulation.oracle import solve_oracle
+
+        return solve_oracle(track, vehicle, controller, plant, wind, ds_m, start_speed)
     if not track.closed and not start_speed > 0:
         raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
     s, kappa = track.grid(ds_m)
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
     cl0, _ = wing_coefficients_at(vehicle, plant, alpha, camber, np.full_like(s, 50.0))
-    v = np.minimum(
-        vehicle.cornering_speed_limit(kappa, vehicle.body_cla + vehicle.wing_area * cl0), 90.0
-    )  # first guess
+    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl0), 90.0)  # first guess
     t = lap_times(s, v)
 
     def solve(alpha, camber, v, t, heun=True):
@@ -228,4 +300,5 @@ def solve_qss(
         if track.closed:  # flying lap: the wing starts where it ended
             position, preroll = (float(alpha[-1]), float(camber[-1])), 0.0
         v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
+    check_limits(vehicle, s, v, kappa, cl, cd, head, vlim)
     return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log)

@@ -148,10 +148,10 @@ class MlflowRun:
     def log_dataset(self, frame: Any, name: str, source: str | os.PathLike, context: str) -> None:
         """Record a table as one of the run's inputs (the UI's Dataset column): its name, source file, digest and
         schema, with ``context`` (``training``, ``validation``, ``evaluation``)."""
-        import mlflow.data
+        from mlflow.data.pandas_dataset import from_pandas
         from mlflow.entities import DatasetInput, InputTag
 
-        dataset = mlflow.data.from_pandas(frame, source=str(Path(source).resolve()), name=name)
+        dataset = from_pandas(frame, source=str(Path(source).resolve()), name=name)
         entity = DatasetInput(dataset._to_mlflow_entity(), tags=[InputTag("mlflow.data.context", context)])
         self.client.log_inputs(self.run_id, datasets=[entity])
 

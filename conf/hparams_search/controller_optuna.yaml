@@ -21,6 +21,8 @@ hydra:
     n_trials: 30
     n_jobs: 1
     sampler:
+      # TPE that continues a resumed or shared study instead of replaying its start (aerorom.workflow.sweeps)
+      _target_: aerorom.workflow.sweeps.ResumableTPESampler
       seed: ${seed}
       n_startup_trials: 8
     params:

@@ -25,6 +25,8 @@ hydra:
     # trials asked per batch; with the basic launcher they run one after another, with hydra/launcher=joblib in parallel
     n_jobs: 1
     sampler:
+      # TPE that continues a resumed or shared study instead of replaying its start (aerorom.workflow.sweeps)
+      _target_: aerorom.workflow.sweeps.ResumableTPESampler
       seed: ${seed}
       n_startup_trials: 8
     # A trial costs ~epochs x steps per epoch (full batch = 1 step; 128 = 3 on the paper data): 10 s to ~4 min here.

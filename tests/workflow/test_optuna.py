@@ -168,3 +168,55 @@ def test_rom_optuna_sweeps_the_real_train_app_and_resumes(tmp_path):
     assert not (tmp_path / "models").exists()
     # a sweep's trials are not deployments: no model version, so `champion` cannot move to a trial's model
     assert client.search_model_versions("name='aerorom-pirom'") == []
+
+
+def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path):
+    run_sweep(tmp_path, 3)
+    first = [t.params for t in study_at(tmp_path).trials]
+    run_sweep(tmp_path, 3)  # the same command again
+    trials = study_at(tmp_path).trials
+    assert len(trials) == 6 and [t.params for t in trials[:3]] == first
+    assert all(t.params not in first for t in trials[3:])  # new points, not the start again
+    # still deterministic: the same study state continues the same way
+    other = tmp_path / "again"
+    other.mkdir()
+    run_sweep(other, 3)
+    run_sweep(other, 3)
+    assert [t.params for t in study_at(other).trials] == [t.params for t in trials]
+
+
+def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_start(tmp_path):
+    proc = subprocess.Popen(
+        sweep_args(tmp_path, 40, "toy.sleep_s=2.0"),
+        cwd=tmp_path,
+        env=_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and _completed_trials_readonly(tmp_path / "optuna.db") < 1:
+            time.sleep(0.3)
+        time.sleep(0.5)  # inside the next trial
+    finally:
+        proc.kill()  # no chance to clean up: its running trial stays RUNNING
+        proc.wait(timeout=60)
+    states = [t.state for t in study_at(tmp_path).trials]
+    assert optuna.trial.TrialState.RUNNING in states
+    run_sweep(tmp_path, 1)
+    assert optuna.trial.TrialState.RUNNING not in [t.state for t in study_at(tmp_path).trials]
+
+
+def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
+    run_sweep(tmp_path, 2)
+    done = subprocess.run(
+        sweep_args(tmp_path, 2, "model.width=choice(8,12)"),
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+    )
+    assert done.returncode != 0
+    assert "searched model.width over" in done.stderr and "hydra.sweeper.study_name" in done.stderr
+    assert optuna.trial.TrialState.RUNNING not in [t.state for t in study_at(tmp_path).trials]

@@ -25,9 +25,12 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-#: Targets a config may instantiate: the multirun callback only. Hydra's sweeper/launcher plugins are trusted
-#: internally by Hydra itself.
-EXECUTION_WHITELIST = ["aerorom.workflow.tracking.multirun.MultirunParentCallback"]
+#: Targets a config may instantiate: the multirun callback and the sweeps' sampler. Hydra's sweeper/launcher plugins
+#: are trusted internally by Hydra itself.
+EXECUTION_WHITELIST = [
+    "aerorom.workflow.tracking.multirun.MultirunParentCallback",
+    "aerorom.workflow.sweeps.ResumableTPESampler",
+]
 #: Errors a user causes and can fix from the message alone; anything else is a bug and keeps its traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, OSError, RuntimeError)
 _SOURCE_CONF = Path(__file__).resolve().parents[3] / "conf"

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
+from aerorom.metrics_files import read_metrics
 from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, REGISTERED_MODEL
 from aerorom.workflow.tracking.provenance import dataset_hash
@@ -98,7 +99,7 @@ def test_train_and_evaluate_runs_carry_params_tags_and_every_rom_metric(pipeline
     assert train.data.tags["dataset_hash"] == expected_hash == evaluate.data.tags["dataset_hash"]
     assert "val_objective" in train.data.metrics
     assert set(ROM_METRICS) <= set(evaluate.data.metrics)
-    on_disk = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
+    on_disk = read_metrics(pipeline / "metrics" / "evaluate" / "iteration2.json")
     for key in ROM_METRICS:  # the same numbers in MLflow and in DVC's metrics file
         assert evaluate.data.metrics[key] == pytest.approx(on_disk[key])
     assert client.get_model_version_by_alias(REGISTERED_MODEL, CHAMPION_ALIAS).run_id == train.info.run_id
@@ -129,7 +130,7 @@ def test_simulate_multirun_is_a_parent_with_one_child_per_job(pipeline):
 
 def test_report_shows_this_run_beside_the_source_study(pipeline):
     text = (pipeline / "reports" / "report.md").read_text()
-    evaluate = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
+    evaluate = read_metrics(pipeline / "metrics" / "evaluate" / "iteration2.json")
     assert "26.58" in text and f"{evaluate['speedup_vs_xfoil']:.4g}" in text
     assert "### sprint" in text and "iteration3" in text
     assert "Missing measurements" not in text  # every contract metric was written
@@ -142,7 +143,7 @@ def test_the_iterations_sit_side_by_side_in_the_study_experiment(pipeline):
     it3 = parents["iteration3"]
     assert it3.data.tags["iteration"] == "3" and it3.data.tags["model_variant"] == "iteration2"
     assert it3.data.tags["controller"] == "objective"
-    on_disk = json.loads((pipeline / "metrics" / "evaluate" / "iteration2.json").read_text())
+    on_disk = read_metrics(pipeline / "metrics" / "evaluate" / "iteration2.json")
     lap = json.loads((pipeline / "metrics" / "simulate" / "iteration3" / "sprint.json").read_text())
     for key in ("test_cd_mae", "test_cl_r2", "speedup_vs_xfoil"):  # the ROM's accuracy and speed ...
         assert it3.data.metrics[key] == pytest.approx(on_disk[key])

@@ -5,7 +5,9 @@ Saves models/<model.name>/ (weights, meta.json, history.csv), <paths.metrics_dir
 MLflow and registers it. Returns the validation objective (val CL + CD range-normalised MAPE, %), which
 hparams_search=rom_optuna minimises. The test split is never read.
 
-Main overrides: model=iteration1|iteration2|tuned|physics  model.width=48  model.epochs=2000  seed=1
+With model.ensemble_size > 1 (model=wing) the folder is a seed ensemble (members + manifest, rom.ensemble).
+
+Main overrides: model=iteration1|iteration2|tuned|physics|wing  model.width=48  model.epochs=2000  seed=1
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from aerorom.data.tables import read_table
 from aerorom.io import save_figure, write_csv, write_json
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.plots import plot_training_history
-from aerorom.rom.train import fit_pirom
+from aerorom.rom.train import fit_ensemble, fit_pirom
 from aerorom.workflow.tracking.registry import log_pirom_model
 from aerorom.workflow.tracking.runs import tracked_run
 
@@ -32,7 +34,10 @@ def run(cfg: DictConfig) -> float:
     model_dir = Path(cfg.paths.models_dir) / model_cfg.name
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
     with tracked_run(cfg, stage="train") as tracker:
-        rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
+        if model_cfg.ensemble_size > 1:
+            rom, history = fit_ensemble(train_df, val_df, model_cfg, seed=int(cfg.seed))
+        else:
+            rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
         rom.save(model_dir)
         write_csv(model_dir / "history.csv", history)
         metrics = dict(rom.metrics)
@@ -42,7 +47,8 @@ def run(cfg: DictConfig) -> float:
         )
         tracker.log_metrics(metrics)
         tracker.log_artifact(loss_plot, "figures")
-        log_pirom_model(tracker, model_dir, score=metrics["val_objective"])
+        if model_cfg.ensemble_size == 1:  # the registry's pyfunc wrapper loads one PIROM folder
+            log_pirom_model(tracker, model_dir, score=metrics["val_objective"])
     print(", ".join(f"{k}={v:.6g}" for k, v in sorted(metrics.items()) if k.startswith(("val_", "best_"))))
     return float(metrics["val_objective"])
 

@@ -9,6 +9,8 @@ from aerorom.config import require
 from aerorom.rom.features import BASE_INPUTS, RE_COUPLINGS
 from aerorom.rom.forward import NUMPY_ACTIVATIONS
 
+SELECTIONS = ("best", "smoothed", "fixed")
+
 
 @dataclass
 class ModelConfig:
@@ -41,6 +43,16 @@ class ModelConfig:
     attached_alpha_min_deg: float = -5.0  # alpha range used for the physics least-squares fit
     attached_alpha_max_deg: float = 10.0
     refit_with_val: bool = False  # after selection on val, retrain on train+val for the selected epochs
+    # How the kept state is chosen (model selection must not hinge on last-bit kernel differences between CPUs):
+    #   "best":     the lowest validation loss of the run (the paper models; one-check noise can move it far)
+    #   "smoothed": the first check whose validation loss, smoothed over `selection_window` checks, is within
+    #               `selection_tolerance` (relative) of the smoothed minimum: a flat plateau gives the same epoch
+    #   "fixed":    the last state of the fixed-length schedule (`epochs`, chosen by the sweep on val): deterministic
+    selection: str = "best"
+    # > 1: deploy a seed ensemble (rom.ensemble.PIROMEnsemble) of this many members, seeds seed, seed+1, ...
+    ensemble_size: int = 1
+    selection_window: int = 5
+    selection_tolerance: float = 0.02
 
     def __post_init__(self):
         require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
@@ -76,6 +88,15 @@ class ModelConfig:
         require(
             self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
             "model.cl_loss_weight and model.cd_loss_weight must be >= 0 and not both 0",
+        )
+        require(
+            self.selection in SELECTIONS,
+            f"model.selection '{self.selection}' unknown; choose from {list(SELECTIONS)}",
+        )
+        require(1 <= self.ensemble_size <= 32, f"model.ensemble_size must be in [1, 32], got {self.ensemble_size}")
+        require(self.selection_window >= 1, f"model.selection_window must be >= 1, got {self.selection_window}")
+        require(
+            self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"
         )
         require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
         require(

@@ -9,6 +9,7 @@ import pandas as pd
 from sklearn.metrics import mean_absolute_error, r2_score
 
 from aerorom.config import require
+from aerorom.rom.ensemble import PIROMEnsemble
 from aerorom.rom.metrics import coefficient_metrics, range_nmape
 from aerorom.rom.pirom import PIROM
 
@@ -28,7 +29,7 @@ class EvaluateConfig:
             require(getattr(self, key) >= 1, f"evaluate.{key} must be >= 1, got {getattr(self, key)}")
 
 
-def predictions(rom: PIROM, df: pd.DataFrame) -> pd.DataFrame:
+def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with ``cl_pred``, ``cd_pred``, signed errors and the envelope flag."""
     a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
     cl, cd = rom.predict(a, c, r)
@@ -39,7 +40,7 @@ def predictions(rom: PIROM, df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def evaluate(rom: PIROM, test_df: pd.DataFrame, prefix: str = "test") -> dict[str, float]:
+def evaluate(rom: PIROM | PIROMEnsemble, test_df: pd.DataFrame, prefix: str = "test") -> dict[str, float]:
     """MAE, range-normalised MAPE, R^2 (scikit-learn) for CL and CD, plus the out-of-envelope fraction."""
     table = predictions(rom, test_df)
     metrics = table_metrics(table, prefix)
@@ -66,16 +67,74 @@ def breakdown(table: pd.DataFrame, by: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def drag_positivity(rom: PIROM, n_alpha: int = 81, n_camber: int = 21, n_re: int = 21) -> dict[str, float]:
-    """Minimum predicted CD and count of CD <= 0 on a dense (alpha, camber, Re) grid over the envelope."""
+def _grid(rom, n_alpha: int, n_camber: int, n_re: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dense (alpha, camber, Re) grid over the envelope (Re log-spaced), as broadcast 3-D arrays."""
     env = rom.envelope
-    a = np.linspace(*env["alpha_deg"], n_alpha)
-    c = np.linspace(*env["camber"], n_camber)
-    r = np.geomspace(*env["re"], n_re)
+    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, env[k])) for k in ("alpha_deg", "camber", "re"))
+    a, c, r = np.linspace(a0, a1, n_alpha), np.linspace(c0, c1, n_camber), np.geomspace(r0, r1, n_re)
     aa, cc, rr = np.meshgrid(a, c, r, indexing="ij")
-    _, cd = rom.predict(aa, cc, rr)
+    return aa, cc, rr
+
+
+def drag_positivity(rom, n_alpha: int = 81, n_camber: int = 21, n_re: int = 21) -> dict[str, float]:
+    """Minimum predicted CD and count of CD <= 0 on a dense (alpha, camber, Re) grid over the envelope."""
+    _, cd = rom.predict(*_grid(rom, n_alpha, n_camber, n_re))
     return {
         "grid_points": float(cd.size),
         "grid_cd_min": float(cd.min()),
         "grid_cd_nonpositive": float((cd <= 0).sum()),
     }
+
+
+# Continuity check. The default grid halves the data's steps (alpha 0.25 deg, camber 0.25 %, Re ratio 1.125 on the
+# wing envelope). Bounds per grid step, from the XFOIL data (outliers removed): CL changes by up to 0.13 per 0.5 deg
+# of alpha (stall drops), and by up to 0.55 per 0.5 % camber or per Re step where stall moves (0.11 / 0.10 at the
+# 99th percentile); a smooth model stays under half a data step's worst change. A discontinuity shows as a jump that
+# does not shrink when the step is halved: ``grid_cl_refine_ratio`` (largest jump with one axis' step halved / on the
+# base grid, worst axis) is ~0.5 for a Lipschitz-continuous CL and ~1 for a step.
+CONTINUITY_BOUNDS = {"alpha_deg": 0.1, "camber": 0.3, "re": 0.3}
+REFINE_RATIO_BOUND = 0.75
+_CHUNK = 40000
+
+
+def _predict_cl(rom, aa: np.ndarray, cc: np.ndarray, rr: np.ndarray) -> np.ndarray:
+    flat = [x.ravel() for x in (aa, cc, rr)]
+    parts = [rom.predict(*(x[i : i + _CHUNK] for x in flat))[0] for i in range(0, flat[0].size, _CHUNK)]
+    return np.concatenate(parts).reshape(aa.shape)
+
+
+def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
+    return float(np.abs(np.diff(_predict_cl(rom, *_grid(rom, *sizes)), axis=axis)).max())
+
+
+def lift_continuity(rom, n_alpha: int = 113, n_camber: int = 25, n_re: int = 23) -> dict[str, float]:
+    """Largest |CL change| between neighbouring points of a dense grid over the envelope, per axis, and the same
+    with that axis' step halved (``grid_cl_refine_ratio``: the worst per-axis ratio of the two).
+
+    ``grid_cl_continuous`` is 1.0 when every axis stays under :data:`CONTINUITY_BOUNDS` and the jumps shrink with
+    the step (ratio <= :data:`REFINE_RATIO_BOUND`).
+    """
+    sizes = (n_alpha, n_camber, n_re)
+    out: dict[str, float] = {}
+    ok, ratio = True, 0.0
+    for axis, name in enumerate(CONTINUITY_BOUNDS):
+        base = _max_jump(rom, sizes, axis)
+        finer = tuple(2 * n - 1 if k == axis else n for k, n in enumerate(sizes))
+        fine = _max_jump(rom, finer, axis)  # type: ignore[arg-type]
+        ratio = max(ratio, fine / base if base > 0 else 0.0)
+        out[f"grid_cl_jump_{name}"] = base
+        ok = ok and base <= CONTINUITY_BOUNDS[name]
+    out["grid_cl_refine_ratio"] = ratio
+    out["grid_cl_continuous"] = float(ok and ratio <= REFINE_RATIO_BOUND)
+    return out
+
+
+def compare_table(tables: dict[str, pd.DataFrame], by: str) -> pd.DataFrame:
+    """Per-group CL/CD MAE and max |error| of several prediction tables side by side (columns ``<model>_<metric>``)."""
+    merged: pd.DataFrame | None = None
+    for label, table in tables.items():
+        part = breakdown(table, by)[[by, "n", "cl_mae", "cd_mae", "cl_max_abs", "cd_max_abs", "cl_r2", "cd_r2"]]
+        part = part.rename(columns={c: f"{label}_{c}" for c in part.columns if c not in (by, "n")})
+        merged = part if merged is None else merged.merge(part.drop(columns="n"), on=by)
+    assert merged is not None
+    return merged

@@ -7,6 +7,9 @@ import pandas as pd
 
 from aerorom.rom.evaluation import table_metrics
 
+# NeuralFoil sizes the evaluation scores beside the ROM: its default-accuracy large net and its largest one.
+COMPARED_SIZES = ("xlarge", "xxxlarge")
+
 
 def neuralfoil_available() -> bool:
     try:

@@ -1,6 +1,7 @@
 """Training of the PI-ROM: least-squares physics fit, then Adam on the standardised residuals (MSE).
 
-Model selection uses the validation split only (best validation loss over the run); the test split is never seen.
+Model selection uses the validation split only (``ModelConfig.selection``: best, smoothed or fixed-length); the test
+split is never seen.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from tqdm.auto import tqdm
 from aerorom.data.tables import REQUIRED_COLUMNS, check_table
 from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.config import ModelConfig, as_model_config
+from aerorom.rom.ensemble import PIROMEnsemble
 from aerorom.rom.features import (
     apply_residuals,
     branch_columns,
@@ -79,7 +81,7 @@ def fit_pirom(
 ) -> tuple[PIROM, pd.DataFrame]:
     """Fit the physics baseline and the residual network; returns the model and the per-check history.
 
-    The network state kept is the one with the lowest validation loss. With ``refit_with_val`` the model is then
+    The network state kept is the one ``selection`` picks on validation. With ``refit_with_val`` the model is then
     retrained from the same seed on train+val for exactly the selected number of epochs (more Reynolds numbers per
     airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
     """
@@ -91,9 +93,10 @@ def fit_pirom(
     if val_df is not None:
         metrics.update(split_metrics(rom, val_df, "val"))
         metrics["val_objective"] = objective(metrics, "val")
-        best_epoch = int(history.loc[history["val_loss"].idxmin(), "epoch"]) if len(history) else 0
+        best_epoch = selected_epoch(history)
         if len(history):
             metrics["best_epoch"] = float(best_epoch)
+            metrics["min_val_loss_epoch"] = float(history.loc[history["val_loss"].idxmin(), "epoch"])
         if cfg.refit_with_val:
             full = pd.concat([train_df, val_df], ignore_index=True)
             rom, _ = _fit_once(full, None, cfg, seed, progress, stop_epoch=best_epoch)
@@ -101,6 +104,36 @@ def fit_pirom(
             metrics["refit_epochs"] = float(best_epoch)
     rom.metrics = metrics
     return rom, history
+
+
+def fit_ensemble(
+    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int, progress: bool = True
+) -> tuple[PIROMEnsemble, pd.DataFrame]:
+    """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...`` (each exactly as :func:`fit_pirom`), averaged.
+
+    Metrics: the ensemble's own train/val metrics and objective, plus ``member_mean_val_objective`` and
+    ``member_std_val_objective``; the history is the first member's.
+    """
+    cfg = as_model_config(model_cfg)
+    seeds = [seed + k for k in range(cfg.ensemble_size)]
+    members, history = [], pd.DataFrame()
+    for k, s in enumerate(seeds):
+        rom, h = fit_pirom(train_df, val_df, cfg, seed=s, progress=progress)
+        members.append(rom)
+        history = h if k == 0 else history
+    ensemble = PIROMEnsemble(members, seeds)
+    metrics = split_metrics(ensemble, train_df, "train")
+    if val_df is not None and len(val_df):
+        metrics.update(split_metrics(ensemble, val_df, "val"))
+        metrics["val_objective"] = objective(metrics, "val")
+        member_objectives = np.array([m.metrics["val_objective"] for m in members])
+        metrics["member_mean_val_objective"] = float(member_objectives.mean())
+        metrics["member_std_val_objective"] = float(member_objectives.std(ddof=1)) if len(members) > 1 else 0.0
+        if "best_epoch" in members[0].metrics:
+            metrics["best_epoch"] = members[0].metrics["best_epoch"]
+    metrics["ensemble_size"] = float(len(members))
+    ensemble.metrics = metrics
+    return ensemble, history
 
 
 def _fit_once(
@@ -130,7 +163,35 @@ def _fit_once(
     return PIROM(config, physics, envelope, scalers=scalers, state=state), history
 
 
-def split_metrics(rom: PIROM, df: pd.DataFrame, prefix: str) -> dict[str, float]:
+def selected_epoch(history: pd.DataFrame) -> int:
+    """Epoch of the kept state (the ``selected`` column of a ``_train_network`` history; 0 for no history)."""
+    if not len(history):
+        return 0
+    if "selected" in history:
+        return int(history.loc[history["selected"].astype(bool), "epoch"].iloc[0])
+    return int(history.loc[history["val_loss"].idxmin(), "epoch"])
+
+
+def select_check(val_loss: np.ndarray, selection: str, window: int = 5, tolerance: float = 0.02) -> int:
+    """Index of the check whose state is kept (see ``ModelConfig.selection``).
+
+    ``smoothed``: trailing mean over ``window`` checks; the first check within ``tolerance`` (relative) of the
+    smoothed minimum. A flat stretch of the curve then gives one answer however the last bits fall, where the raw
+    minimum of a noisy plateau can sit hundreds of epochs away on another CPU.
+    """
+    val_loss = np.asarray(val_loss, dtype=float)
+    if selection == "fixed" or not np.isfinite(val_loss).any():
+        return len(val_loss) - 1
+    if selection == "best":
+        return int(np.nanargmin(val_loss))
+    kernel = np.ones(window)
+    sums = np.convolve(val_loss, kernel)[: len(val_loss)]
+    counts = np.convolve(np.ones(len(val_loss)), kernel)[: len(val_loss)]
+    smooth = sums / counts
+    return int(np.flatnonzero(smooth <= np.nanmin(smooth) * (1.0 + tolerance))[0])
+
+
+def split_metrics(rom: PIROM | PIROMEnsemble, df: pd.DataFrame, prefix: str) -> dict[str, float]:
     cl, cd = rom.predict(df["alpha_deg"].to_numpy(float), df["camber"].to_numpy(float), df["re"].to_numpy(float))
     return coefficient_metrics(df["cl"], df["cd"], cl, cd, prefix)
 
@@ -147,7 +208,8 @@ def _train_network(
     stop_epoch: int | None = None,
 ) -> pd.DataFrame:
     """Adam + cosine learning-rate decay, then ``lbfgs_steps`` L-BFGS iterations from Adam's last state; keeps
-    the best-on-validation state over both phases (no validation: the last one).
+    the state ``cfg.selection`` picks over both phases (no validation or ``fixed``: the last one); the history's
+    ``selected`` column marks it.
 
     ``stop_epoch`` ends the run early on the same schedule (used to refit for a selected number of epochs).
     """
@@ -161,7 +223,8 @@ def _train_network(
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=cfg.epochs, eta_min=cfg.lr_final)
     n = x_train.shape[0]
     batch = n if cfg.batch_size == 0 else min(cfg.batch_size, n)
-    best_loss, best_state, rows = float("inf"), copy.deepcopy(network.state_dict()), []
+    rows: list[dict] = []
+    states: list[dict] = []  # state at each check (selection needs the whole validation curve)
     total = cfg.epochs + cfg.lbfgs_steps
     last = total if stop_epoch is None else max(1, min(stop_epoch, total))
     lbfgs = None
@@ -188,13 +251,23 @@ def _train_network(
                 train_loss = float(loss_fn(x_train, y_train))
                 val_loss = float(loss_fn(x_val, y_val)) if x_val is not None else float("nan")
             rows.append({"epoch": epoch, "lr": lr, "train_loss": train_loss, "val_loss": val_loss})
-            if x_val is None:
-                best_state = copy.deepcopy(network.state_dict())
-            elif val_loss < best_loss:
-                best_loss, best_state = val_loss, copy.deepcopy(network.state_dict())
-            bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}", best=f"{best_loss:.2e}", refresh=False)
-    network.load_state_dict(best_state)
-    return pd.DataFrame(rows)
+            keep_all = x_val is not None and cfg.selection != "fixed"
+            if keep_all or epoch == last:
+                states.append(copy.deepcopy(network.state_dict()))
+            bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}", refresh=False)
+    history = pd.DataFrame(rows)
+    if not rows:
+        return history
+    if x_val is None or cfg.selection == "fixed":
+        chosen, state = len(rows) - 1, states[-1]
+    else:
+        chosen = select_check(
+            history["val_loss"].to_numpy(), cfg.selection, cfg.selection_window, cfg.selection_tolerance
+        )
+        state = states[chosen]
+    network.load_state_dict(state)
+    history["selected"] = np.arange(len(rows)) == chosen
+    return history
 
 
 class _LbfgsPhase:

@@ -32,3 +32,6 @@ attached_alpha_min_deg: -5.0
 attached_alpha_max_deg: 10.0
 selection: fixed
 refit_with_val: false
+selection_window: 5
+selection_tolerance: 0.02
+ensemble_size: 5

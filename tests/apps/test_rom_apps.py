@@ -59,7 +59,12 @@ def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
         "xfoil_query_ms",
         "speedup_vs_xfoil",
         "neuralfoil_test_cl_mae",
+        "neuralfoil_xlarge_test_cl_mae",
+        "neuralfoil_xxxlarge_test_cl_mae",
+        "neuralfoil_xxxlarge_test_cd_mae",
         "grid_cd_min",
+        "grid_cl_jump_alpha_deg",
+        "grid_cl_refine_ratio",
     ):
         assert np.isfinite(metrics[key]), key
     assert metrics["test_out_of_envelope_frac"] == 1.0  # the test Re lies outside the training range
@@ -72,6 +77,10 @@ def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
     assert sorted(per_airfoil["airfoil"]) == ["NACA0412", "NACA1412", "NACA2412", "NACA4412"]
     assert per_airfoil["n"].sum() == metrics["test_n"]
     assert pd.read_csv(figures / "per_re.csv")["re"].tolist() == [1e6]
+    assert metrics["neuralfoil_test_cl_mae"] == metrics["neuralfoil_xlarge_test_cl_mae"]
+    per_re = pd.read_csv(figures / "compare_per_re.csv")
+    assert {"rom_cl_mae", "neuralfoil_xlarge_cl_mae", "neuralfoil_xxxlarge_cd_mae"} <= set(per_re.columns)
+    assert pd.read_csv(figures / "compare_per_camber.csv")["n"].sum() == metrics["test_n"]
     targets = pd.read_csv(figures / "targets.csv")
     assert "test_cl_mae" in set(targets["metric"])
 
@@ -105,3 +114,16 @@ def test_bad_config_and_missing_inputs_are_clear(make_cfg, tmp_path):
         train_app.main(make_cfg("dataset=tiny"))
     with pytest.raises(FileNotFoundError, match="meta.json"):
         evaluate_app.main(make_cfg("dataset=tiny"))
+
+
+def test_wing_seed_ensemble_trains_and_evaluates(make_cfg, tmp_path):
+    _write_dataset(tmp_path)
+    small = ["model.width=8", "model.depth=2", "model.epochs=20", "model.ensemble_size=2", "model.eval_every=5"]
+    cfg = make_cfg("dataset=tiny", "model=wing", *small, *EVALUATE_SMALL, "evaluate.neuralfoil=false")
+    objective = train_app.main(cfg)
+    saved = json.loads((tmp_path / "metrics" / "train" / "wing.json").read_text())
+    assert objective == pytest.approx(saved["val_objective"]) and saved["ensemble_size"] == 2
+    assert (tmp_path / "models" / "wing" / "ensemble.json").is_file()
+    metrics = evaluate_app.main(cfg)
+    assert metrics["grid_cd_nonpositive"] == 0 and np.isfinite(metrics["test_cl_mae"])
+    assert metrics["rom_query_us"] > 0

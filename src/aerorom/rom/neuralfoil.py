@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 
@@ -32,7 +34,9 @@ def kulfan_parameters(airfoil: str) -> dict:
 
     from aerorom.data.naca import coordinates_for
 
-    return asb.Airfoil(name=airfoil, coordinates=coordinates_for(airfoil)).to_kulfan_airfoil().kulfan_parameters
+    symmetric = re.fullmatch(r"NACA0+(?:\.0+)?[1-9](\d\d)", airfoil)  # "NACA0412": no camber, so no position
+    label = f"NACA00{symmetric.group(1)}" if symmetric else airfoil
+    return asb.Airfoil(name=airfoil, coordinates=coordinates_for(label)).to_kulfan_airfoil().kulfan_parameters
 
 
 def neuralfoil_predictions(df: pd.DataFrame, model_size: str = "xlarge") -> pd.DataFrame:

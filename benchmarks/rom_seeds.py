@@ -50,9 +50,14 @@ def _model_config(name: str) -> dict:
 
 
 def _row(rom, test, val) -> dict[str, float]:
+    """Test metrics; val metrics of the held-out fit when the model was refitted on train+val (then val is training
+    data for the deployed weights), otherwise scored here."""
     row = ev.evaluate(rom, test)
-    row.update(ev.evaluate(rom, val, prefix="val"))
-    row["val_objective"] = row["val_cl_nmape"] + row["val_cd_nmape"]
+    if "val_objective" in rom.metrics:
+        row.update({k: v for k, v in rom.metrics.items() if k.startswith("val_")})
+    else:
+        row.update(ev.evaluate(rom, val, prefix="val"))
+        row["val_objective"] = row["val_cl_nmape"] + row["val_cd_nmape"]
     return {k: float(row[k]) for k in KEYS}
 
 
@@ -87,6 +92,9 @@ def main() -> None:
             rows[str(seed)] = _row(rom, test, val)
             print(f"seed {seed}: {wall[-1]:.0f} s", flush=True)
         ensemble = PIROMEnsemble(members, [int(s) for s in args.seeds.split(",")])
+        ensemble.metrics = {  # held-out val figures, averaged (refitted members have seen val)
+            k: float(np.mean([m.metrics[k] for m in members])) for k in members[0].metrics if k.startswith("val_")
+        }
     else:
         if args.ensemble is None:
             parser.error("give --ensemble <folder> or --train")
@@ -98,7 +106,7 @@ def main() -> None:
             rows[str(seed)] = _row(member, test, val)
     table = np.array([[r[k] for k in KEYS] for r in rows.values()])
     mean, std = table.mean(axis=0), table.std(axis=0, ddof=1) if len(table) > 1 else np.zeros(len(KEYS))
-    ens = _row(ensemble, test, val)
+    ens = _row(ensemble, test, val)  # with refitted members: val_* are the members' held-out means
     header = f"{'seed':>10} " + " ".join(f"{k:>16}" for k in KEYS)
     print(header)
     for seed, r in rows.items():

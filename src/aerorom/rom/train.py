@@ -112,7 +112,9 @@ def fit_ensemble(
     """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...`` (each exactly as :func:`fit_pirom`), averaged.
 
     Metrics: the ensemble's own train/val metrics and objective, plus ``member_mean_val_objective`` and
-    ``member_std_val_objective``; the history is the first member's.
+    ``member_std_val_objective``; with ``refit_with_val`` the members saw val, so the ``val_*`` figures are the
+    members' held-out fits' (mean over seeds) and the ensemble's own are ``refit_*`` (train+val). The history is the
+    first member's.
     """
     cfg = as_model_config(model_cfg)
     seeds = [seed + k for k in range(cfg.ensemble_size)]
@@ -124,13 +126,21 @@ def fit_ensemble(
     ensemble = PIROMEnsemble(members, seeds)
     metrics = split_metrics(ensemble, train_df, "train")
     if val_df is not None and len(val_df):
-        metrics.update(split_metrics(ensemble, val_df, "val"))
-        metrics["val_objective"] = objective(metrics, "val")
         member_objectives = np.array([m.metrics["val_objective"] for m in members])
         metrics["member_mean_val_objective"] = float(member_objectives.mean())
         metrics["member_std_val_objective"] = float(member_objectives.std(ddof=1)) if len(members) > 1 else 0.0
-        if "best_epoch" in members[0].metrics:
-            metrics["best_epoch"] = members[0].metrics["best_epoch"]
+        if cfg.refit_with_val:
+            # the members were refitted on train+val: the honest val figures are the held-out fits' (mean over seeds)
+            for key in members[0].metrics:
+                if key.startswith("val_"):
+                    metrics[key] = float(np.mean([m.metrics[key] for m in members]))
+            metrics.update(split_metrics(ensemble, pd.concat([train_df, val_df], ignore_index=True), "refit"))
+        else:
+            metrics.update(split_metrics(ensemble, val_df, "val"))
+            metrics["val_objective"] = objective(metrics, "val")
+        for key in ("best_epoch", "refit_epochs"):
+            if key in members[0].metrics:
+                metrics[key] = members[0].metrics[key]
     metrics["ensemble_size"] = float(len(members))
     ensemble.metrics = metrics
     return ensemble, history

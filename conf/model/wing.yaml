@@ -24,6 +24,12 @@
 #   stage 2 (study rom_wing_stage2, longer/wider: width {64,96}, depth {2,3}, lr log[4e-3,2.5e-2], wd log[1e-7,1e-4],
 #     epochs {600,1200}, batch {64,128}; cd_loss_weight 1, lift_cl_phys true): 1 trial completed (width 96, depth 2,
 #     lr 5.3e-3, 1200 epochs, batch 128: 0.463, 143 s), the second (batch 64, ~4.5 min per fit) stopped for time.
+# Reproducibility (benchmarks/rom_repro.py -> metrics/seeds/wing_repro.json): seed 42 retrained in another process
+# gives bit-identical metrics (val objective 0.433022 in the sweep and in the ensemble's first member); with every
+# training target moved by 4 ulps (stand-in for another CPU's rounding) test CL MAE moves 2.6e-6 relative, CD MAE
+# 9e-10, CL max |error| 8e-5; the fixed schedule keeps epoch 600 (best-on-val would keep 560 in both runs here).
+# Committed test metrics reproduce within 1e-4 relative on MAE/R2 and 1e-3 on max |error| (seed spread, the
+# upper bound if a CPU's rounding sends training elsewhere: CL MAE std/mean 8 %, CD 5 %; metrics/seeds/wing.json).
 #   Longer schedules did not beat trial 9 on val; the CL error is dominated by post-stall points (val max |dCL| 0.36).
 defaults:
   - iteration2

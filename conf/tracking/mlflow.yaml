@@ -11,7 +11,9 @@ artifact_root: ${paths.root}/mlartifacts
 experiment_name: aerorom
 sweep_experiment_name: aerorom-sweeps
 study_experiment_name: study
-# Model-registry name of the PI-ROM; the alias `champion` follows the best validation score among registered
-# versions. Only single training runs register (register: auto); a sweep's trials never do.
-registered_model: aerorom-pirom
+# Model-registry name of the PI-ROM, one per dataset (validation scores are comparable only on the same data):
+# aerorom-pirom-wing (the wing model the lap deploys), aerorom-pirom-paper (the source study's protocol). The alias
+# `champion` follows the best validation score among a name's versions. Only single training runs register
+# (register: auto); a sweep's trials never do.
+registered_model: aerorom-pirom-${dataset.name}
 register: auto

@@ -15,7 +15,7 @@ from mlflow.tracking import MlflowClient
 
 from aerorom.metrics_files import read_metrics
 from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS
-from aerorom.workflow.tracking.config import CHAMPION_ALIAS, REGISTERED_MODEL
+from aerorom.workflow.tracking.config import CHAMPION_ALIAS
 from aerorom.workflow.tracking.provenance import dataset_hash
 
 REPO = Path(__file__).resolve().parents[2]
@@ -102,7 +102,8 @@ def test_train_and_evaluate_runs_carry_params_tags_and_every_rom_metric(pipeline
     on_disk = read_metrics(pipeline / "metrics" / "evaluate" / "iteration2.json")
     for key in ROM_METRICS:  # the same numbers in MLflow and in DVC's metrics file
         assert evaluate.data.metrics[key] == pytest.approx(on_disk[key])
-    assert client.get_model_version_by_alias(REGISTERED_MODEL, CHAMPION_ALIAS).run_id == train.info.run_id
+    champion = client.get_model_version_by_alias("aerorom-pirom-paper", CHAMPION_ALIAS)  # one name per dataset
+    assert champion.run_id == train.info.run_id
     assert train.info.run_name == "train · iteration2" and evaluate.info.run_name == "evaluate · iteration2"
     contexts = {
         i.dataset.name: {t.key: t.value for t in i.tags}["mlflow.data.context"] for i in train.inputs.dataset_inputs

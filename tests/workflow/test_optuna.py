@@ -167,7 +167,7 @@ def test_rom_optuna_sweeps_the_real_train_app_and_resumes(tmp_path):
     assert all(r.data.tags["experiment"] == "rom_optuna" for r in children)
     assert not (tmp_path / "models").exists()
     # a sweep's trials are not deployments: no model version, so `champion` cannot move to a trial's model
-    assert client.search_model_versions("name='aerorom-pirom'") == []
+    assert client.search_model_versions("name='aerorom-pirom-paper'") == []
 
 
 def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path):

@@ -5,7 +5,9 @@ Saves models/<model.name>/ (weights, meta.json, history.csv), <paths.metrics_dir
 MLflow and registers it. Returns the validation objective (val CL + CD range-normalised MAPE, %), which
 hparams_search=rom_optuna minimises. The test split is never read.
 
-Main overrides: model=iteration1|iteration2|tuned|physics  model.width=48  model.epochs=2000  seed=1
+With model.ensemble_size > 1 (model=wing) the folder is a seed ensemble (members + manifest, rom.ensemble).
+
+Main overrides: model=iteration1|iteration2|tuned|physics|wing  model.width=48  model.epochs=2000  seed=1
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from aerorom.data.tables import read_table
 from aerorom.io import save_figure, write_csv, write_json
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.plots import plot_training_history
-from aerorom.rom.train import fit_pirom
+from aerorom.rom.train import fit_ensemble, fit_pirom
 from aerorom.workflow.tracking.registry import log_pirom_model
 from aerorom.workflow.tracking.runs import tracked_run
 
@@ -32,7 +34,10 @@ def run(cfg: DictConfig) -> float:
     model_dir = Path(cfg.paths.models_dir) / model_cfg.name
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
     with tracked_run(cfg, stage="train") as tracker:
-        rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
+        if model_cfg.ensemble_size > 1:
+            rom, history = fit_ensemble(train_df, val_df, model_cfg, seed=int(cfg.seed))
+        else:
+            rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
         rom.save(model_dir)
         write_csv(model_dir / "history.csv", history)
         write_csv(figures / "history.csv", history)  # the loss curves as data: a DVC plot

@@ -12,6 +12,7 @@ experiment_name: toy
 tracking:
   experiment_name: toy
   sweep_experiment_name: toy
+  registered_model: aerorom-pirom
 iteration: "0"
 toy:
   x: 0.0

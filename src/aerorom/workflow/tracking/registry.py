@@ -28,9 +28,9 @@ class PIROMPyfunc(PythonModel):
     """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``."""
 
     def load_context(self, context: Any) -> None:
-        from aerorom.rom import PIROM
+        from aerorom.rom.ensemble import load_model
 
-        self.rom = PIROM.load(context.artifacts["pirom"])
+        self.rom = load_model(context.artifacts["pirom"])  # one PIROM folder or a seed ensemble
 
     def predict(self, context: Any, model_input: pd.DataFrame, params: dict | None = None) -> pd.DataFrame:
         if not isinstance(model_input, pd.DataFrame):
@@ -157,10 +157,15 @@ STATE_DIGEST_TAG = "state_sha256"
 
 
 def _state_digest(rom_dir: Path) -> str:
+    """A PIROM's weight digest (from its meta.json), or for a seed ensemble the SHA-256 of its manifest, which
+    lists every member's weight digest."""
+    import hashlib
     import json
 
-    meta = json.loads((rom_dir / "meta.json").read_text())
-    return str(meta.get("state_sha256", "none"))
+    manifest = rom_dir / "ensemble.json"
+    if manifest.is_file():
+        return hashlib.sha256(manifest.read_bytes()).hexdigest()
+    return str(json.loads((rom_dir / "meta.json").read_text()).get("state_sha256", "none"))
 
 
 def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MODEL, dest: str | None = None) -> Any:
@@ -169,12 +174,9 @@ def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MO
     The weights' digest must equal the one recorded on the model version at registration; a mismatch (a replaced
     or tampered artifact) raises ``ValueError``.
     """
-    import json
     import tempfile
 
     import mlflow
-
-    from aerorom.rom import PIROM
 
     uri = resolve_tracking_uri(tracking_uri)
     client = mlflow.MlflowClient(tracking_uri=uri, registry_uri=uri)
@@ -187,16 +189,19 @@ def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MO
                 artifact_uri=f"models:/{registered_model}/{version.version}", dst_path=target
             )
         )
-    folders = [p.parent for p in local.rglob("meta.json")]
+    from aerorom.rom.ensemble import load_model
+
+    ensembles = [p.parent for p in local.rglob("ensemble.json")]
+    folders = ensembles or [p.parent for p in local.rglob("meta.json")]
     if len(folders) != 1:
         raise ValueError(f"model version {version.version} of {registered_model} holds {len(folders)} PI-ROM folders")
-    meta = json.loads((folders[0] / "meta.json").read_text())
-    if recorded is None or meta.get("state_sha256") != recorded:
+    found = _state_digest(folders[0])
+    if recorded is None or found != recorded:
         raise ValueError(
-            f"model version {version.version} of {registered_model}: the weights' digest {meta.get('state_sha256')} "
+            f"model version {version.version} of {registered_model}: the weights' digest {found} "
             f"does not match the registered {recorded}; the artifact was replaced after registration"
         )
-    return PIROM.load(folders[0])  # verifies pirom.pt against meta.json's digest too
+    return load_model(folders[0])  # PIROM.load verifies each pirom.pt against its meta.json's digest too
 
 
 def load_champion(tracking_uri: str, registered_model: str = REGISTERED_MODEL) -> Any:

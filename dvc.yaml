@@ -6,12 +6,15 @@
 # starts at `train` and never re-runs XFOIL unless the dataset config or the XFOIL code changes.
 
 vars:
-  # model variant -> the model config it inherits from (Hydra defaults), so a change there re-trains it too
+  # model variant -> the model config it inherits from (Hydra defaults), so a change there re-trains it too, and the
+  # dataset it is trained and tested on: `paper` reproduces the source study (test = unseen Re 1e6), `wing` is the
+  # model the lap deploys (test = held-out cambers and Reynolds numbers inside the wing's operating range)
   - variants:
-      physics: {base: iteration2}
-      iteration1: {base: iteration1}
-      iteration2: {base: iteration2}
-      tuned: {base: iteration2}
+      physics: {base: iteration2, dataset: paper}
+      iteration1: {base: iteration1, dataset: paper}
+      iteration2: {base: iteration2, dataset: paper}
+      tuned: {base: iteration2, dataset: paper}
+      wing: {base: iteration2, dataset: wing}
   # conf/experiment/<name>.yaml: which ROM and controller each iteration of the study uses
   - experiments: [fixed, drs, iteration1, iteration2, iteration3, iteration4]
   # real circuits (racing lines in shared/tracks beside the clone), driven by the F1-like car with the fast
@@ -109,9 +112,9 @@ stages:
   train:
     foreach: ${variants}
     do:
-      cmd: aerorom-train model=${key}
+      cmd: aerorom-train model=${key} dataset=${item.dataset}
       deps:
-        - data/processed/paper
+        - data/processed/${item.dataset}
         - src/aerorom/data/tables.py
         - src/aerorom/rom
         - src/aerorom/apps/train.py
@@ -135,10 +138,10 @@ stages:
   evaluate:
     foreach: ${variants}
     do:
-      cmd: aerorom-evaluate model=${key}
+      cmd: aerorom-evaluate model=${key} dataset=${item.dataset}
       deps:
         - models/${key}
-        - data/processed/paper
+        - data/processed/${item.dataset}
         - src/aerorom/rom
         - src/aerorom/apps/evaluate.py
       params:
@@ -155,6 +158,9 @@ stages:
         - reports/figures/rom/${key}/per_airfoil.csv
         - reports/figures/rom/${key}/per_re.csv
         - reports/figures/rom/${key}/targets.csv
+        # the ROM beside NeuralFoil (xlarge, xxxlarge) on the same test points, per camber and per Re
+        - reports/figures/rom/${key}/compare_per_camber.csv
+        - reports/figures/rom/${key}/compare_per_re.csv
       plots:
         # parity (XFOIL against predicted) as data, next to the rendered figures
         - reports/figures/rom/${key}/predictions.csv:
@@ -183,7 +189,9 @@ stages:
         - models/iteration1
         - models/iteration2
         - models/tuned
+        - models/wing
         - data/processed/paper
+        - data/processed/wing
         - src/aerorom/simulation
         - src/aerorom/rom
         - src/aerorom/apps/simulate.py
@@ -226,7 +234,9 @@ stages:
       - models/iteration1
       - models/iteration2
       - models/tuned
+      - models/wing
       - data/processed/paper
+      - data/processed/wing
       - ../shared/tracks/racelines/${item.circuit}.csv
       - src/aerorom/simulation
       - src/aerorom/rom

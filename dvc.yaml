@@ -290,12 +290,28 @@ stages:
       - metrics/compare/qss.json:
           cache: false
 
+  # The car against TUM's open-source laptime-simulation (lap times, cornering speeds on circles, DRS gain).
+  reference:
+    cmd: python benchmarks/lap_reference.py --out reports/lap_reference
+    deps:
+      - benchmarks/lap_reference.py
+      - ../shared/tracks/reference_laptimes.csv
+      - data/processed/paper
+      - src/aerorom/simulation
+    params:
+      - conf/vehicle/f1.yaml:
+      - conf/track/circuit.yaml:
+    outs:
+      - reports/lap_reference:
+          cache: false
+
   report:
     cmd: aerorom-report
     deps:
       - metrics/evaluate
       - metrics/simulate
       - reports/lap_compare
+      - reports/lap_reference
       - src/aerorom/workflow/report
       - src/aerorom/apps/report.py
     outs:

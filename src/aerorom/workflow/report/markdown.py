@@ -8,6 +8,7 @@ XFOIL: Table 2; lap time and energy per wing strategy: Table 4, here for every t
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -16,6 +17,7 @@ import pandas as pd
 
 from aerorom import io
 from aerorom.workflow.report.figures import figure_accuracy, figure_vs_fixed
+from aerorom.workflow.report.source_study import WING_TARGETS
 from aerorom.workflow.report.tables import (
     LAP_METRICS,
     ROM_METRICS,
@@ -25,6 +27,8 @@ from aerorom.workflow.report.tables import (
     lap_overview,
     lap_table,
     speed_table,
+    target_table,
+    wing_tables,
 )
 
 
@@ -112,6 +116,47 @@ def write_report(
         ]
     else:
         lines += ["_No lap metrics found (metrics/simulate/<experiment>/<track>.json)._", ""]
+
+    if "wing" in results.rom:
+        wing = results.rom["wing"]
+        nf_row = {
+            f"NeuralFoil {size}": {k: wing.get(f"neuralfoil_{size}_{k}", math.nan) for k in WING_TARGETS}
+            for size in ("xlarge", "xxxlarge")
+        }
+        targets = target_table(wing, WING_TARGETS)
+        for label, values in nf_row.items():
+            targets[label] = [values[k] for k in targets["metric"]]
+        lines += [
+            "## The wing model (what the lap deploys)",
+            "",
+            "Trained on the `wing` dataset (NACA m412, camber 0-6 % in 0.5 % steps, Re 1.5e5-2e6, alpha -8 to "
+            "20 deg); tested on whole polars of held-out cambers (1.5, 3.5 %) and held-out Reynolds numbers "
+            "(3.04e5, 9.87e5), interpolation the model never saw in training or selection. NeuralFoil is "
+            "scored on the same points with XFOIL's own geometry.",
+            "",
+            markdown_table(targets),
+            "",
+        ]
+        for by, frame in wing_tables(reports_dir).items():
+            lines += [f"Per {by}:", "", markdown_table(frame), ""]
+
+    reference = reports_dir / "lap_reference" / "lap_reference.json"
+    if reference.exists():
+        import json
+
+        data = json.loads(reference.read_text())
+        lines += [
+            "## The car against TUM's laptime-simulation",
+            "",
+            "The F1-like car (TUM's F1_Shanghai data, two axles) with a fixed wing on the racing lines of "
+            "`shared/tracks`, against the lap times and cornering speeds of TUM's open-source simulator "
+            "(`benchmarks/lap_reference.py`; no per-track tuning).",
+            "",
+            markdown_table(pd.DataFrame(data["rows"])),
+            "",
+            "![reference](lap_reference/lap_reference.png)",
+            "",
+        ]
 
     compare_md = reports_dir / "lap_compare" / "compare_qss.md"
     if compare_md.exists():

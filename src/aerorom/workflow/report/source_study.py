@@ -35,6 +35,17 @@ TARGETS = {
     "speedup_vs_xfoil": (1000.0, "min"),
 }
 
+# The wing model's targets on its interpolation test split (held-out cambers and Reynolds numbers): about half
+# of NeuralFoil's error there, and physical everywhere in the envelope.
+WING_TARGETS = {
+    "test_cl_mae": (0.002, "max"),
+    "test_cd_mae": (0.0001, "max"),
+    "test_cl_r2": (0.9995, "min"),
+    "test_cd_r2": (0.999, "min"),
+    "grid_cd_nonpositive": (0.0, "max"),
+    "rom_query_us": (20.0, "max"),
+}
+
 
 def source_accuracy(iteration: str, coef: str) -> dict[str, float]:
     """The source study's test metrics; its iteration 2 reused iteration 1's CL branch."""

@@ -139,6 +139,16 @@ def lap_overview(results: StudyResults) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------------------------
 
 
+def wing_tables(reports_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
+    """The wing model's comparison with NeuralFoil per camber and per Re (written by its evaluate stage)."""
+    folder = Path(reports_dir) / "figures" / "rom" / "wing"
+    return {
+        by: pd.read_csv(folder / f"compare_per_{by}.csv")
+        for by in ("camber", "re")
+        if (folder / f"compare_per_{by}.csv").is_file()
+    }
+
+
 def fmt(value: Any) -> str:
     if isinstance(value, float):
         if math.isnan(value):
@@ -147,10 +157,10 @@ def fmt(value: Any) -> str:
     return str(value)
 
 
-def target_table(metrics: dict[str, float]) -> pd.DataFrame:
+def target_table(metrics: dict[str, float], targets: dict | None = None) -> pd.DataFrame:
     """Each issue target with the measured value, the paper's figure and whether it holds."""
     rows = []
-    for key, (bound, kind) in TARGETS.items():
+    for key, (bound, kind) in (TARGETS if targets is None else targets).items():
         value = metrics.get(key, float("nan"))
         met = bool(value <= bound) if kind == "max" else bool(value >= bound)
         rows.append(

@@ -6,3 +6,7 @@ defaults:
 
 experiment_name: iteration2
 iteration: "2"
+
+# the paper-dataset ROM of this iteration decides (the plant is the wing dataset's XFOIL table, as everywhere)
+aero:
+  model_dir: ${paths.models_dir}/${model.name}

@@ -6,3 +6,7 @@ defaults:
 
 experiment_name: iteration3
 iteration: "3"
+
+# the paper-dataset ROM of this iteration decides (the plant is the wing dataset's XFOIL table, as everywhere)
+aero:
+  model_dir: ${paths.models_dir}/${model.name}

@@ -9,6 +9,7 @@ Every model has ``coefficients(alpha_deg, camber, re) -> (cl, cd)`` (vectorised;
 from __future__ import annotations
 
 import bisect
+import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +25,7 @@ from aerorom.rom import query
 from aerorom.rom.baseline import PhysicsBaseline
 
 TABLE_COLUMNS = ("camber", "re", "alpha_deg", "cl", "cd")
+ENSEMBLE_MANIFEST = "ensemble.json"  # aerorom.rom.ensemble's manifest: a folder holding a seed ensemble of PI-ROMs
 
 
 @dataclass
@@ -31,7 +33,7 @@ class AeroConfig:
     """Schema of the `aero` config group: the model the controller decides with (the plant always uses the table)."""
 
     kind: str = "rom"
-    table_csv: str = "data/processed/paper/all.csv"  # XFOIL dataset: the plant's truth (and the physics fit)
+    table_csv: str = "data/processed/wing/all.csv"  # XFOIL dataset: the plant's truth (and the physics fit)
     model_dir: str | None = None  # aero=rom: folder written by aerorom-train; default models_dir/model.name
 
     def __post_init__(self):
@@ -100,11 +102,15 @@ class _CardinalWeights:
         return ((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3]
 
 
+def _is_sparse(n_present: int, n_nodes: int) -> bool:
+    return n_present < 4 or n_present < 0.5 * n_nodes
+
+
 def _fill_line(alpha_nodes: np.ndarray, alpha: np.ndarray, values: np.ndarray, where: str) -> np.ndarray:
     """Values on all alpha nodes from the converged ones: PCHIP inside, linear from the two nearest at the ends."""
     order = np.argsort(alpha)
     alpha, values = alpha[order], values[order]
-    if len(alpha) < 4 or len(alpha) < 0.5 * len(alpha_nodes):
+    if _is_sparse(len(alpha), len(alpha_nodes)):
         raise ValueError(
             f"XFOIL table: only {len(alpha)} of {len(alpha_nodes)} angles present for {where}; too few to fill the gaps"
         )
@@ -112,6 +118,34 @@ def _fill_line(alpha_nodes: np.ndarray, alpha: np.ndarray, values: np.ndarray, w
     lo, hi = alpha_nodes < alpha[0], alpha_nodes > alpha[-1]
     out[lo] = values[0] + (alpha_nodes[lo] - alpha[0]) * (values[1] - values[0]) / (alpha[1] - alpha[0])
     out[hi] = values[-1] + (alpha_nodes[hi] - alpha[-1]) * (values[-1] - values[-2]) / (alpha[-1] - alpha[-2])
+    return out
+
+
+def _fill_from_neighbours(grid, i, j, log_re, alpha_nodes, line: pd.DataFrame, camber: float) -> np.ndarray:
+    """A (camber, Re) line with too few converged angles (XFOIL failed on most of it): its neighbours in log Re at
+    the same camber, interpolated (nearest one at the table's ends), corrected by the line's own points (the
+    difference to the neighbours, interpolated linearly in alpha and held beyond them), which it keeps exactly."""
+    full = [jj for jj in range(grid.shape[2]) if jj != j and np.isfinite(grid[0, i, jj]).all()]
+    below, above = [jj for jj in full if jj < j], [jj for jj in full if jj > j]
+    if not below and not above:
+        raise ValueError(f"XFOIL table: camber={camber:g} has no Reynolds number with enough converged angles")
+    if below and above:
+        lo, hi = below[-1], above[0]
+        w = (log_re[j] - log_re[lo]) / (log_re[hi] - log_re[lo])
+        guess = (1.0 - w) * grid[:, i, lo] + w * grid[:, i, hi]
+    else:
+        guess = grid[:, i, (below or above)[-1 if below else 0]].copy()
+    out = guess.copy()
+    if len(line):
+        a = line["alpha_deg"].round(6).to_numpy()
+        order = np.argsort(a)
+        a = a[order]
+        for k, col in enumerate(("cl", "cd")):
+            own = line[col].to_numpy()[order]
+            offset = own - np.interp(a, alpha_nodes, guess[k])
+            out[k] = guess[k] + np.interp(alpha_nodes, a, offset)
+            idx = np.searchsorted(alpha_nodes, a)
+            out[k, idx] = own
     return out
 
 
@@ -145,13 +179,20 @@ class XfoilTableAero(AeroModel):
                 f"XFOIL table needs >= 2 cambers, >= 2 Re and >= 4 angles; "
                 f"got {len(cambers)}, {len(res)}, {len(alphas)}"
             )
-        grid = np.empty((2, len(cambers), len(res), len(alphas)))
+        grid = np.full((2, len(cambers), len(res), len(alphas)), np.nan)
+        sparse = []  # (camber, Re) lines with too few converged angles: filled from their Re neighbours below
         for i, c in enumerate(cambers):
             for j, r in enumerate(res):
                 line = df[(df["camber"] == c) & (df["re"] == r)]
                 where = f"camber={c:g}, Re={r:.3g}"
+                if _is_sparse(len(line), len(alphas)) and len(res) > 2:
+                    sparse.append((i, j, line))
+                    continue
                 for k, col in enumerate(("cl", "cd")):
                     grid[k, i, j] = _fill_line(alphas, line["alpha_deg"].to_numpy(), line[col].to_numpy(), where)
+        for i, j, line in sparse:
+            grid[:, i, j] = _fill_from_neighbours(grid, i, j, np.log(res), alphas, line, cambers[i])
+        self.n_lines_from_neighbours_ = len(sparse)
         self.cambers_, self.res_, self.alpha_nodes_ = cambers, res, alphas
         self.grid_ = grid
         self._flat_grid = grid.reshape(-1, len(alphas))
@@ -239,11 +280,25 @@ class RomAero(AeroModel):
 
     @classmethod
     def load(cls, model_dir: str | Path) -> RomAero:
-        from aerorom.rom import PIROM  # the ROM package is optional until a model is trained
-
+        """A folder holding one PI-ROM (meta.json + pirom.pt) or a seed ensemble of them (ensemble.json)."""
         model_dir = Path(model_dir)
         if not model_dir.is_dir():
             raise FileNotFoundError(f"ROM model folder {model_dir} not found: train it first (aerorom-train)")
+        if (model_dir / ENSEMBLE_MANIFEST).is_file():
+            try:  # the ensemble class lives in the ROM workstream; imported only when a folder needs it
+                module = importlib.import_module("aerorom.rom.ensemble")
+            except ImportError as exc:
+                raise ImportError(
+                    f"{model_dir} holds a PI-ROM ensemble ({ENSEMBLE_MANIFEST}) but aerorom.rom.ensemble is not "
+                    f"available in this installation ({exc}); update aerorom or point aero.model_dir at one PI-ROM"
+                ) from exc
+            return cls(module.PIROMEnsemble.load(model_dir))
+        from aerorom.rom import PIROM  # the ROM package is optional until a model is trained
+
+        if not (model_dir / "meta.json").is_file():
+            raise FileNotFoundError(
+                f"ROM model folder {model_dir} holds neither a PI-ROM (meta.json) nor an ensemble ({ENSEMBLE_MANIFEST})"
+            )
         return cls(PIROM.load(model_dir))
 
     def in_envelope(self, alpha_deg, camber, re) -> np.ndarray:

@@ -90,3 +90,31 @@ def rom_dir() -> Path:
 
 def rom_aero() -> RomAero:
     return RomAero.load(rom_dir())
+
+
+WING_CSV = REPO / "data" / "processed" / "wing" / "all.csv"
+
+
+@functools.lru_cache(maxsize=1)
+def wing_plant() -> XfoilTableAero:
+    """The committed wing dataset's XFOIL table (NACA m412, camber 0-6 %, 12 Re 1.5e5-2e6, alpha -8..20): the
+    project's plant."""
+    return XfoilTableAero.from_csv(WING_CSV)
+
+
+@functools.lru_cache(maxsize=2)
+def wing_rom_dir(name: str = "iteration2") -> Path:
+    """A small PI-ROM trained for a few epochs on the wing train split (the wing model's envelope), with the
+    iteration1 (no lift input, additive drag) or iteration2 (lift input, positive drag) architecture."""
+    from aerorom.data.tables import read_table
+    from aerorom.rom.config import ModelConfig
+    from aerorom.rom.train import fit_pirom
+
+    torch.set_num_threads(1)
+    frame = read_table(WING_CSV.with_name("train.csv"), drop_outliers=True)
+    arch = {"iteration1": dict(lift_input=False, positive_drag=False), "iteration2": {}}[name]
+    cfg = ModelConfig(name=name, epochs=150, width=16, eval_every=50, **arch)
+    rom, _ = fit_pirom(frame, None, cfg, seed=0, progress=False)
+    folder = _scratch("aerorom-sim-wing-rom-") / name
+    rom.save(folder)
+    return folder

@@ -98,3 +98,60 @@ def test_controller_asked_to_leave_the_envelope_is_an_error(car):
 def test_bad_controller_config_names_the_key(node, key):
     with pytest.raises(ConfigError, match=key):
         to_schema(node, ControllerConfig, "controller")
+
+
+def _curvature(car, aero, **cfg):
+    return build_controller(ControllerConfig(kind="curvature", **cfg), aero, car, T.sprint())
+
+
+def test_curvature_target_cl_is_monotone_in_curvature(car):
+    ctl = _curvature(car, plant())
+    kappas = np.linspace(0.0, 0.03, 61)
+    targets = np.array([ctl.target_cl(k) for k in kappas])
+    assert np.all(np.diff(targets) >= 0) and targets[0] == 0.0 and targets[-1] == pytest.approx(1.35)
+    assert targets[10] < targets[20]  # strictly rising below kappa_ref
+
+
+def test_curvature_inverts_the_plant_for_its_target_cl(car):
+    """The plant as decider: the angle the controller commands gives the plant's CL = target at the commanded
+    camber and the current Re, wherever the target is reachable; otherwise the closest reachable angle."""
+    table = plant()
+    ctl = _curvature(car, table)
+    checked = 0
+    for speed in (25.0, 45.0, 70.0):
+        re = float(car.reynolds(speed))
+        for s in np.linspace(0.0, T.sprint().length, 41):
+            d = ctl.decide(Observation(float(s), speed, speed, 5.0, 0.02), 10.0)  # the whole box is reachable
+            target = ctl.target_cl(abs(float(T.sprint().curvature(s))))
+            cl = float(table.coefficients(d.alpha_deg, d.camber, re)[0])
+            grid = table.coefficients(np.linspace(-5, 15, 201), d.camber, re)[0]
+            if grid.min() <= target <= grid.max():
+                assert cl == pytest.approx(target, abs=2e-3)
+                checked += 1
+            else:
+                assert abs(cl - target) <= np.min(np.abs(grid - target)) + 1e-2
+            assert d.queries == ctl.cfg.invert_grid + 1 or d.queries == ctl.cfg.invert_grid
+    assert checked > 100
+
+
+def test_curvature_inversion_respects_the_rate_limited_box(car):
+    ctl = _curvature(car, plant())
+    d = ctl.decide(Observation(250.0, 30.0, 30.0, -5.0, 0.0), 0.04)  # tight corner, wing flat: only 2.4 deg reachable
+    assert d.alpha_deg == pytest.approx(-5.0 + 60.0 * 0.04) and d.camber == pytest.approx(0.12 * 0.04)
+
+
+def test_a_worse_model_gives_the_curvature_controller_a_worse_lap(car):
+    """A decider that overestimates CL by 25 % sets a smaller angle for the same target: less downforce in the
+    corners, a slower lap; its own belief of the downforce is off by exactly 25 % of the plant's."""
+    from aerorom.simulation.sensitivity import DegradedAero
+
+    table = plant()
+    sim = SimConfig(method="qss", compare_fixed=False)
+    good = simulate_lap(T.sprint(), car, _curvature(car, table), table, sim).metrics
+    worse_aero = DegradedAero(table, cl_bias=0.25)
+    worse = simulate_lap(T.sprint(), car, _curvature(car, worse_aero), table, sim)
+    assert worse.metrics["lap_time_s"] > good["lap_time_s"] + 0.05
+    tr = worse.trace
+    plant_df = 0.5 * car.rho * tr["airspeed"] ** 2 * car.wing_area * tr["cl_wing"]
+    assert np.allclose(tr["wing_downforce_believed_n"], 1.25 * plant_df, rtol=1e-9, atol=1e-9)
+    assert worse.metrics["belief_downforce_err_max_n"] == pytest.approx(0.25 * plant_df.abs().max(), rel=1e-9)

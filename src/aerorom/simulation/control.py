@@ -54,6 +54,12 @@ class ControllerConfig:
     drs_lookahead_m: float = 20.0
     # curvature / objective: |kappa| at which a section counts fully as a corner
     kappa_ref: float = 0.01
+    # curvature: target section lift coefficient scheduled linearly in |kappa| from cl_target_low (straights) to
+    # cl_target_high (corners, from kappa_ref on); the angle of attack that gives it is found by inverting the aero
+    # model on invert_grid angles over the reachable range (then one regula-falsi step)
+    cl_target_low: float = 0.0
+    cl_target_high: float = 1.35
+    invert_grid: int = 25
     # objective / predictive: J = w_downforce * corner * CL - w_drag * (1 - corner) * CD (3D wing coefficients)
     w_downforce: float = 1.0
     w_drag: float = 20.0
@@ -89,6 +95,13 @@ class ControllerConfig:
         for key in ("w_downforce", "w_drag", "preview_s", "drs_lookahead_m"):
             v = getattr(self, key)
             require(math.isfinite(v) and v >= 0, f"controller.{key} must be >= 0, got {v}")
+        require(
+            math.isfinite(self.cl_target_low)
+            and math.isfinite(self.cl_target_high)
+            and self.cl_target_low <= self.cl_target_high,
+            f"controller.cl_target_low={self.cl_target_low} must be finite and <= cl_target_high={self.cl_target_high}",
+        )
+        require(self.invert_grid >= 2, f"controller.invert_grid must be >= 2, got {self.invert_grid}")
         require(
             self.grid_alpha >= 2 and self.grid_camber >= 2,
             f"controller.grid_alpha/grid_camber must be >= 2, got {self.grid_alpha}, {self.grid_camber}",
@@ -187,19 +200,53 @@ class DrsWing(WingController):
 
 @register("curvature")
 class CurvatureWing(WingController):
-    """Angle and camber scheduled linearly from the local curvature (the source study's iteration 1)."""
+    """Lift scheduled from the local curvature (the source study's iteration 1, on a lift target).
+
+    Camber follows |kappa| linearly (camber_min on straights, camber_max from kappa_ref on); the target section CL
+    follows it from cl_target_low to cl_target_high, and the angle of attack is the aero model's inverse at the
+    commanded camber and the current Reynolds number: the lowest angle in the reachable range whose CL meets the
+    target (the attached-flow branch), else the reachable angle closest to it. So the wing setting depends on the
+    model: a ROM that is wrong about CL puts the wing at the wrong angle.
+    """
+
+    def __init__(self, cfg, aero, vehicle, track=None):
+        super().__init__(cfg, aero, vehicle, track)
+        self._unit = np.linspace(0.0, 1.0, cfg.invert_grid)
+
+    def target_cl(self, kappa_abs: float) -> float:
+        """The scheduled section lift coefficient (monotone in |kappa|)."""
+        c = self.cfg
+        return c.cl_target_low + self.corner_weight(kappa_abs) * (c.cl_target_high - c.cl_target_low)
+
+    def invert(self, target: float, camber: float, re: float, a_lo: float, a_hi: float) -> tuple[float, int]:
+        """(angle of attack, queries): the model's CL(alpha) = target at this camber and Re within [a_lo, a_hi]."""
+        alphas = a_lo + (a_hi - a_lo) * self._unit
+        cl = self.aero.coefficients_grid(alphas, np.array([camber]), re)[0][:, 0]
+        err = cl - target
+        cross = np.flatnonzero(err[:-1] * err[1:] <= 0.0)
+        if cross.size == 0:
+            return float(alphas[int(np.argmin(np.abs(err)))]), alphas.size
+        i = int(cross[0])
+        x0, x1, e0, e1 = float(alphas[i]), float(alphas[i + 1]), float(err[i]), float(err[i + 1])
+        if e0 == e1:
+            return x0, alphas.size
+        x = x0 - e0 * (x1 - x0) / (e1 - e0)
+        e = self.aero.point(x, camber, re)[0] - target  # one regula-falsi step on the bracket
+        if e * e0 < 0:
+            x1, e1 = x, e
+        else:
+            x0, e0 = x, e
+        return (x0 - e0 * (x1 - x0) / (e1 - e0) if e1 != e0 else x), alphas.size + 1
 
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
         c = self.cfg
-        w = self.corner_weight(self._kappa(obs.s))
-        return self._toward(
-            c.alpha_min_deg + w * (c.alpha_max_deg - c.alpha_min_deg),
-            c.camber_min + w * (c.camber_max - c.camber_min),
-            a_lo,
-            a_hi,
-            c_lo,
-            c_hi,
-        )
+        kappa = self._kappa(obs.s)
+        w = self.corner_weight(kappa)
+        camber = min(max(c.camber_min + w * (c.camber_max - c.camber_min), c_lo), c_hi)
+        re = float(self.vehicle.reynolds(obs.airspeed))
+        alpha, n = self.invert(self.target_cl(kappa), camber, re, a_lo, a_hi)
+        lo, hi = self.aero.envelope["re"]
+        return Decision(min(max(alpha, a_lo), a_hi), camber, n, 0 if lo <= re <= hi else n)
 
 
 @register("objective")

@@ -30,6 +30,12 @@ METRIC_KEYS = (
     "controller_step_mean_ms",
     "controller_step_p99_ms",
     "rom_out_of_envelope_frac",
+    # what the controller's aero model believed the wing made, against what the plant made (see belief_metrics)
+    "belief_downforce_err_mean_n",
+    "belief_downforce_err_max_n",
+    "belief_drag_err_mean_n",
+    "belief_drag_err_max_n",
+    "energy_wing_drag_believed_kj",
 )
 
 
@@ -98,7 +104,7 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
         "alpha_deg": lap.alpha_deg,
         "camber": lap.camber,
         "airspeed": air,
-        "re": vehicle.reynolds(air),
+        "re": vehicle.reynolds(air) if lap.re_wing is None else lap.re_wing,  # the Re the wing's coefficients had
         "cl_wing": lap.cl_wing,
         "cd_wing": lap.cd_wing,
         "downforce_n": f["downforce"],
@@ -171,6 +177,42 @@ def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
     }
 
 
+def _time_mean(values: np.ndarray, t: np.ndarray) -> float:
+    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(t)) / max(t[-1] - t[0], 1e-9))
+
+
+def believed_wing_forces(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) -> tuple[np.ndarray, np.ndarray]:
+    """The wing's downforce and drag [N] along the trace as the controller's aero model predicts them: its section
+    coefficients at the wing setting, airspeed and Reynolds number the car actually had (clipped into its envelope,
+    as the controller's own queries are), through the same lifting-line correction as the plant's."""
+    air = trace["airspeed"].to_numpy()
+    cl2, cd2 = decider.coefficients(trace["alpha_deg"].to_numpy(), trace["camber"].to_numpy(), trace["re"].to_numpy())
+    cl3, cd3 = vehicle.wing_coefficients(cl2, cd2)
+    qa = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area
+    return qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
+
+
+def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) -> dict:
+    """What the controller believed against what the plant produced, over the lap: mean (over time) and max of the
+    absolute error of the wing's downforce and drag [N], and the wing-drag energy the controller would have
+    predicted [kJ] (the plant's energy plus the integral of the drag error over distance, so a decider equal to the
+    plant predicts the plant's energy exactly)."""
+    df_b, dr_b = believed_wing_forces(trace, vehicle, decider)
+    air = trace["airspeed"].to_numpy()
+    df_p = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area * trace["cl_wing"].to_numpy()
+    dr_p = trace["wing_drag_n"].to_numpy()
+    t, s = trace["t"].to_numpy(), trace["s"].to_numpy()
+    e_df, e_dr = np.abs(df_b - df_p), np.abs(dr_b - dr_p)
+    d_energy = float(np.sum(0.5 * ((dr_b - dr_p)[1:] + (dr_b - dr_p)[:-1]) * np.diff(s)))
+    return {
+        "belief_downforce_err_mean_n": _time_mean(e_df, t),
+        "belief_downforce_err_max_n": float(e_df.max()),
+        "belief_drag_err_mean_n": _time_mean(e_dr, t),
+        "belief_drag_err_max_n": float(e_dr.max()),
+        "energy_wing_drag_believed_kj": float((trace["e_wing_drag_j"].iloc[-1] + d_energy) / 1e3),
+    }
+
+
 def simulate_lap(
     track: Track,
     vehicle: Vehicle,
@@ -227,6 +269,9 @@ def _simulate_lap(track, vehicle, controller, plant_aero, sim: SimConfig, seed, 
     frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
     frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
     metrics = lap_metrics(frame, log, vehicle)
+    metrics.update(belief_metrics(frame, vehicle, controller.aero))
+    df_b, dr_b = believed_wing_forces(frame, vehicle, controller.aero)
+    frame["wing_downforce_believed_n"], frame["wing_drag_believed_n"] = df_b, dr_b
     return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind)
 
 

@@ -89,6 +89,7 @@ class QssLap:
     kappa: np.ndarray
     closed: bool
     log: ControlLog
+    re_wing: np.ndarray | None = None  # the Reynolds number cl_wing/cd_wing were taken at (the previous profile's)
 
     @property
     def lap_time(self) -> float:
@@ -280,10 +281,13 @@ def solve_qss(
     v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl0), 90.0)  # first guess
     t = lap_times(s, v)
 
+    wing_re = [np.empty(0)]
+
     def solve(alpha, camber, v, t, heun=True):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
         cl, cd = wing_coefficients_at(vehicle, plant, alpha, camber, v + head)
         v_new, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed, heun)
+        wing_re[0] = vehicle.reynolds(np.maximum(v + head, 1.0))  # logged: the Re the coefficients were taken at
         return v_new, lap_times(s, v_new), head, cl, cd, vlim
 
     v, t, *_ = solve(alpha, camber, v, t, heun=False)
@@ -301,4 +305,4 @@ def solve_qss(
             position, preroll = (float(alpha[-1]), float(camber[-1])), 0.0
         v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
     check_limits(vehicle, s, v, kappa, cl, cd, head, vlim)
-    return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log)
+    return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(wing_re[0], float))

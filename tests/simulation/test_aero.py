@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -87,3 +90,59 @@ def test_table_errors_name_the_problem(tmp_path):
         XfoilTableAero.from_csv(tmp_path / "none.csv")
     with pytest.raises(ValueError, match="aero.kind"):
         AeroConfig(kind="cfd")
+
+
+def test_wing_table_is_the_plant_and_fills_its_sparse_lines():
+    """The committed wing dataset: 13 cambers x 12 Re x alpha -8..20; XFOIL left three (camber, Re) lines with
+    too few converged angles, which are filled from their Re neighbours and keep their own points."""
+    from tests.helpers.sim import WING_CSV, wing_plant
+
+    table = wing_plant()
+    assert table.envelope == {"alpha_deg": (-8.0, 20.0), "camber": (0.0, 0.06), "re": (1.5e5, 2e6)}
+    assert table.n_lines_from_neighbours_ == 3
+    df = pd.read_csv(WING_CSV)
+    line = df[(df["camber"] == 0.055) & (df["re"] == 385000.0) & ~df["outlier"]]
+    cl, cd = table.coefficients(line["alpha_deg"], 0.055, 385000.0)
+    assert np.allclose(cl, line["cl"], atol=1e-9) and np.allclose(cd, line["cd"], atol=1e-9)
+    a = np.linspace(2.0, 12.0, 11)  # angles XFOIL did not converge on: between the neighbouring Re lines
+    lo, hi = table.coefficients(a, 0.055, 304000.0)[0], table.coefficients(a, 0.055, 487000.0)[0]
+    mid = table.coefficients(a, 0.055, 385000.0)[0]
+    assert np.all(mid >= np.minimum(lo, hi) - 0.03) and np.all(mid <= np.maximum(lo, hi) + 0.03)
+
+
+def test_rom_aero_loads_a_pirom_folder_and_refuses_an_empty_one(tmp_path):
+    from aerorom.simulation.aero import RomAero
+    from tests.helpers.sim import rom_dir
+
+    assert RomAero.load(rom_dir()).envelope["re"] == (3e5, 1e6)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="neither a PI-ROM"):
+        RomAero.load(tmp_path / "empty")
+
+
+_HAS_ENSEMBLE = importlib.util.find_spec("aerorom.rom.ensemble") is not None
+
+
+@pytest.mark.skipif(_HAS_ENSEMBLE, reason="aerorom.rom.ensemble is installed: the real ensemble is loaded instead")
+def test_ensemble_folder_without_the_ensemble_module_is_a_clear_error(tmp_path):
+    from aerorom.simulation.aero import RomAero
+
+    (tmp_path / "wing").mkdir()
+    (tmp_path / "wing" / "ensemble.json").write_text("{}")
+    with pytest.raises(ImportError, match="aerorom.rom.ensemble is not available"):
+        RomAero.load(tmp_path / "wing")
+
+
+@pytest.mark.skipif(not _HAS_ENSEMBLE, reason="aerorom.rom.ensemble is not in this branch yet")
+def test_ensemble_folder_is_loaded_as_one_decider(tmp_path):
+    from aerorom.rom import PIROM
+    from aerorom.simulation.aero import RomAero
+    from tests.helpers.sim import rom_dir
+
+    ensemble = importlib.import_module("aerorom.rom.ensemble").PIROMEnsemble
+    member = PIROM.load(rom_dir())
+    ensemble([member, member]).save(tmp_path / "wing")
+    aero = RomAero.load(tmp_path / "wing")
+    single = RomAero.load(rom_dir())
+    a = np.linspace(-5, 15, 9)
+    assert np.allclose(aero.coefficients(a, 0.02, 5e5)[0], single.coefficients(a, 0.02, 5e5)[0], atol=1e-6)

@@ -248,3 +248,40 @@ def test_oracle_exists_only_in_the_qss_solver():
     car = vehicle()
     with pytest.raises(ValueError, match="only in the quasi-steady solver.*sim.method=qss"):
         simulate_lap(T.sprint(), car, controller("oracle", car), plant(), SimConfig(method="ode"))
+
+
+@pytest.mark.parametrize("method", ["qss", "ode"])
+def test_a_decider_equal_to_the_plant_believes_exactly_what_the_plant_makes(method):
+    car = vehicle()
+    ctl = controller("predictive", car)
+    m = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method=method, compare_fixed=False)).metrics
+    for key in (
+        "belief_downforce_err_mean_n",
+        "belief_downforce_err_max_n",
+        "belief_drag_err_mean_n",
+        "belief_drag_err_max_n",
+    ):
+        assert m[key] <= 1e-9, key
+    assert m["energy_wing_drag_believed_kj"] == pytest.approx(m["energy_wing_drag_kj"], abs=1e-9)
+
+
+def test_a_drag_biased_decider_believes_more_drag_energy():
+    from aerorom.simulation.sensitivity import DegradedAero
+
+    car = vehicle()
+    biased = DegradedAero(plant(), cd_bias=0.3)
+    ctl = build_controller(ControllerConfig(kind="fixed"), biased, car)
+    r = simulate_lap(T.sprint(), car, ctl, plant(), SimConfig(method="qss", compare_fixed=False))
+    m, tr = r.metrics, r.trace
+    # fixed wing: the induced drag is believed right, the section drag 30 % high
+    section = (
+        0.5
+        * car.rho
+        * tr["airspeed"] ** 2
+        * car.wing_area
+        * plant().coefficients(tr["alpha_deg"], tr["camber"], tr["re"])[1]
+    )
+    assert np.allclose(tr["wing_drag_believed_n"] - tr["wing_drag_n"], 0.3 * section, rtol=1e-9, atol=1e-9)
+    assert m["belief_downforce_err_max_n"] <= 1e-9
+    assert m["energy_wing_drag_believed_kj"] > 1.1 * m["energy_wing_drag_kj"]
+    assert m["belief_drag_err_max_n"] == pytest.approx(float((0.3 * section).max()), rel=1e-9)

@@ -285,3 +285,30 @@ def test_a_drag_biased_decider_believes_more_drag_energy():
     assert m["belief_downforce_err_max_n"] <= 1e-9
     assert m["energy_wing_drag_believed_kj"] > 1.1 * m["energy_wing_drag_kj"]
     assert m["belief_drag_err_max_n"] == pytest.approx(float((0.3 * section).max()), rel=1e-9)
+
+
+def test_wing_envelope_covers_every_circuit_for_both_cars():
+    """The wing model's envelope (the wing dataset's: Re 1.5e5-2e6, alpha -8..20, camber 0-0.06) holds the
+    controller's queries on every circuit: the fixed-wing lap's Reynolds numbers on all racelines for both cars,
+    and the predictive controller's own out-of-envelope share on the slowest circuit (Montreal's hairpin)."""
+    from aerorom.simulation.track import TrackConfig, build_track
+    from tests.helpers.sim import wing_plant
+
+    table = wing_plant()
+    lo, hi = table.envelope["re"]
+    sim = SimConfig(method="qss", compare_fixed=False, ds_m=10.0)
+    names = sorted(p.stem for p in (TRACKS_DIR / "racelines").glob("*.csv"))
+    assert len(names) >= 20
+    for car_name in ("default", "f1"):
+        car = vehicle_from_conf(car_name, table)
+        for name in names:
+            track = build_track(TrackConfig(kind="circuit", name=name), TRACKS_DIR)
+            if name == "Montreal":
+                ctl = build_controller(ControllerConfig(kind="predictive"), table, car)
+                m = simulate_lap(track, car, ctl, table, SimConfig(method="qss", compare_fixed=False)).metrics
+                assert m["rom_out_of_envelope_frac"] <= 0.01, (car_name, name)
+            tr = simulate_lap(
+                track, car, build_controller(ControllerConfig(kind="fixed"), table, car), table, sim
+            ).trace
+            outside = ~tr["re"].between(lo, hi)
+            assert outside.mean() <= 0.01, (car_name, name, tr["re"].min(), tr["re"].max())

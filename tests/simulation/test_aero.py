@@ -146,3 +146,21 @@ def test_ensemble_folder_is_loaded_as_one_decider(tmp_path):
     single = RomAero.load(rom_dir())
     a = np.linspace(-5, 15, 9)
     assert np.allclose(aero.coefficients(a, 0.02, 5e5)[0], single.coefficients(a, 0.02, 5e5)[0], atol=1e-6)
+
+
+def test_degraded_decider_has_the_asked_error_and_is_seeded():
+    from aerorom.simulation.sensitivity import DegradedAero, model_error
+
+    table = plant()
+    biased = DegradedAero(table, cl_bias=0.1, cd_bias=-0.2)
+    a = np.linspace(-5, 15, 9)
+    cl, cd = biased.coefficients(a, 0.02, 5e5)
+    cl0, cd0 = table.coefficients(a, 0.02, 5e5)
+    assert np.allclose(cl, 1.1 * cl0, rtol=1e-12) and np.allclose(cd, 0.8 * cd0, rtol=1e-12)
+    noisy, again = (DegradedAero(table, cl_noise=0.05, seed=3) for _ in range(2))
+    grid = noisy.coefficients_grid(a, np.linspace(0, 0.04, 5), 7e5)
+    A, C = np.meshgrid(a, np.linspace(0, 0.04, 5), indexing="ij")
+    assert np.allclose(grid[0], noisy.coefficients(A, C, np.full(A.shape, 7e5))[0], atol=1e-12)
+    assert np.array_equal(grid[0], again.coefficients_grid(a, np.linspace(0, 0.04, 5), 7e5)[0])
+    err = model_error(noisy, table, {"alpha_deg": (-5, 15), "camber": (0, 0.04), "re": (3e5, 1e6)})
+    assert 0.02 < err["cl_rmse"] < 0.1 and err["cd_rel_rmse"] == 0.0

@@ -1,11 +1,11 @@
 """How accurate must the ROM be for a given lap-time loss? QSS laps of the F1 car on two circuits with the
-objective and predictive controllers deciding with a degraded copy of the plant (CL (1 + b) + smooth noise,
+objective, predictive (and curvature) controllers deciding with a degraded copy of the plant (CL (1 + b) + smooth noise,
 CD (1 + b) + smooth noise, seeded: aerorom.simulation.sensitivity), against the perfect decider (the plant).
 With --envelope it also drives every circuit in tracks/racelines with both vehicles and reports the share of the
 controller's queries outside the wing dataset's envelope (the wing ROM's). Prints tables; writes JSON + a plot.
 
     python benchmarks/lap_sensitivity.py [--circuits Spielberg Montreal] [--out reports/lap_sensitivity]
-        [--controllers objective predictive] [--envelope] [--table data/processed/wing/all.csv]
+        [--controllers objective predictive curvature] [--envelope] [--table data/processed/wing/all.csv]
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def main() -> None:
     ap.add_argument("--table", default=str(REPO / "data" / "processed" / "wing" / "all.csv"))
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
     ap.add_argument("--circuits", nargs="+", default=["Spielberg", "Montreal"])
-    ap.add_argument("--controllers", nargs="+", default=["objective", "predictive"])
+    ap.add_argument("--controllers", nargs="+", default=["objective", "predictive", "curvature"])
     ap.add_argument("--vehicle", default="f1")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--envelope", action="store_true", help="also survey every circuit's out-of-envelope share")

@@ -268,10 +268,10 @@ stages:
   # Every controller against fixed and DRS on the sprint and six circuits, each deciding with the PI-ROM and with the
   # XFOIL table: what having the ROM (instead of XFOIL) in the loop costs in lap time.
   compare:
-    cmd: aerorom-compare model=iteration2
+    cmd: aerorom-compare model=wing
     deps:
-      - models/iteration2
-      - data/processed/paper
+      - models/wing
+      - data/processed/wing
       - src/aerorom/simulation
       - src/aerorom/rom
       - src/aerorom/apps/compare.py
@@ -296,7 +296,7 @@ stages:
     deps:
       - benchmarks/lap_reference.py
       - ../shared/tracks/reference_laptimes.csv
-      - data/processed/paper
+      - data/processed/wing
       - src/aerorom/simulation
     params:
       - conf/vehicle/f1.yaml:

@@ -25,7 +25,7 @@ CIRCUITS = ("Spielberg", "Catalunya", "Hockenheim", "Budapest", "Montreal", "Sak
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--table", default=str(REPO / "data" / "processed" / "paper" / "all.csv"))
+    ap.add_argument("--table", default=str(compose().aero.table_csv))  # the plant the pipeline uses
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
     ap.add_argument("--circuits", default=",".join(CIRCUITS))
     args = ap.parse_args()

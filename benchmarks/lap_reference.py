@@ -7,7 +7,7 @@ DRS: TUM lowers the car's drag area c_w_a by 17 % in its official zones, on the 
 where the project's `drs` controller opens (no |kappa| above drs_kappa_open within drs_lookahead_m), so there are
 more of them than the official ones: the gain is compared for its order of magnitude only.
 
-    python benchmarks/lap_reference.py [--out reports/lap_reference] [--table data/processed/paper/all.csv]
+    python benchmarks/lap_reference.py [--out reports/lap_reference] [--table data/processed/wing/all.csv]
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def qss_lap(car, plant, track, ctl: ControllerConfig, drs_open=None, ds: float =
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--table", default=str(REPO / "data" / "processed" / "paper" / "all.csv"))
+    ap.add_argument("--table", default=str(compose().aero.table_csv))  # the plant the pipeline uses
     ap.add_argument("--reference", default=str(TRACKS / "reference_laptimes.csv"))
     ap.add_argument("--out", default=str(REPO / "reports" / "lap_reference"))
     args = ap.parse_args()

@@ -40,7 +40,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--circuit", default="Sakhir")
     ap.add_argument("--model", default=str(REPO / "models" / "iteration2"))
-    ap.add_argument("--table", default=str(REPO / "data" / "processed" / "paper" / "all.csv"))
+    ap.add_argument("--table", default=str(compose().aero.table_csv))  # the plant the pipeline uses
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-ode", action="store_true", help="skip the ODE laps")

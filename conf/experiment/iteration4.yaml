@@ -1,7 +1,7 @@
 # @package _global_
 # This project's next step: the wing-dataset ROM (models/wing) driving the predictive (preview) controller.
 defaults:
-  - override /model: tuned
+  - override /model: wing
   - override /controller: predictive
 
 experiment_name: iteration4

@@ -36,7 +36,7 @@ EXPERIMENTS = {
     "iteration1": ("iteration1", "curvature", "1"),
     "iteration2": ("iteration2", "curvature", "2"),
     "iteration3": ("iteration2", "objective", "3"),
-    "iteration4": ("tuned", "predictive", "4"),
+    "iteration4": ("wing", "predictive", "4"),
     "fixed": (None, "fixed", "baseline"),
     "drs": (None, "drs", "baseline"),
 }

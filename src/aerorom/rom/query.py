@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
@@ -41,6 +41,15 @@ class SectionModel(Protocol):
 
     def in_envelope(self, alpha_deg, camber, re) -> np.ndarray | bool:
         """True where the query lies inside :attr:`envelope`."""
+        ...
+
+
+@runtime_checkable
+class Predictor(SectionModel, Protocol):
+    """A section model that also answers raw (unclipped) predictions: the PI-ROM and its seed ensemble."""
+
+    def predict(self, alpha_deg, camber, re) -> tuple[Any, Any]:
+        """(cl, cd) at the queries as given (floats in, floats out; arrays broadcast)."""
         ...
 
 

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from aerorom.rom.neuralfoil import kulfan_parameters, neuralfoil_available
-from aerorom.rom.pirom import PIROM
+from aerorom.rom.query import Predictor
 
 # The speed case: NACA 2412, Re 1e6, alpha 5 deg.
 SPEED_CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}
@@ -21,7 +21,7 @@ def _per_call_seconds(fn, number: int, repeats: int) -> tuple[float, float]:
 
 
 def speed_benchmark(
-    rom: PIROM,
+    rom: Predictor,
     n_single: int = 20000,
     n_batch: int = 100000,
     repeats: int = 5,

@@ -103,7 +103,7 @@ def test_hparams_searches_compose_with_persistent_seeded_storage(search, app_key
     sweeper = cfg.hydra.sweeper
     assert sweeper._target_.endswith("OptunaSweeper")
     assert sweeper.storage == f"sqlite:///{tmp_path}/optuna.db"
-    assert sweeper.sampler._target_ == "optuna.samplers.TPESampler" and sweeper.sampler.seed == 11
+    assert sweeper.sampler._target_ == "aerorom.workflow.sweeps.ResumableTPESampler" and sweeper.sampler.seed == 11
     assert set(sweeper.params) == app_keys
     for key in app_keys:  # every searched key exists in the app's config
         group, name = key.split(".")

@@ -58,7 +58,8 @@ def app(root: Path, name: str, *overrides: str) -> subprocess.CompletedProcess:
 def pipeline(tmp_path_factory):
     """Run the stages once on the committed (processed) paper dataset with tiny training and benchmark sizes."""
     root = tmp_path_factory.mktemp("e2e")
-    shutil.copytree(REPO / "data" / "processed" / "paper", root / "data" / "processed" / "paper")
+    for dataset in ("paper", "wing"):  # the ROM's data, and the plant's XFOIL table
+        shutil.copytree(REPO / "data" / "processed" / dataset, root / "data" / "processed" / dataset)
     app(root, "train", "model=iteration2")
     app(root, "evaluate", "model=iteration2")
     app(

@@ -179,7 +179,10 @@ def experiment_id_for(client: Any, name: str, artifact_root: str, description: s
     found = client.get_experiment_by_name(name)
     if found is not None:
         return found.experiment_id
-    location = Path(artifact_root).resolve() / name
+    # a local store keeps artifacts under artifact_root; a tracking server decides itself (a local path here would
+    # leave each worker's artifacts on its own disk)
+    remote = client.tracking_uri.startswith(("http://", "https://"))
+    location = None if remote else (Path(artifact_root).resolve() / name).as_uri()
     tags = {"mlflow.note.content": description} if description else None
     default = client.get_experiment_by_name(MLFLOW_DEFAULT_EXPERIMENT)
     if default is not None and "mlflow.note.content" not in (default.tags or {}):
@@ -189,7 +192,7 @@ def experiment_id_for(client: Any, name: str, artifact_root: str, description: s
             "MLflow's built-in experiment: aerorom logs nothing here (see 'study', 'aerorom' and 'aerorom-sweeps').",
         )
     try:
-        return client.create_experiment(name, artifact_location=location.as_uri(), tags=tags)
+        return client.create_experiment(name, artifact_location=location, tags=tags)
     except Exception:
         # another worker process created it between our look-up and create
         found = client.get_experiment_by_name(name)

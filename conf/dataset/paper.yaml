@@ -24,3 +24,12 @@ outlier_window: 3
 outlier_mad: 6.0
 outlier_min_cl: 0.03
 outlier_min_log_cd: 0.1
+# Where the XFOIL processes run (never part of a polar's input, so switching engines re-runs nothing):
+# local = a thread pool here (dataset.workers at once); dask = a Dask cluster: its scheduler at `address`
+# (tcp://host:8786, started with `dask scheduler` + `dask worker`), or with address null a throwaway local cluster
+# of `workers` processes on 127.0.0.1 (0 = dataset.workers, else all cores). Polars are byte-identical either way.
+engine:
+  kind: local
+  address: null
+  workers: 0
+  timeout_s: 30.0

@@ -37,3 +37,9 @@ outlier_mad: 6.0
 outlier_min_cl: 0.03
 outlier_min_log_cd: 0.1
 outlier_max_flags: 3  # per polar and quantity: polars into stall at low Re otherwise cascade (53 of 57 flagged)
+# where XFOIL runs: local threads or a Dask cluster (see conf/dataset/paper.yaml)
+engine:
+  kind: local
+  address: null
+  workers: 0
+  timeout_s: 30.0

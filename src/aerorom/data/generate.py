@@ -56,7 +56,8 @@ def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = T
     to re-run with ``dataset.overwrite=true``. Polar files of this dataset that the spec no longer lists are
     removed, so the directory always holds exactly the spec's polars. Up to ``spec.max_failed_polars`` XFOIL
     failures are tolerated (wide families contain sections XFOIL cannot solve at low Re); their raw file is
-    absent afterwards and :func:`prepare` reports them as missing.
+    absent afterwards and :func:`prepare` reports them as missing. The polars run where ``spec.engine`` says
+    (:func:`run_jobs`); the engine is not part of any polar's input.
     """
     raw_dir = Path(raw_dir)
     todo = jobs(spec, raw_dir)
@@ -74,7 +75,7 @@ def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = T
         else:
             pending.append(job)
     try:
-        results, failures = xfoil.run_polars(pending, workers=spec.workers or None, progress=progress), []
+        results, failures = run_jobs(spec, pending, progress), []
     except xfoil.XfoilBatchError as err:
         if len(err.failures) > spec.max_failed_polars:
             raise
@@ -88,6 +89,17 @@ def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = T
             orphan.unlink()
     write_json(raw_dir / MANIFEST_NAME, {j.out_path.name: xfoil.input_digest(j) for j in todo if j.out_path.exists()})
     return GenerateResult(paths=[j.out_path for j in todo], results=results, failures=failures)
+
+
+def run_jobs(spec: DatasetConfig, jobs: list[xfoil.PolarJob], progress: bool = True) -> list[xfoil.PolarResult]:
+    """Run ``jobs`` on ``spec.engine``: the local thread pool (default) or a Dask cluster (same bytes either way)."""
+    engine = spec.engine
+    if engine.kind == "dask" and jobs:
+        from aerorom.data import distributed
+
+        workers = engine.workers or spec.workers or None
+        return distributed.run_polars(jobs, engine.address, workers, progress, engine.timeout_s)
+    return xfoil.run_polars(jobs, workers=spec.workers or None, progress=progress)
 
 
 def _read_manifest(raw_dir: Path) -> dict[str, str]:

@@ -73,6 +73,39 @@ class SectionConfig:
         return [section_label(c, self.camber_pos, self.thickness) for c in self.camber]
 
 
+ENGINE_KINDS = ("local", "dask")
+
+
+@dataclass
+class EngineConfig:
+    """Where the XFOIL polars of a generation run (``dataset.engine``; never part of a polar's input digest).
+
+    ``local`` (default): a thread pool here, ``dataset.workers`` XFOIL processes at once. ``dask``: a Dask
+    ``distributed`` cluster (see :mod:`aerorom.data.distributed`): the scheduler at ``address``
+    (``tcp://host:8786``), or with ``address: null`` a throwaway local cluster of ``workers`` single-threaded
+    worker processes on 127.0.0.1 (0 = ``dataset.workers``, else all cores).
+    """
+
+    kind: str = "local"
+    address: str | None = None
+    workers: int = 0
+    timeout_s: float = 30.0  # connecting to the scheduler / starting the local cluster
+
+    def __post_init__(self):
+        kinds = list(ENGINE_KINDS)
+        require(self.kind in ENGINE_KINDS, f"dataset.engine.kind must be one of {kinds}, got {self.kind!r}")
+        require(
+            self.address is None or self.kind == "dask",
+            f"dataset.engine.address={self.address!r} needs dataset.engine.kind=dask",
+        )
+        require(
+            self.address is None or "://" in self.address,
+            f"dataset.engine.address must be a scheduler address such as tcp://host:8786, got {self.address!r}",
+        )
+        require(self.workers >= 0, f"dataset.engine.workers must be >= 0, got {self.workers}")
+        require(self.timeout_s > 0, f"dataset.engine.timeout_s must be > 0, got {self.timeout_s}")
+
+
 @dataclass
 class DatasetConfig:
     """Schema of ``conf/dataset/*.yaml``: which polars to compute and how to clean and split them."""
@@ -90,6 +123,7 @@ class DatasetConfig:
     xfoil_stop_after: int = xfoil.DEFAULT_STOP_AFTER  # consecutive non-converged angles that end a sweep branch
     timeout_s: float = 60.0  # per polar
     workers: int = 0  # parallel XFOIL processes; 0 = all cores
+    engine: EngineConfig = field(default_factory=EngineConfig)  # where they run: local threads or a Dask cluster
     overwrite: bool = False  # re-run polars whose raw file already exists
     max_failed_polars: int = 0  # XFOIL failures (crash/timeout) tolerated; those polars are reported as missing
     test_re: list[float] = field(default_factory=list)
@@ -241,7 +275,8 @@ def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob
 
 def estimate_cost(spec: DatasetConfig, workers: int | None = None) -> dict[str, float]:
     """Points, polars and the expected wall time, from the typical per-point cost of XFOIL on this machine."""
-    workers = workers or spec.workers or os.cpu_count() or 1
+    local_cluster = spec.engine.kind == "dask" and spec.engine.address is None
+    workers = workers or (spec.engine.workers if local_cluster else 0) or spec.workers or os.cpu_count() or 1
     n_polars = len(airfoils(spec)) * len(spec.re)
     n_points = n_polars * len(alphas(spec))
     cpu_s = n_points * xfoil.TYPICAL_SECONDS_PER_POINT

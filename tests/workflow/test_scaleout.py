@@ -53,7 +53,7 @@ def worker_args(root: Path, name: str, worker: int, n_trials: int, uri: str, *ex
     ]
 
 
-def start_workers(root, name, n_trials, postgres, server, *extra) -> list[subprocess.Popen]:
+def start_workers(root, name, n_trials, pg, server, *extra) -> list[subprocess.Popen]:
     logs = root / "logs"
     logs.mkdir(exist_ok=True)
     procs = []
@@ -63,7 +63,7 @@ def start_workers(root, name, n_trials, postgres, server, *extra) -> list[subpro
             subprocess.Popen(
                 worker_args(root, name, worker, n_trials, server.uri, *extra),
                 cwd=root,
-                env=_env(OPTUNA_STORAGE=postgres.url("optuna")),
+                env=_env(OPTUNA_STORAGE=pg.url("optuna")),
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 stdin=subprocess.DEVNULL,
@@ -87,14 +87,14 @@ def wait_all(procs: list[subprocess.Popen], root: Path, timeout: float = 300) ->
     assert [p.returncode for p in procs] == [0, 0], logs
 
 
-def prepare_study(postgres, server, name: str) -> optuna.Study:
+def prepare_study(pg, server, name: str) -> optuna.Study:
     """What a team does once before starting workers: the study (and its schema) and the MLflow experiment.
 
     Created up front so that the workers only load them: two processes creating Optuna's schema at the same
     moment race on PostgreSQL. The experiment is created on the server, so its artifacts go to the server's store.
     """
     MlflowClient(tracking_uri=server.uri).create_experiment(name)
-    return optuna.create_study(study_name=name, storage=postgres.url("optuna"), direction="minimize")
+    return optuna.create_study(study_name=name, storage=pg.url("optuna"), direction="minimize")
 
 
 def sweep_runs(server, name: str):

@@ -19,6 +19,7 @@ from pathlib import Path
 import optuna
 import pytest
 from mlflow.tracking import MlflowClient
+from omegaconf import OmegaConf
 
 from aerorom.apps import conf_dir
 from tests.helpers.services import mlflow_server, postgres  # noqa: F401  (fixtures)
@@ -208,9 +209,10 @@ def test_pipeline_stage_logs_to_the_mlflow_server(tmp_path, mlflow_server):  # n
     assert run.data.params["dataset.name"] == "tiny"
     assert run.data.metrics["polars_run"] == 4 and run.data.metrics["xfoil_seconds_per_point"] > 0
     assert exp.artifact_location.startswith("mlflow-artifacts:")  # the server keeps the artifacts
-    artifacts = client.list_artifacts(run.info.run_id)
-    if artifacts:  # whatever the stage logged is in the server's store
-        assert any(mlflow_server.artifacts.rglob("*"))
+    # the resolved config, uploaded through the server into its artifact store and read back through it
+    (stored,) = [p for p in mlflow_server.artifacts.rglob("resolved_config.yaml") if run.info.run_id in str(p)]
+    fetched = Path(client.download_artifacts(run.info.run_id, "config/resolved_config.yaml", str(tmp_path)))
+    assert fetched.read_bytes() == stored.read_bytes() and b"name: tiny" in fetched.read_bytes()
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "mlartifacts").exists()
 
 
@@ -248,3 +250,15 @@ def test_cluster_launcher_local_mode_children_share_one_parent(tmp_path, monkeyp
     assert sorted(float(c.data.params["toy.x"]) for c in children) == [1.0, 5.0]
     # the jobs ran through submitit, one job folder (pickled job, result, logs) each, in their own processes
     assert len(list((tmp_path / "multirun" / ".submitit").glob("*/*_result.pkl"))) == 2
+
+
+@pytest.mark.parametrize(("launcher", "target"), [("cluster", "SlurmLauncher"), ("cluster_local", "LocalLauncher")])
+def test_cluster_launcher_configs_compose_for_the_stage_apps(launcher, target):
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=conf_dir(), version_base=None):
+        cfg = compose("config", overrides=[f"hydra/launcher={launcher}"], return_hydra_config=True)
+    launcher_cfg = OmegaConf.to_container(cfg.hydra.launcher, resolve=False)
+    assert launcher_cfg["_target_"].endswith(f"submitit_launcher.{target}")
+    assert launcher_cfg["submitit_folder"] == "${hydra.sweep.dir}/.submitit/%j"  # the jobs' logs stay with the sweep

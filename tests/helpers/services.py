@@ -42,6 +42,13 @@ def _service(*args: str, timeout: float) -> str:
     return done.stdout.strip().splitlines()[-1] if done.stdout.strip() else ""
 
 
+def _missing(why: str) -> None:
+    """Skip on a developer's machine; fail under CI, which must have installed every service."""
+    if os.environ.get("CI") == "true":
+        pytest.fail(why)
+    pytest.skip(why)
+
+
 def _postgres_available() -> bool:
     return shutil.which("pg_ctl") is not None or any(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))
 
@@ -58,10 +65,11 @@ class Postgres:
 @pytest.fixture(scope="session")
 def postgres():
     if not _postgres_available():
-        if os.environ.get("CI") == "true":
-            pytest.fail("PostgreSQL is not installed (apt-get install postgresql)")
-        pytest.skip("PostgreSQL is not installed (apt-get install postgresql)")
-    pytest.importorskip("psycopg2")
+        _missing("PostgreSQL is not installed (apt-get install postgresql)")
+    try:
+        import psycopg2  # noqa: F401  (the driver behind postgresql+psycopg2:// URLs)
+    except ImportError:
+        _missing("psycopg2 is not installed (pip install psycopg2-binary)")
     # directly under /tmp: the server's user must reach it (pytest's tmp dirs are private to root)
     socket_dir = Path(tempfile.mkdtemp(prefix="aerorom-pg-", dir="/tmp"))
     try:

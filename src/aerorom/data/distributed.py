@@ -40,19 +40,24 @@ def _run_on_worker(job: xfoil.PolarJob) -> tuple[xfoil.PolarResult, bytes]:
         return result, result.path.read_bytes()
 
 
-@contextmanager
-def dask_client(address: str | None, workers: int, timeout_s: float = 30.0) -> Iterator[Any]:
-    """A ``distributed.Client`` on the scheduler at ``address``, or on a local cluster of ``workers`` processes."""
+def _distributed() -> Any:
     try:
-        from distributed import Client, LocalCluster
+        import distributed
     except ImportError:
         raise xfoil.XfoilSetupError(
             "dataset.engine.kind=dask needs Dask's distributed scheduler: pip install 'aerorom[cluster]' "
             "(or pip install distributed)"
         ) from None
+    return distributed
+
+
+@contextmanager
+def dask_client(address: str | None, workers: int, timeout_s: float = 30.0) -> Iterator[Any]:
+    """A ``distributed.Client`` on the scheduler at ``address``, or on a local cluster of ``workers`` processes."""
+    dd = _distributed()
     if address is not None:
         try:
-            client = Client(address, timeout=timeout_s)
+            client = dd.Client(address, timeout=timeout_s)
         except OSError as exc:
             raise xfoil.XfoilSetupError(
                 f"cannot reach the Dask scheduler at dataset.engine.address={address!r} within {timeout_s:g} s: {exc}"
@@ -61,7 +66,7 @@ def dask_client(address: str | None, workers: int, timeout_s: float = 30.0) -> I
             yield client
         return
     with (
-        LocalCluster(
+        dd.LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
@@ -71,7 +76,7 @@ def dask_client(address: str | None, workers: int, timeout_s: float = 30.0) -> I
             worker_dashboard_address=None,
             silence_logs=logging.ERROR,
         ) as cluster,
-        Client(cluster, timeout=timeout_s) as client,
+        dd.Client(cluster, timeout=timeout_s) as client,
     ):
         yield client
 
@@ -84,8 +89,7 @@ def run_polars(
     timeout_s: float = 30.0,
 ) -> list[xfoil.PolarResult]:
     """Run polars as tasks on a Dask cluster (see the module doc); same contract as :func:`xfoil.run_polars`."""
-    from distributed import as_completed
-
+    as_completed = _distributed().as_completed
     jobs = list(jobs)
     if not jobs:
         return []

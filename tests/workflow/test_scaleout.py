@@ -168,7 +168,8 @@ def test_interrupted_two_worker_sweep_resumes_on_postgres(tmp_path, postgres, ml
     assert {t.number for t in before} <= {t.number for t in after}  # nothing lost
     assert len({t.number for t in trials}) == len(trials)  # nothing duplicated
     interrupted = [t for t in trials if t.state != COMPLETE]
-    assert len(interrupted) <= 2  # at most the one trial each worker had in flight when stopped
+    # at most the one trial each worker had in flight when stopped, marked FAIL when the sweep resumed
+    assert len(interrupted) <= 2 and {t.state for t in interrupted} <= {optuna.trial.TrialState.FAIL}
     # MLflow: 4 parent runs (2 interrupted and closed as KILLED, 2 resumed), every completed trial logged once
     _, parents, children = sweep_runs(mlflow_server, name)
     assert sorted(p.info.status for p in parents) == ["FINISHED", "FINISHED", "KILLED", "KILLED"]
@@ -257,7 +258,7 @@ def test_cluster_launcher_configs_compose_for_the_stage_apps(launcher, target):
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     from hydra import compose, initialize_config_dir
 
-    with initialize_config_dir(config_dir=conf_dir(), version_base=None):
+    with initialize_config_dir(config_dir=conf_dir()):
         cfg = compose("config", overrides=[f"hydra/launcher={launcher}"], return_hydra_config=True)
     launcher_cfg = OmegaConf.to_container(cfg.hydra.launcher, resolve=False)
     assert launcher_cfg["_target_"].endswith(f"submitit_launcher.{target}")

@@ -91,8 +91,9 @@ def wait_all(procs: list[subprocess.Popen], root: Path, timeout: float = 300) ->
 def prepare_study(pg, server, name: str) -> optuna.Study:
     """What a team does once before starting workers: the study (and its schema) and the MLflow experiment.
 
-    Created up front so that the workers only load them: two processes creating Optuna's schema at the same
-    moment race on PostgreSQL. The experiment is created on the server, so its artifacts go to the server's store.
+    Created up front so that the workers only load them: two processes creating Optuna's tables at the same
+    moment can collide on PostgreSQL. The experiment is created on the server, so its artifacts go to the server's
+    store (an experiment the apps create gets a local file: artifact location, see aerorom.workflow.tracking.runs).
     """
     MlflowClient(tracking_uri=server.uri).create_experiment(name)
     return optuna.create_study(study_name=name, storage=pg.url("optuna"), direction="minimize")

@@ -1,16 +1,28 @@
-"""Pure-NumPy inference of the residual network: one query costs microseconds.
+"""Pure-NumPy inference of the residual network: microseconds for one query, a fraction of one per query in bulk.
 
-The torch state is turned into a short list of float64 affine maps: input standardisation is folded into the
-first layer, output de-standardisation into the last, consecutive layers without an activation between them are
-multiplied together, and the lift and drag branches are packed block-diagonally so each layer is one mat-vec.
+The torch state is turned into a short list of float64 affine maps per branch: input standardisation is folded
+into the first layer, output de-standardisation into the last, and consecutive layers without an activation
+between them are multiplied together. Two evaluators use those maps:
+
+- ``NumpyForward.single``: one query, lift and drag branches packed block-diagonally so each layer is one
+  mat-vec (the control loop's path; its cost is NumPy call overhead, so it makes as few calls as possible).
+- ``StackedForward``: many queries, for one model or K models at once (a seed ensemble). Weights of all members
+  and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
+  rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
+  cache), and large batches are split over threads (NumPy's BLAS calls and ufuncs release the GIL).
 """
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from itertools import pairwise
+
 import numpy as np
 from scipy.special import expit
 
-from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE
+from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE, apply_residuals
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE_POSITION = RAW_FEATURES.index("log_re")
@@ -78,7 +90,7 @@ def _tanh_as_sigmoid(layers: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[
     """The same maps with every tanh replaced by the logistic sigmoid, using ``tanh(z) = 2*sigmoid(2z) - 1``.
 
     The factor 2 goes into each hidden layer's weights and the affine ``2s - 1`` into the next layer's, so the
-    outputs are equal (to rounding). Why: SciPy's ``expit`` costs ~1.0 us on 65 values, ``np.tanh`` ~1.6 us.
+    outputs are equal (to rounding). Only worth it where SciPy's ``expit`` beats ``np.tanh``; see ``SINGLE_TANH_AS_SIGMOID``.
     """
     out = []
     for i, (w, b) in enumerate(layers):
@@ -90,6 +102,10 @@ def _tanh_as_sigmoid(layers: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[
     return out
 
 
+# The single-query path's tanh: NumPy 2.x's SIMD ``np.tanh`` costs ~0.6 us on 65 values here against ~1.0 us for
+# SciPy's ``expit``, so the tanh->sigmoid rewrite (a win with older NumPy, ~1.6 us per tanh) is off by default.
+SINGLE_TANH_AS_SIGMOID = False
+
 # Pre-activation of the extra "bias neuron" that carries a constant through each hidden layer, so every layer is
 # a single mat-vec with no separate bias add (NumPy call overhead dominates at this size).
 BIAS_NEURON_INPUT = 40.0
@@ -100,7 +116,8 @@ class NumpyForward:
 
     The raw layout is fixed (features a model does not use get zero weights), so callers never re-order inputs.
     Each layer ``i`` is stored as one augmented matrix ``[W | b/v]`` whose input ends with the constant ``v``
-    (1 for the raw features, ``act(BIAS_NEURON_INPUT)`` after an activation).
+    (1 for the raw features, ``act(BIAS_NEURON_INPUT)`` after an activation). ``branches`` keeps the lift and drag
+    maps separately (for ``StackedForward``), ``feature_mean`` the training mean of each raw feature (0 if unused).
     """
 
     def __init__(self, state: dict[str, np.ndarray], scalers: dict, lift_columns: list[int],
@@ -117,10 +134,14 @@ class NumpyForward:
         drag = _fold(_branch_affines(state, "drag"), depth, drag_columns, positions, n, mean, std, t_mean[1], t_std[1],
                      re_column)
         self.re_linear = re_column is not None
+        self.depth, self.activation_name = depth, activation
+        self.branches = (lift, drag)
+        self.feature_mean = np.zeros(n)
+        self.feature_mean[positions] = mean
         layers = [(np.vstack([lift[0][0], drag[0][0]]), np.concatenate([lift[0][1], drag[0][1]]))]
         for (wl, bl), (wd, bd) in zip(lift[1:], drag[1:]):
             layers.append((_block_diag(wl, wd), np.concatenate([bl, bd])))
-        if activation == "tanh" and depth > 0:
+        if activation == "tanh" and depth > 0 and SINGLE_TANH_AS_SIGMOID:
             layers, activation = _tanh_as_sigmoid(layers), "sigmoid"
         self.activation = NUMPY_ACTIVATIONS.get(activation)
         carried = float(self.activation(np.array([BIAS_NEURON_INPUT]))[0]) if depth > 0 else 1.0
@@ -133,22 +154,22 @@ class NumpyForward:
                 row[-1] = BIAS_NEURON_INPUT / v
                 aug = np.vstack([aug, row])
             self.augmented.append(np.ascontiguousarray(aug))
-        self._transposed = [np.ascontiguousarray(w.T) for w in self.augmented]
         self._hidden, self._last = tuple(self.augmented[:-1]), self.augmented[-1]
         self.n_features = n
+        self.stacked = StackedForward([self])  # the batch evaluator of this one model
 
     def batch(self, features: np.ndarray) -> np.ndarray:
         """(N, F) raw features -> (N, 2) residuals."""
-        h = np.column_stack([features, np.ones(len(features))])
-        for wt in self._transposed[:-1]:
-            h = self.activation(h @ wt)
-        out = h @ self._transposed[-1]
-        if self.re_linear:  # columns (f_cl, g_cl, f_cd, g_cd)
-            return out[:, 0::2] + features[:, LOG_RE_POSITION, None] * out[:, 1::2]
-        return out
+        return self.stacked.residuals(features)[0]
+
+    def use_batch_dtype(self, dtype) -> None:
+        """Evaluate batches (``PIROM.predict`` on arrays) in ``dtype``: float32 is ~2x faster at ~1e-6 relative
+        accuracy (``StackedForward``); float64, the default, matches the single-query path to rounding."""
+        self.stacked = StackedForward([self], dtype=dtype)
 
     def single(self, x: np.ndarray, log_re: float) -> tuple[float, float]:
-        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1); ``log_re`` is ``x[2]``.
+        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1, an array or a tuple of
+        floats); ``log_re`` is ``x[2]``.
 
         ``ndarray.dot`` (the method) costs ~0.4 us less per call than ``np.dot`` at this size; with ~6 NumPy calls
         per query that call overhead is most of the latency.
@@ -164,3 +185,355 @@ class NumpyForward:
             return f_cl + log_re * g_cl, f_cd + log_re * g_cd
         r_cl, r_cd = self._last.dot(x).tolist()
         return r_cl, r_cd
+
+
+# ------------------------------------------------------------------------------------------------ batch evaluation
+# Rows per chunk: a chunk's hidden buffers, (K, 2, H+1, rows) each, should stay in the per-core L2 cache (2 MB
+# here) while its ~30 NumPy calls (~1 us each) stay a small share of its work. Measured on iteration2 (K=1,
+# H=32): 1024-4096 rows are equally fast, 256 rows ~25% slower, 16384 ~15% slower.
+CHUNK_BYTES = 512 * 1024
+CHUNK_ROWS_MIN, CHUNK_ROWS_MAX = 512, 4096
+# OpenBLAS runs a gemm on one thread when M*N*K <= 65536 * GEMM_MULTITHREAD_THRESHOLD (4, its default), else on
+# all its threads. Its threads are harmful here: on a busy 2-core machine a (2,33,33)@(2,33,4096) matmul took
+# 65 ms on two BLAS threads against 1.8 ms on one (they spin-wait for each other), and BLAS's thread count cannot
+# be lowered reliably at run time (with NumPy 2.4's OpenBLAS 0.3.31, once the main thread has set it, calls from
+# other threads are ignored, so a threadpoolctl limit inside a worker thread does nothing). So every matmul is cut
+# into column blocks small enough to stay on one BLAS thread: a stacked matmul over (block, member, branch) is
+# still one NumPy call, and the blocks stay in L1 (measured no slower than whole-chunk matmuls).
+BLAS_SINGLE_THREAD_MNK = 65536 * 4
+BLOCK_COLS_MAX = 512
+# Large batches are split over threads (NumPy's matmuls and ufuncs release the GIL); below this many rows per
+# thread the hand-off (~50 us) is not worth it.
+ROWS_PER_THREAD_MIN = 4096
+# Thread cap; the default count is what BLAS itself would use (so OPENBLAS_NUM_THREADS=1 or a threadpoolctl limit,
+# as the lap simulation and parallel worker processes set, keeps prediction on one core too).
+MAX_THREADS = 8
+
+_lock = threading.Lock()  # guards the module state below
+_pool: ThreadPoolExecutor | None = None
+_pool_workers = 0
+_blas_libs: list | None = None  # threadpoolctl controllers of the BLAS libraries, found on first use (~1 ms)
+
+
+def default_threads() -> int:
+    """Threads a large batch uses by default: BLAS's own thread count (it reads an enclosing threadpoolctl limit
+    or OPENBLAS_NUM_THREADS), at most ``MAX_THREADS``."""
+    global _blas_libs
+    if _blas_libs is None:
+        from threadpoolctl import ThreadpoolController
+
+        _blas_libs = [lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas"]
+    counts = [lib.num_threads for lib in _blas_libs]
+    return max(1, min(max(counts) if counts else 1, MAX_THREADS))
+
+
+def _thread_pool(workers: int) -> ThreadPoolExecutor:
+    global _pool, _pool_workers
+    with _lock:
+        if _pool is None or _pool_workers < workers:
+            _pool, _pool_workers = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="aerorom-forward"), workers
+        return _pool
+
+
+def warm_up() -> None:
+    """Find the BLAS libraries and start the worker threads now, so the first large batch does not pay for it."""
+    n = default_threads()
+    if n > 1:
+        list(_thread_pool(n - 1).map(abs, range(n - 1)))
+
+
+# Batch activations, in place on a contiguous array; ``tmp`` is a scratch array of the same shape (or None).
+# All five are exact to rounding against their torch counterparts. Sigmoid is evaluated as 1/(1 + exp(u)) with
+# u = -z, the minus sign folded into the weights: three SIMD passes (exp, add, reciprocal) cost ~1.7 ns per value
+# against ~10 ns for SciPy's expit. exp overflowing to inf gives exactly 0, as it should.
+def _batch_tanh(v, tmp):
+    np.tanh(v, out=v)
+
+
+def _batch_neg_sigmoid(v, tmp):
+    with np.errstate(over="ignore"):  # exp -> inf is the intended limit (sigmoid -> 0), not an error
+        np.exp(v, out=v)
+    np.add(v, 1.0, out=v)
+    np.reciprocal(v, out=v)
+
+
+def _batch_silu(v, tmp):  # z * sigmoid(z) = z / (1 + exp(-z))
+    np.negative(v, out=tmp)
+    with np.errstate(over="ignore"):
+        np.exp(tmp, out=tmp)
+    np.add(tmp, 1.0, out=tmp)
+    np.divide(v, tmp, out=v)
+
+
+def _batch_softplus(v, tmp):
+    np.logaddexp(0.0, v, out=v)
+
+
+def _batch_relu(v, tmp):
+    np.maximum(v, 0.0, out=v)
+
+
+BATCH_ACTIVATIONS = {"tanh": _batch_tanh, "sigmoid": _batch_neg_sigmoid, "silu": _batch_silu,
+                     "softplus": _batch_softplus, "relu": _batch_relu}
+_NEEDS_SCRATCH = {"silu"}
+_NEGATED_INPUT = {"sigmoid"}  # the hidden maps feeding this activation are stored negated
+
+
+def _blocks(a: np.ndarray, cols: int) -> np.ndarray:
+    """View of ``a`` (..., M, n) as (n // cols, ..., M, cols): column blocks that BLAS reads in place (ld = n)."""
+    d = a.ndim  # reshape + transpose: a view, and ~10x cheaper than np.moveaxis
+    return a.reshape(*a.shape[:-1], a.shape[-1] // cols, cols).transpose(d - 1, *range(d - 1), d)
+
+
+class StackedForward:
+    """K ``NumpyForward`` models evaluated together: raw features -> per-member residuals, or physics + network
+    -> the members' mean (CL, CD) (a seed ensemble), in one pass over the data.
+
+    Members must share ``depth`` and activation; widths may differ (narrower members are padded with neurons
+    whose outgoing weights are zero) and so may ``re_coupling``. ``dtype=np.float32`` halves the matmul cost and
+    makes ``tanh`` ~4x cheaper at ~1e-6 relative accuracy (tests/test_rom_throughput.py states the bound);
+    float64 (the default) matches the per-query path to rounding (~1e-15).
+
+    Layout: hidden states are feature-major, ``(K, 2, H + 1, rows)``, so each (member, branch) block is one
+    matrix that BLAS multiplies in place and each activation is one pass over contiguous memory. Row ``H`` is the
+    bias neuron of ``NumpyForward``: each hidden map has an extra output row that yields ``BIAS_NEURON_INPUT``,
+    whose activation ``v`` carries the next map's bias (stored as ``b / v``) through the next matmul, so there is
+    no separate bias pass and no strided view.
+    """
+
+    def __init__(self, members: Sequence[NumpyForward], dtype=np.float64):
+        members = list(members)
+        if not members:
+            raise ValueError("StackedForward needs at least one model")
+        self.dtype = np.dtype(dtype)
+        if self.dtype not in (np.float64, np.float32):
+            raise ValueError(f"dtype must be float64 or float32, got {self.dtype}")
+        depths = {m.depth for m in members}
+        activations = {m.activation_name for m in members if m.depth > 0}
+        if len(depths) > 1 or len(activations) > 1:
+            raise ValueError(f"stacked models must share depth and activation, got depths {sorted(depths)} and "
+                             f"activations {sorted(activations)}")
+        self.n_members, self.depth = len(members), depths.pop()
+        self.activation_name = activations.pop() if activations else None
+        self._act = BATCH_ACTIVATIONS[self.activation_name] if self.depth else None
+        self._needs_scratch = self.activation_name in _NEEDS_SCRATCH
+        self.re_linear = any(m.re_linear for m in members)
+        n_raw = members[0].n_features
+        # float32 only: features enter centred on the training mean, so float32 rounding of e.g. ln Re ~ 13.8
+        # does not swamp the standardised input; float64 keeps the raw features (the per-query path's arithmetic)
+        self.center = members[0].feature_mean.copy() if self.dtype == np.float32 else np.zeros(n_raw)
+        widths = [w.shape[0] for m in members for branch in m.branches for w, _ in branch[:-1]]
+        self.width = h = max(widths) if widths else 0
+        neg = -1.0 if self.activation_name in _NEGATED_INPUT else 1.0
+        carried = 1.0
+        if self.depth:  # the bias neuron's output, computed by the very activation (and dtype) the kernel uses
+            probe = np.full((1, 1), neg * BIAS_NEURON_INPUT, dtype=self.dtype)
+            self._act(probe, np.empty_like(probe))
+            carried = float(probe[0, 0])
+        sizes = [n_raw] + [h] * self.depth  # inputs of each map, without the constant row
+        layers = [np.zeros((self.n_members, 2, h + 1, size + 1)) for size in sizes[:-1]]
+        last = np.zeros((self.n_members, 2, 2 if self.re_linear else 1, sizes[-1] + 1))
+        for i, w in enumerate(layers):  # the bias neuron: pre-activation BIAS_NEURON_INPUT from the constant row
+            w[:, :, h, -1] = neg * BIAS_NEURON_INPUT / (1.0 if i == 0 else carried)
+        for k, member in enumerate(members):
+            for b, branch in enumerate(member.branches):
+                for i, (w, bias) in enumerate(branch):
+                    if i == 0:  # input x - center: W x + b == W (x - center) + (b + W center)
+                        bias = bias + w @ self.center
+                    if i < self.depth:  # feeds an activation (negated for sigmoid, see _batch_neg_sigmoid)
+                        w, bias = neg * w, neg * bias
+                    target = layers[i] if i < self.depth else last
+                    target[k, b, : w.shape[0], : w.shape[1]] = w
+                    target[k, b, : w.shape[0], -1] = bias / (1.0 if i == 0 else carried)
+                if member.re_linear and self.dtype == np.float32:
+                    # residual f + L*g with L = ln Re; the kernel multiplies g by the centred L - c, so f += c*g
+                    last[k, b, 0] += self.center[LOG_RE_POSITION] * last[k, b, 1]
+        self._hidden = tuple(np.ascontiguousarray(w, dtype=self.dtype) for w in layers)
+        self._last = np.ascontiguousarray(last, dtype=self.dtype)
+        mnk = max(w.shape[-2] * w.shape[-1] for w in (*self._hidden, self._last))
+        self.block_cols = int(np.clip(BLAS_SINGLE_THREAD_MNK // mnk // 8 * 8, 8, BLOCK_COLS_MAX))
+        row_bytes = 2 * self.n_members * (h + 1) * self.dtype.itemsize
+        rows = np.clip(CHUNK_BYTES // max(row_bytes, 1), CHUNK_ROWS_MIN, CHUNK_ROWS_MAX)
+        self.chunk_rows = int(max(rows // self.block_cols, 1) * self.block_cols)
+
+    @property
+    def flops_per_query(self) -> int:
+        """Multiply-adds x 2 of the stacked matmuls per query (including padding and the bias neurons)."""
+        return int(2 * sum(w.size for w in (*self._hidden, self._last)))
+
+    @property
+    def activations_per_query(self) -> int:
+        return 2 * self.n_members * (self.width + 1) * self.depth
+
+    # ------------------------------------------------------------------------------------------- kernel
+    def _scratch(self, rows: int, n_inputs: int) -> dict:
+        """Scratch arrays for chunks of ``rows`` rows (a multiple of ``block_cols``), laid out as the kernel wants
+        them. Allocated per call and per thread, never shared, so concurrent predictions cannot interfere."""
+        k, h, dt = self.n_members, self.width, self.dtype
+        x = np.zeros((n_inputs, len(self.center) + 1, rows), dt)  # zeros: padding columns stay finite
+        x[:, -1] = 1.0  # the constant input that carries the first map's bias
+        shape = (k, 2, h + 1, rows)
+        return self._with_blocks({
+            "x": x, "hidden": [np.empty(shape, dt) for _ in range(min(self.depth, 2))],
+            "scratch": np.empty(shape, dt) if self._needs_scratch else None,
+            "out": np.empty((k, 2, self._last.shape[2], rows), dt),
+            "res": np.empty((k, 2, rows)), "log_re": np.empty(rows)})
+
+    def _shrink(self, scratch: dict, rows: int) -> dict:
+        """The same memory as contiguous arrays of ``rows`` columns (for a shorter last chunk), so the kernel's
+        activations still see contiguous arrays."""
+        def cut(a):
+            return None if a is None else a.reshape(-1)[: a.size // a.shape[-1] * rows].reshape(*a.shape[:-1], rows)
+
+        views = {key: cut(a) for key, a in scratch.items() if key in ("x", "scratch", "out", "res", "log_re")}
+        views["hidden"] = [cut(a) for a in scratch["hidden"]]
+        views["x"][:, -1] = 1.0
+        return self._with_blocks(views)
+
+    def _with_blocks(self, v: dict) -> dict:
+        """Add the column-block views the matmuls use (made once per scratch, not per chunk)."""
+        c = self.block_cols
+        v["x_blocks"] = _blocks(v["x"], c)[:, :, None]  # (B, P, 1, F+1, c): broadcasts over members, branches
+        v["hidden_blocks"] = [_blocks(a, c) for a in v["hidden"]]
+        v["out_blocks"] = _blocks(v["out"], c)
+        return v
+
+    def _network(self, v: dict, n: int, log_re: np.ndarray) -> np.ndarray:
+        """Residuals (K, 2, n) float64 of the features already in ``v["x"][..., :n]`` (a ``_scratch`` dict)."""
+        h_in = v["x_blocks"]
+        for i, w in enumerate(self._hidden):
+            np.matmul(w, h_in, out=v["hidden_blocks"][i % 2])
+            self._act(v["hidden"][i % 2], v["scratch"])
+            h_in = v["hidden_blocks"][i % 2]
+        np.matmul(self._last, h_in, out=v["out_blocks"])
+        out, res = v["out"][..., :n], v["res"][..., :n]
+        if self.re_linear:  # f + L*g, L = ln Re (float64) or ln Re - c (float32, weights shifted to match)
+            g = v["x"][:, None, LOG_RE_POSITION, :n] if self.dtype == np.float32 else log_re
+            np.multiply(out[:, :, 1], g, out=res)
+            np.add(res, out[:, :, 0], out=res)
+        else:
+            np.copyto(res, out[:, :, 0])
+        return res
+
+    def _fill(self, x: np.ndarray, column: int, values: np.ndarray) -> None:
+        """Write raw feature ``column`` (minus its centre in float32) into the first columns of ``x[:, column]``."""
+        target = x[:, column, : len(values)]
+        c = self.center[column]
+        if c:
+            np.subtract(values, c, out=target)
+        else:
+            np.copyto(target, values)  # casts to float32 if needed
+
+    def _chunks(self, lo: int, hi: int, n_inputs: int):
+        """(start, stop, scratch) for the chunks of rows [lo, hi); scratch columns beyond stop - start are
+        padding up to a whole number of column blocks."""
+        if hi <= lo:
+            return
+        c = self.block_cols
+        rows = min(self.chunk_rows, -(-(hi - lo) // c) * c)
+        scratch = self._scratch(rows, n_inputs)
+        for start in range(lo, hi, rows):
+            stop = min(start + rows, hi)
+            padded = -(-(stop - start) // c) * c
+            yield start, stop, scratch if padded == rows else self._shrink(scratch, padded)
+
+    # ------------------------------------------------------------------------------------------- public
+    def residuals(self, features: np.ndarray, threads: int | None = None) -> np.ndarray:
+        """(N, F) raw features -> (K, N, 2) residuals of each member (float64)."""
+        features = np.asarray(features, dtype=np.float64)
+        result = np.empty((self.n_members, features.shape[0], 2))
+
+        def run(lo: int, hi: int) -> None:
+            for start, stop, v in self._chunks(lo, hi, 1):
+                block = features[start:stop].T
+                for j in range(block.shape[0]):
+                    self._fill(v["x"], j, block[j])
+                res = self._network(v, stop - start, block[LOG_RE_POSITION])
+                np.copyto(result[:, start:stop], res.transpose(0, 2, 1))
+
+        self._parallel(run, features.shape[0], threads)
+        return result
+
+    def predict(self, alpha_deg: np.ndarray, camber: np.ndarray, re: np.ndarray, physics, positive_drag,
+                threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Mean over members of (CL, CD) = physics + residual, for 1-D float arrays of validated queries.
+
+        ``physics``: one baseline (``predict(alpha_deg, camber, re) -> (cl, cd)``) shared by all members, or one
+        per member; ``positive_drag``: one flag or one per member. The physics, the features, the network and the
+        residual application all run chunk by chunk, so the working set is a few MB whatever N is; members with
+        equal physics parameters share one evaluation of it. ``threads``: None = ``default_threads()``.
+        """
+        k = self.n_members
+        physics = list(physics) if isinstance(physics, (list, tuple)) else [physics]
+        flags = list(positive_drag) if isinstance(positive_drag, (list, tuple)) else [positive_drag] * k
+        if len(physics) not in (1, k) or len(flags) != k:
+            raise ValueError(f"need one physics baseline (or one per member) and one positive_drag flag per "
+                             f"member ({k})")
+        baselines, which = _distinct(physics) if len(physics) > 1 else (physics, [0] * k)
+        n_rows = alpha_deg.shape[0]
+        cl_out, cd_out = np.empty(n_rows), np.empty(n_rows)
+
+        def run(lo: int, hi: int) -> None:
+            # one input block for all members if they share the physics, else one per member (the matmul
+            # broadcasts over members either way)
+            for start, stop, v in self._chunks(lo, hi, 1 if len(baselines) == 1 else k):
+                a, c, r = alpha_deg[start:stop], camber[start:stop], re[start:stop]
+                x, log_re = v["x"], v["log_re"][: stop - start]
+                np.log(r, out=log_re)
+                self._fill(x, 0, a)
+                self._fill(x, 1, c)
+                self._fill(x, LOG_RE_POSITION, log_re)
+                phys = [p.predict(a, c, r) for p in baselines]
+                for i in range(x.shape[0]):
+                    self._fill(x[i: i + 1], 3, phys[which[i]][0])
+                res = self._network(v, stop - start, log_re)
+                cl_sl, cd_sl = cl_out[start:stop], cd_out[start:stop]
+                for m in range(k):  # physics + residual per member (CD may be multiplicative), then the mean
+                    cl_phys, cd_phys = phys[which[m]]
+                    cl, cd = apply_residuals(cl_phys, cd_phys, res[m].T, flags[m])
+                    if m == 0:
+                        np.copyto(cl_sl, cl)
+                        np.copyto(cd_sl, cd)
+                    else:
+                        np.add(cl_sl, cl, out=cl_sl)
+                        np.add(cd_sl, cd, out=cd_sl)
+                if k > 1:
+                    np.divide(cl_sl, k, out=cl_sl)
+                    np.divide(cd_sl, k, out=cd_sl)
+
+        self._parallel(run, n_rows, threads)
+        return cl_out, cd_out
+
+    def _parallel(self, run, n_rows: int, threads: int | None) -> None:
+        """Run ``run(lo, hi)`` over [0, n_rows): split into contiguous parts, one per thread, when large."""
+        n = 1
+        if n_rows >= 2 * ROWS_PER_THREAD_MIN:
+            n = default_threads() if threads is None else threads
+            n = max(1, min(n, MAX_THREADS, n_rows // ROWS_PER_THREAD_MIN))
+        if n == 1:
+            run(0, n_rows)
+            return
+        # part boundaries on whole chunks, so only the very last chunk is short
+        bounds = [min(n_rows, round(i * n_rows / n / self.chunk_rows) * self.chunk_rows) for i in range(n)] + [n_rows]
+        futures = [_thread_pool(n - 1).submit(run, lo, hi) for lo, hi in pairwise(bounds[1:]) if hi > lo]
+        try:
+            run(bounds[0], bounds[1])  # this thread does the first part
+        finally:
+            for future in futures:
+                future.result()
+
+
+def _distinct(physics: list) -> tuple[list, list[int]]:
+    """Distinct baselines (equal ``to_dict()`` counts as the same) and each member's index into them."""
+    baselines, keys, which = [], [], []
+    for p in physics:
+        key = p.to_dict() if hasattr(p, "to_dict") else id(p)
+        for i, (q, other) in enumerate(zip(baselines, keys)):
+            if q is p or other == key:
+                which.append(i)
+                break
+        else:
+            baselines.append(p)
+            keys.append(key)
+            which.append(len(baselines) - 1)
+    return baselines, which

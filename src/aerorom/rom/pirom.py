@@ -13,8 +13,9 @@ import numpy as np
 
 from aerorom import io
 from aerorom.physics.airfoil import PhysicsBaseline
-from aerorom.rom.features import CD_FLOOR, apply_residuals, branch_columns, feature_names
+from aerorom.rom.features import CD_FLOOR, branch_columns, feature_names
 from aerorom.rom.forward import NumpyForward
+from aerorom.rom.forward import warm_up as warm_up_batch
 
 STATE_FILE = "pirom.pt"
 META_FILE = "meta.json"
@@ -23,6 +24,8 @@ FORMAT_VERSION = 1
 # the training envelope, so they are rejected rather than flagged.
 VALID_RANGE = {"alpha_deg": (-90.0, 90.0), "camber": (-0.2, 0.2), "re": (1e3, 1e9)}
 INPUT_NAMES = ("alpha_deg", "camber", "re")
+# Array queries up to this many go through the scalar path one by one (~4 us each) instead of a batch pass.
+SCALAR_LOOP_MAX = 6
 (_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
 
 
@@ -68,12 +71,15 @@ class PIROM:
         a, c, r = self._check_arrays(alpha_deg, camber, re)
         shape = a.shape
         a, c, r = a.ravel(), c.ravel(), r.ravel()
-        cl_phys, cd_phys = self.physics.predict(a, c, r)
+        if a.size <= SCALAR_LOOP_MAX:  # a batch pass has ~30 us of fixed cost
+            pairs = [self._predict_scalar(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]
+            if shape == ():
+                return pairs[0]
+            return np.array([p[0] for p in pairs]).reshape(shape), np.array([p[1] for p in pairs]).reshape(shape)
         if self.forward is None:
-            cl, cd = cl_phys, cd_phys
-        else:
-            raw = np.column_stack([a, c, np.log(r), cl_phys])
-            cl, cd = apply_residuals(cl_phys, cd_phys, self.forward.batch(raw), self.positive_drag)
+            cl, cd = self.physics.predict(a, c, r)
+        else:  # physics, features, network and residuals fused chunk by chunk (bounded memory)
+            cl, cd = self.forward.stacked.predict(a, c, r, self.physics, self.positive_drag)
         if shape == ():
             return float(cl[0]), float(cd[0])
         return cl.reshape(shape), cd.reshape(shape)
@@ -89,7 +95,8 @@ class PIROM:
         if self.forward is None:
             return cl, cd
         log_re = math.log(re)
-        r_cl, r_cd = self.forward.single(np.array((alpha_deg, camber, log_re, cl, 1.0)), log_re)
+        # a tuple, not np.array(...): ndarray.dot converts it in C, one Python-level NumPy call fewer
+        r_cl, r_cd = self.forward.single((alpha_deg, camber, log_re, cl, 1.0), log_re)
         if self.positive_drag:
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
         return cl + r_cl, cd + r_cd
@@ -166,5 +173,24 @@ class PIROM:
         except Exception as exc:  # torch raises several types for a corrupt file
             raise ValueError(f"cannot read model state {state_path}: {exc}") from None
         state = {k: v.detach().cpu().numpy().astype(np.float64) for k, v in raw.items()} if meta["has_network"] else None
-        return cls(meta["config"], PhysicsBaseline.from_dict(meta["physics"]), meta["envelope"],
-                   scalers=meta.get("scalers"), state=state, metrics=meta.get("metrics"))
+        rom = cls(meta["config"], PhysicsBaseline.from_dict(meta["physics"]), meta["envelope"],
+                  scalers=meta.get("scalers"), state=state, metrics=meta.get("metrics"))
+        _warm_up(rom)
+        return rom
+
+
+def _warm_up(rom: PIROM) -> None:
+    """Run both prediction paths once, so the caller's first query is as fast as the rest: the first call
+    otherwise pays one-off costs (~40-80 us: NumPy/BLAS dispatch set-up on first use, the thread pool and the
+    BLAS controller of the batch path)."""
+    (a0, a1), (c0, c1), (r0, r1) = rom._envelope_bounds
+    alpha = min(max(0.5 * (a0 + a1), _ALPHA_LO), _ALPHA_HI)  # the envelope's centre, as a valid query
+    camber = min(max(0.5 * (c0 + c1), _CAMBER_LO), _CAMBER_HI)
+    re = min(max(math.sqrt(max(r0, _RE_LO) * max(r1, _RE_LO)), _RE_LO), _RE_HI)
+    if rom.forward is not None:
+        warm_up_batch()
+    n = 4 * SCALAR_LOOP_MAX  # a batch pass, then the small-array path
+    rom.predict(np.full(n, alpha), np.full(n, camber), np.full(n, re))
+    rom.predict(np.array(alpha), np.array(camber), np.array(re))
+    for _ in range(3):  # the scalar path last: the control loop's next call finds it hot; one call is not enough
+        rom.predict(alpha, camber, re)

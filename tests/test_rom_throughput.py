@@ -1,0 +1,265 @@
+"""The fast batch path (``forward.StackedForward``, chunked, threaded, optionally float32) computes what the
+reference paths compute: the per-row path, the pre-chunking batch formula and the torch network; ensembles are
+the mean of their members; memory stays bounded. No timing assertions (benchmarks/rom_throughput.py times it)."""
+
+from __future__ import annotations
+
+import json
+import pickle
+import tracemalloc
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from aerorom.physics.airfoil import PhysicsBaseline
+from aerorom.rom import PIROM
+from aerorom.rom import forward as fw
+from aerorom.rom.features import apply_residuals, feature_names
+from aerorom.rom.train import ModelConfig, build_network, predict_torch
+
+torch.set_num_threads(1)
+GOLDEN = Path(__file__).resolve().parents[1] / "tests" / "data" / "rom_golden"
+EXACT = 1e-12  # float64 fast path against the reference paths (absolute; CL ~1, CD ~0.01)
+# float32 fast path: |dCL| <= F32_CL and |dCD| <= F32_CD_REL * CD on trained models (measured: ~4e-7 and ~8e-7
+# on iteration2 / the width-48 tuned architecture over and beyond the training envelope)
+F32_CL, F32_CD_REL = 1e-5, 1e-5
+TYPICAL = {"alpha_deg": (4.0, 6.0), "camber": (0.02, 0.015), "log_re": (13.3, 0.5), "cl_phys": (0.45, 0.6)}
+PHYSICS = {"attached_alpha_deg": [-5.0, 10.0], "lift": {"a0": 6.1, "a1": 4.0, "b0": -0.002, "b1": -1.1},
+           "drag": {"g0": 0.02, "g1": 0.03, "g2": -0.001, "k0": 0.008, "k1": -0.05}}
+ENVELOPE = {"alpha_deg": (-5.0, 15.0), "camber": (0.0, 0.05), "re": (2e5, 1e6)}
+
+
+def random_rom(seed: int, weight_scale: float = 1.0, physics: dict | None = None, **overrides):
+    """An untrained PIROM with random weights (torch's init, scaled) and plausible scalers; its torch network."""
+    cfg = ModelConfig(name="random", **overrides)
+    torch.manual_seed(seed)
+    net = build_network(cfg)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.mul_(weight_scale).add_(0.1 * torch.randn_like(p))
+    names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
+    scalers = {"feature_names": names, "feature_mean": [TYPICAL[n][0] for n in names],
+               "feature_std": [TYPICAL[n][1] for n in names], "target_mean": [0.01, -0.05],
+               "target_std": [0.05, 0.2]}
+    state = {k: v.detach().numpy().copy() for k, v in net.state_dict().items()}
+    rom = PIROM(asdict(cfg), PhysicsBaseline.from_dict(physics or PHYSICS), ENVELOPE, scalers=scalers, state=state)
+    return rom, net
+
+
+def queries(n: int, seed: int = 0):
+    """Valid queries over and well beyond the envelope (deep stall, Re 1e4..1e8)."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-30, 40, n), rng.uniform(-0.05, 0.12, n), np.exp(rng.uniform(np.log(1e4), np.log(1e8), n))
+
+
+def reference_batch(forward: fw.NumpyForward, features: np.ndarray) -> np.ndarray:
+    """The batch formula before this change (whole-array, augmented single-path matrices)."""
+    h = np.column_stack([features, np.ones(len(features))])
+    for w in forward.augmented[:-1]:
+        h = forward.activation(h @ w.T)
+    out = h @ forward.augmented[-1].T
+    if forward.re_linear:
+        return out[:, 0::2] + features[:, fw.LOG_RE_POSITION, None] * out[:, 1::2]
+    return out
+
+
+def reference_predict(rom: PIROM, a, c, r):
+    cl_phys, cd_phys = rom.physics.predict(a, c, r)
+    raw = np.column_stack([a, c, np.log(r), cl_phys])
+    return apply_residuals(cl_phys, cd_phys, reference_batch(rom.forward, raw), rom.positive_drag)
+
+
+def per_row(rom: PIROM, a, c, r):
+    rows = [rom._predict_scalar(float(x), float(y), float(z)) for x, y, z in zip(a, c, r)]
+    return np.array([p[0] for p in rows]), np.array([p[1] for p in rows])
+
+
+def assert_close(got, want, atol=EXACT):
+    np.testing.assert_allclose(got[0], want[0], rtol=0, atol=atol)
+    np.testing.assert_allclose(got[1], want[1], rtol=0, atol=atol)
+
+
+SHAPES = [
+    {},  # iteration2's architecture at width 32
+    {"width": 48, "re_coupling": "linear"},  # tuned's architecture
+    {"width": 8},
+    {"width": 5, "activation": "relu"},
+    {"activation": "silu", "linear_layers": 3},
+    {"activation": "softplus", "depth": 1, "inputs": ["alpha_deg", "log_re"]},
+    {"activation": "sigmoid", "depth": 3, "width": 12},
+    {"activation": "sigmoid", "depth": 0, "linear_layers": 1},
+    {"re_coupling": "linear", "lift_input": False, "positive_drag": False, "linear_layers": 2},
+    {"lift_cl_phys": True, "re_coupling": "linear", "depth": 4, "width": 16},
+]
+
+
+@pytest.mark.parametrize("overrides", SHAPES)
+def test_fast_path_equals_reference_paths_on_random_models(overrides):
+    rom, net = random_rom(3, **overrides)
+    a, c, r = queries(3 * fw.CHUNK_ROWS_MAX + 17)  # several chunks and a short last one
+    fast = rom.predict(a, c, r)
+    assert_close(fast, reference_predict(rom, a, c, r))
+    assert_close((fast[0][:300], fast[1][:300]), per_row(rom, a[:300], c[:300], r[:300]))
+    assert_close(fast, predict_torch(net, rom, a, c, r), atol=1e-10)  # torch: other rounding of the scalers
+
+
+def test_fast_path_equals_reference_on_the_golden_fixture():
+    rom = PIROM.load(GOLDEN)
+    a, c, r = queries(20000, seed=5)
+    fast = rom.predict(a, c, r)
+    assert_close(fast, reference_predict(rom, a, c, r))
+    assert_close((fast[0][:500], fast[1][:500]), per_row(rom, a[:500], c[:500], r[:500]))
+    golden = json.loads((GOLDEN / "golden.json").read_text())
+    qa, qc, qr = (np.array(col, dtype=float) for col in zip(*golden["queries"]))
+    big = [np.tile(q, 1000) for q in (qa, qc, qr)]  # the golden queries inside a large (chunked) batch
+    cl, cd = rom.predict(*big)
+    np.testing.assert_allclose(cl.reshape(1000, -1), np.broadcast_to(golden["cl"], (1000, len(qa))), rtol=0, atol=EXACT)
+    np.testing.assert_allclose(cd.reshape(1000, -1), np.broadcast_to(golden["cd"], (1000, len(qa))), rtol=0, atol=1e-14)
+
+
+def test_batch_residuals_keep_their_shape_and_values():
+    rom, _ = random_rom(4, re_coupling="linear")
+    a, c, r = queries(5000)
+    raw = np.column_stack([a, c, np.log(r), rom.physics.predict(a, c, r)[0]])
+    got = rom.forward.batch(raw)
+    assert got.shape == (5000, 2)
+    np.testing.assert_allclose(got, reference_batch(rom.forward, raw), rtol=0, atol=EXACT)
+
+
+def test_small_batches_broadcasting_and_empty_input():
+    rom, _ = random_rom(5)
+    for n in (0, 1, 2, fw.CHUNK_ROWS_MIN, fw.CHUNK_ROWS_MIN + 1):  # scalar loop, one chunk, threading threshold
+        a, c, r = queries(n, seed=n)
+        got = rom.predict(a, c, r)
+        assert got[0].shape == got[1].shape == (n,)
+        assert_close(got, reference_predict(rom, a, c, r))
+    grid = rom.predict(np.linspace(-5, 15, 300)[:, None], 0.02, np.geomspace(2e5, 2e6, 40)[None, :])
+    assert grid[0].shape == (300, 40)
+    cl, cd = rom.predict(np.array(5.0), np.array(0.02), np.array(5e5))
+    assert type(cl) is float and type(cd) is float
+    assert (cl, cd) == pytest.approx(rom.predict(5.0, 0.02, 5e5), abs=EXACT)
+
+
+def test_threads_and_chunking_do_not_change_results(monkeypatch):
+    rom, _ = random_rom(6, width=48, re_coupling="linear")
+    a, c, r = queries(50001)
+    stack = rom.forward.stacked
+    one = stack.predict(a, c, r, rom.physics, rom.positive_drag, threads=1)
+    monkeypatch.setattr(fw, "ROWS_PER_THREAD_MIN", 1000)
+    for threads in (2, 3, 7):
+        assert_close(stack.predict(a, c, r, rom.physics, rom.positive_drag, threads=threads), one, atol=1e-14)
+    monkeypatch.setattr(fw, "CHUNK_ROWS_MAX", 700)
+    assert_close(fw.StackedForward([rom.forward]).predict(a, c, r, rom.physics, rom.positive_drag), one, atol=1e-14)
+
+
+def test_concurrent_predictions_agree_and_restore_the_blas_threads():
+    from threadpoolctl import threadpool_info
+
+    rom, _ = random_rom(7)
+    a, c, r = queries(40000)
+    before = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+    serial = rom.predict(a, c, r)
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda _: rom.predict(a, c, r), range(8)))
+    for got in results:
+        assert_close(got, serial, atol=1e-14)
+    assert [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"] == before
+
+
+def test_ensemble_is_the_mean_of_its_members():
+    shifted = {**PHYSICS, "lift": {**PHYSICS["lift"], "a0": 5.7}}  # one member with its own physics fit
+    members = [random_rom(10)[0], random_rom(11, width=24)[0], random_rom(12, re_coupling="linear")[0],
+               random_rom(13, physics=shifted, positive_drag=False)[0]]
+    a, c, r = queries(9000)
+    stack = fw.StackedForward([m.forward for m in members])
+    cl, cd = stack.predict(a, c, r, [m.physics for m in members], [m.positive_drag for m in members])
+    each = [m.predict(a, c, r) for m in members]
+    np.testing.assert_allclose(cl, np.mean([e[0] for e in each], axis=0), rtol=0, atol=EXACT)
+    np.testing.assert_allclose(cd, np.mean([e[1] for e in each], axis=0), rtol=0, atol=EXACT)
+    raw = np.column_stack([a, c, np.log(r), members[0].physics.predict(a, c, r)[0]])
+    per_member = stack.residuals(raw)
+    assert per_member.shape == (4, 9000, 2)
+    np.testing.assert_allclose(per_member[1], reference_batch(members[1].forward, raw), rtol=0, atol=EXACT)
+    with pytest.raises(ValueError, match="share depth and activation"):
+        fw.StackedForward([members[0].forward, random_rom(14, depth=3)[0].forward])
+    with pytest.raises(ValueError, match="one positive_drag flag per member"):
+        stack.predict(a, c, r, members[0].physics, [True, True])
+
+
+@pytest.mark.parametrize("overrides", SHAPES)
+def test_float32_path_within_its_stated_tolerance(overrides):
+    rom, _ = random_rom(8, **overrides)
+    a, c, r = queries(20000)
+    cl, cd = fw.StackedForward([rom.forward], dtype=np.float32).predict(a, c, r, rom.physics, rom.positive_drag)
+    ref_cl, ref_cd = rom.predict(a, c, r)
+    assert np.abs(cl - ref_cl).max() <= F32_CL
+    assert np.abs(cd - ref_cd).max() <= F32_CD_REL * max(np.abs(ref_cd).max(), 1.0)
+
+
+def test_float32_path_on_the_golden_fixture():
+    rom = PIROM.load(GOLDEN)
+    a, c, r = queries(20000, seed=2)
+    cl, cd = fw.StackedForward([rom.forward], dtype=np.float32).predict(a, c, r, rom.physics, rom.positive_drag)
+    ref_cl, ref_cd = rom.predict(a, c, r)
+    assert np.abs(cl - ref_cl).max() <= F32_CL
+    assert (np.abs(cd - ref_cd) / np.abs(ref_cd)).max() <= F32_CD_REL
+
+
+def test_saturating_activations_stay_finite_and_quiet():
+    for activation in ("sigmoid", "silu", "tanh", "softplus"):
+        rom, _ = random_rom(9, weight_scale=300.0, activation=activation, positive_drag=False)  # beyond exp's range
+        a, c, r = queries(3000)
+        with np.errstate(all="raise", under="ignore"):  # NumPy ignores underflow by default
+            fast = rom.predict(a, c, r)
+        assert np.isfinite(fast[0]).all() and np.isfinite(fast[1]).all()
+        np.testing.assert_allclose(fast[0], reference_predict(rom, a, c, r)[0], rtol=1e-12, atol=1e-9)
+
+
+def test_memory_of_a_million_queries_is_bounded():
+    rom = PIROM.load(GOLDEN)
+    a, c, r = queries(1_000_000)
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        cl, cd = rom.predict(a, c, r)
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    # the two 8 MB outputs plus the input check's boolean masks (1 MB each) and chunk buffers (~1 MB per thread)
+    assert peak < 40e6, f"peak {peak / 1e6:.1f} MB"
+    assert cl.shape == cd.shape == (1_000_000,)
+
+
+def test_models_pickle_and_load_warm_up_leaves_nothing_shared():
+    rom = PIROM.load(GOLDEN)
+    clone = pickle.loads(pickle.dumps(rom))
+    a, c, r = queries(6000)
+    assert_close(clone.predict(a, c, r), rom.predict(a, c, r), atol=0.0)
+
+
+def test_every_matmul_stays_on_one_blas_thread():
+    """Column blocks keep each gemm under OpenBLAS's threading threshold (its threads cannot be limited reliably)."""
+    for width in (5, 32, 48, 64):
+        for k in (1, 5):
+            members = [random_rom(20 + i, width=width, re_coupling="linear" if i else "input")[0].forward
+                       for i in range(k)]
+            for dtype in (np.float64, np.float32):
+                stack = fw.StackedForward(members, dtype=dtype)
+                mnk = max(w.shape[-2] * w.shape[-1] for w in (*stack._hidden, stack._last)) * stack.block_cols
+                assert mnk <= fw.BLAS_SINGLE_THREAD_MNK
+                assert stack.chunk_rows % stack.block_cols == 0
+
+
+def test_batch_dtype_of_a_model_can_be_switched():
+    rom, _ = random_rom(15)
+    a, c, r = queries(10000)
+    exact = rom.predict(a, c, r)
+    rom.forward.use_batch_dtype(np.float32)
+    fast = rom.predict(a, c, r)
+    assert np.abs(fast[0] - exact[0]).max() <= F32_CL and not np.array_equal(fast[0], exact[0])
+    rom.forward.use_batch_dtype(np.float64)
+    assert_close(rom.predict(a, c, r), exact, atol=0.0)

@@ -366,20 +366,28 @@ class StackedForward:
         return 2 * self.n_members * (self.width + 1) * self.depth
 
     # ------------------------------------------------------------------------------------------- kernel
-    def _scratch(self, rows: int, n_inputs: int) -> dict:
-        """Scratch arrays for chunks of ``rows`` rows (a multiple of ``block_cols``), laid out as the kernel wants
-        them. Allocated per call and per thread, never shared, so concurrent predictions cannot interfere."""
+    def _layout(self, n: int) -> tuple[int, int]:
+        """(padded columns, block width) for a chunk of ``n`` rows: as few blocks of at most ``block_cols`` as
+        cover it, of equal width rounded up to 8, so a short chunk pads by < 8 columns per block (a 1-row batch
+        computes 8 columns, not 240)."""
+        blocks = -(-n // self.block_cols)
+        width = (-(-n // blocks) + 7) // 8 * 8
+        return blocks * width, width
+
+    def _scratch(self, rows: int, n_inputs: int, cols: int) -> dict:
+        """Scratch arrays for chunks of ``rows`` columns in blocks of ``cols``, laid out as the kernel wants them.
+        Allocated per call and per thread, never shared, so concurrent predictions cannot interfere."""
         k, h, dt = self.n_members, self.width, self.dtype
         x = np.zeros((n_inputs, len(self.center) + 1, rows), dt)  # zeros: padding columns stay finite
         x[:, -1] = 1.0  # the constant input that carries the first map's bias
         shape = (k, 2, h + 1, rows)
-        return self._with_blocks({
+        return self._with_blocks(cols, {
             "x": x, "hidden": [np.empty(shape, dt) for _ in range(min(self.depth, 2))],
             "scratch": np.empty(shape, dt) if self._needs_scratch else None,
             "out": np.empty((k, 2, self._last.shape[2], rows), dt),
             "res": np.empty((k, 2, rows)), "log_re": np.empty(rows)})
 
-    def _shrink(self, scratch: dict, rows: int) -> dict:
+    def _shrink(self, scratch: dict, rows: int, cols: int) -> dict:
         """The same memory as contiguous arrays of ``rows`` columns (for a shorter last chunk), so the kernel's
         activations still see contiguous arrays."""
         def cut(a):
@@ -388,11 +396,11 @@ class StackedForward:
         views = {key: cut(a) for key, a in scratch.items() if key in ("x", "scratch", "out", "res", "log_re")}
         views["hidden"] = [cut(a) for a in scratch["hidden"]]
         views["x"][:, -1] = 1.0
-        return self._with_blocks(views)
+        return self._with_blocks(cols, views)
 
-    def _with_blocks(self, v: dict) -> dict:
-        """Add the column-block views the matmuls use (made once per scratch, not per chunk)."""
-        c = self.block_cols
+    @staticmethod
+    def _with_blocks(c: int, v: dict) -> dict:
+        """Add the column-block views (blocks of ``c`` columns) the matmuls use, made once per scratch."""
         v["x_blocks"] = _blocks(v["x"], c)[:, :, None]  # (B, P, 1, F+1, c): broadcasts over members, branches
         v["hidden_blocks"] = [_blocks(a, c) for a in v["hidden"]]
         v["out_blocks"] = _blocks(v["out"], c)
@@ -429,13 +437,12 @@ class StackedForward:
         padding up to a whole number of column blocks."""
         if hi <= lo:
             return
-        c = self.block_cols
-        rows = min(self.chunk_rows, -(-(hi - lo) // c) * c)
-        scratch = self._scratch(rows, n_inputs)
-        for start in range(lo, hi, rows):
-            stop = min(start + rows, hi)
-            padded = -(-(stop - start) // c) * c
-            yield start, stop, scratch if padded == rows else self._shrink(scratch, padded)
+        rows, cols = self._layout(min(hi - lo, self.chunk_rows))  # chunk_rows itself: whole blocks, no padding
+        scratch = self._scratch(rows, n_inputs, cols)
+        for start in range(lo, hi, self.chunk_rows):
+            stop = min(start + self.chunk_rows, hi)
+            layout = self._layout(stop - start)
+            yield start, stop, scratch if layout == (rows, cols) else self._shrink(scratch, *layout)
 
     # ------------------------------------------------------------------------------------------- public
     def residuals(self, features: np.ndarray, threads: int | None = None) -> np.ndarray:

@@ -263,3 +263,19 @@ def test_batch_dtype_of_a_model_can_be_switched():
     assert np.abs(fast[0] - exact[0]).max() <= F32_CL and not np.array_equal(fast[0], exact[0])
     rom.forward.use_batch_dtype(np.float64)
     assert_close(rom.predict(a, c, r), exact, atol=0.0)
+
+
+def test_reused_scratch_gives_the_same_results_after_short_chunks():
+    """Per-thread scratch is reused across calls; a shorter last chunk's views overlap the full-chunk layout."""
+    shifted = {**PHYSICS, "lift": {**PHYSICS["lift"], "a0": 5.7}}
+    members = [random_rom(30)[0], random_rom(31, physics=shifted)[0]]  # distinct physics: one input block each
+    stack = fw.StackedForward([m.forward for m in members])
+    physics, flags = [m.physics for m in members], [m.positive_drag for m in members]
+    full, block = stack.chunk_rows, stack.block_cols
+    # last chunks of 37 and of full - block - 8 rows (its views then overlap the full layout's constant rows)
+    for n in (full + 37, full, 2 * full - block - 8, full, 5, full):
+        a, c, r = queries(n, seed=n)
+        cl, cd = stack.predict(a, c, r, physics, flags, threads=1)
+        each = [m.predict(a, c, r) for m in members]
+        np.testing.assert_allclose(cl, np.mean([e[0] for e in each], axis=0), rtol=0, atol=EXACT)
+        np.testing.assert_allclose(cd, np.mean([e[1] for e in each], axis=0), rtol=0, atol=EXACT)

@@ -213,6 +213,10 @@ _lock = threading.Lock()  # guards the module state below
 _pool: ThreadPoolExecutor | None = None
 _pool_workers = 0
 _blas_libs: list | None = None  # threadpoolctl controllers of the BLAS libraries, found on first use (~1 ms)
+# Scratch memory per thread, reused across calls (allocating it and faulting its pages in cost ~15% of a
+# 100-query call): keyed by the arrays' shapes, so it is never shared between threads and never mismatched.
+_per_thread = threading.local()
+SCRATCH_CACHE_ENTRIES = 8
 
 
 def default_threads() -> int:
@@ -387,6 +391,23 @@ class StackedForward:
             "out": np.empty((k, 2, self._last.shape[2], rows), dt),
             "res": np.empty((k, 2, rows)), "log_re": np.empty(rows)})
 
+    def _cached_scratch(self, rows: int, n_inputs: int, cols: int) -> dict:
+        """``_scratch`` from this thread's cache. Reuse is safe: every buffer is written before it is read, except
+        the constant input row, which is reset here (a shorter last chunk's views overlap and overwrite it)."""
+        cache = getattr(_per_thread, "scratch", None)
+        if cache is None:
+            cache = _per_thread.scratch = {}
+        key = (self.n_members, self.width, self.depth, self._last.shape[2], len(self.center), self.dtype.char,
+               self._needs_scratch, rows, n_inputs, cols)
+        scratch = cache.get(key)
+        if scratch is None:
+            if len(cache) >= SCRATCH_CACHE_ENTRIES:
+                cache.clear()
+            scratch = cache[key] = self._scratch(rows, n_inputs, cols)
+        else:
+            scratch["x"][:, -1] = 1.0
+        return scratch
+
     def _shrink(self, scratch: dict, rows: int, cols: int) -> dict:
         """The same memory as contiguous arrays of ``rows`` columns (for a shorter last chunk), so the kernel's
         activations still see contiguous arrays."""
@@ -438,7 +459,7 @@ class StackedForward:
         if hi <= lo:
             return
         rows, cols = self._layout(min(hi - lo, self.chunk_rows))  # chunk_rows itself: whole blocks, no padding
-        scratch = self._scratch(rows, n_inputs, cols)
+        scratch = self._cached_scratch(rows, n_inputs, cols)
         for start in range(lo, hi, self.chunk_rows):
             stop = min(start + self.chunk_rows, hi)
             layout = self._layout(stop - start)

@@ -279,3 +279,15 @@ def test_reused_scratch_gives_the_same_results_after_short_chunks():
         each = [m.predict(a, c, r) for m in members]
         np.testing.assert_allclose(cl, np.mean([e[0] for e in each], axis=0), rtol=0, atol=EXACT)
         np.testing.assert_allclose(cd, np.mean([e[1] for e in each], axis=0), rtol=0, atol=EXACT)
+
+
+def test_a_forked_child_predicts_large_batches():
+    """A child forked after the parent started the worker threads gets its own pool (else it would wait forever)."""
+    import multiprocessing
+
+    rom = PIROM.load(GOLDEN)  # load starts the batch path's worker threads
+    a, c, r = queries(3 * fw.ROWS_PER_THREAD_MIN)
+    expected = rom.predict(a, c, r)
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        got = pool.apply_async(rom.predict, (a, c, r)).get(timeout=120)
+    assert_close(got, expected, atol=1e-14)

@@ -14,6 +14,7 @@ between them are multiplied together. Two evaluators use those maps:
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -211,7 +212,7 @@ MAX_THREADS = 8
 
 _lock = threading.Lock()  # guards the module state below
 _pool: ThreadPoolExecutor | None = None
-_pool_workers = 0
+_pool_workers, _pool_pid = 0, 0  # a forked child inherits the pool object but not its threads: make a new one
 _blas_libs: list | None = None  # threadpoolctl controllers of the BLAS libraries, found on first use (~1 ms)
 # Scratch memory per thread, reused across calls (allocating it and faulting its pages in cost ~15% of a
 # 100-query call): keyed by the arrays' shapes, so it is never shared between threads and never mismatched.
@@ -226,16 +227,19 @@ def default_threads() -> int:
     if _blas_libs is None:
         from threadpoolctl import ThreadpoolController
 
-        _blas_libs = [lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas"]
+        with _lock:
+            if _blas_libs is None:
+                _blas_libs = [lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas"]
     counts = [lib.num_threads for lib in _blas_libs]
     return max(1, min(max(counts) if counts else 1, MAX_THREADS))
 
 
 def _thread_pool(workers: int) -> ThreadPoolExecutor:
-    global _pool, _pool_workers
+    global _pool, _pool_workers, _pool_pid
     with _lock:
-        if _pool is None or _pool_workers < workers:
-            _pool, _pool_workers = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="aerorom-forward"), workers
+        if _pool is None or _pool_workers < workers or _pool_pid != os.getpid():
+            _pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="aerorom-forward")
+            _pool_workers, _pool_pid = workers, os.getpid()
         return _pool
 
 

@@ -47,3 +47,44 @@ def test_pyproject_lists_every_package():
         for p in SRC.rglob("__init__.py")
     }
     assert found | {"aerorom.conf"} == listed
+
+
+def test_a_plain_install_runs_the_apps_with_its_packaged_configs(tmp_path):
+    """A wheel (not an editable checkout) ships conf/ as ``aerorom.conf``; its apps compose and run from there."""
+    import os
+    import subprocess
+    import sys
+
+    pip = [sys.executable, "-m", "pip"]
+    subprocess.run(
+        [*pip, "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path / "dist"), str(REPO)],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    (wheel,) = (tmp_path / "dist").glob("aerorom-*.whl")
+    subprocess.run(
+        [*pip, "install", "-q", "--no-deps", "--target", str(tmp_path / "site"), str(wheel)],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
+    env.pop("AEROROM_CONF", None)
+    probe = (
+        "import aerorom, aerorom.apps as a; cfg = a.compose('experiment=iteration3'); "
+        "print(aerorom.__file__, a.conf_dir(), cfg.controller.kind)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120, check=True
+    ).stdout.split()
+    assert out[0].startswith(str(tmp_path / "site")) and out[1:] == ["pkg://aerorom.conf", "objective"]
+    helped = subprocess.run(
+        [sys.executable, "-m", "aerorom.apps.train", "--help"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert helped.returncode == 0 and helped.stdout.startswith("aerorom-train: ")

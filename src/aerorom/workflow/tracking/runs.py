@@ -16,6 +16,7 @@ import signal
 import socket
 import threading
 import time
+import warnings
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from numbers import Real
@@ -151,7 +152,11 @@ class MlflowRun:
         from mlflow.data.pandas_dataset import from_pandas
         from mlflow.entities import DatasetInput, InputTag
 
-        dataset = from_pandas(frame, source=str(Path(source).resolve()), name=name)
+        with warnings.catch_warnings():
+            # MLflow registers its local-artifact source class twice and warns that a path matches "both"; they
+            # are the same class, so the choice is not ambiguous
+            warnings.filterwarnings("ignore", message="The specified dataset source can be interpreted")
+            dataset = from_pandas(frame, source=str(Path(source).resolve()), name=name)
         entity = DatasetInput(dataset._to_mlflow_entity(), tags=[InputTag("mlflow.data.context", context)])
         self.client.log_inputs(self.run_id, datasets=[entity])
 

@@ -12,6 +12,15 @@ if ! command -v xfoil >/dev/null 2>&1; then
   as_root apt-get update
   as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends xfoil
 fi
+# PostgreSQL for the scale-out tests (they start a throwaway server per session on a Unix socket); no default
+# cluster is created, so nothing listens on localhost:5432
+if ! ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1; then
+  echo "== installing PostgreSQL (Debian package postgresql, no default cluster)"
+  as_root mkdir -p /etc/postgresql-common/createcluster.d
+  echo "create_main_cluster = false" | as_root tee /etc/postgresql-common/createcluster.d/aerorom.conf >/dev/null
+  as_root apt-get update
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends postgresql
+fi
 command -v git >/dev/null 2>&1 || { as_root apt-get update; as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y git; }
 
 if [ ! -x .venv/bin/python ]; then

@@ -11,6 +11,7 @@ import logging
 import socket
 from pathlib import Path
 
+import distributed
 import pytest
 
 from aerorom.apps import data as data_app
@@ -19,7 +20,6 @@ from aerorom.data import xfoil
 from aerorom.data.generate import MANIFEST_NAME
 from aerorom.data.spec import DatasetConfig, EngineConfig
 
-distributed = pytest.importorskip("distributed")
 pytestmark = pytest.mark.xfoil
 
 

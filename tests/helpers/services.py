@@ -43,10 +43,8 @@ def _service(*args: str, timeout: float) -> str:
 
 
 def _missing(why: str) -> None:
-    """Skip on a developer's machine; fail under CI, which must have installed every service."""
-    if os.environ.get("CI") == "true":
-        pytest.fail(why)
-    pytest.skip(why)
+    """A missing service is a failed setup, not a skipped test: scripts/setup.sh installs every one of them."""
+    pytest.fail(f"{why} (run scripts/setup.sh, which installs the services the tests use)")
 
 
 def _postgres_available() -> bool:

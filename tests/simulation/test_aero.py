@@ -120,20 +120,6 @@ def test_rom_aero_loads_a_pirom_folder_and_refuses_an_empty_one(tmp_path):
         RomAero.load(tmp_path / "empty")
 
 
-_HAS_ENSEMBLE = importlib.util.find_spec("aerorom.rom.ensemble") is not None
-
-
-@pytest.mark.skipif(_HAS_ENSEMBLE, reason="aerorom.rom.ensemble is installed: the real ensemble is loaded instead")
-def test_ensemble_folder_without_the_ensemble_module_is_a_clear_error(tmp_path):
-    from aerorom.simulation.aero import RomAero
-
-    (tmp_path / "wing").mkdir()
-    (tmp_path / "wing" / "ensemble.json").write_text("{}")
-    with pytest.raises(ImportError, match="aerorom.rom.ensemble is not available"):
-        RomAero.load(tmp_path / "wing")
-
-
-@pytest.mark.skipif(not _HAS_ENSEMBLE, reason="aerorom.rom.ensemble is not in this branch yet")
 def test_ensemble_folder_is_loaded_as_one_decider(tmp_path):
     from aerorom.rom import PIROM
     from aerorom.simulation.aero import RomAero

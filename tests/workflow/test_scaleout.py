@@ -220,7 +220,6 @@ def test_pipeline_stage_logs_to_the_mlflow_server(tmp_path, mlflow_server):  # n
 
 def test_cluster_launcher_local_mode_children_share_one_parent(tmp_path, monkeypatch):
     """hydra/launcher=cluster_local (hydra-submitit-launcher's local executor): each job is its own process."""
-    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
     done = subprocess.run(
         [
@@ -256,7 +255,6 @@ def test_cluster_launcher_local_mode_children_share_one_parent(tmp_path, monkeyp
 
 @pytest.mark.parametrize(("launcher", "target"), [("cluster", "SlurmLauncher"), ("cluster_local", "LocalLauncher")])
 def test_cluster_launcher_configs_compose_for_the_stage_apps(launcher, target):
-    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     from hydra import compose, initialize_config_dir
 
     with initialize_config_dir(config_dir=conf_dir()):

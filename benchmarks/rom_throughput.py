@@ -36,7 +36,7 @@ from aerorom.rom import PIROM
 from aerorom.rom import forward as fw
 
 ROOT = Path(__file__).resolve().parents[1]
-CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}  # = evaluation.SPEED_CASE
+CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}  # = rom.speed.SPEED_CASE
 
 
 def best_seconds(fn, number: int, repeats: int) -> float:
@@ -148,7 +148,8 @@ class Subject:
     def torch_fn(self, dtype):
         import torch
 
-        from aerorom.rom.train import ModelConfig, build_network, predict_torch
+        from aerorom.rom.config import ModelConfig
+        from aerorom.rom.train import build_network, predict_torch
 
         nets = []
         for rom in self.roms:
@@ -218,13 +219,13 @@ def _first_call_child(model_dir: str) -> None:
 
 
 def neuralfoil_fn():
-    from aerorom import evaluation as ev
+    from aerorom.rom import neuralfoil as nfm
 
     if not ev.neuralfoil_available():
         return None
     import neuralfoil as nf
 
-    kulfan = ev._kulfan_parameters(CASE["airfoil"])  # the comparison airfoil of evaluation.speed_benchmark
+    kulfan = nfm.kulfan_parameters(CASE["airfoil"])  # the comparison airfoil of evaluation.speed_benchmark
 
     def run(a, c, r):
         return nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, n_crit=9.0, model_size="xlarge")

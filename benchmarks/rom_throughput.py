@@ -221,11 +221,11 @@ def _first_call_child(model_dir: str) -> None:
 def neuralfoil_fn():
     from aerorom.rom import neuralfoil as nfm
 
-    if not ev.neuralfoil_available():
+    if not nfm.neuralfoil_available():
         return None
     import neuralfoil as nf
 
-    kulfan = nfm.kulfan_parameters(CASE["airfoil"])  # the comparison airfoil of evaluation.speed_benchmark
+    kulfan = nfm.kulfan_parameters(CASE["airfoil"])  # the comparison airfoil of rom.speed.speed_benchmark
 
     def run(a, c, r):
         return nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, n_crit=9.0, model_size="xlarge")

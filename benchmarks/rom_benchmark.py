@@ -18,8 +18,11 @@ import numpy as np
 import pandas as pd
 
 from aerorom.data.tables import read_table
-from aerorom.rom import PIROM
+from aerorom.rom import PIROM, neuralfoil
 from aerorom.rom import evaluation as ev
+from aerorom.rom import speed as rom_speed
+from aerorom.workflow.report.source_study import PAPER
+from aerorom.workflow.report.tables import ROM_METRICS, target_table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,7 +48,7 @@ def main() -> None:
             continue
         rom = PIROM.load(directory)
         row = {"variant": name, **ev.evaluate(rom, test), **ev.drag_positivity(rom)}
-        speed = ev.speed_benchmark(
+        speed = rom_speed.speed_benchmark(
             rom,
             n_single=args.n_single,
             n_batch=args.n_batch,
@@ -59,9 +62,9 @@ def main() -> None:
         speed["speedup_vs_xfoil"] = speed["xfoil_query_ms"] * 1e3 / speed["rom_query_us"]
         speed["speedup_vs_xfoil_sweep"] = speed["xfoil_sweep_point_ms"] * 1e3 / speed["rom_query_us"]
         rows.append({**row, **speed})
-    if ev.neuralfoil_available():
-        nf = ev.neuralfoil_metrics(test, prefix="test")
-        nf_speed = ev.speed_benchmark(
+    if neuralfoil.neuralfoil_available():
+        nf = neuralfoil.neuralfoil_metrics(test, prefix="test")
+        nf_speed = rom_speed.speed_benchmark(
             PIROM.load(args.models_dir / rows[0]["variant"]),
             n_single=200,
             n_batch=1000,
@@ -77,18 +80,9 @@ def main() -> None:
                 "rom_batch_us_per_query": nf_speed["neuralfoil_batch_us_per_query"],
             }
         )
-    rows.append({"variant": "paper (source study)", **ev.PAPER})
+    rows.append({"variant": "paper (source study)", **PAPER})
     table = pd.DataFrame(rows).set_index("variant")
-    accuracy = [
-        "test_cl_mae",
-        "test_cd_mae",
-        "test_cl_nmape",
-        "test_cd_nmape",
-        "test_cl_r2",
-        "test_cd_r2",
-        "test_cl_max_abs",
-        "test_cd_max_abs",
-    ]
+    accuracy = [*ROM_METRICS[:6], "test_cl_max_abs", "test_cd_max_abs"]
     speed_cols = [
         "rom_query_us",
         "rom_query_us_median",
@@ -109,7 +103,7 @@ def main() -> None:
         for name in table.index:
             if name.startswith(("paper", "NeuralFoil")):
                 continue
-            met = ev.target_table(table.loc[name].to_dict())
+            met = target_table(table.loc[name].to_dict())
             print(
                 f"  {name:12s} "
                 + "  ".join(f"{r.metric}={r.value:.4g}({'ok' if r.met else 'MISS'})" for r in met.itertuples())

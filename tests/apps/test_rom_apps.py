@@ -16,6 +16,7 @@ from aerorom.apps import train as train_app
 from aerorom.config import ConfigError
 from aerorom.metrics_files import read_metrics
 from aerorom.rom import PIROM
+from aerorom.workflow.report.tables import ROM_METRICS
 from tests.helpers.synthetic import synthetic_polars
 
 torch.set_num_threads(1)
@@ -50,15 +51,7 @@ def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
     saved = read_metrics(tmp_path / "metrics" / "evaluate" / "iteration2.json")
     assert saved == pytest.approx(metrics)
     for key in (
-        "test_cl_mae",
-        "test_cd_mae",
-        "test_cl_nmape",
-        "test_cd_nmape",
-        "test_cl_r2",
-        "test_cd_r2",
-        "rom_query_us",
-        "xfoil_query_ms",
-        "speedup_vs_xfoil",
+        *ROM_METRICS,
         "neuralfoil_test_cl_mae",
         "neuralfoil_xlarge_test_cl_mae",
         "neuralfoil_xxxlarge_test_cl_mae",

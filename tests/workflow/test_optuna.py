@@ -220,3 +220,24 @@ def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
     assert done.returncode != 0
     assert "searched model.width over" in done.stderr and "hydra.sweeper.study_name" in done.stderr
     assert optuna.trial.TrialState.RUNNING not in [t.state for t in study_at(tmp_path).trials]
+
+
+def test_two_workers_closing_the_same_orphan_at_once_do_not_crash(tmp_path, monkeypatch):
+    # the race CI met on Postgres: both workers saw the orphan RUNNING, one closed it first
+    import socket
+
+    from aerorom.workflow.sweeps import HOST_ATTR, PID_ATTR, fail_orphaned_trials
+
+    storage = f"sqlite:///{tmp_path / 'race.db'}"
+    mine = optuna.create_study(study_name="race", storage=storage)
+    trial = mine.ask()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait(timeout=60)
+    mine._storage.set_trial_system_attr(trial._trial_id, HOST_ATTR, socket.gethostname())
+    mine._storage.set_trial_system_attr(trial._trial_id, PID_ATTR, str(dead.pid))
+
+    seen = mine.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))  # my view, before the other
+    assert fail_orphaned_trials(optuna.load_study(study_name="race", storage=storage)) == [trial.number]
+    monkeypatch.setattr(mine, "get_trials", lambda **_: seen)
+    assert fail_orphaned_trials(mine) == []  # already closed by the other worker: skipped, not raised
+    assert optuna.load_study(study_name="race", storage=storage).trials[0].state == optuna.trial.TrialState.FAIL

@@ -54,7 +54,10 @@ def fail_orphaned_trials(study: optuna.Study) -> list[int]:
         pid = int(attrs[PID_ATTR])
         if pid == os.getpid() or _alive(pid):
             continue
-        study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)  # no public call for another's trial
+        try:
+            study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)  # no public call for another's trial
+        except optuna.exceptions.UpdateFinishedTrialError:
+            continue  # another worker starting at the same moment closed it first
         failed.append(trial.number)
     return failed
 

@@ -55,7 +55,14 @@ def random_rom(seed: int, weight_scale: float = 1.0, physics: dict | None = None
     }
     state = {k: v.detach().numpy().copy() for k, v in net.state_dict().items()}
     rom = PIROM(asdict(cfg), PhysicsBaseline.from_dict(physics or PHYSICS), ENVELOPE, scalers=scalers, state=state)
+    rom.outside = "extrapolate"  # the paths are compared over and well beyond the envelope
     return rom, net
+
+
+def golden_rom() -> PIROM:
+    rom = PIROM.load(GOLDEN)
+    rom.outside = "extrapolate"  # compared over and well beyond its training box, as the random models
+    return rom
 
 
 def queries(n: int, seed: int = 0):
@@ -116,7 +123,7 @@ def test_fast_path_equals_reference_paths_on_random_models(overrides):
 
 
 def test_fast_path_equals_reference_on_the_golden_fixture():
-    rom = PIROM.load(GOLDEN)
+    rom = golden_rom()
     a, c, r = queries(20000, seed=5)
     fast = rom.predict(a, c, r)
     assert_close(fast, reference_predict(rom, a, c, r))
@@ -213,7 +220,7 @@ def test_float32_path_within_its_stated_tolerance(overrides):
 
 
 def test_float32_path_on_the_golden_fixture():
-    rom = PIROM.load(GOLDEN)
+    rom = golden_rom()
     a, c, r = queries(20000, seed=2)
     cl, cd = fw.StackedForward([rom.forward], dtype=np.float32).predict(a, c, r, rom.physics, rom.positive_drag)
     ref_cl, ref_cd = rom.predict(a, c, r)
@@ -232,7 +239,7 @@ def test_saturating_activations_stay_finite_and_quiet():
 
 
 def test_memory_of_a_million_queries_is_bounded():
-    rom = PIROM.load(GOLDEN)
+    rom = golden_rom()
     a, c, r = queries(1_000_000)
     tracemalloc.start()
     try:
@@ -247,7 +254,7 @@ def test_memory_of_a_million_queries_is_bounded():
 
 
 def test_models_pickle_and_load_warm_up_leaves_nothing_shared():
-    rom = PIROM.load(GOLDEN)
+    rom = golden_rom()
     clone = pickle.loads(pickle.dumps(rom))
     a, c, r = queries(6000)
     assert_close(clone.predict(a, c, r), rom.predict(a, c, r), atol=0.0)
@@ -298,7 +305,7 @@ def test_a_forked_child_predicts_large_batches():
     """A child forked after the parent started the worker threads gets its own pool (else it would wait forever)."""
     import multiprocessing
 
-    rom = PIROM.load(GOLDEN)  # load starts the batch path's worker threads
+    rom = golden_rom()  # load starts the batch path's worker threads
     a, c, r = queries(3 * fw.ROWS_PER_THREAD_MIN)
     expected = rom.predict(a, c, r)
     with multiprocessing.get_context("fork").Pool(1) as pool:

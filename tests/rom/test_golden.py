@@ -29,10 +29,15 @@ def _queries(golden):
     return (np.array(col, dtype=float) for col in zip(*golden["queries"]))
 
 
+def _predict(rom, golden):
+    # the fixture's queries reach beyond its training box on purpose (extrapolation is reproduced too)
+    return rom.predict(*_queries(golden), outside="extrapolate")
+
+
 def test_saved_model_reproduces_golden_values():
     golden = json.loads((GOLDEN / "golden.json").read_text())
     rom = PIROM.load(GOLDEN)
-    cl, cd = rom.predict(*_queries(golden))
+    cl, cd = _predict(rom, golden)
     np.testing.assert_allclose(cl, golden["cl"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(cd, golden["cd"], rtol=0, atol=1e-14)
     assert np.all(np.diff(np.array(golden["cl"])[:4]) > 0)  # the fixture itself is physical (CL rises with alpha)
@@ -49,7 +54,7 @@ CROSS_CPU_ATOL_CD = 1e-7
 def test_retraining_with_the_seed_reproduces_the_fixture_on_any_cpu():
     golden = json.loads((GOLDEN / "golden.json").read_text())
     rom = _script().train_golden()
-    cl, cd = rom.predict(*_queries(golden))
+    cl, cd = _predict(rom, golden)
     np.testing.assert_allclose(cl, golden["cl"], rtol=0, atol=CROSS_CPU_ATOL_CL)
     np.testing.assert_allclose(cd, golden["cd"], rtol=0, atol=CROSS_CPU_ATOL_CD)
 
@@ -58,6 +63,4 @@ def test_retraining_twice_in_one_process_is_bit_identical():
     script = _script()
     first, second = script.train_golden(), script.train_golden()
     golden = json.loads((GOLDEN / "golden.json").read_text())
-    assert [a.tolist() for a in first.predict(*_queries(golden))] == [
-        b.tolist() for b in second.predict(*_queries(golden))
-    ]
+    assert [a.tolist() for a in _predict(first, golden)] == [b.tolist() for b in _predict(second, golden)]

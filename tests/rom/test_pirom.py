@@ -61,11 +61,11 @@ def test_numpy_path_equals_torch_model(data, overrides):
     c = np.linspace(0.0, 0.05, 27)
     r = np.geomspace(2e5, 2e6, 27)
     cl_t, cd_t = predict_torch(_torch_network(model), model, a, c, r)
-    cl_n, cd_n = model.predict(a, c, r)
+    cl_n, cd_n = model.predict(a, c, r, outside="extrapolate")  # the grid spans beyond the tiny training box
     np.testing.assert_allclose(cl_n, cl_t, rtol=0, atol=1e-6)
     np.testing.assert_allclose(cd_n, cd_t, rtol=0, atol=1e-6)
     for i in (0, 13, 26):  # the scalar fast path agrees with the batched one
-        cl_s, cd_s = model.predict(float(a[i]), float(c[i]), float(r[i]))
+        cl_s, cd_s = model.predict(float(a[i]), float(c[i]), float(r[i]), outside="extrapolate")
         assert cl_s == pytest.approx(cl_n[i], abs=1e-12) and cd_s == pytest.approx(cd_n[i], abs=1e-12)
 
 
@@ -81,17 +81,17 @@ def test_lift_rises_with_alpha_and_camber_in_attached_range(rom):
     a = np.linspace(-4.0, 8.0, 49)
     for camber in (0.0, 0.01, 0.03):
         for re in (3e5, 6e5, 1e6):
-            cl, _ = rom.predict(a, camber, re)
+            cl, _ = rom.predict(a, camber, re, outside="extrapolate")
             assert np.all(np.diff(cl) > 0), (camber, re)
     c = np.linspace(0.0, 0.04, 21)
     for alpha in (-2.0, 2.0, 6.0):
-        cl, _ = rom.predict(alpha, c, 6e5)
+        cl, _ = rom.predict(alpha, c, 6e5, outside="extrapolate")
         assert np.all(np.diff(cl) > 0), alpha
 
 
 def test_drag_positive_on_dense_grid_with_constraint(rom):
     aa, cc, rr = np.meshgrid(np.linspace(-20, 30, 51), np.linspace(-0.05, 0.1, 16), np.geomspace(1e4, 1e8, 17))
-    _, cd = rom.predict(aa, cc, rr)  # far beyond the envelope too: positivity is structural
+    _, cd = rom.predict(aa, cc, rr, outside="extrapolate")  # far beyond the envelope too: positivity is structural
     assert cd.shape == aa.shape and np.all(cd > 0)
 
 
@@ -146,7 +146,7 @@ def test_save_load_round_trip(rom, tmp_path):
     rom.save(tmp_path / "m")
     loaded = PIROM.load(tmp_path / "m")
     a, c, r = np.linspace(-5, 15, 41), 0.015, 7e5
-    for got, want in zip(loaded.predict(a, c, r), rom.predict(a, c, r)):
+    for got, want in zip(loaded.predict(a, c, r, outside="extrapolate"), rom.predict(a, c, r, outside="extrapolate")):
         np.testing.assert_array_equal(got, want)
     assert loaded.envelope == rom.envelope and loaded.metrics == rom.metrics and loaded.config == rom.config
     meta = json.loads((tmp_path / "m" / "meta.json").read_text())
@@ -221,6 +221,7 @@ def test_physics_only_refit_fits_the_baseline_on_train_plus_val(data):
     both = fit_pirom(pd.concat([train, val], ignore_index=True), None, config, seed=0, progress=False)[0]
     assert refit.metrics["val_objective"] == held_out.metrics["val_objective"]
     a, c, r = np.array([2.0, 8.0]), np.array([0.02, 0.04]), np.array([5e5, 1e6])
+    refit.outside = both.outside = held_out.outside = "extrapolate"  # Re 1e6 lies beyond the held-out fit's box
     np.testing.assert_allclose(refit.predict(a, c, r), both.predict(a, c, r), rtol=0, atol=1e-12)
     assert not np.allclose(refit.predict(a, c, r), held_out.predict(a, c, r), rtol=0, atol=1e-9)
 
@@ -261,6 +262,7 @@ def test_pickle_and_threads_give_the_same_predictions(rom):
         (float(a), float(c), float(r))
         for a, c, r in zip(np.linspace(-5, 15, 200), np.linspace(0, 0.04, 200), np.geomspace(3e5, 1e6, 200))
     ]
+    rom.outside = "extrapolate"  # the sweep runs beyond the tiny training box; the policy travels with the pickle
     serial = [rom.predict(*q) for q in queries]
     clone = pickle.loads(pickle.dumps(rom))
     assert [clone.predict(*q) for q in queries] == serial

@@ -67,9 +67,20 @@ def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms):
     queries = pd.DataFrame(
         {"alpha_deg": [-3.0, 0.0, 4.5, 12.0], "camber": [0.0, 0.02, 0.04, 0.01], "re": [3e5, 5e5, 8e5, 1e6]}
     )
-    predicted = load_champion(uri).predict(queries)
+    champion_model = load_champion(uri)
+    # Re 8e5 and 1e6 lie beyond the training box (Re 3e5-5e5): the served model refuses them unless asked for a
+    # policy, as PIROM.predict does
+    with pytest.raises(Exception, match=r"2 of 4 queries lie outside the model's envelope.*re=800000 outside"):
+        champion_model.predict(queries)
+    predicted = champion_model.predict(queries, params={"outside": "extrapolate"})
+    assert np.isnan(champion_model.predict(queries, params={"outside": "nan"})["cl"].to_numpy()).tolist() == [
+        False,
+        False,
+        True,
+        True,
+    ]
     cl, cd = PIROM.load(two_roms[best][0]).predict(
-        queries.alpha_deg.to_numpy(), queries.camber.to_numpy(), queries.re.to_numpy()
+        queries.alpha_deg.to_numpy(), queries.camber.to_numpy(), queries.re.to_numpy(), outside="extrapolate"
     )
     np.testing.assert_allclose(predicted["cl"].to_numpy(), cl, rtol=1e-12)
     np.testing.assert_allclose(predicted["cd"].to_numpy(), cd, rtol=1e-12)
@@ -103,7 +114,7 @@ def test_champion_loads_from_its_files_without_running_artifact_code(tmp_path, t
     uri = _register_both(tmp_path, two_roms)
     best = min(two_roms, key=lambda n: two_roms[n][1])
     rom = load_champion_files(uri, dest=str(tmp_path / "download"))
-    assert rom.predict(4.0, 0.02, 6e5) == PIROM.load(two_roms[best][0]).predict(4.0, 0.02, 6e5)
+    assert rom.predict(4.0, 0.02, 4e5) == PIROM.load(two_roms[best][0]).predict(4.0, 0.02, 4e5)
     assert not list((tmp_path / "mlartifacts").rglob("*.pkl"))  # a model from code: no pickle in the store
 
 

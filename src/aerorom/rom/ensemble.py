@@ -20,8 +20,8 @@ from scipy.special import expit
 
 from aerorom import io
 from aerorom.rom.features import BASE_INPUTS, CD_FLOOR, LIFT_FEATURE, branch_columns, feature_names
-from aerorom.rom.pirom import META_FILE, PIROM
-from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, bad_input, check_query, clip, inside
+from aerorom.rom.pirom import META_FILE, PIROM, _replace_folder
+from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, EnvelopePolicy, bad_input
 
 MANIFEST_FILE = "ensemble.json"
 ENSEMBLE_FORMAT_VERSION = 1
@@ -125,8 +125,9 @@ class _StackedNetworks:
         return np.matmul(self.last, h)[:, :, 0]
 
 
-class PIROMEnsemble:
-    """Mean of several PI-ROMs (usually one configuration trained from different seeds); PIROM's prediction API."""
+class PIROMEnsemble(EnvelopePolicy):
+    """Mean of several PI-ROMs (usually one configuration trained from different seeds); PIROM's prediction API
+    (with the out-of-envelope policy of :class:`~aerorom.rom.query.EnvelopePolicy`)."""
 
     def __init__(self, members: list[PIROM], seeds: list[int] | None = None, metrics: dict | None = None):
         if not members:
@@ -145,10 +146,7 @@ class PIROMEnsemble:
         self.config["ensemble_size"] = len(members)
         self.positive_drag = members[0].positive_drag
         env = [m.envelope for m in members]  # the box every member was trained in (normally identical)
-        self.envelope = {
-            k: (max(e[k][0] for e in env), min(e[k][1] for e in env)) for k in ("alpha_deg", "camber", "re")
-        }
-        self._bounds = tuple(self.envelope[k] for k in INPUT_NAMES)
+        self._set_envelope({k: (max(e[k][0] for e in env), min(e[k][1] for e in env)) for k in INPUT_NAMES})
         physics = [json.dumps(m.physics.to_dict(), sort_keys=True) for m in members]
         self.physics = members[0].physics if len(set(physics)) == 1 else None  # shared physics: the fast path
         has_net = [m.state is not None for m in members]
@@ -162,17 +160,12 @@ class PIROMEnsemble:
         return str(self.config.get("name", "ensemble"))
 
     # ---------------------------------------------------------------------------------------------- prediction
-    def predict(self, alpha_deg, camber, re):
-        """Mean of the members' (CL, CD); Python floats in give Python floats out (the fast path)."""
-        if type(alpha_deg) is float and type(camber) is float and type(re) is float and self._stack is not None:
-            return self._predict_scalar(alpha_deg, camber, re)
-        a, c, r = check_query(alpha_deg, camber, re)
-        outs = [m.predict(a, c, r) for m in self.members]
-        cl = np.mean([o[0] for o in outs], axis=0)
-        cd = np.mean([o[1] for o in outs], axis=0)
-        if np.ndim(cl) == 0:
-            return float(cl), float(cd)
-        return cl, cd
+    def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray):
+        if self._stack is not None and a.size == 1:
+            cl, cd = self._predict_scalar(float(a.flat[0]), float(c.flat[0]), float(r.flat[0]))
+            return np.full(a.shape, cl), np.full(a.shape, cd)
+        outs = [m._predict_checked(a, c, r) for m in self.members]  # the members share the checked queries
+        return np.mean([o[0] for o in outs], axis=0), np.mean([o[1] for o in outs], axis=0)
 
     def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:  # False for NaN: rejects NaN and inf too
@@ -181,7 +174,10 @@ class PIROMEnsemble:
             raise bad_input("camber", camber)
         if not _RE_LO <= re <= _RE_HI:
             raise bad_input("re", re)
-        assert self.physics is not None and self._stack is not None
+        if self._stack is None:  # members with their own physics: one scalar query each
+            pairs = [m._predict_scalar(alpha_deg, camber, re) for m in self.members]
+            return math.fsum(p[0] for p in pairs) / self._n, math.fsum(p[1] for p in pairs) / self._n
+        assert self.physics is not None
         cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
         log_re = math.log(re)
         out = self._stack.residuals(np.array((alpha_deg, camber, log_re, cl, 1.0)))
@@ -192,20 +188,6 @@ class PIROMEnsemble:
         if self.positive_drag:
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.fsum(np.exp(drag).tolist()) / n
         return cl + r_cl, cd + math.fsum(drag.tolist()) / n
-
-    def coefficients(self, alpha_deg, camber, re):
-        """(CL, CD) with queries outside the envelope answered at its nearest point (the SectionModel contract)."""
-        return self.predict(*clip(self.envelope, *check_query(alpha_deg, camber, re)))
-
-    def in_envelope(self, alpha_deg, camber, re):
-        """True where the query lies inside the members' common training (alpha, camber, Re) box."""
-        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
-            (a0, a1), (c0, c1), (r0, r1) = self._bounds
-            if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
-                raise ValueError(f"non-finite query alpha_deg={alpha_deg}, camber={camber}, re={re}")
-            return a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1
-        ok = inside(self.envelope, *check_query(alpha_deg, camber, re))
-        return bool(ok) if ok.shape == () else ok
 
     # ---------------------------------------------------------------------------------------------- persistence
     def manifest(self) -> dict:
@@ -233,15 +215,7 @@ class PIROMEnsemble:
                 digests.append(json.loads((work / folder / META_FILE).read_text()).get("state_sha256"))
             manifest["state_sha256"] = digests
             io.write_json(work / MANIFEST_FILE, manifest)
-            old = None
-            if directory.exists():
-                old = directory.with_name(f".{directory.name}.old-{os.getpid()}")
-                if old.exists():
-                    shutil.rmtree(old)
-                os.replace(directory, old)
-            os.replace(work, directory)
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
+            _replace_folder(work, directory)
         finally:
             if work.exists():
                 shutil.rmtree(work)

@@ -32,7 +32,7 @@ class EvaluateConfig:
 def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with ``cl_pred``, ``cd_pred``, signed errors and the envelope flag."""
     a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
-    cl, cd = rom.predict(a, c, r)
+    cl, cd = rom.predict(a, c, r, outside="extrapolate")  # a test split may extrapolate on purpose: flagged below
     out = df.copy()
     out["cl_pred"], out["cd_pred"] = cl, cd
     out["cl_err"], out["cd_err"] = cl - out["cl"], cd - out["cd"]

@@ -21,7 +21,7 @@ from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.features import CD_FLOOR, branch_columns, feature_names
 from aerorom.rom.forward import NumpyForward
 from aerorom.rom.forward import warm_up as warm_up_batch
-from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, as_envelope, bad_input, check_query, clip, inside
+from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, EnvelopePolicy, as_envelope, bad_input
 
 STATE_FILE = "pirom.pt"
 META_FILE = "meta.json"
@@ -31,8 +31,12 @@ SCALAR_LOOP_MAX = 6
 (_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
 
 
-class PIROM:
-    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number."""
+class PIROM(EnvelopePolicy):
+    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number.
+
+    ``predict``, ``coefficients`` and ``in_envelope`` (with the out-of-envelope policy) come from
+    :class:`~aerorom.rom.query.EnvelopePolicy`.
+    """
 
     def __init__(
         self,
@@ -45,7 +49,7 @@ class PIROM:
     ):
         self.config = dict(config)
         self.physics = physics
-        self.envelope = as_envelope(envelope)
+        self._set_envelope(as_envelope(envelope))
         self.scalers = scalers
         self.state = state
         self.metrics = dict(metrics or {})
@@ -69,24 +73,16 @@ class PIROM:
         return str(self.config.get("name", "pirom"))
 
     # ---------------------------------------------------------------------------------------------- prediction
-    def predict(self, alpha_deg, camber, re):
-        """(CL, CD); NumPy broadcasting, Python floats in give Python floats out (the fast path)."""
-        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
-            return self._predict_scalar(alpha_deg, camber, re)
-        a, c, r = self._check_arrays(alpha_deg, camber, re)
+    def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray):
         shape = a.shape
         a, c, r = a.ravel(), c.ravel(), r.ravel()
         if a.size <= SCALAR_LOOP_MAX:  # a batch pass has ~30 us of fixed cost
             pairs = [self._predict_scalar(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]
-            if shape == ():
-                return pairs[0]
             return np.array([p[0] for p in pairs]).reshape(shape), np.array([p[1] for p in pairs]).reshape(shape)
         if self.forward is None:
             cl, cd = self.physics.predict(a, c, r)
         else:  # physics, features, network and residuals fused chunk by chunk (bounded memory)
             cl, cd = self.forward.stacked.predict(a, c, r, self.physics, self.positive_drag)
-        if shape == ():
-            return float(cl[0]), float(cd[0])
         return cl.reshape(shape), cd.reshape(shape)
 
     def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
@@ -105,25 +101,6 @@ class PIROM:
         if self.positive_drag:
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
         return cl + r_cl, cd + r_cd
-
-    @staticmethod
-    def _check_arrays(alpha_deg, camber, re):
-        return check_query(alpha_deg, camber, re)
-
-    def coefficients(self, alpha_deg, camber, re):
-        """(CL, CD) with queries outside the envelope answered at its nearest point (the :class:`SectionModel`
-        contract, as the simulation's aero models do)."""
-        return self.predict(*clip(self.envelope, *check_query(alpha_deg, camber, re)))
-
-    def in_envelope(self, alpha_deg, camber, re):
-        """True where the query lies inside the training data's (alpha, camber, Re) box."""
-        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
-            (a0, a1), (c0, c1), (r0, r1) = self._envelope_bounds
-            if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
-                raise ValueError(f"non-finite query alpha_deg={alpha_deg}, camber={camber}, re={re}")
-            return a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1
-        ok = inside(self.envelope, *check_query(alpha_deg, camber, re))
-        return bool(ok) if ok.shape == () else ok
 
     # ---------------------------------------------------------------------------------------------- persistence
     def meta(self) -> dict:

@@ -93,7 +93,7 @@ def plot_lift_surface(rom: Predictor, re: float, alpha_range=None, camber_range=
     (a_lo, a_hi), (c_lo, c_hi) = alpha_range or env["alpha_deg"], camber_range or env["camber"]
     a, c = np.linspace(a_lo, a_hi, n), np.linspace(c_lo, c_hi, n)
     aa, cc = np.meshgrid(a, c)
-    cl, cd = rom.predict(aa, cc, np.full_like(aa, re))
+    cl, cd = rom.predict(aa, cc, np.full_like(aa, re), outside="extrapolate")  # beyond the outline on purpose
     fig, axes = _grid(2, 5.0, 4.0)
     for ax, values, label in ((axes[0], cl, "CL"), (axes[1], cl / cd, "CL/CD")):
         cs = ax.contourf(aa, cc, values, levels=20, cmap="viridis")

@@ -5,7 +5,10 @@ and a Reynolds number [-]. The PI-ROM and the simulation's aero adapters (XFOIL 
 satisfy :class:`SectionModel`, so a controller can decide with any of them.
 
 The *envelope* is the box of the data a model was fitted on: ``{"alpha_deg": (lo, hi), "camber": (lo, hi),
-"re": (lo, hi)}``. Outside it a model extrapolates; callers are told (``in_envelope``) and count it.
+"re": (lo, hi)}``. Outside it a network extrapolates (alpha 89 deg gave CL 8.3, L/D 19,000), so a prediction there
+is never returned unannounced: :class:`EnvelopePolicy` gives the PI-ROM and its ensemble ``predict(...,
+outside=...)`` with the policies of :data:`OUTSIDE_POLICIES` (default ``"raise"``) and counts every query answered
+outside (``outside_count``).
 """
 
 from __future__ import annotations
@@ -25,6 +28,11 @@ INPUT_NAMES = QUERY_COLUMNS
 VALID_RANGE = {"alpha_deg": (-90.0, 90.0), "camber": (-0.2, 0.2), "re": (1e3, 1e9)}
 #: Relative slack on the envelope's bounds, so a value written back from JSON (or a clipped one) still counts as in.
 ENVELOPE_SLACK = 1e-9
+#: What ``predict`` does with a query outside the envelope: ``raise`` (the default: an error naming the input, its
+#: value and the envelope), ``clip`` (answer at the nearest envelope point, as :meth:`SectionModel.coefficients`),
+#: ``nan`` (NaN for those queries, the others answered), ``extrapolate`` (the network's answer as it is: for a
+#: protocol that measures extrapolation on purpose, e.g. the source study's unseen Re 1e6).
+OUTSIDE_POLICIES = ("raise", "clip", "nan", "extrapolate")
 
 Envelope = dict[str, tuple[float, float]]
 
@@ -48,9 +56,14 @@ class SectionModel(Protocol):
 class Predictor(SectionModel, Protocol):
     """A section model that also answers raw (unclipped) predictions: the PI-ROM and its seed ensemble."""
 
-    def predict(self, alpha_deg, camber, re) -> tuple[Any, Any]:
-        """(cl, cd) at the queries as given (floats in, floats out; arrays broadcast)."""
+    def predict(self, alpha_deg, camber, re, outside: str | None = None) -> tuple[Any, Any]:
+        """(cl, cd) at the queries (floats in, floats out; arrays broadcast); ``outside`` chooses what happens to
+        queries outside :attr:`envelope` (:data:`OUTSIDE_POLICIES`)."""
         ...
+
+
+class OutsideEnvelope(ValueError):
+    """A query outside the model's envelope under the ``raise`` policy."""
 
 
 def bad_input(name: str, value: object) -> ValueError:
@@ -104,15 +117,148 @@ def as_envelope(raw: Mapping[str, object]) -> Envelope:
     return out
 
 
+def widened(envelope: Envelope) -> tuple[tuple[float, float], ...]:
+    """The envelope's (lo, hi) per input in :data:`INPUT_NAMES` order, widened by :data:`ENVELOPE_SLACK`."""
+    return tuple(
+        (lo - ENVELOPE_SLACK * max(1.0, abs(lo)), hi + ENVELOPE_SLACK * max(1.0, abs(hi)))
+        for lo, hi in (envelope[k] for k in INPUT_NAMES)
+    )
+
+
 def inside(envelope: Envelope, a: np.ndarray, c: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Boolean mask of the (already checked, broadcast) queries lying in ``envelope``."""
     ok = np.ones(np.shape(a), dtype=bool)
-    for values, key in ((a, "alpha_deg"), (c, "camber"), (r, "re")):
-        lo, hi = envelope[key]
-        ok &= (values >= lo - ENVELOPE_SLACK * max(1.0, abs(lo))) & (values <= hi + ENVELOPE_SLACK * max(1.0, abs(hi)))
+    for values, (lo, hi) in zip((a, c, r), widened(envelope)):
+        ok &= (values >= lo) & (values <= hi)
     return ok
 
 
 def clip(envelope: Envelope, a: np.ndarray, c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The queries moved to the nearest point of ``envelope``."""
     return (np.clip(a, *envelope["alpha_deg"]), np.clip(c, *envelope["camber"]), np.clip(r, *envelope["re"]))
+
+
+def check_policy(outside: object) -> str:
+    if outside not in OUTSIDE_POLICIES:
+        raise ValueError(
+            f"outside={outside!r} is not a policy for queries outside the envelope; choose from "
+            f"{list(OUTSIDE_POLICIES)}"
+        )
+    return str(outside)
+
+
+def outside_error(envelope: Envelope, a: np.ndarray, c: np.ndarray, r: np.ndarray, ok: np.ndarray) -> OutsideEnvelope:
+    """The ``raise`` policy's error: how many queries are outside, the first one, which input and the envelope."""
+    first = int(np.flatnonzero(~ok.ravel())[0])
+    values = {k: float(v.ravel()[first]) for k, v in zip(INPUT_NAMES, (a, c, r))}
+    lows = widened(envelope)
+    beyond = [
+        f"{k}={values[k]:g} outside [{envelope[k][0]:g}, {envelope[k][1]:g}]"
+        for k, (lo, hi) in zip(INPUT_NAMES, lows)
+        if not lo <= values[k] <= hi
+    ]
+    count = f"{ok.size - int(np.count_nonzero(ok))} of {ok.size} queries lie" if ok.size > 1 else "the query lies"
+    return OutsideEnvelope(
+        f"{count} outside the model's envelope (the training data's box); first: {', '.join(beyond)}. "
+        f"A network's answer there is an extrapolation: pass outside='clip' (nearest envelope point), 'nan' or "
+        f"'extrapolate' to predict(), or set the model's .outside, to choose deliberately"
+    )
+
+
+class EnvelopePolicy:
+    """``predict`` / ``coefficients`` / ``in_envelope`` of a trained section model, with the envelope policy.
+
+    Subclasses set :attr:`envelope` through :meth:`_set_envelope` and implement ``_predict_scalar(a, c, r)`` (Python
+    floats inside the envelope -> (cl, cd) floats) and ``_predict_checked(a, c, r)`` (checked, broadcast arrays ->
+    (cl, cd) arrays of their shape). :attr:`outside` is the default policy of :meth:`predict`;
+    :attr:`outside_count` counts the queries answered outside the envelope (clipped, NaN or extrapolated) since the
+    model was built or the count was reset.
+    """
+
+    envelope: Envelope
+    outside_count: int = 0
+    _outside: str = "raise"
+    _bounds: tuple[tuple[float, float], ...]
+
+    @property
+    def outside(self) -> str:
+        """The default policy of :meth:`predict` for queries outside the envelope (checked when set)."""
+        return self._outside
+
+    @outside.setter
+    def outside(self, policy: str) -> None:
+        self._outside = check_policy(policy)
+
+    def _set_envelope(self, envelope: Envelope) -> None:
+        self.envelope = envelope
+        self._bounds = widened(envelope)
+        self.outside_count = 0
+
+    def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        raise NotImplementedError
+
+    def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def predict(self, alpha_deg, camber, re, outside: str | None = None):
+        """(CL, CD) at angle of attack [deg], camber [fraction of chord] and Reynolds number [-].
+
+        NumPy broadcasting; Python floats in give Python floats out (the fast path). Queries outside the envelope
+        follow ``outside`` (default :attr:`outside`, see :data:`OUTSIDE_POLICIES`); non-finite or implausible
+        inputs (camber in percent, alpha beyond +-90 deg) are always a ValueError naming the input.
+        """
+        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
+            (a0, a1), (c0, c1), (r0, r1) = self._bounds
+            if a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1:  # False for NaN as well
+                return self._predict_scalar(alpha_deg, camber, re)
+            return self._scalar_outside(alpha_deg, camber, re, outside)
+        a, c, r = check_query(alpha_deg, camber, re)
+        ok = inside(self.envelope, a, c, r)
+        n_out = ok.size - int(np.count_nonzero(ok))
+        policy = self._outside if outside is None else check_policy(outside)
+        if n_out:
+            if policy == "raise":
+                raise outside_error(self.envelope, a, c, r, ok)
+            self.outside_count += n_out
+            if policy == "clip":
+                a, c, r = clip(self.envelope, a, c, r)
+        cl, cd = self._predict_checked(a, c, r)
+        if n_out and policy == "nan":
+            cl, cd = np.where(ok, cl, np.nan), np.where(ok, cd, np.nan)
+        if np.ndim(cl) == 0:
+            return float(cl), float(cd)
+        return cl, cd
+
+    def _scalar_outside(self, alpha_deg: float, camber: float, re: float, outside: str | None) -> tuple[float, float]:
+        """A float query outside the envelope, without the array path's set-up cost."""
+        values = (alpha_deg, camber, re)
+        for name, value in zip(INPUT_NAMES, values):
+            lo, hi = VALID_RANGE[name]
+            if not lo <= value <= hi:  # False for NaN and inf
+                raise bad_input(name, value)
+        policy = self._outside if outside is None else check_policy(outside)
+        if policy == "raise":
+            a, c, r = (np.array(v) for v in values)
+            raise outside_error(self.envelope, a, c, r, np.array(False))
+        self.outside_count += 1
+        if policy == "nan":
+            return math.nan, math.nan
+        if policy == "clip":
+            (a0, a1), (c0, c1), (r0, r1) = (self.envelope[k] for k in INPUT_NAMES)
+            alpha_deg, camber, re = min(max(alpha_deg, a0), a1), min(max(camber, c0), c1), min(max(re, r0), r1)
+        return self._predict_scalar(alpha_deg, camber, re)
+
+    def coefficients(self, alpha_deg, camber, re):
+        """(CL, CD) with queries outside the envelope answered at its nearest point (the :class:`SectionModel`
+        contract, as the simulation's aero models do); they are counted in :attr:`outside_count`."""
+        return self.predict(alpha_deg, camber, re, outside="clip")
+
+    def in_envelope(self, alpha_deg, camber, re):
+        """True where the query lies inside the training data's (alpha, camber, Re) box."""
+        if type(alpha_deg) is float and type(camber) is float and type(re) is float:
+            if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
+                raise ValueError(f"non-finite query alpha_deg={alpha_deg}, camber={camber}, re={re}")
+            (a0, a1), (c0, c1), (r0, r1) = self._bounds
+            return a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1
+        ok = inside(self.envelope, *check_query(alpha_deg, camber, re))
+        return bool(ok) if ok.shape == () else ok

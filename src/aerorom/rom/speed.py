@@ -38,8 +38,9 @@ def speed_benchmark(
 
     case = dict(SPEED_CASE if case is None else case)
     a, c, r = float(case["alpha_deg"]), float(case["camber"]), float(case["re"])
-    rom.predict(a, c, r)  # warm-up
-    single, single_median = _per_call_seconds(lambda: rom.predict(a, c, r), n_single, repeats)
+    # the source study's case (Re 1e6) lies outside the paper models' envelope (Re 3e5-8e5): timed as extrapolated
+    rom.predict(a, c, r, outside="extrapolate")  # warm-up
+    single, single_median = _per_call_seconds(lambda: rom.predict(a, c, r, outside="extrapolate"), n_single, repeats)
     rng = np.random.default_rng(0)
     env = rom.envelope
     ab, cb = rng.uniform(*env["alpha_deg"], n_batch), rng.uniform(*env["camber"], n_batch)

@@ -202,7 +202,8 @@ def select_check(val_loss: np.ndarray, selection: str, window: int = 5, toleranc
 
 
 def split_metrics(rom: PIROM | PIROMEnsemble, df: pd.DataFrame, prefix: str) -> dict[str, float]:
-    cl, cd = rom.predict(df["alpha_deg"].to_numpy(float), df["camber"].to_numpy(float), df["re"].to_numpy(float))
+    a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    cl, cd = rom.predict(a, c, r, outside="extrapolate")  # val/test may lie beyond the fitted box by design
     return coefficient_metrics(df["cl"], df["cd"], cl, cd, prefix)
 
 

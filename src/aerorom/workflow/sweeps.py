@@ -55,7 +55,8 @@ def fail_orphaned_trials(study: optuna.Study) -> list[int]:
         if pid == os.getpid() or _alive(pid):
             continue
         try:
-            study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)  # no public call for another's trial
+            # no public call closes another process's trial
+            study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
         except optuna.exceptions.UpdateFinishedTrialError:
             continue  # another worker starting at the same moment closed it first
         failed.append(trial.number)

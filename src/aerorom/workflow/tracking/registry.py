@@ -18,14 +18,21 @@ import numpy as np
 import pandas as pd
 from mlflow.pyfunc import PythonModel
 
+from aerorom.rom.query import EnvelopePolicy
 from aerorom.workflow.tracking._mlflow_compat import fluent_uri
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, PYFUNC_INPUTS, REGISTERED_MODEL, resolve_tracking_uri
 from aerorom.workflow.tracking.provenance import in_multirun
 from aerorom.workflow.tracking.runs import MlflowRun, NullRun
 
+OUTSIDE_DEFAULT = EnvelopePolicy._outside  # the served model refuses what PIROM.predict refuses
+
 
 class PIROMPyfunc(PythonModel):
-    """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``."""
+    """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``.
+
+    Queries outside the model's envelope are refused by default, naming the first one; the ``outside`` param
+    (``params={"outside": "nan"}``, or ``clip`` / ``extrapolate``) chooses another policy, as in ``PIROM.predict``.
+    """
 
     def load_context(self, context: Any) -> None:
         from aerorom.rom.ensemble import load_model
@@ -38,8 +45,9 @@ class PIROMPyfunc(PythonModel):
         missing = [c for c in PYFUNC_INPUTS if c not in model_input.columns]
         if missing:
             raise ValueError(f"model input lacks column(s) {missing}; expected columns {list(PYFUNC_INPUTS)}")
-        args = [model_input[c].to_numpy(dtype=float) for c in PYFUNC_INPUTS]
-        cl, cd = self.rom.predict(*args)
+        a, c, r = (model_input[k].to_numpy(dtype=float) for k in PYFUNC_INPUTS)
+        outside = (params or {}).get("outside", OUTSIDE_DEFAULT)
+        cl, cd = self.rom.predict(a, c, r, outside=str(outside))
         return pd.DataFrame(
             {"cl": np.asarray(cl, dtype=float), "cd": np.asarray(cd, dtype=float)}, index=model_input.index
         )
@@ -53,11 +61,12 @@ def should_register(policy: str) -> bool:
 
 def _pyfunc_signature() -> Any:
     from mlflow.models import ModelSignature
-    from mlflow.types import ColSpec, Schema
+    from mlflow.types import ColSpec, ParamSchema, ParamSpec, Schema
 
     return ModelSignature(
         inputs=Schema([ColSpec("double", c) for c in PYFUNC_INPUTS]),
         outputs=Schema([ColSpec("double", "cl"), ColSpec("double", "cd")]),
+        params=ParamSchema([ParamSpec("outside", "string", OUTSIDE_DEFAULT)]),
     )
 
 

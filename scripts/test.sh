@@ -5,7 +5,8 @@ set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export MPLBACKEND=Agg
 [ -x .venv/bin/python ] || bash scripts/setup.sh
-.venv/bin/python -m pytest -q "$@"
+# the ten slowest tests are printed on every run: the figures the next step on suite time starts from
+.venv/bin/python -m pytest -q --durations=10 "$@"
 code=$?
 if [ "$code" -eq 5 ]; then
   echo "ERROR: pytest collected no tests" >&2

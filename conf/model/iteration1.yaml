@@ -12,7 +12,7 @@ width: 32
 depth: 2
 activation: tanh
 linear_layers: 0
-# Adam on the standardised residuals (MSE), cosine learning-rate decay, best-on-validation state kept.
+# Adam on the standardised residuals (MSE), cosine learning-rate decay.
 lr: 0.003
 lr_final: 3.0e-05
 weight_decay: 0.0001
@@ -28,3 +28,9 @@ attached_alpha_max_deg: 10.0
 # is then retrained from the same seed on train+val for the selected number of epochs, so it has all three training
 # Re to extrapolate to the test Re from. Its val_* metrics are those of the held-out fit.
 refit_with_val: true
+# Selection: the validation curve is flat and noisy (+-10 % check to check) from a few hundred epochs on, so its
+# single lowest check is noise: one ulp of difference in the training targets (what another CPU's kernels give)
+# moved tuned's best epoch from 640 to 920 and its val objective by 3 %. "smoothed" keeps the first check whose
+# 5-check trailing mean is within 2 % of the smoothed minimum: the same epoch under kernels=default, 1 and 4 ulps
+# (benchmarks/rom_repro.py, metrics/seeds/<variant>_repro.json).
+selection: smoothed

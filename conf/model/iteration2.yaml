@@ -1,30 +1,10 @@
-# Iteration 2 of the source study (the default model): the drag residual also sees the physics CL, and the drag
-# residual is a multiplicative factor exp(r) on the drag polar, so CD > 0 everywhere.
+# Iteration 2 of the source study (the default model): iteration 1's network and training, but the drag residual
+# also sees the physics CL, and it is a multiplicative factor exp(r) on the drag polar, so CD > 0 everywhere.
 # Schema: aerorom.rom.train.ModelConfig.
+defaults:
+  - iteration1
+  - _self_
+
 name: iteration2
-residual: true
-inputs: [alpha_deg, camber, log_re]
 lift_input: true
 positive_drag: true
-# network: per branch (lift, drag) `depth` hidden layers of `width` with `activation`, then `linear_layers`
-# plain linear layers, then one output. Smooth activations extrapolate smoothly in log Re (test Re is outside).
-width: 32
-depth: 2
-activation: tanh
-linear_layers: 0
-# Adam on the standardised residuals (MSE), cosine learning-rate decay, best-on-validation state kept.
-lr: 0.003
-lr_final: 3.0e-05
-weight_decay: 0.0001
-epochs: 3000
-batch_size: 0
-cl_loss_weight: 1.0
-cd_loss_weight: 1.0
-eval_every: 10
-# alpha range [deg] of the physics least-squares fit (the formulas model attached flow)
-attached_alpha_min_deg: -5.0
-attached_alpha_max_deg: 10.0
-# Validation is the highest training Re (dataset.val_re), so selection trains on 3e5/5e5 only; the deployed model
-# is then retrained from the same seed on train+val for the selected number of epochs, so it has all three training
-# Re to extrapolate to the test Re from. Its val_* metrics are those of the held-out fit.
-refit_with_val: true

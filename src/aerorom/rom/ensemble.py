@@ -16,113 +16,28 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from scipy.special import expit
 
 from aerorom import io
-from aerorom.rom.features import BASE_INPUTS, CD_FLOOR, LIFT_FEATURE, branch_columns, feature_names
+from aerorom.rom.features import CD_FLOOR
+from aerorom.rom.forward import StackedForward
 from aerorom.rom.pirom import META_FILE, PIROM
 from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, bad_input, check_query, clip, inside
 
 MANIFEST_FILE = "ensemble.json"
 ENSEMBLE_FORMAT_VERSION = 1
-RAW = (*BASE_INPUTS, LIFT_FEATURE)  # raw feature order of the stacked network (alpha, camber, ln Re, CL_phys)
 (_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
-_ACTIVATIONS = {
-    "tanh": np.tanh,
-    "sigmoid": expit,
-    "silu": lambda h: h * expit(h),
-    "softplus": lambda h: np.logaddexp(0.0, h),
-    "relu": lambda h: np.maximum(h, 0.0),
-}
 
 
-def _branch_maps(member: PIROM, prefix: str, columns: list[int], target: int, re_col: int | None):
-    """One branch of one member as [(W, b)] on raw features (RAW order), de-standardised; an activation follows
-    every map except the last, which yields (f,) or, with ``re_coupling: linear``, (f, g) with residual f + ln Re g."""
-    state, s, cfg = member.state or {}, member.scalers or {}, member.config
-    idx = sorted({int(k.split(".")[1]) for k in state if k.startswith(prefix + ".") and k.endswith(".weight")})
-    layers = [
-        (np.asarray(state[f"{prefix}.{i}.weight"], float), np.asarray(state[f"{prefix}.{i}.bias"], float)) for i in idx
-    ]
-    mean, std = np.asarray(s["feature_mean"], float), np.asarray(s["feature_std"], float)
-    t_mean, t_std = float(s["target_mean"][target]), float(s["target_std"][target])
-    positions = np.array([RAW.index(n) for n in s["feature_names"]])
-    w0, b0 = layers[0]
-    scaled = w0 / std[columns]
-    wide = np.zeros((w0.shape[0], len(RAW)))
-    wide[:, positions[columns]] = scaled
-    maps = [(wide, b0 - scaled @ mean[columns])] + layers[1:]
-    depth = int(cfg["depth"])
-    hidden, chain = maps[:depth], maps[depth:]
-    w_out, b_out = chain[0]
-    for w, b in chain[1:]:  # identity layers and the output layer multiply out
-        w_out, b_out = w @ w_out, w @ b_out + b
-    if re_col is None:
-        return hidden + [(w_out * t_std, b_out * t_std + t_mean)]
-    shift, scale = mean[re_col] / std[re_col], t_std / std[re_col]
-    w_f = (w_out[0] - shift * w_out[1]) * t_std
-    b_f = (b_out[0] - shift * b_out[1]) * t_std + t_mean
-    return hidden + [(np.vstack([w_f, w_out[1] * scale]), np.array([b_f, b_out[1] * scale]))]
-
-
-# Pre-activation of the "bias neuron" carried through each hidden layer (as in forward.py): every layer is then one
-# (batched) product with no separate bias add; NumPy call overhead dominates at this size.
-_BIAS_INPUT = 40.0
-
-
-class _StackedNetworks:
-    """All members' lift and drag branches as one batch B = 2 * members (lift rows first, then drag)."""
-
-    def __init__(self, members: list[PIROM]):
-        cfg = members[0].config
-        self.activation = _ACTIVATIONS[str(cfg["activation"])]
-        self.depth = int(cfg["depth"])
-        self.re_linear = cfg.get("re_coupling", "input") == "linear"
-        branches = []
-        for prefix, target in (("lift", 0), ("drag", 1)):
-            for m in members:
-                lift_cl_phys, lift_input = bool(m.config.get("lift_cl_phys")), bool(m.config["lift_input"])
-                names = feature_names(m.config["inputs"], lift_input, lift_cl_phys)
-                lift_cols, drag_cols, re_col = branch_columns(
-                    names, m.config.get("re_coupling", "input"), lift_cl_phys, lift_input
-                )
-                branches.append(_branch_maps(m, prefix, lift_cols if target == 0 else drag_cols, target, re_col))
-        self.n_branch = len(branches)
-        carried = float(self.activation(np.array([_BIAS_INPUT]))[0])
-        augmented = []  # per layer: (B, out (+1 bias neuron), in + 1)
-        for i in range(len(branches[0])):
-            v = 1.0 if i == 0 else carried
-            hidden = i < len(branches[0]) - 1
-            mats = []
-            for b in branches:
-                w, bias = b[i]
-                aug = np.column_stack([w, bias / v])
-                if hidden:
-                    row = np.zeros(aug.shape[1])
-                    row[-1] = _BIAS_INPUT / v
-                    aug = np.vstack([aug, row])
-                mats.append(aug)
-            augmented.append(np.stack(mats))
-        if self.depth == 0:
-            self.first = None
-            self.last = np.ascontiguousarray(augmented[0])
-            self.hidden = []
-        else:
-            first = augmented[0]
-            self.first = np.ascontiguousarray(first.reshape(-1, first.shape[2]))  # all branches: one mat-vec
-            self.shape = (self.n_branch, first.shape[1], 1)
-            self.hidden = [np.ascontiguousarray(w) for w in augmented[1:-1]]
-            self.last = np.ascontiguousarray(augmented[-1])
-
-    def residuals(self, x: np.ndarray) -> np.ndarray:
-        """(F + 1,) raw features with a trailing 1 -> (B, n_out) raw residual outputs (before the ln Re coupling)."""
-        if self.first is None:
-            return np.matmul(self.last, x)
-        act = self.activation
-        h = act(self.first.dot(x)).reshape(self.shape)
-        for w in self.hidden:
-            h = act(np.matmul(w, h))
-        return np.matmul(self.last, h)[:, :, 0]
+def _stacked_networks(members: list[PIROM]) -> StackedForward:
+    """All members' networks as one ``forward.StackedForward`` (the batch path's evaluator, also used for single
+    queries), its single-query path run a few times so the caller's first query is as fast as the rest (the first
+    stacked ``matmul`` of a shape pays one-off set-up costs; each member's own load only warmed its own path)."""
+    forwards = [m.forward for m in members if m.forward is not None]  # all of them: the caller checks
+    stack = StackedForward(forwards)
+    centre = forwards[0].feature_mean.tolist()  # the training data's mean features: a typical query
+    for _ in range(3):
+        stack.single(*centre)
+    return stack
 
 
 class PIROMEnsemble:
@@ -154,7 +69,7 @@ class PIROMEnsemble:
         has_net = [m.state is not None for m in members]
         if any(has_net) and not all(has_net):
             raise ValueError("ensemble members must all have a residual network, or none")
-        self._stack = _StackedNetworks(members) if all(has_net) and self.physics is not None else None
+        self._stack = _stacked_networks(members) if all(has_net) else None
         self._n = len(members)
 
     @property
@@ -181,17 +96,17 @@ class PIROMEnsemble:
             raise bad_input("camber", camber)
         if not _RE_LO <= re <= _RE_HI:
             raise bad_input("re", re)
-        assert self.physics is not None and self._stack is not None
-        cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
-        log_re = math.log(re)
-        out = self._stack.residuals(np.array((alpha_deg, camber, log_re, cl, 1.0)))
-        res = out[:, 0] + log_re * out[:, 1] if self._stack.re_linear else out[:, 0]
         n = self._n
-        lift, drag = res[:n].tolist(), res[n:]
-        r_cl = math.fsum(lift) / n
-        if self.positive_drag:
-            return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.fsum(np.exp(drag).tolist()) / n
-        return cl + r_cl, cd + math.fsum(drag.tolist()) / n
+        if self.physics is None:  # members with their own physics fits: each member's network sees its own CL
+            pairs = [m._predict_scalar(alpha_deg, camber, re) for m in self.members]
+            return sum(p[0] for p in pairs) / n, sum(p[1] for p in pairs) / n
+        assert self._stack is not None
+        cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
+        res = self._stack.single(alpha_deg, camber, math.log(re), cl)  # [lift_0, drag_0, lift_1, ...]
+        r_cl = sum(res[0::2]) / n
+        if self.positive_drag:  # each member's CD is max(CD_phys, floor) * exp(r): the factor is common
+            return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * sum(map(math.exp, res[1::2])) / n
+        return cl + r_cl, cd + sum(res[1::2]) / n
 
     def coefficients(self, alpha_deg, camber, re):
         """(CL, CD) with queries outside the envelope answered at its nearest point (the SectionModel contract)."""

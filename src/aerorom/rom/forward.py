@@ -10,6 +10,7 @@ between them are multiplied together. Two evaluators use those maps:
   and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
   rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
   cache), and large batches are split over threads (NumPy's BLAS calls and ufuncs release the GIL).
+  ``StackedForward.single`` is the K-member single-query path (one stacked call per layer for all members).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import os
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 from itertools import pairwise
 from typing import Any
 
@@ -201,13 +203,22 @@ class NumpyForward:
         accuracy (``StackedForward``); float64, the default, matches the single-query path to rounding."""
         self.stacked = StackedForward([self], dtype=dtype)
 
-    def single(self, x: Any, log_re: float) -> tuple[float, float]:
-        """One query: ``x`` is the raw feature vector with a trailing 1.0 (length F + 1, an array or a tuple of
-        floats); ``log_re`` is ``x[2]``.
+    def single(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> tuple[float, float]:
+        """(CL residual, CD residual) of one query, raw features as Python floats.
 
-        ``ndarray.dot`` (the method) costs ~0.4 us less per call than ``np.dot`` at this size; with ~6 NumPy calls
-        per query that call overhead is most of the latency.
+        The features go into this thread's preallocated input vector (four item assignments cost less than half
+        of what converting a tuple inside ``ndarray.dot`` does, and a per-thread vector keeps concurrent callers
+        apart). ``ndarray.dot`` (the method) costs ~0.4 us less per call than ``np.dot`` at this size; with ~6
+        NumPy calls per query that call overhead is most of the latency.
         """
+        try:
+            x = _per_thread.x
+        except AttributeError:
+            x = _single_input()
+        x[0] = alpha_deg
+        x[1] = camber
+        x[2] = log_re
+        x[3] = cl_phys
         act, hidden = self.activation, self._hidden
         if len(hidden) == 2:  # the source design, unrolled: the loop below costs ~0.3 us more
             x = act(hidden[1].dot(act(hidden[0].dot(x))))
@@ -219,6 +230,20 @@ class NumpyForward:
             return f_cl + log_re * g_cl, f_cd + log_re * g_cd
         r_cl, r_cd = self._last.dot(x).tolist()
         return r_cl, r_cd
+
+
+def _single_input() -> np.ndarray:
+    """This thread's input vector of the single-query paths: the raw features (RAW_FEATURES order, overwritten on
+    every call) and the constant 1.0 that carries the first map's bias."""
+    x = _per_thread.x = np.ones(len(RAW_FEATURES) + 1)
+    return x
+
+
+def _in_place(act: Callable[..., Any], needs_scratch: bool, v: np.ndarray) -> np.ndarray:
+    """A batch activation (in place, with a scratch array if it needs one) as a function returning its input; a
+    module function under ``functools.partial`` so that a model still pickles."""
+    act(v, np.empty_like(v) if needs_scratch else None)
+    return v
 
 
 # ------------------------------------------------------------------------------------------------ batch evaluation
@@ -351,6 +376,7 @@ class StackedForward:
         members = list(members)
         if not members:
             raise ValueError("StackedForward needs at least one model")
+        self.members = members
         self.dtype = np.dtype(dtype)
         if self.dtype not in (np.float64, np.float32):
             raise ValueError(f"dtype must be float64 or float32, got {self.dtype}")
@@ -405,6 +431,22 @@ class StackedForward:
         row_bytes = 2 * self.n_members * (h + 1) * self.dtype.itemsize
         rows = np.clip(CHUNK_BYTES // max(row_bytes, 1), CHUNK_ROWS_MIN, CHUNK_ROWS_MAX)
         self.chunk_rows = int(max(rows // self.block_cols, 1) * self.block_cols)
+        # the single-query path always runs in float64 (its cost is call overhead, not arithmetic)
+        self._single: tuple = self._single_maps() if self.dtype == np.float64 else StackedForward(members)._single
+
+    def astype(self, dtype) -> StackedForward:
+        """The same members evaluated in ``dtype`` (float64 or float32; see the class docstring for float32's
+        accuracy). The single-query path stays float64 either way."""
+        return self if np.dtype(dtype) == self.dtype else StackedForward(self.members, dtype=dtype)
+
+    def _single_maps(self) -> tuple:
+        """(first, hidden, last, shape, act) of ``single``: the float64 stacked maps, the first one flattened so
+        all members' and branches' first layers are one mat-vec."""
+        if not self.depth:  # one affine map: all members and branches in one mat-vec
+            return None, (), self._last.reshape(-1, self._last.shape[-1]), None, _identity
+        first = self._hidden[0]
+        act = np.tanh if self.activation_name == "tanh" else partial(_in_place, self._act, self._needs_scratch)
+        return first.reshape(-1, first.shape[-1]), self._hidden[1:], self._last, (*first.shape[:-1], 1), act
 
     @property
     def flops_per_query(self) -> int:
@@ -529,6 +571,34 @@ class StackedForward:
             yield start, stop, scratch if layout == (rows, cols) else self._shrink(scratch, *layout)
 
     # ------------------------------------------------------------------------------------------- public
+    def single(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> list[float]:
+        """Residuals of every member for one query (Python floats in, floats out), member-major:
+        ``[lift_0, drag_0, lift_1, drag_1, ...]``; float64 whatever ``dtype`` is, equal to ``residuals``.
+
+        Each layer is one NumPy call for all members and both branches (a stacked ``matmul``), so a K-member
+        ensemble costs about as many calls as one model.
+        """
+        try:
+            x = _per_thread.x
+        except AttributeError:
+            x = _single_input()
+        x[0] = alpha_deg
+        x[1] = camber
+        x[2] = log_re
+        x[3] = cl_phys
+        first, hidden, last, shape, act = self._single
+        if first is None:
+            out = last.dot(x)
+        else:
+            h = act(first.dot(x)).reshape(shape)
+            for w in hidden:
+                h = act(np.matmul(w, h))
+            out = np.matmul(last, h)
+        values = out.ravel().tolist()
+        if self.re_linear:  # (f, g) per member and branch: residual f + ln Re * g
+            return [f + log_re * g for f, g in zip(values[0::2], values[1::2])]
+        return values
+
     def residuals(self, features: np.ndarray, threads: int | None = None) -> np.ndarray:
         """(N, F) raw features -> (K, N, 2) residuals of each member (float64)."""
         features = np.asarray(features, dtype=np.float64)

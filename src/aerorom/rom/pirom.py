@@ -99,9 +99,7 @@ class PIROM:
         cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
         if self.forward is None:
             return cl, cd
-        log_re = math.log(re)
-        # a tuple, not np.array(...): ndarray.dot converts it in C, one Python-level NumPy call fewer
-        r_cl, r_cd = self.forward.single((alpha_deg, camber, log_re, cl, 1.0), log_re)
+        r_cl, r_cd = self.forward.single(alpha_deg, camber, math.log(re), cl)
         if self.positive_drag:
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
         return cl + r_cl, cd + r_cd

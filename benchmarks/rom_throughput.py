@@ -1,17 +1,27 @@
 """Batch throughput of the PI-ROM inference (``forward.StackedForward``) against a roofline-style bound, the same
-batch through torch on CPU and NeuralFoil; single-query and first-call latency. Figures, not pass/fail.
+batch through torch on CPU and NeuralFoil; single-query and first-call latency; the issue's targets. Figures, not
+pass/fail (the exit status is 0 whether targets are met or not, so a pipeline stage records them either way).
 
-    python benchmarks/rom_throughput.py --model-dir models/iteration2 [--model-dir models/tuned ...]
-        [--ensemble models/seed42 models/seed1 ...] --out reports/throughput
-        [--sizes 1,100,10000,1000000] [--repeats 5] [--neuralfoil-max 100000] [--threads N]
+    python benchmarks/rom_throughput.py --model-dir models/iteration2 --model-dir models/wing ... --out DIR
+        [--ensemble models/a models/b ...] [--sizes 1,100,10000,1000000] [--repeats 5] [--budget 2]
+        [--torch-max 100000] [--neuralfoil-max 10000] [--threads N]
 
-Prints a table and the issue's targets, writes ``rom_throughput.json`` (aerorom.io.write_json) and
-``rom_throughput.png`` (queries/s against batch size, log-log) into ``--out``. Every timing is the best of
-``--repeats`` runs (the machine is shared: the load average is recorded beside the figures). The roofline is
+``--model-dir`` takes a PIROM folder or a seed-ensemble folder (detected by its manifest, as ``load_model`` does);
+``--ensemble`` averages separately saved PIROMs as one ad-hoc ensemble. Without ``--model-dir`` every deployed
+variant under ``models/`` that exists is measured. Writes ``rom_throughput.json`` (aerorom.io.write_json) and
+``rom_throughput.png`` (queries/s against batch size, log-log) into ``--out``; nothing else.
+
+An ensemble's batch figures are of its fused path, ``model._stack.predict`` after the public input check (one
+StackedForward over all members: physics once, one stacked matmul per layer, bounded memory); what
+``PIROMEnsemble.predict`` on arrays costs today (a loop over the members' own passes) is reported beside them.
+float32 rows are ``StackedForward.astype(np.float32)``, the opt-in fast path (``NumpyForward.use_batch_dtype``).
+
+Every timing is the best of up to ``--repeats`` runs, fewer when one call is long (``--budget`` seconds per
+measurement; the machine is shared: the load average is recorded beside the figures); CPU time (summed over
+threads) is reported too, as it stays meaningful when other jobs share the cores. The roofline is
 ``FLOPs/query / matmul rate + activations/query / activation rate``, divided by the threads used, with both rates
-measured here on the kernel's own shapes (one thread each); "of bound" is bound time / measured time.
-"CPU/bnd" compares the one-thread bound with the CPU time per query (summed over threads), which stays
-meaningful when other jobs share the cores. A batch of one is the scalar path (as in ``PIROM.predict``).
+measured here on the kernel's own shapes (one thread each); "of bound" is bound time / measured time, "CPU/bnd"
+the one-thread bound over CPU time per query. A batch of one is the scalar path (as in ``PIROM.predict``).
 Peak memory is tracemalloc's peak during one call, above what was allocated before it (inputs excluded).
 """
 
@@ -34,22 +44,30 @@ import numpy as np
 from aerorom import io
 from aerorom.rom import PIROM
 from aerorom.rom import forward as fw
+from aerorom.rom.ensemble import PIROMEnsemble, is_ensemble, load_model
+from aerorom.rom.query import check_query
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}  # = rom.speed.SPEED_CASE
+DEPLOYED = ("physics", "iteration1", "iteration2", "tuned", "wing")  # the default subjects under models/
+BATCH_TARGET_US, BATCH_TARGET_MIN, SINGLE_TARGET_US, PEAK_TARGET_MB = 0.3, 10_000, 3.0, 200.0
 
 
 def best_seconds(fn, number: int, repeats: int) -> float:
     return min(timeit.repeat(fn, number=number, repeat=repeats)) / number
 
 
-def timed(fn, repeats: int, budget_s: float = 0.05) -> tuple[float, float]:
-    """Best wall and best CPU seconds per call of ``fn()`` over ``repeats`` runs of about ``budget_s`` each (after
-    a warm-up call). CPU time is summed over threads; on a loaded machine it shows what the work costs when it
-    gets a core (wall time then includes waiting for one)."""
-    t = time.perf_counter()
+def timed(fn, repeats: int, budget_s: float = 0.05, total_s: float = 2.0) -> tuple[float, float]:
+    """Best wall and best CPU seconds per call of ``fn()`` over up to ``repeats`` runs of about ``budget_s`` each
+    (after a warm-up call), fewer runs if that would take over ``total_s``. CPU time is summed over threads; on a
+    loaded machine it shows what the work costs when it gets a core (wall time then includes waiting for one)."""
+    t, c = time.perf_counter(), time.process_time()
     fn()
-    number = max(1, int(budget_s / max(time.perf_counter() - t, 1e-7)))
+    once = max(time.perf_counter() - t, 1e-7)
+    if 2 * once > total_s:  # one call fills the budget: this (already warm: same chunk shapes) call is the figure
+        return once, time.process_time() - c
+    number = max(1, int(budget_s / once))
+    repeats = max(1, min(repeats, int(total_s / (once * number))))
     walls, cpus = [], []
     for _ in range(repeats):
         w, c = time.perf_counter(), time.process_time()
@@ -115,35 +133,40 @@ def roofline_us(stack: fw.StackedForward, rates: dict, threads: int) -> float:
 
 # --------------------------------------------------------------------------------------------- subjects
 class Subject:
-    """One deployed variant: a PIROM, or a seed ensemble (mean of K PIROMs) evaluated by one StackedForward."""
+    """One deployed variant: a PIROM, or a seed ensemble (the mean of K PIROMs, one StackedForward for all)."""
 
-    def __init__(self, name: str, roms: list[PIROM]):
-        self.name, self.roms = name, roms
-        self.envelope = roms[0].envelope
+    def __init__(self, name: str, model: PIROM | PIROMEnsemble, folder: Path | None = None):
+        self.name, self.model, self.folder = name, model, folder
+        self.ensemble = isinstance(model, PIROMEnsemble)
+        self.roms: list[PIROM] = list(model.members) if isinstance(model, PIROMEnsemble) else [model]
+        self.envelope = model.envelope
+        self.has_network = all(r.forward is not None for r in self.roms)
 
-    def stack(self, dtype) -> fw.StackedForward:
-        if len(self.roms) == 1 and np.dtype(dtype) == np.float64:
-            return self.roms[0].forward.stacked
-        return fw.StackedForward([r.forward for r in self.roms], dtype=dtype)
+    def stack(self, dtype) -> fw.StackedForward | None:
+        if not self.has_network:
+            return None
+        model = self.model
+        base = model._stack if isinstance(model, PIROMEnsemble) else model.forward.stacked  # type: ignore[union-attr]
+        return base.astype(dtype)
 
     def batch_fn(self, dtype, threads):
-        if len(self.roms) == 1 and np.dtype(dtype) == np.float64 and threads is None:
-            return self.roms[0].predict  # the public path, with its input checks
+        model = self.model
+        if not self.has_network or (not self.ensemble and np.dtype(dtype) == np.float64 and threads is None):
+            return model.predict  # the public path, with its input checks
         stack = self.stack(dtype)
-        physics, flags = [r.physics for r in self.roms], [r.positive_drag for r in self.roms]
-        return lambda a, c, r: stack.predict(a, c, r, physics, flags, threads=threads)
+        assert stack is not None
+        shared = getattr(model, "physics", None)
+        physics = shared if shared is not None else [r.physics for r in self.roms]
+        flags = [r.positive_drag for r in self.roms]
+
+        def run(a, c, r):  # predict()'s input check, then the fused path
+            a, c, r = (v.ravel() for v in check_query(a, c, r))
+            return stack.predict(a, c, r, physics, flags, threads=threads)
+
+        return run
 
     def single_fn(self):
-        if len(self.roms) == 1:
-            return self.roms[0].predict
-        roms = self.roms
-        k = len(roms)
-
-        def mean(a, c, r):  # what an ensemble's scalar path would do: members' scalar paths, averaged
-            pairs = [m.predict(a, c, r) for m in roms]
-            return sum(p[0] for p in pairs) / k, sum(p[1] for p in pairs) / k
-
-        return mean
+        return self.model.predict
 
     def torch_fn(self, dtype):
         import torch
@@ -154,7 +177,7 @@ class Subject:
         nets = []
         for rom in self.roms:
             net = build_network(ModelConfig(**rom.config))
-            net.load_state_dict({k: torch.from_numpy(v) for k, v in rom.state.items()})
+            net.load_state_dict({k: torch.from_numpy(v) for k, v in (rom.state or {}).items()})
             nets.append(net if dtype == np.float64 else net.float())
 
         def run(a, c, r):
@@ -188,13 +211,13 @@ def _predict_torch_f32(net, rom, a, c, r):
 def first_call(model_dir: Path) -> dict:
     """Fresh process: load, then time the first, second and 1000th single query (run via --first-call)."""
     code = [sys.executable, str(Path(__file__).resolve()), "--first-call", str(model_dir)]
-    out = subprocess.run(code, capture_output=True, text=True, check=True, env=os.environ.copy())
+    out = subprocess.run(code, capture_output=True, text=True, check=True, env=os.environ.copy(), timeout=300)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def _first_call_child(model_dir: str) -> None:
     t = time.perf_counter()
-    rom = PIROM.load(model_dir)
+    rom = load_model(model_dir)
     load_s = time.perf_counter() - t
     a, c, r = CASE["alpha_deg"], CASE["camber"], CASE["re"]
     times = []
@@ -233,21 +256,32 @@ def neuralfoil_fn():
     return run
 
 
-def measure(subjects: list[Subject], sizes: list[int], repeats: int, nf_max: int, threads: int | None) -> dict:
-    rows, single = [], {}
+def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace) -> dict:
+    rows: list[dict] = []
+    single: dict[str, dict] = {}
+    deployed: dict[str, dict] = {}
+    repeats, threads, total = opts.repeats, opts.threads, opts.budget
     nf = neuralfoil_fn()
     big = max(sizes)
+    q = (CASE["alpha_deg"], CASE["camber"], CASE["re"])
     for subject in subjects:
         a_all, c_all, r_all = queries(subject.envelope, big)
         fn1 = subject.single_fn()
-        q = (CASE["alpha_deg"], CASE["camber"], CASE["re"])
-        fn1(*q)
-        wall, cpu = timed(partial(fn1, *q), repeats, 0.1)
+        wall, cpu = timed(partial(fn1, *q), repeats, 0.1, total)
         single[subject.name] = {"single_query_us": wall * 1e6, "single_query_cpu_us": cpu * 1e6}
-        torch_fns = {dt: subject.torch_fn(dt) for dt in (np.float64, np.float32)}
-        for dtype in (np.float64, np.float32):
+        if subject.ensemble:  # PIROMEnsemble.predict on arrays as it is today (the members' passes, averaged)
+            deployed[subject.name] = {
+                str(n): timed(partial(subject.model.predict, a_all[:n], c_all[:n], r_all[:n]), repeats, 0.05, total)[0]
+                / n
+                * 1e6
+                for n in sizes
+                if 1 < n <= opts.deployed_max
+            }
+        dtypes = (np.float64, np.float32) if subject.has_network else (np.float64,)
+        torch_fns = {dt: subject.torch_fn(dt) for dt in dtypes} if subject.has_network else {}
+        for dtype in dtypes:
             stack = subject.stack(dtype)
-            rates = machine_rates(stack, repeats)
+            rates = machine_rates(stack, repeats) if stack is not None else None
             fn = subject.batch_fn(dtype, threads)
             for n in sizes:
                 a, c, r = a_all[:n], c_all[:n], r_all[:n]
@@ -255,22 +289,26 @@ def measure(subjects: list[Subject], sizes: list[int], repeats: int, nf_max: int
                     t, t_cpu = wall, cpu
                     peak = peak_bytes(partial(fn1, *q))
                 else:
-                    t, t_cpu = (x / n for x in timed(partial(fn, a, c, r), repeats))
+                    t, t_cpu = (x / n for x in timed(partial(fn, a, c, r), repeats, 0.05, total))
                     peak = peak_bytes(partial(fn, a, c, r))
                 used = (
                     1
                     if n < 2 * fw.ROWS_PER_THREAD_MIN
                     else min(fw.default_threads() if threads is None else threads, n // fw.ROWS_PER_THREAD_MIN)
                 )
-                t_torch = timed(partial(torch_fns[dtype], a, c, r), max(1, min(repeats, 3)))[0] / n
-                t_nf = float("nan")
-                if nf is not None and n <= nf_max and dtype == np.float64:
-                    t_nf = timed(partial(nf, a, c, r), max(1, min(repeats, 3)))[0] / n
-                bound = roofline_us(stack, rates, used)
-                bound_1 = roofline_us(stack, rates, 1)
+                nan = float("nan")
+                t_torch = nan
+                if dtype in torch_fns and n <= opts.torch_max:
+                    t_torch = timed(partial(torch_fns[dtype], a, c, r), max(1, min(repeats, 3)), 0.05, total)[0] / n
+                t_nf = nan
+                if nf is not None and n <= opts.neuralfoil_max and dtype == np.float64:
+                    t_nf = timed(partial(nf, a, c, r), max(1, min(repeats, 3)), 0.05, total)[0] / n
+                bound = roofline_us(stack, rates, used) if stack is not None and rates is not None else nan
+                bound_1 = roofline_us(stack, rates, 1) if stack is not None and rates is not None else nan
                 rows.append(
                     {
                         "variant": subject.name,
+                        "ensemble_members": len(subject.roms) if subject.ensemble else 0,
                         "dtype": np.dtype(dtype).name,
                         "batch": n,
                         "us_per_query": t * 1e6,
@@ -282,23 +320,38 @@ def measure(subjects: list[Subject], sizes: list[int], repeats: int, nf_max: int
                         "of_roofline": bound / (t * 1e6),
                         "roofline_1thread_us": bound_1,
                         "of_roofline_cpu": bound_1 / (t_cpu * 1e6),
-                        "flops_per_query": stack.flops_per_query,
-                        "activations_per_query": stack.activations_per_query,
-                        "matmul_gflops_1thread": rates["matmul_gflops"],
-                        "activation_ns_1thread": rates["activation_ns"],
-                        "achieved_gflops": stack.flops_per_query / t / 1e9,
+                        "flops_per_query": stack.flops_per_query if stack is not None else 0,
+                        "activations_per_query": stack.activations_per_query if stack is not None else 0,
+                        "matmul_gflops_1thread": rates["matmul_gflops"] if rates else nan,
+                        "activation_ns_1thread": rates["activation_ns"] if rates else nan,
+                        "achieved_gflops": (stack.flops_per_query if stack is not None else 0) / t / 1e9,
                         "torch_us_per_query": t_torch * 1e6,
                         "neuralfoil_us_per_query": t_nf * 1e6,
                     }
                 )
                 print(
                     f"  {subject.name:>14s} {np.dtype(dtype).name} N={n:<8d} {t * 1e6:8.3f} us/query "
-                    f"(CPU {t_cpu * 1e6:.3f}) "
-                    f"(roofline {bound:.3f}) torch {t_torch * 1e6:.3f} NeuralFoil {t_nf * 1e6:.2f} "
-                    f"peak {peak / 1e6:.1f} MB",
+                    f"(CPU {t_cpu * 1e6:.3f}) (roofline {bound:.3f}) torch {t_torch * 1e6:.3f} "
+                    f"NeuralFoil {t_nf * 1e6:.2f} peak {peak / 1e6:.1f} MB",
                     flush=True,
                 )
-    return {"rows": rows, "single": single}
+    return {"rows": rows, "single": single, "ensemble_predict_today_us_per_query": deployed}
+
+
+def float32_error(subjects: list[Subject], n: int = 200_000) -> dict:
+    """Max |float32 - float64| of the batch path on random in-envelope queries: CL absolute, CD relative."""
+    out = {}
+    for subject in subjects:
+        if not subject.has_network:
+            continue
+        a, c, r = queries(subject.envelope, n, seed=3)
+        cl64, cd64 = subject.batch_fn(np.float64, None)(a, c, r)
+        cl32, cd32 = subject.batch_fn(np.float32, None)(a, c, r)
+        out[subject.name] = {
+            "max_abs_cl": float(np.abs(cl32 - cl64).max()),
+            "max_rel_cd": float((np.abs(cd32 - cd64) / np.abs(cd64)).max()),
+        }
+    return out
 
 
 # --------------------------------------------------------------------------------------------- output
@@ -321,24 +374,29 @@ def print_table(rows: list[dict]) -> None:
         )
 
 
+def _ok(good: bool) -> str:
+    return "ok" if good else "MISS"
+
+
 def targets(result: dict) -> list[str]:
     lines = []
     for r in result["rows"]:
-        if r["batch"] >= 10_000:
-            ok = r["us_per_query"] <= 0.3
+        if r["batch"] >= BATCH_TARGET_MIN:
+            bound = "" if math.isnan(r["roofline_us"]) else f" (roofline {r['roofline_us']:.3f})"
             lines.append(
-                f"{r['variant']} {r['dtype']} N={r['batch']}: {r['us_per_query']:.3f} us/query <= 0.3 "
-                f"{'ok' if ok else 'MISS'}"
+                f"{r['variant']} {r['dtype']} N={r['batch']}: {r['us_per_query']:.3f} us/query "
+                f"(CPU {r['cpu_us_per_query']:.3f}) <= {BATCH_TARGET_US}{bound} "
+                f"{_ok(r['us_per_query'] <= BATCH_TARGET_US)}"
             )
         if r["batch"] >= 1_000_000:
-            ok = r["peak_mb"] < 200
             lines.append(
-                f"{r['variant']} {r['dtype']} N={r['batch']}: peak {r['peak_mb']:.1f} MB < 200 {'ok' if ok else 'MISS'}"
+                f"{r['variant']} {r['dtype']} N={r['batch']}: peak {r['peak_mb']:.1f} MB < {PEAK_TARGET_MB:.0f} "
+                f"{_ok(r['peak_mb'] < PEAK_TARGET_MB)}"
             )
     for name, s in result["single"].items():
         lines.append(
-            f"{name} single query {s['single_query_us']:.2f} us (CPU {s['single_query_cpu_us']:.2f}) <= 3 "
-            f"{'ok' if s['single_query_us'] <= 3 else 'MISS'}"
+            f"{name} single query {s['single_query_us']:.2f} us (CPU {s['single_query_cpu_us']:.2f}) "
+            f"<= {SINGLE_TARGET_US} {_ok(s['single_query_us'] <= SINGLE_TARGET_US)}"
         )
         if "first_call" in s:
             f = s["first_call"]
@@ -346,6 +404,11 @@ def targets(result: dict) -> list[str]:
                 f"{name} after load: first call {f['first_us']:.1f} us, second {f['second_us']:.1f} us, "
                 f"steady median {f['steady_median_us']:.2f} us"
             )
+    for name, by_n in result.get("ensemble_predict_today_us_per_query", {}).items():
+        for n, us in by_n.items():
+            lines.append(f"{name} PIROMEnsemble.predict on arrays today (member loop) N={n}: {us:.3f} us/query")
+    for name, e in result.get("float32_error", {}).items():
+        lines.append(f"{name} float32 vs float64: max |dCL| {e['max_abs_cl']:.1e}, max |dCD|/CD {e['max_rel_cd']:.1e}")
     return lines
 
 
@@ -408,37 +471,47 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model-dir", type=Path, action="append", help="a saved PIROM (repeatable)")
+    parser.add_argument("--model-dir", type=Path, action="append", help="a PIROM or ensemble folder (repeatable)")
     parser.add_argument("--ensemble", type=Path, nargs="+", default=[], help="PIROMs averaged as one seed ensemble")
     parser.add_argument("--out", type=Path, default=ROOT / "reports" / "throughput")
     parser.add_argument("--sizes", default="1,100,10000,1000000")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--neuralfoil-max", type=int, default=100_000, help="largest NeuralFoil batch (memory)")
+    parser.add_argument("--budget", type=float, default=2.0, help="seconds per measurement at most (fewer repeats)")
+    parser.add_argument("--torch-max", type=int, default=100_000, help="largest batch timed through torch")
+    parser.add_argument("--neuralfoil-max", type=int, default=10_000, help="largest NeuralFoil batch (time, memory)")
+    parser.add_argument("--deployed-max", type=int, default=10_000, help="largest batch of an ensemble's predict()")
     parser.add_argument("--threads", type=int, default=None, help="threads of the batch path (default: BLAS's)")
     parser.add_argument("--first-call", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.first_call:
         _first_call_child(args.first_call)
         return
-    model_dirs = args.model_dir or [ROOT / "models" / "iteration2"]
-    subjects = [Subject(d.name, [PIROM.load(d)]) for d in model_dirs]
+    model_dirs = args.model_dir or [d for d in (ROOT / "models" / n for n in DEPLOYED) if d.is_dir()]
+    subjects = [Subject(d.name, load_model(d), d) for d in model_dirs]
     if args.ensemble:
-        subjects.append(Subject(f"ensemble-{len(args.ensemble)}", [PIROM.load(d) for d in args.ensemble]))
+        ensemble = PIROMEnsemble([PIROM.load(d) for d in args.ensemble])
+        subjects.append(Subject(f"ensemble-{len(args.ensemble)}", ensemble))
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     load_before = os.getloadavg()
+    t_start = time.perf_counter()
     print(
         f"{os.cpu_count()} cores, load average {load_before[0]:.2f} (shared machine: best of {args.repeats}); "
-        f"NumPy {np.__version__}, batch threads {fw.default_threads() if args.threads is None else args.threads}"
+        f"NumPy {np.__version__}, batch threads {fw.default_threads() if args.threads is None else args.threads}; "
+        f"subjects {', '.join(f'{s.name} (ensemble of {len(s.roms)})' if s.ensemble else s.name for s in subjects)}"
     )
-    result = measure(subjects, sizes, args.repeats, args.neuralfoil_max, args.threads)
-    for d in model_dirs:
-        result["single"][d.name]["first_call"] = first_call(d)
+    result = measure(subjects, sizes, args)
+    for subject in subjects:
+        if subject.folder is not None:
+            result["single"][subject.name]["first_call"] = first_call(subject.folder)
+    result["float32_error"] = float32_error(subjects)
     result["machine"] = {
         "cores": os.cpu_count(),
         "load_before": load_before,
         "load_after": os.getloadavg(),
         "numpy": np.__version__,
         "batch_threads": fw.default_threads(),
+        "ensembles": [str(s.folder) for s in subjects if s.folder is not None and is_ensemble(s.folder)],
+        "run_s": time.perf_counter() - t_start,
     }
     print()
     print_table(result["rows"])

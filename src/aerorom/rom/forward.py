@@ -362,7 +362,7 @@ class StackedForward:
 
     Members must share ``depth`` and activation; widths may differ (narrower members are padded with neurons
     whose outgoing weights are zero) and so may ``re_coupling``. ``dtype=np.float32`` halves the matmul cost and
-    makes ``tanh`` ~4x cheaper at ~1e-6 relative accuracy (tests/test_rom_throughput.py states the bound);
+    makes ``tanh`` ~10x cheaper at ~1e-6 relative accuracy (tests/rom/test_forward.py states the bound);
     float64 (the default) matches the per-query path to rounding (~1e-15).
 
     Layout: hidden states are feature-major, ``(K, 2, H + 1, rows)``, so each (member, branch) block is one

@@ -305,6 +305,22 @@ stages:
       - reports/lap_reference:
           cache: false
 
+  # ROM inference speed of every deployed model (batch sizes 1..1e6, float64 and float32, roofline, torch and
+  # NeuralFoil on the same points); figures, not pass/fail.
+  throughput:
+    cmd: python benchmarks/rom_throughput.py --out reports/throughput
+    deps:
+      - benchmarks/rom_throughput.py
+      - src/aerorom/rom
+      - models/physics
+      - models/iteration1
+      - models/iteration2
+      - models/tuned
+      - models/wing
+    outs:
+      - reports/throughput:
+          cache: false
+
   report:
     cmd: aerorom-report
     deps:
@@ -312,6 +328,7 @@ stages:
       - metrics/simulate
       - reports/lap_compare
       - reports/lap_reference
+      - reports/throughput
       - src/aerorom/workflow/report
       - src/aerorom/apps/report.py
     outs:

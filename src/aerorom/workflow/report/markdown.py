@@ -28,6 +28,7 @@ from aerorom.workflow.report.tables import (
     lap_table,
     speed_table,
     target_table,
+    throughput_table,
     wing_tables,
 )
 
@@ -155,6 +156,29 @@ def write_report(
             markdown_table(pd.DataFrame(data["rows"])),
             "",
             "![reference](lap_reference/lap_reference.png)",
+            "",
+        ]
+
+    throughput = reports_dir / "throughput" / "rom_throughput.json"
+    if throughput.exists():
+        import json
+
+        data = json.loads(throughput.read_text())
+        machine = data.get("machine", {})
+        table = throughput_table(data)
+        io.write_csv(tables_dir / "throughput.csv", table)
+        lines += [
+            "## ROM batch throughput",
+            "",
+            f"`benchmarks/rom_throughput.py` on {machine.get('cores', '?')} cores (load average "
+            f"{fmt(float((machine.get('load_before') or [math.nan])[0]))} at the start: CPU time per query is the "
+            "figure that holds on a shared machine). Targets: batch <= 0.3 µs per query, single query <= 3 µs, "
+            "under 200 MB for 1e6 queries. `predict()` is float64; float32 is the opt-in fast path "
+            "(`StackedForward.astype`), within 1e-5 of float64.",
+            "",
+            markdown_table(table),
+            "",
+            "![throughput](throughput/rom_throughput.png)",
             "",
         ]
 

@@ -149,6 +149,26 @@ def wing_tables(reports_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
     }
 
 
+def throughput_table(data: dict) -> pd.DataFrame:
+    """One row per model: single query, batch cost at the largest sizes (float64 and float32), the roofline bound
+    and peak memory, from ``benchmarks/rom_throughput.py``'s JSON (its ``rows`` and ``single``)."""
+    rows = pd.DataFrame(data.get("rows", []))
+    out = []
+    for variant, single in data.get("single", {}).items():
+        row: dict[str, Any] = {"model": variant, "single µs (CPU)": single.get("single_query_cpu_us", math.nan)}
+        row["first call µs"] = single.get("first_call", {}).get("first_us", math.nan)
+        mine = rows[(rows["variant"] == variant) & (rows["batch"] > 1)] if len(rows) else rows
+        for dtype in ("float64", "float32"):
+            for batch, label in ((10_000, "1e4"), (1_000_000, "1e6")):
+                hit = mine[(mine["dtype"] == dtype) & (mine["batch"] == batch)] if len(mine) else mine
+                row[f"{dtype} {label} µs/q (CPU)"] = float(hit["cpu_us_per_query"].iloc[0]) if len(hit) else math.nan
+        big = mine[(mine["dtype"] == "float64")].sort_values("batch") if len(mine) else mine
+        row["float64 roofline µs/q"] = float(big["roofline_us"].iloc[-1]) if len(big) else math.nan
+        row["peak MB"] = float(big["peak_mb"].iloc[-1]) if len(big) else math.nan
+        out.append(row)
+    return pd.DataFrame(out)
+
+
 def fmt(value: Any) -> str:
     if isinstance(value, float):
         if math.isnan(value):

@@ -97,6 +97,10 @@ def test_the_default_policy_is_a_setting_of_the_model_and_a_bad_one_is_named(rom
         ValueError, match=r"outside='ignore' is not a policy.*\['raise', 'clip', 'nan', 'extrapolate'\]"
     ):
         rom.predict(*FAR, outside="ignore")
+    with pytest.raises(ValueError, match="outside='clamp' is not a policy"):
+        rom.predict(*_inside_point(rom), outside="clamp")  # refused where it would not matter too
+    with pytest.raises(ValueError, match="outside='clamp' is not a policy"):
+        rom.predict(np.full(8, _inside_point(rom)[0]), 0.02, _inside_point(rom)[2], outside="clamp")
     with pytest.raises(ValueError, match="outside='warn' is not a policy"):
         rom.outside = "warn"
     assert rom.outside == "nan" and set(OUTSIDE_POLICIES) == {"raise", "clip", "nan", "extrapolate"}

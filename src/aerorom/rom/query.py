@@ -210,6 +210,8 @@ class EnvelopePolicy:
         if type(alpha_deg) is float and type(camber) is float and type(re) is float:
             (a0, a1), (c0, c1), (r0, r1) = self._bounds
             if a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1:  # False for NaN as well
+                if outside is not None and outside not in OUTSIDE_POLICIES:
+                    check_policy(outside)  # a misspelt policy is an error even where it is not needed
                 return self._predict_scalar(alpha_deg, camber, re)
             return self._scalar_outside(alpha_deg, camber, re, outside)
         a, c, r = check_query(alpha_deg, camber, re)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from aerorom.io import write_json
@@ -133,3 +134,36 @@ def test_timings_go_beside_the_results_and_come_back_merged(tmp_path):
         "xfoil_query_ms": 30.0,
     }
     assert StudyResults.load(tmp_path / "metrics").rom["iteration2"]["rom_query_us"] == 3.2
+
+
+def test_throughput_figures_land_in_their_columns(tmp_path):
+    # shaped like benchmarks/rom_throughput.py writes them: one row per (model, dtype, batch size)
+    rows = [
+        {
+            "variant": v,
+            "dtype": dt,
+            "batch": n,
+            "cpu_us_per_query": base * scale / n**0.1,
+            "roofline_us": 0.1 * base,
+            "peak_mb": 1.0 + n / 1e5,
+        }
+        for v, base in (("iteration2", 1.0), ("wing", 10.0))
+        for dt, scale in (("float64", 1.0), ("float32", 0.5))
+        for n in (1, 100, 10_000, 1_000_000)
+    ]
+    single = {
+        v: {"single_query_cpu_us": s, "first_call": {"first_us": 2 * s}}
+        for v, s in (("iteration2", 4.0), ("wing", 30.0))
+    }
+    reports = tmp_path / "reports"
+    write_json(
+        reports / "throughput" / "rom_throughput.json",
+        {"rows": rows, "single": single, "machine": {"cores": 2, "load_before": [1.5]}},
+    )
+    text = write_report(_stage_metrics(tmp_path), reports).read_text()
+    assert "## ROM batch throughput" in text and "load average 1.5" in text
+    table = pd.read_csv(reports / "tables" / "throughput.csv").set_index("model")
+    assert table.loc["wing", "single µs (CPU)"] == 30.0 and table.loc["iteration2", "first call µs"] == 8.0
+    assert table.loc["wing", "float32 1e6 µs/q (CPU)"] == pytest.approx(10.0 * 0.5 / 1e6**0.1)
+    assert table.loc["iteration2", "float64 1e4 µs/q (CPU)"] == pytest.approx(1.0 / 1e4**0.1)
+    assert table.loc["wing", "peak MB"] == pytest.approx(11.0)  # the largest batch's

@@ -1,20 +1,16 @@
 """Every config group option and every experiment composes (Hydra compose API) and passes its typed schema;
-bad values and keys fail with a message naming them; dvc.yaml agrees with the experiment configs."""
+dvc.yaml agrees with the experiment configs. Bad values and keys: tests/apps/test_robustness.py."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
 from hydra import compose, initialize_config_dir
-from hydra.errors import ConfigCompositionException, MissingConfigException
 
 from aerorom.apps import conf_dir
-from aerorom.config import ConfigError, validate
+from aerorom.config import validate
 from aerorom.data.spec import DatasetConfig
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.evaluation import EvaluateConfig
@@ -115,34 +111,6 @@ def test_optuna_storage_env_override(tmp_path, monkeypatch):
     monkeypatch.setenv("OPTUNA_STORAGE", "postgresql://u:p@db/optuna")
     cfg = make("hparams_search=rom_optuna", hydra_cfg=True)
     assert cfg.hydra.sweeper.storage == "postgresql://u:p@db/optuna"
-
-
-def test_bad_values_and_keys_fail_naming_them(tmp_path):
-    with pytest.raises(ConfigError, match=r"model\.width must be >= 1, got -3"):
-        validate(make("model.width=-3"), {"model": ModelConfig})
-    with pytest.raises(ConfigError, match="epochs"):
-        validate(make("model.epochs=many"), {"model": ModelConfig})
-    with pytest.raises(ConfigCompositionException, match="model.colour"):
-        make("model.colour=red")
-    with pytest.raises(MissingConfigException, match="model/nope"):
-        make("model=nope")
-    with pytest.raises(MissingConfigException, match="experiment/iteration9"):
-        make("experiment=iteration9")
-
-
-def test_a_real_app_stops_at_start_on_a_bad_override(tmp_path):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    done = subprocess.run(
-        [sys.executable, "-m", "aerorom.apps.train", f"paths.root={tmp_path}", "tracking=none", "model.depth=99"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=env,
-        cwd=tmp_path,
-    )
-    assert done.returncode != 0
-    assert "model.depth must be in [0, 8], got 99" in done.stderr
-    assert not (tmp_path / "models").exists()  # nothing was trained or written
 
 
 def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):

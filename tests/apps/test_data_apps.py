@@ -1,4 +1,6 @@
-"""aerorom-data and aerorom-prepare on the `tiny` dataset: real Hydra config, real XFOIL, real MLflow SQLite."""
+"""aerorom-data and aerorom-prepare on the `tiny` dataset: real Hydra config, real XFOIL, real MLflow SQLite.
+
+Stale, truncated and corrupt raw files, and generation killed midway: tests/data/test_robustness.py."""
 
 from __future__ import annotations
 
@@ -15,7 +17,6 @@ from mlflow.tracking import MlflowClient
 from aerorom.apps import data as data_app
 from aerorom.apps import prepare as prepare_app
 from aerorom.config import ConfigError, to_schema
-from aerorom.data.polars import PolarFormatError
 from aerorom.data.prepare import clean_all
 from aerorom.data.spec import DatasetConfig
 from aerorom.data.tables import COLUMNS
@@ -71,24 +72,6 @@ def test_tiny_pipeline_end_to_end(make_cfg, tmp_path, capsys):
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
-def test_stale_raw_file_is_refused_unless_overwrite(make_cfg, tmp_path):
-    cfg = make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]")
-    data_app.main(cfg)
-    stale = tmp_path / "data" / "raw" / "tiny" / "NACA0012_Re500000_N9.pol"
-    stale.write_text(stale.read_text().replace("0.500 e 6", "0.300 e 6"))
-    with pytest.raises(
-        ValueError, match="NACA0012_Re500000_N9.pol does not match.*Re 3e\\+05 != 5e\\+05.*overwrite=true"
-    ):
-        data_app.main(cfg)
-    assert (
-        data_app.main(
-            make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]", "dataset.overwrite=true")
-        )["polars_run"]
-        == 2
-    )
-    assert "0.500 e 6" in stale.read_text()
-
-
 def test_prepare_without_raw_data_says_what_to_run(make_cfg):
     with pytest.raises(
         FileNotFoundError, match="4 raw polar\\(s\\) missing.*run `aerorom-data` for dataset 'tiny' first"
@@ -133,18 +116,6 @@ def test_cli_logs_to_real_mlflow(tmp_path):
     assert by_stage["data"].data.metrics["polars_run"] == 2
     assert by_stage["prepare"].data.metrics["points_test"] > 0
     assert by_stage["prepare"].data.params["dataset.name"] == "tiny"
-
-
-def test_truncated_existing_raw_file_names_file_line_and_the_fix(make_cfg, tmp_path):
-    cfg = make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]")
-    data_app.main(cfg)
-    raw = tmp_path / "data" / "raw" / "tiny" / "NACA0012_Re1000000_N9.pol"
-    lines = raw.read_text().splitlines()
-    raw.write_text("\n".join(lines[:-1] + [lines[-1][:25]]))
-    with pytest.raises(PolarFormatError, match=rf"{raw.name}, line {len(lines)}: .*dataset.overwrite=true"):
-        data_app.main(cfg)
-    with pytest.raises(PolarFormatError, match=rf"{raw.name}, line {len(lines)}: expected 9 values"):
-        prepare_app.main(cfg)
 
 
 def test_tolerated_xfoil_failures_are_reported_as_missing_polars(make_cfg, tmp_path, monkeypatch):
@@ -193,11 +164,3 @@ def test_changed_xfoil_input_reruns_and_dropped_polars_are_removed(make_cfg, tmp
     )
     assert (shrunk["polars_run"], shrunk["polars_skipped"]) == (1, 1)
     assert sorted(p.name for p in raw.glob("*.pol")) == ["NACA0012_Re1000000_N9.pol", "NACA0012_Re2000000_N9.pol"]
-
-
-def test_corrupt_manifest_names_the_file(make_cfg, tmp_path):
-    raw = tmp_path / "data" / "raw" / "tiny"
-    raw.mkdir(parents=True)
-    (raw / "xfoil_inputs.json").write_text('{"a.pol": "x",\n')
-    with pytest.raises(ValueError, match=r"xfoil_inputs.json, line 2: not valid JSON"):
-        data_app.main(make_cfg("dataset=tiny"))

@@ -1,4 +1,6 @@
-"""`aerorom-simulate` through real Hydra (compose API and the console script), real MLflow SQLite."""
+"""`aerorom-simulate` through real Hydra (compose API and the console script), real MLflow SQLite.
+
+Bad keys and values, a car without power: tests/apps/test_robustness.py."""
 
 from __future__ import annotations
 
@@ -14,15 +16,11 @@ from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError
 from aerorom.metrics_files import read_metrics
 from aerorom.simulation import METRIC_KEYS
-from tests.helpers.sim import REPO, TRACKS_DIR, rom_dir, table_csv
-
-
-def _overrides(*extra):
-    return [f"aero.table_csv={table_csv()}", f"paths.tracks_dir={TRACKS_DIR}", "sim.method=qss", *extra]
+from tests.helpers.sim import REPO, rom_dir, sim_overrides
 
 
 def test_simulate_writes_metrics_trace_and_plots(make_cfg, tmp_path):
-    cfg = make_cfg(*_overrides("aero=xfoil_table", "controller=objective", "track=sprint"))
+    cfg = make_cfg(*sim_overrides("aero=xfoil_table", "controller=objective", "track=sprint"))
     out = tmp_path / "out"
     metrics = simulate(cfg, str(out))
     assert set(METRIC_KEYS) <= set(metrics)
@@ -35,7 +33,7 @@ def test_simulate_writes_metrics_trace_and_plots(make_cfg, tmp_path):
 
 def test_rom_decides_on_a_real_circuit_with_the_f1_car(make_cfg, tmp_path):
     cfg = make_cfg(
-        *_overrides(
+        *sim_overrides(
             "aero=rom",
             f"aero.model_dir={rom_dir()}",
             "track=circuit",
@@ -57,7 +55,7 @@ def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
         str(Path(sys.executable).parent / "aerorom-simulate"),
         f"paths.root={tmp_path}",
         "tracking=mlflow",
-        *_overrides(
+        *sim_overrides(
             "aero=physics",
             "controller=curvature",
             f"publish.metrics_file={metrics_file}",
@@ -86,39 +84,26 @@ def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
     assert any(r.data.metrics.get("lap_time_s") == pytest.approx(printed["lap_time_s"]) for r in runs)
 
 
-@pytest.mark.parametrize(
-    "override,message",
-    [
-        ("controller.kind=bangbang", "controller.kind"),
-        ("vehicle.mass_kg=-5", "vehicle.mass_kg"),
-        ("sim.method=euler", "sim.method"),
-        ("sim.control_period_s=2.0", "sim.control_period_s"),
-    ],
-)
-def test_bad_config_is_rejected_naming_the_key(make_cfg, tmp_path, override, message):
-    cfg = make_cfg(*_overrides("aero=xfoil_table", override))
-    with pytest.raises(ConfigError, match=message):
-        simulate(cfg, str(tmp_path / "out"))
-
-
 def test_csv_track_needs_a_path(make_cfg, tmp_path):
-    cfg = make_cfg(*_overrides("aero=xfoil_table", "track=csv"))
+    cfg = make_cfg(*sim_overrides("aero=xfoil_table", "track=csv"))
     with pytest.raises(ConfigError, match="track"):
         simulate(cfg, str(tmp_path / "out"))
 
 
 def test_csv_track_by_path_and_circle_by_radius(make_cfg, tmp_path):
     path = Path(REPO, "..", "shared", "tracks", "centerlines", "Norisring.csv").resolve()
-    cfg = make_cfg(*_overrides("aero=xfoil_table", "track=csv", f"track.path={path}", "controller=fixed", "vehicle=f1"))
+    cfg = make_cfg(
+        *sim_overrides("aero=xfoil_table", "track=csv", f"track.path={path}", "controller=fixed", "vehicle=f1")
+    )
     norisring = simulate(cfg, str(tmp_path / "a"))
-    cfg = make_cfg(*_overrides("aero=xfoil_table", "track=circle", "track.radius_m=50", "controller=fixed"))
+    cfg = make_cfg(*sim_overrides("aero=xfoil_table", "track=circle", "track.radius_m=50", "controller=fixed"))
     circle = simulate(cfg, str(tmp_path / "b"))
     assert norisring["lap_time_s"] > 40 and circle["v_max_kmh"] == pytest.approx(circle["v_min_kmh"], rel=1e-3)
 
 
 def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
     cfg = make_cfg(
-        *_overrides(
+        *sim_overrides(
             "aero=xfoil_table",
             "controller=drs",
             "sim.wind.enabled=true",

@@ -1,4 +1,6 @@
-"""Cleaning rules, outlier flags, splits, NACA codes and the dataset schema, on constructed inputs."""
+"""Cleaning rules, outlier flags, splits and NACA codes, on constructed inputs.
+
+Bad NACA codes and dataset specs: tests/data/test_robustness.py."""
 
 from __future__ import annotations
 
@@ -6,7 +8,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from aerorom.config import ConfigError, to_schema
 from aerorom.data.cleaning import clean_polar, flag_outliers
 from aerorom.data.naca import naca4_code, naca4_params
 from aerorom.data.spec import DatasetConfig, FamilyConfig, alphas, sample_family
@@ -125,34 +126,6 @@ def test_naca_codes_round_trip():
         assert naca4_code(*naca4_params(code)) == code
 
 
-@pytest.mark.parametrize(
-    "code, problem",
-    [
-        ("NACA241", "not a NACA 4-digit"),
-        ("NACA2400", "zero thickness"),
-        ("NACA2012", "both zero or both non-zero"),
-        ("2412x", "not a NACA"),
-    ],
-)
-def test_bad_naca_codes(code, problem):
-    with pytest.raises(ValueError, match=problem):
-        naca4_params(code)
-
-
-@pytest.mark.parametrize(
-    "args, problem",
-    [
-        ((0.025, 0.4, 0.12), "camber=0.025"),
-        ((0.02, 0.45, 0.12), "camber_pos=0.45"),
-        ((0.02, 0.0, 0.12), "non-zero camber_pos"),
-        ((0.02, 0.4, float("nan")), "thickness=nan"),
-    ],
-)
-def test_off_grid_parameters_have_no_code(args, problem):
-    with pytest.raises(ValueError, match=problem):
-        naca4_code(*args)
-
-
 def test_family_sample_is_seeded_and_inside_the_space():
     family = FamilyConfig(n_airfoils=20, seed=3)
     codes = sample_family(family)
@@ -168,32 +141,3 @@ def test_family_sample_is_seeded_and_inside_the_space():
 def test_alpha_grid_is_exact():
     grid = alphas(DatasetConfig(name="t", airfoils=["NACA0012"], re=[1e6]))
     assert len(grid) == 41 and grid[0] == -5 and grid[-1] == 15 and 7.5 in grid
-
-
-@pytest.mark.parametrize(
-    "override, key",
-    [
-        ({"alpha_step": 0.0}, "alpha_step"),
-        ({"alpha_step": 0.3}, "does not divide"),
-        ({"test_re": [2e6]}, "test_re"),
-        ({"test_re": [3e5, 1e6]}, "at least one training Re"),
-        ({"airfoils": ["NACA24"]}, "dataset.airfoils"),
-        ({"re": [3e5, 3e5]}, "repeated"),
-        ({"ncrit": -1.0}, "ncrit"),
-        ({"val_fraction": 1.0}, "val_fraction"),
-        ({"name": "../x"}, "plain file name"),
-        ({"family": {"camber": [0.0, 0.2]}}, "family.camber"),
-    ],
-)
-def test_schema_rejects_bad_values(override, key):
-    base = {"name": "t", "airfoils": ["NACA2412"], "re": [3e5, 1e6], "test_re": [1e6]}
-    with pytest.raises(ConfigError, match=key):
-        to_schema({**base, **override}, DatasetConfig, "dataset")
-
-
-def test_schema_rejects_unknown_and_mistyped_keys():
-    base = {"name": "t", "airfoils": ["NACA2412"], "re": [3e5, 1e6], "test_re": [1e6]}
-    with pytest.raises(ConfigError, match="alpha_stepp"):
-        to_schema({**base, "alpha_stepp": 1.0}, DatasetConfig, "dataset")
-    with pytest.raises(ConfigError, match="workers"):
-        to_schema({**base, "workers": "many"}, DatasetConfig, "dataset")

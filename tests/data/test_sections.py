@@ -54,12 +54,6 @@ def test_every_wing_camber_round_trips_and_integer_ones_keep_their_code():
     assert xfoil.polar_filename("NACA1.5412", 304000.0) == "NACA1.5412_Re304000_N9.pol"
 
 
-@pytest.mark.parametrize("label, problem", [("NACA1.5.412", "not a NACA"), ("NACA1.5012", "both zero")])
-def test_bad_fractional_labels(label, problem):
-    with pytest.raises(ValueError, match=problem):
-        naca4_params(label)
-
-
 def test_coordinates_follow_xfoils_naca4_construction():
     xy = naca4_coordinates(0.02, 0.4, 0.12)
     assert xy.shape == (245, 2)

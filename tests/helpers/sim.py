@@ -118,3 +118,38 @@ def wing_rom_dir(name: str = "iteration2") -> Path:
     folder = _scratch("aerorom-sim-wing-rom-") / name
     rom.save(folder)
     return folder
+
+
+# ------------------------------------------------------------------------------ cars, controllers, track files
+GRIP_TOLERANCE = 1e-3  # the load-transfer fixed point (Aitken-extrapolated) is exact only for constant mu
+
+
+def vehicle(name: str = "default", **overrides):
+    """A car from conf/vehicle/<name>.yaml with the real XFOIL table as its wing's plant."""
+    from aerorom.apps import vehicle_from_conf
+
+    return vehicle_from_conf(name, plant(), **overrides)
+
+
+def controller(kind: str, car, track=None, **overrides):
+    """A ``kind`` controller deciding with the real XFOIL table (``overrides``: ControllerConfig fields)."""
+    from aerorom.simulation.control import ControllerConfig, build_controller
+
+    return build_controller(ControllerConfig(kind=kind, **overrides), plant(), car, track)
+
+
+def write_track(path: Path, rows: list[str], header: str = "# x_m,y_m") -> Path:
+    """A track CSV with ``header`` and one ``x,y`` row per entry of ``rows``."""
+    path.write_text(header + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def ring_rows(n: int = 200, radius: float = 100.0) -> list[str]:
+    """``x,y`` rows of a circle of ``radius`` m sampled at ``n`` points (not repeating the first)."""
+    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return [f"{radius * np.cos(t):.4f},{radius * np.sin(t):.4f}" for t in theta]
+
+
+def sim_overrides(*extra: str) -> list[str]:
+    """aerorom-simulate overrides that use this module's XFOIL table and the shared tracks, QSS solver."""
+    return [f"aero.table_csv={table_csv()}", f"paths.tracks_dir={TRACKS_DIR}", "sim.method=qss", *extra]

@@ -29,3 +29,13 @@ def synthetic_polars(
     cd = cd_lin * (1.0 + 0.3 * stall) + 0.1 * noise * rng.standard_normal(a.size)
     airfoil = np.array([f"NACA{int(round(x * 100))}412" if x > 0 else "NACA0012" for x in c])
     return pd.DataFrame({"airfoil": airfoil, "camber": c, "re": r, "alpha_deg": a, "cl": cl, "cd": cd})
+
+
+# a PI-ROM that trains in about a second on synthetic_polars()
+TINY = {"name": "tiny", "width": 8, "depth": 2, "epochs": 150, "lr": 0.01, "eval_every": 5}
+
+
+def split_at_re(df: pd.DataFrame, re: float = 5e5) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(train, val) with the polars at ``re`` as validation."""
+    val = df[df["re"] == re]
+    return df.drop(val.index), val

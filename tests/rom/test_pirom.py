@@ -1,4 +1,7 @@
-"""PI-ROM: NumPy inference equals torch, physical invariants, save/load, bad inputs, deterministic training."""
+"""PI-ROM: NumPy inference equals torch, physical invariants, save/load, deterministic training.
+
+Fixtures (``data``, ``rom``) are in tests/rom/conftest.py; bad queries, model files and configs:
+tests/rom/test_robustness.py."""
 
 from __future__ import annotations
 
@@ -12,26 +15,7 @@ import torch
 from aerorom.rom import PIROM
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.train import build_network, fit_pirom, predict_torch
-from tests.helpers.synthetic import synthetic_polars
-
-torch.set_num_threads(1)
-
-TINY = {"name": "tiny", "width": 8, "depth": 2, "epochs": 150, "lr": 0.01, "eval_every": 5}
-
-
-def _split(df):
-    val = df[df["re"] == 5e5]
-    return df.drop(val.index), val
-
-
-@pytest.fixture(scope="module")
-def data():
-    return _split(synthetic_polars())
-
-
-@pytest.fixture(scope="module")
-def rom(data):
-    return fit_pirom(*data, TINY, seed=0, progress=False)[0]
+from tests.helpers.synthetic import TINY
 
 
 def _torch_network(rom):
@@ -114,34 +98,6 @@ def test_in_envelope_uses_training_ranges(rom, data):
     assert flags.tolist() == [True, False, False]
 
 
-@pytest.mark.parametrize(
-    "args, name",
-    [
-        ((float("nan"), 0.02, 5e5), "alpha_deg"),
-        ((2.0, float("inf"), 5e5), "camber"),
-        ((2.0, 0.02, float("nan")), "re"),
-        ((2.0, 2.0, 5e5), "camber"),  # camber in percent instead of a fraction
-        ((2.0, 0.02, -5e5), "re"),
-        ((np.array([1.0, np.nan]), 0.02, 5e5), "alpha_deg"),
-        ((1.0, np.array([0.0, np.inf]), 5e5), "camber"),
-        ((1.0, 0.02, np.array([0.0])), "re"),
-        (("five", 0.02, 5e5), "alpha_deg"),
-    ],
-)
-def test_bad_queries_raise_naming_the_argument(rom, args, name):
-    with pytest.raises(ValueError, match=name):
-        rom.predict(*args)
-
-
-def test_shape_mismatch_and_envelope_nan(rom):
-    with pytest.raises(ValueError, match="do not broadcast"):
-        rom.predict(np.zeros(3), np.zeros(2), 5e5)
-    with pytest.raises(ValueError, match="alpha_deg"):
-        rom.in_envelope(np.array([np.nan]), 0.0, 5e5)
-    with pytest.raises(ValueError, match="non-finite"):
-        rom.in_envelope(float("nan"), 0.0, 5e5)
-
-
 def test_save_load_round_trip(rom, tmp_path):
     rom.save(tmp_path / "m")
     loaded = PIROM.load(tmp_path / "m")
@@ -160,19 +116,6 @@ def test_physics_only_model_round_trip(data, tmp_path):
     model.save(tmp_path / "p")
     loaded = PIROM.load(tmp_path / "p")
     assert loaded.predict(3.0, 0.02, 6e5) == model.physics.predict_scalar(3.0, 0.02, 6e5)
-
-
-def test_load_errors_name_the_file(rom, tmp_path):
-    with pytest.raises(FileNotFoundError, match="meta.json"):
-        PIROM.load(tmp_path / "absent")
-    rom.save(tmp_path / "m")
-    (tmp_path / "m" / "meta.json").write_text('{"config": {},\n  oops\n}')
-    with pytest.raises(ValueError, match=r"meta.json at line 2"):
-        PIROM.load(tmp_path / "m")
-    rom.save(tmp_path / "m")
-    (tmp_path / "m" / "pirom.pt").write_bytes(b"not a torch file")
-    with pytest.raises(ValueError, match="pirom.pt"):
-        PIROM.load(tmp_path / "m")
 
 
 def test_training_is_deterministic_for_a_seed(data):
@@ -225,34 +168,6 @@ def test_physics_only_refit_fits_the_baseline_on_train_plus_val(data):
     assert not np.allclose(refit.predict(a, c, r), held_out.predict(a, c, r), rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize(
-    "overrides, key",
-    [
-        ({"width": 0}, "model.width"),
-        ({"activation": "gelu"}, "model.activation"),
-        ({"inputs": ["alpha_deg", "thickness"]}, "model.inputs"),
-        ({"lr": -1.0}, "model.lr"),
-        ({"name": "a/b"}, "model.name"),
-        ({"epochs": 0}, "model.epochs"),
-    ],
-)
-def test_bad_model_config_is_named(data, overrides, key):
-    from aerorom.config import ConfigError
-
-    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
-        fit_pirom(*data, {**TINY, **overrides}, seed=0, progress=False)
-
-
-def test_bad_training_data_is_named(data):
-    train, val = data
-    bad = train.copy()
-    bad.loc[bad.index[3], "cd"] = np.nan
-    with pytest.raises(ValueError, match="train data: non-finite value in data row 4"):
-        fit_pirom(bad, val, TINY, seed=0, progress=False)
-    with pytest.raises(ValueError, match=r"val data: missing columns \['cl'\]"):
-        fit_pirom(train, val.drop(columns="cl"), TINY, seed=0, progress=False)
-
-
 def test_pickle_and_threads_give_the_same_predictions(rom):
     import pickle
     from concurrent.futures import ThreadPoolExecutor
@@ -267,30 +182,3 @@ def test_pickle_and_threads_give_the_same_predictions(rom):
     with ThreadPoolExecutor(4) as pool:  # no shared scratch state: concurrent queries agree
         for _ in range(5):
             assert list(pool.map(lambda q: rom.predict(*q), queries)) == serial
-
-
-def test_saved_model_folder_is_byte_identical_when_the_weights_are(tmp_path, data):
-    rom, _ = fit_pirom(*data, TINY, seed=0, progress=False)
-    a, b = rom.save(tmp_path / "a"), rom.save(tmp_path / "b")
-    assert (a / "pirom.pt").read_bytes() == (b / "pirom.pt").read_bytes()
-    assert (a / "meta.json").read_bytes() == (b / "meta.json").read_bytes()
-
-
-def test_weights_not_matching_their_metadata_are_refused(tmp_path, data):
-    first, _ = fit_pirom(*data, TINY, seed=0, progress=False)
-    second, _ = fit_pirom(*data, TINY, seed=1, progress=False)
-    first.save(tmp_path / "m")
-    second.save(tmp_path / "other")
-    # what a crash between two separate writes used to leave: new weights beside the old metadata
-    (tmp_path / "m" / "pirom.pt").write_bytes((tmp_path / "other" / "pirom.pt").read_bytes())
-    with pytest.raises(ValueError, match="inconsistent.*pirom.pt does not match"):
-        PIROM.load(tmp_path / "m")
-
-
-def test_saving_over_a_model_replaces_it_whole_and_leaves_no_temporary_folder(tmp_path, data):
-    first, _ = fit_pirom(*data, TINY, seed=0, progress=False)
-    second, _ = fit_pirom(*data, TINY, seed=1, progress=False)
-    first.save(tmp_path / "m")
-    second.save(tmp_path / "m")
-    assert PIROM.load(tmp_path / "m").predict(5.0, 0.02, 5e5) == second.predict(5.0, 0.02, 5e5)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]

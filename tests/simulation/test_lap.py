@@ -1,4 +1,6 @@
-"""Lap dynamics: closed-form steady states, energy balance, ODE vs QSS, wind, and the effect of the wing."""
+"""Lap dynamics: closed-form steady states, energy balance, ODE vs QSS, wind, and the effect of the wing.
+
+Solver limits (no power, grip usage, energy from nowhere): tests/simulation/test_robustness.py."""
 
 from __future__ import annotations
 
@@ -13,19 +15,8 @@ from aerorom.simulation import METRIC_KEYS, simulate_lap
 from aerorom.simulation import track as T
 from aerorom.simulation.control import ControllerConfig, build_controller
 from aerorom.simulation.lap import SimConfig
-from aerorom.simulation.qss import CarStopped
 from aerorom.simulation.wind import WindConfig
-from tests.helpers.sim import TRACKS_DIR, plant
-
-GRIP_TOLERANCE = 1e-3  # the load-transfer fixed point (Aitken-extrapolated) is exact only for constant mu
-
-
-def vehicle(name="default", **overrides):
-    return vehicle_from_conf(name, plant(), **overrides)
-
-
-def controller(kind, car, **overrides):
-    return build_controller(ControllerConfig(kind=kind, **overrides), plant(), car)
+from tests.helpers.sim import GRIP_TOLERANCE, TRACKS_DIR, controller, plant, vehicle
 
 
 def wing_at(car, v, alpha=15.0, camber=0.02):
@@ -66,26 +57,6 @@ def test_steady_speed_on_a_circle_with_downforce(method):
     assert result.metrics["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE
 
 
-def test_car_without_power_cannot_hold_a_flying_lap():
-    """No power on a closed circle: a flying lap (exit speed = entry speed) does not exist; the QSS says so."""
-    car = vehicle(power_w=0.0)
-    with pytest.raises(CarStopped, match="not enough power"):
-        simulate_lap(T.circle(100.0), car, controller("fixed", car), plant(), SimConfig(method="qss"))
-
-
-@pytest.mark.parametrize("method", ["qss", "ode"])
-@pytest.mark.parametrize("case", ["sprint", "Spielberg"])
-def test_grip_usage_never_exceeds_one(method, case):
-    """Neither solver's trace uses more grip than the tyres have (QSS: the passes' Heun steps are within the limits
-    at one end of each segment, the usage is taken there)."""
-    if case == "sprint":
-        track, car, kind = T.sprint(), vehicle(), "predictive"
-    else:
-        track, car, kind = T.from_csv(TRACKS_DIR / "racelines" / f"{case}.csv", smoothing_m=0.02), vehicle("f1"), "drs"
-    result = simulate_lap(track, car, controller(kind, car), plant(), SimConfig(method=method))
-    assert 0.9 < result.metrics["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE
-
-
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_terminal_speed_from_power_and_drag(method):
     car = vehicle(power_w=120e3)
@@ -121,18 +92,6 @@ def test_coast_down_matches_closed_form():
     assert np.max(np.abs(v - expected) / expected) < 2e-3
     assert result.metrics["energy_braking_kj"] < 1e-3 * result.metrics["energy_drag_kj"]
     assert result.metrics["energy_propulsive_kj"] == 0.0
-
-
-def test_car_that_cannot_move_is_reported():
-    car = vehicle(power_w=0.0)
-    with pytest.raises(CarStopped, match="stops at s="):
-        simulate_lap(
-            T.from_curvature("long", lambda s: 0.0 * s, 20000.0),
-            car,
-            controller("fixed", car),
-            plant(),
-            SimConfig(method="qss", start_speed_mps=10.0),
-        )
 
 
 def test_energy_balance_ode_active_wing():

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from aerorom.config import ConfigError, to_schema
 from aerorom.simulation.vehicle import VehicleConfig, WingConfig, build_vehicle
 from aerorom.simulation.wing import finite_span, lift_slope_factor
 from tests.helpers.sim import plant
@@ -158,29 +157,6 @@ def test_braking_uses_both_axles_with_load_transfer():
     assert straight.fx_brake == pytest.approx(straight.fx_max)  # no lateral load: the whole ellipse brakes
     cornering = car.forces(v, v, 0.5 / 60.0, cl, cd)
     assert cornering.fx_brake < straight.fx_brake
-
-
-@pytest.mark.parametrize(
-    "key,value",
-    [
-        ("mass_kg", -700.0),
-        ("air_density", 0.0),
-        ("drivetrain_efficiency", 1.3),
-        ("rolling_resistance", 0.9),
-        ("mu_y", 7.0),
-        ("power_w", -1.0),
-    ],
-)
-def test_non_physical_vehicle_is_a_config_error_naming_the_key(key, value):
-    with pytest.raises(ConfigError, match=f"vehicle.{key}"):
-        to_schema({key: value}, VehicleConfig, "vehicle")
-
-
-def test_non_physical_wing_is_a_config_error():
-    with pytest.raises(ConfigError, match="vehicle.wing.chord_m"):
-        to_schema({"wing": {"chord_m": 0.0}}, VehicleConfig, "vehicle")
-    with pytest.raises(ConfigError, match="either body"):
-        to_schema({"total_cda_m2": 1.5, "total_cla_m2": 4.0}, VehicleConfig, "vehicle")
 
 
 @pytest.mark.parametrize("speed,kappa", [(20.0, 0.0), (45.0, 0.01), (60.0, 0.004), (30.0, 0.5)])

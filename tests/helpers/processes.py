@@ -1,0 +1,279 @@
+"""Running the project's apps as a user does, in their own processes (no tests here).
+
+- ``clean_env``: the environment without the user's redirects (MLflow and Optuna URIs, ...), so a test's runs go
+  to its own temporary stores.
+- ``cli``: a console script (``aerorom-<app>``) run to completion.
+- The toy Hydra app (tests/helpers/tracking_app), the workflow tests' stand-in for a stage app: single runs,
+  multiruns, Optuna sweeps (``hparams_search=rom_optuna``) on SQLite, and long runs to interrupt.
+- Sweep workers sharing one study on PostgreSQL and MLflow as a server (fixtures in tests/helpers/services.py).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import optuna
+from hydra import compose, initialize_config_dir
+from mlflow.tracking import MlflowClient
+
+from aerorom.apps import conf_dir
+
+BIN = Path(sys.executable).parent
+APP_CONF = Path(__file__).resolve().parent / "tracking_app"
+APP = APP_CONF / "app.py"
+REDIRECTS = ("MLFLOW_TRACKING_URI", "MLFLOW_REGISTRY_URI", "OPTUNA_STORAGE", "AEROROM_TRACEBACK", "AEROROM_XFOIL")
+
+
+def clean_env(**extra: str) -> dict[str, str]:
+    base = {k: v for k, v in os.environ.items() if k not in REDIRECTS}
+    return {**base, "MPLBACKEND": "Agg", **extra}
+
+
+def cli(app: str, *args: str, cwd: Path, timeout: float = 300, **env: str) -> subprocess.CompletedProcess:
+    """``aerorom-<app> args...`` in ``cwd``, run to completion."""
+    return subprocess.run(
+        [str(BIN / f"aerorom-{app}"), *args],
+        cwd=cwd,
+        env=clean_env(**env),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def stop(proc: subprocess.Popen, sig: int | None = signal.SIGINT, timeout: float = 60) -> int:
+    """Send ``sig`` (None: already sent) and wait; a process that does not end is killed (no test leaves one)."""
+    if sig is not None and proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        return proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=30)
+        raise
+
+
+def wait_until(condition, what: str, timeout: float = 120, poll: float = 0.3):
+    """Poll ``condition()`` until it returns something true; fail naming ``what`` after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(poll)
+    raise AssertionError(f"{what} within {timeout:.0f} s")
+
+
+# ------------------------------------------------------------------------------------------------ the toy app
+def toy_args(root: Path, *overrides: str, multirun: bool = False) -> list[str]:
+    """The toy Hydra app's command line, with the project's conf/ on Hydra's search path."""
+    return [
+        sys.executable,
+        str(APP),
+        *(["-m"] if multirun else []),
+        f"hydra.searchpath=[file://{conf_dir()}]",
+        f"paths.root={root}",
+        f"hydra.run.dir={root}/outputs/run",
+        f"hydra.sweep.dir={root}/multirun",
+        *overrides,
+    ]
+
+
+def run_toy(root: Path, *overrides: str, multirun: bool = False, check: bool = True) -> subprocess.CompletedProcess:
+    done = subprocess.run(
+        toy_args(root, *overrides, multirun=multirun),
+        cwd=root,
+        env=clean_env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+        stdin=subprocess.DEVNULL,
+    )
+    if check:
+        assert done.returncode == 0, done.stderr[-3000:]
+    return done
+
+
+def start_holding_run(root: Path) -> subprocess.Popen:
+    """The toy app in its own process, inside its tracked run for a minute (so it can be stopped there)."""
+    return subprocess.Popen(
+        toy_args(root, f"hydra.run.dir={root}/outputs/hold", "toy.sleep_s=0", "+toy.hold_s=60"),
+        cwd=root,
+        env=clean_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        text=True,
+    )
+
+
+def compose_toy(root: Path, *overrides: str):
+    """The toy app's config through the compose API (for tracked_run in this process)."""
+    with initialize_config_dir(config_dir=str(APP_CONF)):
+        return compose("app", overrides=[f"hydra.searchpath=[file://{conf_dir()}]", f"paths.root={root}", *overrides])
+
+
+def client_for(root: Path) -> MlflowClient:
+    uri = f"sqlite:///{root}/mlflow.db"
+    return MlflowClient(tracking_uri=uri, registry_uri=uri)
+
+
+def runs_of(client: MlflowClient, experiment: str):
+    exp = client.get_experiment_by_name(experiment)
+    assert exp is not None, f"experiment {experiment} was not created"
+    return client.search_runs([exp.experiment_id], max_results=1000)
+
+
+def wait_for_running(client: MlflowClient, experiment: str = "toy", timeout: float = 90):
+    def running():
+        exp = client.get_experiment_by_name(experiment)
+        if exp is None:
+            return None
+        found = client.search_runs([exp.experiment_id], filter_string="attributes.status = 'RUNNING'")
+        return found[0] if found else None
+
+    return wait_until(running, f"no {experiment} run reached RUNNING", timeout, poll=0.5)
+
+
+# ------------------------------------------------------------------------------------------- sweeps on SQLite
+def sweep_args(root: Path, n_trials: int, *extra: str) -> list[str]:
+    """``hparams_search=rom_optuna`` over the toy app, its study in ``<root>/optuna.db``; one sweep dir per call."""
+    return [
+        sys.executable,
+        str(APP),
+        "-m",
+        f"hydra.searchpath=[file://{conf_dir()}]",
+        f"paths.root={root}",
+        "hparams_search=rom_optuna",
+        f"hydra.sweeper.n_trials={n_trials}",
+        f"hydra.sweep.dir={root}/multirun/${{now:%H-%M-%S-%f}}",
+        *extra,
+    ]
+
+
+def run_sweep(root: Path, n_trials: int, *extra: str, check: bool = True) -> subprocess.CompletedProcess:
+    done = subprocess.run(
+        sweep_args(root, n_trials, *extra),
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=clean_env(),
+        stdin=subprocess.DEVNULL,
+    )
+    if check:
+        assert done.returncode == 0, done.stderr[-3000:]
+    return done
+
+
+def start_sweep(root: Path, n_trials: int, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        sweep_args(root, n_trials, *extra),
+        cwd=root,
+        env=clean_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def study_at(root: Path, name: str = "rom_toy") -> optuna.Study:
+    return optuna.load_study(study_name=name, storage=f"sqlite:///{root}/optuna.db")
+
+
+def completed(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
+    return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+
+
+def completed_trials_readonly(db: Path) -> int:
+    """Poll a sweep's storage without creating its schema (optuna.load_study would race the sweeper to it)."""
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+            return con.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.OperationalError:  # schema not created yet, or the database is locked for a moment
+        return 0
+
+
+# ------------------------------------------------------------------------- two workers, PostgreSQL, MLflow server
+def worker_args(root: Path, name: str, worker: int, n_trials: int, uri: str, *extra: str) -> list[str]:
+    """One sweep worker: its own seed (else two seeded samplers propose the same points) and its own sweep dir
+    (the multirun's MLflow parent run is found through a file there)."""
+    return [
+        sys.executable,
+        str(APP),
+        "-m",
+        f"hydra.searchpath=[file://{conf_dir()}]",
+        f"paths.root={root}",
+        "hparams_search=rom_optuna",
+        f"hydra.sweeper.study_name={name}",
+        f"hydra.sweeper.n_trials={n_trials}",
+        f"seed={worker}",
+        f"hydra.sweep.dir={root}/multirun/{name}-w{worker}-${{now:%H-%M-%S-%f}}",
+        f"tracking.uri={uri}",
+        f"tracking.experiment_name={name}",
+        f"tracking.sweep_experiment_name={name}",
+        *extra,
+    ]
+
+
+def start_workers(root: Path, name: str, n_trials: int, pg, server, *extra: str) -> list[subprocess.Popen]:
+    logs = root / "logs"
+    logs.mkdir(exist_ok=True)
+    procs = []
+    for worker in (1, 2):
+        out = (logs / f"{name}-w{worker}-{time.monotonic_ns()}.log").open("w")
+        procs.append(
+            subprocess.Popen(
+                worker_args(root, name, worker, n_trials, server.uri, *extra),
+                cwd=root,
+                env=clean_env(OPTUNA_STORAGE=pg.url("optuna")),
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+            )
+        )
+        out.close()
+    return procs
+
+
+def wait_all(procs: list[subprocess.Popen], root: Path, timeout: float = 300) -> None:
+    deadline = time.monotonic() + timeout
+    try:
+        for proc in procs:
+            proc.wait(timeout=max(deadline - time.monotonic(), 1))
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=30)
+    logs = "\n".join(p.read_text()[-1500:] for p in sorted((root / "logs").glob("*.log")))
+    assert [p.returncode for p in procs] == [0, 0], logs
+
+
+def prepare_study(pg, server, name: str) -> optuna.Study:
+    """What a team does once before starting workers: the study (and its schema) and the MLflow experiment.
+
+    Created up front so that the workers only load them: two processes creating Optuna's tables at the same
+    moment can collide on PostgreSQL. The experiment is created on the server, so its artifacts go to the server's
+    store (an experiment the apps create gets a local file: artifact location, see aerorom.workflow.tracking.runs).
+    """
+    MlflowClient(tracking_uri=server.uri).create_experiment(name)
+    return optuna.create_study(study_name=name, storage=pg.url("optuna"), direction="minimize")
+
+
+def sweep_runs(server, name: str):
+    client = MlflowClient(tracking_uri=server.uri)
+    exp = client.get_experiment_by_name(name)
+    runs = client.search_runs([exp.experiment_id], max_results=1000)
+    parents = [r for r in runs if r.data.tags.get("stage") == "multirun"]
+    children = [r for r in runs if r.data.tags.get("stage") == "toy"]
+    return client, parents, children

@@ -136,8 +136,8 @@ def test_bad_config_is_rejected_naming_the_key(make_cfg, tmp_path, override, mes
         simulate(cfg, str(tmp_path / "out"))
 
 
-@pytest.mark.parametrize("method", ["qss", "ode"])
-def test_a_car_without_power_gets_an_error_not_a_lap_time(tmp_path, method):
+def test_a_car_without_power_gets_an_error_not_a_lap_time(tmp_path):
+    """The issue's command (the ODE solver's refusal: tests/simulation/test_robustness.py)."""
     done = cli(
         "simulate",
         f"paths.root={tmp_path}",
@@ -146,7 +146,7 @@ def test_a_car_without_power_gets_an_error_not_a_lap_time(tmp_path, method):
         "tracking=none",
         "aero=physics",
         "track=circle",
-        f"sim.method={method}",
+        "sim.method=qss",
         "vehicle.power_w=0",
         f"hydra.run.dir={tmp_path}/run",
         cwd=tmp_path,

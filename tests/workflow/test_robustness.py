@@ -1,0 +1,311 @@
+"""Robustness of tracking and sweeps: kills, interruptions, resumes and tampered artifacts, with real processes
+(the toy Hydra app, tests/helpers/tracking_app), a real MLflow SQLite store, real Optuna storages (SQLite, and
+PostgreSQL with an MLflow server for two workers) and the real model registry.
+
+Issue 12 case -> test (module), for the workflow layer:
+
+- kill -9 leaves MLflow runs RUNNING; the next start closes them as KILLED, with a note
+    -> test_a_run_left_running_by_kill_9_is_closed_by_the_next_start (here)
+- SIGTERM must end a run cleanly -> test_sigterm_ends_the_run_killed (here)
+- Ctrl-C ends a single run, not left RUNNING -> test_ctrl_c_ends_a_single_run_killed (here)
+- Ctrl-C'd Optuna trials stay RUNNING; the next start closes them (FAIL)
+    -> test_stopped_sweep_resumes_and_trials_accumulate (Ctrl-C; its multirun parent run closed KILLED),
+       test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_start (kill -9),
+       test_interrupted_two_worker_sweep_resumes_on_postgres (two workers Ctrl-C'd at once),
+       test_two_workers_closing_the_same_orphan_at_once_do_not_crash (the race of two resuming workers) (here)
+- Resume continues the search rather than replaying it, also with two workers on one study
+    -> test_resuming_continues_the_search_instead_of_replaying_it,
+       test_interrupted_two_worker_sweep_resumes_on_postgres (here);
+       distinct points from two seeded workers: test_two_workers_share_one_study_on_postgres (test_scaleout.py)
+- A changed search space on resume is refused clearly, leaving no RUNNING trial
+    -> test_a_changed_search_space_on_resume_is_refused_clearly (here)
+- The champion is loadable without pickle, with a digest check against the registry
+    -> test_champion_loads_from_its_files_without_running_artifact_code,
+       test_a_replaced_champion_artifact_is_refused,
+       test_a_champion_folder_replaced_whole_by_a_consistent_other_model_is_refused (here);
+       the pyfunc path and its trust note: test_registered_champion_predicts_like_pirom_load (test_registry.py)
+- A failing job or block marks its run (and its multirun parent) FAILED
+    -> test_a_failing_job_marks_its_run_and_the_parent_failed,
+       test_tracked_run_marks_a_failed_block_failed_and_reraises (here)
+- Bad tracking input names the key -> test_non_numeric_metric_is_rejected_naming_the_key,
+    test_bad_tracking_value_fails_naming_the_key (here); non-finite registry score:
+    test_non_finite_score_is_refused (test_registry.py)
+- Reproducible across machines (best-epoch selection): test_retraining_with_the_seed_reproduces_the_fixture_on_any_cpu
+    (tests/rom/test_golden.py), test_selection_modes, test_fixed_selection_keeps_the_last_state (tests/rom/test_wing.py)
+
+The other layers: tests/data/test_robustness.py (data files), tests/rom/test_robustness.py (model files, queries),
+tests/simulation/test_robustness.py (tracks, solver limits), tests/apps/test_robustness.py (apps, configs).
+"""
+
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+import sys
+
+import optuna
+import pytest
+
+from aerorom.config import ConfigError
+from aerorom.rom import PIROM
+from aerorom.workflow.sweeps import HOST_ATTR, PID_ATTR, fail_orphaned_trials
+from aerorom.workflow.tracking.registry import load_champion_files
+from aerorom.workflow.tracking.runs import NullRun, tracked_run
+from tests.helpers.processes import (
+    client_for,
+    completed,
+    completed_trials_readonly,
+    compose_toy,
+    prepare_study,
+    run_sweep,
+    run_toy,
+    runs_of,
+    start_holding_run,
+    start_sweep,
+    start_workers,
+    stop,
+    study_at,
+    sweep_runs,
+    wait_all,
+    wait_for_running,
+    wait_until,
+)
+
+State = optuna.trial.TrialState
+COMPLETE, FAIL, RUNNING = State.COMPLETE, State.FAIL, State.RUNNING
+
+
+# ---------------------------------------------------------------------------------------------- single runs
+def test_sigterm_ends_the_run_killed(tmp_path):
+    proc = start_holding_run(tmp_path)
+    run = wait_for_running(client_for(tmp_path))
+    assert stop(proc, signal.SIGTERM) == 143
+    assert client_for(tmp_path).get_run(run.info.run_id).info.status == "KILLED"
+
+
+def test_ctrl_c_ends_a_single_run_killed(tmp_path):
+    proc = start_holding_run(tmp_path)
+    run = wait_for_running(client_for(tmp_path))
+    assert stop(proc, signal.SIGINT) != 0
+    assert client_for(tmp_path).get_run(run.info.run_id).info.status == "KILLED"
+
+
+def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
+    proc = start_holding_run(tmp_path)
+    run = wait_for_running(client_for(tmp_path))
+    stop(proc, signal.SIGKILL)
+    assert client_for(tmp_path).get_run(run.info.run_id).info.status == "RUNNING"  # what SIGKILL leaves
+    run_toy(tmp_path)  # the next start of any stage in this experiment
+    orphan = client_for(tmp_path).get_run(run.info.run_id)
+    assert orphan.info.status == "KILLED"
+    assert "had ended" in orphan.data.tags["mlflow.note.content"]
+    assert all(
+        r.info.status == "FINISHED" for r in runs_of(client_for(tmp_path), "toy") if r.info.run_id != run.info.run_id
+    )
+
+
+def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path):
+    done = run_toy(tmp_path, "toy.x=0,1", "toy.fail_at_x=1", multirun=True, check=False)
+    assert done.returncode != 0 and "toy job asked to fail at x=1" in done.stderr
+    runs = runs_of(client_for(tmp_path), "toy")
+    status = {r.data.tags["stage"] + (r.data.params.get("toy.x") or ""): r.info.status for r in runs}
+    assert status == {"multirun": "FAILED", "toy0": "FINISHED", "toy1": "FAILED"}
+
+
+def test_tracked_run_marks_a_failed_block_failed_and_reraises(tmp_path):
+    cfg = compose_toy(tmp_path)
+    with pytest.raises(RuntimeError, match="boom"):
+        with tracked_run(cfg, stage="toy") as run:
+            run.log_metrics({"partial": 1.0})
+            raise RuntimeError("boom")
+    (failed,) = runs_of(client_for(tmp_path), "toy")
+    assert failed.info.status == "FAILED" and failed.data.metrics["partial"] == 1.0
+
+
+def test_non_numeric_metric_is_rejected_naming_the_key(tmp_path):
+    cfg = compose_toy(tmp_path)
+    with tracked_run(cfg, stage="toy") as run:
+        with pytest.raises(TypeError, match="metric 'lap_time_s' must be a number"):
+            run.log_metrics({"lap_time_s": "fast"})
+    with pytest.raises(TypeError, match="metric 'v_max_kmh'"):
+        NullRun().log_metrics({"v_max_kmh": None})
+
+
+def test_bad_tracking_value_fails_naming_the_key(tmp_path):
+    cfg = compose_toy(tmp_path, "tracking.uri=' '")
+    with pytest.raises(ConfigError, match="tracking.uri"):
+        with tracked_run(cfg, stage="toy"):
+            pass
+    cfg = compose_toy(tmp_path, "+tracking.colour=red")
+    with pytest.raises(ConfigError, match="colour"):
+        with tracked_run(cfg, stage="toy"):
+            pass
+
+
+# ------------------------------------------------------------------------------------------ sweeps on SQLite
+def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
+    # a long sweep, interrupted (Ctrl-C) once two trials are stored
+    proc = start_sweep(tmp_path, 40, "toy.sleep_s=0.4")
+    try:
+        wait_until(lambda: completed_trials_readonly(tmp_path / "optuna.db") >= 2, "the sweep stored no two trials")
+    finally:
+        stop(proc, signal.SIGINT)
+    before = completed(study_at(tmp_path))
+    assert 2 <= len(before) < 40
+
+    run_sweep(tmp_path, 3)
+    after = completed(study_at(tmp_path))
+    assert len(after) == len(before) + 3
+    assert {t.number for t in before} <= {t.number for t in after}  # nothing lost
+    searched = set(after[-1].params)
+    assert searched == {
+        "model.width",
+        "model.depth",
+        "model.activation",
+        "model.lr",
+        "model.weight_decay",
+        "model.epochs",
+        "model.batch_size",
+    }
+    # each sweep invocation is one MLflow parent run holding its trials as children
+    client = client_for(tmp_path)
+    runs = runs_of(client, "toy")  # the toy app keeps its sweeps in its own experiment
+    parents = [r for r in runs if r.data.tags["stage"] == "multirun"]
+    assert len(parents) == 2
+    assert sorted(p.info.status for p in parents) == ["FINISHED", "KILLED"]  # the interrupted one is closed too
+    resumed = max(parents, key=lambda r: r.info.start_time)
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == resumed.info.run_id]
+    assert len(kids) == 3
+    assert resumed.data.metrics["best_objective"] == pytest.approx(min(t.value for t in after))  # whole study
+
+
+def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path):
+    run_sweep(tmp_path, 3)
+    first = [t.params for t in study_at(tmp_path).trials]
+    run_sweep(tmp_path, 3)  # the same command again
+    trials = study_at(tmp_path).trials
+    assert len(trials) == 6 and [t.params for t in trials[:3]] == first
+    assert all(t.params not in first for t in trials[3:])  # new points, not the start again
+    # still deterministic: the same study state continues the same way
+    other = tmp_path / "again"
+    other.mkdir()
+    run_sweep(other, 3)
+    run_sweep(other, 3)
+    assert [t.params for t in study_at(other).trials] == [t.params for t in trials]
+
+
+def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_start(tmp_path):
+    proc = start_sweep(tmp_path, 40, "toy.sleep_s=2.0")
+    try:
+        wait_until(lambda: completed_trials_readonly(tmp_path / "optuna.db") >= 1, "the sweep stored no trial")
+        # inside the next trial: its row is RUNNING in the storage
+        wait_until(lambda: RUNNING in [t.state for t in study_at(tmp_path).trials], "no next trial started")
+    finally:
+        stop(proc, signal.SIGKILL)  # no chance to clean up: its running trial stays RUNNING
+    assert RUNNING in [t.state for t in study_at(tmp_path).trials]
+    run_sweep(tmp_path, 1)
+    states = [t.state for t in study_at(tmp_path).trials]
+    assert RUNNING not in states and FAIL in states
+
+
+def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
+    run_sweep(tmp_path, 2)
+    done = run_sweep(tmp_path, 2, "model.width=choice(8,12)", check=False)
+    assert done.returncode != 0
+    assert "searched model.width over" in done.stderr and "hydra.sweeper.study_name" in done.stderr
+    assert RUNNING not in [t.state for t in study_at(tmp_path).trials]
+
+
+def test_two_workers_closing_the_same_orphan_at_once_do_not_crash(tmp_path, monkeypatch):
+    # the race CI met on Postgres: both workers saw the orphan RUNNING, one closed it first
+    storage = f"sqlite:///{tmp_path / 'race.db'}"
+    mine = optuna.create_study(study_name="race", storage=storage)
+    trial = mine.ask()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait(timeout=60)
+    mine._storage.set_trial_system_attr(trial._trial_id, HOST_ATTR, socket.gethostname())
+    mine._storage.set_trial_system_attr(trial._trial_id, PID_ATTR, str(dead.pid))
+
+    seen = mine.get_trials(deepcopy=False, states=(RUNNING,))  # my view, before the other
+    assert fail_orphaned_trials(optuna.load_study(study_name="race", storage=storage)) == [trial.number]
+    monkeypatch.setattr(mine, "get_trials", lambda **_: seen)
+    assert fail_orphaned_trials(mine) == []  # already closed by the other worker: skipped, not raised
+    assert optuna.load_study(study_name="race", storage=storage).trials[0].state == FAIL
+
+
+# ------------------------------------------------------------------- two workers on PostgreSQL, MLflow server
+def test_interrupted_two_worker_sweep_resumes_on_postgres(tmp_path, postgres, mlflow_server):
+    name = "pg_interrupted"
+    study = prepare_study(postgres, mlflow_server, name)
+    procs = start_workers(tmp_path, name, 40, postgres, mlflow_server, "toy.sleep_s=0.4")
+    try:
+        wait_until(
+            lambda: sum(t.state == COMPLETE for t in study.get_trials(deepcopy=False)) >= 4,
+            "the two workers stored no four trials",
+            timeout=180,
+            poll=0.5,
+        )
+    finally:
+        for proc in procs:
+            proc.send_signal(signal.SIGINT)  # Ctrl-C both workers mid-sweep
+        for proc in procs:
+            stop(proc, None)
+    before = [t for t in study.get_trials() if t.state == COMPLETE]
+    assert 4 <= len(before) < 80
+
+    # resumed by the same two workers (any machine with the storage URL could be one), 2 more trials each
+    wait_all(start_workers(tmp_path, name, 2, postgres, mlflow_server), tmp_path)
+    trials = study.get_trials()
+    after = [t for t in trials if t.state == COMPLETE]
+    assert len(after) == len(before) + 4
+    assert {t.number for t in before} <= {t.number for t in after}  # nothing lost
+    assert len({t.number for t in trials}) == len(trials)  # nothing duplicated
+    interrupted = [t for t in trials if t.state != COMPLETE]
+    # at most the one trial each worker had in flight when stopped, marked FAIL when the sweep resumed
+    assert len(interrupted) <= 2 and {t.state for t in interrupted} <= {FAIL}
+    # MLflow: 4 parent runs (2 interrupted and closed as KILLED, 2 resumed), every completed trial logged once
+    _, parents, children = sweep_runs(mlflow_server, name)
+    assert sorted(p.info.status for p in parents) == ["FINISHED", "FINISHED", "KILLED", "KILLED"]
+    finished = [c for c in children if c.info.status == "FINISHED"]
+    assert len(after) <= len(finished) <= len(after) + 2
+    logged = sorted(c.data.metrics["objective"] for c in finished)
+    for value in (t.value for t in after):
+        assert value == pytest.approx(logged.pop(min(range(len(logged)), key=lambda i: abs(logged[i] - value))))
+
+
+# ----------------------------------------------------------------------------------- the champion's artifact
+def test_champion_loads_from_its_files_without_running_artifact_code(tmp_path, two_roms, register_both):
+    uri = register_both()
+    best = min(two_roms, key=lambda n: two_roms[n][1])
+    rom = load_champion_files(uri, dest=str(tmp_path / "download"))
+    assert rom.predict(4.0, 0.02, 6e5) == PIROM.load(two_roms[best][0]).predict(4.0, 0.02, 6e5)
+    assert not list((tmp_path / "mlartifacts").rglob("*.pkl"))  # a model from code: no pickle in the store
+
+
+def test_a_replaced_champion_artifact_is_refused(tmp_path, two_roms, register_both):
+    uri = register_both()
+    best = min(two_roms, key=lambda n: two_roms[n][1])
+    other = next(n for n in two_roms if n != best)
+    for stored in (tmp_path / "mlartifacts").rglob("pirom.pt"):
+        if PIROM.load(stored.parent).name == best:  # swap the champion's weights for the other model's
+            stored.write_bytes((two_roms[other][0] / "pirom.pt").read_bytes())
+    with pytest.raises(ValueError, match="does not match"):
+        load_champion_files(uri, dest=str(tmp_path / "download"))
+
+
+def test_a_champion_folder_replaced_whole_by_a_consistent_other_model_is_refused(tmp_path, two_roms, register_both):
+    """Weights and meta.json swapped together: the folder is self-consistent, only the registry's digest tells."""
+    uri = register_both()
+    best = min(two_roms, key=lambda n: two_roms[n][1])
+    other = next(n for n in two_roms if n != best)
+    swapped = 0
+    for stored in (tmp_path / "mlartifacts").rglob("pirom.pt"):
+        if PIROM.load(stored.parent).name == best:
+            for name in ("pirom.pt", "meta.json"):
+                (stored.parent / name).write_bytes((two_roms[other][0] / name).read_bytes())
+            assert PIROM.load(stored.parent).name == other  # a model that loads on its own
+            swapped += 1
+    assert swapped >= 1
+    with pytest.raises(ValueError, match="the artifact was replaced after registration"):
+        load_champion_files(uri, dest=str(tmp_path / "download"))

@@ -234,6 +234,17 @@ def test_two_workers_closing_the_same_orphan_at_once_do_not_crash(tmp_path, monk
     assert optuna.load_study(study_name="race", storage=storage).trials[0].state == FAIL
 
 
+def test_a_trial_interrupted_before_its_owner_was_written_is_closed_once_it_is_clearly_orphaned(tmp_path):
+    # Ctrl-C between Optuna creating the trial and the sampler writing its owner left it RUNNING for ever
+    storage = f"sqlite:///{tmp_path / 'unowned.db'}"
+    study = optuna.create_study(study_name="unowned", storage=storage)
+    trial = study.ask()  # RUNNING, no owner: what the interrupted worker left
+    assert fail_orphaned_trials(study) == []  # seconds old: a live worker may be about to write its owner
+    assert study.trials[0].state == RUNNING
+    assert fail_orphaned_trials(study, unowned_after_s=0.0) == [trial.number]
+    assert optuna.load_study(study_name="unowned", storage=storage).trials[0].state == FAIL
+
+
 # ------------------------------------------------------------------- two workers on PostgreSQL, MLflow server
 def test_interrupted_two_worker_sweep_resumes_on_postgres(tmp_path, postgres, mlflow_server):
     name = "pg_interrupted"

@@ -9,14 +9,16 @@ Hydra's Optuna sweeper builds its sampler from the config (``hydra.sweeper.sampl
   The stream is re-seeded from ``seed`` and the number of trials the study already holds: still deterministic for
   a given study state, but a continuation, not a replay; two workers starting on one study at different moments
   draw different points.
-- *Interrupted trials stay RUNNING.* Every trial records the host and process that asked for it; when a sweep
-  starts, trials of this host whose process has ended are marked FAIL (Ctrl-C, ``kill -9``, a crash).
+- *Interrupted trials stay RUNNING.* Every trial records the host and process that asked for it, first thing; when
+  a sweep starts, trials of this host whose process has ended are marked FAIL (Ctrl-C, ``kill -9``, a crash), and
+  so are trials interrupted before their owner was written (no owner seconds after their start).
 - *A changed search space* made Optuna fail deep inside with a raw message and left one more trial RUNNING. It is
   now refused up front, naming the parameter, its old and new ranges and the two ways out.
 """
 
 from __future__ import annotations
 
+import datetime
 import os
 import socket
 from typing import Any
@@ -28,6 +30,8 @@ from optuna.trial import FrozenTrial, TrialState
 
 HOST_ATTR = "aerorom.host"
 PID_ATTR = "aerorom.pid"
+#: A RUNNING trial with no owner this long after its start was interrupted before its owner was written [s].
+UNOWNED_GRACE_S = 5.0
 
 
 class SearchSpaceChanged(ValueError):
@@ -44,16 +48,25 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def fail_orphaned_trials(study: optuna.Study) -> list[int]:
-    """Mark FAIL the RUNNING trials of this host whose asking process no longer exists; returns their numbers."""
+def fail_orphaned_trials(study: optuna.Study, unowned_after_s: float = UNOWNED_GRACE_S) -> list[int]:
+    """Mark FAIL the RUNNING trials of this host whose asking process no longer exists, and RUNNING trials of any
+    host that never got an owner within ``unowned_after_s`` seconds of their start; returns their numbers."""
     host, failed = socket.gethostname(), []
+    now = datetime.datetime.now()
     for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         attrs = trial.system_attrs
-        if attrs.get(HOST_ATTR) != host or not str(attrs.get(PID_ATTR, "")).isdigit():
+        if HOST_ATTR not in attrs or PID_ATTR not in attrs:
+            # the owner is written milliseconds after the trial is created; without one long after, the process
+            # was stopped in between (Optuna stores times in local time)
+            started = trial.datetime_start
+            if started is None or (now - started).total_seconds() < unowned_after_s:
+                continue
+        elif attrs.get(HOST_ATTR) != host or not str(attrs.get(PID_ATTR, "")).isdigit():
             continue
-        pid = int(attrs[PID_ATTR])
-        if pid == os.getpid() or _alive(pid):
-            continue
+        else:
+            pid = int(attrs[PID_ATTR])
+            if pid == os.getpid() or _alive(pid):
+                continue
         try:
             # no public call closes another process's trial
             study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
@@ -84,10 +97,12 @@ class ResumableTPESampler(TPESampler):
             self._random_sampler._rng.rng.seed(seed)
 
     def before_trial(self, study: optuna.Study, trial: FrozenTrial) -> None:
-        if not self._joined:
-            self._join(study)
+        # the owner first, before anything slow (joining queries every trial): a Ctrl-C between the trial's
+        # creation and these writes leaves a RUNNING trial nobody can attribute (see fail_orphaned_trials)
         study._storage.set_trial_system_attr(trial._trial_id, HOST_ATTR, socket.gethostname())
         study._storage.set_trial_system_attr(trial._trial_id, PID_ATTR, str(os.getpid()))
+        if not self._joined:
+            self._join(study)
         super().before_trial(study, trial)
 
     def sample_independent(

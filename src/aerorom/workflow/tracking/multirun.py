@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import atexit
 import os
+import signal
 import socket
 import sys
 from pathlib import Path
@@ -28,6 +29,8 @@ class MultirunParentCallback(Callback):
     def __init__(self) -> None:
         self._run: MlflowRun | None = None
         self._sweep_dir: Path | None = None
+        self._interrupted = False
+        self._previous_sigint: Any = None
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         tcfg = tracking_config(config)
@@ -56,10 +59,41 @@ class MultirunParentCallback(Callback):
         )
         # a failing job or Ctrl-C skips on_multirun_end: the parent must not stay RUNNING forever
         atexit.register(self._end_unfinished)
+        self._watch_sigint()
+
+    def _watch_sigint(self) -> None:
+        """Remember a Ctrl-C, then let it act as before (KeyboardInterrupt). Code between the job and this
+        callback can turn the interrupt into another exception (a trial store refusing the interrupted trial) or
+        swallow it, and the parent must still end KILLED."""
+        try:
+            previous = signal.getsignal(signal.SIGINT)
+        except ValueError:  # not the main thread: no handler can be set; the exception in flight decides
+            return
+
+        def on_sigint(signum: int, frame: Any) -> None:
+            self._interrupted = True
+            if callable(previous):
+                previous(signum, frame)
+            else:
+                raise KeyboardInterrupt
+
+        try:
+            signal.signal(signal.SIGINT, on_sigint)
+            self._previous_sigint = previous
+        except ValueError:
+            return
+
+    def _restore_sigint(self) -> None:
+        if self._previous_sigint is not None:
+            try:
+                signal.signal(signal.SIGINT, self._previous_sigint)
+            except ValueError:
+                pass
+            self._previous_sigint = None
 
     def _end_unfinished(self) -> None:
         if self._run is not None:
-            self._run.client.set_terminated(self._run.run_id, "FAILED")
+            self._run.client.set_terminated(self._run.run_id, "KILLED" if self._interrupted else "FAILED")
             self._run = None
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
@@ -67,9 +101,11 @@ class MultirunParentCallback(Callback):
             return
         # Hydra calls this from a `finally`: an exception in flight means a failed job or Ctrl-C
         in_flight = sys.exc_info()[1]
-        status = (
-            "FINISHED" if in_flight is None else ("KILLED" if isinstance(in_flight, KeyboardInterrupt) else "FAILED")
-        )
+        self._restore_sigint()
+        if self._interrupted or isinstance(in_flight, KeyboardInterrupt):
+            status = "KILLED"
+        else:
+            status = "FINISHED" if in_flight is None else "FAILED"
         try:
             for name in ("optimization_results.yaml", "multirun.yaml"):
                 path = self._sweep_dir / name if self._sweep_dir else None

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import errno
 import json
 import os
+import re
+import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -26,6 +31,84 @@ def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+# renameat2(2)'s RENAME_EXCHANGE swaps two paths in one step (Linux >= 3.15, glibc >= 2.28)
+_AT_FDCWD, _RENAME_EXCHANGE = -100, 2
+_STAGING = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)\.(?:new|old)-[^.]+\.tmp$")
+
+
+def _libc_renameat2():
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return fn
+
+
+_RENAMEAT2 = _libc_renameat2()
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap the two existing paths atomically; False where the system or file system cannot."""
+    if _RENAMEAT2 is None:
+        return False
+    if _RENAMEAT2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale_staging(target: Path) -> None:
+    """Staging folders of ``target`` left by a process that was killed mid-write (theirs name their pid)."""
+    for path in target.parent.glob(f".{target.name}.*.tmp"):
+        match = _STAGING.match(path.name)
+        if match and match["name"] == target.name and not _pid_alive(int(match["pid"])):
+            shutil.rmtree(path, ignore_errors=True)
+
+
+@contextmanager
+def atomic_folder(target: str | os.PathLike) -> Iterator[Path]:
+    """Yield an empty folder beside ``target``; if the block succeeds it replaces ``target`` in one step.
+
+    A reader sees the old folder or the new one, never a mix and never none: the two are swapped with
+    ``renameat2(RENAME_EXCHANGE)`` where the system has it (else: old moved aside, new moved in, a moment without
+    ``target``). A failed block leaves ``target`` as it was; the folders of a writer killed mid-way are removed by
+    the next write of the same target.
+    """
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale_staging(target)
+    work = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.new-", suffix=".tmp", dir=target.parent))
+    try:
+        os.chmod(work, 0o777 & ~umask())  # mkdtemp makes 0700; the folder gets the user's usual mode
+        yield work
+        if not target.exists():
+            os.replace(work, target)
+        elif _exchange(work, target):
+            shutil.rmtree(work, ignore_errors=True)  # now holds the old folder
+        else:
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old-", suffix=".tmp", dir=target.parent))
+            os.replace(target, old / target.name)
+            os.replace(work, target)
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        if work.exists():
+            shutil.rmtree(work, ignore_errors=True)
 
 
 def umask() -> int:

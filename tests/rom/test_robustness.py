@@ -34,6 +34,9 @@ from __future__ import annotations
 import copy
 import json
 import math
+import signal
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -42,6 +45,7 @@ from aerorom.rom import PIROM
 from aerorom.rom.ensemble import PIROMEnsemble
 from aerorom.rom.query import OUTSIDE_POLICIES, OutsideEnvelope
 from aerorom.rom.train import fit_pirom
+from tests.helpers.processes import stop, wait_until
 from tests.helpers.synthetic import TINY
 
 
@@ -188,6 +192,48 @@ def test_bad_training_data_is_named(data):
         fit_pirom(bad, val, TINY, seed=0, progress=False)
     with pytest.raises(ValueError, match=r"val data: missing columns \['cl'\]"):
         fit_pirom(train, val.drop(columns="cl"), TINY, seed=0, progress=False)
+
+
+SAVE_FOREVER = """
+import sys
+from aerorom.rom import PIROM
+models = [PIROM.load(p) for p in sys.argv[2:]]
+for i in range(10**9):
+    models[i % 2].save(sys.argv[1])
+    print(i, flush=True)
+"""
+
+
+def test_a_save_killed_midway_leaves_the_old_model_or_the_new_one_whole(rom, other_rom, tmp_path):
+    """A real process saving two models in turn over one folder, killed (-9) while it saves; three times."""
+    a, b = rom.save(tmp_path / "a"), other_rom.save(tmp_path / "b")
+    target = tmp_path / "models" / "m"
+    query = (np.linspace(-4.0, 12.0, 9), 0.02, 4e5)
+    want = [np.concatenate(m.predict(*query)) for m in (rom, other_rom)]
+    for _ in range(3):
+        proc = subprocess.Popen(
+            [sys.executable, "-c", SAVE_FOREVER, str(target), str(a), str(b)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        try:
+            wait_until(lambda p=proc: p.stdout.readline().startswith("3"), "the saver saved no four models", poll=0)
+        finally:
+            stop(proc, signal.SIGKILL)
+        got = np.concatenate(PIROM.load(target).predict(*query))  # neither torn nor missing
+        assert any(np.array_equal(got, w) for w in want)
+    rom.save(target)  # the next save clears what the killed writers left beside the folder
+    assert sorted(p.name for p in target.parent.iterdir()) == ["m"]
+
+
+def test_a_binary_meta_json_names_the_file(rom, tmp_path):
+    (rom.save(tmp_path / "m") / "meta.json").write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(ValueError, match=r"malformed .*meta\.json: not a text \(JSON\) file"):
+        PIROM.load(tmp_path / "m")
+    (tmp_path / "m" / "meta.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"meta\.json: expected a JSON object, got list"):
+        PIROM.load(tmp_path / "m")
 
 
 # ------------------------------------------------------------------------------------ queries outside the envelope

@@ -254,3 +254,24 @@ def test_car_that_cannot_move_is_reported():
             plant(),
             SimConfig(method="qss", start_speed_mps=10.0),
         )
+
+
+def test_a_binary_track_file_names_the_file_and_line(tmp_path):
+    path = tmp_path / "image.csv"
+    path.write_bytes(b"x_m,y_m\n0,0\n\x89PNG\r\n\x1a\n\xff\xfe")
+    with pytest.raises(T.TrackError, match=r"image\.csv:3: not a text \(CSV\) file"):
+        T.from_csv(path)
+
+
+def test_a_ring_in_millimetres_is_refused_naming_the_file(tmp_path):
+    rows = ring_rows(200, 0.1)  # radius 0.1 m: ~3 mm spacing (coordinates written in the wrong unit)
+    with pytest.raises(T.TrackError, match=r"small\.csv: the loop is 0\.628 m long \(at least 20 m\)"):
+        T.from_csv(_write(tmp_path / "small.csv", rows))
+
+
+def test_a_line_going_round_twice_is_refused_not_driven_as_a_double_lap(tmp_path):
+    once = ring_rows(200, 100.0)
+    twice = once + once  # the same lap written out twice: it closes after two turns
+    with pytest.raises(T.TrackError, match=r"twice\.csv: the line goes round 2 times"):
+        T.from_csv(_write(tmp_path / "twice.csv", twice))
+    assert T.from_csv(_write(tmp_path / "once.csv", once)).length == pytest.approx(2 * math.pi * 100.0, rel=1e-3)

@@ -11,8 +11,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +18,7 @@ import numpy as np
 from aerorom import io
 from aerorom.rom.features import CD_FLOOR
 from aerorom.rom.forward import StackedForward
-from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX, _replace_folder
+from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX
 from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, EnvelopePolicy, bad_input
 
 MANIFEST_FILE = "ensemble.json"
@@ -123,10 +121,7 @@ class PIROMEnsemble(EnvelopePolicy):
     def save(self, directory: str | os.PathLike) -> Path:
         """Write the folder (members + manifest) as one unit: built beside ``directory``, then swapped in."""
         directory = Path(directory)
-        directory.parent.mkdir(parents=True, exist_ok=True)
-        work = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", suffix=".tmp", dir=directory.parent))
-        try:
-            os.chmod(work, 0o777 & ~io.umask())
+        with io.atomic_folder(directory) as work:
             manifest = self.manifest()
             digests = []
             for folder, member in zip(manifest["members"], self.members):
@@ -134,10 +129,6 @@ class PIROMEnsemble(EnvelopePolicy):
                 digests.append(json.loads((work / folder / META_FILE).read_text()).get("state_sha256"))
             manifest["state_sha256"] = digests
             io.write_json(work / MANIFEST_FILE, manifest)
-            _replace_folder(work, directory)
-        finally:
-            if work.exists():
-                shutil.rmtree(work)
         return directory
 
     @classmethod
@@ -146,7 +137,12 @@ class PIROMEnsemble(EnvelopePolicy):
         path = directory / MANIFEST_FILE
         if not path.is_file():
             raise FileNotFoundError(f"ensemble manifest missing: {path}")
-        manifest = json.loads(path.read_text())
+        try:
+            manifest = json.loads(path.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ValueError(f"malformed ensemble manifest {path}: {exc}") from None
+        if not isinstance(manifest, dict):
+            raise ValueError(f"malformed ensemble manifest {path}: expected a JSON object")
         if manifest.get("format_version") != ENSEMBLE_FORMAT_VERSION:
             raise ValueError(f"{path}: format_version {manifest.get('format_version')} unsupported")
         members = [PIROM.load(directory / folder) for folder in manifest["members"]]

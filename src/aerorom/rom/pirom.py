@@ -9,9 +9,6 @@ import hashlib
 import json
 import math
 import os
-import shutil
-import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -123,20 +120,13 @@ class PIROM(EnvelopePolicy):
         import torch  # only needed to write the state in torch's format
 
         directory = Path(directory)
-        directory.parent.mkdir(parents=True, exist_ok=True)
-        work = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", suffix=".tmp", dir=directory.parent))
-        try:
-            os.chmod(work, 0o777 & ~io.umask())  # mkdtemp makes 0700; a model folder gets the user's usual mode
+        with io.atomic_folder(directory) as work:
             state = {k: torch.from_numpy(np.array(v)) for k, v in (self.state or {}).items()}
             with (work / STATE_FILE).open("wb") as handle:
                 torch.save(state, handle)
             meta = self.meta()
             meta["state_sha256"] = _sha256(work / STATE_FILE)
             io.write_json(work / META_FILE, meta)
-            _replace_folder(work, directory)
-        finally:
-            if work.exists():
-                shutil.rmtree(work)
         return directory
 
     @classmethod
@@ -149,9 +139,13 @@ class PIROM(EnvelopePolicy):
             if not path.is_file():
                 raise FileNotFoundError(f"PIROM model file missing: {path} (run aerorom-train for this model)")
         try:
-            meta = json.loads(meta_path.read_text())
+            meta = json.loads(meta_path.read_text(encoding="utf-8"))
         except json.JSONDecodeError as exc:
             raise ValueError(f"malformed {meta_path} at line {exc.lineno}: {exc.msg}") from None
+        except UnicodeDecodeError:
+            raise ValueError(f"malformed {meta_path}: not a text (JSON) file") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"malformed {meta_path}: expected a JSON object, got {type(meta).__name__}")
         missing = {"format_version", "config", "physics", "envelope", "has_network"} - set(meta)
         if missing:
             raise ValueError(f"malformed {meta_path}: missing keys {sorted(missing)}")
@@ -186,17 +180,6 @@ class PIROM(EnvelopePolicy):
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _replace_folder(new: Path, target: Path) -> None:
-    """Move folder ``new`` to ``target``, replacing a previous one; the old folder is removed only afterwards."""
-    old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}-{time.monotonic_ns()}")
-        os.replace(target, old)
-    os.replace(new, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def _warm_up(rom: PIROM) -> None:

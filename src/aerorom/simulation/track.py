@@ -23,6 +23,7 @@ SPRINT_LENGTH_M = 600.0
 # geometry checks of x, y files (before any spline or grid is built, so a broken file cannot exhaust memory)
 MAX_COORDINATE_M = 1e6  # |x|, |y| beyond 1000 km: not a circuit in metres (a unit or export error)
 MAX_LENGTH_M = 100e3  # the longest loop accepted (the Nordschleife is 21 km); the 1 m grid scales with it
+MIN_LENGTH_M = 20.0  # shorter than a skidpad circle: a unit error (mm or km given as m), not a circuit
 MAX_STEP_FACTOR = 4.0  # a step this many times the median spacing is a wild point or a missing stretch
 CLOSURE_FACTOR = 3.0  # last-to-first gap allowed, in median spacings
 TURN_TOLERANCE = 0.05  # |turns - nearest whole number| accepted (the spline's curvature integrates to whole turns)
@@ -184,37 +185,39 @@ def read_xy_lines(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
     n_cols = None
     rows: list[tuple[float, float]] = []
     lines: list[int] = []
-    with path.open() as handle:
-        for lineno, raw in enumerate(handle, start=1):
-            line = raw.strip()
-            if not line:
-                continue
-            if line.startswith("#"):
-                header = [h.strip() for h in line.lstrip("#").split(",")]
-                if header[:2] != ["x_m", "y_m"]:
-                    raise TrackError(f"{path}:{lineno}: header must start with 'x_m,y_m', got {line!r}")
-                if len(header) not in (2, 4):
-                    raise TrackError(
-                        f"{path}:{lineno}: expected racing-line (x_m,y_m) or centre-line "
-                        f"(x_m,y_m,w_tr_right_m,w_tr_left_m) columns, got {line!r}"
-                    )
-                n_cols = len(header)
-                continue
-            parts = [p.strip() for p in line.split(",")]
-            if n_cols is None:
-                n_cols = len(parts)
-            if len(parts) != n_cols or n_cols not in (2, 4):
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        at = path.read_bytes()[: exc.start].count(b"\n") + 1
+        raise TrackError(f"{path}:{at}: not a text (CSV) file") from None
+    for lineno, raw in enumerate(text.split("\n"), start=1):  # "\n" only: the numbers are the file's lines
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            header = [h.strip() for h in line.lstrip("#").split(",")]
+            if header[:2] != ["x_m", "y_m"]:
+                raise TrackError(f"{path}:{lineno}: header must start with 'x_m,y_m', got {line!r}")
+            if len(header) not in (2, 4):
                 raise TrackError(
-                    f"{path}:{lineno}: expected {n_cols} comma-separated values, got {len(parts)}: {line!r}"
+                    f"{path}:{lineno}: expected racing-line (x_m,y_m) or centre-line "
+                    f"(x_m,y_m,w_tr_right_m,w_tr_left_m) columns, got {line!r}"
                 )
-            try:
-                values = [float(p) for p in parts]
-            except ValueError:
-                raise TrackError(f"{path}:{lineno}: not a number in {line!r}") from None
-            if not all(math.isfinite(v) for v in values):
-                raise TrackError(f"{path}:{lineno}: NaN or infinite value in {line!r}")
-            rows.append((values[0], values[1]))
-            lines.append(lineno)
+            n_cols = len(header)
+            continue
+        parts = [p.strip() for p in line.split(",")]
+        if n_cols is None:
+            n_cols = len(parts)
+        if len(parts) != n_cols or n_cols not in (2, 4):
+            raise TrackError(f"{path}:{lineno}: expected {n_cols} comma-separated values, got {len(parts)}: {line!r}")
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            raise TrackError(f"{path}:{lineno}: not a number in {line!r}") from None
+        if not all(math.isfinite(v) for v in values):
+            raise TrackError(f"{path}:{lineno}: NaN or infinite value in {line!r}")
+        rows.append((values[0], values[1]))
+        lines.append(lineno)
     if len(rows) < MIN_POINTS:
         raise TrackError(f"{path}: only {len(rows)} points; a track needs at least {MIN_POINTS}")
     xy = np.array(rows)
@@ -232,11 +235,12 @@ def from_xy(
 ) -> Track:
     """Closed loop through x, y: periodic smoothing spline, analytic curvature, uniform 1 m resampling.
 
-    Any closed loop whose curvature integrates to a whole number of turns is accepted (+-1 for a circuit, 0 for a
+    Any closed loop whose curvature integrates to -1, 0 or +1 turns is accepted (a circuit either way round, or a
     figure-eight). Refused, naming the file and line (`lines`: the file's line of every point): coordinates beyond
-    +-1000 km, a loop longer than 100 km, coinciding points, a step of more than 4 median spacings, a gap between
-    the last and first points, and a line so noisy or kinked that its curvature has spikes (radius < 3 m) or does
-    not integrate to whole turns. For a noisy line a larger smoothing is suggested only if it was tried and works.
+    +-1000 km, a loop shorter than 20 m or longer than 100 km, one going round more than once, coinciding points,
+    a step of more than 4 median spacings, a gap between the last and first points, and a line so noisy or kinked
+    that its curvature has spikes (radius < 3 m) or does not integrate to whole turns. For a noisy line a larger
+    smoothing is suggested only if it was tried and works.
     """
     where = source or name
     x = np.asarray(x, dtype=float)
@@ -275,7 +279,12 @@ def from_xy(
             f"{at(bad + 1)}: {steps[bad]:.1f} m from the previous point, {steps[bad] / spacing:.0f}x the median "
             f"spacing {spacing:.2f} m: a wild point or a missing stretch of the line"
         )
-    length_est = float(steps.sum())
+    length_est = float(steps.sum()) + math.hypot(x[-1] - x[0], y[-1] - y[0])
+    if length_est < MIN_LENGTH_M:
+        raise TrackError(
+            f"{where}: the loop is {length_est:.3g} m long (at least {MIN_LENGTH_M:g} m): not a circuit in metres "
+            "(coordinates in km, or a sketch?)"
+        )
     if length_est > MAX_LENGTH_M:
         raise TrackError(
             f"{where}: the loop is {length_est / 1e3:.0f} km long (at most {MAX_LENGTH_M / 1e3:.0f} km): "
@@ -289,6 +298,12 @@ def from_xy(
         )
     track, problem = _spline_loop(name, x, y, smoothing_m)
     if problem is None:
+        turns = round(track.turning_rad / (2 * math.pi))
+        if abs(turns) > 1:  # a lap goes round once (a figure-eight: zero); no smoothing changes that
+            raise TrackError(
+                f"{where}: the line goes round {abs(turns)} times before it closes; a lap file must go round once "
+                "(keep one lap of the points)"
+            )
         return track
     hint = f"no smoothing up to {max(SMOOTHING_TRIES_M):g} m repairs it: the file itself needs fixing"
     for larger in SMOOTHING_TRIES_M:

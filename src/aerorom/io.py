@@ -63,7 +63,8 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """True if a process ``pid`` exists on this machine (also one of another user)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -77,7 +78,7 @@ def _remove_stale_staging(target: Path) -> None:
     """Staging folders of ``target`` left by a process that was killed mid-write (theirs name their pid)."""
     for path in target.parent.glob(f".{target.name}.*.tmp"):
         match = _STAGING.match(path.name)
-        if match and match["name"] == target.name and not _pid_alive(int(match["pid"])):
+        if match and match["name"] == target.name and not pid_alive(int(match["pid"])):
             shutil.rmtree(path, ignore_errors=True)
 
 

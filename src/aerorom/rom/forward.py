@@ -211,14 +211,7 @@ class NumpyForward:
         apart). ``ndarray.dot`` (the method) costs ~0.4 us less per call than ``np.dot`` at this size; with ~6
         NumPy calls per query that call overhead is most of the latency.
         """
-        try:
-            x = _per_thread.x
-        except AttributeError:
-            x = _single_input()
-        x[0] = alpha_deg
-        x[1] = camber
-        x[2] = log_re
-        x[3] = cl_phys
+        x = _single_features(alpha_deg, camber, log_re, cl_phys)
         act, hidden = self.activation, self._hidden
         if len(hidden) == 2:  # the source design, unrolled: the loop below costs ~0.3 us more
             x = act(hidden[1].dot(act(hidden[0].dot(x))))
@@ -230,6 +223,19 @@ class NumpyForward:
             return f_cl + log_re * g_cl, f_cd + log_re * g_cd
         r_cl, r_cd = self._last.dot(x).tolist()
         return r_cl, r_cd
+
+
+def _single_features(alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> np.ndarray:
+    """This thread's input vector of the single-query paths, filled with the raw features."""
+    try:
+        x = _per_thread.x
+    except AttributeError:
+        x = _single_input()
+    x[0] = alpha_deg
+    x[1] = camber
+    x[2] = log_re
+    x[3] = cl_phys
+    return x
 
 
 def _single_input() -> np.ndarray:
@@ -578,14 +584,7 @@ class StackedForward:
         Each layer is one NumPy call for all members and both branches (a stacked ``matmul``), so a K-member
         ensemble costs about as many calls as one model.
         """
-        try:
-            x = _per_thread.x
-        except AttributeError:
-            x = _single_input()
-        x[0] = alpha_deg
-        x[1] = camber
-        x[2] = log_re
-        x[3] = cl_phys
+        x = _single_features(alpha_deg, camber, log_re, cl_phys)
         first, hidden, last, shape, act = self._single
         if first is None:
             out = last.dot(x)

@@ -28,6 +28,8 @@ from optuna.distributions import BaseDistribution
 from optuna.samplers import TPESampler
 from optuna.trial import FrozenTrial, TrialState
 
+from aerorom import io
+
 HOST_ATTR = "aerorom.host"
 PID_ATTR = "aerorom.pid"
 #: A RUNNING trial with no owner this long after its start was interrupted before its owner was written [s].
@@ -36,16 +38,6 @@ UNOWNED_GRACE_S = 5.0
 
 class SearchSpaceChanged(ValueError):
     """A resumed study is asked to search a parameter over a different range or kind than before."""
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def fail_orphaned_trials(study: optuna.Study, unowned_after_s: float = UNOWNED_GRACE_S) -> list[int]:
@@ -65,7 +57,7 @@ def fail_orphaned_trials(study: optuna.Study, unowned_after_s: float = UNOWNED_G
             continue
         else:
             pid = int(attrs[PID_ATTR])
-            if pid == os.getpid() or _alive(pid):
+            if pid == os.getpid() or io.pid_alive(pid):
                 continue
         try:
             # no public call closes another process's trial

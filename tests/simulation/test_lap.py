@@ -312,3 +312,165 @@ def test_wing_envelope_covers_every_circuit_for_both_cars():
             ).trace
             outside = ~tr["re"].between(lo, hi)
             assert outside.mean() <= 0.01, (car_name, name, tr["re"].min(), tr["re"].max())
+
+
+# ------------------------------------------------------------------ the QSS passes against a per-point reference
+
+
+def _branch_cars():
+    """Cars that between them take every branch of the acceleration limit: no load transfer and all-wheel drive on a
+    flat power curve (default), load transfer with rear drive, a weak front brake side and gears (f1), the f1 with
+    all-wheel drive and a plain front brake, and a default car with load transfer and mu so load-sensitive that the
+    20 % friction floor binds."""
+    import dataclasses
+
+    from aerorom.simulation.vehicle import build_vehicle
+
+    default, f1 = vehicle(), vehicle("f1")
+    return [
+        default,
+        f1,
+        build_vehicle(dataclasses.replace(f1.cfg, driven_axle="both", front_brake_weak_side=False), plant()),
+        build_vehicle(dataclasses.replace(default.cfg, cog_height_m=0.45, mu_load_sensitivity=9e-4), plant()),
+    ]
+
+
+def _random_states(n, seed=0):
+    """Node states from standing to beyond the power table's top speed, straight (kappa exactly 0) to far past the
+    cornering limit (no grip left), lift and drag over the wing's range, head- and tailwind."""
+    rng = np.random.default_rng(seed)
+    v = rng.uniform(0.3, 160.0, n)
+    kappa = rng.choice([0.0, 1.0], n) * rng.uniform(-0.08, 0.08, n)
+    cl, cd, cd_open = rng.uniform(-0.3, 2.2, n), rng.uniform(0.01, 0.4, n), rng.uniform(0.01, 0.1, n)
+    return v, kappa, cl, cd, cd_open, rng.uniform(-12.0, 12.0, n)
+
+
+@pytest.mark.parametrize("car_index", range(4))
+def test_node_limits_are_the_vehicles_acceleration_limit_on_every_branch(car_index):
+    """The passes' fused limits (scalar and array forms) give exactly the floats of Vehicle.accel_limit."""
+    from aerorom.simulation.qss import node_limits
+
+    car = _branch_cars()[car_index]
+    v, kappa, cl, cd, cd_open, head = _random_states(4000, seed=car_index)
+    lim = node_limits(car, kappa, cl, cd, head, cd_accel=cd_open)
+    nodes = np.arange(len(v))
+    assert lim.brake_all is not None and lim.accel_all is not None
+    brake_all, accel_all = lim.brake_all(nodes, v), lim.accel_all(nodes, v)
+    accel_ref = []
+    for i in range(len(v)):
+        air = float(v[i] + head[i])
+        brake = car.accel_limit(float(v[i]), air, float(kappa[i]), float(cl[i]), float(cd[i]), True)
+        accel = car.accel_limit(float(v[i]), air, float(kappa[i]), float(cl[i]), float(cd_open[i]), False)
+        accel_ref.append(accel)
+        assert lim.brake_at(i, float(v[i])) == brake and brake_all[i] == brake, (i, brake)
+        assert lim.accel_at(i, float(v[i])) == accel and accel_all[i] == accel, (i, accel)
+    accel_ref = np.array(accel_ref)
+    assert np.any(accel_ref < 0) and np.any(accel_ref > 0)  # past the top speed or the grip, and below it
+
+
+def _reference_profile(car, s, kappa, cl, cd, head, closed, v_start, heun=True):
+    """The QSS passes one node at a time, straight from car.accel_limit: a backward braking pass from the slowest
+    corner, then forward passes until a flying lap ends at its start speed (closed); free acceleration, braking
+    envelope, acceleration under it (open). Heun steps whose predictor is capped by the limit."""
+    from aerorom.simulation.qss import FLYING_LAP_PASSES
+
+    ds = float(s[1] - s[0])
+    vlim = car.cornering_speed_limit(kappa, car.wing_area * cl, head)
+
+    def run(order, cap, v0, braking):
+        def limit(k, speed):
+            return car.accel_limit(speed, speed + float(head[k]), float(kappa[k]), float(cl[k]), float(cd[k]), braking)
+
+        v = [float(x) for x in cap]
+        v[order[0]] = min(v0, v[order[0]])
+        for i, j in zip(order[:-1], order[1:]):
+            a_i = limit(i, v[i])
+            u = v[i] ** 2 + 2.0 * ds * a_i
+            if heun and u > 0:
+                u = v[i] ** 2 + ds * (a_i + limit(j, min(math.sqrt(u), cap[j])))
+            assert u > 0
+            v[j] = min(v[j], math.sqrt(u))
+        return np.array(v)
+
+    if not closed:
+        order = list(range(len(s)))
+        v_b = run(order[::-1], vlim, run(order, vlim, v_start, False)[-1], True)
+        return run(order, np.minimum(vlim, v_b), v_start, False)
+    m = len(s) - 1
+    start = int(np.argmin(vlim[:m]))
+    order = [(start + k) % m for k in range(m + 1)]
+    cap = np.minimum(vlim[:m], run(order[::-1], vlim[:m], float(vlim[start]), True))
+    v0 = float(cap[start])
+    for _ in range(FLYING_LAP_PASSES):
+        v = run(order, cap, v0, False)
+        if v[start] >= v0 * (1.0 - 1e-6):
+            break
+        v0 = float(v[start])
+    return np.append(v, v[0])
+
+
+class _SofterBrakes:
+    """Mixin: a car whose brakes give 80 % (a Vehicle subclass with its own accel_limit)."""
+
+    def accel_limit(self, speed, airspeed, kappa, cl_wing, cd_wing, braking):
+        a = super().accel_limit(speed, airspeed, kappa, cl_wing, cd_wing, braking)
+        return 0.8 * a if braking else a
+
+
+def _soft_braking(car):
+    from aerorom.simulation.vehicle import Vehicle
+
+    soft = type("SoftBrakes", (_SofterBrakes, Vehicle), {})
+    return soft(car.cfg, car.body_cda, car.body_cla)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+@pytest.mark.parametrize("car_index", range(4))
+def test_speed_profile_equals_a_per_point_reference(car_index, closed):
+    """On a small track with wind and a wing whose lift and drag change along it, the solver's passes (array steps
+    from the limit, fused scalar steps below it) give the per-point reference's speeds, Heun and Euler; a Vehicle
+    subclass with its own accel_limit is driven by that method."""
+    from aerorom.simulation.qss import speed_profile
+
+    def hairpins(s):
+        return np.where(np.sin(s / 90.0) > 0.6, 1.0 / 25.0, 0.0) + np.where(s % 700 < 120, 1 / 60.0, 0.0)
+
+    car = _branch_cars()[car_index]
+    track = T.from_curvature("hairpins", hairpins, 1400.0, closed=True) if closed else T.sprint()
+    s, kappa = track.grid(5.0)
+    cl, cd = 1.0 + 0.4 * np.sin(s / 40.0), 0.12 + 0.05 * np.cos(s / 65.0)
+    head = 4.0 * np.sin(s / 150.0)
+    for heun in (True, False):
+        v, _ = speed_profile(car, s, kappa, cl, cd, head, closed, 20.0, heun)
+        ref = _reference_profile(car, s, kappa, cl, cd, head, closed, 20.0, heun)
+        np.testing.assert_allclose(v, ref, rtol=1e-12, atol=0)
+    soft = _soft_braking(car)
+    v_soft, _ = speed_profile(soft, s, kappa, cl, cd, head, closed, 20.0)
+    np.testing.assert_allclose(v_soft, _reference_profile(soft, s, kappa, cl, cd, head, closed, 20.0), rtol=1e-12)
+    assert np.max(v - v_soft) > 0.5  # softer brakes: slower into the corners
+
+
+def test_limits_check_all_at_once_gives_the_per_segment_verdict():
+    """check_limits on arrays (plain car) and one segment at a time (a subclass: its own accel_limit) pass the same
+    lap and reject the same tampered one (a node driven 10 % slower: braking into it and accelerating out of it
+    harder than the car can) with the same message."""
+    from aerorom.simulation.qss import LimitViolation, check_limits, speed_profile
+
+    car = vehicle("f1")
+    same = type("SameCar", (type(car),), {"accel_limit": lambda self, *a: type(car).accel_limit(self, *a)})
+    twin = same(car.cfg, car.body_cda, car.body_cla)
+    track = T.sprint()
+    s, kappa = track.grid(5.0)
+    cl, cd, head = np.full_like(s, 1.2), np.full_like(s, 0.1), np.zeros_like(s)
+    v, vlim = speed_profile(car, s, kappa, cl, cd, head, False, 20.0)
+    for c in (car, twin):
+        check_limits(c, s, v, kappa, cl, cd, head, vlim)
+    tampered = v.copy()
+    tampered[40] *= 0.9
+    messages = []
+    for c in (car, twin):
+        with pytest.raises(LimitViolation) as err:
+            check_limits(c, s, tampered, kappa, cl, cd, head, vlim)
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
+    assert f"s={s[39]:.1f}-{s[40]:.1f} m" in messages[0]

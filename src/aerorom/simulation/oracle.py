@@ -23,7 +23,9 @@ from aerorom.simulation.qss import (
     QssLap,
     check_limits,
     envelope,
+    first_guess,
     lap_times,
+    node_limits,
     wing_coefficients_at,
 )
 from aerorom.simulation.track import Track
@@ -86,20 +88,12 @@ def solve_oracle(
     start_speed: float = 20.0,
 ) -> QssLap:
     """The oracle's QSS lap (see the module docstring); alpha_deg/camber say which setting it used at each node."""
-    if not track.closed and not start_speed > 0:
-        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
+    fixed = (controller.cfg.alpha_deg, controller.cfg.camber)
+    s, kappa, v, t = first_guess(track, vehicle, plant, fixed, ds_m, start_speed)
     settings = candidate_settings(controller.cfg)
-    s, kappa = track.grid(ds_m)
     n = len(s)
     alpha_k = np.array([a for a, _ in settings])[:, None] * np.ones((1, n))
     camber_k = np.array([c for _, c in settings])[:, None] * np.ones((1, n))
-    cl_fixed, _ = wing_coefficients_at(
-        vehicle, plant, np.full(n, controller.cfg.alpha_deg), np.full(n, controller.cfg.camber), np.full(n, 50.0)
-    )
-    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl_fixed), 90.0)  # first guess
-    t = lap_times(s, v)
-    k_l = np.asarray(kappa, dtype=float).tolist()
-    limit = vehicle.accel_limit
     for _ in range(ORACLE_ITERATIONS):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
         air = (v + head)[None, :] * np.ones((len(settings), 1))
@@ -114,9 +108,11 @@ def solve_oracle(
         order = np.argsort(air[0])
         accel_set = _traction_hull(cl, cd, (int(order[len(order) // 4]), int(order[3 * len(order) // 4])))
         brake_set = _braking_best(cl, cd)
-        cands = _Candidates(limit, k_l, cl.tolist(), cd.tolist(), head.tolist(), accel_set, brake_set)
+        cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set)
         v_old = v
-        v = envelope(s, vlim, track.closed, start_speed, cands.brake_at, cands.accel_at)
+        v = envelope(
+            s, vlim, track.closed, start_speed, cands.brake_at, cands.accel_at, True, cands.brake_all, cands.accel_all
+        )
         t = lap_times(s, v)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break
@@ -132,24 +128,38 @@ def solve_oracle(
 class _Candidates:
     """The node-wise best of the candidate settings for acceleration and for braking (the passes' limits)."""
 
-    def __init__(self, limit, k_l, cl_l, cd_l, h_l, accel_set: list[int], brake_set: list[int]):
-        self.limit, self.k_l, self.cl_l, self.cd_l, self.h_l = limit, k_l, cl_l, cd_l, h_l
-        self.accel_set, self.brake_set = accel_set, brake_set
+    def __init__(self, vehicle: Vehicle, kappa, cl, cd, head, accel_set: list[int], brake_set: list[int]):
+        # each candidate's node-wise limits (cl, cd: one row per setting), built once per speed profile
+        limits = {k: node_limits(vehicle, kappa, cl[k], cd[k], head) for k in sorted({*accel_set, *brake_set})}
+        self.brake = [(k, limits[k].brake_at) for k in brake_set]
+        self.accel = [(k, limits[k].accel_at) for k in accel_set]
+        self._brake_all = [limits[k].brake_all for k in brake_set]
+        self._accel_all = [limits[k].accel_all for k in accel_set]
+        vectorised = all(f is not None for f in (*self._brake_all, *self._accel_all))
+        # the passes' array forms (None: the car only has the scalar ones)
+        self.brake_all = self._best_all_braking if vectorised else None
+        self.accel_all = self._best_all_accelerating if vectorised else None
 
     def best(self, i: int, v: float, braking: bool) -> tuple[float, int]:
-        """(limit, setting index) of the best candidate at node i and speed v."""
-        air, kap, top = v + self.h_l[i], self.k_l[i], -math.inf
-        candidates = self.brake_set if braking else self.accel_set
-        pick = candidates[0]
-        cl_l, cd_l, limit = self.cl_l, self.cd_l, self.limit
-        for k in candidates:
-            a = limit(v, air, kap, cl_l[k][i], cd_l[k][i], braking)
+        """(limit [m/s^2], setting index) of the best candidate at node i and speed v [m/s]."""
+        candidates = self.brake if braking else self.accel
+        top, pick = -math.inf, candidates[0][0]
+        for k, limit_at in candidates:
+            a = limit_at(i, v)
             if a > top:
                 top, pick = a, k
         return top, pick
 
     def brake_at(self, i: int, v: float) -> float:
         return self.best(i, v, True)[0]
+
+    def _best_all_braking(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """brake_at on arrays: the largest candidate limit [m/s^2] at each node and speed [m/s]."""
+        return np.max([f(nodes, v) for f in self._brake_all if f is not None], axis=0)
+
+    def _best_all_accelerating(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """accel_at on arrays."""
+        return np.max([f(nodes, v) for f in self._accel_all if f is not None], axis=0)
 
     def accel_at(self, i: int, v: float) -> float:
         return self.best(i, v, False)[0]

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +24,13 @@ import numpy as np
 from aerorom.simulation.aero import AeroModel
 from aerorom.simulation.control import Observation, WingController
 from aerorom.simulation.track import Track
-from aerorom.simulation.vehicle import Vehicle
+from aerorom.simulation.vehicle import (
+    DRIVE_TABLE_STEP,
+    MU_FLOOR_FRACTION,
+    TYRE_LOAD_FLOOR_N,
+    Vehicle,
+    _aitken,
+)
 from aerorom.simulation.wind import Wind
 
 RE_ITERATIONS = 3  # speed <-> Reynolds-number fixed point (the wing's coefficients depend on the speed)
@@ -102,20 +109,343 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
     return vehicle.wing_coefficients(cl2, cd2)
 
 
-def _pass(ds, limit_at, vlim, order, v_first, where, heun=True):
+LimitAt = Callable[[int, float], float]  # (node index, speed [m/s]) -> acceleration or deceleration limit [m/s^2]
+LimitsAt = Callable[[np.ndarray, np.ndarray], np.ndarray]  # the same on arrays of node indices and speeds
+
+# Vehicle's methods the fused limits transcribe: a subclass overriding any of them gets its own methods called
+_FUSED_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
+
+
+@dataclass(frozen=True)
+class NodeLimits:
+    """The car's limits at the solver's nodes (see node_limits): brake_at / accel_at on one node and speed,
+    brake_all / accel_all on arrays of them (None where only the scalar forms exist)."""
+
+    brake_at: LimitAt
+    accel_at: LimitAt
+    brake_all: LimitsAt | None = None
+    accel_all: LimitsAt | None = None
+
+
+def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLimits:
+    """The car's largest deceleration (brake_at(i, v)) and acceleration (accel_at(i, v)) [m/s^2] at node i and
+    speed v [m/s]: ``vehicle.accel_limit(v, v + head[i], kappa[i], cl[i], cd[i], braking)``, with cd_accel[i]
+    accelerating if given. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
+
+    These are the passes' inner loop (~10^4 calls a lap): for a plain Vehicle they are that method's arithmetic
+    written out once per lap, with what a node does not change per call (lift and drag areas, curvature) computed
+    up front and every constant a local, so each call is one Python frame instead of three to six; brake_all and
+    accel_all are the same on arrays. The operations and their order are the method's, so the results are the
+    same floats (tests/simulation/test_lap.py compares them on every branch).
+    """
+    k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
+    cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
+    if any(getattr(type(vehicle), name) is not getattr(Vehicle, name) for name in _FUSED_METHODS):
+        limit = vehicle.accel_limit
+
+        def brake_method(i: int, v: float) -> float:
+            return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
+
+        def accel_method(i: int, v: float) -> float:
+            return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
+
+        return NodeLimits(brake_method, accel_method)
+    return NodeLimits(
+        *_fused_limits(vehicle, k_l, cl_l, cd_l, cdf_l, h_l), *_fused_limit_arrays(vehicle, k_l, cl_l, cd_l, cdf_l, h_l)
+    )
+
+
+def _fused_limits(car: Vehicle, k_l, cl_l, cd_l, cdf_l, h_l) -> tuple[LimitAt, LimitAt]:
+    """Vehicle.accel_limit (with _grip, steerable_accel, drive_force) on the nodes' lists; see node_limits."""
+    sens, f0, mxf, myf, mxr, myr, weak = car._grip_constants
+    m, k_long, k_lat_f, k_lat_r = car.mass, car.k_long, car.k_lat_front, car.k_lat_rear
+    half_rho, area, cla_f, cla_rb = 0.5 * car.rho, car.wing_area, car.cla_front, car.cla_rear_body
+    static_f, static_r, share_f, share_r = car.static_front, car.static_rear, car.share_front, car.share_rear
+    rolling, weight, body_cda = car.cfg.rolling_resistance, car.mass * car.g, car.body_cda
+    floor, lo = TYRE_LOAD_FLOOR_N, MU_FLOOR_FRACTION
+    lo_mxf, lo_myf, lo_mxr, lo_myr = lo * mxf, lo * myf, lo * mxr, lo * myr
+    rear_driven, drive, drive_last, step = car._rear_driven, car._drive, car._drive_last, DRIVE_TABLE_STEP
+    sqrt = math.sqrt
+    # per node, as accel_limit and _grip group them: rear lift area, total lift area, drag areas
+    wing_cla = [area * c for c in cl_l]
+    cla_rear = [cla_rb + w for w in wing_cla]
+    cla_total = [cla_f + cla_rb + w for w in wing_cla]
+    cda_brake = [body_cda + area * c for c in cd_l]
+    cda_accel = cda_brake if cdf_l is cd_l else [body_cda + area * c for c in cdf_l]
+
+    def front_usage(base_f: float, df: float, fy_abs: float) -> float:
+        """_grip's lateral usage of the front axle (base_f: the front tyres' load before lateral transfer)."""
+        fi, fo = base_f - df, base_f + df
+        fi = fi if fi > floor else floor
+        fo = fo if fo > floor else floor
+        mu = myf - sens * (fi - f0)
+        py_f = (mu if mu > lo_myf else lo_myf) * fi
+        mu = myf - sens * (fo - f0)
+        py_f += (mu if mu > lo_myf else lo_myf) * fo
+        return fy_abs * share_f / py_f
+
+    def traction(base_f: float, base_r: float, df: float, dr: float, fy_abs: float) -> float:
+        """_grip's traction left after the lateral force (driven axles)."""
+        ri, ro = base_r - dr, base_r + dr
+        ri = ri if ri > floor else floor
+        ro = ro if ro > floor else floor
+        d_ri, d_ro = sens * (ri - f0), sens * (ro - f0)
+        mu = myr - d_ri
+        py_r = (mu if mu > lo_myr else lo_myr) * ri
+        mu = myr - d_ro
+        py_r += (mu if mu > lo_myr else lo_myr) * ro
+        mu = mxr - d_ri
+        px_r = (mu if mu > lo_mxr else lo_mxr) * ri
+        mu = mxr - d_ro
+        px_r += (mu if mu > lo_mxr else lo_mxr) * ro
+        u_r = fy_abs * share_r / py_r
+        out = px_r * (sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0)
+        if rear_driven:
+            return out
+        fi, fo = base_f - df, base_f + df
+        fi = fi if fi > floor else floor
+        fo = fo if fo > floor else floor
+        d_fi, d_fo = sens * (fi - f0), sens * (fo - f0)
+        mu = myf - d_fi
+        py_f = (mu if mu > lo_myf else lo_myf) * fi
+        mu = myf - d_fo
+        py_f += (mu if mu > lo_myf else lo_myf) * fo
+        mu = mxf - d_fi
+        px_f = (mu if mu > lo_mxf else lo_mxf) * fi
+        mu = mxf - d_fo
+        px_f += (mu if mu > lo_mxf else lo_mxf) * fo
+        u_f = fy_abs * share_f / py_f
+        return out + px_f * (sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0)
+
+    def braking(base_f: float, base_r: float, df: float, dr: float, fy_abs: float) -> float:
+        """_grip's braking grip left after the lateral force (both axles)."""
+        fi, fo, ri, ro = base_f - df, base_f + df, base_r - dr, base_r + dr
+        fi = fi if fi > floor else floor
+        fo = fo if fo > floor else floor
+        ri = ri if ri > floor else floor
+        ro = ro if ro > floor else floor
+        d_fi, d_fo, d_ri, d_ro = sens * (fi - f0), sens * (fo - f0), sens * (ri - f0), sens * (ro - f0)
+        mu = myf - d_fi
+        py_f = (mu if mu > lo_myf else lo_myf) * fi
+        mu = myf - d_fo
+        py_f += (mu if mu > lo_myf else lo_myf) * fo
+        mu = myr - d_ri
+        py_r = (mu if mu > lo_myr else lo_myr) * ri
+        mu = myr - d_ro
+        py_r += (mu if mu > lo_myr else lo_myr) * ro
+        mu = mxf - d_fi
+        px_fi = (mu if mu > lo_mxf else lo_mxf) * fi
+        mu = mxf - d_fo
+        px_f = 2.0 * px_fi if weak else px_fi + (mu if mu > lo_mxf else lo_mxf) * fo
+        mu = mxr - d_ri
+        px_r = (mu if mu > lo_mxr else lo_mxr) * ri
+        mu = mxr - d_ro
+        px_r += (mu if mu > lo_mxr else lo_mxr) * ro
+        u_f = fy_abs * share_f / py_f
+        u_r = fy_abs * share_r / py_r
+        ell_f = sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0
+        ell_r = sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0
+        return px_f * ell_f + px_r * ell_r
+
+    def brake_at(i: int, v: float) -> float:
+        air = v + h_l[i]
+        q = half_rho * air * abs(air)
+        fy = m * v * v * k_l[i]
+        fy_abs = fy if fy >= 0.0 else -fy
+        ay = fy_abs / m
+        hq = 0.5 * q
+        base_f, base_r = static_f + hq * cla_f, static_r + hq * cla_rear[i]
+        df, dr = k_lat_f * ay, k_lat_r * ay
+        resist = q * cda_brake[i] + rolling * (weight + q * cla_total[i])
+        a1 = (braking(base_f, base_r, df, dr, fy_abs) + resist) / m
+        if k_long == 0.0:
+            return a1
+        a_x = -a1  # braking: the load moves forward
+        a2 = (braking(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
+        return _aitken(a1, a2)
+
+    def accel_at(i: int, v: float) -> float:
+        air = v + h_l[i]
+        q = half_rho * air * abs(air)
+        fy = m * v * v * k_l[i]
+        fy_abs = fy if fy >= 0.0 else -fy
+        ay = fy_abs / m
+        hq = 0.5 * q
+        base_f, base_r = static_f + hq * cla_f, static_r + hq * cla_rear[i]
+        df, dr = k_lat_f * ay, k_lat_r * ay
+        resist = q * cda_accel[i] + rolling * (weight + q * cla_total[i])
+        x = v / step
+        j = int(x)
+        power = drive[-1] if j > drive_last else drive[j] + (x - j) * (drive[j + 1] - drive[j])
+        g1 = traction(base_f, base_r, df, dr, fy_abs)
+        a = ((power if power < g1 else g1) - resist) / m
+        if not (k_long == 0.0 or power <= g1 or a <= 0.0):  # traction-limited: load transfer to the rear
+            g2 = traction(base_f - k_long * a, base_r + k_long * a, df, dr, fy_abs)
+            a = _aitken(a, ((power if power < g2 else g2) - resist) / m)
+            a_power = (power - resist) / m
+            a = a if a < a_power else a_power
+        # steerable_accel: no more than leaves the unloaded front axle its share of the lateral force
+        if a <= 0.0 or k_long == 0.0:
+            return a
+        u_acc = front_usage(base_f - k_long * a, df, fy_abs)
+        if u_acc <= 1.0:
+            return a
+        u_0 = front_usage(base_f, df, fy_abs)
+        if u_0 >= 1.0:
+            return 0.0
+        return a * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
+
+    return brake_at, accel_at
+
+
+def _fused_limit_arrays(car: Vehicle, k_l, cl_l, cd_l, cdf_l, h_l) -> tuple[LimitsAt, LimitsAt]:
+    """_fused_limits on arrays: (brake_all, accel_all), each (nodes, speeds) -> limits [m/s^2] at those nodes
+    (an int array) and speeds [m/s] (finite). The same operations in the same order, with the branches as
+    np.where, so every element is the float the scalar function gives."""
+    sens, f0, mxf, myf, mxr, myr, weak = car._grip_constants
+    m, k_long, k_lat_f, k_lat_r = car.mass, car.k_long, car.k_lat_front, car.k_lat_rear
+    half_rho, area, cla_f, cla_rb = 0.5 * car.rho, car.wing_area, car.cla_front, car.cla_rear_body
+    static_f, static_r, share_f, share_r = car.static_front, car.static_rear, car.share_front, car.share_rear
+    rolling, weight, body_cda = car.cfg.rolling_resistance, car.mass * car.g, car.body_cda
+    floor, lo = TYRE_LOAD_FLOOR_N, MU_FLOOR_FRACTION
+    lo_mxf, lo_myf, lo_mxr, lo_myr = lo * mxf, lo * myf, lo * mxr, lo * myr
+    rear_driven, drive_last, step = car._rear_driven, car._drive_last, DRIVE_TABLE_STEP
+    drive = np.asarray(car._drive, dtype=float)
+    kappa, head = np.asarray(k_l, dtype=float), np.asarray(h_l, dtype=float)
+    wing_cla = area * np.asarray(cl_l, dtype=float)
+    cla_rear = cla_rb + wing_cla
+    cla_total = (cla_f + cla_rb) + wing_cla
+    cda_brake = body_cda + area * np.asarray(cd_l, dtype=float)
+    cda_accel = cda_brake if cdf_l is cd_l else body_cda + area * np.asarray(cdf_l, dtype=float)
+    where = np.where
+
+    def mu_load(mu_ref: float, mu_lo: float, load):
+        """Tyre friction at this load times the load (load-sensitive mu, floored), as _grip writes it out."""
+        mu = mu_ref - sens * (load - f0)
+        return where(mu > mu_lo, mu, mu_lo) * load
+
+    def ellipse(usage):
+        return where(usage < 1.0, np.sqrt(np.maximum(1.0 - usage * usage, 0.0)), 0.0)
+
+    def front_usage(base_f, df, fy_abs):
+        fi, fo = np.maximum(base_f - df, floor), np.maximum(base_f + df, floor)
+        return fy_abs * share_f / (mu_load(myf, lo_myf, fi) + mu_load(myf, lo_myf, fo))
+
+    def traction(base_f, base_r, df, dr, fy_abs):
+        ri, ro = np.maximum(base_r - dr, floor), np.maximum(base_r + dr, floor)
+        py_r = mu_load(myr, lo_myr, ri) + mu_load(myr, lo_myr, ro)
+        px_r = mu_load(mxr, lo_mxr, ri) + mu_load(mxr, lo_mxr, ro)
+        out = px_r * ellipse(fy_abs * share_r / py_r)
+        if rear_driven:
+            return out
+        fi, fo = np.maximum(base_f - df, floor), np.maximum(base_f + df, floor)
+        py_f = mu_load(myf, lo_myf, fi) + mu_load(myf, lo_myf, fo)
+        px_f = mu_load(mxf, lo_mxf, fi) + mu_load(mxf, lo_mxf, fo)
+        return out + px_f * ellipse(fy_abs * share_f / py_f)
+
+    def braking(base_f, base_r, df, dr, fy_abs):
+        fi, fo = np.maximum(base_f - df, floor), np.maximum(base_f + df, floor)
+        ri, ro = np.maximum(base_r - dr, floor), np.maximum(base_r + dr, floor)
+        py_f = mu_load(myf, lo_myf, fi) + mu_load(myf, lo_myf, fo)
+        py_r = mu_load(myr, lo_myr, ri) + mu_load(myr, lo_myr, ro)
+        px_fi = mu_load(mxf, lo_mxf, fi)
+        px_f = 2.0 * px_fi if weak else px_fi + mu_load(mxf, lo_mxf, fo)
+        px_r = mu_load(mxr, lo_mxr, ri) + mu_load(mxr, lo_mxr, ro)
+        return px_f * ellipse(fy_abs * share_f / py_f) + px_r * ellipse(fy_abs * share_r / py_r)
+
+    def aitken(a1, a2):
+        """vehicle._aitken elementwise."""
+        denom = a2 - 2.0 * a1
+        ratio = where(a1 != 0.0, (a2 - a1) / where(a1 != 0.0, a1, 1.0), 1.0)
+        extrapolated = a2 - (a2 - a1) ** 2 / where(denom != 0.0, denom, 1.0)
+        return where((denom != 0.0) & (-0.5 < ratio) & (ratio < 0.5), extrapolated, a2)
+
+    def state(nodes, v, cda):
+        """What both limits share: (q, lateral force, per-axle loads before transfer and their transfer, drag)."""
+        air = v + head[nodes]
+        q = half_rho * air * np.abs(air)
+        fy_abs = np.abs(m * v * v * kappa[nodes])
+        ay = fy_abs / m
+        hq = 0.5 * q
+        resist = q * cda[nodes] + rolling * (weight + q * cla_total[nodes])
+        return fy_abs, static_f + hq * cla_f, static_r + hq * cla_rear[nodes], k_lat_f * ay, k_lat_r * ay, resist
+
+    def brake_all(nodes, v):
+        fy_abs, base_f, base_r, df, dr, resist = state(nodes, v, cda_brake)
+        a1 = (braking(base_f, base_r, df, dr, fy_abs) + resist) / m
+        if k_long == 0.0:
+            return a1
+        a_x = -a1
+        a2 = (braking(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
+        return aitken(a1, a2)
+
+    def accel_all(nodes, v):
+        fy_abs, base_f, base_r, df, dr, resist = state(nodes, v, cda_accel)
+        x = v / step
+        j = x.astype(int)  # int() of a positive float: its floor
+        jj = np.minimum(j, drive_last)
+        power = where(j > drive_last, drive[-1], drive[jj] + (x - jj) * (drive[jj + 1] - drive[jj]))
+        g1 = traction(base_f, base_r, df, dr, fy_abs)
+        a1 = (where(power < g1, power, g1) - resist) / m
+        if k_long == 0.0:
+            return a1
+        g2 = traction(base_f - k_long * a1, base_r + k_long * a1, df, dr, fy_abs)
+        a = aitken(a1, (where(power < g2, power, g2) - resist) / m)
+        a_power = (power - resist) / m
+        a = where((power <= g1) | (a1 <= 0.0), a1, where(a < a_power, a, a_power))
+        u_acc = front_usage(base_f - k_long * a, df, fy_abs)
+        u_0 = front_usage(base_f, df, fy_abs)
+        scaled = a * (1.0 - u_0) / where(u_acc != u_0, u_acc - u_0, 1.0) * (1.0 - 1e-3)
+        return where((a <= 0.0) | (u_acc <= 1.0), a, where(u_0 >= 1.0, 0.0, scaled))
+
+    return brake_all, accel_all
+
+
+def _steps_from_limit(ds: float, limit_all: LimitsAt, vlim: list, order: list, heun: bool) -> list:
+    """_pass's step of every segment (order[k] -> order[k+1]) from its start node's own limit vlim[order[k]],
+    as u = v^2 [m^2/s^2] at the segment's end (None where that limit is not finite), all segments at once.
+
+    Wherever the pass's speed is at the limit (a corner, or the braking envelope in the forward pass) its step is
+    exactly this one, so the sequential pass only computes the steps of nodes below their limit."""
+    out: list = [None] * (len(order) - 1)
+    nodes = np.asarray(order)
+    v_lim = np.asarray(vlim, dtype=float)
+    from_limit = np.flatnonzero(np.isfinite(v_lim[nodes[:-1]]))
+    if from_limit.size == 0:
+        return out
+    i, j = nodes[from_limit], nodes[from_limit + 1]
+    vi = v_lim[i]
+    a_i = limit_all(i, vi)
+    u = vi * vi + 2.0 * ds * a_i
+    if heun:
+        go = np.flatnonzero(u > 0.0)
+        root, cap = np.sqrt(u[go]), v_lim[j[go]]
+        v_pred = np.where(cap < root, cap, root)  # min(root, cap)
+        u[go] = vi[go] * vi[go] + ds * (a_i[go] + limit_all(j[go], v_pred))
+    for k, value in zip(from_limit.tolist(), u.tolist()):
+        out[k] = value
+    return out
+
+
+def _pass(ds, limit_at, vlim, order, v_first, where, heun=True, limit_all: LimitsAt | None = None):
     """One forward (or, with a braking limit over the reversed order, backward) pass in v^2: Heun steps (second
     order), or explicit Euler steps for a rough first profile. limit_at(i, v) is the acceleration (or deceleration)
-    the car has at node i and speed v."""
+    [m/s^2] the car has at node i and speed v [m/s]; limit_all, if given, the same on arrays (then the steps from
+    nodes at their limit vlim are taken all at once, see _steps_from_limit)."""
     v = list(vlim)
     v[order[0]] = min(v_first, vlim[order[0]])
     two_ds = 2.0 * ds
-    for i, j in zip(order[:-1], order[1:]):
+    from_limit = [None] * (len(order) - 1) if limit_all is None else _steps_from_limit(ds, limit_all, vlim, order, heun)
+    for k in range(len(order) - 1):
+        i, j = order[k], order[k + 1]
         vi = v[i]
-        a_i = limit_at(i, vi)
-        u = vi * vi + two_ds * a_i
-        if heun and u > 0.0:
-            v_pred = min(math.sqrt(u), vlim[j])
-            u = vi * vi + ds * (a_i + limit_at(j, v_pred))
+        u = from_limit[k] if vi == vlim[i] else None
+        if u is None:  # below the limit (or no step from it): this node's own step
+            a_i = limit_at(i, vi)
+            u = vi * vi + two_ds * a_i
+            if heun and u > 0.0:
+                v_pred = min(math.sqrt(u), vlim[j])
+                u = vi * vi + ds * (a_i + limit_at(j, v_pred))
         if u <= 0.0:
             raise CarStopped(
                 f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)"
@@ -135,21 +465,23 @@ def speed_profile(
     that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
     """
     vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
-    k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
-    cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
-    limit = vehicle.accel_limit
-
-    def brake_at(i: int, v: float) -> float:
-        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
-
-    def accel_at(i: int, v: float) -> float:
-        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
-
-    return envelope(s, vlim, closed, v_start, brake_at, accel_at, heun), vlim
+    lim = node_limits(vehicle, kappa, cl, cd, head, cd_accel)
+    return envelope(s, vlim, closed, v_start, lim.brake_at, lim.accel_at, heun, lim.brake_all, lim.accel_all), vlim
 
 
-def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bool = True) -> np.ndarray:
-    """The speed profile under the cornering limits vlim with the node-wise braking and acceleration limits.
+def envelope(
+    s,
+    vlim,
+    closed: bool,
+    v_start: float,
+    brake_at: LimitAt,
+    accel_at: LimitAt,
+    heun: bool = True,
+    brake_all: LimitsAt | None = None,
+    accel_all: LimitsAt | None = None,
+) -> np.ndarray:
+    """The speed profile [m/s] under the cornering limits vlim [m/s] with the node-wise braking and acceleration
+    limits (brake_at, accel_at; brake_all, accel_all: the same on arrays, optional, see _pass).
 
     The braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
     the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
@@ -163,11 +495,11 @@ def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bo
         start = int(np.argmin(vlim[:m]))
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
-        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun)
+        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun, brake_all)
         cap = np.minimum(vlim[:m], v_b).tolist()
         v_first = float(cap[start])
         for _ in range(FLYING_LAP_PASSES):
-            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun)
+            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun, accel_all)
             # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
             if v_f[start] >= v_first * (1.0 - 1e-6):
                 break
@@ -180,22 +512,41 @@ def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bo
             )
         return np.append(v_f, v_f[0])
     order = list(range(n))
-    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun)
-    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun)
-    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun)
+    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun, accel_all)
+    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun, brake_all)
+    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun, accel_all)
 
 
 def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
     """Raise LimitViolation if the profile corners faster than the car's limit, or accelerates / brakes harder on
     any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere)."""
-    v_l, k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (v, kappa, cl, cd, head))
+    v_l = np.asarray(v, dtype=float).tolist()
     over = np.asarray(v) > np.asarray(vlim) * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2
     if np.any(over):
         i = int(np.argmax(over))
         raise LimitViolation(
             f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
         )
-    limit = vehicle.accel_limit
+    lim = node_limits(vehicle, kappa, cl, cd, head)
+    if lim.brake_all is not None and lim.accel_all is not None:
+        failed = _first_over_limit(lim.brake_all, lim.accel_all, np.asarray(s, dtype=float), np.asarray(v_l))
+    else:
+        failed = _first_over_limit_by_node(lim, s, v_l)
+    if failed is not None:
+        i, need, cap, braking = failed
+        what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
+        raise LimitViolation(
+            f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
+        )
+
+
+def _within(need: float, cap: float) -> bool:
+    """A segment's need [m/s^2] is within the largest limit cap [m/s^2] along it (with check_limits' slack)."""
+    return need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need <= cap + LIMIT_SLACK_MPS2
+
+
+def _first_over_limit_by_node(lim: NodeLimits, s, v_l: list) -> tuple[int, float, float, bool] | None:
+    """check_limits' segment test one segment at a time: (segment, need, cap, braking) of the first that fails."""
     for i in range(len(v_l) - 1):
         a_seg = (v_l[i + 1] ** 2 - v_l[i] ** 2) / (2.0 * (s[i + 1] - s[i]))
         braking = a_seg < 0
@@ -204,15 +555,37 @@ def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
         need = -a_seg if braking else a_seg
         combos = ((i, v_l[i]), (i + 1, v_l[i + 1]), (i + 1, v_l[i]), (i, v_l[i + 1]))
         cap = -math.inf
+        limit_at = lim.brake_at if braking else lim.accel_at
         for j, speed in combos:  # each end at its own speed first: most segments are within those already
-            cap = max(cap, limit(speed, speed + h_l[j], k_l[j], cl_l[j], cd_l[j], braking))
+            cap = max(cap, limit_at(j, speed))
             if need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 and cap > 0:
                 break
-        if need > cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need > cap + LIMIT_SLACK_MPS2:
-            what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
-            raise LimitViolation(
-                f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
-            )
+        if not _within(need, cap):
+            return i, need, cap, braking
+    return None
+
+
+def _first_over_limit(
+    brake_all: LimitsAt, accel_all: LimitsAt, s: np.ndarray, v: np.ndarray
+) -> tuple[int, float, float, bool] | None:
+    """_first_over_limit_by_node on all segments at once. It takes the largest limit of all four (node, speed)
+    combinations where the other stops at the first that covers the need: the same verdict (a larger cap only
+    passes what a smaller one passed), and a failing segment reports the same cap (it never stopped early)."""
+    a_seg = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * (s[1:] - s[:-1]))
+    braking = a_seg < 0
+    need = np.where(braking, -a_seg, a_seg)
+    seg = np.arange(len(a_seg))
+    cap = np.full(len(a_seg), -math.inf)
+    for mask, limit_all in ((braking, brake_all), (~braking, accel_all)):
+        rows = seg[mask]
+        for nodes, speeds in ((rows, v[rows]), (rows + 1, v[rows + 1]), (rows + 1, v[rows]), (rows, v[rows + 1])):
+            cap[rows] = np.maximum(cap[rows], limit_all(nodes, speeds))
+    bound = np.where(cap > 0, cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2, cap + LIMIT_SLACK_MPS2)
+    failed = np.flatnonzero(need > bound)
+    if failed.size == 0:
+        return None
+    i = int(failed[0])
+    return i, float(need[i]), float(cap[i]), bool(braking[i])
 
 
 def lap_times(s, v):
@@ -251,6 +624,20 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
     return np.interp(t, times, pos_a), np.interp(t, times, pos_c), log
 
 
+def first_guess(track: Track, vehicle: Vehicle, plant: AeroModel, setting, ds_m: float, start_speed: float):
+    """The solver's nodes and its first speed profile, shared by solve_qss and the oracle: (s [m], every ds_m [m]
+    along the track; kappa [1/m] there; v [m/s], the cornering limit with the wing at `setting` = (alpha [deg],
+    camber) at 50 m/s, capped at 90 m/s; t [s] along that profile). Raises ValueError for an open track without a
+    positive start speed [m/s]."""
+    if not track.closed and not start_speed > 0:
+        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
+    s, kappa = track.grid(ds_m)
+    # one setting at one airspeed: a single aero query serves every node
+    cl0, _ = wing_coefficients_at(vehicle, plant, np.array([setting[0]]), np.array([setting[1]]), np.array([50.0]))
+    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * np.full_like(s, cl0[0])), 90.0)
+    return s, kappa, v, lap_times(s, v)
+
+
 def solve_qss(
     track: Track,
     vehicle: Vehicle,
@@ -272,14 +659,9 @@ def solve_qss(
         from aerorom.simulation.oracle import solve_oracle
 
         return solve_oracle(track, vehicle, controller, plant, wind, ds_m, start_speed)
-    if not track.closed and not start_speed > 0:
-        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
-    s, kappa = track.grid(ds_m)
+    s, kappa, v, t = first_guess(track, vehicle, plant, controller.start_position, ds_m, start_speed)
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
-    cl0, _ = wing_coefficients_at(vehicle, plant, alpha, camber, np.full_like(s, 50.0))
-    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl0), 90.0)  # first guess
-    t = lap_times(s, v)
 
     wing_re = [np.empty(0)]
 

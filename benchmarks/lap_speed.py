@@ -1,9 +1,11 @@
 """Speed of the lap simulation pieces (figures, not pass/fail): controller step (mean, p99), a QSS lap of a ~5 km
 circuit (target <= 50 ms per 5 km), the oracle's lap (target <= 1 s), an ODE lap. Wall and CPU time are both
 printed: the project machine is shared, so wall time under load overstates what an idle core does. Without a
-trained ROM (--model missing) the controllers decide with the XFOIL table.
+trained ROM (--model missing) the controllers decide with the XFOIL table. With several circuits the QSS laps
+(fixed wing, oracle) are timed on each; the controller steps, the predictive lap and the ODE laps on the first.
 
-    python benchmarks/lap_speed.py [--circuit Sakhir] [--model models/iteration2] [--repeats 5] [--no-ode]
+    python benchmarks/lap_speed.py [--circuit Sakhir [Budapest ...]] [--model models/iteration2] [--repeats 5]
+        [--no-ode]
 """
 
 from __future__ import annotations
@@ -36,9 +38,30 @@ def timed(fn, repeats):
     return out, min(wall), statistics.median(wall), min(cpu)
 
 
+def qss_laps(track, car, rom, plant, repeats: int) -> None:
+    """The QSS lap of one circuit with the fixed wing (per 5 km, the issue's target) and with the oracle."""
+    per_5km = 5e3 / track.length
+    print(f"circuit {track.name}: {track.length / 1e3:.2f} km, F1 car; deciding aero: {rom.name}")
+    fixed = build_controller(ControllerConfig(kind="fixed"), rom, car, track)
+    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, fixed, plant, SimConfig(method="qss")), repeats)
+    print(
+        f"QSS lap, fixed wing: {res.metrics['lap_time_s']:.3f} s lap; "
+        f"wall min {wmin * 1e3:.1f} ms = {wmin * 1e3 * per_5km:.1f} ms per 5 km, median {wmed * 1e3:.1f} ms; "
+        f"CPU {cpu * 1e3:.1f} ms = {cpu * 1e3 * per_5km:.1f} ms per 5 km  (target <= 50 ms per 5 km)"
+    )
+    oracle = build_controller(ControllerConfig(kind="oracle"), plant, car, track)
+    res, wmin, wmed, cpu = timed(
+        lambda: simulate_lap(track, car, oracle, plant, SimConfig(method="qss")), max(1, repeats // 2)
+    )
+    print(
+        f"QSS lap, oracle: {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin * 1e3:.0f} ms, "
+        f"CPU {cpu * 1e3:.0f} ms  (target <= 1 s per lap)"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--circuit", default="Sakhir")
+    ap.add_argument("--circuit", nargs="+", default=["Sakhir"], help="raceline name(s) in --tracks-dir")
     ap.add_argument("--model", default=str(REPO / "models" / "iteration2"))
     ap.add_argument("--table", default=str(compose().aero.table_csv))  # the plant the pipeline uses
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
@@ -50,10 +73,13 @@ def main() -> None:
     rom = RomAero.load(args.model) if Path(args.model).is_dir() else plant
     car = vehicle_from_conf("f1", plant)
     smoothing = float(compose("track=circuit").track.smoothing_m)
-    path = Path(args.tracks_dir) / "racelines" / f"{args.circuit}.csv"
-    track = T.from_csv(path, smoothing_m=smoothing, name=args.circuit)
-    per_5km = 5e3 / track.length
-    print(f"circuit {track.name}: {track.length / 1e3:.2f} km, F1 car; deciding aero: {rom.name}")
+    tracks = [
+        T.from_csv(Path(args.tracks_dir) / "racelines" / f"{name}.csv", smoothing_m=smoothing, name=name)
+        for name in args.circuit
+    ]
+    for track in tracks:
+        qss_laps(track, car, rom, plant, args.repeats)
+    track = tracks[0]
 
     # controller step: every decision of a lap's worth of observations, ROM-decided
     for kind in ("objective", "predictive"):
@@ -80,20 +106,6 @@ def main() -> None:
         )
 
     fixed = build_controller(ControllerConfig(kind="fixed"), rom, car, track)
-    res, wmin, wmed, cpu = timed(lambda: simulate_lap(track, car, fixed, plant, SimConfig(method="qss")), args.repeats)
-    print(
-        f"QSS lap, fixed wing: {res.metrics['lap_time_s']:.3f} s lap; "
-        f"wall min {wmin * 1e3:.1f} ms, median {wmed * 1e3:.1f} ms, "
-        f"CPU {cpu * 1e3:.1f} ms = {cpu * 1e3 * per_5km:.1f} ms per 5 km  (target <= 50 ms per 5 km)"
-    )
-    oracle = build_controller(ControllerConfig(kind="oracle"), plant, car, track)
-    res, wmin, wmed, cpu = timed(
-        lambda: simulate_lap(track, car, oracle, plant, SimConfig(method="qss")), max(1, args.repeats // 2)
-    )
-    print(
-        f"QSS lap, oracle: {res.metrics['lap_time_s']:.3f} s lap; wall min {wmin * 1e3:.0f} ms, "
-        f"CPU {cpu * 1e3:.0f} ms  (target <= 1 s per lap)"
-    )
     pred = build_controller(ControllerConfig(kind="predictive"), rom, car, track)
     res, wmin, wmed, cpu = timed(
         lambda: simulate_lap(track, car, pred, plant, SimConfig(method="qss")), max(1, args.repeats // 2)

@@ -153,6 +153,9 @@ class _Candidates:
     def brake_at(self, i: int, v: float) -> float:
         return self.best(i, v, True)[0]
 
+    def accel_at(self, i: int, v: float) -> float:
+        return self.best(i, v, False)[0]
+
     def _best_all_braking(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
         """brake_at on arrays: the largest candidate limit [m/s^2] at each node and speed [m/s]."""
         return np.max([f(nodes, v) for f in self._brake_all if f is not None], axis=0)
@@ -160,9 +163,6 @@ class _Candidates:
     def _best_all_accelerating(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
         """accel_at on arrays."""
         return np.max([f(nodes, v) for f in self._accel_all if f is not None], axis=0)
-
-    def accel_at(self, i: int, v: float) -> float:
-        return self.best(i, v, False)[0]
 
 
 def _node_settings(v, vlim, corner_pick, cands: _Candidates, closed: bool) -> np.ndarray:

@@ -112,8 +112,14 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
 LimitAt = Callable[[int, float], float]  # (node index, speed [m/s]) -> acceleration or deceleration limit [m/s^2]
 LimitsAt = Callable[[np.ndarray, np.ndarray], np.ndarray]  # the same on arrays of node indices and speeds
 
-# Vehicle's methods the fused limits transcribe: a subclass overriding any of them gets its own methods called
+# Vehicle's methods the fused limits transcribe: a car that overrides any of them (a subclass, or a method set on
+# the instance) is asked through its own accel_limit instead
 _FUSED_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
+
+
+def _has_own_limits(vehicle: Vehicle) -> bool:
+    own = vars(vehicle)
+    return any(name in own or getattr(type(vehicle), name) is not getattr(Vehicle, name) for name in _FUSED_METHODS)
 
 
 @dataclass(frozen=True)
@@ -140,7 +146,7 @@ def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLim
     """
     k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
     cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
-    if any(getattr(type(vehicle), name) is not getattr(Vehicle, name) for name in _FUSED_METHODS):
+    if _has_own_limits(vehicle):
         limit = vehicle.accel_limit
 
         def brake_method(i: int, v: float) -> float:

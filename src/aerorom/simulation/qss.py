@@ -442,10 +442,9 @@ def _pass(ds, limit_at, vlim, order, v_first, where, heun=True, limit_all: Limit
     v[order[0]] = min(v_first, vlim[order[0]])
     two_ds = 2.0 * ds
     from_limit = [None] * (len(order) - 1) if limit_all is None else _steps_from_limit(ds, limit_all, vlim, order, heun)
-    for k in range(len(order) - 1):
-        i, j = order[k], order[k + 1]
+    for i, j, u_limit in zip(order[:-1], order[1:], from_limit):
         vi = v[i]
-        u = from_limit[k] if vi == vlim[i] else None
+        u = u_limit if vi == vlim[i] else None
         if u is None:  # below the limit (or no step from it): this node's own step
             a_i = limit_at(i, vi)
             u = vi * vi + two_ds * a_i

@@ -118,3 +118,22 @@ def wing_rom_dir(name: str = "iteration2") -> Path:
     folder = _scratch("aerorom-sim-wing-rom-") / name
     rom.save(folder)
     return folder
+
+
+def branch_cars():
+    """Cars that between them take every branch of the acceleration limit: no load transfer and all-wheel drive on a
+    flat power curve (default), load transfer with rear drive, a weak front brake side and gears (f1), the f1 with
+    all-wheel drive and a plain front brake, and a default car with load transfer and mu so load-sensitive that the
+    20 % friction floor binds."""
+    import dataclasses
+
+    from aerorom.apps import vehicle_from_conf
+    from aerorom.simulation.vehicle import build_vehicle
+
+    default, f1 = vehicle_from_conf("default", plant()), vehicle_from_conf("f1", plant())
+    return [
+        default,
+        f1,
+        build_vehicle(dataclasses.replace(f1.cfg, driven_axle="both", front_brake_weak_side=False), plant()),
+        build_vehicle(dataclasses.replace(default.cfg, cog_height_m=0.45, mu_load_sensitivity=9e-4), plant()),
+    ]

@@ -15,7 +15,7 @@ from aerorom.simulation.control import ControllerConfig, build_controller
 from aerorom.simulation.lap import SimConfig
 from aerorom.simulation.qss import CarStopped
 from aerorom.simulation.wind import WindConfig
-from tests.helpers.sim import TRACKS_DIR, plant
+from tests.helpers.sim import TRACKS_DIR, branch_cars, plant
 
 GRIP_TOLERANCE = 1e-3  # the load-transfer fixed point (Aitken-extrapolated) is exact only for constant mu
 
@@ -317,57 +317,6 @@ def test_wing_envelope_covers_every_circuit_for_both_cars():
 # ------------------------------------------------------------------ the QSS passes against a per-point reference
 
 
-def _branch_cars():
-    """Cars that between them take every branch of the acceleration limit: no load transfer and all-wheel drive on a
-    flat power curve (default), load transfer with rear drive, a weak front brake side and gears (f1), the f1 with
-    all-wheel drive and a plain front brake, and a default car with load transfer and mu so load-sensitive that the
-    20 % friction floor binds."""
-    import dataclasses
-
-    from aerorom.simulation.vehicle import build_vehicle
-
-    default, f1 = vehicle(), vehicle("f1")
-    return [
-        default,
-        f1,
-        build_vehicle(dataclasses.replace(f1.cfg, driven_axle="both", front_brake_weak_side=False), plant()),
-        build_vehicle(dataclasses.replace(default.cfg, cog_height_m=0.45, mu_load_sensitivity=9e-4), plant()),
-    ]
-
-
-def _random_states(n, seed=0):
-    """Node states from standing to beyond the power table's top speed, straight (kappa exactly 0) to far past the
-    cornering limit (no grip left), lift and drag over the wing's range, head- and tailwind."""
-    rng = np.random.default_rng(seed)
-    v = rng.uniform(0.3, 160.0, n)
-    kappa = rng.choice([0.0, 1.0], n) * rng.uniform(-0.08, 0.08, n)
-    cl, cd, cd_open = rng.uniform(-0.3, 2.2, n), rng.uniform(0.01, 0.4, n), rng.uniform(0.01, 0.1, n)
-    return v, kappa, cl, cd, cd_open, rng.uniform(-12.0, 12.0, n)
-
-
-@pytest.mark.parametrize("car_index", range(4))
-def test_node_limits_are_the_vehicles_acceleration_limit_on_every_branch(car_index):
-    """The passes' fused limits (scalar and array forms) give exactly the floats of Vehicle.accel_limit."""
-    from aerorom.simulation.qss import node_limits
-
-    car = _branch_cars()[car_index]
-    v, kappa, cl, cd, cd_open, head = _random_states(4000, seed=car_index)
-    lim = node_limits(car, kappa, cl, cd, head, cd_accel=cd_open)
-    nodes = np.arange(len(v))
-    assert lim.brake_all is not None and lim.accel_all is not None
-    brake_all, accel_all = lim.brake_all(nodes, v), lim.accel_all(nodes, v)
-    accel_ref = []
-    for i in range(len(v)):
-        air = float(v[i] + head[i])
-        brake = car.accel_limit(float(v[i]), air, float(kappa[i]), float(cl[i]), float(cd[i]), True)
-        accel = car.accel_limit(float(v[i]), air, float(kappa[i]), float(cl[i]), float(cd_open[i]), False)
-        accel_ref.append(accel)
-        assert lim.brake_at(i, float(v[i])) == brake and brake_all[i] == brake, (i, brake)
-        assert lim.accel_at(i, float(v[i])) == accel and accel_all[i] == accel, (i, accel)
-    accel_ref = np.array(accel_ref)
-    assert np.any(accel_ref < 0) and np.any(accel_ref > 0)  # past the top speed or the grip, and below it
-
-
 def _reference_profile(car, s, kappa, cl, cd, head, closed, v_start, heun=True):
     """The QSS passes one node at a time, straight from car.accel_limit: a backward braking pass from the slowest
     corner, then forward passes until a flying lap ends at its start speed (closed); free acceleration, braking
@@ -435,7 +384,7 @@ def test_speed_profile_equals_a_per_point_reference(car_index, closed):
     def hairpins(s):
         return np.where(np.sin(s / 90.0) > 0.6, 1.0 / 25.0, 0.0) + np.where(s % 700 < 120, 1 / 60.0, 0.0)
 
-    car = _branch_cars()[car_index]
+    car = branch_cars()[car_index]
     track = T.from_curvature("hairpins", hairpins, 1400.0, closed=True) if closed else T.sprint()
     s, kappa = track.grid(5.0)
     cl, cd = 1.0 + 0.4 * np.sin(s / 40.0), 0.12 + 0.05 * np.cos(s / 65.0)

@@ -10,7 +10,7 @@ import pytest
 from aerorom.config import ConfigError, to_schema
 from aerorom.simulation.vehicle import VehicleConfig, WingConfig, build_vehicle
 from aerorom.simulation.wing import finite_span, lift_slope_factor
-from tests.helpers.sim import plant
+from tests.helpers.sim import branch_cars, plant
 
 
 def test_lifting_line_reduces_slope_and_adds_induced_drag():
@@ -191,3 +191,68 @@ def test_fast_solver_limits_agree_with_the_force_breakdown(speed, kappa):
     brake = (f.fx_grip + f.drag + f.rolling) / car.mass
     assert car.accel_limit(speed, speed + 2.0, kappa, 0.9, 0.06, False) == pytest.approx(accel, rel=1e-12, abs=1e-12)
     assert car.accel_limit(speed, speed + 2.0, kappa, 0.9, 0.06, True) == pytest.approx(brake, rel=1e-12, abs=1e-12)
+
+
+# ------------------------------------------------------------------ accel_limits: accel_limit on arrays
+
+
+def _random_states(n, seed=0):
+    """Node states from standing to beyond the power table's top speed, straight (kappa exactly 0) to far past the
+    cornering limit (no grip left), lift and drag over the wing's range, head- and tailwind."""
+    rng = np.random.default_rng(seed)
+    v = rng.uniform(0.3, 160.0, n)
+    kappa = rng.choice([0.0, 1.0], n) * rng.uniform(-0.08, 0.08, n)
+    cl, cd, cd_open = rng.uniform(-0.3, 2.2, n), rng.uniform(0.01, 0.4, n), rng.uniform(0.01, 0.1, n)
+    return v, kappa, cl, cd, cd_open, rng.uniform(-12.0, 12.0, n)
+
+
+@pytest.mark.parametrize("car_index", range(4))
+def test_accel_limits_are_the_acceleration_limit_on_every_branch(car_index):
+    """Vehicle.accel_limits gives exactly the floats of Vehicle.accel_limit, element by element, and so do the QSS
+    passes' node-wise forms of both (qss.node_limits)."""
+    from aerorom.simulation.qss import node_limits
+
+    car = branch_cars()[car_index]
+    v, kappa, cl, cd, cd_open, head = _random_states(4000, seed=car_index)
+    air = v + head
+    brake_all = car.accel_limits(v, air, kappa, cl, cd, True)
+    accel_all = car.accel_limits(v, air, kappa, cl, cd_open, False)
+    lim = node_limits(car, kappa, cl, cd, head, cd_accel=cd_open)
+    nodes = np.arange(len(v))
+    np.testing.assert_array_equal(lim.brake_all(nodes, v), brake_all)
+    np.testing.assert_array_equal(lim.accel_all(nodes, v), accel_all)
+    accel_ref = []
+    for i in range(len(v)):
+        a_i = float(air[i])
+        brake = car.accel_limit(float(v[i]), a_i, float(kappa[i]), float(cl[i]), float(cd[i]), True)
+        accel = car.accel_limit(float(v[i]), a_i, float(kappa[i]), float(cl[i]), float(cd_open[i]), False)
+        accel_ref.append(accel)
+        assert lim.brake_at(i, float(v[i])) == brake and brake_all[i] == brake, (i, brake)
+        assert lim.accel_at(i, float(v[i])) == accel and accel_all[i] == accel, (i, accel)
+    accel_ref = np.array(accel_ref)
+    assert np.any(accel_ref < 0) and np.any(accel_ref > 0)  # past the top speed or the grip, and below it
+
+
+def test_accel_limits_of_a_car_with_its_own_scalar_methods_come_from_them():
+    """A subclass (or an instance) that overrides a scalar method accel_limits transcribes gets accel_limits from its
+    own accel_limit, element by element."""
+    from aerorom.simulation.vehicle import Vehicle
+
+    class WeakTyres(Vehicle):
+        def _grip(self, q, fy, wing_cla, a_x):
+            u_f, u_r, traction, braking, brake_max = super()._grip(q, fy, wing_cla, a_x)
+            return u_f, u_r, 0.7 * traction, 0.7 * braking, 0.7 * brake_max
+
+    f1 = branch_cars()[1]
+    weak = WeakTyres(f1.cfg, f1.body_cda, f1.body_cla)
+    patched = Vehicle(f1.cfg, f1.body_cda, f1.body_cla)
+    patched.drive_force = lambda speed: 0.5 * Vehicle.drive_force(patched, speed)  # type: ignore[method-assign]
+    v, kappa, cl, cd, _, head = _random_states(300, seed=7)
+    for car in (weak, patched):
+        for braking in (True, False):
+            ref = [car.accel_limit(*row, braking) for row in zip(v, v + head, kappa, cl, cd)]
+            np.testing.assert_array_equal(car.accel_limits(v, v + head, kappa, cl, cd, braking), ref)
+            if not braking:  # both cars accelerate less than the plain one somewhere
+                assert np.any(np.asarray(ref) < f1.accel_limits(v, v + head, kappa, cl, cd, braking))
+    braking_weak, braking_f1 = (car.accel_limits(v, v + head, kappa, cl, cd, True) for car in (weak, f1))
+    assert np.any(braking_weak < braking_f1)  # 70 % of the grip: where the tyres, not the drag, limit

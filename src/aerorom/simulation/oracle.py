@@ -111,7 +111,15 @@ def solve_oracle(
         cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set)
         v_old = v
         v = envelope(
-            s, vlim, track.closed, start_speed, cands.brake_at, cands.accel_at, True, cands.brake_all, cands.accel_all
+            s,
+            vlim,
+            track.closed,
+            start_speed,
+            cands.brake_at,
+            cands.accel_at,
+            True,
+            cands.brake_all,
+            cands.accel_all,
         )
         t = lap_times(s, v)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
@@ -135,10 +143,6 @@ class _Candidates:
         self.accel = [(k, limits[k].accel_at) for k in accel_set]
         self._brake_all = [limits[k].brake_all for k in brake_set]
         self._accel_all = [limits[k].accel_all for k in accel_set]
-        vectorised = all(f is not None for f in (*self._brake_all, *self._accel_all))
-        # the passes' array forms (None: the car only has the scalar ones)
-        self.brake_all = self._best_all_braking if vectorised else None
-        self.accel_all = self._best_all_accelerating if vectorised else None
 
     def best(self, i: int, v: float, braking: bool) -> tuple[float, int]:
         """(limit [m/s^2], setting index) of the best candidate at node i and speed v [m/s]."""
@@ -156,13 +160,13 @@ class _Candidates:
     def accel_at(self, i: int, v: float) -> float:
         return self.best(i, v, False)[0]
 
-    def _best_all_braking(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def brake_all(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
         """brake_at on arrays: the largest candidate limit [m/s^2] at each node and speed [m/s]."""
-        return np.max([f(nodes, v) for f in self._brake_all if f is not None], axis=0)
+        return np.max([f(nodes, v) for f in self._brake_all], axis=0)
 
-    def _best_all_accelerating(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def accel_all(self, nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
         """accel_at on arrays."""
-        return np.max([f(nodes, v) for f in self._accel_all if f is not None], axis=0)
+        return np.max([f(nodes, v) for f in self._accel_all], axis=0)
 
 
 def _node_settings(v, vlim, corner_pick, cands: _Candidates, closed: bool) -> np.ndarray:

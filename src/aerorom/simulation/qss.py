@@ -24,13 +24,7 @@ import numpy as np
 from aerorom.simulation.aero import AeroModel
 from aerorom.simulation.control import Observation, WingController
 from aerorom.simulation.track import Track
-from aerorom.simulation.vehicle import (
-    DRIVE_TABLE_STEP,
-    MU_FLOOR_FRACTION,
-    TYRE_LOAD_FLOOR_N,
-    Vehicle,
-    _aitken,
-)
+from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
 
 RE_ITERATIONS = 3  # speed <-> Reynolds-number fixed point (the wing's coefficients depend on the speed)
@@ -112,299 +106,45 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
 LimitAt = Callable[[int, float], float]  # (node index, speed [m/s]) -> acceleration or deceleration limit [m/s^2]
 LimitsAt = Callable[[np.ndarray, np.ndarray], np.ndarray]  # the same on arrays of node indices and speeds
 
-# Vehicle's methods the fused limits transcribe: a car that overrides any of them (a subclass, or a method set on
-# the instance) is asked through its own accel_limit instead
-_FUSED_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
-
-
-def _has_own_limits(vehicle: Vehicle) -> bool:
-    own = vars(vehicle)
-    return any(name in own or getattr(type(vehicle), name) is not getattr(Vehicle, name) for name in _FUSED_METHODS)
-
 
 @dataclass(frozen=True)
 class NodeLimits:
     """The car's limits at the solver's nodes (see node_limits): brake_at / accel_at on one node and speed,
-    brake_all / accel_all on arrays of them (None where only the scalar forms exist)."""
+    brake_all / accel_all on arrays of them."""
 
     brake_at: LimitAt
     accel_at: LimitAt
-    brake_all: LimitsAt | None = None
-    accel_all: LimitsAt | None = None
+    brake_all: LimitsAt
+    accel_all: LimitsAt
 
 
 def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLimits:
     """The car's largest deceleration (brake_at(i, v)) and acceleration (accel_at(i, v)) [m/s^2] at node i and
     speed v [m/s]: ``vehicle.accel_limit(v, v + head[i], kappa[i], cl[i], cd[i], braking)``, with cd_accel[i]
-    accelerating if given. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
+    accelerating if given; brake_all / accel_all the same through ``vehicle.accel_limits`` on arrays of nodes and
+    speeds. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
 
-    These are the passes' inner loop (~10^4 calls a lap): for a plain Vehicle they are that method's arithmetic
-    written out once per lap, with what a node does not change per call (lift and drag areas, curvature) computed
-    up front and every constant a local, so each call is one Python frame instead of three to six; brake_all and
-    accel_all are the same on arrays. The operations and their order are the method's, so the results are the
-    same floats (tests/simulation/test_lap.py compares them on every branch).
+    Only the node's values are bound here (as lists for the scalar forms: the passes' inner loop, ~10^4 calls a
+    lap, reads floats faster from lists); the physics is the Vehicle's, so a car with its own methods keeps them.
     """
-    k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
-    cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
-    if _has_own_limits(vehicle):
-        limit = vehicle.accel_limit
-
-        def brake_method(i: int, v: float) -> float:
-            return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
-
-        def accel_method(i: int, v: float) -> float:
-            return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
-
-        return NodeLimits(brake_method, accel_method)
-    return NodeLimits(
-        *_fused_limits(vehicle, k_l, cl_l, cd_l, cdf_l, h_l), *_fused_limit_arrays(vehicle, k_l, cl_l, cd_l, cdf_l, h_l)
-    )
-
-
-def _fused_limits(car: Vehicle, k_l, cl_l, cd_l, cdf_l, h_l) -> tuple[LimitAt, LimitAt]:
-    """Vehicle.accel_limit (with _grip, steerable_accel, drive_force) on the nodes' lists; see node_limits."""
-    sens, f0, mxf, myf, mxr, myr, weak = car._grip_constants
-    m, k_long, k_lat_f, k_lat_r = car.mass, car.k_long, car.k_lat_front, car.k_lat_rear
-    half_rho, area, cla_f, cla_rb = 0.5 * car.rho, car.wing_area, car.cla_front, car.cla_rear_body
-    static_f, static_r, share_f, share_r = car.static_front, car.static_rear, car.share_front, car.share_rear
-    rolling, weight, body_cda = car.cfg.rolling_resistance, car.mass * car.g, car.body_cda
-    floor, lo = TYRE_LOAD_FLOOR_N, MU_FLOOR_FRACTION
-    lo_mxf, lo_myf, lo_mxr, lo_myr = lo * mxf, lo * myf, lo * mxr, lo * myr
-    rear_driven, drive, drive_last, step = car._rear_driven, car._drive, car._drive_last, DRIVE_TABLE_STEP
-    sqrt = math.sqrt
-    # per node, as accel_limit and _grip group them: rear lift area, total lift area, drag areas
-    wing_cla = [area * c for c in cl_l]
-    cla_rear = [cla_rb + w for w in wing_cla]
-    cla_total = [cla_f + cla_rb + w for w in wing_cla]
-    cda_brake = [body_cda + area * c for c in cd_l]
-    cda_accel = cda_brake if cdf_l is cd_l else [body_cda + area * c for c in cdf_l]
-
-    def front_usage(base_f: float, df: float, fy_abs: float) -> float:
-        """_grip's lateral usage of the front axle (base_f: the front tyres' load before lateral transfer)."""
-        fi, fo = base_f - df, base_f + df
-        fi = fi if fi > floor else floor
-        fo = fo if fo > floor else floor
-        mu = myf - sens * (fi - f0)
-        py_f = (mu if mu > lo_myf else lo_myf) * fi
-        mu = myf - sens * (fo - f0)
-        py_f += (mu if mu > lo_myf else lo_myf) * fo
-        return fy_abs * share_f / py_f
-
-    def traction(base_f: float, base_r: float, df: float, dr: float, fy_abs: float) -> float:
-        """_grip's traction left after the lateral force (driven axles)."""
-        ri, ro = base_r - dr, base_r + dr
-        ri = ri if ri > floor else floor
-        ro = ro if ro > floor else floor
-        d_ri, d_ro = sens * (ri - f0), sens * (ro - f0)
-        mu = myr - d_ri
-        py_r = (mu if mu > lo_myr else lo_myr) * ri
-        mu = myr - d_ro
-        py_r += (mu if mu > lo_myr else lo_myr) * ro
-        mu = mxr - d_ri
-        px_r = (mu if mu > lo_mxr else lo_mxr) * ri
-        mu = mxr - d_ro
-        px_r += (mu if mu > lo_mxr else lo_mxr) * ro
-        u_r = fy_abs * share_r / py_r
-        out = px_r * (sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0)
-        if rear_driven:
-            return out
-        fi, fo = base_f - df, base_f + df
-        fi = fi if fi > floor else floor
-        fo = fo if fo > floor else floor
-        d_fi, d_fo = sens * (fi - f0), sens * (fo - f0)
-        mu = myf - d_fi
-        py_f = (mu if mu > lo_myf else lo_myf) * fi
-        mu = myf - d_fo
-        py_f += (mu if mu > lo_myf else lo_myf) * fo
-        mu = mxf - d_fi
-        px_f = (mu if mu > lo_mxf else lo_mxf) * fi
-        mu = mxf - d_fo
-        px_f += (mu if mu > lo_mxf else lo_mxf) * fo
-        u_f = fy_abs * share_f / py_f
-        return out + px_f * (sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0)
-
-    def braking(base_f: float, base_r: float, df: float, dr: float, fy_abs: float) -> float:
-        """_grip's braking grip left after the lateral force (both axles)."""
-        fi, fo, ri, ro = base_f - df, base_f + df, base_r - dr, base_r + dr
-        fi = fi if fi > floor else floor
-        fo = fo if fo > floor else floor
-        ri = ri if ri > floor else floor
-        ro = ro if ro > floor else floor
-        d_fi, d_fo, d_ri, d_ro = sens * (fi - f0), sens * (fo - f0), sens * (ri - f0), sens * (ro - f0)
-        mu = myf - d_fi
-        py_f = (mu if mu > lo_myf else lo_myf) * fi
-        mu = myf - d_fo
-        py_f += (mu if mu > lo_myf else lo_myf) * fo
-        mu = myr - d_ri
-        py_r = (mu if mu > lo_myr else lo_myr) * ri
-        mu = myr - d_ro
-        py_r += (mu if mu > lo_myr else lo_myr) * ro
-        mu = mxf - d_fi
-        px_fi = (mu if mu > lo_mxf else lo_mxf) * fi
-        mu = mxf - d_fo
-        px_f = 2.0 * px_fi if weak else px_fi + (mu if mu > lo_mxf else lo_mxf) * fo
-        mu = mxr - d_ri
-        px_r = (mu if mu > lo_mxr else lo_mxr) * ri
-        mu = mxr - d_ro
-        px_r += (mu if mu > lo_mxr else lo_mxr) * ro
-        u_f = fy_abs * share_f / py_f
-        u_r = fy_abs * share_r / py_r
-        ell_f = sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0
-        ell_r = sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0
-        return px_f * ell_f + px_r * ell_r
+    kappa_a, cl_a, cd_a, head_a = (np.asarray(x, dtype=float) for x in (kappa, cl, cd, head))
+    cdf_a = cd_a if cd_accel is None else np.asarray(cd_accel, dtype=float)
+    k_l, cl_l, cd_l, h_l, cdf_l = (x.tolist() for x in (kappa_a, cl_a, cd_a, head_a, cdf_a))
+    limit, limits = vehicle.accel_limit, vehicle.accel_limits
 
     def brake_at(i: int, v: float) -> float:
-        air = v + h_l[i]
-        q = half_rho * air * abs(air)
-        fy = m * v * v * k_l[i]
-        fy_abs = fy if fy >= 0.0 else -fy
-        ay = fy_abs / m
-        hq = 0.5 * q
-        base_f, base_r = static_f + hq * cla_f, static_r + hq * cla_rear[i]
-        df, dr = k_lat_f * ay, k_lat_r * ay
-        resist = q * cda_brake[i] + rolling * (weight + q * cla_total[i])
-        a1 = (braking(base_f, base_r, df, dr, fy_abs) + resist) / m
-        if k_long == 0.0:
-            return a1
-        a_x = -a1  # braking: the load moves forward
-        a2 = (braking(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
-        return _aitken(a1, a2)
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
 
     def accel_at(i: int, v: float) -> float:
-        air = v + h_l[i]
-        q = half_rho * air * abs(air)
-        fy = m * v * v * k_l[i]
-        fy_abs = fy if fy >= 0.0 else -fy
-        ay = fy_abs / m
-        hq = 0.5 * q
-        base_f, base_r = static_f + hq * cla_f, static_r + hq * cla_rear[i]
-        df, dr = k_lat_f * ay, k_lat_r * ay
-        resist = q * cda_accel[i] + rolling * (weight + q * cla_total[i])
-        x = v / step
-        j = int(x)
-        power = drive[-1] if j > drive_last else drive[j] + (x - j) * (drive[j + 1] - drive[j])
-        g1 = traction(base_f, base_r, df, dr, fy_abs)
-        a = ((power if power < g1 else g1) - resist) / m
-        if not (k_long == 0.0 or power <= g1 or a <= 0.0):  # traction-limited: load transfer to the rear
-            g2 = traction(base_f - k_long * a, base_r + k_long * a, df, dr, fy_abs)
-            a = _aitken(a, ((power if power < g2 else g2) - resist) / m)
-            a_power = (power - resist) / m
-            a = a if a < a_power else a_power
-        # steerable_accel: no more than leaves the unloaded front axle its share of the lateral force
-        if a <= 0.0 or k_long == 0.0:
-            return a
-        u_acc = front_usage(base_f - k_long * a, df, fy_abs)
-        if u_acc <= 1.0:
-            return a
-        u_0 = front_usage(base_f, df, fy_abs)
-        if u_0 >= 1.0:
-            return 0.0
-        return a * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
 
-    return brake_at, accel_at
+    def brake_all(nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cd_a[nodes], True)
 
+    def accel_all(nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cdf_a[nodes], False)
 
-def _fused_limit_arrays(car: Vehicle, k_l, cl_l, cd_l, cdf_l, h_l) -> tuple[LimitsAt, LimitsAt]:
-    """_fused_limits on arrays: (brake_all, accel_all), each (nodes, speeds) -> limits [m/s^2] at those nodes
-    (an int array) and speeds [m/s] (finite). The same operations in the same order, with the branches as
-    np.where, so every element is the float the scalar function gives."""
-    sens, f0, mxf, myf, mxr, myr, weak = car._grip_constants
-    m, k_long, k_lat_f, k_lat_r = car.mass, car.k_long, car.k_lat_front, car.k_lat_rear
-    half_rho, area, cla_f, cla_rb = 0.5 * car.rho, car.wing_area, car.cla_front, car.cla_rear_body
-    static_f, static_r, share_f, share_r = car.static_front, car.static_rear, car.share_front, car.share_rear
-    rolling, weight, body_cda = car.cfg.rolling_resistance, car.mass * car.g, car.body_cda
-    floor, lo = TYRE_LOAD_FLOOR_N, MU_FLOOR_FRACTION
-    lo_mxf, lo_myf, lo_mxr, lo_myr = lo * mxf, lo * myf, lo * mxr, lo * myr
-    rear_driven, drive_last, step = car._rear_driven, car._drive_last, DRIVE_TABLE_STEP
-    drive = np.asarray(car._drive, dtype=float)
-    kappa, head = np.asarray(k_l, dtype=float), np.asarray(h_l, dtype=float)
-    wing_cla = area * np.asarray(cl_l, dtype=float)
-    cla_rear = cla_rb + wing_cla
-    cla_total = (cla_f + cla_rb) + wing_cla
-    cda_brake = body_cda + area * np.asarray(cd_l, dtype=float)
-    cda_accel = cda_brake if cdf_l is cd_l else body_cda + area * np.asarray(cdf_l, dtype=float)
-    where = np.where
-
-    def mu_load(mu_ref: float, mu_lo: float, load):
-        """Tyre friction at this load times the load (load-sensitive mu, floored), as _grip writes it out."""
-        mu = mu_ref - sens * (load - f0)
-        return where(mu > mu_lo, mu, mu_lo) * load
-
-    def ellipse(usage):
-        return where(usage < 1.0, np.sqrt(np.maximum(1.0 - usage * usage, 0.0)), 0.0)
-
-    def front_usage(base_f, df, fy_abs):
-        fi, fo = np.maximum(base_f - df, floor), np.maximum(base_f + df, floor)
-        return fy_abs * share_f / (mu_load(myf, lo_myf, fi) + mu_load(myf, lo_myf, fo))
-
-    def traction(base_f, base_r, df, dr, fy_abs):
-        ri, ro = np.maximum(base_r - dr, floor), np.maximum(base_r + dr, floor)
-        py_r = mu_load(myr, lo_myr, ri) + mu_load(myr, lo_myr, ro)
-        px_r = mu_load(mxr, lo_mxr, ri) + mu_load(mxr, lo_mxr, ro)
-        out = px_r * ellipse(fy_abs * share_r / py_r)
-        if rear_driven:
-            return out
-        fi, fo = np.maximum(base_f - df, floor), np.maximum(base_f + df, floor)
-        py_f = mu_load(myf, lo_myf, fi) + mu_load(myf, lo_myf, fo)
-        px_f = mu_load(mxf, lo_mxf, fi) + mu_load(mxf, lo_mxf, fo)
-        return out + px_f * ellipse(fy_abs * share_f / py_f)
-
-    def braking(base_f, base_r, df, dr, fy_abs):
-        fi, fo = np.maximum(base_f - df, floor), np.maximum(base_f + df, floor)
-        ri, ro = np.maximum(base_r - dr, floor), np.maximum(base_r + dr, floor)
-        py_f = mu_load(myf, lo_myf, fi) + mu_load(myf, lo_myf, fo)
-        py_r = mu_load(myr, lo_myr, ri) + mu_load(myr, lo_myr, ro)
-        px_fi = mu_load(mxf, lo_mxf, fi)
-        px_f = 2.0 * px_fi if weak else px_fi + mu_load(mxf, lo_mxf, fo)
-        px_r = mu_load(mxr, lo_mxr, ri) + mu_load(mxr, lo_mxr, ro)
-        return px_f * ellipse(fy_abs * share_f / py_f) + px_r * ellipse(fy_abs * share_r / py_r)
-
-    def aitken(a1, a2):
-        """vehicle._aitken elementwise."""
-        denom = a2 - 2.0 * a1
-        ratio = where(a1 != 0.0, (a2 - a1) / where(a1 != 0.0, a1, 1.0), 1.0)
-        extrapolated = a2 - (a2 - a1) ** 2 / where(denom != 0.0, denom, 1.0)
-        return where((denom != 0.0) & (-0.5 < ratio) & (ratio < 0.5), extrapolated, a2)
-
-    def state(nodes, v, cda):
-        """What both limits share: (q, lateral force, per-axle loads before transfer and their transfer, drag)."""
-        air = v + head[nodes]
-        q = half_rho * air * np.abs(air)
-        fy_abs = np.abs(m * v * v * kappa[nodes])
-        ay = fy_abs / m
-        hq = 0.5 * q
-        resist = q * cda[nodes] + rolling * (weight + q * cla_total[nodes])
-        return fy_abs, static_f + hq * cla_f, static_r + hq * cla_rear[nodes], k_lat_f * ay, k_lat_r * ay, resist
-
-    def brake_all(nodes, v):
-        fy_abs, base_f, base_r, df, dr, resist = state(nodes, v, cda_brake)
-        a1 = (braking(base_f, base_r, df, dr, fy_abs) + resist) / m
-        if k_long == 0.0:
-            return a1
-        a_x = -a1
-        a2 = (braking(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
-        return aitken(a1, a2)
-
-    def accel_all(nodes, v):
-        fy_abs, base_f, base_r, df, dr, resist = state(nodes, v, cda_accel)
-        x = v / step
-        j = x.astype(int)  # int() of a positive float: its floor
-        jj = np.minimum(j, drive_last)
-        power = where(j > drive_last, drive[-1], drive[jj] + (x - jj) * (drive[jj + 1] - drive[jj]))
-        g1 = traction(base_f, base_r, df, dr, fy_abs)
-        a1 = (where(power < g1, power, g1) - resist) / m
-        if k_long == 0.0:
-            return a1
-        g2 = traction(base_f - k_long * a1, base_r + k_long * a1, df, dr, fy_abs)
-        a = aitken(a1, (where(power < g2, power, g2) - resist) / m)
-        a_power = (power - resist) / m
-        a = where((power <= g1) | (a1 <= 0.0), a1, where(a < a_power, a, a_power))
-        u_acc = front_usage(base_f - k_long * a, df, fy_abs)
-        u_0 = front_usage(base_f, df, fy_abs)
-        scaled = a * (1.0 - u_0) / where(u_acc != u_0, u_acc - u_0, 1.0) * (1.0 - 1e-3)
-        return where((a <= 0.0) | (u_acc <= 1.0), a, where(u_0 >= 1.0, 0.0, scaled))
-
-    return brake_all, accel_all
+    return NodeLimits(brake_at, accel_at, brake_all, accel_all)
 
 
 def _steps_from_limit(ds: float, limit_all: LimitsAt, vlim: list, order: list, heun: bool) -> list:
@@ -533,10 +273,7 @@ def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
             f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
         )
     lim = node_limits(vehicle, kappa, cl, cd, head)
-    if lim.brake_all is not None and lim.accel_all is not None:
-        failed = _first_over_limit(lim.brake_all, lim.accel_all, np.asarray(s, dtype=float), np.asarray(v_l))
-    else:
-        failed = _first_over_limit_by_node(lim, s, v_l)
+    failed = _first_over_limit(lim.brake_all, lim.accel_all, np.asarray(s, dtype=float), np.asarray(v_l))
     if failed is not None:
         i, need, cap, braking = failed
         what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
@@ -545,37 +282,13 @@ def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
         )
 
 
-def _within(need: float, cap: float) -> bool:
-    """A segment's need [m/s^2] is within the largest limit cap [m/s^2] along it (with check_limits' slack)."""
-    return need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need <= cap + LIMIT_SLACK_MPS2
-
-
-def _first_over_limit_by_node(lim: NodeLimits, s, v_l: list) -> tuple[int, float, float, bool] | None:
-    """check_limits' segment test one segment at a time: (segment, need, cap, braking) of the first that fails."""
-    for i in range(len(v_l) - 1):
-        a_seg = (v_l[i + 1] ** 2 - v_l[i] ** 2) / (2.0 * (s[i + 1] - s[i]))
-        braking = a_seg < 0
-        # along the segment the car passes through the curvatures and the speeds of both ends (Heun steps use
-        # the end node's limit at the start's speed): the largest of those bounds what the step may use
-        need = -a_seg if braking else a_seg
-        combos = ((i, v_l[i]), (i + 1, v_l[i + 1]), (i + 1, v_l[i]), (i, v_l[i + 1]))
-        cap = -math.inf
-        limit_at = lim.brake_at if braking else lim.accel_at
-        for j, speed in combos:  # each end at its own speed first: most segments are within those already
-            cap = max(cap, limit_at(j, speed))
-            if need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 and cap > 0:
-                break
-        if not _within(need, cap):
-            return i, need, cap, braking
-    return None
-
-
 def _first_over_limit(
     brake_all: LimitsAt, accel_all: LimitsAt, s: np.ndarray, v: np.ndarray
 ) -> tuple[int, float, float, bool] | None:
-    """_first_over_limit_by_node on all segments at once. It takes the largest limit of all four (node, speed)
-    combinations where the other stops at the first that covers the need: the same verdict (a larger cap only
-    passes what a smaller one passed), and a failing segment reports the same cap (it never stopped early)."""
+    """check_limits' segment test on all segments at once: (segment, need [m/s^2], cap [m/s^2], braking) of the
+    first that fails, or None. Along a segment the car passes through the curvatures and the speeds of both ends
+    (Heun steps use the end node's limit at the start's speed): the largest limit of those four (node, speed)
+    combinations bounds what the step may use."""
     a_seg = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * (s[1:] - s[:-1]))
     braking = a_seg < 0
     need = np.where(braking, -a_seg, a_seg)

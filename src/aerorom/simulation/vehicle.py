@@ -198,8 +198,14 @@ class CarForces(NamedTuple):
     usage_rear: float
 
 
+# the scalar methods accel_limits is the array form of: a car that overrides any of them (a subclass, or a method set
+# on the instance) and not accel_limits itself gets accel_limits from its own accel_limit, one element at a time
+_SCALAR_LIMIT_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
+
+
 class Vehicle:
-    """The car's force laws; scalar hot paths for the solvers, NumPy for the cornering limit."""
+    """The car's force laws; scalar hot paths for the solvers, NumPy for the cornering limit and for accel_limits
+    (accel_limit on arrays)."""
 
     def __init__(self, cfg: VehicleConfig, body_cda_m2: float, body_cla_m2: float):
         self.cfg = c = cfg
@@ -268,6 +274,7 @@ class Vehicle:
             p_ice = self._engine_power(n)
             force = c.drivetrain_efficiency * (p_ice + p_em) / (np.asarray(c.gear_inertia_factors)[gear] * vv)
         self._drive = force.tolist()
+        self._drive_array = np.asarray(self._drive, dtype=float)  # the same table for drive_forces
         self._drive_last = len(self._drive) - 2
 
     def _engine_power(self, n):
@@ -288,6 +295,14 @@ class Vehicle:
             return self._drive[-1]
         d = self._drive
         return d[i] + (x - i) * (d[i + 1] - d[i])
+
+    def drive_forces(self, speed: np.ndarray) -> np.ndarray:
+        """drive_force on an array of speeds [m/s] (>= 0): the wheel forces [N], element by element the same floats."""
+        d = self._drive_array
+        x = speed / DRIVE_TABLE_STEP
+        i = x.astype(int)  # int() of a float >= 0: its floor
+        below = np.minimum(i, self._drive_last)
+        return np.where(i > self._drive_last, d[-1], d[below] + (x - below) * (d[below + 1] - d[below]))
 
     # ------------------------------------------------------------------------------------------------ aero
     def reynolds(self, airspeed):
@@ -449,6 +464,99 @@ class Vehicle:
             return 0.0
         return a_x * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
 
+    # accel_limit on arrays: the quasi-steady passes take the steps of every node at its cornering limit at once
+    # and check a lap in one go. The operations and their order are those of accel_limit, _grip, steerable_accel
+    # and drive_force, with their branches as np.where, so every element is the float the scalar method gives
+    # (tests/simulation/test_vehicle.py compares them on every branch); _grip's outputs are computed only where
+    # they are used (the passes call this ~50 times a lap on ~1000 nodes).
+    def accel_limits(self, speed, airspeed, kappa, cl_wing, cd_wing, braking: bool) -> np.ndarray:
+        """accel_limit element by element on arrays of one shape: speed, airspeed [m/s] (finite), kappa [1/m], the
+        wing's 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each.
+
+        A subclass may override it together with accel_limit; one that overrides only the scalar methods
+        (accel_limit, _grip, steerable_accel, drive_force) is asked through its accel_limit, one element at a time.
+        """
+        if self._overrides_scalar_limits():
+            rows = zip(*(np.asarray(x, dtype=float).tolist() for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
+            return np.array([self.accel_limit(v, air, k, cl, cd, braking) for v, air, k, cl, cd in rows], dtype=float)
+        m, k_long = self.mass, self.k_long
+        q = 0.5 * self.rho * airspeed * np.abs(airspeed)
+        wing_cla = self.wing_area * cl_wing
+        fy_abs = np.abs(m * speed * speed * kappa)
+        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
+            m * self.g + q * (self.cla_front + self.cla_rear_body + wing_cla)
+        )
+        # _grip's per-tyre loads before the longitudinal transfer, and the lateral transfer
+        ay = fy_abs / m
+        base_f = self.static_front + 0.5 * q * self.cla_front
+        base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla)
+        df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
+        if braking:
+            a1 = (self._braking_grips(base_f, base_r, df, dr, fy_abs) + resist) / m
+            if k_long == 0.0:
+                return a1
+            a_x = -a1
+            a2 = (self._braking_grips(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
+            return _aitken_arrays(a1, a2)
+        drive = self.drive_forces(speed)
+        g1 = self._traction_grips(base_f, base_r, df, dr, fy_abs)
+        a1 = (np.where(drive < g1, drive, g1) - resist) / m
+        if k_long == 0.0:  # steerable_accel leaves a_x as it is
+            return a1
+        g2 = self._traction_grips(base_f - k_long * a1, base_r + k_long * a1, df, dr, fy_abs)
+        a = _aitken_arrays(a1, (np.where(drive < g2, drive, g2) - resist) / m)
+        a_power = (drive - resist) / m
+        a = np.where((drive <= g1) | (a1 <= 0.0), a1, np.where(a < a_power, a, a_power))
+        # steerable_accel
+        u_acc = self._front_usages(base_f - k_long * a, df, fy_abs)
+        u_0 = self._front_usages(base_f, df, fy_abs)
+        scaled = a * (1.0 - u_0) / np.where(u_acc != u_0, u_acc - u_0, 1.0) * (1.0 - 1e-3)
+        return np.where((a <= 0.0) | (u_acc <= 1.0), a, np.where(u_0 >= 1.0, 0.0, scaled))
+
+    def _overrides_scalar_limits(self) -> bool:
+        """True if this car has its own version of a method accel_limits transcribes but not of accel_limits."""
+        cls, own = type(self), vars(self)
+        if "accel_limits" in own or cls.accel_limits is not Vehicle.accel_limits:
+            return False
+        return any(name in own or getattr(cls, name) is not getattr(Vehicle, name) for name in _SCALAR_LIMIT_METHODS)
+
+    def _tyre_potentials(self, mu_ref: float, load):
+        """_grip's pot(load, mu) [N] on arrays: load-sensitive friction, floored at MU_FLOOR_FRACTION, times load."""
+        sens, f0 = self._grip_constants[:2]
+        mu = mu_ref - sens * (load - f0)
+        mu_lo = MU_FLOOR_FRACTION * mu_ref
+        return np.where(mu > mu_lo, mu, mu_lo) * load
+
+    def _front_usages(self, base_f, df, fy_abs):
+        """_grip's lateral usage of the front axle on arrays (base_f [N]: a front tyre's load before the lateral
+        transfer df [N]; fy_abs [N] the lateral force)."""
+        myf = self.mu[1]
+        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
+        return fy_abs * self.share_front / (self._tyre_potentials(myf, fi) + self._tyre_potentials(myf, fo))
+
+    def _traction_grips(self, base_f, base_r, df, dr, fy_abs):
+        """_grip's traction left after the lateral force [N] (driven axles) on arrays; loads as _front_usages."""
+        mxf, myf, mxr, myr = self.mu
+        pot = self._tyre_potentials
+        ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
+        out = (pot(mxr, ri) + pot(mxr, ro)) * _ellipse(fy_abs * self.share_rear / (pot(myr, ri) + pot(myr, ro)))
+        if self._rear_driven:
+            return out
+        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
+        return out + (pot(mxf, fi) + pot(mxf, fo)) * _ellipse(fy_abs * self.share_front / (pot(myf, fi) + pot(myf, fo)))
+
+    def _braking_grips(self, base_f, base_r, df, dr, fy_abs):
+        """_grip's braking grip left after the lateral force [N] (both axles) on arrays; loads as _front_usages."""
+        mxf, myf, mxr, myr = self.mu
+        pot = self._tyre_potentials
+        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
+        ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
+        px_fi = pot(mxf, fi)
+        px_f = 2.0 * px_fi if self.cfg.front_brake_weak_side else px_fi + pot(mxf, fo)
+        u_f = fy_abs * self.share_front / (pot(myf, fi) + pot(myf, fo))
+        u_r = fy_abs * self.share_rear / (pot(myr, ri) + pot(myr, ro))
+        return px_f * _ellipse(u_f) + (pot(mxr, ri) + pot(mxr, ro)) * _ellipse(u_r)
+
     def grip_usage(self, f: CarForces, fx: float) -> float:
         """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral
         force: the longitudinal force is shared between the axles in proportion to what each has left, so it is
@@ -539,6 +647,19 @@ def _aitken(a1: float, a2: float) -> float:
     if not -0.5 < ratio < 0.5:  # not a clear contraction: keep the plain iterate
         return a2
     return a2 - (a2 - a1) ** 2 / denom
+
+
+def _aitken_arrays(a1: np.ndarray, a2: np.ndarray) -> np.ndarray:
+    """_aitken element by element (the same floats)."""
+    denom = a2 - 2.0 * a1
+    ratio = np.where(a1 != 0.0, (a2 - a1) / np.where(a1 != 0.0, a1, 1.0), 1.0)
+    extrapolated = a2 - (a2 - a1) ** 2 / np.where(denom != 0.0, denom, 1.0)
+    return np.where((denom != 0.0) & (-0.5 < ratio) & (ratio < 0.5), extrapolated, a2)
+
+
+def _ellipse(usage: np.ndarray) -> np.ndarray:
+    """_grip's axle friction ellipse on arrays: the longitudinal share sqrt(1 - u^2) left at lateral usage u < 1."""
+    return np.where(usage < 1.0, np.sqrt(np.maximum(1.0 - usage * usage, 0.0)), 0.0)
 
 
 def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:

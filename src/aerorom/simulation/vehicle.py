@@ -198,6 +198,8 @@ class CarForces(NamedTuple):
     usage_rear: float
 
 
+MU_X_FRONT, MU_Y_FRONT, MU_X_REAR, MU_Y_REAR = range(4)  # Vehicle.mu's order
+
 # the scalar methods accel_limits is the array form of: a car that overrides any of them (a subclass, or a method set
 # on the instance) and not accel_limits itself gets accel_limits from its own accel_limit, one element at a time
 _SCALAR_LIMIT_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
@@ -252,7 +254,20 @@ class Vehicle:
             c.mu_y if c.mu_y_rear is None else c.mu_y_rear,
         )
         self._rear_driven = c.driven_axle == "rear"
-        self._grip_constants = (c.mu_load_sensitivity, c.tyre_reference_load_n, *self.mu, c.front_brake_weak_side)
+        # what the hot paths (_grip, accel_limit) read on every call, computed once: the same products and sums
+        # they would form (so the same floats)
+        lo = MU_FLOOR_FRACTION
+        floors = tuple(lo * mu for mu in self.mu)  # the floored mu_x, mu_y front, rear
+        self._grip_constants = (
+            c.mu_load_sensitivity,
+            c.tyre_reference_load_n,
+            *self.mu,
+            c.front_brake_weak_side,
+            *floors,
+        )
+        self._half_rho = 0.5 * self.rho
+        self._cla_body = self.cla_front + self.cla_rear_body
+        self._weight = self.mass * self.g
         self._build_drive_table()
 
     # ------------------------------------------------------------------------------------------------ power unit
@@ -338,8 +353,9 @@ class Vehicle:
         """
         # the hot path of every solver: plain float arithmetic, no calls (pot(load, mu) = max(mu - sens (load -
         # f0), 0.2 mu) * load, written out per tyre)
-        sens, f0, mxf, myf, mxr, myr, weak = self._grip_constants
-        ay = (fy if fy >= 0.0 else -fy) / self.mass
+        sens, f0, mxf, myf, mxr, myr, weak, lo_mxf, lo_myf, lo_mxr, lo_myr = self._grip_constants
+        fy_abs = fy if fy >= 0.0 else -fy
+        ay = fy_abs / self.mass
         base_f = self.static_front + 0.5 * q * self.cla_front - self.k_long * a_x
         base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla) + self.k_long * a_x
         df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
@@ -353,25 +369,23 @@ class Vehicle:
         ri = ri if ri > floor else floor
         ro = ro if ro > floor else floor
         d_fi, d_fo, d_ri, d_ro = sens * (fi - f0), sens * (fo - f0), sens * (ri - f0), sens * (ro - f0)
-        lo = MU_FLOOR_FRACTION
         m = myf - d_fi
-        py_f = (m if m > lo * myf else lo * myf) * fi
+        py_f = (m if m > lo_myf else lo_myf) * fi
         m = myf - d_fo
-        py_f += (m if m > lo * myf else lo * myf) * fo
+        py_f += (m if m > lo_myf else lo_myf) * fo
         m = myr - d_ri
-        py_r = (m if m > lo * myr else lo * myr) * ri
+        py_r = (m if m > lo_myr else lo_myr) * ri
         m = myr - d_ro
-        py_r += (m if m > lo * myr else lo * myr) * ro
+        py_r += (m if m > lo_myr else lo_myr) * ro
         m = mxf - d_fi
-        px_fi = (m if m > lo * mxf else lo * mxf) * fi
+        px_fi = (m if m > lo_mxf else lo_mxf) * fi
         m = mxf - d_fo
-        px_f = px_fi + (m if m > lo * mxf else lo * mxf) * fo
+        px_f = px_fi + (m if m > lo_mxf else lo_mxf) * fo
         px_f_brake = 2.0 * px_fi if weak else px_f
         m = mxr - d_ri
-        px_r = (m if m > lo * mxr else lo * mxr) * ri
+        px_r = (m if m > lo_mxr else lo_mxr) * ri
         m = mxr - d_ro
-        px_r += (m if m > lo * mxr else lo * mxr) * ro
-        fy_abs = fy if fy >= 0.0 else -fy
+        px_r += (m if m > lo_mxr else lo_mxr) * ro
         u_f = fy_abs * self.share_front / py_f
         u_r = fy_abs * self.share_rear / py_r
         ell_f = math.sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0  # axle friction ellipse, exponent 2
@@ -425,13 +439,13 @@ class Vehicle:
         exact fixed point (two plain steps alone would be 3 % short for the F1 car's rear-wheel traction, whose
         contraction factor mu_x h / l is 0.18); with load-sensitive mu it is within ~1e-4 of it.
         """
-        q = 0.5 * self.rho * airspeed * abs(airspeed)
-        wing_cla = self.wing_area * cl_wing
-        fy = self.mass * speed * speed * kappa
-        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
-            self.mass * self.g + q * (self.cla_front + self.cla_rear_body + wing_cla)
-        )
         m = self.mass
+        q = self._half_rho * airspeed * abs(airspeed)
+        wing_cla = self.wing_area * cl_wing
+        fy = m * speed * speed * kappa
+        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
+            self._weight + q * (self._cla_body + wing_cla)
+        )
         grip = self._grip
         if braking:
             a1 = (grip(q, fy, wing_cla, 0.0)[3] + resist) / m
@@ -480,11 +494,11 @@ class Vehicle:
             rows = zip(*(np.asarray(x, dtype=float).tolist() for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
             return np.array([self.accel_limit(v, air, k, cl, cd, braking) for v, air, k, cl, cd in rows], dtype=float)
         m, k_long = self.mass, self.k_long
-        q = 0.5 * self.rho * airspeed * np.abs(airspeed)
+        q = self._half_rho * airspeed * np.abs(airspeed)
         wing_cla = self.wing_area * cl_wing
         fy_abs = np.abs(m * speed * speed * kappa)
         resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
-            m * self.g + q * (self.cla_front + self.cla_rear_body + wing_cla)
+            self._weight + q * (self._cla_body + wing_cla)
         )
         # _grip's per-tyre loads before the longitudinal transfer, and the lateral transfer
         ay = fy_abs / m
@@ -520,42 +534,43 @@ class Vehicle:
             return False
         return any(name in own or getattr(cls, name) is not getattr(Vehicle, name) for name in _SCALAR_LIMIT_METHODS)
 
-    def _tyre_potentials(self, mu_ref: float, load):
-        """_grip's pot(load, mu) [N] on arrays: load-sensitive friction, floored at MU_FLOOR_FRACTION, times load."""
+    def _tyre_potentials(self, tyre: int, load):
+        """_grip's pot(load, mu) [N] on arrays of tyre loads [N]: load-sensitive friction, floored at
+        MU_FLOOR_FRACTION, times the load; tyre 0..3: mu_x, mu_y front, mu_x, mu_y rear (as Vehicle.mu)."""
         sens, f0 = self._grip_constants[:2]
+        mu_ref, mu_lo = self.mu[tyre], self._grip_constants[7 + tyre]
         mu = mu_ref - sens * (load - f0)
-        mu_lo = MU_FLOOR_FRACTION * mu_ref
         return np.where(mu > mu_lo, mu, mu_lo) * load
 
     def _front_usages(self, base_f, df, fy_abs):
         """_grip's lateral usage of the front axle on arrays (base_f [N]: a front tyre's load before the lateral
         transfer df [N]; fy_abs [N] the lateral force)."""
-        myf = self.mu[1]
+        pot = self._tyre_potentials
         fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
-        return fy_abs * self.share_front / (self._tyre_potentials(myf, fi) + self._tyre_potentials(myf, fo))
+        return fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
 
     def _traction_grips(self, base_f, base_r, df, dr, fy_abs):
         """_grip's traction left after the lateral force [N] (driven axles) on arrays; loads as _front_usages."""
-        mxf, myf, mxr, myr = self.mu
         pot = self._tyre_potentials
         ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
-        out = (pot(mxr, ri) + pot(mxr, ro)) * _ellipse(fy_abs * self.share_rear / (pot(myr, ri) + pot(myr, ro)))
+        u_r = fy_abs * self.share_rear / (pot(MU_Y_REAR, ri) + pot(MU_Y_REAR, ro))
+        out = (pot(MU_X_REAR, ri) + pot(MU_X_REAR, ro)) * _ellipse(u_r)
         if self._rear_driven:
             return out
         fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
-        return out + (pot(mxf, fi) + pot(mxf, fo)) * _ellipse(fy_abs * self.share_front / (pot(myf, fi) + pot(myf, fo)))
+        u_f = fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
+        return out + (pot(MU_X_FRONT, fi) + pot(MU_X_FRONT, fo)) * _ellipse(u_f)
 
     def _braking_grips(self, base_f, base_r, df, dr, fy_abs):
         """_grip's braking grip left after the lateral force [N] (both axles) on arrays; loads as _front_usages."""
-        mxf, myf, mxr, myr = self.mu
         pot = self._tyre_potentials
         fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
         ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
-        px_fi = pot(mxf, fi)
-        px_f = 2.0 * px_fi if self.cfg.front_brake_weak_side else px_fi + pot(mxf, fo)
-        u_f = fy_abs * self.share_front / (pot(myf, fi) + pot(myf, fo))
-        u_r = fy_abs * self.share_rear / (pot(myr, ri) + pot(myr, ro))
-        return px_f * _ellipse(u_f) + (pot(mxr, ri) + pot(mxr, ro)) * _ellipse(u_r)
+        px_fi = pot(MU_X_FRONT, fi)
+        px_f = 2.0 * px_fi if self.cfg.front_brake_weak_side else px_fi + pot(MU_X_FRONT, fo)
+        u_f = fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
+        u_r = fy_abs * self.share_rear / (pot(MU_Y_REAR, ri) + pot(MU_Y_REAR, ro))
+        return px_f * _ellipse(u_f) + (pot(MU_X_REAR, ri) + pot(MU_X_REAR, ro)) * _ellipse(u_r)
 
     def grip_usage(self, f: CarForces, fx: float) -> float:
         """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral

@@ -377,8 +377,8 @@ def _soft_braking(car):
 @pytest.mark.parametrize("car_index", range(4))
 def test_speed_profile_equals_a_per_point_reference(car_index, closed):
     """On a small track with wind and a wing whose lift and drag change along it, the solver's passes (array steps
-    from the limit, fused scalar steps below it) give the per-point reference's speeds, Heun and Euler; a Vehicle
-    subclass with its own accel_limit is driven by that method."""
+    from the limit, Vehicle.accel_limit's steps below it) give the per-point reference's speeds, Heun and Euler; a
+    Vehicle subclass with its own accel_limit is driven by that method."""
     from aerorom.simulation.qss import speed_profile
 
     def hairpins(s):
@@ -400,9 +400,9 @@ def test_speed_profile_equals_a_per_point_reference(car_index, closed):
 
 
 def test_limits_check_all_at_once_gives_the_per_segment_verdict():
-    """check_limits on arrays (plain car) and one segment at a time (a subclass: its own accel_limit) pass the same
-    lap and reject the same tampered one (a node driven 10 % slower: braking into it and accelerating out of it
-    harder than the car can) with the same message."""
+    """check_limits of a plain car (Vehicle.accel_limits) and of a subclass with its own accel_limit (accel_limits
+    from it, one element at a time) pass the same lap and reject the same tampered one (a node driven 10 % slower:
+    braking into it and accelerating out of it harder than the car can) with the same message."""
     from aerorom.simulation.qss import LimitViolation, check_limits, speed_profile
 
     car = vehicle("f1")

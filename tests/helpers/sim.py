@@ -153,3 +153,22 @@ def ring_rows(n: int = 200, radius: float = 100.0) -> list[str]:
 def sim_overrides(*extra: str) -> list[str]:
     """aerorom-simulate overrides that use this module's XFOIL table and the shared tracks, QSS solver."""
     return [f"aero.table_csv={table_csv()}", f"paths.tracks_dir={TRACKS_DIR}", "sim.method=qss", *extra]
+
+
+def branch_cars():
+    """Cars that between them take every branch of the acceleration limit: no load transfer and all-wheel drive on a
+    flat power curve (default), load transfer with rear drive, a weak front brake side and gears (f1), the f1 with
+    all-wheel drive and a plain front brake, and a default car with load transfer and mu so load-sensitive that the
+    20 % friction floor binds."""
+    import dataclasses
+
+    from aerorom.apps import vehicle_from_conf
+    from aerorom.simulation.vehicle import build_vehicle
+
+    default, f1 = vehicle_from_conf("default", plant()), vehicle_from_conf("f1", plant())
+    return [
+        default,
+        f1,
+        build_vehicle(dataclasses.replace(f1.cfg, driven_axle="both", front_brake_weak_side=False), plant()),
+        build_vehicle(dataclasses.replace(default.cfg, cog_height_m=0.45, mu_load_sensitivity=9e-4), plant()),
+    ]

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -102,20 +103,94 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airs
     return vehicle.wing_coefficients(cl2, cd2)
 
 
-def _pass(ds, limit_at, vlim, order, v_first, where, heun=True):
+LimitAt = Callable[[int, float], float]  # (node index, speed [m/s]) -> acceleration or deceleration limit [m/s^2]
+LimitsAt = Callable[[np.ndarray, np.ndarray], np.ndarray]  # the same on arrays of node indices and speeds
+
+
+@dataclass(frozen=True)
+class NodeLimits:
+    """The car's limits at the solver's nodes (see node_limits): brake_at / accel_at on one node and speed,
+    brake_all / accel_all on arrays of them."""
+
+    brake_at: LimitAt
+    accel_at: LimitAt
+    brake_all: LimitsAt
+    accel_all: LimitsAt
+
+
+def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLimits:
+    """The car's largest deceleration (brake_at(i, v)) and acceleration (accel_at(i, v)) [m/s^2] at node i and
+    speed v [m/s]: ``vehicle.accel_limit(v, v + head[i], kappa[i], cl[i], cd[i], braking)``, with cd_accel[i]
+    accelerating if given; brake_all / accel_all the same through ``vehicle.accel_limits`` on arrays of nodes and
+    speeds. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
+
+    Only the node's values are bound here (as lists for the scalar forms: the passes' inner loop, ~10^4 calls a
+    lap, reads floats faster from lists); the physics is the Vehicle's, so a car with its own methods keeps them.
+    """
+    kappa_a, cl_a, cd_a, head_a = (np.asarray(x, dtype=float) for x in (kappa, cl, cd, head))
+    cdf_a = cd_a if cd_accel is None else np.asarray(cd_accel, dtype=float)
+    k_l, cl_l, cd_l, h_l, cdf_l = (x.tolist() for x in (kappa_a, cl_a, cd_a, head_a, cdf_a))
+    limit, limits = vehicle.accel_limit, vehicle.accel_limits
+
+    def brake_at(i: int, v: float) -> float:
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
+
+    def accel_at(i: int, v: float) -> float:
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
+
+    def brake_all(nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cd_a[nodes], True)
+
+    def accel_all(nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cdf_a[nodes], False)
+
+    return NodeLimits(brake_at, accel_at, brake_all, accel_all)
+
+
+def _steps_from_limit(ds: float, limit_all: LimitsAt, vlim: list, order: list, heun: bool) -> list:
+    """_pass's step of every segment (order[k] -> order[k+1]) from its start node's own limit vlim[order[k]],
+    as u = v^2 [m^2/s^2] at the segment's end (None where that limit is not finite), all segments at once.
+
+    Wherever the pass's speed is at the limit (a corner, or the braking envelope in the forward pass) its step is
+    exactly this one, so the sequential pass only computes the steps of nodes below their limit."""
+    out: list = [None] * (len(order) - 1)
+    nodes = np.asarray(order)
+    v_lim = np.asarray(vlim, dtype=float)
+    from_limit = np.flatnonzero(np.isfinite(v_lim[nodes[:-1]]))
+    if from_limit.size == 0:
+        return out
+    i, j = nodes[from_limit], nodes[from_limit + 1]
+    vi = v_lim[i]
+    a_i = limit_all(i, vi)
+    u = vi * vi + 2.0 * ds * a_i
+    if heun:
+        go = np.flatnonzero(u > 0.0)
+        root, cap = np.sqrt(u[go]), v_lim[j[go]]
+        v_pred = np.where(cap < root, cap, root)  # min(root, cap)
+        u[go] = vi[go] * vi[go] + ds * (a_i[go] + limit_all(j[go], v_pred))
+    for k, value in zip(from_limit.tolist(), u.tolist()):
+        out[k] = value
+    return out
+
+
+def _pass(ds, limit_at, vlim, order, v_first, where, heun=True, limit_all: LimitsAt | None = None):
     """One forward (or, with a braking limit over the reversed order, backward) pass in v^2: Heun steps (second
     order), or explicit Euler steps for a rough first profile. limit_at(i, v) is the acceleration (or deceleration)
-    the car has at node i and speed v."""
+    [m/s^2] the car has at node i and speed v [m/s]; limit_all, if given, the same on arrays (then the steps from
+    nodes at their limit vlim are taken all at once, see _steps_from_limit)."""
     v = list(vlim)
     v[order[0]] = min(v_first, vlim[order[0]])
     two_ds = 2.0 * ds
-    for i, j in zip(order[:-1], order[1:]):
+    from_limit = [None] * (len(order) - 1) if limit_all is None else _steps_from_limit(ds, limit_all, vlim, order, heun)
+    for i, j, u_limit in zip(order[:-1], order[1:], from_limit):
         vi = v[i]
-        a_i = limit_at(i, vi)
-        u = vi * vi + two_ds * a_i
-        if heun and u > 0.0:
-            v_pred = min(math.sqrt(u), vlim[j])
-            u = vi * vi + ds * (a_i + limit_at(j, v_pred))
+        u = u_limit if vi == vlim[i] else None
+        if u is None:  # below the limit (or no step from it): this node's own step
+            a_i = limit_at(i, vi)
+            u = vi * vi + two_ds * a_i
+            if heun and u > 0.0:
+                v_pred = min(math.sqrt(u), vlim[j])
+                u = vi * vi + ds * (a_i + limit_at(j, v_pred))
         if u <= 0.0:
             raise CarStopped(
                 f"the car stops at s={where[j]:.1f} m (not enough power to overcome drag and rolling resistance)"
@@ -135,21 +210,23 @@ def speed_profile(
     that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
     """
     vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
-    k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (kappa, cl, cd, head))
-    cdf_l = cd_l if cd_accel is None else np.asarray(cd_accel, dtype=float).tolist()
-    limit = vehicle.accel_limit
-
-    def brake_at(i: int, v: float) -> float:
-        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
-
-    def accel_at(i: int, v: float) -> float:
-        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
-
-    return envelope(s, vlim, closed, v_start, brake_at, accel_at, heun), vlim
+    lim = node_limits(vehicle, kappa, cl, cd, head, cd_accel)
+    return envelope(s, vlim, closed, v_start, lim.brake_at, lim.accel_at, heun, lim.brake_all, lim.accel_all), vlim
 
 
-def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bool = True) -> np.ndarray:
-    """The speed profile under the cornering limits vlim with the node-wise braking and acceleration limits.
+def envelope(
+    s,
+    vlim,
+    closed: bool,
+    v_start: float,
+    brake_at: LimitAt,
+    accel_at: LimitAt,
+    heun: bool = True,
+    brake_all: LimitsAt | None = None,
+    accel_all: LimitsAt | None = None,
+) -> np.ndarray:
+    """The speed profile [m/s] under the cornering limits vlim [m/s] with the node-wise braking and acceleration
+    limits (brake_at, accel_at; brake_all, accel_all: the same on arrays, optional, see _pass).
 
     The braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
     the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
@@ -163,11 +240,11 @@ def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bo
         start = int(np.argmin(vlim[:m]))
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
-        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun)
+        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun, brake_all)
         cap = np.minimum(vlim[:m], v_b).tolist()
         v_first = float(cap[start])
         for _ in range(FLYING_LAP_PASSES):
-            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun)
+            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun, accel_all)
             # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
             if v_f[start] >= v_first * (1.0 - 1e-6):
                 break
@@ -180,39 +257,53 @@ def envelope(s, vlim, closed: bool, v_start: float, brake_at, accel_at, heun: bo
             )
         return np.append(v_f, v_f[0])
     order = list(range(n))
-    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun)
-    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun)
-    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun)
+    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun, accel_all)
+    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun, brake_all)
+    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun, accel_all)
 
 
 def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
     """Raise LimitViolation if the profile corners faster than the car's limit, or accelerates / brakes harder on
     any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere)."""
-    v_l, k_l, cl_l, cd_l, h_l = (np.asarray(x, dtype=float).tolist() for x in (v, kappa, cl, cd, head))
+    v_l = np.asarray(v, dtype=float).tolist()
     over = np.asarray(v) > np.asarray(vlim) * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2
     if np.any(over):
         i = int(np.argmax(over))
         raise LimitViolation(
             f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
         )
-    limit = vehicle.accel_limit
-    for i in range(len(v_l) - 1):
-        a_seg = (v_l[i + 1] ** 2 - v_l[i] ** 2) / (2.0 * (s[i + 1] - s[i]))
-        braking = a_seg < 0
-        # along the segment the car passes through the curvatures and the speeds of both ends (Heun steps use
-        # the end node's limit at the start's speed): the largest of those bounds what the step may use
-        need = -a_seg if braking else a_seg
-        combos = ((i, v_l[i]), (i + 1, v_l[i + 1]), (i + 1, v_l[i]), (i, v_l[i + 1]))
-        cap = -math.inf
-        for j, speed in combos:  # each end at its own speed first: most segments are within those already
-            cap = max(cap, limit(speed, speed + h_l[j], k_l[j], cl_l[j], cd_l[j], braking))
-            if need <= cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 and cap > 0:
-                break
-        if need > cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2 if cap > 0 else need > cap + LIMIT_SLACK_MPS2:
-            what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
-            raise LimitViolation(
-                f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
-            )
+    lim = node_limits(vehicle, kappa, cl, cd, head)
+    failed = _first_over_limit(lim.brake_all, lim.accel_all, np.asarray(s, dtype=float), np.asarray(v_l))
+    if failed is not None:
+        i, need, cap, braking = failed
+        what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
+        raise LimitViolation(
+            f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
+        )
+
+
+def _first_over_limit(
+    brake_all: LimitsAt, accel_all: LimitsAt, s: np.ndarray, v: np.ndarray
+) -> tuple[int, float, float, bool] | None:
+    """check_limits' segment test on all segments at once: (segment, need [m/s^2], cap [m/s^2], braking) of the
+    first that fails, or None. Along a segment the car passes through the curvatures and the speeds of both ends
+    (Heun steps use the end node's limit at the start's speed): the largest limit of those four (node, speed)
+    combinations bounds what the step may use."""
+    a_seg = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * (s[1:] - s[:-1]))
+    braking = a_seg < 0
+    need = np.where(braking, -a_seg, a_seg)
+    seg = np.arange(len(a_seg))
+    cap = np.full(len(a_seg), -math.inf)
+    for mask, limit_all in ((braking, brake_all), (~braking, accel_all)):
+        rows = seg[mask]
+        for nodes, speeds in ((rows, v[rows]), (rows + 1, v[rows + 1]), (rows + 1, v[rows]), (rows, v[rows + 1])):
+            cap[rows] = np.maximum(cap[rows], limit_all(nodes, speeds))
+    bound = np.where(cap > 0, cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2, cap + LIMIT_SLACK_MPS2)
+    failed = np.flatnonzero(need > bound)
+    if failed.size == 0:
+        return None
+    i = int(failed[0])
+    return i, float(need[i]), float(cap[i]), bool(braking[i])
 
 
 def lap_times(s, v):
@@ -251,6 +342,20 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
     return np.interp(t, times, pos_a), np.interp(t, times, pos_c), log
 
 
+def first_guess(track: Track, vehicle: Vehicle, plant: AeroModel, setting, ds_m: float, start_speed: float):
+    """The solver's nodes and its first speed profile, shared by solve_qss and the oracle: (s [m], every ds_m [m]
+    along the track; kappa [1/m] there; v [m/s], the cornering limit with the wing at `setting` = (alpha [deg],
+    camber) at 50 m/s, capped at 90 m/s; t [s] along that profile). Raises ValueError for an open track without a
+    positive start speed [m/s]."""
+    if not track.closed and not start_speed > 0:
+        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
+    s, kappa = track.grid(ds_m)
+    # one setting at one airspeed: a single aero query serves every node
+    cl0, _ = wing_coefficients_at(vehicle, plant, np.array([setting[0]]), np.array([setting[1]]), np.array([50.0]))
+    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * np.full_like(s, cl0[0])), 90.0)
+    return s, kappa, v, lap_times(s, v)
+
+
 def solve_qss(
     track: Track,
     vehicle: Vehicle,
@@ -272,14 +377,9 @@ def solve_qss(
         from aerorom.simulation.oracle import solve_oracle
 
         return solve_oracle(track, vehicle, controller, plant, wind, ds_m, start_speed)
-    if not track.closed and not start_speed > 0:
-        raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
-    s, kappa = track.grid(ds_m)
+    s, kappa, v, t = first_guess(track, vehicle, plant, controller.start_position, ds_m, start_speed)
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
-    cl0, _ = wing_coefficients_at(vehicle, plant, alpha, camber, np.full_like(s, 50.0))
-    v = np.minimum(vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl0), 90.0)  # first guess
-    t = lap_times(s, v)
 
     wing_re = [np.empty(0)]
 

@@ -198,8 +198,16 @@ class CarForces(NamedTuple):
     usage_rear: float
 
 
+MU_X_FRONT, MU_Y_FRONT, MU_X_REAR, MU_Y_REAR = range(4)  # Vehicle.mu's order
+
+# the scalar methods accel_limits is the array form of: a car that overrides any of them (a subclass, or a method set
+# on the instance) and not accel_limits itself gets accel_limits from its own accel_limit, one element at a time
+_SCALAR_LIMIT_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
+
+
 class Vehicle:
-    """The car's force laws; scalar hot paths for the solvers, NumPy for the cornering limit."""
+    """The car's force laws; scalar hot paths for the solvers, NumPy for the cornering limit and for accel_limits
+    (accel_limit on arrays)."""
 
     def __init__(self, cfg: VehicleConfig, body_cda_m2: float, body_cla_m2: float):
         self.cfg = c = cfg
@@ -246,7 +254,20 @@ class Vehicle:
             c.mu_y if c.mu_y_rear is None else c.mu_y_rear,
         )
         self._rear_driven = c.driven_axle == "rear"
-        self._grip_constants = (c.mu_load_sensitivity, c.tyre_reference_load_n, *self.mu, c.front_brake_weak_side)
+        # what the hot paths (_grip, accel_limit) read on every call, computed once: the same products and sums
+        # they would form (so the same floats)
+        lo = MU_FLOOR_FRACTION
+        floors = tuple(lo * mu for mu in self.mu)  # the floored mu_x, mu_y front, rear
+        self._grip_constants = (
+            c.mu_load_sensitivity,
+            c.tyre_reference_load_n,
+            *self.mu,
+            c.front_brake_weak_side,
+            *floors,
+        )
+        self._half_rho = 0.5 * self.rho
+        self._cla_body = self.cla_front + self.cla_rear_body
+        self._weight = self.mass * self.g
         self._build_drive_table()
 
     # ------------------------------------------------------------------------------------------------ power unit
@@ -268,6 +289,7 @@ class Vehicle:
             p_ice = self._engine_power(n)
             force = c.drivetrain_efficiency * (p_ice + p_em) / (np.asarray(c.gear_inertia_factors)[gear] * vv)
         self._drive = force.tolist()
+        self._drive_array = np.asarray(self._drive, dtype=float)  # the same table for drive_forces
         self._drive_last = len(self._drive) - 2
 
     def _engine_power(self, n):
@@ -288,6 +310,14 @@ class Vehicle:
             return self._drive[-1]
         d = self._drive
         return d[i] + (x - i) * (d[i + 1] - d[i])
+
+    def drive_forces(self, speed: np.ndarray) -> np.ndarray:
+        """drive_force on an array of speeds [m/s] (>= 0): the wheel forces [N], element by element the same floats."""
+        d = self._drive_array
+        x = speed / DRIVE_TABLE_STEP
+        i = x.astype(int)  # int() of a float >= 0: its floor
+        below = np.minimum(i, self._drive_last)
+        return np.where(i > self._drive_last, d[-1], d[below] + (x - below) * (d[below + 1] - d[below]))
 
     # ------------------------------------------------------------------------------------------------ aero
     def reynolds(self, airspeed):
@@ -323,8 +353,9 @@ class Vehicle:
         """
         # the hot path of every solver: plain float arithmetic, no calls (pot(load, mu) = max(mu - sens (load -
         # f0), 0.2 mu) * load, written out per tyre)
-        sens, f0, mxf, myf, mxr, myr, weak = self._grip_constants
-        ay = (fy if fy >= 0.0 else -fy) / self.mass
+        sens, f0, mxf, myf, mxr, myr, weak, lo_mxf, lo_myf, lo_mxr, lo_myr = self._grip_constants
+        fy_abs = fy if fy >= 0.0 else -fy
+        ay = fy_abs / self.mass
         base_f = self.static_front + 0.5 * q * self.cla_front - self.k_long * a_x
         base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla) + self.k_long * a_x
         df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
@@ -338,25 +369,23 @@ class Vehicle:
         ri = ri if ri > floor else floor
         ro = ro if ro > floor else floor
         d_fi, d_fo, d_ri, d_ro = sens * (fi - f0), sens * (fo - f0), sens * (ri - f0), sens * (ro - f0)
-        lo = MU_FLOOR_FRACTION
         m = myf - d_fi
-        py_f = (m if m > lo * myf else lo * myf) * fi
+        py_f = (m if m > lo_myf else lo_myf) * fi
         m = myf - d_fo
-        py_f += (m if m > lo * myf else lo * myf) * fo
+        py_f += (m if m > lo_myf else lo_myf) * fo
         m = myr - d_ri
-        py_r = (m if m > lo * myr else lo * myr) * ri
+        py_r = (m if m > lo_myr else lo_myr) * ri
         m = myr - d_ro
-        py_r += (m if m > lo * myr else lo * myr) * ro
+        py_r += (m if m > lo_myr else lo_myr) * ro
         m = mxf - d_fi
-        px_fi = (m if m > lo * mxf else lo * mxf) * fi
+        px_fi = (m if m > lo_mxf else lo_mxf) * fi
         m = mxf - d_fo
-        px_f = px_fi + (m if m > lo * mxf else lo * mxf) * fo
+        px_f = px_fi + (m if m > lo_mxf else lo_mxf) * fo
         px_f_brake = 2.0 * px_fi if weak else px_f
         m = mxr - d_ri
-        px_r = (m if m > lo * mxr else lo * mxr) * ri
+        px_r = (m if m > lo_mxr else lo_mxr) * ri
         m = mxr - d_ro
-        px_r += (m if m > lo * mxr else lo * mxr) * ro
-        fy_abs = fy if fy >= 0.0 else -fy
+        px_r += (m if m > lo_mxr else lo_mxr) * ro
         u_f = fy_abs * self.share_front / py_f
         u_r = fy_abs * self.share_rear / py_r
         ell_f = math.sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0  # axle friction ellipse, exponent 2
@@ -410,13 +439,13 @@ class Vehicle:
         exact fixed point (two plain steps alone would be 3 % short for the F1 car's rear-wheel traction, whose
         contraction factor mu_x h / l is 0.18); with load-sensitive mu it is within ~1e-4 of it.
         """
-        q = 0.5 * self.rho * airspeed * abs(airspeed)
-        wing_cla = self.wing_area * cl_wing
-        fy = self.mass * speed * speed * kappa
-        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
-            self.mass * self.g + q * (self.cla_front + self.cla_rear_body + wing_cla)
-        )
         m = self.mass
+        q = self._half_rho * airspeed * abs(airspeed)
+        wing_cla = self.wing_area * cl_wing
+        fy = m * speed * speed * kappa
+        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
+            self._weight + q * (self._cla_body + wing_cla)
+        )
         grip = self._grip
         if braking:
             a1 = (grip(q, fy, wing_cla, 0.0)[3] + resist) / m
@@ -448,6 +477,100 @@ class Vehicle:
         if u_0 >= 1.0:
             return 0.0
         return a_x * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
+
+    # accel_limit on arrays: the quasi-steady passes take the steps of every node at its cornering limit at once
+    # and check a lap in one go. The operations and their order are those of accel_limit, _grip, steerable_accel
+    # and drive_force, with their branches as np.where, so every element is the float the scalar method gives
+    # (tests/simulation/test_vehicle.py compares them on every branch); _grip's outputs are computed only where
+    # they are used (the passes call this ~50 times a lap on ~1000 nodes).
+    def accel_limits(self, speed, airspeed, kappa, cl_wing, cd_wing, braking: bool) -> np.ndarray:
+        """accel_limit element by element on arrays of one shape: speed, airspeed [m/s] (finite), kappa [1/m], the
+        wing's 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each.
+
+        A subclass may override it together with accel_limit; one that overrides only the scalar methods
+        (accel_limit, _grip, steerable_accel, drive_force) is asked through its accel_limit, one element at a time.
+        """
+        if self._overrides_scalar_limits():
+            rows = zip(*(np.asarray(x, dtype=float).tolist() for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
+            return np.array([self.accel_limit(v, air, k, cl, cd, braking) for v, air, k, cl, cd in rows], dtype=float)
+        m, k_long = self.mass, self.k_long
+        q = self._half_rho * airspeed * np.abs(airspeed)
+        wing_cla = self.wing_area * cl_wing
+        fy_abs = np.abs(m * speed * speed * kappa)
+        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
+            self._weight + q * (self._cla_body + wing_cla)
+        )
+        # _grip's per-tyre loads before the longitudinal transfer, and the lateral transfer
+        ay = fy_abs / m
+        base_f = self.static_front + 0.5 * q * self.cla_front
+        base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla)
+        df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
+        if braking:
+            a1 = (self._braking_grips(base_f, base_r, df, dr, fy_abs) + resist) / m
+            if k_long == 0.0:
+                return a1
+            a_x = -a1
+            a2 = (self._braking_grips(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
+            return _aitken_arrays(a1, a2)
+        drive = self.drive_forces(speed)
+        g1 = self._traction_grips(base_f, base_r, df, dr, fy_abs)
+        a1 = (np.where(drive < g1, drive, g1) - resist) / m
+        if k_long == 0.0:  # steerable_accel leaves a_x as it is
+            return a1
+        g2 = self._traction_grips(base_f - k_long * a1, base_r + k_long * a1, df, dr, fy_abs)
+        a = _aitken_arrays(a1, (np.where(drive < g2, drive, g2) - resist) / m)
+        a_power = (drive - resist) / m
+        a = np.where((drive <= g1) | (a1 <= 0.0), a1, np.where(a < a_power, a, a_power))
+        # steerable_accel
+        u_acc = self._front_usages(base_f - k_long * a, df, fy_abs)
+        u_0 = self._front_usages(base_f, df, fy_abs)
+        scaled = a * (1.0 - u_0) / np.where(u_acc != u_0, u_acc - u_0, 1.0) * (1.0 - 1e-3)
+        return np.where((a <= 0.0) | (u_acc <= 1.0), a, np.where(u_0 >= 1.0, 0.0, scaled))
+
+    def _overrides_scalar_limits(self) -> bool:
+        """True if this car has its own version of a method accel_limits transcribes but not of accel_limits."""
+        cls, own = type(self), vars(self)
+        if "accel_limits" in own or cls.accel_limits is not Vehicle.accel_limits:
+            return False
+        return any(name in own or getattr(cls, name) is not getattr(Vehicle, name) for name in _SCALAR_LIMIT_METHODS)
+
+    def _tyre_potentials(self, tyre: int, load):
+        """_grip's pot(load, mu) [N] on arrays of tyre loads [N]: load-sensitive friction, floored at
+        MU_FLOOR_FRACTION, times the load; tyre 0..3: mu_x, mu_y front, mu_x, mu_y rear (as Vehicle.mu)."""
+        sens, f0 = self._grip_constants[:2]
+        mu_ref, mu_lo = self.mu[tyre], self._grip_constants[7 + tyre]
+        mu = mu_ref - sens * (load - f0)
+        return np.where(mu > mu_lo, mu, mu_lo) * load
+
+    def _front_usages(self, base_f, df, fy_abs):
+        """_grip's lateral usage of the front axle on arrays (base_f [N]: a front tyre's load before the lateral
+        transfer df [N]; fy_abs [N] the lateral force)."""
+        pot = self._tyre_potentials
+        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
+        return fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
+
+    def _traction_grips(self, base_f, base_r, df, dr, fy_abs):
+        """_grip's traction left after the lateral force [N] (driven axles) on arrays; loads as _front_usages."""
+        pot = self._tyre_potentials
+        ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
+        u_r = fy_abs * self.share_rear / (pot(MU_Y_REAR, ri) + pot(MU_Y_REAR, ro))
+        out = (pot(MU_X_REAR, ri) + pot(MU_X_REAR, ro)) * _ellipse(u_r)
+        if self._rear_driven:
+            return out
+        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
+        u_f = fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
+        return out + (pot(MU_X_FRONT, fi) + pot(MU_X_FRONT, fo)) * _ellipse(u_f)
+
+    def _braking_grips(self, base_f, base_r, df, dr, fy_abs):
+        """_grip's braking grip left after the lateral force [N] (both axles) on arrays; loads as _front_usages."""
+        pot = self._tyre_potentials
+        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
+        ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
+        px_fi = pot(MU_X_FRONT, fi)
+        px_f = 2.0 * px_fi if self.cfg.front_brake_weak_side else px_fi + pot(MU_X_FRONT, fo)
+        u_f = fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
+        u_r = fy_abs * self.share_rear / (pot(MU_Y_REAR, ri) + pot(MU_Y_REAR, ro))
+        return px_f * _ellipse(u_f) + (pot(MU_X_REAR, ri) + pot(MU_X_REAR, ro)) * _ellipse(u_r)
 
     def grip_usage(self, f: CarForces, fx: float) -> float:
         """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral
@@ -539,6 +662,19 @@ def _aitken(a1: float, a2: float) -> float:
     if not -0.5 < ratio < 0.5:  # not a clear contraction: keep the plain iterate
         return a2
     return a2 - (a2 - a1) ** 2 / denom
+
+
+def _aitken_arrays(a1: np.ndarray, a2: np.ndarray) -> np.ndarray:
+    """_aitken element by element (the same floats)."""
+    denom = a2 - 2.0 * a1
+    ratio = np.where(a1 != 0.0, (a2 - a1) / np.where(a1 != 0.0, a1, 1.0), 1.0)
+    extrapolated = a2 - (a2 - a1) ** 2 / np.where(denom != 0.0, denom, 1.0)
+    return np.where((denom != 0.0) & (-0.5 < ratio) & (ratio < 0.5), extrapolated, a2)
+
+
+def _ellipse(usage: np.ndarray) -> np.ndarray:
+    """_grip's axle friction ellipse on arrays: the longitudinal share sqrt(1 - u^2) left at lateral usage u < 1."""
+    return np.where(usage < 1.0, np.sqrt(np.maximum(1.0 - usage * usage, 0.0)), 0.0)
 
 
 def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:

@@ -275,3 +275,12 @@ def test_a_line_going_round_twice_is_refused_not_driven_as_a_double_lap(tmp_path
     with pytest.raises(T.TrackError, match=r"twice\.csv: the line goes round 2 times"):
         T.from_csv(_write(tmp_path / "twice.csv", twice))
     assert T.from_csv(_write(tmp_path / "once.csv", once)).length == pytest.approx(2 * math.pi * 100.0, rel=1e-3)
+
+
+@pytest.mark.parametrize("method", ["qss", "ode"])
+def test_a_car_without_power_gains_no_energy_in_either_solver(method):
+    car = vehicle(power_w=0.0)
+    result = simulate_lap(T.sprint(), car, controller("fixed", car), plant(), SimConfig(method=method))
+    # QSS gave 0.381 kJ (5e-3 of the drag work); what may remain is the solver's own tolerance: the passes use the
+    # wing's coefficients of the previous speed <-> Re iteration, the trace those of the final speeds (~1e-5)
+    assert result.metrics["energy_propulsive_kj"] <= 1e-4 * result.metrics["energy_drag_kj"]

@@ -92,7 +92,14 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
         for name in ("downforce", "drag", "wing_drag", "rolling", "fy_need", "fx_max", "fy_max")
     }
     ax = np.append(ax_seg, ax_seg[-1] if not lap.closed else ax_seg[0])
-    fx = vehicle.mass * ax + f["drag"] + f["rolling"]
+
+    def mean_over_segment(x: np.ndarray) -> np.ndarray:
+        # the passes' Heun steps integrate the resistances with the trapezoid rule: a segment's force balance
+        # must use the same mean, or a coasting car (drag at the start node > the mean) shows drive it never had
+        return np.append(0.5 * (x[:-1] + x[1:]), 0.5 * (x[-1] + x[1]) if lap.closed else x[-1])
+
+    drag, rolling, wing_drag = (mean_over_segment(f[k]) for k in ("drag", "rolling", "wing_drag"))
+    fx = vehicle.mass * ax + drag + rolling
     seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
     air = v + lap.headwind
     return {
@@ -119,9 +126,9 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
         "grip_usage": _qss_grip_usage(lap, vehicle, ax, fx),
         "e_prop_j": seg(np.maximum(fx, 0.0)),
         "e_brake_j": seg(np.maximum(-fx, 0.0)),
-        "e_drag_j": seg(f["drag"]),
-        "e_wing_drag_j": seg(f["wing_drag"]),
-        "e_roll_j": seg(f["rolling"]),
+        "e_drag_j": seg(drag),
+        "e_wing_drag_j": seg(wing_drag),
+        "e_roll_j": seg(rolling),
     }
 
 

@@ -5,6 +5,7 @@ tests/rom/test_robustness.py."""
 
 from __future__ import annotations
 
+import copy
 import json
 
 import numpy as np
@@ -177,6 +178,7 @@ def test_pickle_and_threads_give_the_same_predictions(rom):
         (float(a), float(c), float(r))
         for a, c, r in zip(np.linspace(-5, 15, 200), np.linspace(0, 0.04, 200), np.geomspace(3e5, 1e6, 200))
     ]
+    rom = copy.deepcopy(rom)  # the session model stays as it is
     rom.outside = "extrapolate"  # the sweep runs beyond the tiny training box; the policy travels with the pickle
     serial = [rom.predict(*q) for q in queries]
     clone = pickle.loads(pickle.dumps(rom))

@@ -244,9 +244,9 @@ FAR = (89.0, 0.1, 5e5)
 @pytest.fixture(params=["pirom", "ensemble"])
 def enveloped(request, rom, other_rom):
     """A fresh copy of the session PI-ROM, or a two-seed ensemble of copies (tests change their policy)."""
-    if request.param == "pirom":
-        return copy.deepcopy(rom)
-    return PIROMEnsemble([copy.deepcopy(rom), copy.deepcopy(other_rom)], seeds=[0, 1])
+    model = copy.deepcopy(rom) if request.param == "pirom" else PIROMEnsemble([rom, other_rom], seeds=[0, 1])
+    model.outside, model.outside_count = "raise", 0  # the copy carries what other tests' queries counted
+    return model
 
 
 def _inside_point(rom) -> tuple[float, float, float]:

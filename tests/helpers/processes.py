@@ -143,8 +143,9 @@ def wait_for_running(client: MlflowClient, experiment: str = "toy", timeout: flo
 
 
 # ------------------------------------------------------------------------------------------- sweeps on SQLite
-def sweep_args(root: Path, n_trials: int, *extra: str) -> list[str]:
-    """``hparams_search=rom_optuna`` over the toy app, its study in ``<root>/optuna.db``; one sweep dir per call."""
+def sweep_args(root: Path, n_trials: int, *extra: str, sweep_dir: str = "") -> list[str]:
+    """``hparams_search=rom_optuna`` over the toy app, its study in ``<root>/optuna.db`` unless ``extra`` names
+    another; one sweep dir per call (``<root>/multirun/<sweep_dir><time>``)."""
     return [
         sys.executable,
         str(APP),
@@ -153,7 +154,7 @@ def sweep_args(root: Path, n_trials: int, *extra: str) -> list[str]:
         f"paths.root={root}",
         "hparams_search=rom_optuna",
         f"hydra.sweeper.n_trials={n_trials}",
-        f"hydra.sweep.dir={root}/multirun/${{now:%H-%M-%S-%f}}",
+        f"hydra.sweep.dir={root}/multirun/{sweep_dir}${{now:%H-%M-%S-%f}}",
         *extra,
     ]
 
@@ -207,22 +208,17 @@ def completed_trials_readonly(db: Path) -> int:
 def worker_args(root: Path, name: str, worker: int, n_trials: int, uri: str, *extra: str) -> list[str]:
     """One sweep worker: its own seed (else two seeded samplers propose the same points) and its own sweep dir
     (the multirun's MLflow parent run is found through a file there)."""
-    return [
-        sys.executable,
-        str(APP),
-        "-m",
-        f"hydra.searchpath=[file://{conf_dir()}]",
-        f"paths.root={root}",
-        "hparams_search=rom_optuna",
+    return sweep_args(
+        root,
+        n_trials,
         f"hydra.sweeper.study_name={name}",
-        f"hydra.sweeper.n_trials={n_trials}",
         f"seed={worker}",
-        f"hydra.sweep.dir={root}/multirun/{name}-w{worker}-${{now:%H-%M-%S-%f}}",
         f"tracking.uri={uri}",
         f"tracking.experiment_name={name}",
         f"tracking.sweep_experiment_name={name}",
         *extra,
-    ]
+        sweep_dir=f"{name}-w{worker}-",
+    )
 
 
 def start_workers(root: Path, name: str, n_trials: int, pg, server, *extra: str) -> list[subprocess.Popen]:

@@ -16,6 +16,7 @@ from aerorom.rom.config import ModelConfig
 from aerorom.rom.evaluation import EvaluateConfig
 from aerorom.simulation.experiment import SCHEMAS as SIM_SCHEMAS
 from aerorom.workflow.tracking.config import TrackingConfig
+from tests.helpers.processes import ROM_SEARCH_SPACE
 
 CONF = Path(conf_dir())
 REPO = CONF.parent
@@ -79,18 +80,7 @@ def test_no_experiment_file_is_left_untested():
 @pytest.mark.parametrize(
     "search,app_keys",
     [
-        (
-            "rom_optuna",
-            {
-                "model.width",
-                "model.depth",
-                "model.activation",
-                "model.lr",
-                "model.weight_decay",
-                "model.epochs",
-                "model.batch_size",
-            },
-        ),
+        ("rom_optuna", ROM_SEARCH_SPACE),
         ("controller_optuna", {"controller.w_drag", "controller.kappa_ref", "controller.preview_s"}),
     ],
 )

@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import os
 import signal
-import subprocess
 import time
 
 import pytest
@@ -45,7 +44,7 @@ from aerorom.data import xfoil
 from aerorom.data.naca import naca4_code, naca4_params
 from aerorom.data.polars import PolarFormatError, parse_polar
 from aerorom.data.spec import DatasetConfig
-from tests.helpers.processes import BIN, clean_env, cli, wait_until
+from tests.helpers.processes import BIN, cli, spawn, wait_until
 from tests.helpers.xfoil import HANGS_ON_ALFA, NEVER_WRITES, fake_xfoil, leftovers, write
 
 pytestmark = pytest.mark.xfoil
@@ -310,15 +309,7 @@ def test_a_killed_generation_leaves_only_whole_polars_and_the_rerun_completes(tm
         f"hydra.run.dir={tmp_path}/outputs",
     ]
     raw = tmp_path / "data" / "raw" / "tiny"
-    proc = subprocess.Popen(
-        [str(BIN / "aerorom-data"), *args, "dataset.workers=1"],
-        cwd=tmp_path,
-        env=clean_env(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        stdin=subprocess.DEVNULL,
-        start_new_session=True,
-    )
+    proc = spawn([str(BIN / "aerorom-data"), *args, "dataset.workers=1"], tmp_path, start_new_session=True)
     try:
         wait_until(lambda: list(raw.glob("*.pol")) or proc.poll() is not None, "no polar was written", poll=0.02)
     finally:

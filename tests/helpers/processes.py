@@ -35,6 +35,27 @@ def clean_env(**extra: str) -> dict[str, str]:
     return {**base, "MPLBACKEND": "Agg", **extra}
 
 
+#: What ``hparams_search=rom_optuna`` searches (conf/hparams_search/rom_optuna.yaml): composed and swept tests check it.
+ROM_SEARCH_SPACE = frozenset(
+    {
+        "model.width",
+        "model.depth",
+        "model.activation",
+        "model.lr",
+        "model.weight_decay",
+        "model.epochs",
+        "model.batch_size",
+    }
+)
+
+
+def spawn(args: list[str], cwd: Path, **popen: object) -> subprocess.Popen:
+    """A process of the project's own commands with a clean environment, no stdin, and its output discarded
+    unless ``popen`` says otherwise (e.g. ``stderr=subprocess.PIPE``, ``start_new_session=True``)."""
+    options: dict = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, **popen}
+    return subprocess.Popen(args, cwd=cwd, env=clean_env(), stdin=subprocess.DEVNULL, **options)
+
+
 def cli(app: str, *args: str, cwd: Path, timeout: float = 300, **env: str) -> subprocess.CompletedProcess:
     """``aerorom-<app> args...`` in ``cwd``, run to completion."""
     return subprocess.run(
@@ -103,13 +124,10 @@ def run_toy(root: Path, *overrides: str, multirun: bool = False, check: bool = T
 
 def start_holding_run(root: Path) -> subprocess.Popen:
     """The toy app in its own process, inside its tracked run for a minute (so it can be stopped there)."""
-    return subprocess.Popen(
+    return spawn(
         toy_args(root, f"hydra.run.dir={root}/outputs/hold", "toy.sleep_s=0", "+toy.hold_s=60"),
-        cwd=root,
-        env=clean_env(),
-        stdout=subprocess.DEVNULL,
+        root,
         stderr=subprocess.PIPE,
-        stdin=subprocess.DEVNULL,
         text=True,
     )
 

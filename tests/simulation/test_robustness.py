@@ -4,12 +4,14 @@ solvers (QSS and ODE), with the real XFOIL table as the plant and the real circu
 Issue 12 case -> test (module), for tracks and solvers:
 
 - A coordinate of 1e7 m (534 GiB allocation) or 1e300 (SciPy's bare "Invalid inputs.") names the file and line
-    -> test_huge_coordinate_names_the_line_without_allocating (here)
+    -> test_a_bad_row_is_refused_naming_its_file_and_line_without_allocating (here)
 - Point spacing, extent, closure checked, naming file and line -> test_wild_point_names_its_line,
-    test_coinciding_points_name_their_line, test_open_curve_is_not_a_closed_loop, test_too_few_points_is_an_error,
+    test_a_bad_row_is_refused_naming_its_file_and_line_without_allocating (inf, malformed rows, repeated points),
+    test_open_curve_is_not_a_closed_loop, test_too_few_points_is_an_error,
     test_an_empty_or_header_only_file_has_too_few_points, test_nan_names_file_and_line,
-    test_an_infinite_coordinate_names_the_line, test_malformed_value_names_line,
-    test_a_row_without_two_comma_separated_values_names_the_line, test_a_missing_track_file_is_named (here)
+    test_malformed_value_names_line, test_a_missing_track_file_is_named,
+    test_a_binary_track_file_names_the_file_and_line, test_a_ring_in_millimetres_is_refused_naming_the_file,
+    test_a_line_going_round_twice_is_refused_not_driven_as_a_double_lap (here)
 - The figure-eight: never a suggested fix that does not work -> test_figure_eight_loads_with_zero_turns_and_drives
     (now accepted and driven), test_kinked_line_is_refused_without_a_false_remedy,
     test_noisy_line_is_refused_and_the_suggested_smoothing_works (a remedy named is one that works) (here)
@@ -103,35 +105,26 @@ def test_a_missing_track_file_is_named(tmp_path):
             T.from_csv(missing)
 
 
-@pytest.mark.parametrize("value", ["inf", "-inf"])
-def test_an_infinite_coordinate_names_the_line(tmp_path, value):
+# a bad row of a track file: (which row, what the user wrote there: None repeats the previous point, the message)
+BAD_ROWS = {
+    "infinite": (50, "inf,0.0", r":52: NaN or infinite"),
+    "minus-infinite": (50, "-inf,0.0", r":52: NaN or infinite"),
+    "semicolon": (10, "100.0;0.0", r":12: expected 2 comma-separated values"),
+    "one-value": (10, "1.0", r":12: expected 2 comma-separated values"),
+    "three-values": (10, "1.0,2.0,3.0", r":12: expected 2 comma-separated values"),
+    "repeated-point": (51, None, r":53: this point coincides with the previous one"),
+    "1e7-metres": (40, "1e7,0.0", r":42: coordinate .* beyond"),  # once a 534 GiB allocation
+    "1e300-metres": (40, "1e300,0.0", r":42: coordinate .* beyond"),  # once SciPy's bare "Invalid inputs."
+}
+
+
+@pytest.mark.parametrize("case", BAD_ROWS)
+def test_a_bad_row_is_refused_naming_its_file_and_line_without_allocating(tmp_path, case):
+    index, row, message = BAD_ROWS[case]
     rows = ring_rows()
-    rows[50] = f"{value},0.0"
-    with pytest.raises(T.TrackError, match=r"inf\.csv:52: NaN or infinite"):
-        T.from_csv(_write(tmp_path / "inf.csv", rows))
-
-
-@pytest.mark.parametrize("row", ["100.0;0.0", "1.0", "1.0,2.0,3.0"])
-def test_a_row_without_two_comma_separated_values_names_the_line(tmp_path, row):
-    rows = ring_rows()
-    rows[10] = row
-    with pytest.raises(T.TrackError, match=r"cols\.csv:12: expected 2 comma-separated values"):
-        T.from_csv(_write(tmp_path / "cols.csv", rows))
-
-
-def test_coinciding_points_name_their_line(tmp_path):
-    rows = ring_rows()
-    rows[51] = rows[50]  # a repeated point: zero spacing
-    with pytest.raises(T.TrackError, match=r"dup\.csv:53: this point coincides with the previous one"):
-        T.from_csv(_write(tmp_path / "dup.csv", rows))
-
-
-@pytest.mark.parametrize("value", ["1e7", "1e300"])
-def test_huge_coordinate_names_the_line_without_allocating(tmp_path, value):
-    rows = ring_rows()
-    rows[40] = f"{value},0.0"
-    with pytest.raises(T.TrackError, match=r"far\.csv:42: coordinate .* beyond"):
-        T.from_csv(_write(tmp_path / "far.csv", rows))
+    rows[index] = rows[index - 1] if row is None else row
+    with pytest.raises(T.TrackError, match=r"bad\.csv" + message):
+        T.from_csv(_write(tmp_path / "bad.csv", rows))
 
 
 def test_wild_point_names_its_line(tmp_path):

@@ -53,6 +53,7 @@ from aerorom.workflow.sweeps import HOST_ATTR, PID_ATTR, fail_orphaned_trials
 from aerorom.workflow.tracking.registry import load_champion_files
 from aerorom.workflow.tracking.runs import NullRun, tracked_run
 from tests.helpers.processes import (
+    ROM_SEARCH_SPACE,
     client_for,
     completed,
     completed_trials_readonly,
@@ -158,16 +159,7 @@ def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     after = completed(study_at(tmp_path))
     assert len(after) == len(before) + 3
     assert {t.number for t in before} <= {t.number for t in after}  # nothing lost
-    searched = set(after[-1].params)
-    assert searched == {
-        "model.width",
-        "model.depth",
-        "model.activation",
-        "model.lr",
-        "model.weight_decay",
-        "model.epochs",
-        "model.batch_size",
-    }
+    assert set(after[-1].params) == ROM_SEARCH_SPACE
     # each sweep invocation is one MLflow parent run holding its trials as children
     client = client_for(tmp_path)
     runs = runs_of(client, "toy")  # the toy app keeps its sweeps in its own experiment

@@ -209,26 +209,76 @@ def test_accel_limits_are_the_acceleration_limit_on_every_branch(car_index):
     assert np.any(accel_ref < 0) and np.any(accel_ref > 0)  # past the top speed or the grip, and below it
 
 
-def test_accel_limits_of_a_car_with_its_own_scalar_methods_come_from_them():
-    """A subclass (or an instance) that overrides a scalar method accel_limits transcribes gets accel_limits from its
-    own accel_limit, element by element."""
+@pytest.mark.parametrize("car_index", range(4))
+def test_forces_along_and_grip_usages_are_forces_and_grip_usage_on_every_branch(car_index):
+    """Vehicle.forces_along gives exactly the floats of Vehicle.forces, field by field and element by element, and
+    grip_usages those of grip_usage: driving and braking, within and past the grip, with no grip left at all."""
+    car = branch_cars()[car_index]
+    v, kappa, cl, cd, _, head = _random_states(3000, seed=10 + car_index)
+    rng = np.random.default_rng(car_index)
+    a_x = rng.uniform(-60.0, 25.0, len(v))
+    fx = rng.uniform(-1.5, 1.5, len(v)) * car.mass * 30.0
+    fx[::97] = 0.0
+    along = car.forces_along(v, v + head, kappa, cl, cd, a_x)
+    usages = car.grip_usages(along, fx)
+    seen = set()
+    for i in range(len(v)):
+        ref = car.forces(float(v[i]), float(v[i] + head[i]), float(kappa[i]), float(cl[i]), float(cd[i]), a_x[i])
+        assert tuple(float(x[i]) for x in along) == tuple(ref), i
+        usage = car.grip_usage(ref, float(fx[i]))
+        assert usages[i] == usage, (i, usages[i], usage)
+        seen.add((usage > 1.0, usage == np.inf, ref.usage_front >= 1.0 or ref.usage_rear >= 1.0, fx[i] >= 0))
+    assert len(seen) >= 5  # within and past the grip, driving and braking, axles past their lateral limit
+
+
+def test_forces_along_of_a_car_with_its_own_scalar_methods_come_from_them():
+    """A car with its own forces or grip_usage gets the array forms from them, element by element."""
+    from aerorom.simulation.vehicle import CarForces, Vehicle
+
+    class Heavy(Vehicle):
+        def forces(self, speed, airspeed, kappa, cl_wing, cd_wing, a_x=0.0):
+            return super().forces(speed, airspeed, kappa, cl_wing, cd_wing, a_x)._replace(drag=123.0)
+
+        def grip_usage(self, f, fx):
+            return 0.5 * super().grip_usage(f, fx)
+
+    f1 = branch_cars()[1]
+    car = Heavy(f1.cfg, f1.body_cda, f1.body_cla)
+    v, kappa, cl, cd, _, head = _random_states(200, seed=3)
+    along = car.forces_along(v, v + head, kappa, cl, cd)
+    assert isinstance(along, CarForces) and np.all(along.drag == 123.0)
+    fx = np.full(len(v), 1e3)
+    ref = [car.grip_usage(CarForces(*(float(x[i]) for x in along)), 1e3) for i in range(len(v))]
+    np.testing.assert_array_equal(car.grip_usages(along, fx), ref)
+
+
+def test_accel_limits_of_a_car_with_its_own_accel_limit_come_from_it():
+    """A subclass (or an instance) with its own accel_limit gets accel_limits from it, element by element."""
     from aerorom.simulation.vehicle import Vehicle
 
     class WeakTyres(Vehicle):
-        def _grip(self, q, fy, wing_cla, a_x):
-            u_f, u_r, traction, braking, brake_max = super()._grip(q, fy, wing_cla, a_x)
-            return u_f, u_r, 0.7 * traction, 0.7 * braking, 0.7 * brake_max
+        def accel_limit(self, speed, airspeed, kappa, cl_wing, cd_wing, braking):
+            return 0.7 * super().accel_limit(speed, airspeed, kappa, cl_wing, cd_wing, braking)
 
     f1 = branch_cars()[1]
     weak = WeakTyres(f1.cfg, f1.body_cda, f1.body_cla)
     patched = Vehicle(f1.cfg, f1.body_cda, f1.body_cla)
-    patched.drive_force = lambda speed: 0.5 * Vehicle.drive_force(patched, speed)  # type: ignore[method-assign]
+    patched.accel_limit = lambda *args: 0.5 * Vehicle.accel_limit(patched, *args)  # type: ignore[method-assign]
     v, kappa, cl, cd, _, head = _random_states(300, seed=7)
     for car in (weak, patched):
         for braking in (True, False):
             ref = [car.accel_limit(*row, braking) for row in zip(v, v + head, kappa, cl, cd)]
             np.testing.assert_array_equal(car.accel_limits(v, v + head, kappa, cl, cd, braking), ref)
-            if not braking:  # both cars accelerate less than the plain one somewhere
-                assert np.any(np.asarray(ref) < f1.accel_limits(v, v + head, kappa, cl, cd, braking))
-    braking_weak, braking_f1 = (car.accel_limits(v, v + head, kappa, cl, cd, True) for car in (weak, f1))
-    assert np.any(braking_weak < braking_f1)  # 70 % of the grip: where the tyres, not the drag, limit
+            plain = f1.accel_limits(v, v + head, kappa, cl, cd, braking)
+            assert np.any(np.abs(np.asarray(ref)) < np.abs(plain))
+
+
+@pytest.mark.parametrize("method", ["_grip", "drive_force", "steerable_accel"])
+def test_a_car_cannot_replace_one_compiled_force_law(method):
+    """The grip, the power unit and the steerability check are the compiled kernels' and accel_limit uses them
+    directly: a subclass that overrides one of them alone (the QSS would drive another car than the ODE) is refused
+    when the class is made, naming the method and what to override instead."""
+    from aerorom.simulation.vehicle import Vehicle
+
+    with pytest.raises(TypeError, match=rf"overrides {method}:.*override accel_limit .* and forces_fy"):
+        type("Tweaked", (Vehicle,), {method: lambda self, *args: 0.0})

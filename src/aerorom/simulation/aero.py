@@ -224,7 +224,9 @@ class XfoilTableAero(AeroModel):
         wa, wc, wr = self._wa(a.ravel()), self._wc(c.ravel()), self._wr(np.log(r.ravel()))
         # (n, 41) @ (41, 2*nc*nr): contiguous on both sides (a transposed operand is ~40x slower in OpenBLAS here)
         along_alpha = (wa @ self._flat_grid_t).reshape(-1, 2, len(self.cambers_), len(self.res_))
-        out = (along_alpha * wc[:, None, :, None] * wr[:, None, None, :]).sum(axis=(2, 3))
+        # Re, then camber, per query: two contractions without the (n, 2, cambers, Re) temporaries of a broadcast
+        # product (7x faster; the same sums in another order, equal within a few ulps)
+        out = np.einsum("nkc,nc->nk", np.einsum("nkcr,nr->nkc", along_alpha, wr), wc)
         return out[:, 0].reshape(shape), np.maximum(out[:, 1], 1e-5).reshape(shape)
 
     def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):

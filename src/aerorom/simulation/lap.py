@@ -83,14 +83,7 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
     s, v = lap.s, lap.v
     ds = np.diff(s)
     ax_seg = np.diff(v**2) / (2 * ds)
-    rows = [
-        vehicle.forces(float(vi), float(vi + hi), float(ki), float(cl), float(cd))
-        for vi, hi, ki, cl, cd in zip(v, lap.headwind, lap.kappa, lap.cl_wing, lap.cd_wing)
-    ]
-    f = {
-        name: np.array([getattr(r, name) for r in rows])
-        for name in ("downforce", "drag", "wing_drag", "rolling", "fy_need", "fx_max", "fy_max")
-    }
+    f = vehicle.forces_along(v, v + lap.headwind, lap.kappa, lap.cl_wing, lap.cd_wing)._asdict()
     ax = np.append(ax_seg, ax_seg[-1] if not lap.closed else ax_seg[0])
 
     def mean_over_segment(x: np.ndarray) -> np.ndarray:
@@ -133,21 +126,20 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
 
 
 def _qss_grip_usage(lap: QssLap, vehicle: Vehicle, ax: np.ndarray, fx: np.ndarray) -> np.ndarray:
-    """Grip used on each segment at its start node or at its end node, whichever has more: the passes' Heun steps
-    average the two ends' limits, so a segment is within the car's limits if it is within them at one end."""
+    """Grip used on each segment (ax [m/s^2], fx [N]: its acceleration and longitudinal force) at its start node or
+    at its end node, whichever has less: the passes' Heun steps average the two ends' limits, so a segment is
+    within the car's limits if it is within them at one end."""
     v, air = lap.v, lap.v + lap.headwind
 
-    def usage(k, a, f):
-        forces = vehicle.forces(float(v[k]), float(air[k]), float(lap.kappa[k]), lap.cl_wing[k], lap.cd_wing[k], a)
-        return vehicle.grip_usage(forces, float(f))
+    def usage(k: np.ndarray) -> np.ndarray:  # every segment's usage at node k (its start or its end)
+        forces = vehicle.forces_along(v[k], air[k], lap.kappa[k], lap.cl_wing[k], lap.cd_wing[k], ax)
+        return vehicle.grip_usages(forces, fx)
 
     n = len(v)
-    ends = [(i, i + 1 if i + 1 < n else (1 if lap.closed else i)) for i in range(n)]
-    out = []
-    for i, j in ends:
-        u = usage(i, ax[i], fx[i])
-        out.append(u if u <= 1.0 else min(u, usage(j, ax[i], fx[i])))
-    return np.array(out)
+    start = np.arange(n)
+    end = np.append(start[1:], 1 if lap.closed else n - 1)
+    at_start = usage(start)
+    return np.where(at_start <= 1.0, at_start, np.minimum(at_start, usage(end)))
 
 
 def _distance_mean(values: np.ndarray, s: np.ndarray) -> float:
@@ -199,12 +191,12 @@ def believed_wing_forces(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroMod
     return qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
 
 
-def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) -> dict:
-    """What the controller believed against what the plant produced, over the lap: mean (over time) and max of the
-    absolute error of the wing's downforce and drag [N], and the wing-drag energy the controller would have
-    predicted [kJ] (the plant's energy plus the integral of the drag error over distance, so a decider equal to the
-    plant predicts the plant's energy exactly)."""
-    df_b, dr_b = believed_wing_forces(trace, vehicle, decider)
+def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, df_b: np.ndarray, dr_b: np.ndarray) -> dict:
+    """What the controller believed (the wing's downforce df_b and drag dr_b [N] along the trace, see
+    believed_wing_forces) against what the plant produced, over the lap: mean (over time) and max of the absolute
+    error of the wing's downforce and drag [N], and the wing-drag energy the controller would have predicted [kJ]
+    (the plant's energy plus the integral of the drag error over distance, so a decider equal to the plant predicts
+    the plant's energy exactly)."""
     air = trace["airspeed"].to_numpy()
     df_p = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area * trace["cl_wing"].to_numpy()
     dr_p = trace["wing_drag_n"].to_numpy()
@@ -276,8 +268,8 @@ def _simulate_lap(track, vehicle, controller, plant_aero, sim: SimConfig, seed, 
     frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
     frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
     metrics = lap_metrics(frame, log, vehicle)
-    metrics.update(belief_metrics(frame, vehicle, controller.aero))
     df_b, dr_b = believed_wing_forces(frame, vehicle, controller.aero)
+    metrics.update(belief_metrics(frame, vehicle, df_b, dr_b))
     frame["wing_downforce_believed_n"], frame["wing_drag_believed_n"] = df_b, dr_b
     return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind)
 

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from aerorom.config import require
+from aerorom.simulation import kernels
 from aerorom.simulation.wing import finite_span, lift_slope_factor
 
 AIR_KINEMATIC_VISCOSITY = 1.5e-5  # m^2/s, air near 20 C
@@ -198,16 +199,30 @@ class CarForces(NamedTuple):
     usage_rear: float
 
 
-MU_X_FRONT, MU_Y_FRONT, MU_X_REAR, MU_Y_REAR = range(4)  # Vehicle.mu's order
-
-# the scalar methods accel_limits is the array form of: a car that overrides any of them (a subclass, or a method set
-# on the instance) and not accel_limits itself gets accel_limits from its own accel_limit, one element at a time
-_SCALAR_LIMIT_METHODS = ("accel_limit", "_grip", "steerable_accel", "drive_force")
+# The array forms (accel_limits, forces_along, grip_usages) run the same force laws as the scalar methods. A car
+# that overrides a scalar method (a subclass, or a method set on the instance) and not its array form gets the array
+# form from its own scalar method, one element at a time. The grip, the power unit and the acceleration limit are the
+# compiled kernels' (aerorom.simulation.kernels); a subclass changes them through these public methods (see
+# Vehicle.__init_subclass__).
+_SCALAR_LIMIT_METHODS = ("accel_limit",)
+_SCALAR_FORCE_METHODS = ("forces", "forces_fy")
+_SCALAR_USAGE_METHODS = ("grip_usage",)
+_KERNEL_METHODS = ("_grip", "drive_force", "drive_forces", "steerable_accel")
 
 
 class Vehicle:
-    """The car's force laws; scalar hot paths for the solvers, NumPy for the cornering limit and for accel_limits
-    (accel_limit on arrays)."""
+    """The car's force laws: floats for the solvers' hot paths and arrays for the QSS passes, both through the
+    compiled kernels (aerorom.simulation.kernels) for the grip and the limits; NumPy for the cornering limit."""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        own = [name for name in _KERNEL_METHODS if name in vars(cls)]
+        if own:  # the kernels' accel_limit would not see them: the QSS and the ODE would drive different cars
+            raise TypeError(
+                f"{cls.__name__} overrides {', '.join(own)}: those are the compiled force laws' "
+                "(aerorom.simulation.kernels), which accel_limit uses directly; override accel_limit (the QSS "
+                "passes' limits) and forces_fy (the ODE's forces) instead"
+            )
 
     def __init__(self, cfg: VehicleConfig, body_cda_m2: float, body_cla_m2: float):
         self.cfg = c = cfg
@@ -254,21 +269,46 @@ class Vehicle:
             c.mu_y if c.mu_y_rear is None else c.mu_y_rear,
         )
         self._rear_driven = c.driven_axle == "rear"
-        # what the hot paths (_grip, accel_limit) read on every call, computed once: the same products and sums
-        # they would form (so the same floats)
-        lo = MU_FLOOR_FRACTION
-        floors = tuple(lo * mu for mu in self.mu)  # the floored mu_x, mu_y front, rear
-        self._grip_constants = (
-            c.mu_load_sensitivity,
-            c.tyre_reference_load_n,
-            *self.mu,
-            c.front_brake_weak_side,
-            *floors,
-        )
         self._half_rho = 0.5 * self.rho
         self._cla_body = self.cla_front + self.cla_rear_body
         self._weight = self.mass * self.g
         self._build_drive_table()
+        # the kernels' view of the car: every constant they read, computed once (the same products and sums the
+        # force laws would form, so the same floats), in kernels.K_*'s order
+        constants = {
+            kernels.K_MU_SENS: c.mu_load_sensitivity,
+            kernels.K_F0: c.tyre_reference_load_n,
+            kernels.K_MU_X_FRONT: self.mu[0],
+            kernels.K_MU_Y_FRONT: self.mu[1],
+            kernels.K_MU_X_REAR: self.mu[2],
+            kernels.K_MU_Y_REAR: self.mu[3],
+            kernels.K_WEAK_FRONT_BRAKE: float(c.front_brake_weak_side),
+            kernels.K_LO_MU_X_FRONT: MU_FLOOR_FRACTION * self.mu[0],
+            kernels.K_LO_MU_Y_FRONT: MU_FLOOR_FRACTION * self.mu[1],
+            kernels.K_LO_MU_X_REAR: MU_FLOOR_FRACTION * self.mu[2],
+            kernels.K_LO_MU_Y_REAR: MU_FLOOR_FRACTION * self.mu[3],
+            kernels.K_MASS: self.mass,
+            kernels.K_STATIC_FRONT: self.static_front,
+            kernels.K_STATIC_REAR: self.static_rear,
+            kernels.K_CLA_FRONT: self.cla_front,
+            kernels.K_CLA_REAR_BODY: self.cla_rear_body,
+            kernels.K_LONG: self.k_long,
+            kernels.K_LAT_FRONT: self.k_lat_front,
+            kernels.K_LAT_REAR: self.k_lat_rear,
+            kernels.K_SHARE_FRONT: self.share_front,
+            kernels.K_SHARE_REAR: self.share_rear,
+            kernels.K_REAR_DRIVEN: float(self._rear_driven),
+            kernels.K_HALF_RHO: self._half_rho,
+            kernels.K_WING_AREA: self.wing_area,
+            kernels.K_BODY_CDA: self.body_cda,
+            kernels.K_ROLLING: c.rolling_resistance,
+            kernels.K_WEIGHT: self._weight,
+            kernels.K_CLA_BODY: self._cla_body,
+            kernels.K_TYRE_FLOOR: TYRE_LOAD_FLOOR_N,
+            kernels.K_DRIVE_STEP: DRIVE_TABLE_STEP,
+        }
+        assert sorted(constants) == list(range(kernels.N_CONSTANTS))
+        self._kernel_constants = np.array([constants[i] for i in range(kernels.N_CONSTANTS)], dtype=float)
 
     # ------------------------------------------------------------------------------------------------ power unit
     def _build_drive_table(self) -> None:
@@ -288,9 +328,7 @@ class Vehicle:
             n = revs[np.arange(len(vv)), gear]
             p_ice = self._engine_power(n)
             force = c.drivetrain_efficiency * (p_ice + p_em) / (np.asarray(c.gear_inertia_factors)[gear] * vv)
-        self._drive = force.tolist()
-        self._drive_array = np.asarray(self._drive, dtype=float)  # the same table for drive_forces
-        self._drive_last = len(self._drive) - 2
+        self._drive_array = np.ascontiguousarray(force, dtype=float)
 
     def _engine_power(self, n):
         """TUM's engine curve: cubic through the three rpm points, engine speed clamped to [0.75 begin, 1.2 end]."""
@@ -303,21 +341,16 @@ class Vehicle:
         return np.maximum(((coef[0] * nn + coef[1]) * nn + coef[2]) * nn + coef[3], 0.0)
 
     def drive_force(self, speed: float) -> float:
-        """Largest tractive force (N) of the power unit at this speed (linear in the table)."""
-        x = speed / DRIVE_TABLE_STEP
-        i = int(x)
-        if i > self._drive_last:
-            return self._drive[-1]
-        d = self._drive
-        return d[i] + (x - i) * (d[i + 1] - d[i])
+        """Largest tractive force [N] of the power unit at this speed [m/s] (>= 0; linear in the table)."""
+        return kernels.drive_force(self._kernel_constants, self._drive_array, speed)
 
-    def drive_forces(self, speed: np.ndarray) -> np.ndarray:
-        """drive_force on an array of speeds [m/s] (>= 0): the wheel forces [N], element by element the same floats."""
-        d = self._drive_array
-        x = speed / DRIVE_TABLE_STEP
-        i = x.astype(int)  # int() of a float >= 0: its floor
-        below = np.minimum(i, self._drive_last)
-        return np.where(i > self._drive_last, d[-1], d[below] + (x - below) * (d[below + 1] - d[below]))
+    def drive_forces(self, speed) -> np.ndarray:
+        """drive_force on an array of speeds [m/s] (>= 0): the wheel forces [N], element by element."""
+        speed = np.asarray(speed, dtype=float)
+        flat = kernels.drive_forces_along(
+            self._kernel_constants, self._drive_array, np.ascontiguousarray(speed.ravel())
+        )
+        return flat.reshape(speed.shape)
 
     # ------------------------------------------------------------------------------------------------ aero
     def reynolds(self, airspeed):
@@ -346,52 +379,9 @@ class Vehicle:
         return max(c.mu_x - drop, MU_FLOOR_FRACTION * c.mu_x), max(c.mu_y - drop, MU_FLOOR_FRACTION * c.mu_y)
 
     def _grip(self, q: float, fy: float, wing_cla: float, a_x: float) -> tuple[float, float, float, float, float]:
-        """Axle grip at dynamic pressure q, lateral force fy and longitudinal acceleration a_x (load transfer).
-
-        Returns (lateral usage front, rear, traction left, braking left, braking with no lateral load), all in N
-        except the usages (lateral demand over the axle's lateral potential; >= 1: the axle slides).
-        """
-        # the hot path of every solver: plain float arithmetic, no calls (pot(load, mu) = max(mu - sens (load -
-        # f0), 0.2 mu) * load, written out per tyre)
-        sens, f0, mxf, myf, mxr, myr, weak, lo_mxf, lo_myf, lo_mxr, lo_myr = self._grip_constants
-        fy_abs = fy if fy >= 0.0 else -fy
-        ay = fy_abs / self.mass
-        base_f = self.static_front + 0.5 * q * self.cla_front - self.k_long * a_x
-        base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla) + self.k_long * a_x
-        df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
-        fi = base_f - df
-        fo = base_f + df
-        ri = base_r - dr
-        ro = base_r + dr
-        floor = TYRE_LOAD_FLOOR_N
-        fi = fi if fi > floor else floor
-        fo = fo if fo > floor else floor
-        ri = ri if ri > floor else floor
-        ro = ro if ro > floor else floor
-        d_fi, d_fo, d_ri, d_ro = sens * (fi - f0), sens * (fo - f0), sens * (ri - f0), sens * (ro - f0)
-        m = myf - d_fi
-        py_f = (m if m > lo_myf else lo_myf) * fi
-        m = myf - d_fo
-        py_f += (m if m > lo_myf else lo_myf) * fo
-        m = myr - d_ri
-        py_r = (m if m > lo_myr else lo_myr) * ri
-        m = myr - d_ro
-        py_r += (m if m > lo_myr else lo_myr) * ro
-        m = mxf - d_fi
-        px_fi = (m if m > lo_mxf else lo_mxf) * fi
-        m = mxf - d_fo
-        px_f = px_fi + (m if m > lo_mxf else lo_mxf) * fo
-        px_f_brake = 2.0 * px_fi if weak else px_f
-        m = mxr - d_ri
-        px_r = (m if m > lo_mxr else lo_mxr) * ri
-        m = mxr - d_ro
-        px_r += (m if m > lo_mxr else lo_mxr) * ro
-        u_f = fy_abs * self.share_front / py_f
-        u_r = fy_abs * self.share_rear / py_r
-        ell_f = math.sqrt(1.0 - u_f * u_f) if u_f < 1.0 else 0.0  # axle friction ellipse, exponent 2
-        ell_r = math.sqrt(1.0 - u_r * u_r) if u_r < 1.0 else 0.0
-        traction = px_r * ell_r if self._rear_driven else px_r * ell_r + px_f * ell_f
-        return u_f, u_r, traction, px_f_brake * ell_f + px_r * ell_r, px_f_brake + px_r
+        """Axle grip at dynamic pressure q [Pa], lateral force fy [N] and longitudinal acceleration a_x [m/s^2]:
+        (lateral usage front, rear, traction left, braking left, braking with no lateral load), see kernels.grip."""
+        return kernels.grip(self._kernel_constants, q, fy, wing_cla, a_x)
 
     def forces(
         self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, a_x: float = 0.0
@@ -431,146 +421,89 @@ class Vehicle:
     def accel_limit(
         self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, braking: bool
     ) -> float:
-        """Largest acceleration (or, braking, deceleration) in m/s^2 while following curvature kappa at this speed.
-
-        The inner loop of the quasi-steady solver's passes. The loads depend on the acceleration itself
-        (longitudinal load transfer), a fixed point a = g(a): two plain steps from a = 0 and Aitken's extrapolation
-        of them. g is linear in a while no tyre floor or kink binds (constant mu), so the extrapolation is then the
-        exact fixed point (two plain steps alone would be 3 % short for the F1 car's rear-wheel traction, whose
-        contraction factor mu_x h / l is 0.18); with load-sensitive mu it is within ~1e-4 of it.
-        """
-        m = self.mass
-        q = self._half_rho * airspeed * abs(airspeed)
-        wing_cla = self.wing_area * cl_wing
-        fy = m * speed * speed * kappa
-        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
-            self._weight + q * (self._cla_body + wing_cla)
+        """Largest acceleration (or, braking, deceleration) [m/s^2] while following curvature kappa [1/m] at this
+        speed and airspeed [m/s] with the wing's 3D coefficients (see kernels.accel_limit): the inner loop of the
+        quasi-steady solver's passes."""
+        return kernels.accel_limit(
+            self._kernel_constants, self._drive_array, speed, airspeed, kappa, cl_wing, cd_wing, braking
         )
-        grip = self._grip
-        if braking:
-            a1 = (grip(q, fy, wing_cla, 0.0)[3] + resist) / m
-            if self.k_long == 0.0:
-                return a1
-            a2 = (grip(q, fy, wing_cla, -a1)[3] + resist) / m
-            return _aitken(a1, a2)
-        drive = self.drive_force(speed)
-        g1 = grip(q, fy, wing_cla, 0.0)[2]
-        a1 = ((drive if drive < g1 else g1) - resist) / m
-        if self.k_long == 0.0 or drive <= g1 or a1 <= 0.0:  # power-limited (traction only grows with a > 0)
-            return self.steerable_accel(q, fy, wing_cla, a1)
-        g2 = grip(q, fy, wing_cla, a1)[2]
-        a2 = ((drive if drive < g2 else g2) - resist) / m
-        a = _aitken(a1, a2)
-        a_power = (drive - resist) / m
-        a = a if a < a_power else a_power
-        return self.steerable_accel(q, fy, wing_cla, a)
 
     def steerable_accel(self, q: float, fy: float, wing_cla: float, a_x: float) -> float:
-        """a_x, or less if accelerating at a_x unloads the front axle so far that it can no longer carry its share
-        of fy (the car would run wide): the front's lateral usage is close to linear in a_x, so one secant step."""
-        if a_x <= 0.0 or self.k_long == 0.0:
-            return a_x
-        u_acc = self._grip(q, fy, wing_cla, a_x)[0]
-        if u_acc <= 1.0:
-            return a_x
-        u_0 = self._grip(q, fy, wing_cla, 0.0)[0]
-        if u_0 >= 1.0:
-            return 0.0
-        return a_x * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
+        """a_x [m/s^2], or less if the front axle, unloaded by accelerating at a_x, could no longer carry its share of
+        fy (see kernels.steerable_accel)."""
+        return kernels.steerable_accel(self._kernel_constants, q, fy, wing_cla, a_x)
 
-    # accel_limit on arrays: the quasi-steady passes take the steps of every node at its cornering limit at once
-    # and check a lap in one go. The operations and their order are those of accel_limit, _grip, steerable_accel
-    # and drive_force, with their branches as np.where, so every element is the float the scalar method gives
-    # (tests/simulation/test_vehicle.py compares them on every branch); _grip's outputs are computed only where
-    # they are used (the passes call this ~50 times a lap on ~1000 nodes).
     def accel_limits(self, speed, airspeed, kappa, cl_wing, cd_wing, braking: bool) -> np.ndarray:
         """accel_limit element by element on arrays of one shape: speed, airspeed [m/s] (finite), kappa [1/m], the
         wing's 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each.
 
-        A subclass may override it together with accel_limit; one that overrides only the scalar methods
-        (accel_limit, _grip, steerable_accel, drive_force) is asked through its accel_limit, one element at a time.
+        A subclass may override it together with accel_limit; one that overrides only accel_limit is asked through
+        it, one element at a time.
         """
-        if self._overrides_scalar_limits():
-            rows = zip(*(np.asarray(x, dtype=float).tolist() for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
-            return np.array([self.accel_limit(v, air, k, cl, cd, braking) for v, air, k, cl, cd in rows], dtype=float)
-        m, k_long = self.mass, self.k_long
-        q = self._half_rho * airspeed * np.abs(airspeed)
-        wing_cla = self.wing_area * cl_wing
-        fy_abs = np.abs(m * speed * speed * kappa)
-        resist = q * (self.body_cda + self.wing_area * cd_wing) + self.cfg.rolling_resistance * (
-            self._weight + q * (self._cla_body + wing_cla)
-        )
-        # _grip's per-tyre loads before the longitudinal transfer, and the lateral transfer
-        ay = fy_abs / m
-        base_f = self.static_front + 0.5 * q * self.cla_front
-        base_r = self.static_rear + 0.5 * q * (self.cla_rear_body + wing_cla)
-        df, dr = self.k_lat_front * ay, self.k_lat_rear * ay
-        if braking:
-            a1 = (self._braking_grips(base_f, base_r, df, dr, fy_abs) + resist) / m
-            if k_long == 0.0:
-                return a1
-            a_x = -a1
-            a2 = (self._braking_grips(base_f - k_long * a_x, base_r + k_long * a_x, df, dr, fy_abs) + resist) / m
-            return _aitken_arrays(a1, a2)
-        drive = self.drive_forces(speed)
-        g1 = self._traction_grips(base_f, base_r, df, dr, fy_abs)
-        a1 = (np.where(drive < g1, drive, g1) - resist) / m
-        if k_long == 0.0:  # steerable_accel leaves a_x as it is
-            return a1
-        g2 = self._traction_grips(base_f - k_long * a1, base_r + k_long * a1, df, dr, fy_abs)
-        a = _aitken_arrays(a1, (np.where(drive < g2, drive, g2) - resist) / m)
-        a_power = (drive - resist) / m
-        a = np.where((drive <= g1) | (a1 <= 0.0), a1, np.where(a < a_power, a, a_power))
-        # steerable_accel
-        u_acc = self._front_usages(base_f - k_long * a, df, fy_abs)
-        u_0 = self._front_usages(base_f, df, fy_abs)
-        scaled = a * (1.0 - u_0) / np.where(u_acc != u_0, u_acc - u_0, 1.0) * (1.0 - 1e-3)
-        return np.where((a <= 0.0) | (u_acc <= 1.0), a, np.where(u_0 >= 1.0, 0.0, scaled))
+        arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
+        if self._overrides_scalar("accel_limits", _SCALAR_LIMIT_METHODS):
+            rows = zip(*(x.ravel().tolist() for x in arrays))
+            flat = np.array([self.accel_limit(v, air, k, cl, cd, braking) for v, air, k, cl, cd in rows], dtype=float)
+        else:
+            v, air, k, cl, cd = (np.ascontiguousarray(x.ravel()) for x in arrays)
+            flat = kernels.accel_limits_along(self._kernel_constants, self._drive_array, v, air, k, cl, cd, braking)
+        return flat.reshape(arrays[0].shape)
 
-    def _overrides_scalar_limits(self) -> bool:
-        """True if this car has its own version of a method accel_limits transcribes but not of accel_limits."""
+    def _overrides_scalar(self, array_method: str, scalar_methods: tuple[str, ...]) -> bool:
+        """True if this car has its own version of one of the scalar methods that array_method transcribes but not of
+        array_method itself (a subclass, or a method set on the instance): then the array form must ask the scalar
+        methods, one element at a time."""
         cls, own = type(self), vars(self)
-        if "accel_limits" in own or cls.accel_limits is not Vehicle.accel_limits:
+        if array_method in own or getattr(cls, array_method) is not getattr(Vehicle, array_method):
             return False
-        return any(name in own or getattr(cls, name) is not getattr(Vehicle, name) for name in _SCALAR_LIMIT_METHODS)
+        return any(name in own or getattr(cls, name) is not getattr(Vehicle, name) for name in scalar_methods)
 
-    def _tyre_potentials(self, tyre: int, load):
-        """_grip's pot(load, mu) [N] on arrays of tyre loads [N]: load-sensitive friction, floored at
-        MU_FLOOR_FRACTION, times the load; tyre 0..3: mu_x, mu_y front, mu_x, mu_y rear (as Vehicle.mu)."""
-        sens, f0 = self._grip_constants[:2]
-        mu_ref, mu_lo = self.mu[tyre], self._grip_constants[7 + tyre]
-        mu = mu_ref - sens * (load - f0)
-        return np.where(mu > mu_lo, mu, mu_lo) * load
-
-    def _front_usages(self, base_f, df, fy_abs):
-        """_grip's lateral usage of the front axle on arrays (base_f [N]: a front tyre's load before the lateral
-        transfer df [N]; fy_abs [N] the lateral force)."""
-        pot = self._tyre_potentials
-        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
-        return fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
-
-    def _traction_grips(self, base_f, base_r, df, dr, fy_abs):
-        """_grip's traction left after the lateral force [N] (driven axles) on arrays; loads as _front_usages."""
-        pot = self._tyre_potentials
-        ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
-        u_r = fy_abs * self.share_rear / (pot(MU_Y_REAR, ri) + pot(MU_Y_REAR, ro))
-        out = (pot(MU_X_REAR, ri) + pot(MU_X_REAR, ro)) * _ellipse(u_r)
-        if self._rear_driven:
-            return out
-        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
-        u_f = fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
-        return out + (pot(MU_X_FRONT, fi) + pot(MU_X_FRONT, fo)) * _ellipse(u_f)
-
-    def _braking_grips(self, base_f, base_r, df, dr, fy_abs):
-        """_grip's braking grip left after the lateral force [N] (both axles) on arrays; loads as _front_usages."""
-        pot = self._tyre_potentials
-        fi, fo = np.maximum(base_f - df, TYRE_LOAD_FLOOR_N), np.maximum(base_f + df, TYRE_LOAD_FLOOR_N)
-        ri, ro = np.maximum(base_r - dr, TYRE_LOAD_FLOOR_N), np.maximum(base_r + dr, TYRE_LOAD_FLOOR_N)
-        px_fi = pot(MU_X_FRONT, fi)
-        px_f = 2.0 * px_fi if self.cfg.front_brake_weak_side else px_fi + pot(MU_X_FRONT, fo)
-        u_f = fy_abs * self.share_front / (pot(MU_Y_FRONT, fi) + pot(MU_Y_FRONT, fo))
-        u_r = fy_abs * self.share_rear / (pot(MU_Y_REAR, ri) + pot(MU_Y_REAR, ro))
-        return px_f * _ellipse(u_f) + (pot(MU_X_REAR, ri) + pot(MU_X_REAR, ro)) * _ellipse(u_r)
+    def forces_along(self, speed, airspeed, kappa, cl_wing, cd_wing, a_x=0.0) -> CarForces:
+        """``forces`` on arrays of one shape (speed, airspeed [m/s], kappa [1/m], the wing's 3D coefficients, a_x
+        [m/s^2]): a CarForces of arrays, element by element the floats ``forces`` gives (the QSS trace's path). A car
+        that overrides a scalar method this transcribes gets it from its own ``forces``, one element at a time."""
+        if self._overrides_scalar("forces_along", _SCALAR_FORCE_METHODS):
+            rows = zip(
+                *np.broadcast_arrays(
+                    *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x))
+                )
+            )
+            per_node = [self.forces(*(float(x) for x in row)) for row in rows]
+            return CarForces._make(np.array(column, dtype=float) for column in zip(*per_node))
+        speed, airspeed, kappa, cl_wing, cd_wing, a_x = np.broadcast_arrays(
+            *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x))
+        )
+        m = self.mass
+        fy = m * speed * speed * kappa
+        q = 0.5 * self.rho * airspeed * np.abs(airspeed)
+        wing_cla = self.wing_area * cl_wing
+        downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
+        wing_drag = q * self.wing_area * cd_wing
+        normal = m * self.g + downforce
+        fy_abs = np.abs(fy)
+        flat = (np.ascontiguousarray(x.ravel()) for x in (q, fy, wing_cla, a_x))
+        u_f, u_r, traction, braking, brake_max = kernels.grips_along(self._kernel_constants, *flat).reshape(
+            (5, *q.shape)
+        )
+        worst = np.maximum(u_f, u_r)
+        fy_max = np.where(fy != 0, fy_abs / np.where(fy != 0, worst, 1.0), math.inf)
+        return CarForces._make(  # a CarForces of arrays: each field holds the floats of every element
+            (
+                downforce,
+                q * self.body_cda + wing_drag,
+                wing_drag,
+                normal,
+                fy,
+                fy_max,
+                brake_max,
+                traction,
+                braking,
+                self.drive_forces(speed),
+                self.cfg.rolling_resistance * normal,
+                u_f,
+                u_r,
+            )
+        )
 
     def grip_usage(self, f: CarForces, fx: float) -> float:
         """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral
@@ -591,6 +524,27 @@ class Vehicle:
         if fx >= 0 and self._rear_driven:  # the front axle does not drive: it only carries its lateral share
             return max(f.usage_front, on_ellipse(f.usage_rear))
         return max(on_ellipse(f.usage_front), on_ellipse(f.usage_rear))
+
+    def grip_usages(self, f: CarForces, fx) -> np.ndarray:
+        """grip_usage on arrays: f a CarForces of arrays (forces_along), fx [N] (+ drive / - brake) of their shape;
+        element by element the floats grip_usage gives."""
+        fx = np.asarray(fx, dtype=float)
+        if self._overrides_scalar("grip_usages", _SCALAR_USAGE_METHODS):
+            rows = zip(*(np.asarray(x, dtype=float).ravel().tolist() for x in f), fx.ravel().tolist())
+            return np.array([self.grip_usage(CarForces(*row[:-1]), row[-1]) for row in rows]).reshape(fx.shape)
+        usage_front, usage_rear = np.asarray(f.usage_front, dtype=float), np.asarray(f.usage_rear, dtype=float)
+        cap = np.where(fx >= 0, f.fx_grip, f.fx_brake)
+        fx_abs = np.abs(fx)
+        ratio = np.where(cap > 0, fx_abs / np.where(cap > 0, cap, 1.0), np.where(fx == 0, 0.0, math.inf))
+
+        def on_ellipse(u: np.ndarray) -> np.ndarray:  # as grip_usage's: an axle past its lateral limit keeps u
+            return np.where(u >= 1.0, u, np.sqrt(ratio * ratio * (1.0 - u * u) + u * u))
+
+        # np.where computes both branches: the rows it discards (u >= 1, or no grip left: inf * 0) may be NaN
+        with np.errstate(invalid="ignore"):
+            front = np.where((fx >= 0) & self._rear_driven, usage_front, on_ellipse(usage_front))
+            usage = np.maximum(front, on_ellipse(usage_rear))
+        return np.where(ratio == math.inf, math.inf, usage)
 
     def cornering_speed_limit(self, kappa, wing_cla, headwind=None):
         """Highest steady speed (m/s) on curvature kappa with the wing's lift area wing_cla (m^2) on the rear axle,
@@ -650,31 +604,6 @@ class Vehicle:
             u_lim = np.minimum(u_lim, np.where(np.isfinite(u) & (u > 0), u, np.inf))
         u_lim = np.where(kappa > 1e-9, u_lim, np.inf)
         return np.sqrt(u_lim)
-
-
-def _aitken(a1: float, a2: float) -> float:
-    """Fixed point of a = g(a) from the plain iterates a1 = g(0), a2 = g(a1) (Aitken's delta-squared): exact for a
-    linear g. Falls back to a2 if the iterates are not those of a contraction (then the step is not trusted)."""
-    denom = a2 - 2.0 * a1  # a0 = 0
-    if denom == 0.0:
-        return a2
-    ratio = (a2 - a1) / a1 if a1 != 0.0 else 1.0
-    if not -0.5 < ratio < 0.5:  # not a clear contraction: keep the plain iterate
-        return a2
-    return a2 - (a2 - a1) ** 2 / denom
-
-
-def _aitken_arrays(a1: np.ndarray, a2: np.ndarray) -> np.ndarray:
-    """_aitken element by element (the same floats)."""
-    denom = a2 - 2.0 * a1
-    ratio = np.where(a1 != 0.0, (a2 - a1) / np.where(a1 != 0.0, a1, 1.0), 1.0)
-    extrapolated = a2 - (a2 - a1) ** 2 / np.where(denom != 0.0, denom, 1.0)
-    return np.where((denom != 0.0) & (-0.5 < ratio) & (ratio < 0.5), extrapolated, a2)
-
-
-def _ellipse(usage: np.ndarray) -> np.ndarray:
-    """_grip's axle friction ellipse on arrays: the longitudinal share sqrt(1 - u^2) left at lateral usage u < 1."""
-    return np.where(usage < 1.0, np.sqrt(np.maximum(1.0 - usage * usage, 0.0)), 0.0)
 
 
 def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:

@@ -150,14 +150,20 @@ def runs_of(client: MlflowClient, experiment: str):
 
 
 def wait_for_running(client: MlflowClient, experiment: str = "toy", timeout: float = 90):
-    def running():
+    """The first RUNNING run of ``experiment`` once it holds (the toy app tags it toy=yes right before its hold):
+    a signal sent then reaches the app in its own code, not inside a library call that may swallow a
+    KeyboardInterrupt (on a loaded machine the logging before the hold takes seconds)."""
+
+    def holding():
         exp = client.get_experiment_by_name(experiment)
         if exp is None:
             return None
-        found = client.search_runs([exp.experiment_id], filter_string="attributes.status = 'RUNNING'")
+        found = client.search_runs(
+            [exp.experiment_id], filter_string="attributes.status = 'RUNNING' and tags.toy = 'yes'"
+        )
         return found[0] if found else None
 
-    return wait_until(running, f"no {experiment} run reached RUNNING", timeout, poll=0.5)
+    return wait_until(holding, f"no {experiment} run reached its hold (RUNNING, tagged toy=yes)", timeout, poll=0.5)
 
 
 # ------------------------------------------------------------------------------------------- sweeps on SQLite

@@ -72,11 +72,12 @@ def queries(n: int, seed: int = 0):
 
 
 def reference_batch(forward: fw.NumpyForward, features: np.ndarray) -> np.ndarray:
-    """The batch formula before this change (whole-array, augmented single-path matrices)."""
-    h = np.column_stack([features, np.ones(len(features))])
-    for w in forward.augmented[:-1]:
-        h = forward.activation(h @ w.T)
-    out = h @ forward.augmented[-1].T
+    """The whole-array batch formula on the single-query path's ``[W | b]`` maps (each input ends with 1)."""
+    ones = np.ones((len(features), 1))
+    h = np.hstack([features, ones])
+    for w in forward.single_query.maps[:-1]:
+        h = np.hstack([forward.single_query.act(h @ w.T), ones])
+    out = h @ forward.single_query.maps[-1].T
     if forward.re_linear:
         return out[:, 0::2] + features[:, fw.LOG_RE_POSITION, None] * out[:, 1::2]
     return out

@@ -111,11 +111,16 @@ class PhysicsBaseline:
 
     def predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """Same as ``predict`` on Python floats, without NumPy call overhead (the control loop's path)."""
+        return self.predict_scalar_log(alpha_deg, camber, math.log(re))
+
+    def predict_scalar_log(self, alpha_deg: float, camber: float, log_re: float) -> tuple[float, float]:
+        """``predict_scalar`` given ln(Re) instead of Re [-], for a caller that needs ln Re itself (one logarithm,
+        not two)."""
         if self._flat is None:
             self._fitted()  # raises: not fitted
         a0, a1, b0, b1, g0, g1, g2, k0, k1 = self._flat  # type: ignore[misc]  # set with lift_/drag_
         cl = (a0 + a1 * camber) * (alpha_deg * _DEG - (b0 + b1 * camber))
-        return cl, g0 + g1 * camber + g2 * math.log(re) + (k0 + k1 * camber) * cl * cl
+        return cl, g0 + g1 * camber + g2 * log_re + (k0 + k1 * camber) * cl * cl
 
     def _set_params(self, lift: LiftParams, drag: DragParams) -> PhysicsBaseline:
         """Store the fitted parameters, and all nine as one flat tuple for ``predict_scalar`` (nine attribute

@@ -18,24 +18,11 @@ import numpy as np
 from aerorom import io
 from aerorom.rom.features import CD_FLOOR
 from aerorom.rom.forward import StackedForward
-from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX
-from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, EnvelopePolicy, bad_input
+from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX, warm_up
+from aerorom.rom.query import INPUT_NAMES, EnvelopePolicy
 
 MANIFEST_FILE = "ensemble.json"
 ENSEMBLE_FORMAT_VERSION = 1
-(_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
-
-
-def _stacked_networks(members: list[PIROM]) -> StackedForward:
-    """All members' networks as one ``forward.StackedForward`` (the batch path's evaluator, also used for single
-    queries), its single-query path run a few times so the caller's first query is as fast as the rest (the first
-    stacked ``matmul`` of a shape pays one-off set-up costs; each member's own load only warmed its own path)."""
-    forwards = [m.forward for m in members if m.forward is not None]  # all of them: the caller checks
-    stack = StackedForward(forwards)
-    centre = forwards[0].feature_mean.tolist()  # the training data's mean features: a typical query
-    for _ in range(3):
-        stack.single(*centre)
-    return stack
 
 
 class PIROMEnsemble(EnvelopePolicy):
@@ -65,7 +52,9 @@ class PIROMEnsemble(EnvelopePolicy):
         has_net = [m.state is not None for m in members]
         if any(has_net) and not all(has_net):
             raise ValueError("ensemble members must all have a residual network, or none")
-        self._stack = _stacked_networks(members) if all(has_net) else None
+        # all members' networks as one evaluator: the fused batch path, and single queries (one stacked call per
+        # layer for every member and branch)
+        self._stack = StackedForward([m.forward for m in members]) if all(has_net) else None  # type: ignore[misc]
         self._n = len(members)
 
     @property
@@ -80,27 +69,24 @@ class PIROMEnsemble(EnvelopePolicy):
         shape = a.shape
         a, c, r = a.ravel(), c.ravel(), r.ravel()
         if a.size <= SCALAR_LOOP_MAX:  # a batch pass has a fixed cost of tens of us
-            pairs = [self._predict_scalar(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]
+            pairs = [self._predict_valid(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]  # checked above
             return np.array([p[0] for p in pairs]).reshape(shape), np.array([p[1] for p in pairs]).reshape(shape)
         # every member's network in one fused, chunked pass (bounded memory), then the mean
         physics = self.physics if self.physics is not None else [m.physics for m in self.members]
         cl, cd = self._stack.predict(a, c, r, physics, self.positive_drag)
         return cl.reshape(shape), cd.reshape(shape)
 
-    def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:  # False for NaN: rejects NaN and inf too
-            raise bad_input("alpha_deg", alpha_deg)
-        if not _CAMBER_LO <= camber <= _CAMBER_HI:
-            raise bad_input("camber", camber)
-        if not _RE_LO <= re <= _RE_HI:
-            raise bad_input("re", re)
+    def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        """(CL, CD) of one plausible float query: the members' mean."""
         n = self._n
         if self.physics is None:  # members with their own physics fits: each member's network sees its own CL
-            pairs = [m._predict_scalar(alpha_deg, camber, re) for m in self.members]
+            pairs = [m._predict_valid(alpha_deg, camber, re) for m in self.members]
             return sum(p[0] for p in pairs) / n, sum(p[1] for p in pairs) / n
-        assert self._stack is not None
-        cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
-        res = self._stack.single(alpha_deg, camber, math.log(re), cl)  # [lift_0, drag_0, lift_1, ...]
+        log_re = math.log(re)  # one logarithm for the physics drag and the networks' input
+        cl, cd = self.physics.predict_scalar_log(alpha_deg, camber, log_re)
+        if self._stack is None:  # physics-only members: all equal to the shared physics
+            return cl, cd
+        res = self._stack.single(alpha_deg, camber, log_re, cl)  # [lift_0, drag_0, lift_1, ...]
         r_cl = sum(res[0::2]) / n
         if self.positive_drag:  # each member's CD is max(CD_phys, floor) * exp(r): the factor is common
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * sum(map(math.exp, res[1::2])) / n
@@ -150,7 +136,9 @@ class PIROMEnsemble(EnvelopePolicy):
             got = json.loads((directory / folder / META_FILE).read_text()).get("state_sha256")
             if digest is not None and got != digest:
                 raise ValueError(f"ensemble {directory}: {folder} does not match the manifest's digest")
-        return cls(members, manifest.get("seeds"), manifest.get("metrics"))
+        ensemble = cls(members, manifest.get("seeds"), manifest.get("metrics"))
+        warm_up(ensemble, ensemble._stack is not None)  # each member's load warmed its own paths, not these
+        return ensemble
 
 
 def is_ensemble(directory: str | os.PathLike) -> bool:

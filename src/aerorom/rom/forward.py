@@ -4,13 +4,14 @@ The torch state is turned into a short list of float64 affine maps per branch: i
 into the first layer, output de-standardisation into the last, and consecutive layers without an activation
 between them are multiplied together. Two evaluators use those maps:
 
-- ``NumpyForward.single``: one query, lift and drag branches packed block-diagonally so each layer is one
-  mat-vec (the control loop's path; its cost is NumPy call overhead, so it makes as few calls as possible).
+- ``SingleQuery`` (``NumpyForward.single``, ``StackedForward.single``): one query, for one model (lift and drag
+  branches packed block-diagonally, so each layer is one mat-vec) or K at once (one stacked ``np.matmul`` per
+  layer); the control loop's path: its cost is NumPy call overhead, so it makes as few calls as possible and
+  allocates nothing.
 - ``StackedForward``: many queries, for one model or K models at once (a seed ensemble). Weights of all members
   and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
   rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
   cache), and large batches are split over threads (NumPy's BLAS calls and ufuncs release the GIL).
-  ``StackedForward.single`` is the K-member single-query path (one stacked call per layer for all members).
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import os
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from functools import partial
 from itertools import pairwise
 from typing import Any
 
@@ -36,20 +36,21 @@ def _identity(h: Any, *_: Any) -> Any:
     return h
 
 
-def _silu(h: np.ndarray) -> np.ndarray:
-    return np.multiply(h, expit(h), out=h)
+def _silu(h: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    return np.multiply(h, expit(h), out=out)
 
 
-def _softplus(h: np.ndarray) -> np.ndarray:
-    return np.logaddexp(0.0, h, out=h)
+def _softplus(h: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    return np.logaddexp(0.0, h, out=out)
 
 
-def _relu(h: np.ndarray) -> np.ndarray:
-    return np.maximum(h, 0.0, out=h)
+def _relu(h: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    return np.maximum(h, 0.0, out=out)
 
 
-# Activations on float64 arrays: plain ufuncs where one exists (a Python wrapper costs ~0.1 us per layer on the
-# single-query path), otherwise in-place module functions (so a model pickles); must match network.ACTIVATIONS.
+# Activations on float64 arrays, called like a ufunc as ``act(h, out)`` (out None: a new array; out h: in place):
+# plain ufuncs where one exists (a Python wrapper costs ~0.1 us per layer on the single-query path), otherwise
+# module functions (so a model pickles); must match network.ACTIVATIONS.
 NUMPY_ACTIVATIONS = {"tanh": np.tanh, "sigmoid": expit, "silu": _silu, "softplus": _softplus, "relu": _relu}
 
 
@@ -130,8 +131,8 @@ def _tanh_as_sigmoid(layers: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[
 # SciPy's ``expit``, so the tanh->sigmoid rewrite (a win with older NumPy, ~1.6 us per tanh) is off by default.
 SINGLE_TANH_AS_SIGMOID = False
 
-# Pre-activation of the extra "bias neuron" that carries a constant through each hidden layer, so every layer is
-# a single mat-vec with no separate bias add (NumPy call overhead dominates at this size).
+# Pre-activation of the batch path's extra "bias neuron" that carries a constant through each hidden layer, so every
+# layer is a single stacked matmul with no separate bias pass (``StackedForward``).
 BIAS_NEURON_INPUT = 40.0
 
 
@@ -139,9 +140,10 @@ class NumpyForward:
     """Raw features in ``RAW_FEATURES`` order -> (CL residual, CD residual), float64.
 
     The raw layout is fixed (features a model does not use get zero weights), so callers never re-order inputs.
-    Each layer ``i`` is stored as one augmented matrix ``[W | b/v]`` whose input ends with the constant ``v``
-    (1 for the raw features, ``act(BIAS_NEURON_INPUT)`` after an activation). ``branches`` keeps the lift and drag
-    maps separately (for ``StackedForward``), ``feature_mean`` the training mean of each raw feature (0 if unused).
+    ``branches`` keeps the lift and drag maps, ``[(W, b), ...]`` per branch, which each evaluator packs its own
+    way: ``single_query`` (a :class:`SingleQuery`; ``single(alpha_deg, camber, log_re, cl_phys) -> [r_cl, r_cd]``
+    is its ``residuals``) for one query, ``stacked`` (a :class:`StackedForward`) for batches. ``feature_mean`` is
+    the training mean of each raw feature (0 if unused).
     """
 
     def __init__(
@@ -173,25 +175,10 @@ class NumpyForward:
         self.branches = (lift, drag)
         self.feature_mean = np.zeros(n)
         self.feature_mean[positions] = mean
-        layers = [(np.vstack([lift[0][0], drag[0][0]]), np.concatenate([lift[0][1], drag[0][1]]))]
-        for (wl, bl), (wd, bd) in zip(lift[1:], drag[1:]):
-            layers.append((_block_diag(wl, wd), np.concatenate([bl, bd])))
-        if activation == "tanh" and depth > 0 and SINGLE_TANH_AS_SIGMOID:
-            layers, activation = _tanh_as_sigmoid(layers), "sigmoid"
-        # identity for a depth-0 model (no hidden layer, so it is never called)
-        self.activation: Callable[..., Any] = NUMPY_ACTIVATIONS.get(activation, _identity)
-        carried = float(self.activation(np.array([BIAS_NEURON_INPUT]))[0]) if depth > 0 else 1.0
-        self.augmented = []
-        for i, (w, b) in enumerate(layers):
-            v = 1.0 if i == 0 else carried  # the constant at the end of this layer's input
-            aug = np.column_stack([w, b / v])
-            if i < len(layers) - 1:  # hidden layer: add the bias neuron that outputs `carried`
-                row = np.zeros(aug.shape[1])
-                row[-1] = BIAS_NEURON_INPUT / v
-                aug = np.vstack([aug, row])
-            self.augmented.append(np.ascontiguousarray(aug))
-        self._hidden, self._last = tuple(self.augmented[:-1]), self.augmented[-1]
         self.n_features = n
+        self.single_query = SingleQuery([self])
+        # the bound method itself, not a method calling it: the control loop's path saves a Python call (~0.1 us)
+        self.single = self.single_query.residuals
         self.stacked = StackedForward([self])  # the batch evaluator of this one model
 
     def batch(self, features: np.ndarray) -> np.ndarray:
@@ -203,53 +190,159 @@ class NumpyForward:
         accuracy (``StackedForward``); float64, the default, matches the single-query path to rounding."""
         self.stacked = StackedForward([self], dtype=dtype)
 
-    def single(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> tuple[float, float]:
-        """(CL residual, CD residual) of one query, raw features as Python floats.
 
-        The features go into this thread's preallocated input vector (four item assignments cost less than half
-        of what converting a tuple inside ``ndarray.dot`` does, and a per-thread vector keeps concurrent callers
-        apart). ``ndarray.dot`` (the method) costs ~0.4 us less per call than ``np.dot`` at this size; with ~6
-        NumPy calls per query that call overhead is most of the latency.
-        """
-        x = _single_features(alpha_deg, camber, log_re, cl_phys)
-        act, hidden = self.activation, self._hidden
-        if len(hidden) == 2:  # the source design, unrolled: the loop below costs ~0.3 us more
-            x = act(hidden[1].dot(act(hidden[0].dot(x))))
+class SingleQuery:
+    """One query through K models' float64 maps (``residuals``): ``(alpha_deg, camber, log_re, cl_phys)`` (Python
+    floats) -> the residuals of every member as a list of floats, member-major ``[lift_0, drag_0, lift_1, ...]``,
+    equal to ``StackedForward.residuals`` to rounding (~1e-15).
+
+    Its cost is NumPy call overhead (~0.4 us a call), not arithmetic, so every layer is one product and one
+    activation for all members and both branches, and nothing is allocated: the products and activations write
+    into this thread's preallocated buffers (``out=``; a per-thread set keeps concurrent callers apart), and the
+    features go in and the results come out through memoryviews (an item costs a third of an ndarray item).
+
+    - One model (K = 1): the two branches block-diagonal, each map one 2-D ``ndarray.dot``.
+    - K > 1 (a seed ensemble): hidden and output maps stacked ``(K, 2, out, in)``, one ``np.matmul`` each
+      (narrower members padded with zero weights); the first map, on the shared raw features, is one 2-D dot for
+      all members.
+
+    There is no bias neuron: each (member, branch) input vector ends with a constant 1.0 that carries the next
+    map's bias, and the products write only the rows before it (a view), so it is set once and never overwritten.
+    The first and hidden maps are stored column-major: OpenBLAS's column-major gemv runs in whole 8-double vectors
+    when the row count is a multiple of 8, as ``2 * width`` is for the deployed widths (64 rows: ~0.7 us a product
+    against ~1.1 us for the 65 a bias neuron made).
+    """
+
+    def __init__(self, members: Sequence[NumpyForward]):
+        members = list(members)
+        k, depth = len(members), members[0].depth
+        self.n_members, self.depth = k, depth
+        self.re_linear = any(m.re_linear for m in members)
+        activation = members[0].activation_name
+        maps = [[list(branch) for branch in m.branches] for m in members]  # [member][branch][layer] = (W, b)
+        if activation == "tanh" and depth > 0 and SINGLE_TANH_AS_SIGMOID:
+            maps = [[_tanh_as_sigmoid(branch) for branch in m] for m in maps]
+            activation = "sigmoid"
+        # identity for a depth-0 model (no hidden layer, so it is never called)
+        self.act: Callable[..., Any] = NUMPY_ACTIVATIONS.get(activation, _identity) if depth else _identity
+        n_out = 2 if self.re_linear else 1  # outputs per branch: the residual, or (f, g) with f + ln(Re) * g
+        n_in = members[0].n_features
+        widths = [w.shape[0] for m in maps for branch in m for w, _ in branch[:depth]]
+        self.width = max(widths) if widths else 0
+        if k == 1:
+            self.maps = _block_diagonal_maps(maps[0], depth, n_out)
         else:
-            for w in hidden:
-                x = act(w.dot(x))
-        if self.re_linear:
-            f_cl, g_cl, f_cd, g_cd = self._last.dot(x).tolist()
-            return f_cl + log_re * g_cl, f_cd + log_re * g_cd
-        r_cl, r_cd = self._last.dot(x).tolist()
-        return r_cl, r_cd
+            self.maps = _stacked_maps(maps, depth, n_out, self.width, n_in)
+        self._local = threading.local()
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_local"]  # per-thread buffers: rebuilt on first use after unpickling
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._local = threading.local()
+
+    def _buffers(self) -> tuple:
+        """This thread's buffers and the steps that use them: (feature view, hidden steps, output step, output
+        view), a hidden step being ``(product, W, input, product out, activation in, activation out)``."""
+        k, h, depth = self.n_members, self.width, self.depth
+        x = np.ones(self.maps[0].shape[-1])  # raw features, then the constant 1.0
+        if k == 1:
+            rows = self.maps[0].shape[0] if depth else 0
+            hidden = [np.ones(rows + 1) for _ in range(min(depth, 2))]  # alternating layer outputs + the 1.0
+            views = [v[:rows] for v in hidden]  # contiguous: the product writes there and the activation works in place
+            pre = views
+            product: Callable[..., Any] = np.ndarray.dot
+        else:
+            hidden = [np.ones((k, 2, h + 1, 1)) for _ in range(min(depth, 2))]
+            views = [v[:, :, :h] for v in hidden]  # strided: the matmul writes into contiguous `pre` instead
+            pre = [np.empty((k, 2, h, 1)) for _ in hidden]  # (a strided activation *input* is ~25% slower)
+            product = np.matmul
+        steps = []
+        for i, w in enumerate(self.maps[:depth]):
+            j = i % 2
+            if i == 0:  # the first map: one 2-D dot over all members, on the raw features
+                steps.append((np.ndarray.dot, w, x, pre[j].reshape(-1), pre[j], views[j]))
+            else:
+                steps.append((product, w, hidden[1 - j], pre[j], pre[j], views[j]))
+        last = self.maps[depth]
+        out = np.empty(last.shape[:-1] + ((1,) if last.ndim > 2 else ()))
+        src = hidden[(depth - 1) % 2] if depth else x
+        last_product = product if depth and k > 1 else np.ndarray.dot
+        return x.data, tuple(steps), (last_product, last, src, out), out.reshape(-1).data  # .data: memoryviews
+
+    def residuals(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> list[float]:
+        """The residuals of every member at raw features ``(alpha_deg, camber, ln Re, CL_phys)``, member-major."""
+        try:
+            x, steps, (product, last, src, out), values = self._local.buffers
+        except AttributeError:  # this thread's first query
+            x, steps, (product, last, src, out), values = self._local.buffers = self._buffers()
+        x[0] = alpha_deg
+        x[1] = camber
+        x[2] = log_re
+        x[3] = cl_phys
+        act = self.act
+        for mul, w, h, z, a, y in steps:
+            mul(w, h, z)
+            act(a, y)
+        product(last, src, out)
+        v = values.tolist()
+        if self.re_linear:  # (f, g) per member and branch: residual f + ln Re * g
+            pairs = iter(v)
+            return [f + log_re * g for f, g in zip(pairs, pairs)]
+        return v
 
 
-def _single_features(alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> np.ndarray:
-    """This thread's input vector of the single-query paths, filled with the raw features."""
-    try:
-        x = _per_thread.x
-    except AttributeError:
-        x = _single_input()
-    x[0] = alpha_deg
-    x[1] = camber
-    x[2] = log_re
-    x[3] = cl_phys
-    return x
+def _augment(w: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``[W | b]``: the map on an input vector that ends with the constant 1.0."""
+    return np.column_stack([w, b])
 
 
-def _single_input() -> np.ndarray:
-    """This thread's input vector of the single-query paths: the raw features (RAW_FEATURES order, overwritten on
-    every call) and the constant 1.0 that carries the first map's bias."""
-    x = _per_thread.x = np.ones(len(RAW_FEATURES) + 1)
-    return x
+def _block_diagonal_maps(branches: list[list], depth: int, n_out: int) -> list[np.ndarray]:
+    """One model's single-query maps ``[W | b]``: the lift and drag rows stacked (first map) or block-diagonal
+    (later maps); first and hidden maps column-major (see ``SingleQuery``), the output map ``(2 * n_out, in)``."""
+    lift, drag = branches
+    out = []
+    for i, ((wl, bl), (wd, bd)) in enumerate(zip(lift, drag)):
+        if i == depth:  # output rows: (f, g) per branch with n_out == 2; a model without g gets zero g rows
+            wl, bl, wd, bd = (_rows(a, n_out) for a in (wl, bl, wd, bd))
+        w = np.vstack([wl, wd]) if i == 0 else _block_diag(wl, wd)
+        aug = _augment(w, np.concatenate([bl, bd]))
+        out.append(np.asfortranarray(aug) if i < depth else np.ascontiguousarray(aug))
+    return out
 
 
-def _in_place(act: Callable[..., Any], needs_scratch: bool, v: np.ndarray) -> np.ndarray:
-    """A batch activation (in place, with a scratch array if it needs one) as a function returning its input; a
-    module function under ``functools.partial`` so that a model still pickles."""
-    act(v, np.empty_like(v) if needs_scratch else None)
-    return v
+def _stacked_maps(members: list[list[list]], depth: int, n_out: int, h: int, n_in: int) -> list[np.ndarray]:
+    """K models' single-query maps: the first ``(K * 2 * h, n_in + 1)`` column-major, the hidden ones
+    ``(K, 2, h, h + 1)`` and the output ``(K, 2, n_out, h + 1)`` with each (member, branch) block column-major;
+    zero-padded to width ``h``. A depth-0 model has one map, ``(K * 2 * n_out, n_in + 1)``."""
+    k = len(members)
+    sizes = [n_in] + [h] * depth  # inputs of each map, without the constant
+    out = []
+    for i, size in enumerate(sizes):
+        rows = n_out if i == depth else h
+        stack = np.zeros((k, 2, rows, size + 1))
+        for m, branches in enumerate(members):
+            for b, branch in enumerate(branches):
+                w, bias = branch[i]
+                if i == depth:
+                    w, bias = _rows(w, n_out), _rows(bias, n_out)
+                stack[m, b, : w.shape[0], : w.shape[1]] = w
+                stack[m, b, : w.shape[0], -1] = bias
+        if i == 0 or i == depth == 0:  # on the raw features: one 2-D map for all members
+            flat = stack.reshape(-1, size + 1)
+            out.append(np.asfortranarray(flat) if i < depth else np.ascontiguousarray(flat))
+        else:  # column-major blocks: contiguous over rows within each (member, branch)
+            out.append(np.ascontiguousarray(stack.swapaxes(-1, -2)).swapaxes(-1, -2))
+    return out
+
+
+def _rows(a: np.ndarray, n: int) -> np.ndarray:
+    """An output map's weights (or bias) with zero rows appended up to ``n`` (a model without ln-Re coupling in a
+    stack with it: its g is zero)."""
+    return np.concatenate([a, np.zeros((n - a.shape[0], *a.shape[1:]))]) if a.shape[0] < n else a
 
 
 # ------------------------------------------------------------------------------------------------ batch evaluation
@@ -437,22 +530,19 @@ class StackedForward:
         row_bytes = 2 * self.n_members * (h + 1) * self.dtype.itemsize
         rows = np.clip(CHUNK_BYTES // max(row_bytes, 1), CHUNK_ROWS_MIN, CHUNK_ROWS_MAX)
         self.chunk_rows = int(max(rows // self.block_cols, 1) * self.block_cols)
-        # the single-query path always runs in float64 (its cost is call overhead, not arithmetic)
-        self._single: tuple = self._single_maps() if self.dtype == np.float64 else StackedForward(members)._single
+        # the single-query path (residuals of every member, member-major) always runs in float64: its cost is call
+        # overhead, not arithmetic; one member's is that model's own (one copy of its maps)
+        self.single_query = members[0].single_query if self.n_members == 1 else SingleQuery(members)
+        self.single = self.single_query.residuals
 
     def astype(self, dtype) -> StackedForward:
         """The same members evaluated in ``dtype`` (float64 or float32; see the class docstring for float32's
-        accuracy). The single-query path stays float64 either way."""
-        return self if np.dtype(dtype) == self.dtype else StackedForward(self.members, dtype=dtype)
-
-    def _single_maps(self) -> tuple:
-        """(first, hidden, last, shape, act) of ``single``: the float64 stacked maps, the first one flattened so
-        all members' and branches' first layers are one mat-vec."""
-        if not self.depth:  # one affine map: all members and branches in one mat-vec
-            return None, (), self._last.reshape(-1, self._last.shape[-1]), None, _identity
-        first = self._hidden[0]
-        act = np.tanh if self.activation_name == "tanh" else partial(_in_place, self._act, self._needs_scratch)
-        return first.reshape(-1, first.shape[-1]), self._hidden[1:], self._last, (*first.shape[:-1], 1), act
+        accuracy). The single-query path stays float64 either way (the same ``SingleQuery``)."""
+        if np.dtype(dtype) == self.dtype:
+            return self
+        other = StackedForward(self.members, dtype=dtype)
+        other.single_query, other.single = self.single_query, self.single
+        return other
 
     @property
     def flops_per_query(self) -> int:
@@ -577,27 +667,6 @@ class StackedForward:
             yield start, stop, scratch if layout == (rows, cols) else self._shrink(scratch, *layout)
 
     # ------------------------------------------------------------------------------------------- public
-    def single(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> list[float]:
-        """Residuals of every member for one query (Python floats in, floats out), member-major:
-        ``[lift_0, drag_0, lift_1, drag_1, ...]``; float64 whatever ``dtype`` is, equal to ``residuals``.
-
-        Each layer is one NumPy call for all members and both branches (a stacked ``matmul``), so a K-member
-        ensemble costs about as many calls as one model.
-        """
-        x = _single_features(alpha_deg, camber, log_re, cl_phys)
-        first, hidden, last, shape, act = self._single
-        if first is None:
-            out = last.dot(x)
-        else:
-            h = act(first.dot(x)).reshape(shape)
-            for w in hidden:
-                h = act(np.matmul(w, h))
-            out = np.matmul(last, h)
-        values = out.ravel().tolist()
-        if self.re_linear:  # (f, g) per member and branch: residual f + ln Re * g
-            return [f + log_re * g for f, g in zip(values[0::2], values[1::2])]
-        return values
-
     def residuals(self, features: np.ndarray, threads: int | None = None) -> np.ndarray:
         """(N, F) raw features -> (K, N, 2) residuals of each member (float64)."""
         features = np.asarray(features, dtype=np.float64)

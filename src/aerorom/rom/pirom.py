@@ -18,14 +18,15 @@ from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.features import CD_FLOOR, branch_columns, feature_names
 from aerorom.rom.forward import NumpyForward
 from aerorom.rom.forward import warm_up as warm_up_batch
-from aerorom.rom.query import INPUT_NAMES, VALID_RANGE, EnvelopePolicy, as_envelope, bad_input
+from aerorom.rom.query import EnvelopePolicy, as_envelope
 
 STATE_FILE = "pirom.pt"
 META_FILE = "meta.json"
 FORMAT_VERSION = 1
 # Array queries up to this many go through the scalar path one by one (~4 us each) instead of a batch pass.
 SCALAR_LOOP_MAX = 6
-(_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
+# Scalar queries that end load's warm-up (see warm_up): measured on iteration2, ~30 us in all
+WARM_UP_QUERIES = 20
 
 
 class PIROM(EnvelopePolicy):
@@ -63,7 +64,6 @@ class PIROM(EnvelopePolicy):
             self.forward = NumpyForward(
                 state, scalers, lift_cols, drag_cols, self.config["depth"], self.config["activation"], re_col
             )
-        self._envelope_bounds = tuple(self.envelope[name] for name in INPUT_NAMES)
 
     @property
     def name(self) -> str:
@@ -74,7 +74,7 @@ class PIROM(EnvelopePolicy):
         shape = a.shape
         a, c, r = a.ravel(), c.ravel(), r.ravel()
         if a.size <= SCALAR_LOOP_MAX:  # a batch pass has ~30 us of fixed cost
-            pairs = [self._predict_scalar(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]
+            pairs = [self._predict_valid(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]  # checked above
             return np.array([p[0] for p in pairs]).reshape(shape), np.array([p[1] for p in pairs]).reshape(shape)
         if self.forward is None:
             cl, cd = self.physics.predict(a, c, r)
@@ -82,17 +82,13 @@ class PIROM(EnvelopePolicy):
             cl, cd = self.forward.stacked.predict(a, c, r, self.physics, self.positive_drag)
         return cl.reshape(shape), cd.reshape(shape)
 
-    def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:  # comparisons are False for NaN: rejects NaN and inf too
-            raise bad_input("alpha_deg", alpha_deg)
-        if not _CAMBER_LO <= camber <= _CAMBER_HI:
-            raise bad_input("camber", camber)
-        if not _RE_LO <= re <= _RE_HI:
-            raise bad_input("re", re)
-        cl, cd = self.physics.predict_scalar(alpha_deg, camber, re)
+    def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        """(CL, CD) of one plausible float query (the control loop's path: no NumPy call outside the network)."""
+        log_re = math.log(re)  # one logarithm for the physics drag and the network's input
+        cl, cd = self.physics.predict_scalar_log(alpha_deg, camber, log_re)
         if self.forward is None:
             return cl, cd
-        r_cl, r_cd = self.forward.single(alpha_deg, camber, math.log(re), cl)
+        r_cl, r_cd = self.forward.single(alpha_deg, camber, log_re, cl)
         if self.positive_drag:
             return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
         return cl + r_cl, cd + r_cd
@@ -174,7 +170,7 @@ class PIROM(EnvelopePolicy):
             state=state,
             metrics=meta.get("metrics"),
         )
-        _warm_up(rom)
+        warm_up(rom, rom.forward is not None)
         return rom
 
 
@@ -182,18 +178,21 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _warm_up(rom: PIROM) -> None:
-    """Run both prediction paths once, so the caller's first query is as fast as the rest: the first call
-    otherwise pays one-off costs (~40-80 us: NumPy/BLAS dispatch set-up on first use, the thread pool and the
-    BLAS controller of the batch path)."""
-    (a0, a1), (c0, c1), (r0, r1) = rom._envelope_bounds
-    alpha = min(max(0.5 * (a0 + a1), _ALPHA_LO), _ALPHA_HI)  # the envelope's centre, as a valid query
-    camber = min(max(0.5 * (c0 + c1), _CAMBER_LO), _CAMBER_HI)
-    re = min(max(math.sqrt(max(r0, _RE_LO) * max(r1, _RE_LO)), _RE_LO), _RE_HI)
-    if rom.forward is not None:
+def warm_up(model: EnvelopePolicy, network: bool) -> None:
+    """Run the prediction paths of a just-loaded model (a PIROM or an ensemble) on its envelope's centre, so the
+    caller's first query is as fast as the rest. The first calls otherwise pay one-off costs: NumPy/BLAS dispatch
+    set-up, the thread pool and the BLAS controller of the batch path (``network``), the single-query path's
+    per-thread buffers, and Python's own warm-up (3.11 specialises a function's bytecode only after it has run a
+    few times, so a handful of scalar calls is not enough). The queries lie inside the envelope: ``outside_count``
+    and every other attribute a user sees stay as they were."""
+    (a0, a1), (c0, c1), (r0, r1) = model._valid_bounds  # the float fast path's box
+    if not (a0 <= a1 and c0 <= c1 and r0 <= r1):  # an envelope beyond the plausible range: no fast path to warm
+        return
+    alpha, camber, re = 0.5 * (a0 + a1), 0.5 * (c0 + c1), math.sqrt(r0 * r1)
+    if network:
         warm_up_batch()
     n = 4 * SCALAR_LOOP_MAX  # a batch pass, then the small-array path
-    rom.predict(np.full(n, alpha), np.full(n, camber), np.full(n, re))
-    rom.predict(np.array(alpha), np.array(camber), np.array(re))
-    for _ in range(3):  # the scalar path last: the control loop's next call finds it hot; one call is not enough
-        rom.predict(alpha, camber, re)
+    model.predict(np.full(n, alpha), np.full(n, camber), np.full(n, re))
+    model.predict(np.array(alpha), np.array(camber), np.array(re))
+    for _ in range(WARM_UP_QUERIES):  # the scalar path last: the control loop's next call finds it hot
+        model.predict(alpha, camber, re)

@@ -66,10 +66,24 @@ class OutsideEnvelope(ValueError):
     """A query outside the model's envelope under the ``raise`` policy."""
 
 
+(_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
+
+
 def bad_input(name: str, value: object) -> ValueError:
     lo, hi = VALID_RANGE[name]
     hint = " (camber is a fraction of chord: 0.02 for 2%)" if name == "camber" else ""
     return ValueError(f"{name}={value!r} is not a valid query: must be finite and within [{lo:g}, {hi:g}]{hint}")
+
+
+def check_scalar(alpha_deg: float, camber: float, re: float) -> None:
+    """:func:`check_query`'s plausibility check on three floats, with plain comparisons (no array set-up); they are
+    False for NaN, so NaN and infinities are rejected too."""
+    if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:
+        raise bad_input("alpha_deg", alpha_deg)
+    if not _CAMBER_LO <= camber <= _CAMBER_HI:
+        raise bad_input("camber", camber)
+    if not _RE_LO <= re <= _RE_HI:
+        raise bad_input("re", re)
 
 
 def check_query(alpha_deg, camber, re, plausible: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -168,17 +182,18 @@ def outside_error(envelope: Envelope, a: np.ndarray, c: np.ndarray, r: np.ndarra
 class EnvelopePolicy:
     """``predict`` / ``coefficients`` / ``in_envelope`` of a trained section model, with the envelope policy.
 
-    Subclasses set :attr:`envelope` through :meth:`_set_envelope` and implement ``_predict_scalar(a, c, r)`` (Python
-    floats inside the envelope -> (cl, cd) floats) and ``_predict_checked(a, c, r)`` (checked, broadcast arrays ->
-    (cl, cd) arrays of their shape). :attr:`outside` is the default policy of :meth:`predict`;
-    :attr:`outside_count` counts the queries answered outside the envelope (clipped, NaN or extrapolated) since the
-    model was built or the count was reset.
+    Subclasses set :attr:`envelope` through :meth:`_set_envelope` and implement ``_predict_valid(a, c, r)`` (Python
+    floats already checked plausible -> (cl, cd) floats; ``_predict_scalar`` is it with the check) and
+    ``_predict_checked(a, c, r)`` (checked, broadcast arrays -> (cl, cd) arrays of their shape). :attr:`outside`
+    is the default policy of :meth:`predict`; :attr:`outside_count` counts the queries answered outside the
+    envelope (clipped, NaN or extrapolated) since the model was built or the count was reset.
     """
 
     envelope: Envelope
     outside_count: int = 0
     _outside: str = "raise"
     _bounds: tuple[tuple[float, float], ...]
+    _valid_bounds: tuple[tuple[float, float], ...]
 
     @property
     def outside(self) -> str:
@@ -192,9 +207,20 @@ class EnvelopePolicy:
     def _set_envelope(self, envelope: Envelope) -> None:
         self.envelope = envelope
         self._bounds = widened(envelope)
+        # the float fast path's box: the widened envelope within VALID_RANGE, so one set of comparisons makes both
+        # checks (a query outside it goes to _scalar_outside, which tells an implausible input from an outside one)
+        self._valid_bounds = tuple(
+            (max(lo, VALID_RANGE[k][0]), min(hi, VALID_RANGE[k][1])) for k, (lo, hi) in zip(INPUT_NAMES, self._bounds)
+        )
         self.outside_count = 0
 
     def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        """(cl, cd) of one float query: a ValueError for an implausible input (:func:`check_scalar`), else
+        :meth:`_predict_valid`."""
+        check_scalar(alpha_deg, camber, re)
+        return self._predict_valid(alpha_deg, camber, re)
+
+    def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         raise NotImplementedError
 
     def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -208,11 +234,11 @@ class EnvelopePolicy:
         inputs (camber in percent, alpha beyond +-90 deg) are always a ValueError naming the input.
         """
         if type(alpha_deg) is float and type(camber) is float and type(re) is float:
-            (a0, a1), (c0, c1), (r0, r1) = self._bounds
+            (a0, a1), (c0, c1), (r0, r1) = self._valid_bounds  # inside the envelope and plausible
             if a0 <= alpha_deg <= a1 and c0 <= camber <= c1 and r0 <= re <= r1:  # False for NaN as well
                 if outside is not None and outside not in OUTSIDE_POLICIES:
                     check_policy(outside)  # a misspelt policy is an error even where it is not needed
-                return self._predict_scalar(alpha_deg, camber, re)
+                return self._predict_valid(alpha_deg, camber, re)
             return self._scalar_outside(alpha_deg, camber, re, outside)
         a, c, r = check_query(alpha_deg, camber, re)
         ok = inside(self.envelope, a, c, r)
@@ -232,12 +258,10 @@ class EnvelopePolicy:
         return cl, cd
 
     def _scalar_outside(self, alpha_deg: float, camber: float, re: float, outside: str | None) -> tuple[float, float]:
-        """A float query outside the envelope, without the array path's set-up cost."""
+        """A float query outside the fast path's box (implausible, or outside the envelope), without the array
+        path's set-up cost."""
+        check_scalar(alpha_deg, camber, re)
         values = (alpha_deg, camber, re)
-        for name, value in zip(INPUT_NAMES, values):
-            lo, hi = VALID_RANGE[name]
-            if not lo <= value <= hi:  # False for NaN and inf
-                raise bad_input(name, value)
         policy = self._outside if outside is None else check_policy(outside)
         if policy == "raise":
             a, c, r = (np.array(v) for v in values)

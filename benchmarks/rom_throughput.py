@@ -28,6 +28,7 @@ Peak memory is tracemalloc's peak during one call, above what was allocated befo
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -218,33 +219,55 @@ def _predict_torch_f32(net, rom, a, c, r):
 
 
 # --------------------------------------------------------------------------------------------- measurements
+FIRST_CALL_RUNS = 3  # fresh processes per model; each figure is their median (one call is one noisy sample)
+
+
 def first_call(model_dir: Path) -> dict:
-    """Fresh process: load, then time the first, second and 1000th single query (run via --first-call)."""
+    """Fresh processes: load, then time the first, second and later single queries (run via --first-call)."""
     code = [sys.executable, str(Path(__file__).resolve()), "--first-call", str(model_dir)]
-    out = subprocess.run(code, capture_output=True, text=True, check=True, env=os.environ.copy(), timeout=300)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    runs = []
+    for _ in range(FIRST_CALL_RUNS):
+        out = subprocess.run(code, capture_output=True, text=True, check=True, env=os.environ.copy(), timeout=300)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    return {key: float(np.median([run[key] for run in runs])) for key in runs[0]} | {"runs": len(runs)}
 
 
 def _first_call_child(model_dir: str) -> None:
-    t = time.perf_counter()
-    rom = load_model(model_dir)
-    load_s = time.perf_counter() - t
-    a, c, r = single_case(rom.envelope)
-    times = []
-    for i in range(1000):
-        t = time.perf_counter()
-        rom.predict(a + 1e-3 * i, c, r)
-        times.append(time.perf_counter() - t)
-    t = time.perf_counter()
-    rom.predict(np.full(20000, a), np.full(20000, c), np.full(20000, r))
-    first_batch = time.perf_counter() - t
+    """Time the first single queries after load. The first two are timed in straight-line code right after load:
+    a timing loop's own first pass (its bytecode not yet specialised) costs ~3 us, and building the queries
+    beforehand would evict from the caches what load left there. The garbage collector is off, as ``timeit`` has
+    it for the steady figures (a collection falling into the first call, 40-100 us after torch's import, is not
+    the model's)."""
+    gc.disable()
+    try:
+        clock = time.perf_counter
+        t = clock()
+        rom = load_model(model_dir)
+        load_s = clock() - t
+        a, c, r = single_case(rom.envelope)
+        t = clock()
+        rom.predict(a, c, r)
+        first = clock() - t
+        t = clock()
+        rom.predict(a + 1e-3, c, r)
+        second = clock() - t
+        steady = [0.0] * 1000
+        for i in range(len(steady)):
+            t = clock()
+            rom.predict(a + 1e-3 * i, c, r)
+            steady[i] = clock() - t
+        t = clock()
+        rom.predict(np.full(20000, a), np.full(20000, c), np.full(20000, r))
+        first_batch = clock() - t
+    finally:
+        gc.enable()
     print(
         json.dumps(
             {
                 "load_ms": load_s * 1e3,
-                "first_us": times[0] * 1e6,
-                "second_us": times[1] * 1e6,
-                "steady_median_us": float(np.median(times[100:])) * 1e6,
+                "first_us": first * 1e6,
+                "second_us": second * 1e6,
+                "steady_median_us": float(np.median(steady[100:])) * 1e6,
                 "first_batch_20k_us_per_query": first_batch / 20000 * 1e6,
             }
         )

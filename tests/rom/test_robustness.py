@@ -340,3 +340,32 @@ def test_the_policy_survives_save_and_load_as_the_safe_default(rom, tmp_path):
     assert loaded.outside == "raise"  # a setting of the session, not of the file: a loaded model starts safe
     with pytest.raises(OutsideEnvelope):
         loaded.predict(*FAR)
+
+
+def test_an_envelope_beyond_the_plausible_range_still_refuses_implausible_float_queries(enveloped):
+    """The float fast path checks the envelope and plausibility with one box, their intersection: a query inside
+    a (too wide) envelope but implausible is an error naming the input, as it is on the array path."""
+    enveloped._set_envelope({**enveloped.envelope, "camber": (-0.5, 0.5)})  # wider than VALID_RANGE's +-0.2
+    for policy in OUTSIDE_POLICIES:
+        with pytest.raises(ValueError, match=r"camber=0.3 is not a valid query.*fraction of chord"):
+            enveloped.predict(5.0, 0.3, 5e5, outside=policy)
+        with pytest.raises(ValueError, match=r"camber=0.3 is not a valid query"):
+            enveloped.predict(np.full(3, 5.0), 0.3, 5e5, outside=policy)
+    a, _, r = _inside_point(enveloped)
+    cl, cd = enveloped.predict(a, 0.1, r)
+    want = enveloped.predict(np.full(2, a), np.full(2, 0.1), np.full(2, r))
+    assert (cl, cd) == pytest.approx((want[0][0], want[1][0]), rel=0, abs=1e-12)
+    assert enveloped.outside_count == 0
+
+
+@pytest.mark.parametrize("kind", ["pirom", "ensemble"])
+def test_load_warms_up_without_changing_what_a_user_sees(rom, other_rom, tmp_path, kind):
+    """load runs the prediction paths once (so the first query is not slower than the rest) on in-envelope queries:
+    the count of outside answers and the policy are those of a fresh model, and predictions are the saved model's."""
+    model = copy.deepcopy(rom) if kind == "pirom" else PIROMEnsemble([rom, other_rom], seeds=[0, 1])
+    model.save(tmp_path / "m")
+    loaded = (PIROM if kind == "pirom" else PIROMEnsemble).load(tmp_path / "m")
+    assert loaded.outside_count == 0 and loaded.outside == "raise"
+    q = _inside_point(loaded)
+    assert loaded.predict(*q) == pytest.approx(model.predict(*q), rel=0, abs=1e-12)
+    assert loaded.outside_count == 0

@@ -196,7 +196,7 @@ class SingleQuery:
     floats) -> the residuals of every member as a list of floats, member-major ``[lift_0, drag_0, lift_1, ...]``,
     equal to ``StackedForward.residuals`` to rounding (~1e-15).
 
-    Its cost is NumPy call overhead (~0.4 us a call), not arithmetic, so every layer is one product and one
+    Its cost is NumPy call overhead (~0.4-0.6 us a call here), not arithmetic, so every layer is one product and one
     activation for all members and both branches, and nothing is allocated: the products and activations write
     into this thread's preallocated buffers (``out=``; a per-thread set keeps concurrent callers apart), and the
     features go in and the results come out through memoryviews (an item costs a third of an ndarray item).
@@ -209,8 +209,9 @@ class SingleQuery:
     There is no bias neuron: each (member, branch) input vector ends with a constant 1.0 that carries the next
     map's bias, and the products write only the rows before it (a view), so it is set once and never overwritten.
     The first and hidden maps are stored column-major: OpenBLAS's column-major gemv runs in whole 8-double vectors
-    when the row count is a multiple of 8, as ``2 * width`` is for the deployed widths (64 rows: ~0.7 us a product
-    against ~1.1 us for the 65 a bias neuron made).
+    when the row count is a multiple of 8, as ``2 * width`` is for the deployed widths (measured: 64 x 65 ~0.8 us a
+    product against ~1.1-1.3 us for the 65 x 65 a bias neuron made; the first map 640 x 5 of the wing ensemble
+    1.3 us column-major against 3.1 us row-major).
     """
 
     def __init__(self, members: Sequence[NumpyForward]):
@@ -288,11 +289,13 @@ class SingleQuery:
             mul(w, h, z)
             act(a, y)
         product(last, src, out)
-        v = values.tolist()
         if self.re_linear:  # (f, g) per member and branch: residual f + ln Re * g
-            pairs = iter(v)
+            if self.n_members == 1:  # one model, unpacked: ~0.3 us less than the pairing below
+                f_cl, g_cl, f_cd, g_cd = values.tolist()
+                return [f_cl + log_re * g_cl, f_cd + log_re * g_cd]
+            pairs = iter(values.tolist())
             return [f + log_re * g for f, g in zip(pairs, pairs)]
-        return v
+        return values.tolist()
 
 
 def _augment(w: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -25,7 +25,8 @@ META_FILE = "meta.json"
 FORMAT_VERSION = 1
 # Array queries up to this many go through the scalar path one by one (~4 us each) instead of a batch pass.
 SCALAR_LOOP_MAX = 6
-# Scalar queries that end load's warm-up (see warm_up): measured on iteration2, ~30 us in all
+# Scalar queries that end load's warm-up (see warm_up): with 3, the 3rd-5th query after load still took ~2x a
+# steady one (Python specialising the path's bytecode); 20 cost ~0.1-0.2 ms of a load of ~1.5 s
 WARM_UP_QUERIES = 20
 
 

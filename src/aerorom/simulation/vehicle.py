@@ -397,25 +397,34 @@ class Vehicle:
         """``forces`` for a given lateral force fy (N) instead of a curvature (the ODE's driver picks fy)."""
         q = 0.5 * self.rho * airspeed * abs(airspeed)
         wing_cla = self.wing_area * cl_wing
+        grips = self._grip(q, fy, wing_cla, a_x)
+        fy_max = abs(fy) / max(grips[0], grips[1]) if fy != 0 else math.inf
+        return self._car_forces(q, fy, wing_cla, cd_wing, grips, fy_max, self.drive_force(speed))
+
+    def _car_forces(self, q, fy, wing_cla, cd_wing, grips, fy_max, drive) -> CarForces:
+        """CarForces from the dynamic pressure q [Pa], the lateral force fy [N], the wing's lift area wing_cla [m^2]
+        and drag coefficient, the axles' grips (Vehicle._grip's five), the lateral limit fy_max [N] and the power
+        unit's force drive [N]: floats (forces_fy) or arrays (forces_along) alike, with the same operations."""
         downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
         wing_drag = q * self.wing_area * cd_wing
         normal = self.mass * self.g + downforce
-        u_f, u_r, traction, braking, brake_max = self._grip(q, fy, wing_cla, a_x)
-        fy_max = abs(fy) / max(u_f, u_r) if fy != 0 else math.inf
-        return CarForces(
-            downforce,
-            q * self.body_cda + wing_drag,
-            wing_drag,
-            normal,
-            fy,
-            fy_max,
-            brake_max,
-            traction,
-            braking,
-            self.drive_force(speed),
-            self.cfg.rolling_resistance * normal,
-            u_f,
-            u_r,
+        u_f, u_r, traction, braking, brake_max = grips
+        return CarForces._make(  # of floats, or of arrays (each field then holds the values of every element)
+            (
+                downforce,
+                q * self.body_cda + wing_drag,
+                wing_drag,
+                normal,
+                fy,
+                fy_max,
+                brake_max,
+                traction,
+                braking,
+                drive,
+                self.cfg.rolling_resistance * normal,
+                u_f,
+                u_r,
+            )
         )
 
     def accel_limit(
@@ -473,37 +482,13 @@ class Vehicle:
         speed, airspeed, kappa, cl_wing, cd_wing, a_x = np.broadcast_arrays(
             *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x))
         )
-        m = self.mass
-        fy = m * speed * speed * kappa
+        fy = self.mass * speed * speed * kappa
         q = 0.5 * self.rho * airspeed * np.abs(airspeed)
         wing_cla = self.wing_area * cl_wing
-        downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
-        wing_drag = q * self.wing_area * cd_wing
-        normal = m * self.g + downforce
-        fy_abs = np.abs(fy)
         flat = (np.ascontiguousarray(x.ravel()) for x in (q, fy, wing_cla, a_x))
-        u_f, u_r, traction, braking, brake_max = kernels.grips_along(self._kernel_constants, *flat).reshape(
-            (5, *q.shape)
-        )
-        worst = np.maximum(u_f, u_r)
-        fy_max = np.where(fy != 0, fy_abs / np.where(fy != 0, worst, 1.0), math.inf)
-        return CarForces._make(  # a CarForces of arrays: each field holds the floats of every element
-            (
-                downforce,
-                q * self.body_cda + wing_drag,
-                wing_drag,
-                normal,
-                fy,
-                fy_max,
-                brake_max,
-                traction,
-                braking,
-                self.drive_forces(speed),
-                self.cfg.rolling_resistance * normal,
-                u_f,
-                u_r,
-            )
-        )
+        grips = kernels.grips_along(self._kernel_constants, *flat).reshape((5, *q.shape))
+        fy_max = np.where(fy != 0, np.abs(fy) / np.where(fy != 0, np.maximum(grips[0], grips[1]), 1.0), math.inf)
+        return self._car_forces(q, fy, wing_cla, cd_wing, tuple(grips), fy_max, self.drive_forces(speed))
 
     def grip_usage(self, f: CarForces, fx: float) -> float:
         """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral

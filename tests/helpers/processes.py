@@ -49,11 +49,19 @@ ROM_SEARCH_SPACE = frozenset(
 )
 
 
+def _default_sigint() -> None:
+    # a terminal user's process starts with Ctrl-C at its default (Python turns it into KeyboardInterrupt); a test
+    # run started in the background (`nohup ... &`) ignores SIGINT, and its children would inherit that
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def spawn(args: list[str], cwd: Path, **popen: object) -> subprocess.Popen:
-    """A process of the project's own commands with a clean environment, no stdin, and its output discarded
-    unless ``popen`` says otherwise (e.g. ``stderr=subprocess.PIPE``, ``start_new_session=True``)."""
+    """A process of the project's own commands with a clean environment, no stdin, Ctrl-C at its default and its
+    output discarded unless ``popen`` says otherwise (e.g. ``stderr=subprocess.PIPE``, ``start_new_session=True``)."""
     options: dict = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, **popen}
-    return subprocess.Popen(args, cwd=cwd, env=clean_env(), stdin=subprocess.DEVNULL, **options)
+    return subprocess.Popen(
+        args, cwd=cwd, env=clean_env(), stdin=subprocess.DEVNULL, preexec_fn=_default_sigint, **options
+    )
 
 
 def cli(app: str, *args: str, cwd: Path, timeout: float = 300, **env: str) -> subprocess.CompletedProcess:

@@ -9,12 +9,21 @@ vars:
   # model variant -> the model config it inherits from (Hydra defaults), so a change there re-trains it too, and the
   # dataset it is trained and tested on: `paper` reproduces the source study (test = unseen Re 1e6), `wing` is the
   # model the lap deploys (test = held-out cambers and Reynolds numbers inside the wing's operating range)
+  # `trained` are fitted to their dataset (stage train); `variants` are every model evaluated: those plus `wing`,
+  # distilled from the seed ensemble `wing_ensemble` (stage distill). DVC's vars cannot merge two dicts, hence both.
+  - trained:
+      physics: {base: iteration2, dataset: paper}
+      iteration1: {base: iteration1, dataset: paper}
+      iteration2: {base: iteration2, dataset: paper}
+      tuned: {base: iteration2, dataset: paper}
+      wing_ensemble: {base: iteration2, dataset: wing}
   - variants:
       physics: {base: iteration2, dataset: paper}
       iteration1: {base: iteration1, dataset: paper}
       iteration2: {base: iteration2, dataset: paper}
       tuned: {base: iteration2, dataset: paper}
-      wing: {base: iteration2, dataset: wing}
+      wing_ensemble: {base: iteration2, dataset: wing}
+      wing: {base: wing_ensemble, dataset: wing}
   # conf/experiment/<name>.yaml: which ROM and controller each iteration of the study uses
   - experiments: [fixed, drs, iteration1, iteration2, iteration3, iteration4]
   # real circuits (racing lines in shared/tracks beside the clone), driven by the F1-like car with the fast
@@ -110,7 +119,7 @@ stages:
           cache: false
 
   train:
-    foreach: ${variants}
+    foreach: ${trained}
     do:
       cmd: aerorom-train model=${key} dataset=${item.dataset}
       deps:
@@ -134,6 +143,33 @@ stages:
         - reports/figures/rom/${key}/history.csv:
             x: epoch
             y: val_loss
+
+  # The deployed wing model: one network fitted to the seed ensemble's answers (model.teacher: wing_ensemble)
+  distill:
+    cmd: aerorom-train model=wing dataset=wing
+    deps:
+      - models/wing_ensemble
+      - data/processed/wing
+      - src/aerorom/data/tables.py
+      - src/aerorom/rom
+      - src/aerorom/apps/train.py
+    params:
+      - conf/model/wing.yaml:
+      - conf/model/wing_ensemble.yaml:
+      - conf/model/iteration2.yaml:
+      - conf/model/iteration1.yaml:
+      - conf/config.yaml:
+          - seed
+    outs:
+      - models/wing
+    metrics:
+      - metrics/train/wing.json:
+          cache: false
+    plots:
+      - reports/figures/rom/wing/training_history.png
+      - reports/figures/rom/wing/history.csv:
+          x: epoch
+          y: train_loss
 
   evaluate:
     foreach: ${variants}
@@ -316,15 +352,30 @@ stages:
       - models/iteration1
       - models/iteration2
       - models/tuned
+      - models/wing_ensemble
       - models/wing
     outs:
       - reports/throughput:
+          cache: false
+
+  # The wing model's test error beside interpolating the neighbouring polars (what the data themselves allow):
+  # per angle-of-attack band, and the estimate of XFOIL's own polar-to-polar scatter
+  floor:
+    cmd: python benchmarks/rom_data_floor.py --out metrics/floor/wing.json
+    deps:
+      - benchmarks/rom_data_floor.py
+      - data/processed/wing
+      - models/wing
+      - src/aerorom/rom
+    metrics:
+      - metrics/floor/wing.json:
           cache: false
 
   report:
     cmd: aerorom-report
     deps:
       - metrics/evaluate
+      - metrics/floor
       - metrics/simulate
       - reports/lap_compare
       - reports/lap_reference
@@ -371,6 +422,18 @@ plots:
       y_label: weighted MSE of standardised residuals
       y:
         reports/figures/rom/tuned/history.csv: [train_loss, val_loss]
+  - loss_wing_ensemble:
+      title: "wing_ensemble (first member) - training and validation loss"
+      x: epoch
+      y_label: weighted huber loss of standardised residuals
+      y:
+        reports/figures/rom/wing_ensemble/history.csv: [train_loss, val_loss]
+  - loss_wing:
+      title: "wing (distilled from wing_ensemble) - training loss on the teacher's answers"
+      x: epoch
+      y_label: weighted MSE of standardised residuals
+      y:
+        reports/figures/rom/wing/history.csv: [train_loss]
   - sprint_speed:
       title: "sprint - speed (m/s) over distance (m)"
       x: s

@@ -1,13 +1,15 @@
 # @package _global_
 # Optuna search over the PI-ROM residual network, through the train app:
 #   aerorom-train -m hparams_search=rom_optuna [model=iteration2] [hydra.sweeper.n_trials=20]
-# The wing model's sweep (the search space is given on the command line, replacing `params` below key by key):
-#   aerorom-train -m hparams_search=rom_optuna dataset=wing model=wing tracking=none hydra.sweeper.n_trials=10 \
+# The wing ensemble's sweep (one member per trial; the search space is given on the command line, replacing `params`
+# below key by key; stage 4 of conf/model/wing_ensemble.yaml, run as two workers sharing the study):
+#   aerorom-train -m hparams_search=rom_optuna dataset=wing model=wing_ensemble tracking=none hydra.sweeper.n_trials=7 \
 #     hydra.sweeper.sampler.n_startup_trials=5 hydra.sweeper.storage=sqlite:///outputs/optuna/rom_wing.db \
-#     hydra.sweep.dir=outputs/optuna/multirun model.activation=tanh 'model.width=choice(32,48,64)' \
-#     'model.depth=choice(2,3)' 'model.lr=tag(log,interval(1e-3,1e-2))' 'model.weight_decay=tag(log,interval(1e-9,1e-5))' \
-#     'model.epochs=choice(300,600,900)' 'model.batch_size=choice(128,256)' 'model.cd_loss_weight=choice(1.0,2.0,4.0)' \
-#     'model.lift_cl_phys=choice(true,false)'
+#     hydra.sweeper.study_name=rom_wing_stage4 hydra.sweep.dir=outputs/optuna/multirun_stage4_w1 \
+#     model.ensemble_size=1 model.refit_with_val=false model.loss=huber 'model.width=choice(64,96)' \
+#     'model.lr=tag(log,interval(2e-3,8e-3))' 'model.weight_decay=tag(log,interval(1e-8,1e-5))' \
+#     'model.epochs=choice(600,1200)' 'model.lbfgs_steps=choice(500,1000,2000,3000)' \
+#     'model.huber_delta=tag(log,interval(0.01,0.2))'
 # The objective is what aerorom-train returns: the validation objective (val CL + CD range-normalised MAPE, %);
 # the test split is never looked at. Trials persist in the Optuna storage, so a stopped sweep resumes where it was
 # and several workers (processes or machines) can share one study (see README: scaling out).

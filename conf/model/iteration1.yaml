@@ -20,6 +20,9 @@ epochs: 3000
 batch_size: 0
 cl_loss_weight: 1.0
 cd_loss_weight: 1.0
+loss: mse
+huber_delta: 0.05
+lbfgs_steps: 0
 eval_every: 10
 # alpha range [deg] of the physics least-squares fit (the formulas model attached flow)
 attached_alpha_min_deg: -5.0

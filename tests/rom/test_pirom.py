@@ -148,6 +148,49 @@ def test_lbfgs_phase_fits_tighter_than_adam_alone(data):
     assert both.metrics["train_cl_mae"] < adam.metrics["train_cl_mae"]
 
 
+def test_lbfgs_phase_recovers_from_an_overshooting_first_step():
+    # loss p^2 from p = 0.1: L-BFGS's first trial step (length 1 along -g/|g|) lands on p = -0.9, 81x the loss; the
+    # line search must shorten it. With torch's default evaluation budget it could not, and every step kept t = 0.
+    from aerorom.rom.train import _LbfgsPhase
+
+    module = torch.nn.Module()
+    module.p = torch.nn.Parameter(torch.tensor([0.1], dtype=torch.float64))
+    phase = _LbfgsPhase(module, lambda: module.p.square().sum(), weight_decay=0.0)
+    phase.step()
+    assert abs(module.p.item()) < 0.1
+    for _ in range(5):
+        phase.step()
+    assert abs(module.p.item()) < 1e-6
+
+
+def test_huber_loss_keeps_a_few_wild_points_from_pulling_the_fit(data):
+    # XFOIL's post-stall scatter, exaggerated: a few CL values thrown off by 0.5. The mse fit bends towards them
+    # everywhere around; the huber fit (linear tail) stays closer to the clean polars elsewhere.
+    train, val = data
+    wild = train.copy()
+    hit = wild.sample(n=max(3, len(wild) // 50), random_state=0).index
+    wild.loc[hit, "cl"] += 0.5
+    clean = train.drop(hit)
+    cfg = {**TINY, "epochs": 200}
+    errors = {}
+    for loss in ("mse", "huber"):
+        rom, _ = fit_pirom(wild, None, {**cfg, "loss": loss, "huber_delta": 0.05}, seed=0, progress=False)
+        cl, _ = rom.predict(clean["alpha_deg"].to_numpy(), clean["camber"].to_numpy(), clean["re"].to_numpy())
+        errors[loss] = float(np.abs(cl - clean["cl"].to_numpy()).mean())
+    assert errors["huber"] < 0.8 * errors["mse"], errors
+
+
+def test_training_runs_on_one_thread_and_restores_the_callers_setting():
+    from aerorom.rom.train import one_torch_thread
+
+    before = torch.get_num_threads()
+    with pytest.raises(RuntimeError, match="inside"):
+        with one_torch_thread():
+            assert torch.get_num_threads() == 1
+            raise RuntimeError("inside")
+    assert torch.get_num_threads() == before
+
+
 def test_refit_with_val_keeps_held_out_val_metrics(data):
     train, val = data
     plain = fit_pirom(train, val, {**TINY, "epochs": 60}, seed=0, progress=False)[0]

@@ -175,6 +175,8 @@ def test_an_edited_digest_is_refused(rom, tmp_path):
         ({"lr": -1.0}, "model.lr"),
         ({"name": "a/b"}, "model.name"),
         ({"epochs": 0}, "model.epochs"),
+        ({"loss": "l1"}, "model.loss"),
+        ({"loss": "huber", "huber_delta": 0.0}, "model.huber_delta"),
     ],
 )
 def test_bad_model_config_is_named(data, overrides, key):

@@ -1,6 +1,6 @@
 """The wing model type on a slice of the committed wing data: envelope, drag positivity and CL continuity on a dense
-grid, the seed ensemble (mean of its members, save/load round trip, single-query path), robust selection and
-determinism."""
+grid, the seed ensemble (mean of its members, save/load round trip, single-query path, members trained in parallel),
+the network distilled from it, robust selection and determinism."""
 
 from __future__ import annotations
 
@@ -14,20 +14,29 @@ from omegaconf import OmegaConf
 
 from aerorom.data.tables import read_table
 from aerorom.rom import PIROM
-from aerorom.rom.config import ModelConfig
+from aerorom.rom.config import ModelConfig, as_model_config
 from aerorom.rom.ensemble import MANIFEST_FILE, PIROMEnsemble, load_model
 from aerorom.rom.evaluation import drag_positivity, evaluate, lift_continuity
-from aerorom.rom.train import fit_ensemble, fit_pirom, select_check
+from aerorom.rom.train import distill_pirom, fit_ensemble, fit_pirom, select_check
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[2]
 WING = ROOT / "data" / "processed" / "wing"
-# the committed wing model's settings, made small enough for a test (a few seconds per fit)
-SMALL = {"width": 12, "depth": 2, "epochs": 30, "batch_size": 256, "lr": 0.01, "eval_every": 5}
+# the committed wing ensemble's settings, made small enough for a test (a few seconds per fit)
+SMALL = {
+    "width": 12,
+    "depth": 2,
+    "epochs": 30,
+    "lbfgs_steps": 10,
+    "batch_size": 256,
+    "lr": 0.01,
+    "eval_every": 5,
+    "ensemble_workers": 1,
+}
 
 
 def _wing_cfg(**overrides) -> dict:
-    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / "wing.yaml"))
+    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / "wing_ensemble.yaml"))
     assert isinstance(cfg, dict)
     cfg.pop("defaults", None)
     return {**cfg, **SMALL, **overrides}
@@ -55,7 +64,7 @@ def ensemble(members):
 
 
 def test_wing_config_is_valid_and_fixed_length():
-    cfg = ModelConfig(**_wing_cfg())
+    cfg = as_model_config(_wing_cfg())
     assert cfg.selection == "fixed" and cfg.ensemble_size >= 1 and cfg.re_coupling == "input"
 
 
@@ -144,6 +153,51 @@ def test_fit_ensemble_metrics_and_determinism(splits):
     assert first.metrics["val_objective"] > 0
 
 
+def test_members_trained_side_by_side_equal_those_trained_one_after_another(splits):
+    train, val, _ = splits
+    one, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10), seed=3, progress=False)
+    two, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10, ensemble_workers=2), seed=3, progress=False)
+    assert one.seeds == two.seeds == [3, 4] and one.metrics == two.metrics
+    for a, b in zip(one.members, two.members):  # same machine, one thread each: the same arithmetic
+        assert a.state.keys() == b.state.keys()
+        for key in a.state:
+            np.testing.assert_array_equal(a.state[key], b.state[key])
+
+
+def test_the_distilled_network_follows_its_teacher(ensemble, members, splits):
+    train, val, test = splits
+    cfg = _wing_cfg(
+        name="student",
+        teacher="teacher",
+        ensemble_size=1,
+        refit_with_val=False,
+        loss="mse",
+        epochs=150,
+        lbfgs_steps=100,
+        distill_points=3000,
+    )
+    student, _ = distill_pirom(ensemble, train, val, cfg, seed=0, progress=False)
+    assert student.envelope == ensemble.envelope and student.physics is ensemble.physics
+    assert student.metrics["val_objective"] == ensemble.metrics.get("val_objective", student.metrics["val_objective"])
+    a, c, r = (test[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    teacher_cl = ensemble.predict(a, c, r)[0]
+    to_student = np.abs(student.predict(a, c, r)[0] - teacher_cl).mean()
+    to_member = np.abs(members[0].predict(a, c, r)[0] - teacher_cl).mean()
+    assert to_student < to_member  # closer to the ensemble's answer than any one of its seeds
+    again, _ = distill_pirom(ensemble, train, val, cfg, seed=0, progress=False)
+    assert again.metrics == student.metrics  # seeded rows and training: the same student
+    assert drag_positivity(student, n_alpha=41, n_camber=9, n_re=9)["grid_cd_nonpositive"] == 0
+
+
+def test_a_teacher_with_an_ensemble_or_itself_is_refused():
+    with pytest.raises(ValueError, match=r"model\.teacher"):
+        as_model_config(_wing_cfg(teacher="wing_ensemble", ensemble_size=3))
+    with pytest.raises(ValueError, match=r"model\.teacher"):
+        as_model_config(_wing_cfg(name="wing", teacher="wing", ensemble_size=1, refit_with_val=False))
+    with pytest.raises(ValueError, match=r"model\.ensemble_workers"):
+        as_model_config(_wing_cfg(ensemble_workers=-1))
+
+
 def test_selection_modes():
     noisy = np.array([5.0, 3.0, 2.0, 1.5, 1.41, 1.40, 1.4001, 1.3999, 1.4002, 1.45, 1.5])
     assert select_check(noisy, "best") == 7
@@ -158,6 +212,6 @@ def test_selection_modes():
 
 def test_fixed_selection_keeps_the_last_state(splits):
     train, val, _ = splits
-    rom, history = fit_pirom(train, val, _wing_cfg(epochs=12, eval_every=4), seed=3, progress=False)
+    rom, history = fit_pirom(train, val, _wing_cfg(epochs=12, lbfgs_steps=0, eval_every=4), seed=3, progress=False)
     assert history["selected"].tolist() == [False, False, True]
     assert rom.metrics["best_epoch"] == 12

@@ -50,7 +50,11 @@ def test_stage_metrics_are_where_the_report_reads_them(stages):
     variants = {n.split("@")[1] for n in stages if n.startswith("evaluate@")}
     laps = {n: tuple(n.split("@")[1].split("-", 1)) for n in stages if n.startswith("simulate@")}
     laps.update({n: (n.split("@")[1], "sprint") for n in stages if n.startswith("sprint@")})
-    assert variants == {"physics", "iteration1", "iteration2", "tuned", "wing"}
+    assert variants == {"physics", "iteration1", "iteration2", "tuned", "wing_ensemble", "wing"}
+    trained = {n.split("@")[1] for n in stages if n.startswith("train@")}
+    assert trained == variants - {"wing"}  # the deployed wing model is distilled from the ensemble, not trained
+    assert "models/wing_ensemble" in {str(d.def_path) for d in stages["distill"].deps}
+    assert "metrics/train/wing.json" in metrics
     assert {f"metrics/evaluate/{v}.json" for v in variants} <= metrics
     assert len(laps) >= 6 * 6
     for name, (experiment, track) in laps.items():

@@ -10,6 +10,7 @@ from aerorom.rom.features import BASE_INPUTS, RE_COUPLINGS
 from aerorom.rom.forward import NUMPY_ACTIVATIONS
 
 SELECTIONS = ("best", "smoothed", "fixed")
+LOSSES = ("mse", "huber")
 
 
 @dataclass
@@ -39,6 +40,11 @@ class ModelConfig:
     batch_size: int = 0  # 0 = full batch
     cl_loss_weight: float = 1.0
     cd_loss_weight: float = 1.0
+    # "mse" on the standardised residuals, or "huber": quadratic (the same as mse) below `huber_delta` standardised
+    # units, linear above. XFOIL's post-stall points scatter from polar to polar far more than the attached ones
+    # (heavy tails); a linear tail keeps a few of them from pulling the fit everywhere else, and MAE is the score.
+    loss: str = "mse"
+    huber_delta: float = 0.05
     eval_every: int = 10  # epochs between validation checks (best-on-validation state is kept)
     attached_alpha_min_deg: float = -5.0  # alpha range used for the physics least-squares fit
     attached_alpha_max_deg: float = 10.0
@@ -51,8 +57,18 @@ class ModelConfig:
     selection: str = "best"
     # > 1: deploy a seed ensemble (rom.ensemble.PIROMEnsemble) of this many members, seeds seed, seed+1, ...
     ensemble_size: int = 1
+    # processes training the members side by side (each on one thread; the same weights as one after another);
+    # 0 = one per core, at most ensemble_size
+    ensemble_workers: int = 1
     selection_window: int = 5
     selection_tolerance: float = 0.02
+    # Knowledge distillation: the name of a trained model under models/ (a seed ensemble) this one is fitted to
+    # instead of to the data. Its training set is the teacher's predictions at the data's points (train + val) and
+    # at `distill_points` more drawn uniformly (seeded) over the teacher's envelope in alpha, camber and ln Re; the
+    # schedule is this config's own (epochs, lbfgs_steps, batch_size, loss). One network then carries the
+    # ensemble's averaged answer at one member's cost. Empty: fit the data.
+    teacher: str = ""
+    distill_points: int = 20000
 
     def __post_init__(self):
         require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
@@ -71,6 +87,8 @@ class ModelConfig:
             "model.re_coupling 'linear' needs 'log_re' in model.inputs",
         )
         require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
+        require(self.loss in LOSSES, f"model.loss must be one of {list(LOSSES)}, got '{self.loss}'")
+        require(self.huber_delta > 0, f"model.huber_delta must be > 0, got {self.huber_delta}")
         require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
         require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
         require(
@@ -94,6 +112,15 @@ class ModelConfig:
             f"model.selection '{self.selection}' unknown; choose from {list(SELECTIONS)}",
         )
         require(1 <= self.ensemble_size <= 32, f"model.ensemble_size must be in [1, 32], got {self.ensemble_size}")
+        require(self.ensemble_workers >= 0, f"model.ensemble_workers must be >= 0, got {self.ensemble_workers}")
+        require("/" not in self.teacher, f"model.teacher must be a plain folder name, got '{self.teacher}'")
+        require(
+            not self.teacher or (self.ensemble_size == 1 and self.residual and not self.refit_with_val),
+            "model.teacher (distillation) fits one network: it needs model.ensemble_size 1, model.residual true and "
+            "model.refit_with_val false",
+        )
+        require(self.teacher != self.name, f"model.teacher must name another model than this one ('{self.name}')")
+        require(self.distill_points >= 0, f"model.distill_points must be >= 0, got {self.distill_points}")
         require(self.selection_window >= 1, f"model.selection_window must be >= 1, got {self.selection_window}")
         require(
             self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"

@@ -6,7 +6,12 @@ split is never seen.
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import multiprocessing
+import os
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from typing import Any
 
@@ -30,6 +35,7 @@ from aerorom.rom.features import (
 from aerorom.rom.metrics import coefficient_metrics, objective
 from aerorom.rom.network import ResidualNetwork
 from aerorom.rom.pirom import PIROM
+from aerorom.rom.query import inside
 
 
 def envelope_of(df: pd.DataFrame) -> dict[str, tuple[float, float]]:
@@ -118,11 +124,24 @@ def fit_ensemble(
     """
     cfg = as_model_config(model_cfg)
     seeds = [seed + k for k in range(cfg.ensemble_size)]
-    members, history = [], pd.DataFrame()
-    for k, s in enumerate(seeds):
-        rom, h = fit_pirom(train_df, val_df, cfg, seed=s, progress=progress)
-        members.append(rom)
-        history = h if k == 0 else history
+    workers = cfg.ensemble_workers or (os.cpu_count() or 1)
+    workers = max(1, min(workers, len(seeds)))
+    if workers == 1:
+        fits = [fit_pirom(train_df, val_df, cfg, seed=s, progress=progress) for s in seeds]
+    else:
+        # one process per member (each trains on one thread, see one_torch_thread): spawned, so no worker inherits
+        # the parent's torch/OpenMP state; results come back in seed order
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = [pool.submit(fit_pirom, train_df, val_df, cfg, s, False) for s in seeds]
+            done = tqdm(
+                as_completed(futures), total=len(futures), desc=f"train {cfg.name} members", disable=not progress
+            )
+            for _ in done:
+                pass
+            fits = [f.result() for f in futures]
+    members = [rom for rom, _ in fits]
+    history = fits[0][1]
     ensemble = PIROMEnsemble(members, seeds)
     metrics = split_metrics(ensemble, train_df, "train")
     if val_df is not None and len(val_df):
@@ -146,6 +165,72 @@ def fit_ensemble(
     return ensemble, history
 
 
+def distill_pirom(
+    teacher: PIROM | PIROMEnsemble,
+    train_df: pd.DataFrame,
+    val_df: pd.DataFrame | None,
+    model_cfg: Any,
+    seed: int,
+    progress: bool = True,
+) -> tuple[PIROM, pd.DataFrame]:
+    """One PI-ROM fitted to ``teacher``'s answers (``model.teacher``): knowledge distillation.
+
+    The rows are the teacher's (CL, CD) at every data point (train + val) inside its envelope plus at
+    ``model.distill_points`` points drawn uniformly (seeded) over that envelope in alpha, camber and ln Re: between
+    and around the polars, where the data say nothing and the teacher's averaged answer is what is deployed. The
+    student keeps the teacher's physics baseline and envelope, so only the residual network is new.
+
+    Metrics: ``train_*`` / ``refit_*`` against the data (train; train + val); ``val_*`` and ``val_objective``
+    are the teacher's held-out figures when it has them (the student saw the teacher's answers at the val points,
+    so its own val figures would not be held out); ``distill_gap_*``: the student against the teacher on its rows.
+    """
+    cfg = as_model_config(model_cfg)
+    physics = teacher.physics  # an ensemble's is None if its members' baselines differ: then one is fitted below
+    train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
+    val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
+    seen = pd.concat([train_df, val_df], ignore_index=True) if val_df is not None else train_df
+    a, c, r = (seen[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    keep = inside(teacher.envelope, a, c, r)
+    rng = np.random.default_rng(seed)
+    (a0, a1), (c0, c1), (r0, r1) = (teacher.envelope[k] for k in ("alpha_deg", "camber", "re"))
+    n = cfg.distill_points
+    rows = pd.DataFrame(
+        {
+            "alpha_deg": np.concatenate([a[keep], rng.uniform(a0, a1, n)]),
+            "camber": np.concatenate([c[keep], rng.uniform(c0, c1, n)]),
+            "re": np.concatenate([r[keep], np.exp(rng.uniform(np.log(r0), np.log(r1), n))]),
+        }
+    )
+    rows["cl"], rows["cd"] = teacher.predict(
+        rows["alpha_deg"].to_numpy(), rows["camber"].to_numpy(), rows["re"].to_numpy(), outside="raise"
+    )
+    if physics is None:
+        physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
+            seen["alpha_deg"], seen["camber"], seen["re"], seen["cl"], seen["cd"]
+        )
+    student, history = _fit_once(rows, None, cfg, seed, progress, physics=physics, envelope=dict(teacher.envelope))
+    metrics = split_metrics(student, train_df, "train")
+    cl, cd = student.predict(rows["alpha_deg"].to_numpy(), rows["camber"].to_numpy(), rows["re"].to_numpy())
+    gap_cl, gap_cd = np.abs(cl - rows["cl"].to_numpy()), np.abs(cd - rows["cd"].to_numpy())
+    metrics.update(
+        distill_rows=float(len(rows)),
+        distill_gap_cl_mae=float(gap_cl.mean()),
+        distill_gap_cd_mae=float(gap_cd.mean()),
+        distill_gap_cl_max_abs=float(gap_cl.max()),
+        distill_gap_cd_max_abs=float(gap_cd.max()),
+    )
+    if val_df is not None:
+        metrics.update(split_metrics(student, seen, "refit"))
+        held_out = {k: v for k, v in teacher.metrics.items() if k.startswith(("val_", "member_"))}
+        if "val_objective" in held_out:
+            metrics.update(held_out)
+        else:
+            metrics.update(split_metrics(student, val_df, "val"))
+            metrics["val_objective"] = objective(metrics, "val")
+    student.metrics = metrics
+    return student, history
+
+
 def _fit_once(
     train_df: pd.DataFrame,
     val_df: pd.DataFrame | None,
@@ -153,11 +238,16 @@ def _fit_once(
     seed: int,
     progress: bool,
     stop_epoch: int | None = None,
+    physics: PhysicsBaseline | None = None,
+    envelope: dict | None = None,
 ) -> tuple[PIROM, pd.DataFrame]:
-    physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
-        train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
-    )
-    envelope, config = envelope_of(train_df), asdict(cfg)
+    """One fit on ``train_df``; ``physics`` and ``envelope`` (default: fitted to / the box of ``train_df``) are
+    given when the rows are not measurements (distillation: the teacher's baseline and envelope)."""
+    if physics is None:
+        physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
+            train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
+        )
+    envelope, config = envelope or envelope_of(train_df), asdict(cfg)
     if not cfg.residual:
         return PIROM(config, physics, envelope), pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
     torch.manual_seed(seed)
@@ -168,9 +258,29 @@ def _fit_once(
     x_train, y_train = train.tensors(scalers)
     x_val, y_val = _Prepared(val_df, physics, cfg, names).tensors(scalers) if val_df is not None else (None, None)
     network = build_network(cfg)
-    history = _train_network(network, cfg, x_train, y_train, x_val, y_val, generator, progress, stop_epoch)
+    with one_torch_thread():
+        history = _train_network(network, cfg, x_train, y_train, x_val, y_val, generator, progress, stop_epoch)
     state = {k: v.detach().numpy().copy() for k, v in network.state_dict().items()}
     return PIROM(config, physics, envelope, scalers=scalers, state=state), history
+
+
+@contextlib.contextmanager
+def one_torch_thread() -> Iterator[None]:
+    """Train on one intra-op thread, then restore the caller's setting.
+
+    These networks are <= 128 wide on a few thousand rows: each product is microseconds of work, and splitting it
+    across cores costs more than it saves. Measured here (2 cores, a wing member, 600 epochs): the whole training
+    run 34 s on one thread against 85 s on torch's default two, and with two trainings side by side (a two-worker
+    sweep, an ensemble's members) the default threads spun against each other at ~5 s an epoch instead of 0.03 s.
+    The wing member's weights were byte-identical; the full-batch paper models moved ~1e-10 relative (a reduction
+    over ~1000 rows is no longer split in two). One thread is also one summation order on any machine.
+    """
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def selected_epoch(history: pd.DataFrame) -> int:
@@ -228,7 +338,11 @@ def _train_network(
     weights = weights / weights.sum()
 
     def loss_fn(x, y):
-        return (weights * (network(x) - y).square().mean(dim=0)).sum()
+        if cfg.loss == "huber":  # x2: the quadratic zone equals the mse loss (same weight-decay balance)
+            per_point = 2.0 * torch.nn.functional.huber_loss(network(x), y, reduction="none", delta=cfg.huber_delta)
+        else:
+            per_point = (network(x) - y).square()
+        return (weights * per_point.mean(dim=0)).sum()
 
     optimiser = torch.optim.Adam(network.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=cfg.epochs, eta_min=cfg.lr_final)
@@ -292,6 +406,10 @@ class _LbfgsPhase:
             self.params,
             lr=1.0,
             max_iter=1,
+            # torch's default max_eval (max_iter * 5 // 4 = 1) leaves the line search no evaluation: a first trial
+            # step that overshoots is then rejected with t = 0 and every later step repeats it (the phase did
+            # nothing). 25 evaluations per step, torch's own max_ls.
+            max_eval=25,
             history_size=50,
             tolerance_grad=1e-12,
             tolerance_change=1e-15,

@@ -125,6 +125,9 @@ def write_report(
             for size in ("xlarge", "xxxlarge")
         }
         targets = target_table(wing, WING_TARGETS)
+        if "wing_ensemble" in results.rom:  # the seed ensemble the deployed network was distilled from
+            teacher = results.rom["wing_ensemble"]
+            targets["seed ensemble (teacher)"] = [teacher.get(k, math.nan) for k in targets["metric"]]
         for label, values in nf_row.items():
             targets[label] = [values[k] for k in targets["metric"]]
         lines += [
@@ -132,14 +135,16 @@ def write_report(
             "",
             "Trained on the `wing` dataset (NACA m412, camber 0-6 % in 0.5 % steps, Re 1.5e5-2e6, alpha -8 to "
             "20 deg); tested on whole polars of held-out cambers (1.5, 3.5 %) and held-out Reynolds numbers "
-            "(3.04e5, 9.87e5), interpolation the model never saw in training or selection. NeuralFoil is "
-            "scored on the same points with XFOIL's own geometry.",
+            "(3.04e5, 9.87e5), interpolation the model never saw in training or selection. `value` is the deployed "
+            "network, distilled from the five-seed ensemble beside it (one network's cost); NeuralFoil is scored "
+            "on the same points with XFOIL's own geometry.",
             "",
             markdown_table(targets),
             "",
         ]
         for by, frame in wing_tables(reports_dir).items():
             lines += [f"Per {by}:", "", markdown_table(frame), ""]
+        lines += floor_lines(Path(metrics_dir) / "floor" / "wing.json")
 
     reference = reports_dir / "lap_reference" / "lap_reference.json"
     if reference.exists():
@@ -217,6 +222,37 @@ def write_report(
             lines += [f"![{p.stem}]({os.path.relpath(p, reports_dir)})" for p in figures if p.parent == folder]
             lines += [""]
     return io.write_text(reports_dir / "report.md", "\n".join(lines))
+
+
+def floor_lines(path: Path) -> list[str]:
+    """The wing model beside interpolating the neighbouring polars (benchmarks/rom_data_floor.py), if measured."""
+    if not path.is_file():
+        return []
+    import json
+
+    data = json.loads(path.read_text())
+    frame = pd.DataFrame(data["bands"]).T
+
+    # bands in alpha order (the JSON's keys are sorted as text), the whole set last
+    def left_edge(band: str) -> float:
+        return math.inf if band == "all" else float(band.split("(")[1].split(",")[0])
+
+    frame = frame.loc[sorted(frame.index, key=left_edge)]
+    frame.index.name = "band"
+    columns = ["n", "rom_cl", "linear_cl", "cubic_cl", "rom_cd", "linear_cd", "cubic_cd"]
+    frame = frame[[c for c in columns if c in frame.columns]].reset_index()
+    return [
+        "What the data allow: on the test points whose four neighbouring polars (same alpha, only polars it trained "
+        "on) all converged, the model's mean absolute error beside interpolating those polars linearly and "
+        "cubically, per angle-of-attack band (`benchmarks/rom_data_floor.py`). Where cubic is no better than "
+        "linear, XFOIL's polar-to-polar scatter dominates; it alone is about cubic / 1.28, an error no smooth "
+        f"model of these data goes below: estimated CL {fmt(data['scatter_floor_cl_mae'])}, "
+        f"CD {fmt(data['scatter_floor_cd_mae'])} over these {data['points']} points (an upper bound where "
+        "curvature remains, as in the attached band).",
+        "",
+        markdown_table(frame),
+        "",
+    ]
 
 
 def missing_metrics(results: StudyResults) -> dict[str, list[str]]:

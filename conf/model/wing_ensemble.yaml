@@ -1,0 +1,73 @@
+# The active rear wing's section model as a seed ensemble: NACA m412, camber 0-6 %, Re 1.5e5-2e6, alpha -8..20 deg
+# (into stall); trained with dataset=wing. The lap deploys `wing`, one network distilled from this ensemble.
+# Test/val hold out whole cambers or Reynolds numbers with training neighbours on both sides, so this is
+# interpolation: ln Re is a hidden-layer input (re_coupling: input), not the affine extrapolation of `tuned`.
+# The physics baseline fits the attached range only; the residual carries stall (depth 3, width 64, the physics CL
+# in both branches).
+# Seed ensemble (ensemble_size 5: seeds seed..seed+4, mean CL/CD; rom/ensemble.py), each member refitted on
+# train+val for the same fixed schedule (refit_with_val; its val_* metrics are the held-out fit's); the members
+# train side by side, one per core (ensemble_workers 0), each on one thread: the same weights as one after another.
+# Selection: a deterministic fixed-length schedule (selection: fixed): Adam + cosine over `epochs`, then
+# `lbfgs_steps` full-batch L-BFGS iterations; the last state is kept (no best-epoch jump between CPUs).
+# Loss: huber (quadratic below huber_delta standardised units, linear above): XFOIL's post-stall points scatter
+# from polar to polar (benchmarks/rom_data_floor.py: there neighbouring-polar interpolation is no better cubic than
+# linear), and their squared errors pulled the fit in the attached range, where a cubic interpolant of the
+# neighbouring polars was twice as accurate as the mse-trained ensemble.
+#
+# Hyper-parameters: Optuna TPE on the VALIDATION objective only (val CL + CD range-normalised MAPE, %; one member,
+# seed 42, no refit), Hydra multirun `hparams_search=rom_optuna dataset=wing model=wing_ensemble`, SQLite storage
+# outputs/optuna/rom_wing.db (command in conf/hparams_search/rom_optuna.yaml), activation tanh, batch 128.
+#   stage 1 (study rom_wing, 10 trials; mse, Adam only): width 64, depth 3, lr 4.28e-3, 600 epochs -> 0.433
+#   stage 2 (rom_wing_stage2, width {64,96}, 1200 epochs): 1 trial, 0.463
+#   stage 3 (rom_wing_stage3, mse, + L-BFGS steps {0,500,1000,2000}, width {64,96,128}, depth {2,3}): 9 trials,
+#     best 0.382 (64 x 3, 600 epochs + 2000 L-BFGS). Until this stage the L-BFGS phase did nothing (torch's
+#     default evaluation budget left its line search none; fixed in rom/train.py, tested).
+#   stage 4 (rom_wing_stage4, huber, depth 3): width {64,96}, lr log[2e-3,8e-3], weight_decay log[1e-8,1e-5],
+#     epochs {600,1200}, lbfgs_steps {500,1000,2000,3000}, huber_delta log[0.01,0.2]; 11 trials (5 random):
+#       trial  width  lr       wd       epochs  lbfgs  delta   val obj
+#        6     64     2.02e-3  1.05e-8  1200    3000   0.090   0.349   <- selected
+#        8     64     2.04e-3  1.41e-8  1200    3000   0.054   0.373
+#        3     64     2.68e-3  3.51e-8  1200    3000   0.015   0.374
+#        1, 0  96     ~6e-3    ~1e-6    600     500/1000 0.010 0.388
+#        9, 2, 5, 7, 10, 4 (lr ~ 8e-3, or 500 L-BFGS steps, or width 96 with delta 0.125)   0.399-0.458
+#     One fit ~2.5 min alone on one core (4.4 min two side by side).
+#   Seed spread (benchmarks/rom_seeds.py -> metrics/seeds/wing.json, seeds 42-46): held-out val objective
+#   0.396 +- 0.033 (the sweep's 0.349 is seed 42's), against 0.445 +- 0.015 for the stage-1 configuration (mse,
+#   Adam only). On test each member: CL MAE 0.00419 +- 0.00033 (was 0.00490 +- 0.00038), CD MAE 0.00057 +- 0.00009
+#   (was 0.00048 +- 0.00003); the ensemble CL 0.00331 (was 0.00431), CD 0.00052 (was 0.00043). Validation ranks
+#   this one better in CD as well (held-out val CD MAE 0.000560 against 0.000571), test does not: kept, as chosen
+#   on validation; the long L-BFGS phase with almost no weight decay fits some seeds' post-stall drag tightly.
+defaults:
+  - iteration2
+  - _self_
+
+name: wing_ensemble
+inputs: [alpha_deg, camber, log_re]
+re_coupling: input
+lift_input: true
+lift_cl_phys: true
+positive_drag: true
+width: 64
+depth: 3
+activation: tanh
+linear_layers: 0
+lr: 0.002016697034062748
+lr_final: 3.0e-05
+weight_decay: "1.0535179945522698e-08"  # quoted: DVC rewrites a 17-digit float in dvc.lock a digit off (the stage
+# then looked changed after every repro); the schema (ModelConfig) reads the string as this exact float
+epochs: 1200
+lbfgs_steps: 3000
+batch_size: 128
+loss: huber
+huber_delta: 0.08993174882425575
+cl_loss_weight: 1.0
+cd_loss_weight: 1.0
+eval_every: 20
+attached_alpha_min_deg: -5.0
+attached_alpha_max_deg: 10.0
+selection: fixed
+refit_with_val: true
+selection_window: 5
+selection_tolerance: 0.02
+ensemble_size: 5
+ensemble_workers: 0

@@ -60,7 +60,8 @@ def single_case(envelope: dict) -> tuple[float, float, float]:
     )
 
 
-DEPLOYED = ("physics", "iteration1", "iteration2", "tuned", "wing_ensemble", "wing")  # the default subjects under models/
+# the default subjects under models/
+DEPLOYED = ("physics", "iteration1", "iteration2", "tuned", "wing_ensemble", "wing")
 BATCH_TARGET_US, BATCH_TARGET_MIN, SINGLE_TARGET_US, PEAK_TARGET_MB = 0.3, 10_000, 3.0, 200.0
 
 

@@ -2,7 +2,7 @@
 # `wing_ensemble` (model.teacher; rom.train.distill_pirom). The ensemble's averaged answer is steadier than any one
 # seed's (metrics/seeds/wing.json), but it costs five networks per query; this network is fitted to that answer at
 # the data's points and at `distill_points` more spread uniformly over the envelope, so it carries the ensemble's
-# accuracy at one member's cost (the single query and the batch ~5x faster; rom_throughput in the report).
+# accuracy at one member's cost (a single query ~2.5x and a batch ~4.5x faster; the report's throughput table).
 # Same architecture and physics baseline as a member; the rows are the teacher's smooth answers, not XFOIL's
 # scattered ones, so the loss is mse, and with 20,000+ rows a wider batch keeps an epoch short.
 # Trained with dataset=wing after wing_ensemble (DVC stage `distill`); its val_* metrics are the teacher's held-out

@@ -34,9 +34,16 @@ RULES = ("best", "smoothed", "fixed")
 
 
 def _model_and_dataset(name: str) -> tuple[dict, str]:
+    import yaml
+
     from aerorom.apps import compose
 
-    cfg = compose(f"model={name}", "tracking=none", *(["dataset=wing"] if name == "wing" else []))
+    # the dataset the pipeline trains this variant on: dvc.yaml's `variants` (one source of truth)
+    spec = yaml.safe_load((ROOT / "dvc.yaml").read_text())
+    variants = next(v["variants"] for v in spec["vars"] if "variants" in v)
+    if name not in variants:
+        raise SystemExit(f"--model {name}: not a pipeline variant; choose from {sorted(variants)}")
+    cfg = compose(f"model={name}", "tracking=none", f"dataset={variants[name]['dataset']}")
     from omegaconf import OmegaConf
 
     model = OmegaConf.to_container(cfg.model, resolve=True)
@@ -50,7 +57,7 @@ def run_once(model: str, seed: int, ulps: int) -> dict:
 
     from aerorom.data.tables import read_table
     from aerorom.rom import evaluation as ev
-    from aerorom.rom.config import ModelConfig
+    from aerorom.rom.config import as_model_config
     from aerorom.rom.train import fit_pirom, select_check
 
     torch.set_num_threads(1)  # the stage's own setting: thread count changes the sums as well
@@ -66,7 +73,7 @@ def run_once(model: str, seed: int, ulps: int) -> dict:
     rom, history = fit_pirom(train, val, cfg, seed=seed, progress=False)
     metrics = {**rom.metrics, **ev.evaluate(rom, test)}
     curve, epochs = history["val_loss"].to_numpy(float), history["epoch"].to_numpy()  # the held-out fit's curve
-    schema = ModelConfig(**cfg)  # the defaults of keys the variant's YAML leaves out
+    schema = as_model_config(cfg)  # the defaults of keys the variant's YAML leaves out, values parsed
     picks = {
         rule: int(epochs[select_check(curve, rule, schema.selection_window, schema.selection_tolerance)])
         for rule in RULES

@@ -72,15 +72,17 @@ def queries(n: int, seed: int = 0):
 
 
 def reference_batch(forward: fw.NumpyForward, features: np.ndarray) -> np.ndarray:
-    """The whole-array batch formula on the single-query path's ``[W | b]`` maps (each input ends with 1)."""
-    ones = np.ones((len(features), 1))
-    h = np.hstack([features, ones])
-    for w in forward.single_query.maps[:-1]:
-        h = np.hstack([forward.single_query.act(h @ w.T), ones])
-    out = h @ forward.single_query.maps[-1].T
-    if forward.re_linear:
-        return out[:, 0::2] + features[:, fw.LOG_RE_POSITION, None] * out[:, 1::2]
-    return out
+    """The whole-array formula on each branch's folded ``(W, b)`` maps, one branch at a time."""
+    act = fw.NUMPY_ACTIVATIONS.get(forward.activation_name)
+    out = []
+    for branch in forward.branches:
+        h = features
+        for w, b in branch[: forward.depth]:
+            h = act(h @ w.T + b)
+        w, b = branch[forward.depth]
+        y = h @ w.T + b
+        out.append(y[:, 0] + features[:, fw.LOG_RE_POSITION] * y[:, 1] if forward.re_linear else y[:, 0])
+    return np.column_stack(out)
 
 
 def reference_predict(rom: PIROM, a, c, r):

@@ -1,13 +1,12 @@
-"""Pure-NumPy inference of the residual network: microseconds for one query, a fraction of one per query in bulk.
+"""Inference of the residual network without torch: about a microsecond for one query, a fraction of one per query
+in bulk.
 
 The torch state is turned into a short list of float64 affine maps per branch: input standardisation is folded
 into the first layer, output de-standardisation into the last, and consecutive layers without an activation
 between them are multiplied together. Two evaluators use those maps:
 
-- ``SingleQuery`` (``NumpyForward.single``, ``StackedForward.single``): one query, for one model (lift and drag
-  branches packed block-diagonally, so each layer is one mat-vec) or K at once (one stacked ``np.matmul`` per
-  layer); the control loop's path: its cost is NumPy call overhead, so it makes as few calls as possible and
-  allocates nothing.
+- ``SingleQuery`` (``NumpyForward.single``, ``StackedForward.single``): one query, for one model or K at once,
+  in one compiled call (``kernels.residuals``, numba); the control loop's path.
 - ``StackedForward``: many queries, for one model or K models at once (a seed ensemble). Weights of all members
   and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
   rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 from scipy.special import expit
 
+from aerorom.rom import kernels
 from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE, apply_residuals
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
@@ -103,34 +103,6 @@ def _fold(
     return activated + [(np.vstack([w_f, w_out[1] * scale]), np.array([b_f, b_out[1] * scale]))]
 
 
-def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
-    out[: a.shape[0], : a.shape[1]] = a
-    out[a.shape[0] :, a.shape[1] :] = b
-    return out
-
-
-def _tanh_as_sigmoid(layers: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The same maps with every tanh replaced by the logistic sigmoid, using ``tanh(z) = 2*sigmoid(2z) - 1``.
-
-    The factor 2 goes into each hidden layer's weights and the affine ``2s - 1`` into the next layer's, so the
-    outputs are equal (to rounding). Only worth it where SciPy's ``expit`` beats ``np.tanh``; see
-    ``SINGLE_TANH_AS_SIGMOID``.
-    """
-    out = []
-    for i, (w, b) in enumerate(layers):
-        if i > 0:  # this map reads 2*s - 1 instead of tanh
-            w, b = 2.0 * w, b - w.sum(axis=1)
-        if i < len(layers) - 1:  # this map feeds a tanh: pre-scale by 2
-            w, b = 2.0 * w, 2.0 * b
-        out.append((w, b))
-    return out
-
-
-# The single-query path's tanh: NumPy 2.x's SIMD ``np.tanh`` costs ~0.6 us on 65 values here against ~1.0 us for
-# SciPy's ``expit``, so the tanh->sigmoid rewrite (a win with older NumPy, ~1.6 us per tanh) is off by default.
-SINGLE_TANH_AS_SIGMOID = False
-
 # Pre-activation of the batch path's extra "bias neuron" that carries a constant through each hidden layer, so every
 # layer is a single stacked matmul with no separate bias pass (``StackedForward``).
 BIAS_NEURON_INPUT = 40.0
@@ -196,44 +168,20 @@ class SingleQuery:
     floats) -> the residuals of every member as a list of floats, member-major ``[lift_0, drag_0, lift_1, ...]``,
     equal to ``StackedForward.residuals`` to rounding (~1e-15).
 
-    Its cost is NumPy call overhead (~0.4-0.6 us a call here), not arithmetic, so every layer is one product and one
-    activation for all members and both branches, and nothing is allocated: the products and activations write
-    into this thread's preallocated buffers (``out=``; a per-thread set keeps concurrent callers apart), and the
-    features go in and the results come out through memoryviews (an item costs a third of an ndarray item).
-
-    - One model (K = 1): the two branches block-diagonal, each map one 2-D ``ndarray.dot``.
-    - K > 1 (a seed ensemble): hidden and output maps stacked ``(K, 2, out, in)``, one ``np.matmul`` each
-      (narrower members padded with zero weights); the first map, on the shared raw features, is one 2-D dot for
-      all members.
-
-    There is no bias neuron: each (member, branch) input vector ends with a constant 1.0 that carries the next
-    map's bias, and the products write only the rows before it (a view), so it is set once and never overwritten.
-    The first and hidden maps are stored column-major: OpenBLAS's column-major gemv runs in whole 8-double vectors
-    when the row count is a multiple of 8, as ``2 * width`` is for the deployed widths (measured: 64 x 65 ~0.8 us a
-    product against ~1.1-1.3 us for the 65 x 65 a bias neuron made; the first map 640 x 5 of the wing ensemble
-    1.3 us column-major against 3.1 us row-major).
+    One compiled call (``kernels.residuals``) evaluates every member and branch: NumPy's per-call overhead
+    (~0.5 us a product or activation, two per layer and branch) was the whole cost of a query. The weights are
+    packed once (``kernels.pack``); the output goes into a per-thread buffer, so concurrent callers stay apart.
     """
 
     def __init__(self, members: Sequence[NumpyForward]):
         members = list(members)
-        k, depth = len(members), members[0].depth
-        self.n_members, self.depth = k, depth
+        depth = members[0].depth
+        self.n_members, self.depth = len(members), depth
         self.re_linear = any(m.re_linear for m in members)
-        activation = members[0].activation_name
-        maps = [[list(branch) for branch in m.branches] for m in members]  # [member][branch][layer] = (W, b)
-        if activation == "tanh" and depth > 0 and SINGLE_TANH_AS_SIGMOID:
-            maps = [[_tanh_as_sigmoid(branch) for branch in m] for m in maps]
-            activation = "sigmoid"
-        # identity for a depth-0 model (no hidden layer, so it is never called)
-        self.act: Callable[..., Any] = NUMPY_ACTIVATIONS.get(activation, _identity) if depth else _identity
-        n_out = 2 if self.re_linear else 1  # outputs per branch: the residual, or (f, g) with f + ln(Re) * g
-        n_in = members[0].n_features
-        widths = [w.shape[0] for m in maps for branch in m for w, _ in branch[:depth]]
-        self.width = max(widths) if widths else 0
-        if k == 1:
-            self.maps = _block_diagonal_maps(maps[0], depth, n_out)
-        else:
-            self.maps = _stacked_maps(maps, depth, n_out, self.width, n_in)
+        self.n_out = 2 if self.re_linear else 1  # outputs per branch: the residual, or (f, g) with f + ln(Re) * g
+        nets = [list(branch) for m in members for branch in m.branches]  # lift_0, drag_0, lift_1, ...
+        self.flat, self.width = kernels.pack(nets, depth, self.n_out, members[0].activation_name)
+        self.n_nets = len(nets)
         self._local = threading.local()
 
     def __getstate__(self) -> dict:
@@ -245,107 +193,15 @@ class SingleQuery:
         self.__dict__.update(state)
         self._local = threading.local()
 
-    def _buffers(self) -> tuple:
-        """This thread's buffers and the steps that use them: (feature view, hidden steps, output step, output
-        view), a hidden step being ``(product, W, input, product out, activation in, activation out)``."""
-        k, h, depth = self.n_members, self.width, self.depth
-        x = np.ones(self.maps[0].shape[-1])  # raw features, then the constant 1.0
-        if k == 1:
-            rows = self.maps[0].shape[0] if depth else 0
-            hidden = [np.ones(rows + 1) for _ in range(min(depth, 2))]  # alternating layer outputs + the 1.0
-            views = [v[:rows] for v in hidden]  # contiguous: the product writes there and the activation works in place
-            pre = views
-            product: Callable[..., Any] = np.ndarray.dot
-        else:
-            hidden = [np.ones((k, 2, h + 1, 1)) for _ in range(min(depth, 2))]
-            views = [v[:, :, :h] for v in hidden]  # strided: the matmul writes into contiguous `pre` instead
-            pre = [np.empty((k, 2, h, 1)) for _ in hidden]  # (a strided activation *input* is ~25% slower)
-            product = np.matmul
-        steps = []
-        for i, w in enumerate(self.maps[:depth]):
-            j = i % 2
-            if i == 0:  # the first map: one 2-D dot over all members, on the raw features
-                steps.append((np.ndarray.dot, w, x, pre[j].reshape(-1), pre[j], views[j]))
-            else:
-                steps.append((product, w, hidden[1 - j], pre[j], pre[j], views[j]))
-        last = self.maps[depth]
-        out = np.empty(last.shape[:-1] + ((1,) if last.ndim > 2 else ()))
-        src = hidden[(depth - 1) % 2] if depth else x
-        last_product = product if depth and k > 1 else np.ndarray.dot
-        return x.data, tuple(steps), (last_product, last, src, out), out.reshape(-1).data  # .data: memoryviews
-
     def residuals(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> list[float]:
         """The residuals of every member at raw features ``(alpha_deg, camber, ln Re, CL_phys)``, member-major."""
         try:
-            x, steps, (product, last, src, out), values = self._local.buffers
+            out, values = self._local.out
         except AttributeError:  # this thread's first query
-            x, steps, (product, last, src, out), values = self._local.buffers = self._buffers()
-        x[0] = alpha_deg
-        x[1] = camber
-        x[2] = log_re
-        x[3] = cl_phys
-        act = self.act
-        for mul, w, h, z, a, y in steps:
-            mul(w, h, z)
-            act(a, y)
-        product(last, src, out)
-        if self.re_linear:  # (f, g) per member and branch: residual f + ln Re * g
-            if self.n_members == 1:  # one model, unpacked: ~0.3 us less than the pairing below
-                f_cl, g_cl, f_cd, g_cd = values.tolist()
-                return [f_cl + log_re * g_cl, f_cd + log_re * g_cd]
-            pairs = iter(values.tolist())
-            return [f + log_re * g for f, g in zip(pairs, pairs)]
+            out = np.empty(self.n_nets)
+            out, values = self._local.out = out, out.data  # .data: a memoryview, cheaper to read than the array
+        kernels.residuals(self.flat, alpha_deg, camber, log_re, cl_phys, out)
         return values.tolist()
-
-
-def _augment(w: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``[W | b]``: the map on an input vector that ends with the constant 1.0."""
-    return np.column_stack([w, b])
-
-
-def _block_diagonal_maps(branches: list[list], depth: int, n_out: int) -> list[np.ndarray]:
-    """One model's single-query maps ``[W | b]``: the lift and drag rows stacked (first map) or block-diagonal
-    (later maps); first and hidden maps column-major (see ``SingleQuery``), the output map ``(2 * n_out, in)``."""
-    lift, drag = branches
-    out = []
-    for i, ((wl, bl), (wd, bd)) in enumerate(zip(lift, drag)):
-        if i == depth:  # output rows: (f, g) per branch with n_out == 2; a model without g gets zero g rows
-            wl, bl, wd, bd = (_rows(a, n_out) for a in (wl, bl, wd, bd))
-        w = np.vstack([wl, wd]) if i == 0 else _block_diag(wl, wd)
-        aug = _augment(w, np.concatenate([bl, bd]))
-        out.append(np.asfortranarray(aug) if i < depth else np.ascontiguousarray(aug))
-    return out
-
-
-def _stacked_maps(members: list[list[list]], depth: int, n_out: int, h: int, n_in: int) -> list[np.ndarray]:
-    """K models' single-query maps: the first ``(K * 2 * h, n_in + 1)`` column-major, the hidden ones
-    ``(K, 2, h, h + 1)`` and the output ``(K, 2, n_out, h + 1)`` with each (member, branch) block column-major;
-    zero-padded to width ``h``. A depth-0 model has one map, ``(K * 2 * n_out, n_in + 1)``."""
-    k = len(members)
-    sizes = [n_in] + [h] * depth  # inputs of each map, without the constant
-    out = []
-    for i, size in enumerate(sizes):
-        rows = n_out if i == depth else h
-        stack = np.zeros((k, 2, rows, size + 1))
-        for m, branches in enumerate(members):
-            for b, branch in enumerate(branches):
-                w, bias = branch[i]
-                if i == depth:
-                    w, bias = _rows(w, n_out), _rows(bias, n_out)
-                stack[m, b, : w.shape[0], : w.shape[1]] = w
-                stack[m, b, : w.shape[0], -1] = bias
-        if i == 0 or i == depth == 0:  # on the raw features: one 2-D map for all members
-            flat = stack.reshape(-1, size + 1)
-            out.append(np.asfortranarray(flat) if i < depth else np.ascontiguousarray(flat))
-        else:  # column-major blocks: contiguous over rows within each (member, branch)
-            out.append(np.ascontiguousarray(stack.swapaxes(-1, -2)).swapaxes(-1, -2))
-    return out
-
-
-def _rows(a: np.ndarray, n: int) -> np.ndarray:
-    """An output map's weights (or bias) with zero rows appended up to ``n`` (a model without ln-Re coupling in a
-    stack with it: its g is zero)."""
-    return np.concatenate([a, np.zeros((n - a.shape[0], *a.shape[1:]))]) if a.shape[0] < n else a
 
 
 # ------------------------------------------------------------------------------------------------ batch evaluation

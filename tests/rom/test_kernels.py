@@ -1,0 +1,86 @@
+"""The compiled single-query kernel: its tanh and its weight layout (the paths built on it: test_forward.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+
+from aerorom.rom import kernels
+from aerorom.rom.forward import NUMPY_ACTIVATIONS
+
+
+@njit
+def _tanh_of(values):
+    out = np.empty_like(values)
+    for i in range(values.size):
+        out[i] = kernels.tanh(values[i])
+    return out
+
+
+def test_tanh_is_within_1e_15_relative_everywhere():
+    rng = np.random.default_rng(0)
+    x = np.concatenate(
+        [
+            np.linspace(-25.0, 25.0, 400_001),
+            rng.normal(scale=3.0, size=100_000),
+            np.geomspace(1e-300, 1e-3, 2000),  # tiny: tanh x = x to the last bit matters for relative error
+            -np.geomspace(1e-300, 1e-3, 2000),
+            [0.0, 19.999, 20.0, 20.001, 1e3, 1e300, -1e300, np.finfo(float).max],
+        ]
+    )
+    got, want = _tanh_of(x), np.tanh(x)
+    rel = np.abs(got - want) / np.maximum(np.abs(want), np.finfo(float).tiny)
+    assert rel.max() < 1e-15
+    np.testing.assert_array_equal(_tanh_of(-x), -got)  # odd, exactly
+    assert math.copysign(1.0, _tanh_of(np.array([-0.0]))[0]) == -1.0  # the sign of zero kept
+    assert np.all(np.abs(got) <= 1.0)
+
+
+def _random_nets(rng, n_nets, depth, widths, n_out):
+    nets = []
+    for k in range(n_nets):
+        width, n_in, net = widths[k % len(widths)], kernels.N_RAW, []
+        for _ in range(depth):
+            net.append((rng.normal(size=(width, n_in)) / math.sqrt(n_in), rng.normal(size=width)))
+            n_in = width
+        rows = 1 + (k % n_out)  # some nets with fewer output rows (zero g), as a model without ln-Re coupling
+        net.append((rng.normal(size=(rows, n_in)), rng.normal(size=rows)))
+        nets.append(net)
+    return nets
+
+
+def _numpy_residuals(nets, depth, activation, x):
+    act = NUMPY_ACTIVATIONS[activation] if depth else None
+    out = []
+    for net in nets:
+        h = x
+        for w, b in net[:depth]:
+            h = act(w @ h + b)
+        w, b = net[depth]
+        y = w @ h + b
+        out.append(y[0] + (x[kernels.LOG_RE] * y[1] if len(y) > 1 else 0.0))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("activation", sorted(kernels.ACTIVATION_CODES))
+@pytest.mark.parametrize(("depth", "widths", "n_out"), [(0, [0], 2), (1, [7], 1), (3, [16, 9, 13], 2), (2, [64], 2)])
+def test_kernel_equals_the_numpy_network(activation, depth, widths, n_out):
+    """Members of different widths padded into one stack, any activation, with and without ln-Re coupling."""
+    rng = np.random.default_rng(depth * 10 + n_out)
+    nets = _random_nets(rng, 6, depth, widths, n_out)
+    flat, width = kernels.pack(nets, depth, n_out, activation)
+    assert width == (max(widths) if depth else 0)
+    out = np.full(len(nets), np.nan)
+    for x in rng.normal(scale=[8.0, 0.03, 1.0, 0.8], size=(50, 4)) + [0.0, 0.0, 13.0, 0.0]:
+        kernels.residuals(flat, *x, out)
+        np.testing.assert_allclose(out, _numpy_residuals(nets, depth, activation, x), rtol=1e-12, atol=1e-12)
+
+
+def test_kernel_is_compiled_before_the_first_query():
+    """Explicit signatures: the machine code exists at import (compiled or loaded from the cache), so a first
+    query costs what any other does."""
+    assert len(kernels.residuals.signatures) == 1
+    assert kernels.residuals.nopython_signatures

@@ -82,5 +82,45 @@ def test_kernel_equals_the_numpy_network(activation, depth, widths, n_out):
 def test_kernel_is_compiled_before_the_first_query():
     """Explicit signatures: the machine code exists at import (compiled or loaded from the cache), so a first
     query costs what any other does."""
-    assert len(kernels.residuals.signatures) == 1
-    assert kernels.residuals.nopython_signatures
+    for kernel in (kernels.residuals, kernels.coefficients):
+        assert len(kernel.signatures) == 1
+        assert kernel.nopython_signatures
+
+
+def _physics_then_mean(params, positive_drag, nets, depth, x):
+    """The single query as PIROM / PIROMEnsemble composed it in Python: baseline, networks, residuals, mean."""
+    a0, a1, b0, b1, g0, g1, g2, k0, k1 = params
+    alpha, camber, re = x
+    cl = (a0 + a1 * camber) * (math.radians(alpha) - (b0 + b1 * camber))
+    cd = g0 + g1 * camber + g2 * math.log(re) + (k0 + k1 * camber) * cl**2
+    res = _numpy_residuals(nets, depth, "tanh", np.array([alpha, camber, math.log(re), cl]))
+    if positive_drag:
+        return cl + res[0::2].mean(), max(cd, 1e-4) * np.exp(res[1::2]).mean()
+    return cl + res[0::2].mean(), cd + res[1::2].mean()
+
+
+@pytest.mark.parametrize("positive_drag", [True, False])
+@pytest.mark.parametrize("members", [1, 3])
+def test_coefficients_are_the_baseline_plus_the_members_mean_residual(positive_drag, members):
+    rng = np.random.default_rng(members)
+    nets = [[(w / 4, b / 4) for w, b in net] for net in _random_nets(rng, 2 * members, 2, [16, 12], 2)]
+    params = (5.7, 2.0, -0.035, -0.9, 0.03, -0.1, -0.0015, 0.004, 0.02)  # a plausible fitted baseline
+    flat = kernels.with_model(kernels.pack(nets, 2, 2, "tanh")[0], params, positive_drag, 1e-4)
+    out = np.empty(2 * members)
+    for alpha, camber, log_re in rng.uniform([-8.0, 0.0, 11.9], [20.0, 0.06, 14.5], size=(40, 3)):
+        x = (alpha, camber, math.exp(log_re))
+        kernels.coefficients(flat, *x, out)
+        np.testing.assert_allclose(out[:2], _physics_then_mean(params, positive_drag, nets, 2, x), rtol=1e-12)
+    # the drag floor: a baseline CD below it is raised to it before the multiplicative residual
+    low = kernels.with_model(flat, (*params[:4], -1.0, *params[5:]), positive_drag, 1e-4)
+    kernels.coefficients(low, 5.0, 0.02, 1e6, out)
+    assert out[1] == pytest.approx(
+        _physics_then_mean((*params[:4], -1.0, *params[5:]), positive_drag, nets, 2, (5.0, 0.02, 1e6))[1], rel=1e-12
+    )
+
+
+def test_the_model_header_needs_the_nine_baseline_parameters():
+    flat, _ = kernels.pack([[(np.ones((1, 4)), np.zeros(1))]] * 2, 0, 1, "tanh")
+    with pytest.raises(ValueError, match="nine parameters"):
+        kernels.with_model(flat, (1.0, 2.0), True, 1e-4)
+    assert np.all(flat[: kernels.MODEL_HEADER] == 0.0)  # pack leaves it empty; with_model returns a copy

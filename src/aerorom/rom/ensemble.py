@@ -9,14 +9,12 @@ member and both branches), so the ensemble costs a few NumPy calls per query, no
 from __future__ import annotations
 
 import json
-import math
 import os
 from pathlib import Path
 
 import numpy as np
 
 from aerorom import io
-from aerorom.rom.features import CD_FLOOR
 from aerorom.rom.forward import StackedForward
 from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX, warm_up
 from aerorom.rom.query import INPUT_NAMES, EnvelopePolicy
@@ -55,6 +53,12 @@ class PIROMEnsemble(EnvelopePolicy):
         # all members' networks as one evaluator: the fused batch path, and single queries (one stacked call per
         # layer for every member and branch)
         self._stack = StackedForward([m.forward for m in members]) if all(has_net) else None  # type: ignore[misc]
+        # with shared physics, a single query is one compiled call (physics, every member's network, the mean)
+        self._point = (
+            self._stack.single_query.with_model(self.physics, self.positive_drag).coefficients
+            if self._stack is not None and self.physics is not None
+            else None
+        )
         self._n = len(members)
 
     @property
@@ -78,19 +82,13 @@ class PIROMEnsemble(EnvelopePolicy):
 
     def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """(CL, CD) of one plausible float query: the members' mean."""
-        n = self._n
+        if self._point is not None:  # shared physics: one compiled call (kernels.coefficients)
+            return self._point(alpha_deg, camber, re)
         if self.physics is None:  # members with their own physics fits: each member's network sees its own CL
+            n = self._n
             pairs = [m._predict_valid(alpha_deg, camber, re) for m in self.members]
             return sum(p[0] for p in pairs) / n, sum(p[1] for p in pairs) / n
-        log_re = math.log(re)  # one logarithm for the physics drag and the networks' input
-        cl, cd = self.physics.predict_scalar_log(alpha_deg, camber, log_re)
-        if self._stack is None:  # physics-only members: all equal to the shared physics
-            return cl, cd
-        res = self._stack.single(alpha_deg, camber, log_re, cl)  # [lift_0, drag_0, lift_1, ...]
-        r_cl = sum(res[0::2]) / n
-        if self.positive_drag:  # each member's CD is max(CD_phys, floor) * exp(r): the factor is common
-            return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * sum(map(math.exp, res[1::2])) / n
-        return cl + r_cl, cd + sum(res[1::2]) / n
+        return self.physics.predict_scalar(alpha_deg, camber, re)  # physics-only members: all equal to it
 
     # ---------------------------------------------------------------------------------------------- persistence
     def manifest(self) -> dict:

@@ -6,7 +6,8 @@ into the first layer, output de-standardisation into the last, and consecutive l
 between them are multiplied together. Two evaluators use those maps:
 
 - ``SingleQuery`` (``NumpyForward.single``, ``StackedForward.single``): one query, for one model or K at once,
-  in one compiled call (``kernels.residuals``, numba); the control loop's path.
+  in one compiled call (``kernels.residuals``, numba; ``coefficients`` adds the physics baseline, the residuals
+  and the members' mean to that call); the control loop's path.
 - ``StackedForward``: many queries, for one model or K models at once (a seed ensemble). Weights of all members
   and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
   rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
@@ -26,7 +27,7 @@ import numpy as np
 from scipy.special import expit
 
 from aerorom.rom import kernels
-from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE, apply_residuals
+from aerorom.rom.features import BASE_INPUTS, CD_FLOOR, LIFT_FEATURE, apply_residuals
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE_POSITION = RAW_FEATURES.index("log_re")
@@ -193,15 +194,35 @@ class SingleQuery:
         self.__dict__.update(state)
         self._local = threading.local()
 
-    def residuals(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> list[float]:
-        """The residuals of every member at raw features ``(alpha_deg, camber, ln Re, CL_phys)``, member-major."""
+    def _buffer(self) -> tuple[np.ndarray, Any]:
+        """This thread's output buffer (one value per net) and a float memoryview of it (cheaper to read than the
+        array)."""
         try:
-            out, values = self._local.out
+            return self._local.out
         except AttributeError:  # this thread's first query
             out = np.empty(self.n_nets)
-            out, values = self._local.out = out, out.data  # .data: a memoryview, cheaper to read than the array
+            self._local.out = out, out.data
+            return self._local.out
+
+    def residuals(self, alpha_deg: float, camber: float, log_re: float, cl_phys: float) -> list[float]:
+        """The residuals of every member at raw features ``(alpha_deg, camber, ln Re, CL_phys)``, member-major."""
+        out, values = self._buffer()
         kernels.residuals(self.flat, alpha_deg, camber, log_re, cl_phys, out)
         return values.tolist()
+
+    def with_model(self, physics, positive_drag: bool) -> SingleQuery:
+        """This evaluator with the members' shared physics baseline and residual rule, for :meth:`coefficients`."""
+        other = object.__new__(SingleQuery)
+        other.__setstate__(self.__getstate__())
+        other.flat = kernels.with_model(self.flat, physics.scalar_params(), positive_drag, CD_FLOOR)
+        return other
+
+    def coefficients(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        """The members' mean (CL, CD) at ``alpha_deg`` [deg], ``camber`` [-], ``re`` [-] (a plausible query): physics
+        + residual in one compiled call (``kernels.coefficients``); needs :meth:`with_model`."""
+        out, values = self._buffer()
+        kernels.coefficients(self.flat, alpha_deg, camber, re, out)
+        return values[0], values[1]
 
 
 # ------------------------------------------------------------------------------------------------ batch evaluation

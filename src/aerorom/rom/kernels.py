@@ -17,9 +17,15 @@ vectorisation). So the sums' order is the compiler's: equal to the batch path to
 signature: the machine code is compiled (or loaded from ``cache=True``'s cache beside this file) at import, never
 on a first query.
 
-Weights enter as one flat float64 vector per model or ensemble (``pack``): a header (``HEADER`` values: nets, depth,
-width, n_out, activation code), then net by net (a *net* is one branch of one member: lift of member 0, drag of
-member 0, lift of member 1, ...), each padded to the common width with zeros:
+``coefficients`` is the whole single query of a model or seed ensemble in that same call: the physics baseline
+(thin-airfoil lift, drag polar), the networks, the residuals applied (CD multiplicative with a positivity floor or
+additive) and the members' mean. In Python those steps cost ~0.9 us beside the networks' 1.5-3 us.
+
+Everything enters as one flat float64 vector per model or ensemble (``pack``): the model header (``MODEL_HEADER``
+values: the baseline's nine parameters, the positive-drag flag and CD floor; zeros until ``with_model``), the
+network header (``HEADER`` values: nets, depth, width, n_out, activation code), then net by net (a *net* is one
+branch of one member: lift of member 0, drag of member 0, lift of member 1, ...), each padded to the common width
+with zeros:
 
     first map   (depth >= 1)  W^T (4, width), b (width)        (vectorised over the outputs)
     hidden maps (depth - 1)   W (width, width), b (width)      (a vectorised dot product per output)
@@ -39,7 +45,9 @@ from numba import njit
 ACTIVATION_CODES = {"tanh": 0, "sigmoid": 1, "silu": 2, "softplus": 3, "relu": 4}
 N_RAW = 4  # raw features: alpha_deg, camber, ln Re, CL_phys (forward.RAW_FEATURES)
 LOG_RE = 2  # position of ln Re among them
-HEADER = 5  # the flat vector starts with: nets, depth, width, n_out, activation code
+MODEL_HEADER = 11  # the flat vector starts with: a0, a1, b0, b1, g0, g1, g2, k0, k1, positive drag (0/1), CD floor
+HEADER = 5  # then: nets, depth, width, n_out, activation code
+_DEG = math.pi / 180.0  # as rom.baseline's, so the baseline here is the same arithmetic
 
 # |x| beyond which tanh(x) is +-1.0 in float64 (1 - tanh(20) = 8.5e-18 < half an ulp of 1)
 _TANH_SATURATION = 20.0
@@ -101,15 +109,21 @@ def _dot(w: np.ndarray, a: np.ndarray, n: int) -> float:
     return s
 
 
-@njit("void(f8[::1], f8, f8, f8, f8, f8[::1])", **_OPTIONS)
-def residuals(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out: np.ndarray) -> None:
-    """``out[n]`` = residual of net ``n`` at raw features ``(x0, x1, x2, x3)`` (``pack``'s layout). The sizes come
-    from the vector's header, not as arguments: each argument costs ~40 ns of the call."""
-    nets, depth, width, n_out, act = int(flat[0]), int(flat[1]), int(flat[2]), int(flat[3]), int(flat[4])
+@njit(inline="always", **_OPTIONS)
+def _networks(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out: np.ndarray) -> None:
+    """``out[n]`` = residual of net ``n`` at raw features ``(x0, x1, x2, x3)`` (``pack``'s layout)."""
+    q = MODEL_HEADER
+    nets, depth, width, n_out, act = (
+        int(flat[q]),
+        int(flat[q + 1]),
+        int(flat[q + 2]),
+        int(flat[q + 3]),
+        int(flat[q + 4]),
+    )
     h = max(width, N_RAW)
     a = np.empty(h)  # a layer's activations (depth 0: the raw features)
     t = np.empty(h)  # the next layer's pre-activations
-    p = HEADER
+    p = MODEL_HEADER + HEADER
     # every read goes through a view indexed by loop counters, which numba knows to be non-negative: an index
     # like p + j would get a negative-index check per element and no vectorisation (measured 10x slower)
     for n in range(nets):
@@ -142,6 +156,41 @@ def residuals(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out:
         p += n_out * (n_in + 1)
 
 
+@njit("void(f8[::1], f8, f8, f8, f8, f8[::1])", **_OPTIONS)
+def residuals(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out: np.ndarray) -> None:
+    """``out[n]`` = residual of net ``n`` (member-major: lift_0, drag_0, lift_1, ...) at raw features ``(x0, x1,
+    x2, x3)`` = (alpha [deg], camber [-], ln Re, CL_phys). The sizes come from the vector's header, not as
+    arguments: each argument costs ~40 ns of the call."""
+    _networks(flat, x0, x1, x2, x3, out)
+
+
+@njit("void(f8[::1], f8, f8, f8, f8[::1])", **_OPTIONS)
+def coefficients(flat: np.ndarray, alpha_deg: float, camber: float, re: float, out: np.ndarray) -> None:
+    """``out[0], out[1]`` = the members' mean (CL, CD) at ``alpha_deg`` [deg], ``camber`` [-], ``re`` [-]:
+    physics baseline + residual, for a vector with its model header set (``with_model``). ``out`` holds one value
+    per net (scratch for the residuals)."""
+    log_re = math.log(re)
+    cl = (flat[0] + flat[1] * camber) * (alpha_deg * _DEG - (flat[2] + flat[3] * camber))
+    cd = flat[4] + flat[5] * camber + flat[6] * log_re + (flat[7] + flat[8] * camber) * cl * cl
+    _networks(flat, alpha_deg, camber, log_re, cl, out)
+    nets = int(flat[MODEL_HEADER])
+    r_cl, r_cd = 0.0, 0.0
+    if flat[9] != 0.0:  # CD = max(CD_phys, floor) * exp(r): the members' mean of exp(r)
+        for n in range(0, nets, 2):
+            r_cl += out[n]
+            r_cd += math.exp(out[n + 1])
+        members = nets // 2
+        out[0] = cl + r_cl / members
+        out[1] = max(cd, flat[10]) * (r_cd / members)
+    else:
+        for n in range(0, nets, 2):
+            r_cl += out[n]
+            r_cd += out[n + 1]
+        members = nets // 2
+        out[0] = cl + r_cl / members
+        out[1] = cd + r_cd / members
+
+
 def pack(
     nets: Sequence[Sequence[tuple[np.ndarray, np.ndarray]]], depth: int, n_out: int, activation: str
 ) -> tuple[np.ndarray, int]:
@@ -150,7 +199,7 @@ def pack(
     ln-Re coupling in a stack with one has g = 0)."""
     width = max((w.shape[0] for net in nets for w, _ in net[:depth]), default=0)
     code = ACTIVATION_CODES[activation] if depth else 0
-    parts: list[np.ndarray] = [np.array([len(nets), depth, width, n_out, code], dtype=np.float64)]
+    parts: list[np.ndarray] = [np.zeros(MODEL_HEADER), np.array([len(nets), depth, width, n_out, code], dtype=float)]
     for net in nets:
         n_in = N_RAW
         for i, (w, b) in enumerate(net[:depth]):
@@ -167,3 +216,14 @@ def pack(
         bias[: b.shape[0]] = b
         parts += [out.ravel(), bias]
     return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64), width
+
+
+def with_model(flat: np.ndarray, physics_params: Sequence[float], positive_drag: bool, cd_floor: float) -> np.ndarray:
+    """A copy of ``pack``'s vector with its model header set: the baseline's nine parameters (``PhysicsBaseline.
+    scalar_params``), whether CD is multiplicative with a floor, and that floor (``features.CD_FLOOR``)."""
+    params = [float(v) for v in physics_params]
+    if len(params) != 9:
+        raise ValueError(f"the physics baseline has nine parameters, got {len(params)}")
+    out = flat.copy()
+    out[:MODEL_HEADER] = [*params, 1.0 if positive_drag else 0.0, float(cd_floor)]
+    return out

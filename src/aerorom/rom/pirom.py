@@ -15,7 +15,7 @@ import numpy as np
 
 from aerorom import io
 from aerorom.rom.baseline import PhysicsBaseline
-from aerorom.rom.features import CD_FLOOR, branch_columns, feature_names
+from aerorom.rom.features import branch_columns, feature_names
 from aerorom.rom.forward import NumpyForward
 from aerorom.rom.forward import warm_up as warm_up_batch
 from aerorom.rom.query import EnvelopePolicy, as_envelope
@@ -65,6 +65,13 @@ class PIROM(EnvelopePolicy):
             self.forward = NumpyForward(
                 state, scalers, lift_cols, drag_cols, self.config["depth"], self.config["activation"], re_col
             )
+        # the single query's one compiled call (physics + network + residuals), as a bound method: the control
+        # loop's path saves an attribute look-up and a Python call (~0.1 us)
+        self._point = (
+            None
+            if self.forward is None
+            else self.forward.single_query.with_model(physics, self.positive_drag).coefficients
+        )
 
     @property
     def name(self) -> str:
@@ -84,15 +91,11 @@ class PIROM(EnvelopePolicy):
         return cl.reshape(shape), cd.reshape(shape)
 
     def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        """(CL, CD) of one plausible float query (the control loop's path: no NumPy call outside the network)."""
-        log_re = math.log(re)  # one logarithm for the physics drag and the network's input
-        cl, cd = self.physics.predict_scalar_log(alpha_deg, camber, log_re)
-        if self.forward is None:
-            return cl, cd
-        r_cl, r_cd = self.forward.single(alpha_deg, camber, log_re, cl)
-        if self.positive_drag:
-            return cl + r_cl, (cd if cd > CD_FLOOR else CD_FLOOR) * math.exp(r_cd)
-        return cl + r_cl, cd + r_cd
+        """(CL, CD) of one plausible float query (the control loop's path): one compiled call for the physics, the
+        network and the residuals (``forward.SingleQuery.coefficients``)."""
+        if self._point is None:
+            return self.physics.predict_scalar(alpha_deg, camber, re)
+        return self._point(alpha_deg, camber, re)
 
     # ---------------------------------------------------------------------------------------------- persistence
     def meta(self) -> dict:

@@ -93,8 +93,21 @@ def drag_positivity(rom, n_alpha: int = 81, n_camber: int = 21, n_re: int = 21) 
 # does not shrink when the step is halved: ``grid_cl_refine_ratio`` (largest jump with one axis' step halved / on the
 # base grid, worst axis) is ~0.5 for a Lipschitz-continuous CL and ~1 for a step.
 CONTINUITY_BOUNDS = {"alpha_deg": 0.1, "camber": 0.3, "re": 0.3}
+CONTINUITY_GRID = {"alpha_deg": 113, "camber": 25, "re": 23}  # the check's base grid (points per axis)
 REFINE_RATIO_BOUND = 0.75
 _CHUNK = 40000
+
+
+def continuity_steps(envelope) -> dict[str, float]:
+    """The check's base grid steps over ``envelope``: alpha [deg] and camber [-] as differences, Re as a ratio
+    (the grid is log-spaced in Re)."""
+    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, envelope[k])) for k in ("alpha_deg", "camber", "re"))
+    n = CONTINUITY_GRID
+    return {
+        "alpha_deg": (a1 - a0) / (n["alpha_deg"] - 1),
+        "camber": (c1 - c0) / (n["camber"] - 1),
+        "re": (r1 / r0) ** (1.0 / (n["re"] - 1)),
+    }
 
 
 def _predict_cl(rom, aa: np.ndarray, cc: np.ndarray, rr: np.ndarray) -> np.ndarray:
@@ -107,7 +120,12 @@ def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
     return float(np.abs(np.diff(_predict_cl(rom, *_grid(rom, *sizes)), axis=axis)).max())
 
 
-def lift_continuity(rom, n_alpha: int = 113, n_camber: int = 25, n_re: int = 23) -> dict[str, float]:
+def lift_continuity(
+    rom,
+    n_alpha: int = CONTINUITY_GRID["alpha_deg"],
+    n_camber: int = CONTINUITY_GRID["camber"],
+    n_re: int = CONTINUITY_GRID["re"],
+) -> dict[str, float]:
     """Largest |CL change| between neighbouring points of a dense grid over the envelope, per axis, and the same
     with that axis' step halved (``grid_cl_refine_ratio``: the worst per-axis ratio of the two).
 

@@ -66,11 +66,18 @@ class ResidualNetwork(nn.Module):
         self.lift = make_branch(len(lift_columns), width, depth, activation, linear_layers, n_out)
         self.drag = make_branch(len(drag_columns), width, depth, activation, linear_layers, n_out)
 
-    def forward(self, features: torch.Tensor) -> torch.Tensor:
-        lift = self.lift(features.index_select(1, self.lift_columns))
-        drag = self.drag(features.index_select(1, self.drag_columns))
+    def _branch(self, branch: nn.Sequential, columns: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        out = branch(features.index_select(1, columns))
         if self.re_column is not None:
             z = features[:, self.re_column : self.re_column + 1]
-            lift = lift[:, :1] + z * lift[:, 1:]
-            drag = drag[:, :1] + z * drag[:, 1:]
+            out = out[:, :1] + z * out[:, 1:]
+        return out
+
+    def lift_residual(self, features: torch.Tensor) -> torch.Tensor:
+        """The standardised CL residual alone (N, 1): the lift branch, without evaluating the drag one."""
+        return self._branch(self.lift, self.lift_columns, features)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        lift = self._branch(self.lift, self.lift_columns, features)
+        drag = self._branch(self.drag, self.drag_columns, features)
         return torch.cat([lift, drag], dim=1)

@@ -51,10 +51,72 @@ class _Prepared:
         self.features = build_features(names, a, c, r, self.cl_phys)
         self.residuals = residual_targets(df["cl"], df["cd"], self.cl_phys, self.cd_phys, cfg.positive_drag)
 
+    def standardised(self, scalers: dict) -> torch.Tensor:
+        return torch.from_numpy(
+            (self.features - np.asarray(scalers["feature_mean"])) / np.asarray(scalers["feature_std"])
+        )
+
     def tensors(self, scalers: dict) -> tuple[torch.Tensor, torch.Tensor]:
-        x = (self.features - np.asarray(scalers["feature_mean"])) / np.asarray(scalers["feature_std"])
         y = (self.residuals - np.asarray(scalers["target_mean"])) / np.asarray(scalers["target_std"])
-        return torch.from_numpy(x), torch.from_numpy(y)
+        return self.standardised(scalers), torch.from_numpy(y)
+
+
+# The smoothness penalty aims under the continuity check's bounds by this factor, so a model that meets the
+# penalty passes the check with room (the check's grid points are not the training rows).
+LIFT_SLOPE_MARGIN = 0.8
+
+
+class LiftSlopePenalty:
+    """Mean over probe points and axes of ``(max(|dCL| - bound, 0) / bound)^2``: ``dCL`` the model's CL change from
+    a probe to its neighbour one continuity-grid step along alpha, camber or Re (``evaluation.continuity_steps`` of
+    the envelope), ``bound`` = ``LIFT_SLOPE_MARGIN`` x ``evaluation.CONTINUITY_BOUNDS`` of that axis.
+
+    The probes are ``n`` points drawn uniformly (seeded) over the envelope in alpha, camber and ln Re, not the
+    training rows: probed only at the rows, the penalty flattens CL next to each row and pushes an unresolved drop
+    into the gap between rows, steeper than before. Zero wherever CL is no steeper than the bound, so the fit is
+    untouched there; it acts on cliffs only. The probes' and neighbours' standardised features and the physics CL
+    change are computed once; a call evaluates the lift branch at the probes ``idx`` and their three neighbours.
+    """
+
+    def __init__(self, envelope: dict, physics: PhysicsBaseline, names: list[str], scalers: dict, n: int, seed: int):
+        from aerorom.rom.evaluation import CONTINUITY_BOUNDS, continuity_steps
+
+        rng = np.random.default_rng(seed)
+        (a0, a1), (c0, c1), (r0, r1) = (envelope[k] for k in ("alpha_deg", "camber", "re"))
+        a, c = rng.uniform(a0, a1, n), rng.uniform(c0, c1, n)
+        r = np.exp(rng.uniform(np.log(r0), np.log(r1), n))
+        steps = continuity_steps(envelope)
+        mean, std = np.asarray(scalers["feature_mean"]), np.asarray(scalers["feature_std"])
+
+        def standardised(a, c, r, cl_phys):
+            return torch.from_numpy((build_features(names, a, c, r, cl_phys) - mean) / std)
+
+        base = physics.predict_cl(a, c)
+        self.probes = standardised(a, c, r, base)  # (N, F)
+        shifted = {
+            "alpha_deg": (a + steps["alpha_deg"], c, r),
+            "camber": (a, c + steps["camber"], r),
+            "re": (a, c, r * steps["re"]),
+        }
+        feats, d_phys = [], []
+        for name in CONTINUITY_BOUNDS:
+            a2, c2, r2 = shifted[name]
+            cl2 = physics.predict_cl(a2, c2)
+            feats.append(standardised(a2, c2, r2, cl2))
+            d_phys.append(torch.from_numpy(cl2 - base))
+        self.features = torch.stack(feats)  # (3, N, F)
+        self.d_phys = torch.stack(d_phys).unsqueeze(-1)  # (3, N, 1)
+        bounds = [LIFT_SLOPE_MARGIN * b for b in CONTINUITY_BOUNDS.values()]
+        self.bounds = torch.tensor(bounds, dtype=torch.float64).view(3, 1, 1)
+        self.cl_std = float(scalers["target_std"][0])
+
+    def __call__(self, network: ResidualNetwork, idx) -> torch.Tensor:
+        r0 = network.lift_residual(self.probes[idx])
+        neighbours = self.features[:, idx]
+        n = neighbours.shape[1]
+        r1 = network.lift_residual(neighbours.reshape(3 * n, -1)).view(3, n, 1)
+        change = (r1 - r0) * self.cl_std + self.d_phys[:, idx]
+        return (torch.relu(change.abs() - self.bounds) / self.bounds).square().mean()
 
 
 def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray]:
@@ -258,8 +320,11 @@ def _fit_once(
     x_train, y_train = train.tensors(scalers)
     x_val, y_val = _Prepared(val_df, physics, cfg, names).tensors(scalers) if val_df is not None else (None, None)
     network = build_network(cfg)
+    slope = None
+    if cfg.lift_slope_weight:  # one probe per training row, so each step's rows idx pick a random set of probes
+        slope = LiftSlopePenalty(envelope, physics, names, scalers, len(train_df), seed)
     with one_torch_thread():
-        history = _train_network(network, cfg, x_train, y_train, x_val, y_val, generator, progress, stop_epoch)
+        history = _train_network(network, cfg, x_train, y_train, x_val, y_val, generator, progress, stop_epoch, slope)
     state = {k: v.detach().numpy().copy() for k, v in network.state_dict().items()}
     return PIROM(config, physics, envelope, scalers=scalers, state=state), history
 
@@ -327,12 +392,15 @@ def _train_network(
     generator: torch.Generator,
     progress: bool,
     stop_epoch: int | None = None,
+    slope: LiftSlopePenalty | None = None,
 ) -> pd.DataFrame:
     """Adam + cosine learning-rate decay, then ``lbfgs_steps`` L-BFGS iterations from Adam's last state; keeps
     the state ``cfg.selection`` picks over both phases (no validation or ``fixed``: the last one); the history's
     ``selected`` column marks it.
 
     ``stop_epoch`` ends the run early on the same schedule (used to refit for a selected number of epochs).
+    ``slope``: the lift smoothness penalty, added with weight ``cfg.lift_slope_weight`` to the optimised loss
+    (on the same rows as each step's data term); the history's losses are the data term alone.
     """
     weights = torch.tensor([cfg.cl_loss_weight, cfg.cd_loss_weight], dtype=torch.float64)
     weights = weights / weights.sum()
@@ -343,6 +411,12 @@ def _train_network(
         else:
             per_point = (network(x) - y).square()
         return (weights * per_point.mean(dim=0)).sum()
+
+    def full_loss():
+        loss = loss_fn(x_train, y_train)
+        if slope is not None:
+            loss = loss + cfg.lift_slope_weight * slope(network, slice(None))
+        return loss
 
     optimiser = torch.optim.Adam(network.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=cfg.epochs, eta_min=cfg.lr_final)
@@ -362,12 +436,14 @@ def _train_network(
                 idx = order[start : start + batch] if order is not None else slice(None)
                 optimiser.zero_grad()
                 loss = loss_fn(x_train[idx], y_train[idx])
+                if slope is not None:
+                    loss = loss + cfg.lift_slope_weight * slope(network, idx)
                 loss.backward()
                 optimiser.step()
             schedule.step()
             lr = optimiser.param_groups[0]["lr"]
         else:
-            lbfgs = lbfgs or _LbfgsPhase(network, lambda: loss_fn(x_train, y_train), cfg.weight_decay)
+            lbfgs = lbfgs or _LbfgsPhase(network, full_loss, cfg.weight_decay)
             lbfgs.step()
             lr = float("nan")
         if epoch % cfg.eval_every == 0 or epoch == last:

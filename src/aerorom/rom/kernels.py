@@ -1,4 +1,4 @@
-"""The single-query network as one compiled kernel (numba): the control loop's path, ~1 us instead of ~6-13 us.
+"""The single query as one compiled kernel (numba): the control loop's path, 1.5-5 us instead of 6-13 us in NumPy.
 
 A NumPy evaluation of one query is call overhead, not arithmetic: ~0.5 us per product or activation, two per layer
 and branch. Here the whole network of every member and branch runs in one call: each map is an outer-product

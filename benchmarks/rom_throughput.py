@@ -21,7 +21,9 @@ measurement; the machine is shared: the load average is recorded beside the figu
 threads) is reported too, as it stays meaningful when other jobs share the cores. The roofline is
 ``FLOPs/query / matmul rate + activations/query / activation rate``, divided by the threads used, with both rates
 measured here on the kernel's own shapes (one thread each); "of bound" is bound time / measured time, "CPU/bnd"
-the one-thread bound over CPU time per query. A batch of one is the scalar path (as in ``PIROM.predict``).
+the one-thread bound over CPU time per query. Beside it, ``flops_at_peak_gemm_us`` is a model's FLOPs at the
+machine's best GEMM rate (a 1024^3 matmul on all cores): no evaluator of those weights in that dtype can be faster
+here. A batch of one is the scalar path (as in ``PIROM.predict``).
 Peak memory is tracemalloc's peak during one call, above what was allocated before it (inputs excluded).
 """
 
@@ -134,6 +136,21 @@ def machine_rates(stack: fw.StackedForward, repeats: int) -> dict:
         t_act = best_seconds(act, 20, repeats) - best_seconds(lambda: np.copyto(v, fresh), 20, repeats)
         act_ns = t_act / v.size * 1e9
     return {"matmul_gflops": gflops, "activation_ns": act_ns}
+
+
+# The machine's best GEMM rate: a large square matmul on BLAS's own threads (all cores), the most arithmetic
+# NumPy's BLAS gets out of this machine. A model's FLOPs at that rate are a floor no evaluator of these weights
+# beats here in that dtype, whatever its activations and glue cost.
+PEAK_GEMM_SIZE = 1024
+
+
+def peak_gemm_gflops(dtype, repeats: int) -> float:
+    """All cores' GFLOP/s on a (1024 x 1024) @ (1024 x 1024) matmul in ``dtype`` (BLAS's default threads)."""
+    rng = np.random.default_rng(2)
+    a, b = (rng.standard_normal((PEAK_GEMM_SIZE, PEAK_GEMM_SIZE)).astype(dtype) for _ in range(2))
+    out = np.empty_like(a)
+    t = best_seconds(lambda: np.matmul(a, b, out=out), 10, repeats)
+    return 2 * PEAK_GEMM_SIZE**3 / t / 1e9
 
 
 def roofline_us(stack: fw.StackedForward, rates: dict, threads: int) -> float:
@@ -297,6 +314,7 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
     repeats, threads, total = opts.repeats, opts.threads, opts.budget
     nf = neuralfoil_fn()
     big = max(sizes)
+    peak: dict[str, float] = {}  # the best GEMM rate per dtype, measured once
     for subject in subjects:
         q = single_case(subject.envelope)
         a_all, c_all, r_all = queries(subject.envelope, big)
@@ -316,6 +334,9 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
         for dtype in dtypes:
             stack = subject.stack(dtype)
             rates = machine_rates(stack, repeats) if stack is not None else None
+            key = np.dtype(dtype).name
+            if key not in peak:
+                peak[key] = peak_gemm_gflops(dtype, repeats)
             fn = subject.batch_fn(dtype, threads)
             for n in sizes:
                 a, c, r = a_all[:n], c_all[:n], r_all[:n]
@@ -339,6 +360,8 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
                     t_nf = timed(partial(nf, a, c, r), max(1, min(repeats, 3)), 0.05, total)[0] / n
                 bound = roofline_us(stack, rates, used) if stack is not None and rates is not None else nan
                 bound_1 = roofline_us(stack, rates, 1) if stack is not None and rates is not None else nan
+                flops = stack.flops_per_query if stack is not None else 0
+                floor_us = flops / (peak[key] * 1e9) * 1e6 if flops else nan
                 rows.append(
                     {
                         "variant": subject.name,
@@ -353,6 +376,8 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
                         "roofline_us": bound,
                         "of_roofline": bound / (t * 1e6),
                         "roofline_1thread_us": bound_1,
+                        "peak_gemm_gflops": peak[key],
+                        "flops_at_peak_gemm_us": floor_us,
                         "of_roofline_cpu": bound_1 / (t_cpu * 1e6),
                         "flops_per_query": stack.flops_per_query if stack is not None else 0,
                         "activations_per_query": stack.activations_per_query if stack is not None else 0,
@@ -416,7 +441,12 @@ def targets(result: dict) -> list[str]:
     lines = []
     for r in result["rows"]:
         if r["batch"] >= BATCH_TARGET_MIN:
-            bound = "" if math.isnan(r["roofline_us"]) else f" (roofline {r['roofline_us']:.3f})"
+            bound = (
+                ""
+                if math.isnan(r["roofline_us"])
+                else f" (roofline {r['roofline_us']:.3f}; its FLOPs alone at the machine's best GEMM rate "
+                f"{r['flops_at_peak_gemm_us']:.3f})"
+            )
             lines.append(
                 f"{r['variant']} {r['dtype']} N={r['batch']}: {r['us_per_query']:.3f} us/query "
                 f"(CPU {r['cpu_us_per_query']:.3f}) <= {BATCH_TARGET_US}{bound} "

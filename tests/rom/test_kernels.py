@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -85,6 +86,9 @@ def test_kernel_is_compiled_before_the_first_query():
     for kernel in (kernels.residuals, kernels.coefficients):
         assert len(kernel.signatures) == 1
         assert kernel.nopython_signatures
+    for kernel in (kernels.batch_inputs, kernels.batch_outputs):  # float32 and float64 networks
+        assert len(kernel.signatures) == 2
+        assert kernel.nopython_signatures
 
 
 def _physics_then_mean(params, positive_drag, nets, depth, x):
@@ -106,17 +110,70 @@ def test_coefficients_are_the_baseline_plus_the_members_mean_residual(positive_d
     nets = [[(w / 4, b / 4) for w, b in net] for net in _random_nets(rng, 2 * members, 2, [16, 12], 2)]
     params = (5.7, 2.0, -0.035, -0.9, 0.03, -0.1, -0.0015, 0.004, 0.02)  # a plausible fitted baseline
     flat = kernels.with_model(kernels.pack(nets, 2, 2, "tanh")[0], params, positive_drag, 1e-4)
-    out = np.empty(2 * members)
+    point = kernels.Point(flat)
     for alpha, camber, log_re in rng.uniform([-8.0, 0.0, 11.9], [20.0, 0.06, 14.5], size=(40, 3)):
         x = (alpha, camber, math.exp(log_re))
-        kernels.coefficients(flat, *x, out)
-        np.testing.assert_allclose(out[:2], _physics_then_mean(params, positive_drag, nets, 2, x), rtol=1e-12)
+        want = _physics_then_mean(params, positive_drag, nets, 2, x)
+        np.testing.assert_allclose(kernels.coefficients(flat, *x), want, rtol=1e-12)
+        assert point(*x) == kernels.coefficients(flat, *x)  # the same compiled function, without the dispatch
     # the drag floor: a baseline CD below it is raised to it before the multiplicative residual
     low = kernels.with_model(flat, (*params[:4], -1.0, *params[5:]), positive_drag, 1e-4)
-    kernels.coefficients(low, 5.0, 0.02, 1e6, out)
-    assert out[1] == pytest.approx(
+    assert kernels.coefficients(low, 5.0, 0.02, 1e6)[1] == pytest.approx(
         _physics_then_mean((*params[:4], -1.0, *params[5:]), positive_drag, nets, 2, (5.0, 0.02, 1e6))[1], rel=1e-12
     )
+
+
+def test_point_pickles_as_its_vector_and_calls_the_compiled_function():
+    rng = np.random.default_rng(5)
+    nets = _random_nets(rng, 2, 2, [8], 1)
+    params = (5.7, 2.0, -0.035, -0.9, 0.03, -0.1, -0.0015, 0.004, 0.02)
+    point = kernels.Point(kernels.with_model(kernels.pack(nets, 2, 1, "tanh")[0], params, True, 1e-4))
+    clone = pickle.loads(pickle.dumps(point))
+    assert clone(4.0, 0.02, 5e5) == point(4.0, 0.02, 5e5)
+    np.testing.assert_array_equal(clone.flat, point.flat)
+    assert point.func is not kernels.coefficients  # numba's compiled entry point, not the dispatcher
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize("n_out", [1, 2])
+def test_batch_glue_is_the_single_query_arithmetic(dtype, n_out):
+    """batch_inputs + the members' output maps + batch_outputs give what the single query gives: the baseline of
+    each member's physics, the centred features, ln-Re coupling, both drag rules and the members' mean."""
+    rng = np.random.default_rng(11 + n_out)
+    n, members = 37, 3
+    params = np.array(
+        [
+            (5.7, 2.0, -0.035, -0.9, 0.03, -0.1, -0.0015, 0.004, 0.02),
+            (5.5, 1.0, -0.03, -0.8, 0.02, -0.1, -0.001, 0.005, 0.01),
+        ]
+    )
+    which = np.array([0, 1, 1])
+    positive = np.array([True, False, True])
+    a, c, log_re_in = np.ascontiguousarray(rng.uniform([-8.0, 0.0, 11.9], [20.0, 0.06, 14.5], size=(n, 3)).T)
+    re = np.exp(log_re_in)
+    for v in (a, c, re):  # read-only inputs (a DataFrame's columns) are accepted
+        v.flags.writeable = False
+    centre = np.array([3.0, 0.02, 13.0, 0.4]) if dtype == np.float32 else np.zeros(4)
+    x = np.zeros((members, 5, n + 3), dtype)
+    log_re, phys = np.empty(n + 3), np.empty((members, 2, n + 3))
+    kernels.batch_inputs(params, which, a, c, re, centre, x, log_re, phys)
+    for b, p in enumerate(params):
+        for i in range(n):
+            cl, cd = kernels._baseline.py_func(p, a[i], c[i], math.log(re[i]))
+            assert phys[b, :, i] == pytest.approx([cl, cd], rel=1e-13, abs=1e-15)
+    for m in range(members):
+        want = np.array([a, c, log_re[:n], phys[which[m], 0, :n]])
+        np.testing.assert_allclose(x[m, :4, :n].astype(float) + centre[:, None], want, rtol=1e-6, atol=1e-6)
+    net_out = rng.normal(0.0, 0.1, (members, 2, n_out, n + 3)).astype(dtype)
+    cl_out, cd_out = np.empty(n), np.empty(n)
+    shift = 13.0
+    kernels.batch_outputs(net_out, log_re, shift, phys, which, positive, 1e-4, cl_out, cd_out)
+    f = net_out[:, :, 0, :n].astype(float)
+    r = f + (net_out[:, :, 1, :n].astype(float) * (log_re[:n] - shift) if n_out == 2 else 0.0)
+    cl_p, cd_p = phys[which, 0, :n], phys[which, 1, :n]
+    cd_each = np.where(positive[:, None], np.maximum(cd_p, 1e-4) * np.exp(r[:, 1]), cd_p + r[:, 1])
+    np.testing.assert_allclose(cl_out, (cl_p + r[:, 0]).mean(0), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(cd_out, cd_each.mean(0), rtol=1e-13, atol=1e-15)
 
 
 def test_the_model_header_needs_the_nine_baseline_parameters():

@@ -144,7 +144,9 @@ def test_throughput_figures_land_in_their_columns(tmp_path):
             "dtype": dt,
             "batch": n,
             "cpu_us_per_query": base * scale / n**0.1,
-            "roofline_us": 0.1 * base,
+            "us_per_query": base * scale / n**0.2,
+            "roofline_us": 0.1 * base * scale,
+            "flops_at_peak_gemm_us": 0.01 * base * scale,
             "peak_mb": 1.0 + n / 1e5,
         }
         for v, base in (("iteration2", 1.0), ("wing", 10.0))
@@ -167,3 +169,6 @@ def test_throughput_figures_land_in_their_columns(tmp_path):
     assert table.loc["wing", "float32 1e6 µs/q (CPU)"] == pytest.approx(10.0 * 0.5 / 1e6**0.1)
     assert table.loc["iteration2", "float64 1e4 µs/q (CPU)"] == pytest.approx(1.0 / 1e4**0.1)
     assert table.loc["wing", "peak MB"] == pytest.approx(11.0)  # the largest batch's
+    assert table.loc["wing", "float32 1e4 µs/q (wall)"] == pytest.approx(10.0 * 0.5 / 1e4**0.2)
+    assert table.loc["wing", "float32 roofline µs/q"] == pytest.approx(0.5)
+    assert table.loc["iteration2", "float32 FLOPs at best GEMM µs/q"] == pytest.approx(0.005)

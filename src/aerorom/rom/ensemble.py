@@ -55,10 +55,12 @@ class PIROMEnsemble(EnvelopePolicy):
         self._stack = StackedForward([m.forward for m in members]) if all(has_net) else None  # type: ignore[misc]
         # with shared physics, a single query is one compiled call (physics, every member's network, the mean)
         self._point = (
-            self._stack.single_query.with_model(self.physics, self.positive_drag).coefficients
+            self._stack.single_query.with_model(self.physics, self.positive_drag)
             if self._stack is not None and self.physics is not None
             else None
         )
+        if self._point is not None:  # the instance's _predict_valid is the call itself: no Python frame (~0.1 us)
+            self._predict_valid = self._point  # type: ignore[method-assign]
         self._n = len(members)
 
     @property

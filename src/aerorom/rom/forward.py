@@ -6,12 +6,13 @@ into the first layer, output de-standardisation into the last, and consecutive l
 between them are multiplied together. Two evaluators use those maps:
 
 - ``SingleQuery`` (``NumpyForward.single``, ``StackedForward.single``): one query, for one model or K at once,
-  in one compiled call (``kernels.residuals``, numba; ``coefficients`` adds the physics baseline, the residuals
-  and the members' mean to that call); the control loop's path.
+  in one compiled call (``kernels.residuals``, numba; ``with_model`` gives a ``kernels.Point``, which adds the
+  physics baseline, the residuals and the members' mean to that call); the control loop's path.
 - ``StackedForward``: many queries, for one model or K models at once (a seed ensemble). Weights of all members
   and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
   rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
-  cache), and large batches are split over threads (NumPy's BLAS calls and ufuncs release the GIL).
+  cache), with the features, physics and residuals of a chunk in two compiled calls (``kernels.batch_inputs``,
+  ``batch_outputs``), and large batches are split over threads (every call of a chunk releases the GIL).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 from scipy.special import expit
 
 from aerorom.rom import kernels
-from aerorom.rom.features import BASE_INPUTS, CD_FLOOR, LIFT_FEATURE, apply_residuals
+from aerorom.rom.features import BASE_INPUTS, CD_FLOOR, LIFT_FEATURE
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE_POSITION = RAW_FEATURES.index("log_re")
@@ -210,19 +211,11 @@ class SingleQuery:
         kernels.residuals(self.flat, alpha_deg, camber, log_re, cl_phys, out)
         return values.tolist()
 
-    def with_model(self, physics, positive_drag: bool) -> SingleQuery:
-        """This evaluator with the members' shared physics baseline and residual rule, for :meth:`coefficients`."""
-        other = object.__new__(SingleQuery)
-        other.__setstate__(self.__getstate__())
-        other.flat = kernels.with_model(self.flat, physics.scalar_params(), positive_drag, CD_FLOOR)
-        return other
-
-    def coefficients(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        """The members' mean (CL, CD) at ``alpha_deg`` [deg], ``camber`` [-], ``re`` [-] (a plausible query): physics
-        + residual in one compiled call (``kernels.coefficients``); needs :meth:`with_model`."""
-        out, values = self._buffer()
-        kernels.coefficients(self.flat, alpha_deg, camber, re, out)
-        return values[0], values[1]
+    def with_model(self, physics, positive_drag: bool) -> kernels.Point:
+        """The whole single query of these members with their shared physics baseline and residual rule:
+        ``point(alpha_deg [deg], camber [-], re [-]) -> (CL, CD)``, the members' mean, in one compiled call
+        (``kernels.coefficients`` through ``kernels.Point``) for a plausible query."""
+        return kernels.Point(kernels.with_model(self.flat, physics.scalar_params(), positive_drag, CD_FLOOR))
 
 
 # ------------------------------------------------------------------------------------------------ batch evaluation
@@ -458,6 +451,7 @@ class StackedForward:
                 "out": np.empty((k, 2, self._last.shape[2], rows), dt),
                 "res": np.empty((k, 2, rows)),
                 "log_re": np.empty(rows),
+                "phys": np.empty((n_inputs, 2, rows)),  # each distinct baseline's (CL, CD)
             },
         )
 
@@ -495,7 +489,7 @@ class StackedForward:
         def cut(a):
             return None if a is None else a.reshape(-1)[: a.size // a.shape[-1] * rows].reshape(*a.shape[:-1], rows)
 
-        views = {key: cut(a) for key, a in scratch.items() if key in ("x", "scratch", "out", "res", "log_re")}
+        views = {key: cut(a) for key, a in scratch.items() if key in ("x", "scratch", "out", "res", "log_re", "phys")}
         views["hidden"] = [cut(a) for a in scratch["hidden"]]
         views["x"][:, -1] = 1.0
         return self._with_blocks(cols, views)
@@ -508,14 +502,19 @@ class StackedForward:
         v["out_blocks"] = _blocks(v["out"], c)
         return v
 
-    def _network(self, v: dict, n: int, log_re: np.ndarray) -> np.ndarray:
-        """Residuals (K, 2, n) float64 of the features already in ``v["x"][..., :n]`` (a ``_scratch`` dict)."""
+    def _maps(self, v: dict) -> None:
+        """The output maps ``v["out"]`` (K, 2, n_out, rows) of the features already in ``v["x"]`` (a ``_scratch``
+        dict): one stacked matmul and one activation pass per layer, nothing else (each releases the GIL)."""
         h_in = v["x_blocks"]
         for i, w in enumerate(self._hidden):
             np.matmul(w, h_in, out=v["hidden_blocks"][i % 2])
             self._act(v["hidden"][i % 2], v["scratch"])
             h_in = v["hidden_blocks"][i % 2]
         np.matmul(self._last, h_in, out=v["out_blocks"])
+
+    def _network(self, v: dict, n: int, log_re: np.ndarray) -> np.ndarray:
+        """Residuals (K, 2, n) float64 of the features already in ``v["x"][..., :n]`` (a ``_scratch`` dict)."""
+        self._maps(v)
         out, res = v["out"][..., :n], v["res"][..., :n]
         if self.re_linear:  # f + L*g, L = ln Re (float64) or ln Re - c (float32, weights shifted to match)
             g = v["x"][:, None, LOG_RE_POSITION, :n] if self.dtype == np.float32 else log_re
@@ -574,10 +573,12 @@ class StackedForward:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Mean over members of (CL, CD) = physics + residual, for 1-D float arrays of validated queries.
 
-        ``physics``: one baseline (``predict(alpha_deg, camber, re) -> (cl, cd)``) shared by all members, or one
-        per member; ``positive_drag``: one flag or one per member. The physics, the features, the network and the
-        residual application all run chunk by chunk, so the working set is a few MB whatever N is; members with
-        equal physics parameters share one evaluation of it. ``threads``: None = ``default_threads()``.
+        ``physics``: one baseline (a ``PhysicsBaseline``: its ``scalar_params``) shared by all members, or one per
+        member; ``positive_drag``: one flag or one per member. Chunk by chunk, the features and the physics
+        (``kernels.batch_inputs``), the network (stacked matmuls and activations) and the residuals with the
+        members' mean (``kernels.batch_outputs``) run as a few GIL-free calls, so threads scale and the working set
+        is a few MB whatever N is; members with equal physics parameters share one evaluation of it.
+        ``threads``: None = ``default_threads()``.
         """
         k = self.n_members
         physics = list(physics) if isinstance(physics, (list, tuple)) else [physics]
@@ -587,36 +588,31 @@ class StackedForward:
                 f"need one physics baseline (or one per member) and one positive_drag flag per member ({k})"
             )
         baselines, which = _distinct(physics) if len(physics) > 1 else (physics, [0] * k)
+        params = np.array([p.scalar_params() for p in baselines], dtype=np.float64)
+        shared = len(baselines) == 1
+        # one input block for all members if they share the physics, else one per member (the matmul broadcasts
+        # over members either way); block p's CL_phys is baseline block_baseline[p]'s
+        n_blocks = 1 if shared else k
+        block_baseline = np.array([0] if shared else which, dtype=np.int64)
+        member_baseline = np.array(which, dtype=np.int64)
+        positive = np.array([bool(f) for f in flags])
+        alpha_deg, camber, re = (np.ascontiguousarray(v, dtype=np.float64) for v in (alpha_deg, camber, re))
         n_rows = alpha_deg.shape[0]
         cl_out, cd_out = np.empty(n_rows), np.empty(n_rows)
+        shift = float(self.center[LOG_RE_POSITION])  # float32 weights expect ln Re - centre (0 in float64)
 
         def run(lo: int, hi: int) -> None:
-            # one input block for all members if they share the physics, else one per member (the matmul
-            # broadcasts over members either way)
-            for start, stop, v in self._chunks(lo, hi, 1 if len(baselines) == 1 else k):
-                a, c, r = alpha_deg[start:stop], camber[start:stop], re[start:stop]
-                x, log_re = v["x"], v["log_re"][: stop - start]
-                np.log(r, out=log_re)
-                self._fill(x, 0, a)
-                self._fill(x, 1, c)
-                self._fill(x, LOG_RE_POSITION, log_re)
-                phys = [p.predict(a, c, r) for p in baselines]
-                for i in range(x.shape[0]):
-                    self._fill(x[i : i + 1], 3, phys[which[i]][0])
-                res = self._network(v, stop - start, log_re)
-                cl_sl, cd_sl = cl_out[start:stop], cd_out[start:stop]
-                for m in range(k):  # physics + residual per member (CD may be multiplicative), then the mean
-                    cl_phys, cd_phys = phys[which[m]]
-                    cl, cd = apply_residuals(cl_phys, cd_phys, res[m].T, flags[m])
-                    if m == 0:
-                        np.copyto(cl_sl, cl)
-                        np.copyto(cd_sl, cd)
-                    else:
-                        np.add(cl_sl, cl, out=cl_sl)
-                        np.add(cd_sl, cd, out=cd_sl)
-                if k > 1:
-                    np.divide(cl_sl, k, out=cl_sl)
-                    np.divide(cd_sl, k, out=cd_sl)
+            for start, stop, v in self._chunks(lo, hi, n_blocks):
+                log_re = v["log_re"][: stop - start]
+                kernels.batch_inputs(
+                    params, block_baseline, alpha_deg[start:stop], camber[start:stop], re[start:stop],
+                    self.center, v["x"], log_re, v["phys"],
+                )  # fmt: skip
+                self._maps(v)
+                kernels.batch_outputs(
+                    v["out"], log_re, shift, v["phys"], member_baseline, positive, CD_FLOOR,
+                    cl_out[start:stop], cd_out[start:stop],
+                )  # fmt: skip
 
         self._parallel(run, n_rows, threads)
         return cl_out, cd_out

@@ -1,4 +1,5 @@
-"""The single query as one compiled kernel (numba): the control loop's path, 1.5-5 us instead of 6-13 us in NumPy.
+"""The single query as one compiled kernel (numba): the control loop's path, 1.5-5 us instead of 6-13 us in NumPy;
+and the glue of a batch chunk.
 
 A NumPy evaluation of one query is call overhead, not arithmetic: ~0.5 us per product or activation, two per layer
 and branch. Here the whole network of every member and branch runs in one call: each map is an outer-product
@@ -19,7 +20,13 @@ on a first query.
 
 ``coefficients`` is the whole single query of a model or seed ensemble in that same call: the physics baseline
 (thin-airfoil lift, drag polar), the networks, the residuals applied (CD multiplicative with a positivity floor or
-additive) and the members' mean. In Python those steps cost ~0.9 us beside the networks' 1.5-3 us.
+additive) and the members' mean, returned as a tuple. In Python those steps cost ~0.9 us beside the networks'
+1.5-3 us. :class:`Point` binds it to one model's vector and calls numba's compiled entry point directly: the
+dispatcher's argument typing (~0.2 us) and a method reading an output buffer back (~0.5 us) were a quarter of a
+query.
+
+``batch_inputs`` and ``batch_outputs`` are a batch chunk's work around its matmuls (``forward.StackedForward``):
+features, physics, residuals and the members' mean as two GIL-free calls instead of ~15 NumPy calls.
 
 Everything enters as one flat float64 vector per model or ensemble (``pack``): the model header (``MODEL_HEADER``
 values: the baseline's nine parameters, the positive-drag flag and CD floor; zeros until ``with_model``), the
@@ -34,12 +41,13 @@ with zeros:
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 #: The activations the kernel evaluates, by code (``NumpyForward``'s names).
 ACTIVATION_CODES = {"tanh": 0, "sigmoid": 1, "silu": 2, "softplus": 3, "relu": 4}
@@ -110,8 +118,11 @@ def _dot(w: np.ndarray, a: np.ndarray, n: int) -> float:
 
 
 @njit(inline="always", **_OPTIONS)
-def _networks(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out: np.ndarray) -> None:
-    """``out[n]`` = residual of net ``n`` at raw features ``(x0, x1, x2, x3)`` (``pack``'s layout)."""
+def _networks(
+    flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out: np.ndarray, a: np.ndarray, t: np.ndarray
+) -> None:
+    """``out[n]`` = residual of net ``n`` at raw features ``(x0, x1, x2, x3)`` (``pack``'s layout); ``a`` and ``t``
+    are scratch of ``_scratch_width`` values each (a layer's activations, the next layer's pre-activations)."""
     q = MODEL_HEADER
     nets, depth, width, n_out, act = (
         int(flat[q]),
@@ -120,9 +131,6 @@ def _networks(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out:
         int(flat[q + 3]),
         int(flat[q + 4]),
     )
-    h = max(width, N_RAW)
-    a = np.empty(h)  # a layer's activations (depth 0: the raw features)
-    t = np.empty(h)  # the next layer's pre-activations
     p = MODEL_HEADER + HEADER
     # every read goes through a view indexed by loop counters, which numba knows to be non-negative: an index
     # like p + j would get a negative-index check per element and no vectorisation (measured 10x slower)
@@ -156,39 +164,177 @@ def _networks(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out:
         p += n_out * (n_in + 1)
 
 
+@njit(inline="always", **_OPTIONS)
+def _scratch_width(flat: np.ndarray) -> int:
+    return max(int(flat[MODEL_HEADER + 2]), N_RAW)
+
+
+@njit(inline="always", **_OPTIONS)
+def _baseline(p: np.ndarray, alpha_deg: float, camber: float, log_re: float) -> tuple[float, float]:
+    """The physics baseline (thin-airfoil lift, drag polar; ``rom.baseline``) with parameters ``p[:9]``."""
+    cl = (p[0] + p[1] * camber) * (alpha_deg * _DEG - (p[2] + p[3] * camber))
+    return cl, p[4] + p[5] * camber + p[6] * log_re + (p[7] + p[8] * camber) * cl * cl
+
+
 @njit("void(f8[::1], f8, f8, f8, f8, f8[::1])", **_OPTIONS)
 def residuals(flat: np.ndarray, x0: float, x1: float, x2: float, x3: float, out: np.ndarray) -> None:
     """``out[n]`` = residual of net ``n`` (member-major: lift_0, drag_0, lift_1, ...) at raw features ``(x0, x1,
     x2, x3)`` = (alpha [deg], camber [-], ln Re, CL_phys). The sizes come from the vector's header, not as
     arguments: each argument costs ~40 ns of the call."""
-    _networks(flat, x0, x1, x2, x3, out)
+    h = _scratch_width(flat)
+    scratch = np.empty(2 * h)
+    _networks(flat, x0, x1, x2, x3, out, scratch[:h], scratch[h:])
 
 
-@njit("void(f8[::1], f8, f8, f8, f8[::1])", **_OPTIONS)
-def coefficients(flat: np.ndarray, alpha_deg: float, camber: float, re: float, out: np.ndarray) -> None:
-    """``out[0], out[1]`` = the members' mean (CL, CD) at ``alpha_deg`` [deg], ``camber`` [-], ``re`` [-]:
-    physics baseline + residual, for a vector with its model header set (``with_model``). ``out`` holds one value
-    per net (scratch for the residuals)."""
+@njit("UniTuple(f8, 2)(f8[::1], f8, f8, f8)", **_OPTIONS)
+def coefficients(flat: np.ndarray, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+    """The members' mean ``(CL, CD)`` at ``alpha_deg`` [deg], ``camber`` [-], ``re`` [-]: physics baseline +
+    residual, for a vector with its model header set (``with_model``). Returned as a tuple, not written into an
+    output array: reading an array back costs more than the tuple, and there is no buffer to share between threads.
+    Call it through :class:`Point` (no numba dispatch)."""
     log_re = math.log(re)
-    cl = (flat[0] + flat[1] * camber) * (alpha_deg * _DEG - (flat[2] + flat[3] * camber))
-    cd = flat[4] + flat[5] * camber + flat[6] * log_re + (flat[7] + flat[8] * camber) * cl * cl
-    _networks(flat, alpha_deg, camber, log_re, cl, out)
-    nets = int(flat[MODEL_HEADER])
+    cl, cd = _baseline(flat, alpha_deg, camber, log_re)
+    nets, h = int(flat[MODEL_HEADER]), _scratch_width(flat)
+    scratch = np.empty(nets + 2 * h)  # one allocation: the residuals, then the networks' two scratch rows
+    out = scratch[:nets]
+    _networks(flat, alpha_deg, camber, log_re, cl, out, scratch[nets : nets + h], scratch[nets + h :])
     r_cl, r_cd = 0.0, 0.0
+    members = nets // 2
     if flat[9] != 0.0:  # CD = max(CD_phys, floor) * exp(r): the members' mean of exp(r)
         for n in range(0, nets, 2):
             r_cl += out[n]
             r_cd += math.exp(out[n + 1])
-        members = nets // 2
-        out[0] = cl + r_cl / members
-        out[1] = max(cd, flat[10]) * (r_cd / members)
-    else:
-        for n in range(0, nets, 2):
-            r_cl += out[n]
-            r_cd += out[n + 1]
-        members = nets // 2
-        out[0] = cl + r_cl / members
-        out[1] = cd + r_cd / members
+        return cl + r_cl / members, max(cd, flat[10]) * (r_cd / members)
+    for n in range(0, nets, 2):
+        r_cl += out[n]
+        r_cd += out[n + 1]
+    return cl + r_cl / members, cd + r_cd / members
+
+
+def _entry_point(dispatcher):
+    """The compiled function of a one-signature kernel, callable without numba's dispatch (its argument typing:
+    ~0.2 us a call); the dispatcher itself if this numba does not expose it."""
+    try:
+        return dispatcher.overloads[dispatcher.signatures[0]].entry_point
+    except (AttributeError, IndexError, KeyError):  # pragma: no cover - an older or newer numba's internals
+        return dispatcher
+
+
+_COEFFICIENTS = _entry_point(coefficients)
+
+
+class Point(functools.partial):
+    """``point(alpha_deg, camber, re) -> (CL, CD)``: :func:`coefficients` bound to one model's vector (``with_model``),
+    called as a C-level partial of the compiled function (no Python frame, no numba dispatch: ~0.3 us less per
+    query than calling the dispatcher from a method). Pickles as its vector."""
+
+    def __new__(cls, flat: np.ndarray):
+        return super().__new__(cls, _COEFFICIENTS, np.ascontiguousarray(flat, dtype=np.float64))
+
+    def __reduce__(self):
+        return Point, (self.args[0],)
+
+    @property
+    def flat(self) -> np.ndarray:
+        return self.args[0]
+
+
+# ------------------------------------------------------------------------------------------------ batch glue
+# A batch chunk's work besides its matmuls and activations (features, physics, residuals, the members' mean): ~15
+# NumPy calls of ~1 us each took ~17 % of a chunk on one thread and, holding the GIL between them, cut two
+# threads' speed-up from 1.8x to 1.5x. Here it is two GIL-free calls per chunk.
+def _array(dtype, ndim: int, readonly: bool = False) -> types.Array:
+    """A C-contiguous array type; a read-only one also accepts writable arrays (and a caller's read-only inputs,
+    e.g. a DataFrame's columns)."""
+    return types.Array(dtype, ndim, "C", readonly=readonly)
+
+
+def _batch_inputs_signature(x_dtype) -> Any:
+    f8_in, f8 = _array(types.float64, 1, True), _array(types.float64, 1)
+    return types.void(
+        _array(types.float64, 2, True), _array(types.int64, 1, True), f8_in, f8_in, f8_in,
+        _array(types.float64, 1, True), _array(x_dtype, 3), f8, _array(types.float64, 3),
+    )  # fmt: skip
+
+
+@njit([_batch_inputs_signature(types.float32), _batch_inputs_signature(types.float64)], **_OPTIONS)
+def batch_inputs(
+    params: np.ndarray,
+    block_baseline: np.ndarray,
+    alpha_deg: np.ndarray,
+    camber: np.ndarray,
+    re: np.ndarray,
+    centre: np.ndarray,
+    x: np.ndarray,
+    log_re: np.ndarray,
+    phys: np.ndarray,
+) -> None:
+    """One chunk's inputs: ``log_re[:n]`` = ln Re; ``phys[b, 0 / 1, :n]`` = baseline ``b``'s (CL, CD) (parameters
+    ``params[b]``, ``PhysicsBaseline.scalar_params``); ``x[p, 0:4, :n]`` = the raw features (alpha [deg], camber,
+    ln Re, CL_phys of baseline ``block_baseline[p]``) minus ``centre``, in ``x``'s dtype; n = len(alpha_deg)."""
+    n = alpha_deg.shape[0]
+    for i in range(n):
+        log_re[i] = math.log(re[i])
+    for b in range(params.shape[0]):
+        p, cl_b, cd_b = params[b], phys[b, 0], phys[b, 1]
+        for i in range(n):
+            cl_b[i], cd_b[i] = _baseline(p, alpha_deg[i], camber[i], log_re[i])
+    c0, c1, c2, c3 = centre[0], centre[1], centre[2], centre[3]
+    for k in range(x.shape[0]):
+        x0, x1, x2, x3, cl_k = x[k, 0], x[k, 1], x[k, 2], x[k, 3], phys[block_baseline[k], 0]
+        for i in range(n):
+            x0[i] = alpha_deg[i] - c0
+            x1[i] = camber[i] - c1
+            x2[i] = log_re[i] - c2
+            x3[i] = cl_k[i] - c3
+
+
+def _batch_outputs_signature(y_dtype) -> Any:
+    f8 = _array(types.float64, 1)
+    return types.void(
+        _array(y_dtype, 4, True), _array(types.float64, 1, True), types.float64, _array(types.float64, 3, True),
+        _array(types.int64, 1, True), _array(types.boolean, 1, True), types.float64, f8, f8,
+    )  # fmt: skip
+
+
+@njit([_batch_outputs_signature(types.float32), _batch_outputs_signature(types.float64)], **_OPTIONS)
+def batch_outputs(
+    net_out: np.ndarray,
+    log_re: np.ndarray,
+    log_re_shift: float,
+    phys: np.ndarray,
+    which: np.ndarray,
+    positive_drag: np.ndarray,
+    cd_floor: float,
+    cl_out: np.ndarray,
+    cd_out: np.ndarray,
+) -> None:
+    """The members' mean (CL, CD) of one chunk into ``cl_out``, ``cd_out`` (n values): member ``m``'s residuals
+    from its output maps ``net_out[m, branch, :, :n]`` (``f``, or ``f + (ln Re - log_re_shift) * g``), applied to
+    baseline ``which[m]``'s ``phys`` (CD multiplicative with a floor where ``positive_drag[m]``, else additive)."""
+    n, members, n_out = cl_out.shape[0], net_out.shape[0], net_out.shape[2]
+    for i in range(n):
+        cl_out[i] = 0.0
+        cd_out[i] = 0.0
+    for m in range(members):
+        lift, drag, cl_p, cd_p = net_out[m, 0, 0], net_out[m, 1, 0], phys[which[m], 0], phys[which[m], 1]
+        lift_g, drag_g = net_out[m, 0, n_out - 1], net_out[m, 1, n_out - 1]
+        coupled = 1.0 if n_out == 2 else 0.0
+        positive = positive_drag[m]
+        for i in range(n):
+            g = coupled * (log_re[i] - log_re_shift)
+            r_cl = float(lift[i]) + float(lift_g[i]) * g
+            r_cd = float(drag[i]) + float(drag_g[i]) * g
+            cl_out[i] += cl_p[i] + r_cl
+            if positive:
+                cd_out[i] += max(cd_p[i], cd_floor) * math.exp(r_cd)
+            else:
+                cd_out[i] += cd_p[i] + r_cd
+    if members > 1:
+        scale = 1.0 / members
+        for i in range(n):
+            cl_out[i] *= scale
+            cd_out[i] *= scale
 
 
 def pack(

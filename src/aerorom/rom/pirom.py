@@ -65,13 +65,12 @@ class PIROM(EnvelopePolicy):
             self.forward = NumpyForward(
                 state, scalers, lift_cols, drag_cols, self.config["depth"], self.config["activation"], re_col
             )
-        # the single query's one compiled call (physics + network + residuals), as a bound method: the control
-        # loop's path saves an attribute look-up and a Python call (~0.1 us)
+        # the single query's one compiled call (physics + network + residuals, kernels.Point)
         self._point = (
-            None
-            if self.forward is None
-            else self.forward.single_query.with_model(physics, self.positive_drag).coefficients
+            None if self.forward is None else self.forward.single_query.with_model(physics, self.positive_drag)
         )
+        if self._point is not None:  # the instance's _predict_valid is the call itself: no Python frame (~0.1 us)
+            self._predict_valid = self._point  # type: ignore[method-assign]
 
     @property
     def name(self) -> str:
@@ -92,7 +91,7 @@ class PIROM(EnvelopePolicy):
 
     def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """(CL, CD) of one plausible float query (the control loop's path): one compiled call for the physics, the
-        network and the residuals (``forward.SingleQuery.coefficients``)."""
+        network and the residuals (``kernels.Point``; the instance attribute replaces this method then)."""
         if self._point is None:
             return self.physics.predict_scalar(alpha_deg, camber, re)
         return self._point(alpha_deg, camber, re)

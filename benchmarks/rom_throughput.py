@@ -314,7 +314,7 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
     repeats, threads, total = opts.repeats, opts.threads, opts.budget
     nf = neuralfoil_fn()
     big = max(sizes)
-    peak: dict[str, float] = {}  # the best GEMM rate per dtype, measured once
+    gemm_peak: dict[str, float] = {}  # the best GEMM rate per dtype, measured once
     for subject in subjects:
         q = single_case(subject.envelope)
         a_all, c_all, r_all = queries(subject.envelope, big)
@@ -335,8 +335,8 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
             stack = subject.stack(dtype)
             rates = machine_rates(stack, repeats) if stack is not None else None
             key = np.dtype(dtype).name
-            if key not in peak:
-                peak[key] = peak_gemm_gflops(dtype, repeats)
+            if key not in gemm_peak:
+                gemm_peak[key] = peak_gemm_gflops(dtype, repeats)
             fn = subject.batch_fn(dtype, threads)
             for n in sizes:
                 a, c, r = a_all[:n], c_all[:n], r_all[:n]
@@ -361,7 +361,7 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
                 bound = roofline_us(stack, rates, used) if stack is not None and rates is not None else nan
                 bound_1 = roofline_us(stack, rates, 1) if stack is not None and rates is not None else nan
                 flops = stack.flops_per_query if stack is not None else 0
-                floor_us = flops / (peak[key] * 1e9) * 1e6 if flops else nan
+                floor_us = flops / (gemm_peak[key] * 1e9) * 1e6 if flops else nan
                 rows.append(
                     {
                         "variant": subject.name,
@@ -376,7 +376,7 @@ def measure(subjects: list[Subject], sizes: list[int], opts: argparse.Namespace)
                         "roofline_us": bound,
                         "of_roofline": bound / (t * 1e6),
                         "roofline_1thread_us": bound_1,
-                        "peak_gemm_gflops": peak[key],
+                        "peak_gemm_gflops": gemm_peak[key],
                         "flops_at_peak_gemm_us": floor_us,
                         "of_roofline_cpu": bound_1 / (t_cpu * 1e6),
                         "flops_per_query": stack.flops_per_query if stack is not None else 0,

@@ -8,7 +8,8 @@ bash scripts/setup.sh
 . .venv/bin/activate
 export MPLBACKEND=Agg
 start=$(date +%s)
-dvc repro "$@"
+# dvc repro with each stage's wall time recorded (slowest first, printed at its end): reports/pipeline_times.csv
+python -m aerorom.workflow.pipeline_times --out reports/pipeline_times.csv -- dvc repro "$@"
 echo "== dvc repro finished in $(( $(date +%s) - start )) s"
 aerorom-report  # the summary tables (and the report, rewritten from the same metrics)
 echo "report:        $(pwd)/reports/report.md"

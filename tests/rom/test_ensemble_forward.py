@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from aerorom.rom import forward as fw
-from aerorom.rom.ensemble import PIROMEnsemble
+from aerorom.rom.ensemble import PIROMEnsemble, saved_envelope
 from tests.rom.test_forward import ENVELOPE, EXACT, F32_CD_REL, F32_CL, PHYSICS, queries, random_rom
 
 
@@ -133,3 +133,14 @@ def test_ensemble_pickles():
     got = clone._stack.predict(a, c, r, clone.physics, clone.positive_drag)
     want = ensemble._stack.predict(a, c, r, ensemble.physics, ensemble.positive_drag)
     np.testing.assert_array_equal(got[0], want[0])
+
+
+def test_saved_envelope_is_read_from_either_folder_without_the_weights(tmp_path):
+    rom = random_rom(95)[0]
+    ensemble = PIROMEnsemble([random_rom(96 + i)[0] for i in range(2)])
+    assert saved_envelope(rom.save(tmp_path / "one")) == rom.envelope
+    assert saved_envelope(ensemble.save(tmp_path / "two")) == ensemble.envelope
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "meta.json").write_text("{}")
+    with pytest.raises(ValueError, match=r"bad/meta.json does not declare a model envelope"):
+        saved_envelope(tmp_path / "bad")

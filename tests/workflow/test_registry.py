@@ -21,12 +21,14 @@ from aerorom.workflow.tracking.runs import tracked_run
 from tests.helpers.processes import client_for, compose_toy
 
 
-def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms):
+def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms, capfd):
     cfg = compose_toy(tmp_path)
     versions = {}
     for name, (rom_dir, score) in two_roms.items():
         with tracked_run(cfg, stage="train") as run:
             versions[name] = log_pirom_model(run, rom_dir, score=score)
+    # MLflow predicts the logged input example: it lies inside the model's envelope, so no warning
+    assert "Failed to validate serving input example" not in capfd.readouterr().err
     uri = f"sqlite:///{tmp_path}/mlflow.db"
     client = client_for(tmp_path)
     best = min(two_roms, key=lambda n: two_roms[n][1])

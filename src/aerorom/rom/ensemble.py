@@ -17,7 +17,7 @@ import numpy as np
 from aerorom import io
 from aerorom.rom.forward import StackedForward
 from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX, warm_up
-from aerorom.rom.query import INPUT_NAMES, EnvelopePolicy
+from aerorom.rom.query import INPUT_NAMES, Envelope, EnvelopePolicy, as_envelope
 
 MANIFEST_FILE = "ensemble.json"
 ENSEMBLE_FORMAT_VERSION = 1
@@ -143,6 +143,18 @@ class PIROMEnsemble(EnvelopePolicy):
 
 def is_ensemble(directory: str | os.PathLike) -> bool:
     return (Path(directory) / MANIFEST_FILE).is_file()
+
+
+def saved_envelope(directory: str | os.PathLike) -> Envelope:
+    """The envelope a saved model folder declares (an ensemble's manifest, else a PIROM's ``meta.json``), read
+    without loading the weights; a ValueError names the file if it declares none."""
+    directory = Path(directory)
+    path = directory / (MANIFEST_FILE if is_ensemble(directory) else META_FILE)
+    try:
+        raw = json.loads(path.read_text())["envelope"]
+    except (OSError, KeyError, TypeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path} does not declare a model envelope ({type(exc).__name__}: {exc})") from None
+    return as_envelope(raw)
 
 
 def load_model(directory: str | os.PathLike) -> PIROM | PIROMEnsemble:

@@ -18,7 +18,9 @@ import numpy as np
 import pandas as pd
 from mlflow.pyfunc import PythonModel
 
+from aerorom.rom.ensemble import saved_envelope
 from aerorom.rom.query import EnvelopePolicy
+from aerorom.rom.speed import SPEED_CASE
 from aerorom.workflow.tracking._mlflow_compat import fluent_uri
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, PYFUNC_INPUTS, REGISTERED_MODEL, resolve_tracking_uri
 from aerorom.workflow.tracking.provenance import in_multirun
@@ -120,7 +122,13 @@ def _log_pyfunc_into(run: MlflowRun, rom_dir: Path, requirements: list[str]) -> 
     import mlflow
 
     def log() -> Any:
-        example = pd.DataFrame({"alpha_deg": [5.0], "camber": [0.02], "re": [1e6]})  # the study's speed query
+        # the study's speed query, moved into the model's envelope: MLflow checks the example by predicting it,
+        # and outside the envelope the model refuses by default (a warning in every training run of the paper
+        # models, whose envelope ends at Re 8e5)
+        envelope = saved_envelope(rom_dir)
+        example = pd.DataFrame(
+            {k: [min(max(float(SPEED_CASE[k]), lo), hi)] for k, (lo, hi) in envelope.items()}  # type: ignore[arg-type]
+        )
         return mlflow.pyfunc.log_model(
             name="pirom",
             python_model=str(Path(__file__).with_name("pyfunc_model.py")),  # model from code: no pickle

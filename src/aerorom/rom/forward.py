@@ -17,11 +17,11 @@ between them are multiplied together. Two evaluators use those maps:
 
 from __future__ import annotations
 
+import itertools
 import os
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -618,7 +618,10 @@ class StackedForward:
         return cl_out, cd_out
 
     def _parallel(self, run, n_rows: int, threads: int | None) -> None:
-        """Run ``run(lo, hi)`` over [0, n_rows): split into contiguous parts, one per thread, when large."""
+        """Run ``run(lo, hi)`` over [0, n_rows), chunk by chunk; when large, on several threads that each take the
+        next chunk when free. Taken, not assigned: waking a pool thread costs 0.1-3 ms on a shared 2-core VM, and
+        with one contiguous part per thread a late start delayed the whole batch (10,000 queries of tuned: 0.31 ->
+        0.23 us a query). Each chunk's arithmetic is the same whichever thread runs it: results are identical."""
         n = 1
         if n_rows >= 2 * ROWS_PER_THREAD_MIN:
             n = default_threads() if threads is None else threads
@@ -626,11 +629,19 @@ class StackedForward:
         if n == 1:
             run(0, n_rows)
             return
-        # part boundaries on whole chunks, so only the very last chunk is short
-        bounds = [min(n_rows, round(i * n_rows / n / self.chunk_rows) * self.chunk_rows) for i in range(n)] + [n_rows]
-        futures = [_thread_pool(n - 1).submit(run, lo, hi) for lo, hi in pairwise(bounds[1:]) if hi > lo]
+        step = self.chunk_rows
+        starts = range(0, n_rows, step)
+        taken = itertools.count()  # next() on it is atomic (one C call under the GIL): each chunk is taken once
+
+        def work() -> None:
+            for i in taken:
+                if i >= len(starts):
+                    return
+                run(starts[i], min(starts[i] + step, n_rows))
+
+        futures = [_thread_pool(n - 1).submit(work) for _ in range(n - 1)]
         try:
-            run(bounds[0], bounds[1])  # this thread does the first part
+            work()  # this thread takes chunks too
         finally:
             for future in futures:
                 future.result()

@@ -67,13 +67,17 @@ def _numpy_residuals(nets, depth, activation, x):
 
 
 @pytest.mark.parametrize("activation", sorted(kernels.ACTIVATION_CODES))
-@pytest.mark.parametrize(("depth", "widths", "n_out"), [(0, [0], 2), (1, [7], 1), (3, [16, 9, 13], 2), (2, [64], 2)])
+@pytest.mark.parametrize(
+    ("depth", "widths", "n_out"),
+    [(0, [0], 2), (1, [7], 1), (3, [16, 9, 13], 2), (2, [64], 2), (3, [56, 24], 1), (2, [40, 33], 2)],
+)
 def test_kernel_equals_the_numpy_network(activation, depth, widths, n_out):
-    """Members of different widths padded into one stack, any activation, with and without ln-Re coupling."""
-    rng = np.random.default_rng(depth * 10 + n_out)
+    """Members of different widths padded into one stack, any activation, with and without ln-Re coupling; hidden
+    maps of 1 to 8 panels (every pass of ``_hidden_map``: 6, 4, 2 and 1 panels)."""
+    rng = np.random.default_rng(depth * 10 + n_out + len(widths))
     nets = _random_nets(rng, 6, depth, widths, n_out)
     flat, width = kernels.pack(nets, depth, n_out, activation)
-    assert width == (max(widths) if depth else 0)
+    assert width == (-(-max(widths) // kernels.PANEL) * kernels.PANEL if depth else 0)  # whole panels
     out = np.full(len(nets), np.nan)
     for x in rng.normal(scale=[8.0, 0.03, 1.0, 0.8], size=(50, 4)) + [0.0, 0.0, 13.0, 0.0]:
         kernels.residuals(flat, *x, out)

@@ -1,27 +1,31 @@
-"""The single query as one compiled kernel (numba): the control loop's path, 1.5-5 us instead of 6-13 us in NumPy;
+"""The single query as one compiled kernel (numba): the control loop's path, 1-3 us instead of 6-13 us in NumPy;
 and the glue of a batch chunk.
 
 A NumPy evaluation of one query is call overhead, not arithmetic: ~0.5 us per product or activation, two per layer
-and branch. Here the whole network of every member and branch runs in one call: each map is an outer-product
-accumulation over contiguous columns (vectorised by LLVM), each activation a pass over the layer's values.
+and branch. Here the whole network of every member and branch runs in one call: the first map is an outer-product
+accumulation over contiguous columns (vectorised by LLVM), each hidden map a register-blocked pass over its inputs
+(``_hidden_map``: a 48 x 48 map in ~0.18 us against ~0.3 as one dot product per output), each activation a pass
+over the layer's values.
 
 ``tanh`` is evaluated here by a branch-free formula (below) rather than libm's scalar ``tanh`` (~20 ns a value in a
-compiled loop; a 64 x 3 two-branch network has 390 of them): ``expm1`` of ``-2|x| / 256`` by its Taylor series,
-then eight doublings ``expm1(2y) = expm1(y) * (2 + expm1(y))``, then ``tanh|x| = -e / (2 + e)``; relative error
-< 1e-15 over all floats (tests/rom/test_kernels.py), so the kernel matches the batch path to ~1e-15. The other
-activations call libm's ``exp``/``log1p`` (exact to an ulp; no deployed model uses them).
+compiled loop; a 64 x 3 two-branch network has 390 of them): ``y = -2|x|`` split as ``k ln 2 + r`` (Cody and
+Waite), ``expm1(r)`` by its Taylor series in Estrin's form, ``expm1(y) = 2**k expm1(r) + (2**k - 1)`` with
+``2**k`` written into the exponent bits, then ``tanh|x| = -e / (2 + e)``; relative error < 1e-15 over all floats
+(tests/rom/test_kernels.py), so the kernel matches the batch path to ~1e-15. It replaced eight doublings of
+``expm1(y / 256)``: ~3.3 ns a value -> ~2.3 ns (48 values: 161 -> 110 ns), as its dependency chain is half as long.
+The other activations call libm's ``exp``/``log1p`` (exact to an ulp; no deployed model uses them).
 
 Compiled with two fast-math flags only: contraction (FMA) and reassociation (so a dot product vectorises; without
-it each output waited on a chain of scalar adds, ~4x slower), never the flags that assume no NaN or infinity; and
-with NumPy's error model (a float division by zero gives inf, as in NumPy, instead of a checked branch that stops
-vectorisation). So the sums' order is the compiler's: equal to the batch path to ~1e-15, not bit for bit. Explicit
-signature: the machine code is compiled (or loaded from ``cache=True``'s cache beside this file) at import, never
-on a first query.
+it each output waited on a chain of scalar adds, ~4x slower), never the flags that assume no NaN or infinity; the
+activations' pass with contraction only (reassociation could cancel tanh's rounding constant). NumPy's error model
+(a float division by zero gives inf, as in NumPy, instead of a checked branch that stops vectorisation). So the
+sums' order is the compiler's: equal to the batch path to ~1e-15, not bit for bit. Explicit signature: the machine
+code is compiled (or loaded from ``cache=True``'s cache beside this file) at import, never on a first query.
 
 ``coefficients`` is the whole single query of a model or seed ensemble in that same call: the physics baseline
 (thin-airfoil lift, drag polar), the networks, the residuals applied (CD multiplicative with a positivity floor or
 additive) and the members' mean, returned as a tuple. In Python those steps cost ~0.9 us beside the networks'
-1.5-3 us. :class:`Point` binds it to one model's vector and calls numba's compiled entry point directly: the
+1-2.5 us. :class:`Point` binds it to one model's vector and calls numba's compiled entry point directly: the
 dispatcher's argument typing (~0.2 us) and a method reading an output buffer back (~0.5 us) were a quarter of a
 query.
 
@@ -31,12 +35,13 @@ features, physics, residuals and the members' mean as two GIL-free calls instead
 Everything enters as one flat float64 vector per model or ensemble (``pack``): the model header (``MODEL_HEADER``
 values: the baseline's nine parameters, the positive-drag flag and CD floor; zeros until ``with_model``), the
 network header (``HEADER`` values: nets, depth, width, n_out, activation code), then net by net (a *net* is one
-branch of one member: lift of member 0, drag of member 0, lift of member 1, ...), each padded to the common width
-with zeros:
+branch of one member: lift of member 0, drag of member 0, lift of member 1, ...), each padded with zeros to the
+common width rounded up to whole panels of ``PANEL`` neurons:
 
-    first map   (depth >= 1)  W^T (4, width), b (width)        (vectorised over the outputs)
-    hidden maps (depth - 1)   W (width, width), b (width)      (a vectorised dot product per output)
-    output map                W (n_out, width or 4), b (n_out)  n_out 2: the residual is f + ln(Re) * g
+    first map   (depth >= 1)  W^T (4, width), b (width)          (vectorised over the outputs)
+    hidden maps (depth - 1)   width / PANEL panels, each         (``_hidden_map``: registers hold a pass's outputs)
+                              b (PANEL), then W^T (width, PANEL)
+    output map                W (n_out, width or 4), b (n_out)    n_out 2: the residual is f + ln(Re) * g
 """
 
 from __future__ import annotations
@@ -47,7 +52,10 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 #: The activations the kernel evaluates, by code (``NumpyForward``'s names).
 ACTIVATION_CODES = {"tanh": 0, "sigmoid": 1, "silu": 2, "softplus": 3, "relu": 4}
@@ -60,35 +68,59 @@ _DEG = math.pi / 180.0  # as rom.baseline's, so the baseline here is the same ar
 # |x| beyond which tanh(x) is +-1.0 in float64 (1 - tanh(20) = 8.5e-18 < half an ulp of 1)
 _TANH_SATURATION = 20.0
 _OPTIONS: dict[str, Any] = {"nogil": True, "cache": True, "error_model": "numpy", "fastmath": {"contract", "reassoc"}}
+# the activations' pass: contraction only, since reassociation may cancel tanh's rounding constant and split ln 2
+_ELEMENTWISE: dict[str, Any] = {**_OPTIONS, "fastmath": {"contract"}}
+_SHIFTER = 6755399441055744.0  # 1.5 * 2**52: adding it rounds to an integer, which then sits in the low bits
+_INV_LN2 = 1.4426950408889634
+_LN2_HI = 0.6931471803691238  # ln 2 in two parts: k * _LN2_HI is exact for |k| < 2**20 (Cody and Waite)
+_LN2_LO = 1.9082149292705877e-10
+_EXPONENT_BIAS = 1023
 
 
-@njit(inline="always", **_OPTIONS)
+def _bitcast(source, target, ir_type) -> Any:
+    """An intrinsic reinterpreting a ``source`` scalar's bits as ``target`` (numba has no scalar view; a bitcast
+    vectorises)."""
+
+    def typer(typingctx, value):
+        def codegen(context, builder, signature, args):
+            return builder.bitcast(args[0], ir_type)
+
+        return target(source), codegen
+
+    return intrinsic(typer)
+
+
+_bits = _bitcast(types.float64, types.int64, ir.IntType(64))  # the IEEE-754 bits of a float64
+_from_bits = _bitcast(types.int64, types.float64, ir.DoubleType())  # the float64 of those bits
+
+
+@njit(inline="always", **_ELEMENTWISE)
 def tanh(x: float) -> float:
     """tanh(x) in float64 to < 1e-15 relative, branch-free (vectorises). See the module docstring."""
-    y = min(abs(x), _TANH_SATURATION) * (-2.0 / 256.0)  # in [-0.157, 0]: 11 Taylor terms reach 3e-18
-    p = 2.505210838544172e-08  # 1/11!, then Horner down to 1/1!
-    p = p * y + 2.755731922398589e-07
-    p = p * y + 2.7557319223985893e-06
-    p = p * y + 2.48015873015873e-05
-    p = p * y + 0.0001984126984126984
-    p = p * y + 0.001388888888888889
-    p = p * y + 0.008333333333333333
-    p = p * y + 0.041666666666666664
-    p = p * y + 0.16666666666666666
-    p = p * y + 0.5
-    e = (p * y + 1.0) * y  # expm1(y)
-    e = e * (2.0 + e)  # eight doublings: expm1(256 y) = expm1(-2|x|); each keeps the relative error
-    e = e * (2.0 + e)
-    e = e * (2.0 + e)
-    e = e * (2.0 + e)
-    e = e * (2.0 + e)
-    e = e * (2.0 + e)
-    e = e * (2.0 + e)
-    e = e * (2.0 + e)
+    y = min(abs(x), _TANH_SATURATION) * -2.0  # tanh|x| = -expm1(y) / (2 + expm1(y)), y in [-40, 0]
+    shifted = y * _INV_LN2 + _SHIFTER
+    k = shifted - _SHIFTER  # round(y / ln 2), an integer in [-58, 0]
+    scale = _from_bits((_bits(shifted) + _EXPONENT_BIAS) << 52)  # 2**k: k + bias into the exponent field
+    r = (y - k * _LN2_HI) - k * _LN2_LO  # y = k ln 2 + r, |r| <= ln 2 / 2
+    # expm1(r) by its Taylor series to r**13 (next term < 4e-18), in Estrin's form (short dependency chains)
+    r2 = r * r
+    r4 = r2 * r2
+    tail = (
+        (0.16666666666666666 + r * 0.041666666666666664)  # 1/3!, 1/4!
+        + r2 * (0.008333333333333333 + r * 0.001388888888888889)  # 1/5!, 1/6!
+        + r4
+        * (
+            (0.0001984126984126984 + r * 2.48015873015873e-05)  # 1/7!, 1/8!
+            + r2 * (2.7557319223985893e-06 + r * 2.755731922398589e-07)  # 1/9!, 1/10!
+            + r4 * ((2.505210838544172e-08 + r * 2.08767569878681e-09) + r2 * 1.6059043836821613e-10)  # to 1/13!
+        )
+    )
+    em = r + r2 * (0.5 + r * tail)
+    e = scale * em + (scale - 1.0)  # expm1(y) = 2**k expm1(r) + (2**k - 1): no cancellation for any k
     return math.copysign(e / (-2.0 - e), x)
 
 
-@njit(inline="always", **_OPTIONS)
+@njit(**_ELEMENTWISE)
 def _activate(values: np.ndarray, n: int, code: int) -> None:
     if code == 0:
         for j in range(n):
@@ -115,6 +147,96 @@ def _dot(w: np.ndarray, a: np.ndarray, n: int) -> float:
     for i in range(n):
         s += w[i] * a[i]
     return s
+
+
+# ------------------------------------------------------------------------------------------------ hidden maps
+# A hidden map t = b + W a (width x width) in panels of PANEL outputs: each panel is its PANEL biases, then for
+# every input i the PANEL weights W[j0 : j0 + PANEL, i] (pack's layout). A group of up to GROUP_MAX panels runs as
+# one pass over the inputs with its outputs in vector registers (GROUP_MAX * PANEL / VECTOR_LANES of them): per
+# input one broadcast and one fused multiply-add per register, nothing stored until the end. LLVM does not find
+# this itself: numba's arrays may alias, so a loop over outputs reloads and stores them at every input, and the
+# dot-product form pays a horizontal sum per output (48 x 48: ~0.3 us; this: ~0.18, FMA-bound on this machine).
+PANEL = 8  # outputs per panel; widths are padded to a multiple of it (zero rows and columns)
+VECTOR_LANES = 4  # float64 lanes of a 256-bit register (AVX2); narrower machines split each vector op in two
+GROUP_MAX = 6  # panels per pass: 12 accumulators + the broadcast input + a loaded weight in 16 registers
+
+
+def _panel_group(panels: int):
+    """The compiled pass over ``panels`` consecutive panels: ``(w, w0, a, t, t0, n_in)`` sets
+    ``t[t0 : t0 + PANEL * panels]`` from the panels starting at ``w[w0]`` and inputs ``a[:n_in]``. Written as LLVM
+    IR (numba intrinsic) because it needs vector-typed accumulators."""
+    n_vectors = panels * PANEL // VECTOR_LANES
+
+    @intrinsic
+    def group(typingctx, w, w0, a, t, t0, n_in):
+        def codegen(context, builder, signature, args):
+            w_arr, w0_v, a_arr, t_arr, t0_v, n_v = args
+            index = n_v.type
+            vec = ir.VectorType(ir.DoubleType(), VECTOR_LANES)
+            # llvm.fmuladd: one fused instruction where the CPU has FMA, a multiply and an add where it has not
+            fmuladd = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(vec, [vec, vec, vec]), f"llvm.fmuladd.v{VECTOR_LANES}f64"
+            )
+            w_ptr = context.make_array(signature.args[0])(context, builder, w_arr).data
+            a_ptr = context.make_array(signature.args[2])(context, builder, a_arr).data
+            t_ptr = context.make_array(signature.args[3])(context, builder, t_arr).data
+
+            def const(v: int):
+                return ir.Constant(index, v)
+
+            def load_vector(ptr):
+                return builder.load(builder.bitcast(ptr, vec.as_pointer()), align=8)
+
+            panel_size = builder.mul(builder.add(n_v, const(1)), const(PANEL))
+            starts = [builder.gep(w_ptr, [builder.add(w0_v, builder.mul(panel_size, const(k)))]) for k in range(panels)]
+            lanes = [divmod(v * VECTOR_LANES, PANEL) for v in range(n_vectors)]  # (panel, offset) of each register
+            accumulators = []  # stack slots: LLVM promotes them to registers
+            for k, offset in lanes:
+                slot = cgutils.alloca_once(builder, vec)
+                builder.store(load_vector(builder.gep(starts[k], [const(offset)])), slot)  # the biases
+                accumulators.append(slot)
+            splat_mask = ir.Constant(ir.VectorType(ir.IntType(32), VECTOR_LANES), [0] * VECTOR_LANES)
+            with cgutils.for_range(builder, n_v) as loop:
+                a_i = builder.load(builder.gep(a_ptr, [loop.index]))
+                a_vec = builder.insert_element(ir.Constant(vec, ir.Undefined), a_i, ir.Constant(ir.IntType(32), 0))
+                a_vec = builder.shuffle_vector(a_vec, ir.Constant(vec, ir.Undefined), splat_mask)
+                row = builder.mul(builder.add(loop.index, const(1)), const(PANEL))  # row 0 holds the biases
+                for slot, (k, offset) in zip(accumulators, lanes):
+                    weights = load_vector(builder.gep(starts[k], [builder.add(row, const(offset))]))
+                    builder.store(builder.call(fmuladd, [weights, a_vec, builder.load(slot)]), slot)
+            for v, slot in enumerate(accumulators):
+                target = builder.gep(t_ptr, [builder.add(t0_v, const(v * VECTOR_LANES))])
+                builder.store(builder.load(slot), builder.bitcast(target, vec.as_pointer()), align=8)
+            return context.get_dummy_value()
+
+        return types.void(w, w0, a, t, t0, n_in), codegen
+
+    return group
+
+
+_GROUP_6, _GROUP_4, _GROUP_2, _GROUP_1 = (_panel_group(g) for g in (6, 4, 2, 1))
+
+
+@njit(inline="always", **_OPTIONS)
+def _hidden_map(flat: np.ndarray, p: int, a: np.ndarray, t: np.ndarray, width: int) -> None:
+    """``t[:width]`` = the hidden map at ``flat[p:]`` (panels) of ``a[:width]``: as many passes of ``GROUP_MAX``
+    panels as fit, then the rest in a pass of 4, 2 or 1."""
+    panel_size = (width + 1) * PANEL
+    done, panels = 0, width // PANEL
+    while done < panels:
+        left, w0, t0 = panels - done, p + done * panel_size, done * PANEL
+        if left >= 6:
+            _GROUP_6(flat, w0, a, t, t0, width)
+            done += 6
+        elif left >= 4:
+            _GROUP_4(flat, w0, a, t, t0, width)
+            done += 4
+        elif left >= 2:
+            _GROUP_2(flat, w0, a, t, t0, width)
+            done += 2
+        else:
+            _GROUP_1(flat, w0, a, t, t0, width)
+            done += 1
 
 
 @njit(inline="always", **_OPTIONS)
@@ -146,13 +268,9 @@ def _networks(
             _activate(a, width, act)
             p += (N_RAW + 1) * width
             for _ in range(depth - 1):
-                w = flat[p : p + width * width].reshape((width, width))
-                b = flat[p + width * width : p + (width + 1) * width]
-                for j in range(width):
-                    t[j] = b[j] + _dot(w[j], a, width)
-                for j in range(width):
-                    a[j] = t[j]
-                _activate(a, width, act)
+                _hidden_map(flat, p, a, t, width)
+                _activate(t, width, act)
+                a, t = t, a  # the new activations are the next map's input
                 p += (width + 1) * width
             n_in = width
         w = flat[p : p + n_out * n_in].reshape((n_out, n_in))
@@ -343,7 +461,8 @@ def pack(
     """(flat weights, width) of ``nets``, each a list of ``(W, b)`` float64 maps on the raw features (``depth``
     activated maps, then the output map with 1 or ``n_out`` rows; fewer rows are zero-padded: a model without
     ln-Re coupling in a stack with one has g = 0)."""
-    width = max((w.shape[0] for net in nets for w, _ in net[:depth]), default=0)
+    widest = max((w.shape[0] for net in nets for w, _ in net[:depth]), default=0)
+    width = -(-widest // PANEL) * PANEL  # whole panels (zero-padded neurons)
     code = ACTIVATION_CODES[activation] if depth else 0
     parts: list[np.ndarray] = [np.zeros(MODEL_HEADER), np.array([len(nets), depth, width, n_out, code], dtype=float)]
     for net in nets:
@@ -353,7 +472,11 @@ def pack(
             wide[: w.shape[0], : w.shape[1]] = w  # ... and zero columns for the padded inputs
             bias = np.zeros(width)
             bias[: b.shape[0]] = b
-            parts += [(wide.T if i == 0 else wide).ravel(), bias]
+            if i == 0:
+                parts += [wide.T.ravel(), bias]
+            else:  # panels: PANEL biases, then each input's PANEL weights
+                for j0 in range(0, width, PANEL):
+                    parts += [bias[j0 : j0 + PANEL], wide[j0 : j0 + PANEL].T.ravel()]
             n_in = width
         w, b = net[depth]
         out = np.zeros((n_out, n_in))

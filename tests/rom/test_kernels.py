@@ -40,6 +40,49 @@ def test_tanh_is_within_1e_15_relative_everywhere():
     assert np.all(np.abs(got) <= 1.0)
 
 
+def test_tanh_inplace_is_the_kernel_tanh_on_contiguous_arrays_only():
+    """The float64 batch activation: element for element the single query's tanh (so both paths agree to the bit
+    on it), in place, for the 1-4-dimensional arrays the batch path holds; a strided view is refused, never
+    copied and silently left unchanged."""
+    x = np.random.default_rng(3).normal(scale=4.0, size=(2, 3, 17, 40))
+    y = x.copy()
+    kernels.tanh_inplace(y)
+    single = x.ravel().copy()
+    kernels._activate(single, single.size, kernels.ACTIVATION_CODES["tanh"])  # the single query's pass
+    np.testing.assert_array_equal(y.ravel(), single)
+    np.testing.assert_allclose(y, np.tanh(x), rtol=2e-15, atol=0.0)
+    for shape in ((102,), (6, 17), (2, 3, 17)):
+        z = x.reshape(-1)[:102].reshape(shape).copy()
+        want = np.tanh(z)
+        kernels.tanh_inplace(z)
+        np.testing.assert_allclose(z, want, rtol=2e-15, atol=0.0)  # NumPy's own tanh is 1-2 ulp off
+    with pytest.raises(TypeError):
+        kernels.tanh_inplace(x[..., ::2])
+
+
+def test_float32_tanh_is_within_2e_7_relative_and_odd():
+    """The float32 batch activation (``tanh_inplace_f4``): float32 arithmetic throughout, as accurate as NumPy's
+    float32 tanh to within a rounding (1.6e-7 against its 1.1e-7 here), exactly odd, saturating to +-1."""
+    rng = np.random.default_rng(1)
+    x = np.concatenate(
+        [
+            np.linspace(-12.0, 12.0, 200_001),
+            rng.normal(scale=3.0, size=50_000),
+            np.geomspace(1e-38, 1e-2, 1000),
+            [0.0, 9.4, 9.5, 9.6, 1e30, np.inf],
+        ]
+    ).astype(np.float32)
+    got = x.copy()
+    kernels.tanh_inplace_f4(got)
+    assert got.dtype == np.float32
+    exact = np.tanh(x.astype(np.float64))
+    assert np.max(np.abs(got - exact) / np.maximum(np.abs(exact), 1e-38)) < 2e-7
+    negated = -x
+    kernels.tanh_inplace_f4(negated)
+    np.testing.assert_array_equal(negated, -got)
+    assert np.all(np.abs(got) <= 1.0) and got[-1] == 1.0
+
+
 def _random_nets(rng, n_nets, depth, widths, n_out):
     nets = []
     for k in range(n_nets):

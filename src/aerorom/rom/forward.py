@@ -285,7 +285,12 @@ def warm_up() -> None:
 # u = -z, the minus sign folded into the weights: three SIMD passes (exp, add, reciprocal) cost ~1.7 ns per value
 # against ~10 ns for SciPy's expit. exp overflowing to inf gives exactly 0, as it should.
 def _batch_tanh(v, tmp):
-    np.tanh(v, out=v)
+    # the kernel's tanh, not NumPy's: NumPy vectorises float64 tanh only with AVX-512 and its float32 one is
+    # slow with AVX2 (~21 / ~3.8 ns a value here against the kernel's ~2.6 / ~0.7; kernels.tanh_inplace)
+    if v.dtype == np.float64:
+        kernels.tanh_inplace(v)
+    else:
+        kernels.tanh_inplace_f4(v)
 
 
 def _batch_neg_sigmoid(v, tmp):
@@ -333,9 +338,10 @@ class StackedForward:
     -> the members' mean (CL, CD) (a seed ensemble), in one pass over the data.
 
     Members must share ``depth`` and activation; widths may differ (narrower members are padded with neurons
-    whose outgoing weights are zero) and so may ``re_coupling``. ``dtype=np.float32`` halves the matmul cost and
-    makes ``tanh`` ~10x cheaper at ~1e-6 relative accuracy (tests/rom/test_forward.py states the bound);
-    float64 (the default) matches the per-query path to rounding (~1e-15).
+    whose outgoing weights are zero) and so may ``re_coupling``. ``dtype=np.float32`` halves the matmul cost at ~1e-6
+    relative accuracy (tests/rom/test_forward.py states the bound); float64 (the default) matches the per-query
+    path to rounding (~1e-15). Both evaluate tanh with the kernel's (``kernels.tanh_inplace``, ``_f4``): NumPy's
+    float64 tanh is scalar without AVX-512.
 
     Layout: hidden states are feature-major, ``(K, 2, H + 1, rows)``, so each (member, branch) block is one
     matrix that BLAS multiplies in place and each activation is one pass over contiguous memory. Row ``H`` is the

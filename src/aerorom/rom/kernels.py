@@ -74,24 +74,27 @@ _SHIFTER = 6755399441055744.0  # 1.5 * 2**52: adding it rounds to an integer, wh
 _INV_LN2 = 1.4426950408889634
 _LN2_HI = 0.6931471803691238  # ln 2 in two parts: k * _LN2_HI is exact for |k| < 2**20 (Cody and Waite)
 _LN2_LO = 1.9082149292705877e-10
-_EXPONENT_BIAS = 1023
 
 
-def _bitcast(source, target, ir_type) -> Any:
-    """An intrinsic reinterpreting a ``source`` scalar's bits as ``target`` (numba has no scalar view; a bitcast
-    vectorises)."""
+def _power_of_two(float_type, int_bits: int, mantissa_bits: int, bias: int) -> Any:
+    """An intrinsic: ``2**k`` from ``shifted = y + 1.5 * 2**mantissa_bits`` (whose low bits hold the integer
+    ``k = round(y)``), by adding the exponent bias to those bits and shifting them into the exponent field.
+    Integer adds and shifts on the float's own bits vectorise; numba has no scalar bit view for them."""
+    ir_float = ir.DoubleType() if int_bits == 64 else ir.FloatType()
+    ir_int = ir.IntType(int_bits)
 
-    def typer(typingctx, value):
+    def typer(typingctx, shifted):
         def codegen(context, builder, signature, args):
-            return builder.bitcast(args[0], ir_type)
+            bits = builder.add(builder.bitcast(args[0], ir_int), ir.Constant(ir_int, bias))
+            return builder.bitcast(builder.shl(bits, ir.Constant(ir_int, mantissa_bits)), ir_float)
 
-        return target(source), codegen
+        return float_type(float_type), codegen
 
     return intrinsic(typer)
 
 
-_bits = _bitcast(types.float64, types.int64, ir.IntType(64))  # the IEEE-754 bits of a float64
-_from_bits = _bitcast(types.int64, types.float64, ir.DoubleType())  # the float64 of those bits
+_pow2_f8 = _power_of_two(types.float64, 64, 52, 1023)
+_pow2_f4 = _power_of_two(types.float32, 32, 23, 127)
 
 
 @njit(inline="always", **_ELEMENTWISE)
@@ -100,7 +103,7 @@ def tanh(x: float) -> float:
     y = min(abs(x), _TANH_SATURATION) * -2.0  # tanh|x| = -expm1(y) / (2 + expm1(y)), y in [-40, 0]
     shifted = y * _INV_LN2 + _SHIFTER
     k = shifted - _SHIFTER  # round(y / ln 2), an integer in [-58, 0]
-    scale = _from_bits((_bits(shifted) + _EXPONENT_BIAS) << 52)  # 2**k: k + bias into the exponent field
+    scale = _pow2_f8(shifted)  # 2**k: k + bias into the exponent field
     r = (y - k * _LN2_HI) - k * _LN2_LO  # y = k ln 2 + r, |r| <= ln 2 / 2
     # expm1(r) by its Taylor series to r**13 (next term < 4e-18), in Estrin's form (short dependency chains)
     r2 = r * r
@@ -118,6 +121,52 @@ def tanh(x: float) -> float:
     em = r + r2 * (0.5 + r * tail)
     e = scale * em + (scale - 1.0)  # expm1(y) = 2**k expm1(r) + (2**k - 1): no cancellation for any k
     return math.copysign(e / (-2.0 - e), x)
+
+
+# float32 constants (a Python float in a float32 expression would promote it to float64)
+_F4 = np.float32
+_TANH_SATURATION_F4 = _F4(9.5)  # 1 - tanh(9.5) = 1.1e-8 < half an ulp of 1 in float32
+_SHIFTER_F4, _INV_LN2_F4 = _F4(12582912.0), _F4(1.4426950408889634)  # 1.5 * 2**23
+_LN2_HI_F4, _LN2_LO_F4 = _F4(0.693145751953125), _F4(1.4286068203094173e-06)  # k * _LN2_HI_F4 exact for |k| < 2**8
+_MINUS_TWO_F4, _ONE_F4, _HALF_F4 = _F4(-2.0), _F4(1.0), _F4(0.5)
+_INV_FACTORIAL_F4 = tuple(_F4(1.0 / math.factorial(n)) for n in range(3, 8))  # 1/3! .. 1/7!
+
+
+@njit(inline="always", **_ELEMENTWISE)
+def tanh_f4(x):
+    """tanh of a float32 in float32 arithmetic (8 lanes a vector), ~1e-7 relative: :func:`tanh`'s method with
+    expm1(r) to r**7 (next term < 1.2e-8 relative)."""
+    y = min(abs(x), _TANH_SATURATION_F4) * _MINUS_TWO_F4
+    shifted = y * _INV_LN2_F4 + _SHIFTER_F4
+    k = shifted - _SHIFTER_F4
+    scale = _pow2_f4(shifted)
+    r = (y - k * _LN2_HI_F4) - k * _LN2_LO_F4
+    c3, c4, c5, c6, c7 = _INV_FACTORIAL_F4
+    r2 = r * r
+    tail = (c3 + r * c4) + r2 * ((c5 + r * c6) + r2 * c7)
+    em = r + r2 * (_HALF_F4 + r * tail)
+    e = scale * em + (scale - _ONE_F4)
+    return math.copysign(e / (_MINUS_TWO_F4 - e), x)
+
+
+@njit([types.void(types.Array(types.float64, ndim, "C")) for ndim in (1, 2, 3, 4)], **_ELEMENTWISE)
+def tanh_inplace(values: np.ndarray) -> None:
+    """``values[...] = tanh(values)`` for a C-contiguous float64 array (the batch path's activation), GIL-free.
+    NumPy's float64 ``tanh`` is vectorised only with AVX-512: on an AVX2 machine it is libm's scalar one (~21 ns
+    a value here, 5-10x the rest of a float64 batch); this one is ~2.6 ns on either, and the same numbers on
+    either (NumPy's AVX-512 and scalar versions differ in the last bits)."""
+    flat = values.reshape(-1)  # a view: the signature admits C-contiguous arrays only
+    for i in range(flat.shape[0]):
+        flat[i] = tanh(flat[i])
+
+
+@njit([types.void(types.Array(types.float32, ndim, "C")) for ndim in (1, 2, 3, 4)], **_ELEMENTWISE)
+def tanh_inplace_f4(values: np.ndarray) -> None:
+    """:func:`tanh_inplace` for float32 (:func:`tanh_f4`): NumPy's float32 tanh took ~3.8 ns a value on this
+    AVX2 machine, most of a float32 batch."""
+    flat = values.reshape(-1)
+    for i in range(flat.shape[0]):
+        flat[i] = tanh_f4(flat[i])
 
 
 @njit(**_ELEMENTWISE)

@@ -12,18 +12,20 @@ variant under ``models/`` that exists is measured. Writes ``rom_throughput.json`
 ``rom_throughput.png`` (queries/s against batch size, log-log) into ``--out``; nothing else.
 
 An ensemble's batch figures are of its fused path, ``model._stack.predict`` after the public input check (one
-StackedForward over all members: physics once, one stacked matmul per layer, bounded memory); what
-``PIROMEnsemble.predict`` on arrays costs today (a loop over the members' own passes) is reported beside them.
-float32 rows are ``StackedForward.astype(np.float32)``, the opt-in fast path (``NumpyForward.use_batch_dtype``).
+StackedForward over all members: physics once, every member's network in the same kernel call per chunk,
+bounded memory); ``PIROMEnsemble.predict`` on arrays (the public path: its input checks, then that pass in
+float64) is reported beside them. float32 rows are ``StackedForward.astype(np.float32)``, the opt-in fast path
+(a model's ``batch_dtype = "float32"``).
 
 Every timing is the best of up to ``--repeats`` runs, fewer when one call is long (``--budget`` seconds per
 measurement; the machine is shared: the load average is recorded beside the figures); CPU time (summed over
 threads) is reported too, as it stays meaningful when other jobs share the cores. The roofline is
-``FLOPs/query / matmul rate + activations/query / activation rate``, divided by the threads used, with both rates
-measured here on the kernel's own shapes (one thread each); "of bound" is bound time / measured time, "CPU/bnd"
-the one-thread bound over CPU time per query. Beside it, ``flops_at_peak_gemm_us`` is a model's FLOPs at the
-machine's best GEMM rate (a 1024^3 matmul on all cores): no evaluator of those weights in that dtype can be faster
-here. A batch of one is the scalar path (as in ``PIROM.predict``).
+``FLOPs/query / matmul rate + activations/query / activation rate``, divided by the threads used: the matmul
+rate is one thread's best GEMM rate here (a 1024^3 BLAS matmul on one thread), the activation rate that of the
+batch kernel's own pass on a tile's buffer (one thread); "of bound" is bound time / measured time, "CPU/bnd" the
+one-thread bound over CPU time per query. Beside it, ``flops_at_peak_gemm_us`` is a model's FLOPs at the
+machine's best GEMM rate on all cores (a 1024^3 matmul): no evaluator of those weights in that dtype can be
+faster here, whatever its activations cost. A batch of one is the scalar path (as in ``PIROM.predict``).
 Peak memory is tracemalloc's peak during one call, above what was allocated before it (inputs excluded).
 """
 
@@ -45,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from aerorom import io
-from aerorom.rom import PIROM
+from aerorom.rom import PIROM, kernels
 from aerorom.rom import forward as fw
 from aerorom.rom.ensemble import PIROMEnsemble, is_ensemble, load_model
 from aerorom.rom.query import check_query
@@ -113,28 +115,29 @@ def queries(envelope: dict, n: int, seed: int = 0):
 
 # --------------------------------------------------------------------------------------------- machine rates
 def machine_rates(stack: fw.StackedForward, repeats: int) -> dict:
-    """One thread's matmul GFLOP/s on the kernel's hidden-layer shape and activation ns per value (chunk-sized,
-    contiguous, in place), for the stack's dtype."""
-    rng = np.random.default_rng(1)
-    dt, c, h = stack.dtype, stack.block_cols, stack.width
-    rows = stack.chunk_rows
-    w = stack._hidden[-1] if stack.depth else stack._last
-    h_in = rng.standard_normal((rows // c, *w.shape[:-2], w.shape[-1], c)).astype(dt)
-    out = np.empty((rows // c, *w.shape[:-1], c), dt)
-    t_mm = best_seconds(lambda: np.matmul(w, h_in, out=out), 20, repeats)
-    gflops = 2 * w.size * rows / t_mm / 1e9
+    """One thread's best matmul GFLOP/s (BLAS on a 1024^3 product, limited to one thread) and the batch kernel's
+    activation ns per value (its own pass, ``kernels._activate``, over one tile's buffer as the kernel holds it in
+    L1), in the stack's dtype: the rates a register-tiled kernel on one core is bounded by."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        gflops = peak_gemm_gflops(stack.dtype, repeats)
     act_ns = float("nan")
     if stack.depth:
-        v = rng.uniform(-3, 3, (stack.n_members, 2, h + 1, rows)).astype(dt)
-        scratch = np.empty_like(v)
-        fresh = v.copy()
+        rng = np.random.default_rng(1)
+        size = stack.width * stack.tile
+        fresh = rng.uniform(-3, 3, size).astype(stack.dtype)
+        v = fresh.copy()
+        code = kernels.ACTIVATION_CODES[stack.activation_name]
+        passes = 2000
 
         def act():
-            np.copyto(v, fresh)
-            stack._act(v, scratch)
+            for _ in range(passes):
+                kernels._activate(v, size, code)
+                # the values stay in range: tanh maps [-3, 3] into (-1, 1), which the next pass maps into itself
 
-        t_act = best_seconds(act, 20, repeats) - best_seconds(lambda: np.copyto(v, fresh), 20, repeats)
-        act_ns = t_act / v.size * 1e9
+        t_act = best_seconds(act, 1, repeats)
+        act_ns = t_act / (passes * size) * 1e9
     return {"matmul_gflops": gflops, "activation_ns": act_ns}
 
 
@@ -145,7 +148,7 @@ PEAK_GEMM_SIZE = 1024
 
 
 def peak_gemm_gflops(dtype, repeats: int) -> float:
-    """All cores' GFLOP/s on a (1024 x 1024) @ (1024 x 1024) matmul in ``dtype`` (BLAS's default threads)."""
+    """GFLOP/s of a (1024 x 1024) @ (1024 x 1024) matmul in ``dtype`` on BLAS's current threads."""
     rng = np.random.default_rng(2)
     a, b = (rng.standard_normal((PEAK_GEMM_SIZE, PEAK_GEMM_SIZE)).astype(dtype) for _ in range(2))
     out = np.empty_like(a)
@@ -470,7 +473,9 @@ def targets(result: dict) -> list[str]:
             )
     for name, by_n in result.get("ensemble_predict_today_us_per_query", {}).items():
         for n, us in by_n.items():
-            lines.append(f"{name} PIROMEnsemble.predict on arrays today (member loop) N={n}: {us:.3f} us/query")
+            lines.append(
+                f"{name} PIROMEnsemble.predict on arrays (input checks, fused float64 pass) N={n}: {us:.3f} us/query"
+            )
     for name, e in result.get("float32_error", {}).items():
         lines.append(f"{name} float32 vs float64: max |dCL| {e['max_abs_cl']:.1e}, max |dCD|/CD {e['max_rel_cd']:.1e}")
     return lines

@@ -43,7 +43,7 @@ def test_ensemble_paths_equal_the_mean_of_the_members(overrides):
     ensemble = PIROMEnsemble(members)
     ensemble.outside = "extrapolate"  # compared over and beyond the envelope
     assert isinstance(ensemble._stack, fw.StackedForward) and ensemble._stack.n_members == 5
-    a, c, r = queries(2 * fw.CHUNK_ROWS_MAX + 33, seed=1)  # several chunks and a short last one
+    a, c, r = queries(2 * fw.CHUNK_ROWS + 33, seed=1)  # several chunks and a short last one
     want = member_mean(members, a, c, r)
     fused = ensemble._stack.predict(a, c, r, ensemble.physics, ensemble.positive_drag)
     np.testing.assert_allclose(fused[0], want[0], rtol=0, atol=EXACT)

@@ -118,7 +118,7 @@ SHAPES = [
 @pytest.mark.parametrize("overrides", SHAPES)
 def test_fast_path_equals_reference_paths_on_random_models(overrides):
     rom, net = random_rom(3, **overrides)
-    a, c, r = queries(3 * fw.CHUNK_ROWS_MAX + 17)  # several chunks and a short last one
+    a, c, r = queries(3 * fw.CHUNK_ROWS + 17)  # several chunks and a short last one
     fast = rom.predict(a, c, r)
     assert_close(fast, reference_predict(rom, a, c, r))
     assert_close((fast[0][:300], fast[1][:300]), per_row(rom, a[:300], c[:300], r[:300]))
@@ -150,7 +150,7 @@ def test_batch_residuals_keep_their_shape_and_values():
 
 def test_small_batches_broadcasting_and_empty_input():
     rom, _ = random_rom(5)
-    for n in (0, 1, 2, fw.CHUNK_ROWS_MIN, fw.CHUNK_ROWS_MIN + 1):  # scalar loop, one chunk, threading threshold
+    for n in (0, 1, 2, 25, fw.CHUNK_ROWS, fw.CHUNK_ROWS + 1):  # scalar loop, partial tiles, one chunk, two
         a, c, r = queries(n, seed=n)
         got = rom.predict(a, c, r)
         assert got[0].shape == got[1].shape == (n,)
@@ -170,7 +170,7 @@ def test_threads_and_chunking_do_not_change_results(monkeypatch):
     monkeypatch.setattr(fw, "ROWS_PER_THREAD_MIN", 1000)
     for threads in (2, 3, 7):
         assert_close(stack.predict(a, c, r, rom.physics, rom.positive_drag, threads=threads), one, atol=1e-14)
-    monkeypatch.setattr(fw, "CHUNK_ROWS_MAX", 700)
+    monkeypatch.setattr(fw, "CHUNK_ROWS", 700)
     assert_close(fw.StackedForward([rom.forward]).predict(a, c, r, rom.physics, rom.positive_drag), one, atol=1e-14)
 
 
@@ -263,29 +263,46 @@ def test_models_pickle_and_load_warm_up_leaves_nothing_shared():
     assert_close(clone.predict(a, c, r), rom.predict(a, c, r), atol=0.0)
 
 
-def test_every_matmul_stays_on_one_blas_thread():
-    """Column blocks keep each gemm under OpenBLAS's threading threshold (its threads cannot be limited reliably)."""
-    for width in (5, 32, 48, 64):
-        for k in (1, 5):
-            members = [
-                random_rom(20 + i, width=width, re_coupling="linear" if i else "input")[0].forward for i in range(k)
-            ]
-            for dtype in (np.float64, np.float32):
-                stack = fw.StackedForward(members, dtype=dtype)
-                mnk = max(w.shape[-2] * w.shape[-1] for w in (*stack._hidden, stack._last)) * stack.block_cols
-                assert mnk <= fw.BLAS_SINGLE_THREAD_MNK
-                assert stack.chunk_rows % stack.block_cols == 0
+def test_every_tile_shape_equals_the_reference_maps():
+    """The batch kernel's register tiles: widths padded to whole tiles of outputs (5, 13, 49), one or two outputs per
+    branch, depths 0-3, stacks of members of different widths, in both dtypes, against the whole-array formula."""
+    for depth, widths in ((0, (4,)), (1, (5,)), (2, (13, 49)), (3, (49, 5, 32))):
+        members = [
+            random_rom(40 + i, width=w, depth=depth, re_coupling="linear" if i % 2 else "input")[0].forward
+            for i, w in enumerate(widths)
+        ]
+        raw = np.column_stack([*queries(999, seed=depth)[:2], np.linspace(9.0, 18.0, 999), np.linspace(-1, 2, 999)])
+        want = np.stack([reference_batch(m, raw) for m in members])
+        for dtype, atol in ((np.float64, EXACT), (np.float32, 2e-4)):
+            stack = fw.StackedForward(members, dtype=dtype)
+            assert stack.width % 4 == 0 and stack.width >= max(widths) * (depth > 0)
+            got = stack.residuals(raw, threads=1)
+            scale = np.maximum(np.abs(want).max(axis=1, keepdims=True), 1.0)  # float32: relative to each output
+            np.testing.assert_allclose(got / scale, want / scale, rtol=0, atol=atol)
 
 
-def test_batch_dtype_of_a_model_can_be_switched():
+def test_batch_dtype_of_a_model_and_an_ensemble_can_be_switched():
+    from aerorom.rom.ensemble import PIROMEnsemble
+
     rom, _ = random_rom(15)
+    ensemble = PIROMEnsemble([rom, random_rom(16)[0]])
+    ensemble.outside = "extrapolate"
     a, c, r = queries(10000)
-    exact = rom.predict(a, c, r)
-    rom.forward.use_batch_dtype(np.float32)
-    fast = rom.predict(a, c, r)
-    assert np.abs(fast[0] - exact[0]).max() <= F32_CL and not np.array_equal(fast[0], exact[0])
-    rom.forward.use_batch_dtype(np.float64)
-    assert_close(rom.predict(a, c, r), exact, atol=0.0)
+    for model in (rom, ensemble):
+        exact = model.predict(a, c, r)
+        assert model.batch_dtype == "float64"
+        model.batch_dtype = "float32"
+        fast = model.predict(a, c, r)
+        assert model.batch_dtype == "float32"
+        assert np.abs(fast[0] - exact[0]).max() <= F32_CL and not np.array_equal(fast[0], exact[0])
+        assert np.abs(fast[1] / exact[1] - 1).max() <= F32_CD_REL
+        assert model.predict(5.0, 0.02, 5e5) == pytest.approx(exact_single := model._predict_valid(5.0, 0.02, 5e5))
+        assert type(exact_single[0]) is float  # single queries stay on the float64 kernel
+        for bad in ("float16", "double-ish", None):
+            with pytest.raises(ValueError, match="batch dtype .* is not one of float64, float32"):
+                model.batch_dtype = bad
+        model.batch_dtype = np.float64
+        assert_close(model.predict(a, c, r), exact, atol=0.0)
 
 
 def test_reused_scratch_gives_the_same_results_after_short_chunks():
@@ -294,9 +311,9 @@ def test_reused_scratch_gives_the_same_results_after_short_chunks():
     members = [random_rom(30)[0], random_rom(31, physics=shifted)[0]]  # distinct physics: one input block each
     stack = fw.StackedForward([m.forward for m in members])
     physics, flags = [m.physics for m in members], [m.positive_drag for m in members]
-    full, block = stack.chunk_rows, stack.block_cols
-    # last chunks of 37 and of full - block - 8 rows (its views then overlap the full layout's constant rows)
-    for n in (full + 37, full, 2 * full - block - 8, full, 5, full):
+    full, tile = stack.chunk_rows, stack.tile
+    # last chunks of 37 rows and of a whole number of tiles less than a full chunk, between full ones
+    for n in (full + 37, full, 2 * full - 3 * tile, full, 5, full):
         a, c, r = queries(n, seed=n)
         cl, cd = stack.predict(a, c, r, physics, flags, threads=1)
         each = [m.predict(a, c, r) for m in members]

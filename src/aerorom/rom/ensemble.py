@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from aerorom import io
-from aerorom.rom.forward import StackedForward
+from aerorom.rom.forward import StackedForward, check_batch_dtype
 from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX, warm_up
 from aerorom.rom.query import INPUT_NAMES, Envelope, EnvelopePolicy, as_envelope
 
@@ -66,6 +66,16 @@ class PIROMEnsemble(EnvelopePolicy):
     @property
     def name(self) -> str:
         return str(self.config.get("name", "ensemble"))
+
+    @property
+    def batch_dtype(self) -> str:
+        """As ``PIROM.batch_dtype``, for the fused pass over all members."""
+        return "float64" if self._stack is None else self._stack.dtype.name
+
+    @batch_dtype.setter
+    def batch_dtype(self, dtype: str) -> None:
+        if self._stack is not None:
+            self._stack = self._stack.astype(check_batch_dtype(dtype))
 
     # ---------------------------------------------------------------------------------------------- prediction
     def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray):

@@ -8,11 +8,10 @@ between them are multiplied together. Two evaluators use those maps:
 - ``SingleQuery`` (``NumpyForward.single``, ``StackedForward.single``): one query, for one model or K at once,
   in one compiled call (``kernels.residuals``, numba; ``with_model`` gives a ``kernels.Point``, which adds the
   physics baseline, the residuals and the members' mean to that call); the control loop's path.
-- ``StackedForward``: many queries, for one model or K models at once (a seed ensemble). Weights of all members
-  and branches are stacked into ``(K, 2, out, in)`` arrays, so each layer is a single stacked ``np.matmul``;
-  rows are processed in chunks of a few thousand queries through preallocated buffers (bounded memory, hot in
-  cache), with the features, physics and residuals of a chunk in two compiled calls (``kernels.batch_inputs``,
-  ``batch_outputs``), and large batches are split over threads (every call of a chunk releases the GIL).
+- ``StackedForward``: many queries, for one model or K models at once (a seed ensemble): rows in chunks of about
+  a thousand queries, each chunk three compiled GIL-free calls (``kernels.batch_inputs``: features and physics;
+  ``kernels.batch_maps``: every member's network on register tiles of queries; ``kernels.batch_outputs``:
+  residuals and the members' mean), so memory stays bounded and large batches are split over threads.
 """
 
 from __future__ import annotations
@@ -20,7 +19,7 @@ from __future__ import annotations
 import itertools
 import os
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -32,10 +31,6 @@ from aerorom.rom.features import BASE_INPUTS, CD_FLOOR, LIFT_FEATURE
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE_POSITION = RAW_FEATURES.index("log_re")
-
-
-def _identity(h: Any, *_: Any) -> Any:
-    return h
 
 
 def _silu(h: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -103,11 +98,6 @@ def _fold(
     shift, scale = feature_mean[re_column] / feature_std[re_column], target_std / feature_std[re_column]
     w_f, b_f = (w_out[0] - shift * w_out[1]) * target_std, (b_out[0] - shift * b_out[1]) * target_std + target_mean
     return activated + [(np.vstack([w_f, w_out[1] * scale]), np.array([b_f, b_out[1] * scale]))]
-
-
-# Pre-activation of the batch path's extra "bias neuron" that carries a constant through each hidden layer, so every
-# layer is a single stacked matmul with no separate bias pass (``StackedForward``).
-BIAS_NEURON_INPUT = 40.0
 
 
 class NumpyForward:
@@ -219,22 +209,12 @@ class SingleQuery:
 
 
 # ------------------------------------------------------------------------------------------------ batch evaluation
-# Rows per chunk: a chunk's hidden buffers, (K, 2, H+1, rows) each, should stay in the per-core L2 cache (2 MB
-# here) while its ~30 NumPy calls (~1 us each) stay a small share of its work. Measured on iteration2 (K=1,
-# H=32): 1024-4096 rows are equally fast, 256 rows ~25% slower, 16384 ~15% slower.
-CHUNK_BYTES = 512 * 1024
-CHUNK_ROWS_MIN, CHUNK_ROWS_MAX = 512, 4096
-# OpenBLAS runs a gemm on one thread when M*N*K <= 65536 * GEMM_MULTITHREAD_THRESHOLD (4, its default), else on
-# all its threads. Its threads are harmful here: on a busy 2-core machine a (2,33,33)@(2,33,4096) matmul took
-# 65 ms on two BLAS threads against 1.8 ms on one (they spin-wait for each other), and BLAS's thread count cannot
-# be lowered reliably at run time (with NumPy 2.4's OpenBLAS 0.3.31, once the main thread has set it, calls from
-# other threads are ignored, so a threadpoolctl limit inside a worker thread does nothing). So every matmul is cut
-# into column blocks small enough to stay on one BLAS thread: a stacked matmul over (block, member, branch) is
-# still one NumPy call, and the blocks stay in L1 (measured no slower than whole-chunk matmuls).
-BLAS_SINGLE_THREAD_MNK = 65536 * 4
-BLOCK_COLS_MAX = 512
-# Large batches are split over threads (NumPy's matmuls and ufuncs release the GIL); below this many rows per
-# thread the hand-off (~50 us) is not worth it.
+# Rows per chunk: the unit of work a thread takes. A chunk's buffers are a few values per row (the network's
+# activations live in the kernel's per-tile buffer), so its size only trades the ~5 us of Python per chunk
+# against how evenly two threads share a short batch (10,000 rows: ten chunks).
+CHUNK_ROWS = 1024
+# Large batches are split over threads (the kernels release the GIL); below this many rows per thread the hand-off
+# (~50 us) is not worth it.
 ROWS_PER_THREAD_MIN = 4096
 # Thread cap; the default count is what BLAS itself would use (so OPENBLAS_NUM_THREADS=1 or a threadpoolctl limit,
 # as the lap simulation and parallel worker processes set, keeps prediction on one core too).
@@ -280,57 +260,18 @@ def warm_up() -> None:
         list(_thread_pool(n - 1).map(abs, range(n - 1)))
 
 
-# Batch activations, in place on a contiguous array; ``tmp`` is a scratch array of the same shape (or None).
-# All five are exact to rounding against their torch counterparts. Sigmoid is evaluated as 1/(1 + exp(u)) with
-# u = -z, the minus sign folded into the weights: three SIMD passes (exp, add, reciprocal) cost ~1.7 ns per value
-# against ~10 ns for SciPy's expit. exp overflowing to inf gives exactly 0, as it should.
-def _batch_tanh(v, tmp):
-    # the kernel's tanh, not NumPy's: NumPy vectorises float64 tanh only with AVX-512 and its float32 one is
-    # slow with AVX2 (~21 / ~3.8 ns a value here against the kernel's ~2.6 / ~0.7; kernels.tanh_inplace)
-    if v.dtype == np.float64:
-        kernels.tanh_inplace(v)
-    else:
-        kernels.tanh_inplace_f4(v)
+BATCH_DTYPES = ("float64", "float32")
 
 
-def _batch_neg_sigmoid(v, tmp):
-    with np.errstate(over="ignore"):  # exp -> inf is the intended limit (sigmoid -> 0), not an error
-        np.exp(v, out=v)
-    np.add(v, 1.0, out=v)
-    np.reciprocal(v, out=v)
-
-
-def _batch_silu(v, tmp):  # z * sigmoid(z) = z / (1 + exp(-z))
-    np.negative(v, out=tmp)
-    with np.errstate(over="ignore"):
-        np.exp(tmp, out=tmp)
-    np.add(tmp, 1.0, out=tmp)
-    np.divide(v, tmp, out=v)
-
-
-def _batch_softplus(v, tmp):
-    np.logaddexp(0.0, v, out=v)
-
-
-def _batch_relu(v, tmp):
-    np.maximum(v, 0.0, out=v)
-
-
-BATCH_ACTIVATIONS = {
-    "tanh": _batch_tanh,
-    "sigmoid": _batch_neg_sigmoid,
-    "silu": _batch_silu,
-    "softplus": _batch_softplus,
-    "relu": _batch_relu,
-}
-_NEEDS_SCRATCH = {"silu"}
-_NEGATED_INPUT = {"sigmoid"}  # the hidden maps feeding this activation are stored negated
-
-
-def _blocks(a: np.ndarray, cols: int) -> np.ndarray:
-    """View of ``a`` (..., M, n) as (n // cols, ..., M, cols): column blocks that BLAS reads in place (ld = n)."""
-    d = a.ndim  # reshape + transpose: a view, and ~10x cheaper than np.moveaxis
-    return a.reshape(*a.shape[:-1], a.shape[-1] // cols, cols).transpose(d - 1, *range(d - 1), d)
+def check_batch_dtype(dtype) -> np.dtype:
+    """``dtype`` as a NumPy dtype if the batch path evaluates in it (``BATCH_DTYPES``), else a ValueError naming it."""
+    try:
+        checked = None if dtype is None else np.dtype(dtype)  # np.dtype(None) would be float64
+    except TypeError:
+        checked = None
+    if checked is None or checked.name not in BATCH_DTYPES:
+        raise ValueError(f"batch dtype {dtype!r} is not one of {', '.join(BATCH_DTYPES)}")
+    return checked
 
 
 class StackedForward:
@@ -338,16 +279,15 @@ class StackedForward:
     -> the members' mean (CL, CD) (a seed ensemble), in one pass over the data.
 
     Members must share ``depth`` and activation; widths may differ (narrower members are padded with neurons
-    whose outgoing weights are zero) and so may ``re_coupling``. ``dtype=np.float32`` halves the matmul cost at ~1e-6
-    relative accuracy (tests/rom/test_forward.py states the bound); float64 (the default) matches the per-query
-    path to rounding (~1e-15). Both evaluate tanh with the kernel's (``kernels.tanh_inplace``, ``_f4``): NumPy's
-    float64 tanh is scalar without AVX-512.
+    whose outgoing weights are zero) and so may ``re_coupling``. ``dtype=np.float32`` halves the arithmetic at
+    ~1e-6 relative accuracy (tests/rom/test_forward.py states the bound); float64 (the default) matches the
+    per-query path to rounding (~1e-15).
 
-    Layout: hidden states are feature-major, ``(K, 2, H + 1, rows)``, so each (member, branch) block is one
-    matrix that BLAS multiplies in place and each activation is one pass over contiguous memory. Row ``H`` is the
-    bias neuron of ``NumpyForward``: each hidden map has an extra output row that yields ``BIAS_NEURON_INPUT``,
-    whose activation ``v`` carries the next map's bias (stored as ``b / v``) through the next matmul, so there is
-    no separate bias pass and no strided view.
+    Rows go in chunks of ``CHUNK_ROWS`` through three compiled, GIL-free calls: the features and physics
+    (``kernels.batch_inputs``), every map and activation of every member and branch on tiles of 24 (float32) or
+    12 (float64) queries held in L1 (``kernels.batch_maps``, register-tiled), and the residuals with the members'
+    mean (``kernels.batch_outputs``). Features are stored feature-major, ``(blocks, 4, rows)``, so a tile's inputs
+    are contiguous vectors; the outputs ``(K, 2, n_out, rows)``.
     """
 
     def __init__(self, members: Sequence[NumpyForward], dtype=np.float64):
@@ -355,9 +295,7 @@ class StackedForward:
         if not members:
             raise ValueError("StackedForward needs at least one model")
         self.members = members
-        self.dtype = np.dtype(dtype)
-        if self.dtype not in (np.float64, np.float32):
-            raise ValueError(f"dtype must be float64 or float32, got {self.dtype}")
+        self.dtype = check_batch_dtype(dtype)
         depths = {m.depth for m in members}
         activations = {m.activation_name for m in members if m.depth > 0}
         if len(depths) > 1 or len(activations) > 1:
@@ -367,48 +305,29 @@ class StackedForward:
             )
         self.n_members, self.depth = len(members), depths.pop()
         self.activation_name = activations.pop() if activations else None
-        self._act: Callable[..., Any] = (
-            BATCH_ACTIVATIONS[self.activation_name] if self.depth and self.activation_name else _identity
-        )
-        self._needs_scratch = self.activation_name in _NEEDS_SCRATCH
         self.re_linear = any(m.re_linear for m in members)
-        n_raw = members[0].n_features
+        self.n_out = 2 if self.re_linear else 1  # outputs per branch: the residual, or (f, g): f + ln(Re) * g
         # float32 only: features enter centred on the training mean, so float32 rounding of e.g. ln Re ~ 13.8
         # does not swamp the standardised input; float64 keeps the raw features (the per-query path's arithmetic)
-        self.center = members[0].feature_mean.copy() if self.dtype == np.float32 else np.zeros(n_raw)
-        widths = [w.shape[0] for m in members for branch in m.branches for w, _ in branch[:-1]]
-        self.width = h = max(widths) if widths else 0
-        neg = -1.0 if self.activation_name in _NEGATED_INPUT else 1.0
-        carried = 1.0
-        if self.depth:  # the bias neuron's output, computed by the very activation (and dtype) the kernel uses
-            probe = np.full((1, 1), neg * BIAS_NEURON_INPUT, dtype=self.dtype)
-            self._act(probe, np.empty_like(probe))
-            carried = float(probe[0, 0])
-        sizes = [n_raw] + [h] * self.depth  # inputs of each map, without the constant row
-        layers = [np.zeros((self.n_members, 2, h + 1, size + 1)) for size in sizes[:-1]]
-        last = np.zeros((self.n_members, 2, 2 if self.re_linear else 1, sizes[-1] + 1))
-        for i, w in enumerate(layers):  # the bias neuron: pre-activation BIAS_NEURON_INPUT from the constant row
-            w[:, :, h, -1] = neg * BIAS_NEURON_INPUT / (1.0 if i == 0 else carried)
-        for k, member in enumerate(members):
-            for b, branch in enumerate(member.branches):
-                for i, (w, bias) in enumerate(branch):
-                    if i == 0:  # input x - center: W x + b == W (x - center) + (b + W center)
-                        bias = bias + w @ self.center
-                    if i < self.depth:  # feeds an activation (negated for sigmoid, see _batch_neg_sigmoid)
-                        w, bias = neg * w, neg * bias
-                    target = layers[i] if i < self.depth else last
-                    target[k, b, : w.shape[0], : w.shape[1]] = w
-                    target[k, b, : w.shape[0], -1] = bias / (1.0 if i == 0 else carried)
+        self.center = members[0].feature_mean.copy() if self.dtype == np.float32 else np.zeros(members[0].n_features)
+        nets = []  # member-major: lift_0, drag_0, lift_1, ...
+        for member in members:
+            for branch in member.branches:
+                maps = list(branch)
+                w, b = maps[0]  # input x - center: W x + b == W (x - center) + (b + W center)
+                maps[0] = (w, b + w @ self.center)
                 if member.re_linear and self.dtype == np.float32:
                     # residual f + L*g with L = ln Re; the kernel multiplies g by the centred L - c, so f += c*g
-                    last[k, b, 0] += self.center[LOG_RE_POSITION] * last[k, b, 1]
-        self._hidden = tuple(np.ascontiguousarray(w, dtype=self.dtype) for w in layers)
-        self._last = np.ascontiguousarray(last, dtype=self.dtype)
-        mnk = max(w.shape[-2] * w.shape[-1] for w in (*self._hidden, self._last))
-        self.block_cols = int(np.clip(BLAS_SINGLE_THREAD_MNK // mnk // 8 * 8, 8, BLOCK_COLS_MAX))
-        row_bytes = 2 * self.n_members * (h + 1) * self.dtype.itemsize
-        rows = np.clip(CHUNK_BYTES // max(row_bytes, 1), CHUNK_ROWS_MIN, CHUNK_ROWS_MAX)
-        self.chunk_rows = int(max(rows // self.block_cols, 1) * self.block_cols)
+                    w, b = maps[-1]
+                    c = self.center[LOG_RE_POSITION]
+                    maps[-1] = (np.vstack([w[0] + c * w[1], w[1]]), np.array([b[0] + c * b[1], b[1]]))
+                nets.append(maps)
+        self.n_nets = len(nets)
+        self._flat, self.width = kernels.pack_batch(
+            nets, self.depth, self.n_out, self.activation_name or "tanh", self.dtype
+        )
+        self.tile = kernels.tile_queries(self.dtype)
+        self.chunk_rows = -(-CHUNK_ROWS // self.tile) * self.tile
         # the single-query path (residuals of every member, member-major) always runs in float64: its cost is call
         # overhead, not arithmetic; one member's is that model's own (one copy of its maps)
         self.single_query = members[0].single_query if self.n_members == 1 else SingleQuery(members)
@@ -425,102 +344,64 @@ class StackedForward:
 
     @property
     def flops_per_query(self) -> int:
-        """Multiply-adds x 2 of the stacked matmuls per query (including padding and the bias neurons)."""
-        return int(2 * sum(w.size for w in (*self._hidden, self._last)))
+        """Multiply-adds x 2 of the kernel's maps per query (including the padding of widths to whole tiles)."""
+        n_raw = len(RAW_FEATURES)
+        if not self.depth:
+            return 2 * self.n_nets * self.n_out * n_raw
+        h = self.width
+        return 2 * self.n_nets * (h * n_raw + (self.depth - 1) * h * h + self.n_out * h)
 
     @property
     def activations_per_query(self) -> int:
-        return 2 * self.n_members * (self.width + 1) * self.depth
+        return self.n_nets * self.width * self.depth
 
     # ------------------------------------------------------------------------------------------- kernel
-    def _layout(self, n: int) -> tuple[int, int]:
-        """(padded columns, block width) for a chunk of ``n`` rows: as few blocks of at most ``block_cols`` as
-        cover it, of equal width rounded up to 8, so a short chunk pads by < 8 columns per block (a 1-row batch
-        computes 8 columns, not 240)."""
-        blocks = -(-n // self.block_cols)
-        width = (-(-n // blocks) + 7) // 8 * 8
-        return blocks * width, width
+    def _layout(self, n: int) -> int:
+        """Columns of a chunk of ``n`` rows: a whole number of the kernel's tiles."""
+        return -(-n // self.tile) * self.tile
 
-    def _scratch(self, rows: int, n_inputs: int, cols: int) -> dict:
-        """Scratch arrays for chunks of ``rows`` columns in blocks of ``cols``, laid out as the kernel wants them.
-        Allocated per call and per thread, never shared, so concurrent predictions cannot interfere."""
-        k, h, dt = self.n_members, self.width, self.dtype
-        x = np.zeros((n_inputs, len(self.center) + 1, rows), dt)  # zeros: padding columns stay finite
-        x[:, -1] = 1.0  # the constant input that carries the first map's bias
-        shape = (k, 2, h + 1, rows)
-        return self._with_blocks(
-            cols,
-            {
-                "x": x,
-                "hidden": [np.empty(shape, dt) for _ in range(min(self.depth, 2))],
-                "scratch": np.empty(shape, dt) if self._needs_scratch else None,
-                "out": np.empty((k, 2, self._last.shape[2], rows), dt),
-                "res": np.empty((k, 2, rows)),
-                "log_re": np.empty(rows),
-                "phys": np.empty((n_inputs, 2, rows)),  # each distinct baseline's (CL, CD)
-            },
-        )
+    def _scratch(self, rows: int, n_inputs: int) -> dict:
+        """Scratch arrays for chunks of ``rows`` columns, laid out as the kernels want them."""
+        dt = self.dtype
+        return {
+            "x": np.zeros((n_inputs, len(RAW_FEATURES), rows), dt),  # zeros: padding columns stay finite
+            "out": np.empty((self.n_members, 2, self.n_out, rows), dt),
+            "res": np.empty((self.n_members, 2, rows)),
+            "log_re": np.empty(rows),
+            "phys": np.empty((n_inputs, 2, rows)),  # each distinct baseline's (CL, CD)
+            "tile": np.empty((2, max(self.width, 1) * self.tile), dt),  # a tile's activations (kernels.batch_maps)
+        }
 
-    def _cached_scratch(self, rows: int, n_inputs: int, cols: int) -> dict:
-        """``_scratch`` from this thread's cache. Reuse is safe: every buffer is written before it is read, except
-        the constant input row, which is reset here (a shorter last chunk's views overlap and overwrite it)."""
+    def _cached_scratch(self, rows: int, n_inputs: int) -> dict:
+        """``_scratch`` from this thread's cache. Reuse is safe: every buffer is written before it is read."""
         cache = getattr(_per_thread, "scratch", None)
         if cache is None:
             cache = _per_thread.scratch = {}
-        key = (
-            self.n_members,
-            self.width,
-            self.depth,
-            self._last.shape[2],
-            len(self.center),
-            self.dtype.char,
-            self._needs_scratch,
-            rows,
-            n_inputs,
-            cols,
-        )
+        key = (self.n_members, self.width, self.n_out, self.dtype.char, rows, n_inputs)
         scratch = cache.get(key)
         if scratch is None:
             if len(cache) >= SCRATCH_CACHE_ENTRIES:
                 cache.clear()
-            scratch = cache[key] = self._scratch(rows, n_inputs, cols)
-        else:
-            scratch["x"][:, -1] = 1.0
+            scratch = cache[key] = self._scratch(rows, n_inputs)
         return scratch
 
-    def _shrink(self, scratch: dict, rows: int, cols: int) -> dict:
-        """The same memory as contiguous arrays of ``rows`` columns (for a shorter last chunk), so the kernel's
-        activations still see contiguous arrays."""
+    @staticmethod
+    def _shrink(scratch: dict, rows: int) -> dict:
+        """The same memory as contiguous arrays of ``rows`` columns (for a shorter last chunk)."""
 
         def cut(a):
-            return None if a is None else a.reshape(-1)[: a.size // a.shape[-1] * rows].reshape(*a.shape[:-1], rows)
+            return a.reshape(-1)[: a.size // a.shape[-1] * rows].reshape(*a.shape[:-1], rows)
 
-        views = {key: cut(a) for key, a in scratch.items() if key in ("x", "scratch", "out", "res", "log_re", "phys")}
-        views["hidden"] = [cut(a) for a in scratch["hidden"]]
-        views["x"][:, -1] = 1.0
-        return self._with_blocks(cols, views)
+        return {key: a if key == "tile" else cut(a) for key, a in scratch.items()}
 
-    @staticmethod
-    def _with_blocks(c: int, v: dict) -> dict:
-        """Add the column-block views (blocks of ``c`` columns) the matmuls use, made once per scratch."""
-        v["x_blocks"] = _blocks(v["x"], c)[:, :, None]  # (B, P, 1, F+1, c): broadcasts over members, branches
-        v["hidden_blocks"] = [_blocks(a, c) for a in v["hidden"]]
-        v["out_blocks"] = _blocks(v["out"], c)
-        return v
-
-    def _maps(self, v: dict) -> None:
-        """The output maps ``v["out"]`` (K, 2, n_out, rows) of the features already in ``v["x"]`` (a ``_scratch``
-        dict): one stacked matmul and one activation pass per layer, nothing else (each releases the GIL)."""
-        h_in = v["x_blocks"]
-        for i, w in enumerate(self._hidden):
-            np.matmul(w, h_in, out=v["hidden_blocks"][i % 2])
-            self._act(v["hidden"][i % 2], v["scratch"])
-            h_in = v["hidden_blocks"][i % 2]
-        np.matmul(self._last, h_in, out=v["out_blocks"])
+    def _maps(self, v: dict, blocks: np.ndarray) -> None:
+        """The output maps ``v["out"]`` (K, 2, n_out, rows) of the features already in ``v["x"]``; member ``m``
+        reads input block ``blocks[m]``."""
+        kernels.batch_maps(self._flat, v["x"], blocks, v["out"], v["tile"])
 
     def _network(self, v: dict, n: int, log_re: np.ndarray) -> np.ndarray:
         """Residuals (K, 2, n) float64 of the features already in ``v["x"][..., :n]`` (a ``_scratch`` dict)."""
-        self._maps(v)
+        self._maps(v, np.zeros(self.n_members, dtype=np.int64))
         out, res = v["out"][..., :n], v["res"][..., :n]
         if self.re_linear:  # f + L*g, L = ln Re (float64) or ln Re - c (float32, weights shifted to match)
             g = v["x"][:, None, LOG_RE_POSITION, :n] if self.dtype == np.float32 else log_re
@@ -541,15 +422,15 @@ class StackedForward:
 
     def _chunks(self, lo: int, hi: int, n_inputs: int):
         """(start, stop, scratch) for the chunks of rows [lo, hi); scratch columns beyond stop - start are
-        padding up to a whole number of column blocks."""
+        padding up to a whole number of tiles."""
         if hi <= lo:
             return
-        rows, cols = self._layout(min(hi - lo, self.chunk_rows))  # chunk_rows itself: whole blocks, no padding
-        scratch = self._cached_scratch(rows, n_inputs, cols)
+        rows = self._layout(min(hi - lo, self.chunk_rows))  # chunk_rows itself: whole tiles, no padding
+        scratch = self._cached_scratch(rows, n_inputs)
         for start in range(lo, hi, self.chunk_rows):
             stop = min(start + self.chunk_rows, hi)
-            layout = self._layout(stop - start)
-            yield start, stop, scratch if layout == (rows, cols) else self._shrink(scratch, *layout)
+            cols = self._layout(stop - start)
+            yield start, stop, scratch if cols == rows else self._shrink(scratch, cols)
 
     # ------------------------------------------------------------------------------------------- public
     def residuals(self, features: np.ndarray, threads: int | None = None) -> np.ndarray:
@@ -600,6 +481,7 @@ class StackedForward:
         # over members either way); block p's CL_phys is baseline block_baseline[p]'s
         n_blocks = 1 if shared else k
         block_baseline = np.array([0] if shared else which, dtype=np.int64)
+        member_block = np.zeros(k, dtype=np.int64) if shared else np.arange(k, dtype=np.int64)
         member_baseline = np.array(which, dtype=np.int64)
         positive = np.array([bool(f) for f in flags])
         alpha_deg, camber, re = (np.ascontiguousarray(v, dtype=np.float64) for v in (alpha_deg, camber, re))
@@ -614,7 +496,7 @@ class StackedForward:
                     params, block_baseline, alpha_deg[start:stop], camber[start:stop], re[start:stop],
                     self.center, v["x"], log_re, v["phys"],
                 )  # fmt: skip
-                self._maps(v)
+                self._maps(v, member_block)
                 kernels.batch_outputs(
                     v["out"], log_re, shift, v["phys"], member_baseline, positive, CD_FLOOR,
                     cl_out[start:stop], cd_out[start:stop],

@@ -1,5 +1,5 @@
 """The single query as one compiled kernel (numba): the control loop's path, 1-3 us instead of 6-13 us in NumPy;
-and the glue of a batch chunk.
+and a batch chunk's three calls (features and physics, the register-tiled network, residuals and mean).
 
 A NumPy evaluation of one query is call overhead, not arithmetic: ~0.5 us per product or activation, two per layer
 and branch. Here the whole network of every member and branch runs in one call: the first map is an outer-product
@@ -29,8 +29,9 @@ additive) and the members' mean, returned as a tuple. In Python those steps cost
 dispatcher's argument typing (~0.2 us) and a method reading an output buffer back (~0.5 us) were a quarter of a
 query.
 
-``batch_inputs`` and ``batch_outputs`` are a batch chunk's work around its matmuls (``forward.StackedForward``):
-features, physics, residuals and the members' mean as two GIL-free calls instead of ~15 NumPy calls.
+``batch_inputs``, ``batch_maps`` and ``batch_outputs`` are a batch chunk's work (``forward.StackedForward``):
+features and physics; every member's network on tiles of 24 (float32) or 12 (float64) queries, with the weights
+packed by ``pack_batch``; residuals and the members' mean: three GIL-free calls.
 
 Everything enters as one flat float64 vector per model or ensemble (``pack``): the model header (``MODEL_HEADER``
 values: the baseline's nine parameters, the positive-drag flag and CD floor; zeros until ``with_model``), the
@@ -55,7 +56,7 @@ import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 #: The activations the kernel evaluates, by code (``NumpyForward``'s names).
 ACTIVATION_CODES = {"tanh": 0, "sigmoid": 1, "silu": 2, "softplus": 3, "relu": 4}
@@ -169,11 +170,22 @@ def tanh_inplace_f4(values: np.ndarray) -> None:
         flat[i] = tanh_f4(flat[i])
 
 
+def _tanh_of(x):  # pragma: no cover - a typing stub; the overload below is what compiled code calls
+    raise NotImplementedError
+
+
+@overload(_tanh_of, inline="always")
+def _tanh_of_type(x):
+    """:func:`tanh_f4` for a float32, :func:`tanh` for a float64: one activation pass serves both batch dtypes."""
+    return (lambda x: tanh_f4(x)) if x == types.float32 else (lambda x: tanh(x))
+
+
 @njit(**_ELEMENTWISE)
 def _activate(values: np.ndarray, n: int, code: int) -> None:
+    """``values[:n]`` = activation ``code`` of them, in place, in the array's dtype (float64 or float32)."""
     if code == 0:
         for j in range(n):
-            values[j] = tanh(values[j])
+            values[j] = _tanh_of(values[j])
     elif code == 1:
         for j in range(n):
             values[j] = 1.0 / (1.0 + math.exp(-values[j]))
@@ -407,9 +419,9 @@ class Point(functools.partial):
 
 
 # ------------------------------------------------------------------------------------------------ batch glue
-# A batch chunk's work besides its matmuls and activations (features, physics, residuals, the members' mean): ~15
-# NumPy calls of ~1 us each took ~17 % of a chunk on one thread and, holding the GIL between them, cut two
-# threads' speed-up from 1.8x to 1.5x. Here it is two GIL-free calls per chunk.
+# A batch chunk's work besides its network (features, physics, residuals, the members' mean): ~15 NumPy calls of
+# ~1 us each took ~17 % of a chunk on one thread and, holding the GIL between them, cut two threads' speed-up from
+# 1.8x to 1.5x. Here it is two GIL-free calls per chunk.
 def _array(dtype, ndim: int, readonly: bool = False) -> types.Array:
     """A C-contiguous array type; a read-only one also accepts writable arrays (and a caller's read-only inputs,
     e.g. a DataFrame's columns)."""
@@ -454,6 +466,160 @@ def batch_inputs(
             x1[i] = camber[i] - c1
             x2[i] = log_re[i] - c2
             x3[i] = cl_k[i] - c3
+
+
+# ------------------------------------------------------------------------------------------------ batch maps
+# A batch chunk's network: every map of every net on tiles of TILE_VECTORS vectors of queries, with a tile's
+# activations in a small buffer that stays in L1 (a layer of width 64 over 24 queries is 6 kB in float32). Each
+# map runs in register tiles of TILE_ROWS outputs x TILE_VECTORS vectors of queries: per input one vector load per
+# query vector, one broadcast per output and TILE_ROWS x TILE_VECTORS fused multiply-adds (12 accumulators, 4
+# broadcasts, 3 loads in 16 registers): a pass over 32 inputs took ~180 cycles here against 192 for the FMAs
+# alone at two a cycle. It replaced stacked BLAS matmuls over column blocks, which at these sizes (K <= 65) paid
+# ~1 us a call and packing per block of ~100 queries and reached 38 of ~66 GFLOP/s a core on width 32, with the
+# activations a separate pass over memory. What is left beside the FMAs is mostly tanh: ~13 cycles per 8 float32
+# values, about as much as a width-32 map's multiply-adds.
+TILE_ROWS = 4  # outputs per register tile; hidden widths are padded to a multiple of it
+TILE_VECTORS = 3  # query vectors per register tile: a tile is 3 x 8 float32 or 3 x 4 float64 queries
+BATCH_HEADER = 6  # the batch vector starts with: nets, depth, width, n_out, activation code, queries per tile
+
+
+def tile_queries(dtype) -> int:
+    """Queries per tile of the batch kernel in ``dtype``: ``TILE_VECTORS`` 256-bit vectors."""
+    return TILE_VECTORS * 32 // np.dtype(dtype).itemsize
+
+
+def _tile_map(rows: int):
+    """The compiled register tile of ``rows`` outputs: ``(w, w0, a, a0, lda, t, t0, ldt, n_in)`` sets
+    ``t[t0 + r * ldt + q]`` (r < rows, q < queries per tile) to ``b[r] + sum_i W[r, i] a[a0 + i * lda + q]`` for
+    the panel at ``w[w0]`` (``rows`` biases, then each input's ``rows`` weights). The float type and lanes follow
+    the arrays' dtype (float32: 8 lanes, float64: 4)."""
+
+    @intrinsic
+    def tile(typingctx, w, w0, a, a0, lda, t, t0, ldt, n_in):
+        def codegen(context, builder, signature, args):
+            w_arr, w0_v, a_arr, a0_v, lda_v, t_arr, t0_v, ldt_v, n_v = args
+            index = n_v.type
+            scalar = context.get_value_type(signature.args[0].dtype)
+            lanes = 32 // context.get_abi_sizeof(scalar)
+            vec = ir.VectorType(scalar, lanes)
+            name = f"llvm.fmuladd.v{lanes}{'f32' if lanes == 8 else 'f64'}"
+            fmuladd = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vec, [vec, vec, vec]), name)
+            w_ptr, a_ptr, t_ptr = (
+                context.make_array(signature.args[i])(context, builder, arr).data
+                for i, arr in ((0, w_arr), (2, a_arr), (5, t_arr))
+            )
+
+            def const(v: int):
+                return ir.Constant(index, v)
+
+            splat_mask = ir.Constant(ir.VectorType(ir.IntType(32), lanes), [0] * lanes)
+
+            def splat(value):
+                v = builder.insert_element(ir.Constant(vec, ir.Undefined), value, ir.Constant(ir.IntType(32), 0))
+                return builder.shuffle_vector(v, ir.Constant(vec, ir.Undefined), splat_mask)
+
+            def vector_at(ptr, offset):
+                return builder.bitcast(builder.gep(ptr, [offset]), vec.as_pointer())
+
+            accumulators = []  # [r * TILE_VECTORS + v]: stack slots LLVM promotes to registers
+            for r in range(rows):
+                bias = splat(builder.load(builder.gep(w_ptr, [builder.add(w0_v, const(r))])))
+                for _ in range(TILE_VECTORS):
+                    slot = cgutils.alloca_once(builder, vec)
+                    builder.store(bias, slot)
+                    accumulators.append(slot)
+            with cgutils.for_range(builder, n_v) as loop:
+                a_i = builder.add(a0_v, builder.mul(loop.index, lda_v))
+                inputs = [
+                    builder.load(vector_at(a_ptr, builder.add(a_i, const(v * lanes))), align=4)
+                    for v in range(TILE_VECTORS)
+                ]
+                w_i = builder.add(w0_v, builder.mul(builder.add(loop.index, const(1)), const(rows)))
+                for r in range(rows):
+                    weight = splat(builder.load(builder.gep(w_ptr, [builder.add(w_i, const(r))])))
+                    for v in range(TILE_VECTORS):
+                        slot = accumulators[r * TILE_VECTORS + v]
+                        builder.store(builder.call(fmuladd, [weight, inputs[v], builder.load(slot)]), slot)
+            for r in range(rows):
+                row = builder.add(t0_v, builder.mul(const(r), ldt_v))
+                for v in range(TILE_VECTORS):
+                    target = vector_at(t_ptr, builder.add(row, const(v * lanes)))
+                    builder.store(builder.load(accumulators[r * TILE_VECTORS + v]), target, align=4)
+            return context.get_dummy_value()
+
+        return types.void(w, w0, a, a0, lda, t, t0, ldt, n_in), codegen
+
+    return tile
+
+
+_TILE_4, _TILE_2, _TILE_1 = (_tile_map(r) for r in (TILE_ROWS, 2, 1))
+
+
+def _batch_maps_signature(dtype) -> Any:
+    return types.void(
+        _array(dtype, 1, True), _array(dtype, 3), _array(types.int64, 1, True), _array(dtype, 4), _array(dtype, 2),
+    )  # fmt: skip
+
+
+@njit([_batch_maps_signature(types.float32), _batch_maps_signature(types.float64)], **_OPTIONS)
+def batch_maps(flat: np.ndarray, x: np.ndarray, block: np.ndarray, out: np.ndarray, buffers: np.ndarray) -> None:
+    """A chunk's network outputs ``out[m, branch, :, :rows]`` (``rows`` = ``x.shape[2]``, a whole number of tiles)
+    from its features ``x[block[m], 0:4, :rows]``, for the nets packed in ``flat`` (``pack_batch``, in ``x``'s
+    dtype). ``buffers`` (2, width x queries per tile) holds a tile's activations. GIL-free."""
+    nets, depth, width, n_out = int(flat[0]), int(flat[1]), int(flat[2]), int(flat[3])
+    act, tile = int(flat[4]), int(flat[5])
+    rows = x.shape[2]
+    features, outputs = x.reshape(-1), out.reshape(-1)
+    first = (N_RAW + 1) * width  # sizes of each net's maps in ``flat``
+    hidden = (width + 1) * width
+    net_size = first + (depth - 1) * hidden + (width + 1) * n_out if depth else (N_RAW + 1) * n_out
+    n_tile = width * tile
+    for n in range(nets):
+        start = BATCH_HEADER + n * net_size
+        x0 = block[n // 2] * N_RAW * rows
+        o0 = n * n_out * rows
+        for q in range(0, rows, tile):
+            src, s0, lds, n_in = features, x0 + q, rows, N_RAW
+            p, cur = start, 0
+            for _ in range(depth):
+                dst = buffers[cur]
+                panel = (n_in + 1) * TILE_ROWS
+                for j in range(width // TILE_ROWS):
+                    _TILE_4(flat, p + j * panel, src, s0, lds, dst, j * TILE_ROWS * tile, tile, n_in)
+                _activate(dst, n_tile, act)
+                p += width * (n_in + 1)
+                src, s0, lds, n_in = dst, 0, tile, width
+                cur = 1 - cur
+            if n_out == 2:
+                _TILE_2(flat, p, src, s0, lds, outputs, o0 + q, rows, n_in)
+            else:
+                _TILE_1(flat, p, src, s0, lds, outputs, o0 + q, rows, n_in)
+
+
+def pack_batch(
+    nets: Sequence[Sequence[tuple[np.ndarray, np.ndarray]]], depth: int, n_out: int, activation: str, dtype
+) -> tuple[np.ndarray, int]:
+    """(flat weights in ``dtype``, padded width) of ``nets`` for :func:`batch_maps`: the ``BATCH_HEADER`` values,
+    then net by net (member-major: lift_0, drag_0, lift_1, ...) each map as panels of ``TILE_ROWS`` outputs (the
+    output map: one panel of ``n_out``), a panel being its biases then each input's weights. ``nets`` as for
+    :func:`pack`; hidden widths are zero-padded to a multiple of ``TILE_ROWS``."""
+    widest = max((w.shape[0] for net in nets for w, _ in net[:depth]), default=0)
+    width = -(-widest // TILE_ROWS) * TILE_ROWS
+    code = ACTIVATION_CODES[activation] if depth else 0
+    header = [len(nets), depth, width, n_out, code, tile_queries(dtype)]
+    parts: list[np.ndarray] = [np.array(header, dtype=float)]
+    for net in nets:
+        n_in = N_RAW
+        for i, (w, b) in enumerate(net):
+            rows = n_out if i == depth else width
+            wide, bias = np.zeros((rows, n_in)), np.zeros(rows)
+            wide[: w.shape[0], : w.shape[1]] = w
+            bias[: b.shape[0]] = b
+            step = rows if i == depth else TILE_ROWS
+            for j0 in range(0, rows, step):
+                parts += [bias[j0 : j0 + step], wide[j0 : j0 + step].T.ravel()]
+            n_in = width
+    return np.ascontiguousarray(np.concatenate(parts), dtype=dtype), width
 
 
 def _batch_outputs_signature(y_dtype) -> Any:

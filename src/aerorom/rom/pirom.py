@@ -16,7 +16,7 @@ import numpy as np
 from aerorom import io
 from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.features import branch_columns, feature_names
-from aerorom.rom.forward import NumpyForward
+from aerorom.rom.forward import NumpyForward, check_batch_dtype
 from aerorom.rom.forward import warm_up as warm_up_batch
 from aerorom.rom.query import EnvelopePolicy, as_envelope
 
@@ -75,6 +75,18 @@ class PIROM(EnvelopePolicy):
     @property
     def name(self) -> str:
         return str(self.config.get("name", "pirom"))
+
+    @property
+    def batch_dtype(self) -> str:
+        """The batch path's arithmetic (``predict`` on arrays of more than a few queries): ``"float64"`` (the
+        default: equal to the single query to ~1e-15) or ``"float32"`` (about twice as fast; ~1e-6 relative,
+        the bound tests/rom/test_forward.py states). Single queries are float64 either way."""
+        return "float64" if self.forward is None else self.forward.stacked.dtype.name
+
+    @batch_dtype.setter
+    def batch_dtype(self, dtype: str) -> None:
+        if self.forward is not None:
+            self.forward.use_batch_dtype(check_batch_dtype(dtype))
 
     # ---------------------------------------------------------------------------------------------- prediction
     def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray):

@@ -60,9 +60,10 @@ def test_tanh_inplace_is_the_kernel_tanh_on_contiguous_arrays_only():
         kernels.tanh_inplace(x[..., ::2])
 
 
-def test_float32_tanh_is_within_2e_7_relative_and_odd():
-    """The float32 batch activation (``tanh_inplace_f4``): float32 arithmetic throughout, as accurate as NumPy's
-    float32 tanh to within a rounding (1.6e-7 against its 1.1e-7 here), exactly odd, saturating to +-1."""
+def test_float32_tanh_is_within_4e_7_relative_odd_and_bounded():
+    """The float32 batch activation (``tanh_inplace_f4``, a rational function): float32 arithmetic throughout,
+    within a few roundings of NumPy's float32 tanh (< 3e-7 against its 1.1e-7), exactly odd, exact for tiny x,
+    never beyond +-1 and saturating to +-1; NaN stays NaN."""
     rng = np.random.default_rng(1)
     x = np.concatenate(
         [
@@ -76,11 +77,18 @@ def test_float32_tanh_is_within_2e_7_relative_and_odd():
     kernels.tanh_inplace_f4(got)
     assert got.dtype == np.float32
     exact = np.tanh(x.astype(np.float64))
-    assert np.max(np.abs(got - exact) / np.maximum(np.abs(exact), 1e-38)) < 2e-7
+    assert np.max(np.abs(got - exact) / np.maximum(np.abs(exact), 1e-38)) < 4e-7
     negated = -x
     kernels.tanh_inplace_f4(negated)
     np.testing.assert_array_equal(negated, -got)
     assert np.all(np.abs(got) <= 1.0) and got[-1] == 1.0
+    tiny = np.geomspace(1e-38, 1e-4, 100).astype(np.float32)
+    same = tiny.copy()
+    kernels.tanh_inplace_f4(same)
+    np.testing.assert_array_equal(same, tiny)  # tanh x = x to float32 precision there
+    nan = np.array([np.nan, 1.0], dtype=np.float32)
+    kernels.tanh_inplace_f4(nan)
+    assert np.isnan(nan[0]) and nan[1] == np.float32(np.tanh(1.0))
 
 
 def _random_nets(rng, n_nets, depth, widths, n_out):

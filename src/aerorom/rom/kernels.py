@@ -95,7 +95,6 @@ def _power_of_two(float_type, int_bits: int, mantissa_bits: int, bias: int) -> A
 
 
 _pow2_f8 = _power_of_two(types.float64, 64, 52, 1023)
-_pow2_f4 = _power_of_two(types.float32, 32, 23, 127)
 
 
 @njit(inline="always", **_ELEMENTWISE)
@@ -124,30 +123,40 @@ def tanh(x: float) -> float:
     return math.copysign(e / (-2.0 - e), x)
 
 
-# float32 constants (a Python float in a float32 expression would promote it to float64)
-_F4 = np.float32
-_TANH_SATURATION_F4 = _F4(9.5)  # 1 - tanh(9.5) = 1.1e-8 < half an ulp of 1 in float32
-_SHIFTER_F4, _INV_LN2_F4 = _F4(12582912.0), _F4(1.4426950408889634)  # 1.5 * 2**23
-_LN2_HI_F4, _LN2_LO_F4 = _F4(0.693145751953125), _F4(1.4286068203094173e-06)  # k * _LN2_HI_F4 exact for |k| < 2**8
-_MINUS_TWO_F4, _ONE_F4, _HALF_F4 = _F4(-2.0), _F4(1.0), _F4(0.5)
-_INV_FACTORIAL_F4 = tuple(_F4(1.0 / math.factorial(n)) for n in range(3, 8))  # 1/3! .. 1/7!
+# float32 tanh: x P(x^2) / Q(x^2) on x clamped to +-_TANH_SATURATION_F4, P of degree 7 and Q of degree 3 in x^2.
+# The coefficients are this project's own fit (Lawson-reweighted linearised least squares for the smallest
+# maximum relative error on [0, 9.5], the variable scaled to [0, 1] for conditioning): 1.5e-9 relative in exact
+# arithmetic, 3.8e-8 with the coefficients rounded to float32, < 3e-7 evaluated in float32 (the test's bound is
+# 4e-7; NumPy's float32 tanh is 1.1e-7). It is odd by construction and exact (P0 = Q0 = 1) for tiny x. Ten
+# multiply-adds and a division: ~2.5x faster than the expm1 form it replaced (float64's method, ~13 cycles per
+# 8 values here), the largest cost beside the maps in a float32 batch. The result is clamped to [-1, 1].
+_F4 = np.float32  # float32 constants: a Python float in a float32 expression would promote it to float64
+# the input clamp: tanh(x) rounds to 1 in float32 beyond 9.5 (1 - tanh(9.5) = 1.1e-8 < half an ulp of 1), where
+# the rational, past its fitted range, rises through 1 (to 1 + 7e-7 at 10.5): clamped there, the output is exactly
+# +-1 for every |x| >= 10.5 and within 4e-8 of tanh between
+_TANH_SATURATION_F4 = _F4(10.5)
+_ONE_F4 = _F4(1.0)
+_TANH_P_F4 = tuple(
+    _F4(c)
+    for c in (
+        1.0, 0.13163923041072134, 0.0031949129091074636, 1.2177596536602818e-05, -2.5138825723422552e-08,
+        8.53832901801646e-11, -2.4303900197138533e-13, 3.7059482060328896e-16,
+    )
+)  # fmt: skip
+_TANH_Q_F4 = tuple(_F4(c) for c in (1.0, 0.46497254885978445, 0.02485245415151298, 0.00026822434065180295))
 
 
 @njit(inline="always", **_ELEMENTWISE)
 def tanh_f4(x):
-    """tanh of a float32 in float32 arithmetic (8 lanes a vector), ~1e-7 relative: :func:`tanh`'s method with
-    expm1(r) to r**7 (next term < 1.2e-8 relative)."""
-    y = min(abs(x), _TANH_SATURATION_F4) * _MINUS_TWO_F4
-    shifted = y * _INV_LN2_F4 + _SHIFTER_F4
-    k = shifted - _SHIFTER_F4
-    scale = _pow2_f4(shifted)
-    r = (y - k * _LN2_HI_F4) - k * _LN2_LO_F4
-    c3, c4, c5, c6, c7 = _INV_FACTORIAL_F4
-    r2 = r * r
-    tail = (c3 + r * c4) + r2 * ((c5 + r * c6) + r2 * c7)
-    em = r + r2 * (_HALF_F4 + r * tail)
-    e = scale * em + (scale - _ONE_F4)
-    return math.copysign(e / (_MINUS_TWO_F4 - e), x)
+    """tanh of a float32 in float32 arithmetic (8 lanes a vector), < 3e-7 relative: a rational function, see
+    above."""
+    p0, p1, p2, p3, p4, p5, p6, p7 = _TANH_P_F4
+    q0, q1, q2, q3 = _TANH_Q_F4
+    y = min(max(x, -_TANH_SATURATION_F4), _TANH_SATURATION_F4)
+    s = y * y
+    p = ((((((p7 * s + p6) * s + p5) * s + p4) * s + p3) * s + p2) * s + p1) * s + p0
+    q = ((q3 * s + q2) * s + q1) * s + q0
+    return min(max(y * p / q, -_ONE_F4), _ONE_F4)
 
 
 @njit([types.void(types.Array(types.float64, ndim, "C")) for ndim in (1, 2, 3, 4)], **_ELEMENTWISE)

@@ -92,6 +92,24 @@ def test_every_app_help_says_what_it_does_and_prints_no_warning(tmp_path):
         assert "Warning" not in done.stderr and "warn" not in done.stderr.lower(), (app, done.stderr)
 
 
+def test_app_modules_import_no_heavy_library_before_their_run():
+    """What makes ``--help`` and a config error answer in about a second: importing an app (as its console script
+    does before Hydra parses the command line) loads neither torch, MLflow, matplotlib nor the numba kernels."""
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys\n"
+        "for app in ('data', 'prepare', 'train', 'evaluate', 'simulate', 'compare', 'report'):\n"
+        "    __import__(f'aerorom.apps.{app}')\n"
+        "from aerorom.rom.config import ModelConfig\n"
+        "heavy = ('torch', 'mlflow', 'matplotlib', 'numba', 'aerorom.rom.pirom')\n"
+        "print(' '.join(m for m in heavy if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "", f"imported before run(): {done.stdout.strip()}"
+
+
 def test_a_root_that_is_a_file_is_refused_before_anything_is_written(tmp_path):
     (tmp_path / "docs").mkdir()
     root = tmp_path / "docs" / "notes.txt"

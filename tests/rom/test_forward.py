@@ -331,3 +331,12 @@ def test_a_forked_child_predicts_large_batches():
     with multiprocessing.get_context("fork").Pool(1) as pool:
         got = pool.apply_async(rom.predict, (a, c, r)).get(timeout=120)
     assert_close(got, expected, atol=1e-14)
+
+
+def test_every_activation_a_model_may_name_is_implemented_by_training_and_both_inference_paths():
+    from aerorom.rom import kernels
+    from aerorom.rom.features import ACTIVATION_NAMES
+    from aerorom.rom.network import ACTIVATIONS
+
+    names = set(ACTIVATION_NAMES)
+    assert set(ACTIVATIONS) == names and set(fw.NUMPY_ACTIVATIONS) == names and set(kernels.ACTIVATION_CODES) == names

@@ -14,19 +14,10 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import pandas as pd
 from omegaconf import DictConfig
 
 from aerorom.apps import hydra_app, vehicle_from_conf
 from aerorom.config import validate
-from aerorom.io import write_csv, write_text
-from aerorom.metrics_files import write_metrics
-from aerorom.simulation import track as tracks
-from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
-from aerorom.simulation.compare import CompareConfig, compare_controllers, summary
-from aerorom.simulation.lap import SimConfig
-from aerorom.simulation.plots import plot_comparison
-from aerorom.workflow.tracking.runs import tracked_run
 
 SHOWN = [
     "track",
@@ -45,6 +36,18 @@ SHOWN = [
 
 
 def run(cfg: DictConfig) -> dict:
+    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
+    import pandas as pd
+
+    from aerorom.io import write_csv, write_text
+    from aerorom.metrics_files import write_metrics
+    from aerorom.simulation import track as tracks
+    from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
+    from aerorom.simulation.compare import CompareConfig, compare_controllers, summary
+    from aerorom.simulation.lap import SimConfig
+    from aerorom.simulation.plots import plot_comparison
+    from aerorom.workflow.tracking.runs import tracked_run
+
     checked = validate(cfg, {"compare": CompareConfig, "aero": AeroConfig, "sim": SimConfig})
     opts, aero_cfg = checked["compare"], checked["aero"]
     sim = dataclasses.replace(checked["sim"], method=opts.method)

@@ -18,17 +18,19 @@ from omegaconf import DictConfig
 
 from aerorom.apps import hydra_app
 from aerorom.config import validate
-from aerorom.data.tables import read_table
-from aerorom.io import save_figure, write_csv
-from aerorom.metrics_files import write_metrics
-from aerorom.rom import evaluation, neuralfoil, plots, speed
 from aerorom.rom.config import ModelConfig
-from aerorom.rom.ensemble import load_model
-from aerorom.workflow.report.tables import target_table
-from aerorom.workflow.tracking.runs import tracked_run
 
 
 def run(cfg: DictConfig) -> dict:
+    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
+    from aerorom.data.tables import read_table
+    from aerorom.io import save_figure, write_csv
+    from aerorom.metrics_files import write_metrics
+    from aerorom.rom import evaluation, neuralfoil, plots, speed
+    from aerorom.rom.ensemble import load_model
+    from aerorom.workflow.report.tables import target_table
+    from aerorom.workflow.tracking.runs import tracked_run
+
     checked = validate(cfg, {"model": ModelConfig, "evaluate": evaluation.EvaluateConfig})
     name, opts = checked["model"].name, checked["evaluate"]
     rom = load_model(Path(cfg.paths.models_dir) / name)

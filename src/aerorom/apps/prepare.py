@@ -15,14 +15,16 @@ from omegaconf import DictConfig
 
 from aerorom.apps import hydra_app
 from aerorom.config import validate
-from aerorom.data.plots import plot_polars
-from aerorom.data.prepare import prepare, require_raw
-from aerorom.data.spec import DatasetConfig
-from aerorom.io import save_figure, write_json
-from aerorom.workflow.tracking.runs import tracked_run
 
 
 def run(cfg: DictConfig) -> dict:
+    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
+    from aerorom.data.plots import plot_polars
+    from aerorom.data.prepare import prepare, require_raw
+    from aerorom.data.spec import DatasetConfig
+    from aerorom.io import save_figure, write_json
+    from aerorom.workflow.tracking.runs import tracked_run
+
     spec = validate(cfg, {"dataset": DatasetConfig})["dataset"]
     raw_dir = Path(cfg.paths.raw_dir) / spec.name
     processed_dir = Path(cfg.paths.processed_dir) / spec.name

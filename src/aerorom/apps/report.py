@@ -7,21 +7,20 @@ re-run at any time; the main job runs it again at the end to print the summary t
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from mlflow.tracking import MlflowClient
 from omegaconf import DictConfig
-from rich.console import Console
 
 from aerorom.apps import compose, hydra_app
-from aerorom.workflow.report import StudyResults, metrics_mapping, summary_tables, write_report
-from aerorom.workflow.report.study_runs import ExperimentInfo, compare_url, log_study, study_summary
-from aerorom.workflow.tracking.config import resolve_tracking_uri, tracking_config
-from aerorom.workflow.tracking.provenance import git_commit
-from aerorom.workflow.tracking.runs import tracked_run
+
+if TYPE_CHECKING:
+    from aerorom.workflow.report.study_runs import ExperimentInfo
 
 
 def _experiment(name: str) -> ExperimentInfo | None:
     """What conf/experiment/<name>.yaml selects (None for a name that is not an experiment config)."""
+    from aerorom.workflow.report.study_runs import ExperimentInfo
+
     try:
         chosen = compose(f"experiment={name}")
     except Exception:
@@ -40,6 +39,16 @@ def run(cfg: DictConfig) -> str:
     figures_dir = reports_dir / "figures"
     if not metrics_dir.is_dir():  # before the MLflow store is touched
         raise FileNotFoundError(f"no metrics in {metrics_dir}: run the pipeline's stages first (dvc repro)")
+    # the library is imported here, not at the top: ``--help`` and a missing input answer in ~1 s, not ~8
+    from mlflow.tracking import MlflowClient
+    from rich.console import Console
+
+    from aerorom.workflow.report import StudyResults, metrics_mapping, summary_tables, write_report
+    from aerorom.workflow.report.study_runs import compare_url, log_study, study_summary
+    from aerorom.workflow.tracking.config import resolve_tracking_uri, tracking_config
+    from aerorom.workflow.tracking.provenance import git_commit
+    from aerorom.workflow.tracking.runs import tracked_run
+
     # every stage figure except the lap plots of circuits (30 folders; they stay in reports/figures/simulate/)
     stage_figures = [
         p

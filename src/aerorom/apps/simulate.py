@@ -18,11 +18,13 @@ from omegaconf import DictConfig
 
 from aerorom.apps import hydra_app
 from aerorom.config import validate
-from aerorom.simulation.experiment import SCHEMAS, build_setup, run_simulation
-from aerorom.workflow.tracking.runs import tracked_run
 
 
 def simulate(cfg: DictConfig, out_dir: str) -> dict:
+    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
+    from aerorom.simulation.experiment import SCHEMAS, build_setup, run_simulation
+    from aerorom.workflow.tracking.runs import tracked_run
+
     groups = validate(cfg, SCHEMAS)
     # inputs first (track file, plant table, ROM): a missing one fails before the MLflow store is touched
     setup = build_setup(groups, cfg.paths.tracks_dir, cfg.paths.models_dir, cfg.model.name)

@@ -20,19 +20,21 @@ from omegaconf import DictConfig
 
 from aerorom.apps import hydra_app
 from aerorom.config import validate
-from aerorom.data.tables import read_table
-from aerorom.io import save_figure, write_csv, write_json
 from aerorom.rom.config import ModelConfig
-from aerorom.rom.ensemble import PIROMEnsemble, load_model
-from aerorom.rom.pirom import PIROM
-from aerorom.rom.plots import plot_training_history
-from aerorom.rom.train import distill_pirom, fit_ensemble, fit_pirom
-from aerorom.workflow.tracking.registry import log_pirom_model
-from aerorom.workflow.tracking.runs import tracked_run
 
 
 def run(cfg: DictConfig) -> float:
     model_cfg = validate(cfg, {"model": ModelConfig})["model"]
+    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
+    from aerorom.data.tables import read_table
+    from aerorom.io import save_figure, write_csv, write_json
+    from aerorom.rom.ensemble import PIROMEnsemble, load_model
+    from aerorom.rom.pirom import PIROM
+    from aerorom.rom.plots import plot_training_history
+    from aerorom.rom.train import distill_pirom, fit_ensemble, fit_pirom
+    from aerorom.workflow.tracking.registry import log_pirom_model
+    from aerorom.workflow.tracking.runs import tracked_run
+
     data_dir = Path(cfg.paths.processed_dir) / str(cfg.dataset.name)
     train_df, val_df = read_table(data_dir, "train"), read_table(data_dir, "val")
     model_dir = Path(cfg.paths.models_dir) / model_cfg.name

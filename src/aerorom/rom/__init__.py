@@ -6,9 +6,23 @@
 - :mod:`.query`: the one input check and envelope, and the :class:`SectionModel` protocol;
 - :mod:`.metrics`, :mod:`.evaluation`, :mod:`.neuralfoil`, :mod:`.speed`, :mod:`.plots`: accuracy and speed.
 
-Imports the data layer (tables) and nothing above it.
+Imports the data layer (tables) and nothing above it. ``PIROM`` is imported on first use, so a light submodule
+(``rom.config``: the schema an app validates before it loads anything) does not pull in the inference kernels.
 """
 
-from aerorom.rom.pirom import PIROM
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from aerorom.rom.pirom import PIROM
 
 __all__ = ["PIROM"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "PIROM":
+        from aerorom.rom.pirom import PIROM
+
+        return PIROM
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

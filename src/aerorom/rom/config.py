@@ -6,8 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from aerorom.config import require
-from aerorom.rom.features import BASE_INPUTS, RE_COUPLINGS
-from aerorom.rom.forward import NUMPY_ACTIVATIONS
+from aerorom.rom.features import ACTIVATION_NAMES, BASE_INPUTS, RE_COUPLINGS
 
 SELECTIONS = ("best", "smoothed", "fixed")
 LOSSES = ("mse", "huber")
@@ -101,8 +100,8 @@ class ModelConfig:
         require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
         require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
         require(
-            self.activation in NUMPY_ACTIVATIONS,
-            f"model.activation '{self.activation}' unknown; choose from {sorted(NUMPY_ACTIVATIONS)}",
+            self.activation in ACTIVATION_NAMES,
+            f"model.activation '{self.activation}' unknown; choose from {sorted(ACTIVATION_NAMES)}",
         )
         require(
             self.lr > 0 and 0 < self.lr_final <= self.lr,

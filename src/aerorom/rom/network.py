@@ -18,7 +18,7 @@ ACTIVATIONS = {
     "silu": nn.SiLU,
     "softplus": nn.Softplus,
     "relu": nn.ReLU,
-}  # keep in step with forward.NUMPY_ACTIVATIONS (inference must implement each one)
+}  # one per features.ACTIVATION_NAMES (inference implements each too)
 
 
 def make_branch(

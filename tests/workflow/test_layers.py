@@ -52,12 +52,20 @@ def test_pyproject_lists_every_package():
 def test_a_plain_install_runs_the_apps_with_its_packaged_configs(tmp_path):
     """A wheel (not an editable checkout) ships conf/ as ``aerorom.conf``; its apps compose and run from there."""
     import os
+    import shutil
     import subprocess
     import sys
 
+    # built from a copy: setuptools writes build/ and *.egg-info into the source tree it builds
+    source = tmp_path / "source"
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(REPO / name, source / name)
+    for name in ("src", "conf"):
+        shutil.copytree(REPO / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     pip = [sys.executable, "-m", "pip"]
     subprocess.run(
-        [*pip, "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path / "dist"), str(REPO)],
+        [*pip, "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path / "dist"), str(source)],
         check=True,
         capture_output=True,
         timeout=300,

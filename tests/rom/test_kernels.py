@@ -40,28 +40,29 @@ def test_tanh_is_within_1e_15_relative_everywhere():
     assert np.all(np.abs(got) <= 1.0)
 
 
-def test_tanh_inplace_is_the_kernel_tanh_on_contiguous_arrays_only():
-    """The float64 batch activation: element for element the single query's tanh (so both paths agree to the bit
-    on it), in place, for the 1-4-dimensional arrays the batch path holds; a strided view is refused, never
-    copied and silently left unchanged."""
-    x = np.random.default_rng(3).normal(scale=4.0, size=(2, 3, 17, 40))
+def test_the_activation_pass_is_the_kernel_tanh_in_either_dtype():
+    """``_activate``, the one activation pass of the single query and of the batch kernel's tiles (so both paths
+    agree to the bit on it): ``tanh`` on float64 arrays, ``tanh_f4`` on float32 ones, and only the first n."""
+    x = np.random.default_rng(3).normal(scale=4.0, size=1000)
     y = x.copy()
-    kernels.tanh_inplace(y)
-    single = x.ravel().copy()
-    kernels._activate(single, single.size, kernels.ACTIVATION_CODES["tanh"])  # the single query's pass
-    np.testing.assert_array_equal(y.ravel(), single)
-    np.testing.assert_allclose(y, np.tanh(x), rtol=2e-15, atol=0.0)
-    for shape in ((102,), (6, 17), (2, 3, 17)):
-        z = x.reshape(-1)[:102].reshape(shape).copy()
-        want = np.tanh(z)
-        kernels.tanh_inplace(z)
-        np.testing.assert_allclose(z, want, rtol=2e-15, atol=0.0)  # NumPy's own tanh is 1-2 ulp off
-    with pytest.raises(TypeError):
-        kernels.tanh_inplace(x[..., ::2])
+    kernels._activate(y, y.size, kernels.ACTIVATION_CODES["tanh"])
+    np.testing.assert_allclose(y, _tanh_of(x), rtol=1e-15, atol=0.0)  # this file's njit contracts differently
+    np.testing.assert_allclose(y, np.tanh(x), rtol=2e-15, atol=0.0)  # NumPy's own tanh is 1-2 ulp off
+    x32 = x.astype(np.float32)
+    kernels._activate(x32, 600, kernels.ACTIVATION_CODES["tanh"])  # the first 600 only
+    assert x32.dtype == np.float32
+    np.testing.assert_allclose(x32[:600], np.tanh(x[:600]), rtol=4e-7, atol=0.0)
+    np.testing.assert_array_equal(x32[600:], x[600:].astype(np.float32))
+
+
+def _tanh_f4(x: np.ndarray) -> np.ndarray:
+    out = x.copy()
+    kernels._activate(out, out.size, kernels.ACTIVATION_CODES["tanh"])
+    return out
 
 
 def test_float32_tanh_is_within_4e_7_relative_odd_and_bounded():
-    """The float32 batch activation (``tanh_inplace_f4``, a rational function): float32 arithmetic throughout,
+    """The float32 batch activation (``tanh_f4``, a rational function): float32 arithmetic throughout,
     within a few roundings of NumPy's float32 tanh (< 3e-7 against its 1.1e-7), exactly odd, exact for tiny x,
     never beyond +-1 and saturating to +-1; NaN stays NaN."""
     rng = np.random.default_rng(1)
@@ -73,21 +74,15 @@ def test_float32_tanh_is_within_4e_7_relative_odd_and_bounded():
             [0.0, 9.4, 9.5, 9.6, 1e30, np.inf],
         ]
     ).astype(np.float32)
-    got = x.copy()
-    kernels.tanh_inplace_f4(got)
+    got = _tanh_f4(x)
     assert got.dtype == np.float32
     exact = np.tanh(x.astype(np.float64))
     assert np.max(np.abs(got - exact) / np.maximum(np.abs(exact), 1e-38)) < 4e-7
-    negated = -x
-    kernels.tanh_inplace_f4(negated)
-    np.testing.assert_array_equal(negated, -got)
+    np.testing.assert_array_equal(_tanh_f4(-x), -got)
     assert np.all(np.abs(got) <= 1.0) and got[-1] == 1.0
     tiny = np.geomspace(1e-38, 1e-4, 100).astype(np.float32)
-    same = tiny.copy()
-    kernels.tanh_inplace_f4(same)
-    np.testing.assert_array_equal(same, tiny)  # tanh x = x to float32 precision there
-    nan = np.array([np.nan, 1.0], dtype=np.float32)
-    kernels.tanh_inplace_f4(nan)
+    np.testing.assert_array_equal(_tanh_f4(tiny), tiny)  # tanh x = x to float32 precision there
+    nan = _tanh_f4(np.array([np.nan, 1.0], dtype=np.float32))
     assert np.isnan(nan[0]) and nan[1] == np.float32(np.tanh(1.0))
 
 

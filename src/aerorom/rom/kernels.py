@@ -13,7 +13,8 @@ Waite), ``expm1(r)`` by its Taylor series in Estrin's form, ``expm1(y) = 2**k ex
 ``2**k`` written into the exponent bits, then ``tanh|x| = -e / (2 + e)``; relative error < 1e-15 over all floats
 (tests/rom/test_kernels.py), so the kernel matches the batch path to ~1e-15. It replaced eight doublings of
 ``expm1(y / 256)``: ~3.3 ns a value -> ~2.3 ns (48 values: 161 -> 110 ns), as its dependency chain is half as long.
-The other activations call libm's ``exp``/``log1p`` (exact to an ulp; no deployed model uses them).
+A float32 batch uses :func:`tanh_f4` instead, a rational function in float32 arithmetic (< 3e-7 relative). The
+other activations call libm's ``exp``/``log1p`` (exact to an ulp; no deployed model uses them).
 
 Compiled with two fast-math flags only: contraction (FMA) and reassociation (so a dot product vectorises; without
 it each output waited on a chain of scalar adds, ~4x slower), never the flags that assume no NaN or infinity; the
@@ -157,26 +158,6 @@ def tanh_f4(x):
     p = ((((((p7 * s + p6) * s + p5) * s + p4) * s + p3) * s + p2) * s + p1) * s + p0
     q = ((q3 * s + q2) * s + q1) * s + q0
     return min(max(y * p / q, -_ONE_F4), _ONE_F4)
-
-
-@njit([types.void(types.Array(types.float64, ndim, "C")) for ndim in (1, 2, 3, 4)], **_ELEMENTWISE)
-def tanh_inplace(values: np.ndarray) -> None:
-    """``values[...] = tanh(values)`` for a C-contiguous float64 array (the batch path's activation), GIL-free.
-    NumPy's float64 ``tanh`` is vectorised only with AVX-512: on an AVX2 machine it is libm's scalar one (~21 ns
-    a value here, 5-10x the rest of a float64 batch); this one is ~2.6 ns on either, and the same numbers on
-    either (NumPy's AVX-512 and scalar versions differ in the last bits)."""
-    flat = values.reshape(-1)  # a view: the signature admits C-contiguous arrays only
-    for i in range(flat.shape[0]):
-        flat[i] = tanh(flat[i])
-
-
-@njit([types.void(types.Array(types.float32, ndim, "C")) for ndim in (1, 2, 3, 4)], **_ELEMENTWISE)
-def tanh_inplace_f4(values: np.ndarray) -> None:
-    """:func:`tanh_inplace` for float32 (:func:`tanh_f4`): NumPy's float32 tanh took ~3.8 ns a value on this
-    AVX2 machine, most of a float32 batch."""
-    flat = values.reshape(-1)
-    for i in range(flat.shape[0]):
-        flat[i] = tanh_f4(flat[i])
 
 
 def _tanh_of(x):  # pragma: no cover - a typing stub; the overload below is what compiled code calls

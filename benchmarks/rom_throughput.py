@@ -482,59 +482,50 @@ def targets(result: dict) -> list[str]:
 
 
 def plot(rows: list[dict], path: Path) -> None:
+    """Queries/s against batch size (log-log), one panel per dtype, one colour per variant: the batch kernel
+    (solid), its roofline (dotted) and torch on CPU (faint, dashed); NeuralFoil xlarge and the target on both."""
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
-    fig = Figure(figsize=(8.5, 5.5))
-    ax = fig.add_subplot(1, 1, 1)
-    groups = {}
-    for r in rows:
-        groups.setdefault((r["variant"], r["dtype"]), []).append(r)
-    colours = matplotlib.colormaps["tab10"]
-    for i, ((variant, dtype), rs) in enumerate(groups.items()):
-        rs = sorted(rs, key=lambda r: r["batch"])
-        n = [r["batch"] for r in rs]
-        style = "-" if dtype == "float64" else "--"
-        ax.plot(
-            n,
-            [r["queries_per_s"] for r in rs],
-            style,
-            marker="o",
-            color=colours(i % 10),
-            label=f"{variant} {dtype} (NumPy)",
-        )
-        ax.plot(
-            n,
-            [1e6 / r["roofline_us"] for r in rs],
-            ":",
-            color=colours(i % 10),
-            alpha=0.6,
-            label=f"{variant} {dtype} roofline",
-        )
-        ax.plot(
-            n,
-            [1e6 / r["torch_us_per_query"] for r in rs],
-            style,
-            marker="x",
-            color=colours(i % 10),
-            alpha=0.45,
-            label=f"{variant} {dtype} torch CPU",
-        )
+    dtypes = [d for d in ("float64", "float32") if any(r["dtype"] == d for r in rows)]
+    fig = Figure(figsize=(11, 5.8), layout="constrained")
+    axes = fig.subplots(1, len(dtypes), sharey=True, squeeze=False)[0]
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    colours = {v: matplotlib.colormaps["tab10"](i % 10) for i, v in enumerate(variants)}
     nf = sorted(
         {r["batch"]: r["neuralfoil_us_per_query"] for r in rows if not math.isnan(r["neuralfoil_us_per_query"])}.items()
     )
-    if nf:
-        ax.plot([k for k, _ in nf], [1e6 / v for _, v in nf], "-", marker="s", color="black", label="NeuralFoil xlarge")
-    ax.axhline(1e6 / 0.3, color="grey", lw=0.8, ls="-.", label="target 0.3 us/query")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("batch size (queries)")
-    ax.set_ylabel("queries per second")
-    ax.set_title(f"PI-ROM batch throughput ({os.cpu_count()} cores, shared; load {os.getloadavg()[0]:.1f})")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6.5, ncol=2, loc="lower right")
+    for ax, dtype in zip(axes, dtypes):
+        for variant in variants:
+            rs = sorted((r for r in rows if r["variant"] == variant and r["dtype"] == dtype), key=lambda r: r["batch"])
+            if not rs:
+                continue
+            n, c = [r["batch"] for r in rs], colours[variant]
+            ax.plot(n, [r["queries_per_s"] for r in rs], "-", marker="o", color=c)
+            ax.plot(n, [1e6 / r["roofline_us"] for r in rs], ":", color=c, alpha=0.8)
+            ax.plot(n, [1e6 / r["torch_us_per_query"] for r in rs], "--", marker="x", color=c, alpha=0.35)
+        if nf:
+            ax.plot([k for k, _ in nf], [1e6 / v for _, v in nf], "-", marker="s", color="black")
+        ax.axhline(1e6 / BATCH_TARGET_US, color="grey", lw=0.9, ls="-.")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("batch size (queries)")
+        ax.set_title(dtype)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("queries per second (wall, all cores)")
+    by_variant = [Line2D([], [], color=colours[v], marker="o", label=v) for v in variants]
+    by_style = [
+        Line2D([], [], color="dimgrey", marker="o", label="aerorom (1 query: the single-query kernel)"),
+        Line2D([], [], color="dimgrey", ls=":", label="roofline (FLOPs at the GEMM rate + tanh)"),
+        Line2D([], [], color="dimgrey", ls="--", marker="x", alpha=0.5, label="same network in torch (CPU)"),
+        Line2D([], [], color="black", marker="s", label="NeuralFoil xlarge"),
+        Line2D([], [], color="grey", ls="-.", label=f"target {BATCH_TARGET_US} us/query"),
+    ]
+    fig.legend(handles=by_variant + by_style, loc="outside lower center", ncol=6, fontsize=8, frameon=False)
+    fig.suptitle(f"PI-ROM batch throughput ({os.cpu_count()} cores, shared; load {os.getloadavg()[0]:.1f})")
     io.save_figure(path, fig)
 
 

@@ -21,7 +21,7 @@ from aerorom.data.prepare import clean_all
 from aerorom.data.spec import DatasetConfig
 from aerorom.data.tables import COLUMNS
 from aerorom.data.xfoil import XfoilBatchError
-from aerorom.metrics_files import read_metrics
+from aerorom.workflow.metrics_files import read_metrics
 
 pytestmark = pytest.mark.xfoil
 REPO = Path(__file__).resolve().parents[2]

@@ -14,8 +14,8 @@ from mlflow.tracking import MlflowClient
 from aerorom.apps import evaluate as evaluate_app
 from aerorom.apps import train as train_app
 from aerorom.config import ConfigError
-from aerorom.metrics_files import read_metrics
 from aerorom.rom import PIROM
+from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.report.tables import ROM_METRICS
 from tests.helpers.synthetic import synthetic_polars
 

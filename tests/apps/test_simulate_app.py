@@ -14,8 +14,8 @@ import pytest
 
 from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError
-from aerorom.metrics_files import read_metrics
 from aerorom.simulation import METRIC_KEYS
+from aerorom.workflow.metrics_files import read_metrics
 from tests.helpers.sim import REPO, rom_dir, sim_overrides
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
-from aerorom.metrics_files import read_metrics
+from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS
 from aerorom.workflow.tracking.provenance import dataset_hash

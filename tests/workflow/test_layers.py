@@ -33,7 +33,7 @@ def _imports(path: Path) -> set[str]:
 @pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: str(p.relative_to(SRC)))
 def test_no_module_imports_a_higher_layer(path):
     module = "aerorom." + ".".join(path.relative_to(SRC).with_suffix("").parts)
-    if module in ("aerorom.__init__", "aerorom.tracking"):  # the public API and the pickle shim re-export
+    if module == "aerorom.__init__":  # the public API re-exports
         return
     mine = ORDER.index(_layer(module))
     for imported in _imports(path):

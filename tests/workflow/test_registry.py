@@ -14,9 +14,8 @@ import pandas as pd
 import pytest
 
 from aerorom.rom import PIROM
-from aerorom.workflow.tracking._mlflow_compat import fluent_uri
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, REGISTERED_MODEL
-from aerorom.workflow.tracking.registry import PIROMPyfunc, load_champion, log_pirom_model
+from aerorom.workflow.tracking.registry import load_champion, log_pirom_model
 from aerorom.workflow.tracking.runs import tracked_run
 from tests.helpers.processes import client_for, compose_toy
 
@@ -72,23 +71,3 @@ def test_non_finite_score_is_refused(tmp_path, two_roms):
             log_pirom_model(run, two_roms["short"][0], score=float("nan"))
         with pytest.raises(FileNotFoundError, match="ROM directory"):
             log_pirom_model(run, tmp_path / "nope", score=1.0)
-
-
-def test_models_registered_before_the_layout_move_still_load(tmp_path, two_roms):
-    """A version logged as a pickled object whose class path is the old ``aerorom.tracking.PIROMPyfunc``."""
-    cfg = compose_toy(tmp_path)
-    rom_dir = two_roms["longer"][0]
-    uri = f"sqlite:///{tmp_path}/mlflow.db"
-    with tracked_run(cfg, stage="train") as run, fluent_uri(run.tracking_uri):
-        mlflow.start_run(run_id=run.run_id)
-        info = mlflow.pyfunc.log_model(name="pirom", python_model=PIROMPyfunc(), artifacts={"pirom": str(rom_dir)})
-        mlflow.end_run()
-        run.client.update_run(run.run_id, status="RUNNING")
-    (pickled,) = (tmp_path / "mlartifacts").rglob("python_model.pkl")
-    # exactly what the pre-move pickle held: an argument-less instance of the class at its old import path
-    pickled.write_bytes(b"\x80\x04caerorom.tracking\nPIROMPyfunc\n)\x81.")
-    with fluent_uri(uri):
-        old = mlflow.pyfunc.load_model(info.model_uri)
-    queries = pd.DataFrame({"alpha_deg": [2.0], "camber": [0.02], "re": [5e5]})
-    cl, _ = PIROM.load(rom_dir).predict(2.0, 0.02, 5e5)
-    assert old.predict(queries)["cl"].iloc[0] == pytest.approx(cl, rel=1e-12)

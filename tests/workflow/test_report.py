@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from aerorom.io import write_json
-from aerorom.metrics_files import MetricsFileError, read_metrics
+from aerorom.workflow.metrics_files import MetricsFileError, read_metrics
 from aerorom.workflow.report.markdown import write_report
 from aerorom.workflow.report.source_study import SOURCE_LAP
 from aerorom.workflow.report.tables import StudyResults, accuracy_table, lap_table, summary_tables
@@ -117,7 +117,7 @@ def test_malformed_metrics_file_is_named_with_its_line(tmp_path):
 
 
 def test_timings_go_beside_the_results_and_come_back_merged(tmp_path):
-    from aerorom.metrics_files import write_metrics
+    from aerorom.workflow.metrics_files import write_metrics
 
     path = tmp_path / "metrics" / "evaluate" / "iteration2.json"
     write_metrics(path, {"test_cl_mae": 0.004, "rom_query_us": 3.2, "speedup_vs_xfoil": 9000.0, "xfoil_query_ms": 30.0})

@@ -40,12 +40,12 @@ def run(cfg: DictConfig) -> dict:
     import pandas as pd
 
     from aerorom.io import write_csv, write_text
-    from aerorom.metrics_files import write_metrics
     from aerorom.simulation import track as tracks
     from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
     from aerorom.simulation.compare import CompareConfig, compare_controllers, summary
     from aerorom.simulation.lap import SimConfig
     from aerorom.simulation.plots import plot_comparison
+    from aerorom.workflow.metrics_files import write_metrics
     from aerorom.workflow.tracking.runs import tracked_run
 
     checked = validate(cfg, {"compare": CompareConfig, "aero": AeroConfig, "sim": SimConfig})

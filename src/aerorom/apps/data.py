@@ -21,7 +21,7 @@ def run(cfg: DictConfig) -> dict:
     # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.data.generate import generate
     from aerorom.data.spec import DatasetConfig, estimate_cost
-    from aerorom.metrics_files import write_metrics
+    from aerorom.workflow.metrics_files import write_metrics
     from aerorom.workflow.tracking.runs import tracked_run
 
     spec = validate(cfg, {"dataset": DatasetConfig})["dataset"]

@@ -25,9 +25,9 @@ def run(cfg: DictConfig) -> dict:
     # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.data.tables import read_table
     from aerorom.io import save_figure, write_csv
-    from aerorom.metrics_files import write_metrics
     from aerorom.rom import evaluation, neuralfoil, plots, speed
     from aerorom.rom.ensemble import load_model
+    from aerorom.workflow.metrics_files import write_metrics
     from aerorom.workflow.report.tables import target_table
     from aerorom.workflow.tracking.runs import tracked_run
 

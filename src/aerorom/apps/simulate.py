@@ -23,6 +23,7 @@ from aerorom.config import validate
 def simulate(cfg: DictConfig, out_dir: str) -> dict:
     # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.simulation.experiment import SCHEMAS, build_setup, run_simulation
+    from aerorom.workflow.metrics_files import write_metrics
     from aerorom.workflow.tracking.runs import tracked_run
 
     groups = validate(cfg, SCHEMAS)
@@ -30,6 +31,8 @@ def simulate(cfg: DictConfig, out_dir: str) -> dict:
     setup = build_setup(groups, cfg.paths.tracks_dir, cfg.paths.models_dir, cfg.model.name)
     with tracked_run(cfg, stage="simulate") as tracker:
         outcome = run_simulation(setup, int(cfg.seed), out_dir)
+        if setup.publish.metrics_file:  # the DVC metrics file, its timings beside it
+            outcome.files += write_metrics(setup.publish.metrics_file, outcome.metrics)
         tracker.log_metrics({k: v for k, v in outcome.metrics.items() if isinstance(v, (int, float))})
         for path in outcome.files:
             tracker.log_artifact(path)

@@ -10,7 +10,6 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from aerorom.io import write_csv, write_json
-from aerorom.metrics_files import write_metrics
 from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
 from aerorom.simulation.control import ControllerConfig, WingController, build_controller
 from aerorom.simulation.lap import LapResult, SimConfig, mean_metrics, simulate_lap
@@ -103,7 +102,7 @@ def _laps(setup: Setup, controller: WingController, seed: int, progress: bool) -
 
 def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool = True) -> Outcome:
     """Run the configured controller (and the fixed baseline), write metrics.json, trace.csv, plots into out_dir
-    and to publish.metrics_file / trace_file / plots_dir if set."""
+    and to publish.trace_file / plots_dir if set (the app writes publish.metrics_file: results apart from timings)."""
     sim = setup.sim
     results = _laps(setup, setup.controller, seed, progress)
     metrics = mean_metrics(results)
@@ -124,8 +123,6 @@ def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool 
     files = [write_json(out_dir / "metrics.json", metrics), write_csv(out_dir / "trace.csv", results[0].trace)]
     files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, out_dir)
     publish = setup.publish
-    if publish.metrics_file:
-        files += write_metrics(publish.metrics_file, metrics)
     if publish.trace_file:
         files.append(write_csv(publish.trace_file, results[0].trace))
     if publish.plots_dir:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from aerorom.metrics_files import read_metrics
+from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.report.source_study import PAPER, SOURCE_LAP, SOURCE_SPEED, TARGETS, source_accuracy
 
 ROM_METRICS = (

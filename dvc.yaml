@@ -328,49 +328,39 @@ stages:
 
   # The car against TUM's open-source laptime-simulation (lap times, cornering speeds on circles, DRS gain).
   reference:
-    cmd: python benchmarks/lap_reference.py --out reports/lap_reference
+    cmd: aerorom-reference
     deps:
-      - benchmarks/lap_reference.py
       - ../shared/tracks/reference_laptimes.csv
+      - ../shared/tracks/racelines
       - data/processed/wing
       - src/aerorom/simulation
+      - src/aerorom/apps/reference.py
     params:
       - conf/vehicle/f1.yaml:
       - conf/track/circuit.yaml:
+      - conf/aero/rom.yaml:
+          - table_csv
     outs:
       - reports/lap_reference:
           cache: false
 
-  # ROM inference speed of every deployed model (batch sizes 1..1e6, float64 and float32, roofline, torch and
-  # NeuralFoil on the same points); figures, not pass/fail.
-  throughput:
-    cmd: python benchmarks/rom_throughput.py --out reports/throughput
-    deps:
-      - benchmarks/rom_throughput.py
-      - src/aerorom/rom
-      - models/physics
-      - models/iteration1
-      - models/iteration2
-      - models/tuned
-      - models/wing_ensemble
-      - models/wing
-    outs:
-      - reports/throughput:
-          cache: false
-
   # The wing model's test error beside interpolating the neighbouring polars (what the data themselves allow):
-  # per angle-of-attack band, and the estimate of XFOIL's own polar-to-polar scatter
+  # per angle-of-attack band, and the estimate of XFOIL's own polar-to-polar scatter. (ROM inference speed is not a
+  # result of the study: `python benchmarks/rom_speed.py` by hand, see docs/performance.md.)
   floor:
-    cmd: python benchmarks/rom_data_floor.py --out metrics/floor/wing.json
+    cmd: aerorom-floor model=wing dataset=wing
     deps:
-      - benchmarks/rom_data_floor.py
       - data/processed/wing
       - models/wing
+      - src/aerorom/data/tables.py
       - src/aerorom/rom
+      - src/aerorom/apps/floor.py
     metrics:
       - metrics/floor/wing.json:
           cache: false
 
+  # Reads reports/pipeline_times.csv (and pipeline_times_before.csv) if present, but not as a dependency: the
+  # timing wrapper writes it after the `dvc repro` it times.
   report:
     cmd: aerorom-report
     deps:
@@ -379,9 +369,11 @@ stages:
       - metrics/simulate
       - reports/lap_compare
       - reports/lap_reference
-      - reports/throughput
       - src/aerorom/workflow/report
       - src/aerorom/apps/report.py
+    params:
+      - conf/config.yaml:
+          - report
     outs:
       - reports/report.md:
           cache: false

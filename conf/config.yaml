@@ -64,3 +64,10 @@ compare:
   circuits: [Spielberg, Catalunya, Hockenheim, Budapest, Montreal, Sakhir]
   out_dir: ${paths.reports_dir}/lap_compare
   metrics_file: ${paths.metrics_dir}/compare/qss.json
+
+# aerorom-report (schema aerorom.workflow.report.ReportConfig): the stage-time CSVs of a `dvc repro`
+# (python -m aerorom.workflow.pipeline_times) drawn in the report; null: <paths.reports_dir>/pipeline_times.csv and
+# pipeline_times_before.csv, each where it exists.
+report:
+  stage_times: null
+  stage_times_before: null

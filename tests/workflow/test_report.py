@@ -136,39 +136,68 @@ def test_timings_go_beside_the_results_and_come_back_merged(tmp_path):
     assert StudyResults.load(tmp_path / "metrics").rom["iteration2"]["rom_query_us"] == 3.2
 
 
-def test_throughput_figures_land_in_their_columns(tmp_path):
-    # shaped like benchmarks/rom_throughput.py writes them: one row per (model, dtype, batch size)
-    rows = [
-        {
-            "variant": v,
-            "dtype": dt,
-            "batch": n,
-            "cpu_us_per_query": base * scale / n**0.1,
-            "us_per_query": base * scale / n**0.2,
-            "roofline_us": 0.1 * base * scale,
-            "flops_at_peak_gemm_us": 0.01 * base * scale,
-            "peak_mb": 1.0 + n / 1e5,
-        }
-        for v, base in (("iteration2", 1.0), ("wing", 10.0))
-        for dt, scale in (("float64", 1.0), ("float32", 0.5))
-        for n in (1, 100, 10_000, 1_000_000)
-    ]
-    single = {
-        v: {"single_query_cpu_us": s, "first_call": {"first_us": 2 * s}}
-        for v, s in (("iteration2", 4.0), ("wing", 30.0))
-    }
+def _times(path: Path, stages: dict[str, tuple[float, str]]) -> Path:
+    """A stage-time CSV written the way ``python -m aerorom.workflow.pipeline_times`` writes it."""
+    from aerorom.io import write_csv
+    from aerorom.workflow.pipeline_times import StageTime, table
+
+    return write_csv(path, table([StageTime(name, s, status) for name, (s, status) in stages.items()]), index=False)
+
+
+BEFORE = {
+    "train@wing_ensemble": (3100.0, "ran"),
+    "distill": (1070.0, "ran"),
+    "simulate@fixed-Sakhir": (18.0, "ran"),
+    "throughput": (195.0, "ran"),
+    "data": (0.0, "unchanged"),
+}
+AFTER = {
+    "train@wing_ensemble": (120.0, "ran"),
+    "distill": (50.0, "ran"),
+    "simulate@fixed-Sakhir": (2.0, "ran"),
+    "data": (0.0, "unchanged"),
+    "reference": (9.0, "failed"),
+}
+
+
+def test_the_stage_time_chart_is_written_and_referenced(tmp_path):
     reports = tmp_path / "reports"
-    write_json(
-        reports / "throughput" / "rom_throughput.json",
-        {"rows": rows, "single": single, "machine": {"cores": 2, "load_before": [1.5]}},
-    )
+    _times(reports / "pipeline_times.csv", AFTER)
     text = write_report(_stage_metrics(tmp_path), reports).read_text()
-    assert "## ROM batch throughput" in text and "load average 1.5" in text
-    table = pd.read_csv(reports / "tables" / "throughput.csv").set_index("model")
-    assert table.loc["wing", "single µs (CPU)"] == 30.0 and table.loc["iteration2", "first call µs"] == 8.0
-    assert table.loc["wing", "float32 1e6 µs/q (CPU)"] == pytest.approx(10.0 * 0.5 / 1e6**0.1)
-    assert table.loc["iteration2", "float64 1e4 µs/q (CPU)"] == pytest.approx(1.0 / 1e4**0.1)
-    assert table.loc["wing", "peak MB"] == pytest.approx(11.0)  # the largest batch's
-    assert table.loc["wing", "float32 1e4 µs/q (wall)"] == pytest.approx(10.0 * 0.5 / 1e4**0.2)
-    assert table.loc["wing", "float32 roofline µs/q"] == pytest.approx(0.5)
-    assert table.loc["iteration2", "float32 FLOPs at best GEMM µs/q"] == pytest.approx(0.005)
+    assert "## Pipeline stage times" in text and "![stage times](figures/report_stage_times.png)" in text
+    assert (reports / "figures" / "report_stage_times.png").stat().st_size > 1000
+    assert "181 s in all, 4 stages ran, 1 unchanged" in text
+    assert "Per stage" not in text  # no earlier run to compare with
+
+
+def test_before_after_table_has_a_row_per_stage_with_both_times_and_absent_stages_shown(tmp_path):
+    reports = tmp_path / "reports"
+    _times(reports / "pipeline_times.csv", AFTER)
+    before = _times(tmp_path / "old_times.csv", BEFORE)  # given, not the default file
+    text = write_report(_stage_metrics(tmp_path), reports, stage_times_before=before).read_text()
+    table = pd.read_csv(reports / "tables" / "pipeline_times_before_after.csv").set_index("stage")
+    assert set(table.index) == set(BEFORE) | set(AFTER)
+    assert table.loc["train@wing_ensemble", ["before s", "after s", "change s"]].tolist() == [3100.0, 120.0, -2980.0]
+    assert table.loc["throughput", "after status"] == "absent" and pd.isna(table.loc["throughput", "after s"])
+    assert table.loc["reference", "before status"] == "absent" and table.loc["reference", "after status"] == "failed"
+    assert "| throughput | 195 | — | — | ran | absent |" in text
+    targets = pd.read_csv(reports / "tables" / "pipeline_time_targets.csv").set_index("stages")
+    training = targets.loc["ROM training (train@*, distill)"]
+    assert (training["before s"], training["after s"], training["met"]) == (4170.0, 170.0, "yes")
+    laps = targets.loc["laps (sprint@*, simulate@*)"]
+    assert (laps["after s"], laps["ran after"], laps["met"]) == (2.0, "1 of 1", "yes")
+    total = targets.loc["dvc repro (every stage)"]
+    assert (total["before s"], total["after s"], total["ran after"]) == (4383.0, 181.0, "4 of 5")
+
+
+def test_a_missing_or_malformed_stage_time_file_is_named(tmp_path):
+    reports = tmp_path / "reports"
+    with pytest.raises(FileNotFoundError, match="stage-time file not found: .*nope.csv"):
+        write_report(_stage_metrics(tmp_path), reports, stage_times=tmp_path / "nope.csv")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("stage,secs\ntrain@physics,3\n")
+    with pytest.raises(ValueError, match=r"bad.csv: stage-time CSV lacks column\(s\) seconds, status"):
+        write_report(_stage_metrics(tmp_path), reports, stage_times=bad)
+    bad.write_text("stage,seconds,status\ntrain@physics,soon,ran\n")
+    with pytest.raises(ValueError, match="bad.csv: stage time is not a number of seconds >= 0 for train@physics"):
+        write_report(_stage_metrics(tmp_path), reports, stage_times=bad)

@@ -1,7 +1,11 @@
 """aerorom-report: every stage's metrics -> <paths.reports_dir>/report.md (+ figures, tables) and a terminal summary.
 
 The last pipeline stage: it only reads what the other stages wrote (metrics/, reports/figures/), so it can be
-re-run at any time; the main job runs it again at the end to print the summary tables.
+re-run at any time; the main job runs it again at the end to print the summary tables. With a stage-time CSV of a
+`dvc repro` (reports/pipeline_times.csv) it draws each stage's wall time, and beside an earlier one
+(reports/pipeline_times_before.csv) compares them and the totals with the pipeline's time targets.
+
+Main overrides: report.stage_times=reports/pipeline_times.csv  report.stage_times_before=old_times.csv
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from typing import TYPE_CHECKING
 from omegaconf import DictConfig
 
 from aerorom.apps import compose, hydra_app
+from aerorom.config import validate
 
 if TYPE_CHECKING:
     from aerorom.workflow.report.study_runs import ExperimentInfo
@@ -43,7 +48,8 @@ def run(cfg: DictConfig) -> str:
     from mlflow.tracking import MlflowClient
     from rich.console import Console
 
-    from aerorom.workflow.report import StudyResults, metrics_mapping, summary_tables, write_report
+    from aerorom.workflow.report import ReportConfig, StudyResults, metrics_mapping, summary_tables, write_report
+    from aerorom.workflow.report.markdown import stage_time_files
     from aerorom.workflow.report.study_runs import compare_url, log_study, study_summary
     from aerorom.workflow.tracking.config import resolve_tracking_uri, tracking_config
     from aerorom.workflow.tracking.provenance import git_commit
@@ -56,8 +62,16 @@ def run(cfg: DictConfig) -> str:
         if not p.name.startswith("report_")
         and (p.parent.parent.parent != figures_dir / "simulate" or p.parent.name == "sprint")
     ]
+    opts = validate(cfg, {"report": ReportConfig})["report"]
+    stage_time_files(reports_dir, opts.stage_times, opts.stage_times_before)  # a file given but missing: now
     with tracked_run(cfg, stage="report") as tracker:
-        report = write_report(metrics_dir, reports_dir, extra_figures=stage_figures)
+        report = write_report(
+            metrics_dir,
+            reports_dir,
+            extra_figures=stage_figures,
+            stage_times=opts.stage_times,
+            stage_times_before=opts.stage_times_before,
+        )
         results = StudyResults.load(metrics_dir)
         tracker.log_metrics(metrics_mapping(results))
         tcfg = tracking_config(cfg)

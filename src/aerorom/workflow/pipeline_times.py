@@ -106,6 +106,22 @@ def run(command: Sequence[str], out: str | Path | None = None, stream=None) -> t
     return code, frame
 
 
+def read_table(path: str | os.PathLike) -> pd.DataFrame:
+    """A stage-time CSV as :func:`run` writes it; a missing column or a non-numeric time is named with the file."""
+    try:
+        frame = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: unreadable stage-time CSV: {exc}") from None
+    if missing := [c for c in COLUMNS[:3] if c not in frame.columns]:
+        raise ValueError(
+            f"{path}: stage-time CSV lacks column(s) {', '.join(missing)} (has {', '.join(frame.columns)})"
+        )
+    seconds = pd.to_numeric(frame["seconds"], errors="coerce")
+    if bad := [str(s) for s, v in zip(frame["stage"], seconds) if not v >= 0]:  # NaN fails too
+        raise ValueError(f"{path}: stage time is not a number of seconds >= 0 for {', '.join(bad)}")
+    return frame.assign(seconds=seconds.astype(float), stage=frame["stage"].astype(str))
+
+
 def report(frame: pd.DataFrame, top: int = 10) -> str:
     """The slowest ``top`` stages and the total, as text."""
     ran = frame[frame["status"] != "unchanged"]

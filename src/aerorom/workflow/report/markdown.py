@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -18,6 +19,7 @@ import pandas as pd
 from aerorom import io
 from aerorom.workflow.report.figures import figure_accuracy, figure_vs_fixed
 from aerorom.workflow.report.source_study import WING_TARGETS
+from aerorom.workflow.report.stage_times import before_after_table, figure_stage_times, time_target_table
 from aerorom.workflow.report.tables import (
     LAP_METRICS,
     ROM_METRICS,
@@ -28,9 +30,16 @@ from aerorom.workflow.report.tables import (
     lap_table,
     speed_table,
     target_table,
-    throughput_table,
     wing_tables,
 )
+
+
+@dataclass
+class ReportConfig:
+    """Schema of the ``report`` node: the stage-time CSVs to draw (None: the default files, where they exist)."""
+
+    stage_times: str | None = None
+    stage_times_before: str | None = None
 
 
 def markdown_table(frame: pd.DataFrame, index: bool = False) -> str:
@@ -43,9 +52,18 @@ def markdown_table(frame: pd.DataFrame, index: bool = False) -> str:
 
 
 def write_report(
-    metrics_dir: str | os.PathLike, reports_dir: str | os.PathLike, extra_figures: Iterable[str | os.PathLike] = ()
+    metrics_dir: str | os.PathLike,
+    reports_dir: str | os.PathLike,
+    extra_figures: Iterable[str | os.PathLike] = (),
+    stage_times: str | os.PathLike | None = None,
+    stage_times_before: str | os.PathLike | None = None,
 ) -> Path:
-    """Write ``<reports_dir>/report.md`` with figures and CSV tables; returns the report path."""
+    """Write ``<reports_dir>/report.md`` with figures and CSV tables; returns the report path.
+
+    ``stage_times`` / ``stage_times_before``: a ``dvc repro``'s stage-time CSVs (``aerorom.workflow.pipeline_times``)
+    for the pipeline-time section; by default ``<reports_dir>/pipeline_times.csv`` and ``pipeline_times_before.csv``
+    where they exist (a file given explicitly must exist).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -156,34 +174,11 @@ def write_report(
             "",
             "The F1-like car (TUM's F1_Shanghai data, two axles) with a fixed wing on the racing lines of "
             "`shared/tracks`, against the lap times and cornering speeds of TUM's open-source simulator "
-            "(`benchmarks/lap_reference.py`; no per-track tuning).",
+            "(`aerorom-reference`; no per-track tuning).",
             "",
             markdown_table(pd.DataFrame(data["rows"])),
             "",
             "![reference](lap_reference/lap_reference.png)",
-            "",
-        ]
-
-    throughput = reports_dir / "throughput" / "rom_throughput.json"
-    if throughput.exists():
-        import json
-
-        data = json.loads(throughput.read_text())
-        machine = data.get("machine", {})
-        table = throughput_table(data)
-        io.write_csv(tables_dir / "throughput.csv", table)
-        lines += [
-            "## ROM batch throughput",
-            "",
-            f"`benchmarks/rom_throughput.py` on {machine.get('cores', '?')} cores (load average "
-            f"{fmt(float((machine.get('load_before') or [math.nan])[0]))} at the start: CPU time per query is the "
-            "figure that holds on a shared machine). Targets: batch <= 0.3 µs per query, single query <= 3 µs, "
-            "under 200 MB for 1e6 queries. `predict()` is float64; float32 is the opt-in fast path "
-            "(`StackedForward.astype`), within 1e-5 of float64.",
-            "",
-            markdown_table(table),
-            "",
-            "![throughput](throughput/rom_throughput.png)",
             "",
         ]
 
@@ -213,6 +208,8 @@ def write_report(
             "",
         ]
 
+    lines += stage_time_lines(*stage_time_files(reports_dir, stage_times, stage_times_before), figures_dir, tables_dir)
+
     figures = sorted({Path(f) for f in extra_figures})
     if figures:
         lines += ["## Stage figures", ""]
@@ -225,26 +222,19 @@ def write_report(
 
 
 def floor_lines(path: Path) -> list[str]:
-    """The wing model beside interpolating the neighbouring polars (benchmarks/rom_data_floor.py), if measured."""
+    """The wing model beside interpolating the neighbouring polars (``aerorom-floor``), if measured."""
     if not path.is_file():
         return []
     import json
 
+    from aerorom.rom.floor import floor_frame
+
     data = json.loads(path.read_text())
-    frame = pd.DataFrame(data["bands"]).T
-
-    # bands in alpha order (the JSON's keys are sorted as text), the whole set last
-    def left_edge(band: str) -> float:
-        return math.inf if band == "all" else float(band.split("(")[1].split(",")[0])
-
-    frame = frame.loc[sorted(frame.index, key=left_edge)]
-    frame.index.name = "band"
-    columns = ["n", "rom_cl", "linear_cl", "cubic_cl", "rom_cd", "linear_cd", "cubic_cd"]
-    frame = frame[[c for c in columns if c in frame.columns]].reset_index()
+    frame = floor_frame(data).reset_index()
     return [
         "What the data allow: on the test points whose four neighbouring polars (same alpha, only polars it trained "
         "on) all converged, the model's mean absolute error beside interpolating those polars linearly and "
-        "cubically, per angle-of-attack band (`benchmarks/rom_data_floor.py`). Where cubic is no better than "
+        "cubically, per angle-of-attack band (`aerorom-floor`). Where cubic is no better than "
         "linear, XFOIL's polar-to-polar scatter dominates; it alone is about cubic / 1.28, an error no smooth "
         f"model of these data goes below: estimated CL {fmt(data['scatter_floor_cl_mae'])}, "
         f"CD {fmt(data['scatter_floor_cd_mae'])} over these {data['points']} points (an upper bound where "
@@ -253,6 +243,61 @@ def floor_lines(path: Path) -> list[str]:
         markdown_table(frame),
         "",
     ]
+
+
+def stage_time_files(
+    reports_dir: str | os.PathLike,
+    stage_times: str | os.PathLike | None = None,
+    stage_times_before: str | os.PathLike | None = None,
+) -> tuple[Path | None, Path | None]:
+    """The stage-time CSVs the report draws: each file given (which must exist), else the default file in
+    ``reports_dir`` (``pipeline_times.csv``, ``pipeline_times_before.csv``) if it exists, else None."""
+    out: list[Path | None] = []
+    for given, default in ((stage_times, "pipeline_times.csv"), (stage_times_before, "pipeline_times_before.csv")):
+        if given is not None and not Path(given).is_file():
+            raise FileNotFoundError(f"stage-time file not found: {given}")
+        path = Path(given) if given is not None else Path(reports_dir) / default
+        out.append(path if path.is_file() else None)
+    return out[0], out[1]
+
+
+def stage_time_lines(
+    after_path: Path | None, before_path: Path | None, figures_dir: Path, tables_dir: Path
+) -> list[str]:
+    """The pipeline's stage times: the bar chart, and with an earlier run's file the per-stage table before and
+    after and the totals against the time targets (tables also as CSV); nothing without a timing file."""
+    if after_path is None:
+        return []
+    import matplotlib.pyplot as plt
+
+    from aerorom.workflow.pipeline_times import read_table
+
+    after = read_table(after_path)
+    before = read_table(before_path) if before_path is not None else None
+    fig = figure_stage_times(after, before)
+    io.save_figure(figures_dir / "report_stage_times.png", fig)
+    plt.close(fig)
+    targets = time_target_table(after, before)
+    io.write_csv(tables_dir / "pipeline_time_targets.csv", targets)
+    ran = after[after["status"] != "unchanged"]
+    lines = [
+        "## Pipeline stage times",
+        "",
+        f"Wall time of each stage of the `dvc repro` recorded in `{after_path.name}` "
+        f"(`python -m aerorom.workflow.pipeline_times -- dvc repro`): {float(after['seconds'].sum()):.0f} s in all, "
+        f"{len(ran)} stages ran, {len(after) - len(ran)} unchanged (skipped by DVC, 0 s)"
+        + (f"; outlined: the earlier run in `{before_path.name}`." if before_path is not None else "."),
+        "",
+        "![stage times](figures/report_stage_times.png)",
+        "",
+        markdown_table(targets),
+        "",
+    ]
+    if before is not None and before_path is not None:
+        table = before_after_table(before, after)
+        io.write_csv(tables_dir / "pipeline_times_before_after.csv", table)
+        lines += [f"Per stage, `{before_path.name}` against `{after_path.name}`:", "", markdown_table(table), ""]
+    return lines
 
 
 def missing_metrics(results: StudyResults) -> dict[str, list[str]]:

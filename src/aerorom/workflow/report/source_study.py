@@ -46,6 +46,14 @@ WING_TARGETS = {
     "rom_query_us": (20.0, "max"),
 }
 
+# Issue 23's pipeline time targets (wall seconds of a full `dvc repro` on the 2-core reference machine): label ->
+# (which stages, bound s). A stage belongs to a group when its name starts with one of the prefixes.
+PIPELINE_TIME_TARGETS = {
+    "dvc repro (every stage)": (("",), 600.0),
+    "ROM training (train@*, distill)": (("train@", "distill"), 180.0),
+    "laps (sprint@*, simulate@*)": (("sprint@", "simulate@"), 120.0),
+}
+
 
 def source_accuracy(iteration: str, coef: str) -> dict[str, float]:
     """The source study's test metrics; its iteration 2 reused iteration 1's CL branch."""

@@ -149,38 +149,6 @@ def wing_tables(reports_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
     }
 
 
-def throughput_table(data: dict) -> pd.DataFrame:
-    """One row per model: single query, batch cost at the largest sizes (CPU time over the threads, float64 and
-    float32; wall time of the float32 path, the issue's measure), the roofline bounds, the FLOPs alone at the
-    machine's best GEMM rate, and peak memory, from ``benchmarks/rom_throughput.py``'s JSON (``rows``, ``single``)."""
-
-    def last(frame: pd.DataFrame, column: str) -> float:  # the largest batch's value; NaN where not recorded
-        return float(frame[column].iloc[-1]) if len(frame) and column in frame else math.nan
-
-    rows = pd.DataFrame(data.get("rows", []))
-    out = []
-    for variant, single in data.get("single", {}).items():
-        row: dict[str, Any] = {"model": variant, "single µs (CPU)": single.get("single_query_cpu_us", math.nan)}
-        row["first call µs"] = single.get("first_call", {}).get("first_us", math.nan)
-        mine = rows[(rows["variant"] == variant) & (rows["batch"] > 1)] if len(rows) else rows
-        for dtype in ("float64", "float32"):
-            for batch, label in ((10_000, "1e4"), (1_000_000, "1e6")):
-                hit = mine[(mine["dtype"] == dtype) & (mine["batch"] == batch)] if len(mine) else mine
-                row[f"{dtype} {label} µs/q (CPU)"] = float(hit["cpu_us_per_query"].iloc[0]) if len(hit) else math.nan
-                if dtype == "float32":
-                    row[f"float32 {label} µs/q (wall)"] = (
-                        float(hit["us_per_query"].iloc[0]) if len(hit) and "us_per_query" in hit else math.nan
-                    )
-        big = mine[(mine["dtype"] == "float64")].sort_values("batch") if len(mine) else mine
-        big32 = mine[(mine["dtype"] == "float32")].sort_values("batch") if len(mine) else mine
-        row["float64 roofline µs/q"] = last(big, "roofline_us")
-        row["float32 roofline µs/q"] = last(big32, "roofline_us")
-        row["float32 FLOPs at best GEMM µs/q"] = last(big32, "flops_at_peak_gemm_us")
-        row["peak MB"] = last(big, "peak_mb")
-        out.append(row)
-    return pd.DataFrame(out)
-
-
 def fmt(value: Any) -> str:
     if isinstance(value, float):
         if math.isnan(value):

@@ -1,7 +1,7 @@
 """How close the ROM is to what the data themselves allow: its test error beside interpolating the neighbouring polars.
 
-    python benchmarks/rom_data_floor.py [--data data/processed/wing] [--model models/wing]
-        [--out metrics/floor/wing.json]
+The ``aerorom-floor`` app runs it on a trained model and its dataset (the pipeline's ``floor`` stage: the deployed
+wing model) and writes ``metrics/floor/<model>.json``.
 
 Every test polar of the wing split is held out along one axis (its camber or its Reynolds number; the few held out
 along both are left out and counted). Each of its points is predicted from the polars beside it at the same angle of
@@ -21,19 +21,14 @@ The test split is only scored; nothing here is used for a choice.
 
 from __future__ import annotations
 
-import argparse
 import math
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from aerorom.data.tables import read_table
-from aerorom.io import write_json
-from aerorom.rom.ensemble import load_model
 from aerorom.rom.evaluation import predictions
 
-ROOT = Path(__file__).resolve().parents[1]
 BANDS = (-90.0, -5.0, 10.0, 13.0, 16.0, 90.0)  # deg: negative stall, attached, stall onset, stall, post-stall
 STENCILS = {"linear": (-1, 1), "cubic": (-2, -1, 1, 2)}
 CUBIC_SCATTER_FACTOR = math.sqrt(1.0 + 2 * (1 / 16) ** 2 + 2 * (9 / 16) ** 2)  # held-out point + weighted neighbours
@@ -84,6 +79,11 @@ def interpolate_held_out(test: pd.DataFrame, seen: pd.DataFrame) -> tuple[pd.Dat
                     cl, cd = values[:, :, 0] @ w, values[:, :, 1] @ w  # NaN if any neighbour point is missing
             polar[f"{name}_cl"], polar[f"{name}_cd"] = cl, cd
         out.append(polar)
+    if not out:
+        raise ValueError(
+            f"no test polar is held out along one axis only ({corners} along both): nothing to interpolate; "
+            "the floor needs a test split of held-out cambers or Reynolds numbers (like dataset=wing)"
+        )
     return pd.concat(out, ignore_index=True), corners
 
 
@@ -102,48 +102,46 @@ def floor_table(table: pd.DataFrame) -> pd.DataFrame:
     return pd.concat([rows, total])
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=Path, default=ROOT / "data" / "processed" / "wing")
-    parser.add_argument("--model", type=Path, default=ROOT / "models" / "wing")
-    parser.add_argument("--out", type=Path, default=ROOT / "metrics" / "floor" / "wing.json")
-    args = parser.parse_args()
+def data_floor(model: Any, test: pd.DataFrame, seen: pd.DataFrame) -> dict[str, Any]:
+    """The model's and both interpolants' mean absolute CL and CD errors per alpha band on the test points whose four
+    neighbours converged (``bands``), how many points and corner polars that is, and the scatter floor estimate.
 
-    test = read_table(args.data, "test")
-    seen = pd.concat([read_table(args.data, "train"), read_table(args.data, "val")], ignore_index=True)
+    ``model`` is a loaded ROM (anything :func:`aerorom.rom.evaluation.predictions` takes); ``seen`` is what it trained
+    on (train + val), the only polars the interpolants may use.
+    """
     table, corners = interpolate_held_out(test, seen)
-    table = predictions(load_model(args.model), table)
+    table = predictions(model, table)
     common = table.dropna(subset=[f"{n}_{q}" for n in STENCILS for q in ("cl", "cd")])
     result = floor_table(common)
-    with pd.option_context("display.width", 160, "display.float_format", "{:.3g}".format):
-        print(
-            f"test points {len(test)}; on one-axis held-out polars {len(table)}; with all four neighbours "
-            f"{len(common)}; polars held out along both axes (left out): {corners}"
-        )
-        print(result)
+    # the bands' cubic error weighted by their points, over the points, over the scatter's share of it
+    per_band = result.index != "all"
     scatter = {
         q: float(
-            (result.loc[result.index != "all", f"cubic_{q}"] * result.loc[result.index != "all", "n"]).sum()
+            (result.loc[per_band, f"cubic_{q}"] * result.loc[per_band, "n"]).sum()
             / result.loc["all", "n"]
             / CUBIC_SCATTER_FACTOR
         )
         for q in ("cl", "cd")
     }
-    print(
-        f"scatter floor estimate (cubic / {CUBIC_SCATTER_FACTOR:.2f}, upper bound where curvature remains): "
-        f"CL {scatter['cl']:.4f}, CD {scatter['cd']:.6f}"
-    )
-    out = {
-        "model": str(args.model.relative_to(ROOT) if args.model.is_relative_to(ROOT) else args.model),
+    return {
         "points": int(len(common)),
+        "points_one_axis": int(len(table)),
         "polars_held_out_both_axes": corners,
-        "bands": {band: {k: float(v) for k, v in row.items()} for band, row in result.iterrows()},
+        "bands": {str(band): {k: float(v) for k, v in row.items()} for band, row in result.iterrows()},
         "scatter_floor_cl_mae": scatter["cl"],
         "scatter_floor_cd_mae": scatter["cd"],
     }
-    write_json(args.out, out)
-    print(f"wrote {args.out}")
 
 
-if __name__ == "__main__":
-    main()
+def floor_frame(result: dict[str, Any]) -> pd.DataFrame:
+    """:func:`data_floor`'s ``bands`` as a table, one row per band in alpha order and ``all`` last (a JSON round trip
+    sorts the bands as text), columns ``n`` and the ROM's and both interpolants' CL then CD errors."""
+
+    def left_edge(band: str) -> float:
+        return math.inf if band == "all" else float(band.split("(")[1].split(",")[0])
+
+    frame = pd.DataFrame(result["bands"]).T
+    frame = frame.loc[sorted(frame.index, key=left_edge)]
+    frame.index.name = "band"
+    columns = ["n", "rom_cl", "linear_cl", "cubic_cl", "rom_cd", "linear_cd", "cubic_cd"]
+    return frame[[c for c in columns if c in frame.columns]]

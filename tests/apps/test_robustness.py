@@ -100,7 +100,7 @@ def test_app_modules_import_no_heavy_library_before_their_run():
 
     probe = (
         "import sys\n"
-        "for app in ('data', 'prepare', 'train', 'evaluate', 'simulate', 'compare', 'report'):\n"
+        "for app in ('data', 'prepare', 'train', 'evaluate', 'simulate', 'compare', 'reference', 'floor', 'report'):\n"
         "    __import__(f'aerorom.apps.{app}')\n"
         "from aerorom.rom.config import ModelConfig\n"
         "heavy = ('torch', 'mlflow', 'matplotlib', 'numba', 'aerorom.rom.pirom')\n"

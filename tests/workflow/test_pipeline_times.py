@@ -28,7 +28,7 @@ def _project(tmp_path: Path, fail: bool = False) -> Path:
             f"""\
             stages:
               slow:
-                cmd: {sleep} 1.0 a.txt
+                cmd: {sleep} 3.0 a.txt
                 outs: [a.txt]
               quick:
                 cmd: {last}
@@ -48,7 +48,9 @@ def test_every_stage_is_timed_slowest_first_and_unchanged_ones_at_zero(tmp_path,
     assert code == 0
     assert b"Running stage 'slow'" in passed.getvalue()  # the command's output is passed on
     assert list(frame["stage"]) == ["slow", "quick"] and set(frame["status"]) == {"ran"}
-    assert frame.loc[0, "seconds"] >= 1.0 > frame.loc[1, "seconds"]
+    # the slow stage is timed at its sleep at least; the quick one (0.1 s of sleep plus a Python start, which takes
+    # over a second on a loaded machine) below it
+    assert frame.loc[0, "seconds"] >= 3.0 and frame.loc[1, "seconds"] < frame.loc[0, "seconds"]
     assert frame["share_pct"].sum() == pytest.approx(100.0)
     pd.testing.assert_frame_equal(pd.read_csv(project / "times.csv"), frame, check_dtype=False)
     code, again = run([*DVC, "repro"], None, stream=io.BytesIO())  # nothing changed: both skipped

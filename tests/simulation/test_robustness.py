@@ -31,6 +31,15 @@ Issue 12 case -> test (module), for tracks and solvers:
     test_bad_config_is_rejected_naming_the_key (tests/apps/test_robustness.py)
 - Aero queries outside the table -> test_out_of_envelope_queries_are_clipped_and_flagged, test_nan_query_is_an_error,
     test_table_errors_name_the_problem (tests/simulation/test_aero.py)
+
+Issue 25 items 11-12 (simulation parts) -> test (here):
+
+- 11: no drive energy from a car without power (QSS once 0.0009 kJ)
+    -> test_a_car_without_power_gains_no_energy_in_either_solver
+- 12: a headerless 3-column file -> test_a_headerless_file_says_its_header_is_missing; negative widths ->
+    test_a_negative_track_width_is_refused_naming_the_file_and_column; a circle of radius <= 0.05 m or 1e6 m (a
+    506 MB trace) -> test_a_circle_outside_the_physical_radii_is_refused_naming_track_radius_m,
+    test_the_tightest_and_the_largest_circle_accepted_drive
 """
 
 from __future__ import annotations
@@ -44,7 +53,7 @@ from aerorom.config import ConfigError, to_schema
 from aerorom.simulation import simulate_lap
 from aerorom.simulation import track as T
 from aerorom.simulation.lap import SimConfig
-from aerorom.simulation.qss import CarStopped
+from aerorom.simulation.record import CarStopped
 from aerorom.simulation.vehicle import VehicleConfig
 from tests.helpers.sim import GRIP_TOLERANCE, TRACKS_DIR, controller, plant, ring_rows, vehicle
 from tests.helpers.sim import write_track as _write
@@ -272,8 +281,48 @@ def test_a_line_going_round_twice_is_refused_not_driven_as_a_double_lap(tmp_path
 
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_a_car_without_power_gains_no_energy_in_either_solver(method):
+    """A car with no power reports no drive energy: the QSS trace once showed 0.0009 kJ at the power unit (its
+    force balance's finite-difference noise on coasting segments), the ODE none."""
     car = vehicle(power_w=0.0)
     result = simulate_lap(T.sprint(), car, controller("fixed", car), plant(), SimConfig(method=method))
-    # QSS gave 0.381 kJ (5e-3 of the drag work); what may remain is the solver's own tolerance: the passes use the
-    # wing's coefficients of the previous speed <-> Re iteration, the trace those of the final speeds (~1e-5)
-    assert result.metrics["energy_propulsive_kj"] <= 1e-4 * result.metrics["energy_drag_kj"]
+    assert result.metrics["energy_propulsive_kj"] == 0.0
+    assert result.metrics["energy_powerunit_kj"] == 0.0
+    assert result.metrics["energy_drag_kj"] > 0.0  # it did drive the sprint, coasting
+
+
+def test_a_headerless_file_says_its_header_is_missing(tmp_path):
+    """Three columns and no header once read 'expected 3 comma-separated values, got 3'."""
+    path = tmp_path / "three.csv"
+    path.write_text("\n".join(f"{row},7.5" for row in ring_rows()) + "\n")
+    with pytest.raises(T.TrackError, match=r"three\.csv:1: 3 comma-separated values and no header line: .*x_m,y_m"):
+        T.from_csv(path)
+
+
+@pytest.mark.parametrize("column", [2, 3])
+def test_a_negative_track_width_is_refused_naming_the_file_and_column(tmp_path, column):
+    rows = [f"{row},6.0,6.5" for row in ring_rows()]
+    parts = rows[30].split(",")
+    parts[column] = "-2.5"
+    rows[30] = ",".join(parts)
+    path = _write(tmp_path / "widths.csv", rows, header="# x_m,y_m,w_tr_right_m,w_tr_left_m")
+    name = T.WIDTH_COLUMNS[column - 2]
+    with pytest.raises(T.TrackError, match=rf"widths\.csv:32: {name}=-2\.5 is negative"):
+        T.from_csv(path)
+
+
+@pytest.mark.parametrize("radius", [0.05, 0.0, 1e6, math.inf, math.nan])
+def test_a_circle_outside_the_physical_radii_is_refused_naming_track_radius_m(radius):
+    """A radius <= 0.05 m once failed deep in the solver ('energy from nowhere', 're=inf is not a valid query'); a
+    radius of 1e6 m drove a 6283 km lap and wrote a 506 MB trace."""
+    with pytest.raises(ConfigError, match=r"track\.radius_m must be in \[3, 15915\] m.*got"):
+        to_schema({"kind": "circle", "radius_m": radius}, T.TrackConfig, "track")
+    with pytest.raises(T.TrackError, match="radius_m must be in"):
+        T.circle(radius)
+
+
+def test_the_tightest_and_the_largest_circle_accepted_drive():
+    car = vehicle()
+    for radius in (T.MIN_RADIUS_M, T.MAX_CIRCLE_RADIUS_M):
+        track = T.build_track(to_schema({"kind": "circle", "radius_m": radius}, T.TrackConfig, "track"))
+        result = simulate_lap(track, car, controller("fixed", car), plant(), SimConfig(method="qss"))
+        assert result.metrics["lap_time_s"] > 0 and len(result.trace) <= track.length / 5.0 + 2

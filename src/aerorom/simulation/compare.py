@@ -15,13 +15,13 @@ from tqdm.auto import tqdm
 
 from aerorom.config import require
 from aerorom.simulation.aero import AeroModel
-from aerorom.simulation.control import CONTROLLERS, ControllerConfig, build_controller
+from aerorom.simulation.control import CONTROLLERS, SOLVERS, ControllerConfig, build_controller
 from aerorom.simulation.lap import SimConfig, simulate_lap
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 
 PASSIVE = ("fixed", "drs", "curvature", "oracle")  # these never query an aero model (one row each, aero "none")
-QSS_ONLY = ("oracle",)  # the oracle exists only in the quasi-steady solver: left out of an ODE comparison
+QSS_ONLY = tuple(SOLVERS)  # the oracle exists only in the quasi-steady solver: left out of an ODE comparison
 COLUMNS = (
     "track",
     "vehicle",
@@ -61,7 +61,7 @@ def compare_controllers(
     plant: AeroModel,
     deciders: dict[str, AeroModel],
     base_cfg: ControllerConfig | None = None,
-    kinds=tuple(CONTROLLERS),
+    kinds=(*CONTROLLERS, *SOLVERS),
     sim: SimConfig | None = None,
     progress: bool = True,
 ) -> pd.DataFrame:

@@ -68,7 +68,8 @@ class ControllerConfig:
     grid_camber: int = 5
 
     def __post_init__(self):
-        require(self.kind in CONTROLLERS, f"controller.kind must be one of {'|'.join(CONTROLLERS)}, got {self.kind!r}")
+        kinds = [*CONTROLLERS, *SOLVERS]
+        require(self.kind in kinds, f"controller.kind must be one of {'|'.join(kinds)}, got {self.kind!r}")
         require(
             self.alpha_min_deg < self.alpha_max_deg,
             f"controller.alpha_min_deg={self.alpha_min_deg} must be < alpha_max_deg={self.alpha_max_deg}",
@@ -308,21 +309,51 @@ def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
             )
 
 
+@dataclass(frozen=True)
+class OracleSpec:
+    """``controller.kind=oracle``: not a feedback controller but the oracle lap solver (:mod:`.oracle`), which picks
+    at every QSS node the best wing setting within the actuator's position limits (rate limits ignored).
+    :func:`~aerorom.simulation.lap.simulate_lap` hands it to that solver; it exists only with ``sim.method=qss``.
+
+    Attributes
+    ----------
+    cfg : ControllerConfig
+        The actuator's position limits [deg, chord fraction] it searches and the fixed and DRS settings it adds.
+    aero : AeroModel
+        The model its lap's belief metrics compare the plant with (the oracle itself decides with the plant).
+    """
+
+    cfg: ControllerConfig
+    aero: AeroModel
+
+
+#: ``controller.kind`` values that select a lap solver of their own (see :class:`OracleSpec`), not a controller.
+SOLVERS: dict[str, type[OracleSpec]] = {"oracle": OracleSpec}
+
+
 def build_controller(
     cfg: ControllerConfig, aero: AeroModel, vehicle: Vehicle, track: Track | None = None
-) -> WingController:
+) -> WingController | OracleSpec:
+    """The wing strategy ``cfg.kind`` selects: a feedback controller from :data:`CONTROLLERS`, or the oracle.
+
+    Parameters
+    ----------
+    cfg : ControllerConfig
+        Validated ``controller`` group (angles in deg, camber as a chord fraction, rates per s, curvatures in 1/m).
+    aero : AeroModel
+        The section model the controller decides with (the PI-ROM, the XFOIL table or the physics model); its
+        envelope must contain the actuator's position limits (ValueError naming the key otherwise).
+    vehicle : Vehicle
+        The car (its wing's lifting-line correction and Reynolds number per m/s of airspeed).
+    track : Track, optional
+        The track whose curvature [1/m] the controller reads; ``simulate_lap`` sets it to the lap's track.
+
+    Returns
+    -------
+    WingController or OracleSpec
+        A controller that decides every control period, or (``kind=oracle``) the oracle solver's specification.
+    """
+    if cfg.kind in SOLVERS:
+        check_limits_in_envelope(cfg, aero)
+        return SOLVERS[cfg.kind](cfg, aero)
     return CONTROLLERS[cfg.kind](cfg, aero, vehicle, track)
-
-
-@register("oracle")
-class OracleWing(WingController):
-    """The oracle (aerorom.simulation.oracle): per QSS node the best setting within the actuator's position limits
-    for the phase (rate limits ignored). Not a feedback controller: it exists only in the quasi-steady solver."""
-
-    qss_only = True
-
-    def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
-        raise RuntimeError(
-            "controller=oracle is not a feedback controller: it only exists in the quasi-steady solver; "
-            "use sim.method=qss"
-        )

@@ -12,7 +12,7 @@ from tqdm.auto import tqdm
 from aerorom.io import write_csv, write_json
 from aerorom.metrics_files import write_metrics
 from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
-from aerorom.simulation.control import ControllerConfig, WingController, build_controller
+from aerorom.simulation.control import ControllerConfig, OracleSpec, WingController, build_controller
 from aerorom.simulation.lap import LapResult, SimConfig, mean_metrics, simulate_lap
 from aerorom.simulation.plots import plot_lap
 from aerorom.simulation.track import Track, TrackConfig, build_track
@@ -43,7 +43,7 @@ SCHEMAS = {
 class Setup:
     track: Track
     vehicle: Vehicle
-    controller: WingController
+    controller: WingController | OracleSpec
     plant: AeroModel
     aero: AeroModel
     sim: SimConfig
@@ -81,7 +81,7 @@ def build_setup(
     )
 
 
-def _laps(setup: Setup, controller: WingController, seed: int, progress: bool) -> list[LapResult]:
+def _laps(setup: Setup, controller: WingController | OracleSpec, seed: int, progress: bool) -> list[LapResult]:
     sim = setup.sim
     trials = sim.trials if sim.wind.enabled else 1
     results = []

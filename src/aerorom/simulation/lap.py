@@ -1,4 +1,9 @@
-"""One lap, either method, as a LapResult: metrics (the contract's keys) and a trace over distance."""
+"""One lap, either method, as a LapResult: metrics (the contract's keys) and a trace over distance.
+
+:func:`simulate_lap` picks the solver: a feedback controller drives the QSS passes (:mod:`.qss`) or the ODE
+(:mod:`.ode`, on the QSS plan's braking points); ``controller=oracle`` (an :class:`~.control.OracleSpec`) is solved
+by the oracle's own passes (:mod:`.oracle`, QSS only).
+"""
 
 from __future__ import annotations
 
@@ -12,9 +17,11 @@ from threadpoolctl import threadpool_limits
 
 from aerorom.config import require
 from aerorom.simulation.aero import AeroModel
-from aerorom.simulation.control import WingController
+from aerorom.simulation.control import OracleSpec, WingController
 from aerorom.simulation.ode import TRACE_FIELDS, simulate_ode
-from aerorom.simulation.qss import ControlLog, QssLap, solve_qss
+from aerorom.simulation.oracle import solve_oracle
+from aerorom.simulation.qss import solve_qss
+from aerorom.simulation.record import ControlLog, QssLap
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind, WindConfig, build_wind
@@ -93,6 +100,11 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
 
     drag, rolling, wing_drag = (mean_over_segment(f[k]) for k in ("drag", "rolling", "wing_drag"))
     fx = vehicle.mass * ax + drag + rolling
+    # a segment where the power unit gives nothing at either end (a car without power) had no drive: its force
+    # balance's finite-difference noise (Heun steps take the end's drag at the predicted speed) is not drive energy
+    drive = f["drive"]
+    powered = np.maximum(drive, np.append(drive[1:], drive[1] if lap.closed else drive[-1])) > 0.0
+    prop = np.where(powered, np.maximum(fx, 0.0), 0.0)
     seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
     air = v + lap.headwind
     return {
@@ -117,7 +129,7 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
         "ay": v**2 * lap.kappa,
         "kappa": lap.kappa,
         "grip_usage": _qss_grip_usage(lap, vehicle, ax, fx),
-        "e_prop_j": seg(np.maximum(fx, 0.0)),
+        "e_prop_j": seg(prop),
         "e_brake_j": seg(np.maximum(-fx, 0.0)),
         "e_drag_j": seg(drag),
         "e_wing_drag_j": seg(wing_drag),
@@ -215,7 +227,7 @@ def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, df_b: np.ndarray, dr_b
 def simulate_lap(
     track: Track,
     vehicle: Vehicle,
-    controller: WingController,
+    controller: WingController | OracleSpec,
     plant_aero: AeroModel,
     sim: SimConfig | None = None,
     seed: int = 0,
@@ -223,20 +235,61 @@ def simulate_lap(
     wind: Wind | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> LapResult:
-    """Simulate one lap of ``track`` with the controller deciding and ``plant_aero`` (the XFOIL table) making the
-    forces. ``sim`` holds every numerical setting (its defaults are :class:`SimConfig`'s); ``wind`` overrides the
-    seeded wind that ``sim.wind`` would build; ``progress`` is called with the distance covered [m]."""
+    """Simulate one lap of ``track`` with the controller deciding and ``plant_aero`` making the forces.
+
+    Parameters
+    ----------
+    track : Track
+        The track (curvature [1/m] over distance [m]); open (the sprint, from ``sim.start_speed_mps``) or closed
+        (a flying lap).
+    vehicle : Vehicle
+        The car (SI units: mass [kg], power [W], aero areas [m^2]).
+    controller : WingController or OracleSpec
+        What sets the wing (from :func:`~aerorom.simulation.control.build_controller`): a feedback controller,
+        deciding every ``sim.control_period_s`` [s], or the oracle (solved by its own passes; ``sim.method=qss`` only).
+    plant_aero : AeroModel
+        The wing section's real aerodynamics (the XFOIL table): what the car actually gets.
+    sim : SimConfig, optional
+        Every numerical setting (solver, control period [s], node spacing [m], tolerances); defaults: SimConfig().
+    seed, trial : int
+        Seed of the wind ``sim.wind`` builds (trial: which of repeated laps).
+    wind : Wind, optional
+        A wind [m/s of headwind over distance and time] overriding the one ``sim.wind`` would build.
+    progress : callable, optional
+        Called with the distance covered [m] (the ODE, as it integrates).
+
+    Returns
+    -------
+    LapResult
+        The metrics (:data:`METRIC_KEYS` and diagnostics: times in s, energies in kJ, speeds in km/h) and the trace
+        over distance (SI units per column).
+
+    Raises
+    ------
+    ValueError
+        The oracle with ``sim.method=ode``, or an open track without a positive start speed.
+    CarStopped
+        The car cannot keep moving (not enough power for the drag and rolling resistance).
+    """
     sim = sim or SimConfig()
+    if isinstance(controller, OracleSpec) and sim.method != "qss":
+        raise ValueError(
+            f"controller={controller.cfg.kind} exists only in the quasi-steady solver (it picks the best wing "
+            "setting per QSS node, ignoring the actuator's rate limits): use sim.method=qss"
+        )
     # a lap is one serial control loop over tiny matrices: BLAS worker threads only add latency spikes
     with threadpool_limits(limits=1, user_api="blas"):
         return _simulate_lap(track, vehicle, controller, plant_aero, sim, seed, trial, wind, progress)
 
 
 def _simulate_lap(track, vehicle, controller, plant_aero, sim: SimConfig, seed, trial, wind, progress) -> LapResult:
-    if controller.track is not track:
-        controller = controller.with_track(track)
     if wind is None:
         wind = build_wind(sim.wind, track, seed, trial)
+    if isinstance(controller, OracleSpec):
+        plan = solve_oracle(track, vehicle, controller.cfg, plant_aero, wind, sim.ds_m, sim.start_speed_mps)
+        return _result(_qss_trace(plan, vehicle, plant_aero), plan.log, vehicle, controller, sim, track)
+    if controller.track is not track:
+        controller = controller.with_track(track)
     # the ODE's driver only needs the plan's braking points: one schedule pass is enough for it
     plan = solve_qss(
         track,
@@ -250,21 +303,24 @@ def _simulate_lap(track, vehicle, controller, plant_aero, sim: SimConfig, seed, 
         schedule_iterations=2 if sim.method == "qss" else 1,
     )
     if sim.method == "qss":
-        trace, log = _qss_trace(plan, vehicle, plant_aero), plan.log
-    else:
-        lap = simulate_ode(
-            track,
-            vehicle,
-            controller,
-            plant_aero,
-            wind,
-            plan,
-            period_s=sim.control_period_s,
-            rtol=sim.rtol,
-            start_speed=None if track.closed else sim.start_speed_mps,
-            progress=progress,
-        )
-        trace, log = lap.trace, lap.log
+        return _result(_qss_trace(plan, vehicle, plant_aero), plan.log, vehicle, controller, sim, track)
+    lap = simulate_ode(
+        track,
+        vehicle,
+        controller,
+        plant_aero,
+        wind,
+        plan,
+        period_s=sim.control_period_s,
+        rtol=sim.rtol,
+        start_speed=None if track.closed else sim.start_speed_mps,
+        progress=progress,
+    )
+    return _result(lap.trace, lap.log, vehicle, controller, sim, track)
+
+
+def _result(trace: dict, log: ControlLog, vehicle: Vehicle, controller, sim: SimConfig, track: Track) -> LapResult:
+    """The LapResult of a solved lap: its trace as a frame (s first), the metrics, the controller's belief."""
     frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
     frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
     metrics = lap_metrics(frame, log, vehicle)

@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 
 from aerorom.simulation.aero import AeroModel
 from aerorom.simulation.control import Observation, WingController
-from aerorom.simulation.qss import CarStopped, ControlLog, QssLap, timed_decision
+from aerorom.simulation.record import CarStopped, ControlLog, QssLap, timed_decision
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
@@ -185,11 +185,6 @@ def simulate_ode(
     progress=None,
 ) -> OdeLap:
     """Integrate one lap (flying lap on a closed track: start at the plan's speed and wing setting at s=0)."""
-    if getattr(controller, "qss_only", False):
-        raise ValueError(
-            f"controller={controller.cfg.kind} exists only in the quasi-steady solver (it picks the best wing "
-            "setting per QSS node, ignoring the actuator's rate limits): use sim.method=qss"
-        )
     dyn = _Dynamics(track, vehicle, plant, wind, plan)
     v0 = float(plan.v[0]) if start_speed is None else float(start_speed)
     if not v0 > 0:

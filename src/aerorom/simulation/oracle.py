@@ -1,4 +1,5 @@
-"""Oracle wing (QSS only): the best a rear wing could do on a lap, as the yardstick for the real controllers.
+"""The oracle lap solver (``controller=oracle``, QSS only): the best a rear wing could do on a lap, as the yardstick
+for the real controllers.
 
 At every node the wing takes, among settings gridded over the actuator's position limits (rate limits ignored,
 the plant's own coefficients at the node's Reynolds number), the one that maximises what the phase needs: the
@@ -16,11 +17,9 @@ import math
 import numpy as np
 
 from aerorom.simulation.aero import AeroModel
-from aerorom.simulation.control import ControllerConfig, WingController
+from aerorom.simulation.control import ControllerConfig
 from aerorom.simulation.qss import (
     RE_TOLERANCE,
-    ControlLog,
-    QssLap,
     check_limits,
     envelope,
     first_guess,
@@ -28,6 +27,7 @@ from aerorom.simulation.qss import (
     node_limits,
     wing_coefficients_at,
 )
+from aerorom.simulation.record import ControlLog, QssLap
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
@@ -81,16 +81,32 @@ def _traction_hull(cl: np.ndarray, cd: np.ndarray, rows) -> list[int]:
 def solve_oracle(
     track: Track,
     vehicle: Vehicle,
-    controller: WingController,
+    cfg: ControllerConfig,
     plant: AeroModel,
     wind: Wind,
     ds_m: float = 5.0,
     start_speed: float = 20.0,
 ) -> QssLap:
-    """The oracle's QSS lap (see the module docstring); alpha_deg/camber say which setting it used at each node."""
-    fixed = (controller.cfg.alpha_deg, controller.cfg.camber)
-    s, kappa, v, t = first_guess(track, vehicle, plant, fixed, ds_m, start_speed)
-    settings = candidate_settings(controller.cfg)
+    """The oracle's QSS lap (see the module docstring).
+
+    Parameters
+    ----------
+    track, vehicle, plant, wind
+        The lap's track, car, plant aero model (the oracle decides with the plant's own coefficients) and wind.
+    cfg : ControllerConfig
+        The actuator's position limits searched (alpha [deg], camber [chord fraction]) and the fixed and DRS settings.
+    ds_m : float
+        Node spacing [m].
+    start_speed : float
+        Speed at the start of an open track [m/s] (a closed track is a flying lap).
+
+    Returns
+    -------
+    QssLap
+        The lap on the nodes; alpha_deg / camber say which setting the oracle used at each node; an empty log.
+    """
+    s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, cfg.camber), ds_m, start_speed)
+    settings = candidate_settings(cfg)
     n = len(s)
     alpha_k = np.array([a for a, _ in settings])[:, None] * np.ones((1, n))
     camber_k = np.array([c for _, c in settings])[:, None] * np.ones((1, n))

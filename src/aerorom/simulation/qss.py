@@ -15,14 +15,14 @@ It is the fast evaluator and the ODE's cross-check; the ODE's driver also uses i
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from aerorom.simulation.aero import AeroModel
 from aerorom.simulation.control import Observation, WingController
+from aerorom.simulation.record import CarStopped, ControlLog, LimitViolation, QssLap, timed_decision
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
@@ -36,65 +36,6 @@ SCHEDULE_ITERATIONS = 2  # speed profile <-> active wing schedule fixed point
 FLYING_LAP_PASSES = 4  # closed tracks: forward passes allowed for the lap's end speed to meet its start speed
 LIMIT_TOLERANCE = 0.02  # relative slack of the limits check (the passes' Heun steps average two nodes' limits)
 LIMIT_SLACK_MPS2 = 0.05  # absolute slack of the limits check
-
-
-class CarStopped(RuntimeError):
-    """The car cannot keep moving (no power, too steep a loss): the message says where."""
-
-
-class LimitViolation(RuntimeError):
-    """A solved lap uses more grip or power than the car has (energy from nowhere): a solver bug, never a result."""
-
-
-@dataclass
-class ControlLog:
-    """Every controller decision of a lap: when, where, what, how long it took, how many queries left the envelope."""
-
-    t: list = field(default_factory=list)
-    s: list = field(default_factory=list)
-    alpha_deg: list = field(default_factory=list)
-    camber: list = field(default_factory=list)
-    step_s: list = field(default_factory=list)
-    queries: int = 0
-    out_of_envelope: int = 0
-
-    def record(self, t, s, decision, seconds):
-        self.t.append(t)
-        self.s.append(s)
-        self.alpha_deg.append(decision.alpha_deg)
-        self.camber.append(decision.camber)
-        self.step_s.append(seconds)
-        self.queries += decision.queries
-        self.out_of_envelope += decision.out_of_envelope
-
-
-def timed_decision(controller: WingController, obs: Observation, dt: float):
-    start = time.perf_counter()
-    decision = controller.decide(obs, dt)
-    return decision, time.perf_counter() - start
-
-
-@dataclass
-class QssLap:
-    """Speed profile and the wing schedule it was computed with, on the solver's nodes."""
-
-    s: np.ndarray
-    v: np.ndarray
-    t: np.ndarray
-    alpha_deg: np.ndarray
-    camber: np.ndarray
-    headwind: np.ndarray
-    cl_wing: np.ndarray
-    cd_wing: np.ndarray
-    v_limit: np.ndarray
-    kappa: np.ndarray
-    closed: bool
-    log: ControlLog
-    re_wing: np.ndarray | None = None  # the Reynolds number cl_wing/cd_wing were taken at (the previous profile's)
-
-    @property
-    def lap_time(self) -> float:
-        return float(self.t[-1])
 
 
 def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airspeed):
@@ -373,10 +314,6 @@ def solve_qss(
     then second-order passes until the speeds settle); then, for an active controller, `schedule_iterations` times:
     run the controller along the current profile and re-solve with its schedule.
     """
-    if getattr(controller, "qss_only", False):  # the oracle: its own passes (aerorom.simulation.oracle)
-        from aerorom.simulation.oracle import solve_oracle
-
-        return solve_oracle(track, vehicle, controller, plant, wind, ds_m, start_speed)
     s, kappa, v, t = first_guess(track, vehicle, plant, controller.start_position, ds_m, start_speed)
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])

@@ -28,6 +28,10 @@ MAX_STEP_FACTOR = 4.0  # a step this many times the median spacing is a wild poi
 CLOSURE_FACTOR = 3.0  # last-to-first gap allowed, in median spacings
 TURN_TOLERANCE = 0.05  # |turns - nearest whole number| accepted (the spline's curvature integrates to whole turns)
 MIN_RADIUS_M = 3.0  # tighter than any hairpin's centre line: a curvature spike from noise or a kink
+# a circle (track=circle) is a loop like any other: at least MIN_RADIUS_M (a car turns no tighter) and at most a
+# loop of MAX_LENGTH_M (so a lap's trace stays a few MB: a 1e6 m radius would be 6283 km and ~0.5 GB of trace)
+MAX_CIRCLE_RADIUS_M = MAX_LENGTH_M / (2 * math.pi)
+WIDTH_COLUMNS = ("w_tr_right_m", "w_tr_left_m")  # a centre-line file's track widths [m] right and left of the line
 SMOOTHING_TRIES_M = (0.3, 1.0, 3.0)  # smoothing values tried before a larger one is suggested for a noisy line
 
 
@@ -53,7 +57,11 @@ class TrackConfig:
             self.kind in ("sprint", "circle", "csv", "circuit"),
             f"track.kind must be sprint|circle|csv|circuit, got {self.kind!r}",
         )
-        require(self.radius_m > 0, f"track.radius_m must be > 0, got {self.radius_m}")
+        require(
+            MIN_RADIUS_M <= self.radius_m <= MAX_CIRCLE_RADIUS_M,
+            f"track.radius_m must be in [{MIN_RADIUS_M:g}, {MAX_CIRCLE_RADIUS_M:.0f}] m (no car turns tighter than "
+            f"{MIN_RADIUS_M:g} m; at most a {MAX_LENGTH_M / 1e3:.0f} km loop), got {self.radius_m}",
+        )
         require(self.line in ("raceline", "centerline"), f"track.line must be raceline|centerline, got {self.line!r}")
         require(self.smoothing_m >= 0, f"track.smoothing_m must be >= 0, got {self.smoothing_m}")
         require(self.kind != "csv" or bool(self.path), "track.path must be set for track=csv")
@@ -160,9 +168,11 @@ def sprint() -> Track:
 
 
 def circle(radius_m: float, closed: bool = True) -> Track:
-    """One lap of a circle: constant curvature 1/R, for closed-form checks."""
-    if not (radius_m > 0 and math.isfinite(radius_m)):
-        raise TrackError(f"circle radius_m must be a finite number > 0, got {radius_m}")
+    """One lap of a circle of radius_m [m]: constant curvature 1/R [1/m], for closed-form checks.
+
+    Raises TrackError for a radius outside [MIN_RADIUS_M, MAX_CIRCLE_RADIUS_M] (as ``track.radius_m``)."""
+    if not (MIN_RADIUS_M <= radius_m <= MAX_CIRCLE_RADIUS_M):
+        raise TrackError(f"circle radius_m must be in [{MIN_RADIUS_M:g}, {MAX_CIRCLE_RADIUS_M:.0f}] m, got {radius_m}")
     return from_curvature(
         f"circle_R{radius_m:g}", lambda s: np.full_like(s, 1.0 / radius_m), 2 * math.pi * radius_m, closed=closed
     )
@@ -206,9 +216,15 @@ def read_xy_lines(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
             n_cols = len(header)
             continue
         parts = [p.strip() for p in line.split(",")]
-        if n_cols is None:
+        if n_cols is None:  # no header: the first row's width says which format it is
+            if len(parts) not in (2, 4):
+                raise TrackError(
+                    f"{path}:{lineno}: {len(parts)} comma-separated values and no header line: expected a racing "
+                    "line (x_m,y_m) or a centre line (x_m,y_m,w_tr_right_m,w_tr_left_m); start the file with its "
+                    f"header, e.g. '# x_m,y_m', got {line!r}"
+                )
             n_cols = len(parts)
-        if len(parts) != n_cols or n_cols not in (2, 4):
+        if len(parts) != n_cols:
             raise TrackError(f"{path}:{lineno}: expected {n_cols} comma-separated values, got {len(parts)}: {line!r}")
         try:
             values = [float(p) for p in parts]
@@ -216,6 +232,9 @@ def read_xy_lines(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
             raise TrackError(f"{path}:{lineno}: not a number in {line!r}") from None
         if not all(math.isfinite(v) for v in values):
             raise TrackError(f"{path}:{lineno}: NaN or infinite value in {line!r}")
+        for column, width in zip(WIDTH_COLUMNS, values[2:]):
+            if width < 0:
+                raise TrackError(f"{path}:{lineno}: {column}={width:g} is negative (a track width is >= 0 m)")
         rows.append((values[0], values[1]))
         lines.append(lineno)
     if len(rows) < MIN_POINTS:

@@ -24,11 +24,21 @@ vars:
       tuned: {base: iteration2, dataset: paper}
       wing_ensemble: {base: iteration2, dataset: wing}
       wing: {base: wing_ensemble, dataset: wing}
-  # conf/experiment/<name>.yaml: which ROM and controller each iteration of the study uses
-  - experiments: [fixed, drs, iteration1, iteration2, iteration3, iteration4]
+  # conf/experiment/<name>.yaml: which ROM and controller each iteration of the study uses. Per experiment what its
+  # laps read, so a change re-runs only the experiments it touches: its controller config (and the one that config
+  # inherits from: predictive <- objective), its aero config, and what its controller decides with (the model
+  # folder, or the XFOIL table itself for the passive baselines)
+  - experiments:
+      fixed: {controller: fixed, base: fixed, aero: xfoil_table, decider: data/processed/wing}
+      drs: {controller: drs, base: drs, aero: xfoil_table, decider: data/processed/wing}
+      iteration1: {controller: curvature, base: curvature, aero: rom, decider: models/iteration1}
+      iteration2: {controller: curvature, base: curvature, aero: rom, decider: models/iteration2}
+      iteration3: {controller: objective, base: objective, aero: rom, decider: models/iteration2}
+      iteration4: {controller: predictive, base: objective, aero: rom, decider: models/wing}
   # real circuits (racing lines in shared/tracks beside the clone), driven by the F1-like car with the fast
-  # quasi-steady-state solver; the study's synthetic sprint is driven by the default car with the ODE reference
-  - circuits: [Sakhir, Catalunya, Montreal, Budapest, Spielberg]
+  # quasi-steady-state solver, as one Hydra multirun per experiment (track.name=<this list>; the outs of stage
+  # `simulate` name each one); the study's synthetic sprint is driven by the default car with the ODE reference
+  - circuits: Sakhir,Catalunya,Montreal,Budapest,Spielberg
 
 stages:
   data:
@@ -210,96 +220,112 @@ stages:
         - reports/figures/rom/${key}/lift_surface.png
         - reports/figures/rom/${key}/prediction_time.png
 
-  # One lap per experiment on the sprint (default car, ODE reference integrator). The deps and params are those of
-  # every experiment (each picks its own model and controller), so changing any of them re-runs every lap.
+  # One lap per experiment on the sprint (default car, ODE reference integrator); its deps and params are what this
+  # experiment's lap reads (vars: experiments)
   sprint:
     foreach: ${experiments}
     do:
       # compare_fixed=false: the fixed-wing baseline is its own experiment here, so it is not simulated twice
       cmd: >-
-        aerorom-simulate experiment=${item} track=sprint vehicle=default sim.method=ode sim.compare_fixed=false
-        publish.metrics_file=metrics/simulate/${item}/sprint.json
-        publish.trace_file=reports/traces/${item}/sprint.csv
-        publish.plots_dir=reports/figures/simulate/${item}/sprint
+        aerorom-simulate experiment=${key} track=sprint vehicle=default sim.method=ode sim.compare_fixed=false
+        publish.metrics_file=metrics/simulate/${key}/sprint.json
+        publish.trace_file=reports/traces/${key}/sprint.csv
+        publish.plots_dir=reports/figures/simulate/${key}/sprint
       deps:
-        - models/iteration1
-        - models/iteration2
-        - models/tuned
-        - models/wing
-        - data/processed/paper
+        - ${item.decider}
         - data/processed/wing
         - src/aerorom/simulation
         - src/aerorom/rom
         - src/aerorom/apps/simulate.py
       params:
-        - conf/experiment/${item}.yaml:
-        - conf/controller/fixed.yaml:
-        - conf/controller/drs.yaml:
-        - conf/controller/curvature.yaml:
-        - conf/controller/objective.yaml:
-        - conf/controller/predictive.yaml:
+        - conf/experiment/${key}.yaml:
+        - conf/controller/${item.controller}.yaml:
+        - conf/controller/${item.base}.yaml:
+        - conf/aero/${item.aero}.yaml:
         - conf/track/sprint.yaml:
         - conf/vehicle/default.yaml:
         - conf/sim/default.yaml:
-        - conf/aero/rom.yaml:
       outs:
-        - metrics/simulate/${item}/timing/sprint.json:
+        - metrics/simulate/${key}/timing/sprint.json:
             cache: false
       metrics:
-        - metrics/simulate/${item}/sprint.json:
+        - metrics/simulate/${key}/sprint.json:
             cache: false
       plots:
-        - reports/traces/${item}/sprint.csv:
+        - reports/traces/${key}/sprint.csv:
             x: s
             y: v
             title: speed (m/s) over distance (m)
-        - reports/figures/simulate/${item}/sprint
+        - reports/figures/simulate/${key}/sprint
 
-  # One lap per experiment x circuit (F1-like car on the racing line, QSS solver).
+  # One lap per experiment x circuit (F1-like car on the racing line, QSS solver): the laps of one experiment run in
+  # one process (a Hydra multirun over track.name, the basic launcher: imports, the MLflow store, the plant table and
+  # the ROM once), each lap its own MLflow run and its own files, named by the track (\${track.name} is left to Hydra).
   simulate:
-    matrix:
-      experiment: ${experiments}
-      circuit: ${circuits}
-    cmd: >-
-      aerorom-simulate experiment=${item.experiment} track=circuit track.name=${item.circuit} vehicle=f1
-      sim.method=qss sim.compare_fixed=false
-      publish.metrics_file=metrics/simulate/${item.experiment}/${item.circuit}.json
-      publish.trace_file=reports/traces/${item.experiment}/${item.circuit}.csv
-      publish.plots_dir=reports/figures/simulate/${item.experiment}/${item.circuit}
-    deps:
-      - models/iteration1
-      - models/iteration2
-      - models/tuned
-      - models/wing
-      - data/processed/paper
-      - data/processed/wing
-      - ../shared/tracks/racelines/${item.circuit}.csv
-      - src/aerorom/simulation
-      - src/aerorom/rom
-      - src/aerorom/apps/simulate.py
-    params:
-      - conf/experiment/${item.experiment}.yaml:
-      - conf/controller/fixed.yaml:
-      - conf/controller/drs.yaml:
-      - conf/controller/curvature.yaml:
-      - conf/controller/objective.yaml:
-      - conf/controller/predictive.yaml:
-      - conf/track/circuit.yaml:
-      - conf/vehicle/f1.yaml:
-      - conf/sim/default.yaml:
-      - conf/aero/rom.yaml:
-    outs:
-      - metrics/simulate/${item.experiment}/timing/${item.circuit}.json:
-          cache: false
-    metrics:
-      - metrics/simulate/${item.experiment}/${item.circuit}.json:
-          cache: false
-    plots:
-      - reports/traces/${item.experiment}/${item.circuit}.csv:
-          x: s
-          y: v
-          title: speed (m/s) over distance (m)
-      - reports/figures/simulate/${item.experiment}/${item.circuit}
+    foreach: ${experiments}
+    do:
+      cmd: >-
+        aerorom-simulate --multirun experiment=${key} track=circuit track.name=${circuits} vehicle=f1
+        sim.method=qss sim.compare_fixed=false
+        'publish.metrics_file=metrics/simulate/${key}/\${track.name}.json'
+        'publish.trace_file=reports/traces/${key}/\${track.name}.csv'
+        'publish.plots_dir=reports/figures/simulate/${key}/\${track.name}'
+      # deps, outs, metrics and plots: one entry per circuit of vars.circuits (DVC cannot expand a list into them)
+      deps:
+        - ${item.decider}
+        - data/processed/wing
+        - ../shared/tracks/racelines/Sakhir.csv
+        - ../shared/tracks/racelines/Catalunya.csv
+        - ../shared/tracks/racelines/Montreal.csv
+        - ../shared/tracks/racelines/Budapest.csv
+        - ../shared/tracks/racelines/Spielberg.csv
+        - src/aerorom/simulation
+        - src/aerorom/rom
+        - src/aerorom/apps/simulate.py
+      params:
+        - conf/experiment/${key}.yaml:
+        - conf/controller/${item.controller}.yaml:
+        - conf/controller/${item.base}.yaml:
+        - conf/aero/${item.aero}.yaml:
+        - conf/track/circuit.yaml:
+        - conf/vehicle/f1.yaml:
+        - conf/sim/default.yaml:
+      outs:
+        - metrics/simulate/${key}/timing/Sakhir.json:
+            cache: false
+        - metrics/simulate/${key}/timing/Catalunya.json:
+            cache: false
+        - metrics/simulate/${key}/timing/Montreal.json:
+            cache: false
+        - metrics/simulate/${key}/timing/Budapest.json:
+            cache: false
+        - metrics/simulate/${key}/timing/Spielberg.json:
+            cache: false
+      metrics:
+        - metrics/simulate/${key}/Sakhir.json:
+            cache: false
+        - metrics/simulate/${key}/Catalunya.json:
+            cache: false
+        - metrics/simulate/${key}/Montreal.json:
+            cache: false
+        - metrics/simulate/${key}/Budapest.json:
+            cache: false
+        - metrics/simulate/${key}/Spielberg.json:
+            cache: false
+      plots:
+        - reports/traces/${key}/Sakhir.csv: &trace
+            x: s
+            y: v
+            title: speed (m/s) over distance (m)
+        - reports/traces/${key}/Catalunya.csv: *trace
+        - reports/traces/${key}/Montreal.csv: *trace
+        - reports/traces/${key}/Budapest.csv: *trace
+        - reports/traces/${key}/Spielberg.csv: *trace
+        - reports/figures/simulate/${key}/Sakhir
+        - reports/figures/simulate/${key}/Catalunya
+        - reports/figures/simulate/${key}/Montreal
+        - reports/figures/simulate/${key}/Budapest
+        - reports/figures/simulate/${key}/Spielberg
 
   # Every controller against fixed and DRS on the sprint and six circuits, each deciding with the PI-ROM and with the
   # XFOIL table: what having the ROM (instead of XFOIL) in the loop costs in lap time.

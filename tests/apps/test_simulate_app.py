@@ -117,3 +117,55 @@ def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
     again = simulate(cfg, str(tmp_path / "again"))
     timing = ("controller_step_mean_ms", "controller_step_p99_ms")
     assert {k: v for k, v in again.items() if k not in timing} == {k: v for k, v in metrics.items() if k not in timing}
+
+
+def test_a_multirun_over_circuits_gives_each_lap_its_files_and_its_mlflow_run(tmp_path):
+    """The pipeline's form (dvc.yaml, stage simulate): one process drives an experiment's circuits, a Hydra multirun
+    over track.name; each lap publishes its own metrics, trace and plots under its track's name (the ${track.name}
+    in the paths) and is its own MLflow run, a child of the sweep's."""
+    circuits = ["Spielberg", "Budapest"]
+    cmd = [
+        str(Path(sys.executable).parent / "aerorom-simulate"),
+        "--multirun",
+        f"paths.root={tmp_path}",
+        "tracking=mlflow",
+        *sim_overrides(
+            "aero=xfoil_table",
+            "controller=fixed",
+            "track=circuit",
+            f"track.name={','.join(circuits)}",
+            "vehicle=f1",
+            "sim.compare_fixed=false",
+            f"publish.metrics_file={tmp_path}/metrics/${{track.name}}.json",
+            f"publish.trace_file={tmp_path}/traces/${{track.name}}.csv",
+            f"publish.plots_dir={tmp_path}/figures/${{track.name}}",
+            f"hydra.sweep.dir={tmp_path / 'sweep'}",
+        ),
+    ]
+    proc = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env={**os.environ, "AEROROM_CONF": str(REPO / "conf"), "PYTHONPATH": str(REPO / "src")},
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    printed = [json.loads(line) for line in proc.stdout.splitlines() if line.startswith("{")]
+    times = {name: read_metrics(tmp_path / "metrics" / f"{name}.json")["lap_time_s"] for name in circuits}
+    assert sorted(times.values()) == sorted(p["lap_time_s"] for p in printed) and len(set(times.values())) == 2
+    for job, name in enumerate(circuits):
+        assert (tmp_path / "traces" / f"{name}.csv").read_bytes() == (
+            tmp_path / "sweep" / str(job) / "trace.csv"
+        ).read_bytes()
+        for plot in ("speed.png", "wing.png", "forces.png"):
+            published = (tmp_path / "figures" / name / plot).read_bytes()
+            assert published == (tmp_path / "sweep" / str(job) / plot).read_bytes() and len(published) > 10_000
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path}/mlflow.db")
+    runs = [r for e in client.search_experiments() for r in client.search_runs([e.experiment_id])]
+    laps = [r for r in runs if "lap_time_s" in r.data.metrics]
+    assert sorted(r.data.metrics["lap_time_s"] for r in laps) == pytest.approx(sorted(times.values()))
+    parents = {r.data.tags.get("mlflow.parentRunId") for r in laps}
+    assert len(parents) == 1 and None not in parents and all(r.info.status == "FINISHED" for r in laps)

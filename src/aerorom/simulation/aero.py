@@ -9,6 +9,7 @@ Every model has ``coefficients(alpha_deg, camber, re) -> (cl, cd)`` (vectorised;
 from __future__ import annotations
 
 import bisect
+import functools
 import importlib
 import math
 from collections.abc import Callable
@@ -312,8 +313,21 @@ class RomAero(AeroModel):
 
 
 def build_plant_aero(cfg: AeroConfig) -> XfoilTableAero:
-    """The truth model the car's forces come from, whatever the controller uses."""
-    return XfoilTableAero.from_csv(cfg.table_csv)
+    """The truth model the car's forces come from, whatever the controller uses: the XFOIL table ``cfg.table_csv``
+    (alpha [deg], camber [chord fraction], Re) fitted once per process and file version (a Hydra multirun's laps
+    share it; nothing mutates a fitted table)."""
+    path = Path(cfg.table_csv)
+    try:
+        stat = path.resolve().stat()
+    except OSError:  # missing: from_csv names the file
+        return XfoilTableAero.from_csv(path)
+    return _fitted_table(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=4)
+def _fitted_table(path: str, mtime_ns: int, size: int) -> XfoilTableAero:
+    """build_plant_aero's table, keyed by the file's version (a rewritten file is fitted again)."""
+    return XfoilTableAero.from_csv(path)
 
 
 def _rom_decider(cfg: AeroConfig, models_dir, model_name, plant) -> AeroModel:

@@ -4,12 +4,13 @@ metrics.json, trace.csv and plots. The `aerorom-simulate` app is a thin wrapper 
 from __future__ import annotations
 
 import dataclasses
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from aerorom.io import write_csv, write_json
+from aerorom.io import atomic_path, write_csv, write_json
 from aerorom.metrics_files import write_metrics
 from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
 from aerorom.simulation.control import ControllerConfig, OracleSpec, WingController, build_controller
@@ -121,13 +122,22 @@ def run_simulation(setup: Setup, seed: int, out_dir: str | Path, progress: bool 
         metrics["lap_time_gain_vs_fixed_s"] = base["lap_time_s"] - metrics["lap_time_s"]
         metrics["energy_drag_saved_vs_fixed_kj"] = base["energy_drag_kj"] - metrics["energy_drag_kj"]
     out_dir = Path(out_dir)
-    files = [write_json(out_dir / "metrics.json", metrics), write_csv(out_dir / "trace.csv", results[0].trace)]
-    files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, out_dir)
+    trace = write_csv(out_dir / "trace.csv", results[0].trace)
+    plots = plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, out_dir)
+    files = [write_json(out_dir / "metrics.json", metrics), trace, *plots]
     publish = setup.publish
     if publish.metrics_file:
         files += write_metrics(publish.metrics_file, metrics)
+    # the published trace and plots are copies of the run folder's (drawing them again cost as much as a lap)
     if publish.trace_file:
-        files.append(write_csv(publish.trace_file, results[0].trace))
+        files.append(_copy(trace, publish.trace_file))
     if publish.plots_dir:
-        files += plot_lap(results[0], baseline if setup.controller_cfg.kind != "fixed" else None, publish.plots_dir)
+        files += [_copy(path, Path(publish.plots_dir) / path.name) for path in plots]
     return Outcome(metrics, results[0], baseline, files)
+
+
+def _copy(source: Path, target: str | Path) -> Path:
+    """Copy a written file to target atomically (a reader never sees half of it); returns target."""
+    with atomic_path(target) as tmp:
+        shutil.copyfile(source, tmp)
+    return Path(target)

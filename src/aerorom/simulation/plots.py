@@ -12,6 +12,10 @@ import pandas as pd
 
 from aerorom.io import save_figure
 
+# the lap figures have fixed margins instead of save_figure's bbox_inches="tight", which draws every figure twice
+# (a lap stage draws three per lap; see docs/performance.md)
+LAP_MARGINS = dict(left=0.07, right=0.98, bottom=0.11, top=0.92)
+
 
 def _label(result) -> str:
     return f"{result.controller}"
@@ -31,7 +35,8 @@ def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
     )
     ax.grid(alpha=0.3)
     ax.legend()
-    paths.append(save_figure(out_dir / "speed.png", fig))
+    fig.subplots_adjust(**LAP_MARGINS)
+    paths.append(save_figure(out_dir / "speed.png", fig, bbox_inches=None))
     plt.close(fig)
 
     paths.append(
@@ -75,7 +80,8 @@ def _plot_over_distance(runs, path: Path, title: str, panels, legend_size=None) 
         ax.legend(fontsize=legend_size)
     axes[0].set(title=title)
     axes[-1].set(xlabel="distance s [m]")
-    path = save_figure(path, fig)
+    fig.subplots_adjust(**LAP_MARGINS)
+    path = save_figure(path, fig, bbox_inches=None)
     plt.close(fig)
     return path
 

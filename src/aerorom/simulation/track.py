@@ -376,7 +376,28 @@ def from_csv(path: str | Path, smoothing_m: float = 0.3, closed: bool = True, na
 
 
 def build_track(cfg: TrackConfig, tracks_dir: str | Path | None = None) -> Track:
-    """Track from the validated `track` config (circuit files are read from paths.tracks_dir)."""
+    """The track of the validated ``track`` config group, as curvature [1/m] over distance [m] on a 1 m grid.
+
+    Parameters
+    ----------
+    cfg : TrackConfig
+        ``kind``: ``sprint`` (the study's 600 m open sprint), ``circle`` (``radius_m`` [m], within
+        [MIN_RADIUS_M, MAX_CIRCLE_RADIUS_M]), ``csv`` (``path``: a racing-line or centre-line file, x, y [m]) or
+        ``circuit`` (``name`` in ``tracks_dir``'s racelines/ or centerlines/, per ``line``); ``smoothing_m`` [m]:
+        the expected position noise of a file's points.
+    tracks_dir : str or Path, optional
+        The folder of the circuits (``paths.tracks_dir``); needed for ``kind=circuit``.
+
+    Returns
+    -------
+    Track
+        Closed for circles (``laps_closed``), files and circuits (flying laps); open for the sprint.
+
+    Raises
+    ------
+    TrackError
+        A missing or malformed file (naming the file and line), an unknown circuit (listing the known ones).
+    """
     if cfg.kind == "sprint":
         return sprint()
     if cfg.kind == "circle":

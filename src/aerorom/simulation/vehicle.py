@@ -610,4 +610,22 @@ def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:
 
 
 def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
+    """The car of the validated ``vehicle`` config group.
+
+    Parameters
+    ----------
+    cfg : VehicleConfig
+        Mass [kg], power [W], tyre friction, geometry [m], aero areas [m^2] and the wing (area [m^2], span and
+        chord [m]); either the body's own drag and lift areas or the whole car's (``total_cda_m2``,
+        ``total_cla_m2``, measured with the wing at its reference setting).
+    plant_aero : AeroModel, optional
+        The wing's plant (the XFOIL table). Needed when the config gives whole-car areas: the wing's share at the
+        reference setting (``reference_alpha_deg`` [deg], ``reference_camber``, ``reference_speed_mps`` [m/s]) is
+        taken off to leave the body's.
+
+    Returns
+    -------
+    Vehicle
+        The car, with its body drag and lift areas [m^2].
+    """
     return Vehicle(cfg, *body_areas(cfg, plant_aero))

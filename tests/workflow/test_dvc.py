@@ -48,8 +48,10 @@ def test_params_files_and_keys_exist(stages):
 def test_stage_metrics_are_where_the_report_reads_them(stages):
     metrics = {str(o.def_path) for s in stages.values() for o in s.outs if o.metric}
     variants = {n.split("@")[1] for n in stages if n.startswith("evaluate@")}
-    laps = {n: tuple(n.split("@")[1].split("-", 1)) for n in stages if n.startswith("simulate@")}
-    laps.update({n: (n.split("@")[1], "sprint") for n in stages if n.startswith("sprint@")})
+    circuits = ["Sakhir", "Catalunya", "Montreal", "Budapest", "Spielberg"]
+    # a simulate@<experiment> stage drives every circuit in one process; a sprint@<experiment> stage the sprint
+    laps = {(n.split("@")[1], c): n for n in stages if n.startswith("simulate@") for c in circuits}
+    laps.update({(n.split("@")[1], "sprint"): n for n in stages if n.startswith("sprint@")})
     assert variants == {"physics", "iteration1", "iteration2", "tuned", "wing_ensemble", "wing"}
     trained = {n.split("@")[1] for n in stages if n.startswith("train@")}
     assert trained == variants - {"wing"}  # the deployed wing model is distilled from the ensemble, not trained
@@ -57,9 +59,12 @@ def test_stage_metrics_are_where_the_report_reads_them(stages):
     assert "metrics/train/wing.json" in metrics
     assert {f"metrics/evaluate/{v}.json" for v in variants} <= metrics
     assert len(laps) >= 6 * 6
-    for name, (experiment, track) in laps.items():
+    for (experiment, track), name in laps.items():
         assert f"metrics/simulate/{experiment}/{track}.json" in metrics
-        assert f"publish.metrics_file=metrics/simulate/{experiment}/{track}.json" in stages[name].cmd
+        published = f"publish.metrics_file=metrics/simulate/{experiment}/{track}.json"
+        multirun = f"publish.metrics_file=metrics/simulate/{experiment}/${{track.name}}.json"
+        swept = multirun in stages[name].cmd and track in stages[name].cmd.split("track.name=")[1].split()[0]
+        assert published in stages[name].cmd or (track != "sprint" and swept), name
     assert all(not o.use_cache for s in stages.values() for o in s.outs if o.metric)  # metrics go to git
 
 

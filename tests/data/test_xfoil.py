@@ -61,12 +61,6 @@ def test_shim_is_built_once_into_the_cache(tmp_path, monkeypatch):
     assert leftovers(shim.parent) == [shim.name]  # no temporary files left beside it
 
 
-def test_timing_helpers_measure_real_runs():
-    single = xfoil.time_single_point("NACA2412", 1e6, 5.0)
-    per_point = xfoil.time_sweep_per_point("NACA2412", 1e6, [0, 1, 2, 3, 4, 5])
-    assert 0.001 < single < 30 and 0.001 < per_point < 30
-
-
 def test_failed_angles_are_exactly_those_missing_from_the_polar(tmp_path):
     alphas = [-5 + 0.5 * i for i in range(41)]
     run = xfoil.run_polar_detailed("NACA2412", 1e6, alphas, out_path=tmp_path / "p.pol")

@@ -1,10 +1,11 @@
-"""The fast batch path (``forward.StackedForward``, chunked, threaded, optionally float32) computes what the
-reference paths compute: the per-row path, the pre-chunking batch formula and the torch network; ensembles are
-the mean of their members; memory stays bounded. No timing assertions (benchmarks/rom_throughput.py times it)."""
+"""The NumPy evaluator (``forward.Network``, every inference path) computes what a plain loop over the saved
+state computes, and what the torch network computes: one model or a seed ensemble, a single query or a batch.
+No timing assertions (benchmarks/rom_speed.py times it)."""
 
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import tracemalloc
 from concurrent.futures import ThreadPoolExecutor
@@ -14,20 +15,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from scipy.special import expit
 
 from aerorom.rom import PIROM
 from aerorom.rom import forward as fw
 from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.config import ModelConfig
-from aerorom.rom.features import apply_residuals, feature_names
+from aerorom.rom.ensemble import PIROMEnsemble
+from aerorom.rom.features import apply_residuals, branch_columns, feature_names
 from aerorom.rom.train import build_network, predict_torch
 
 torch.set_num_threads(1)
 GOLDEN = Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "rom_golden"
-EXACT = 1e-12  # float64 fast path against the reference paths (absolute; CL ~1, CD ~0.01)
-# float32 fast path: |dCL| <= F32_CL and |dCD| <= F32_CD_REL * CD on trained models (measured: ~4e-7 and ~8e-7
-# on iteration2 / the width-48 tuned architecture over and beyond the training envelope)
-F32_CL, F32_CD_REL = 1e-5, 1e-5
+EXACT = 1e-12  # the evaluator against the plain loop (absolute; CL ~1, CD ~0.01)
 TYPICAL = {"alpha_deg": (4.0, 6.0), "camber": (0.02, 0.015), "log_re": (13.3, 0.5), "cl_phys": (0.45, 0.6)}
 PHYSICS = {
     "attached_alpha_deg": [-5.0, 10.0],
@@ -35,6 +35,14 @@ PHYSICS = {
     "drag": {"g0": 0.02, "g1": 0.03, "g2": -0.001, "k0": 0.008, "k1": -0.05},
 }
 ENVELOPE = {"alpha_deg": (-5.0, 15.0), "camber": (0.0, 0.05), "re": (2e5, 1e6)}
+# the activations as plain functions of one array (forward.ACTIVATIONS work in place)
+PLAIN_ACTIVATIONS = {
+    "tanh": np.tanh,
+    "sigmoid": expit,
+    "silu": lambda h: h * expit(h),
+    "softplus": lambda h: np.logaddexp(0.0, h),
+    "relu": lambda h: np.maximum(h, 0.0),
+}
 
 
 def random_rom(seed: int, weight_scale: float = 1.0, physics: dict | None = None, **overrides):
@@ -71,28 +79,33 @@ def queries(n: int, seed: int = 0):
     return rng.uniform(-30, 40, n), rng.uniform(-0.05, 0.12, n), np.exp(rng.uniform(np.log(1e4), np.log(1e8), n))
 
 
-def reference_batch(forward: fw.NumpyForward, features: np.ndarray) -> np.ndarray:
-    """The whole-array formula on each branch's folded ``(W, b)`` maps, one branch at a time."""
-    act = fw.NUMPY_ACTIVATIONS.get(forward.activation_name)
+def reference_batch(rom: PIROM, raw: np.ndarray) -> np.ndarray:
+    """(N, 2) residuals of raw features (N, 4: alpha_deg, camber, ln Re, CL_phys): the network as torch runs it,
+    a plain loop over the saved state (standardise, each branch's layers, de-standardise)."""
+    cfg, s, state = rom.config, rom.scalers, rom.state
+    names = s["feature_names"]
+    x = (raw[:, [fw.RAW_FEATURES.index(n) for n in names]] - s["feature_mean"]) / s["feature_std"]
+    columns = branch_columns(names, cfg["re_coupling"], cfg.get("lift_cl_phys", False), cfg["lift_input"])
     out = []
-    for branch in forward.branches:
-        h = features
-        for w, b in branch[: forward.depth]:
-            h = act(h @ w.T + b)
-        w, b = branch[forward.depth]
-        y = h @ w.T + b
-        out.append(y[:, 0] + features[:, fw.LOG_RE_POSITION] * y[:, 1] if forward.re_linear else y[:, 0])
+    for i, (prefix, cols) in enumerate(zip(("lift", "drag"), columns)):
+        h = x[:, cols]
+        layers = sorted({int(k.split(".")[1]) for k in state if k.startswith(prefix + ".")})
+        for j, layer in enumerate(layers):
+            h = h @ state[f"{prefix}.{layer}.weight"].T + state[f"{prefix}.{layer}.bias"]
+            h = PLAIN_ACTIVATIONS[cfg["activation"]](h) if j < cfg["depth"] else h
+        y = h[:, 0] if columns[2] is None else h[:, 0] + x[:, columns[2]] * h[:, 1]
+        out.append(y * s["target_std"][i] + s["target_mean"][i])
     return np.column_stack(out)
 
 
 def reference_predict(rom: PIROM, a, c, r):
     cl_phys, cd_phys = rom.physics.predict(a, c, r)
     raw = np.column_stack([a, c, np.log(r), cl_phys])
-    return apply_residuals(cl_phys, cd_phys, reference_batch(rom.forward, raw), rom.positive_drag)
+    return apply_residuals(cl_phys, cd_phys, reference_batch(rom, raw), rom.positive_drag)
 
 
-def per_row(rom: PIROM, a, c, r):
-    rows = [rom._predict_scalar(float(x), float(y), float(z)) for x, y, z in zip(a, c, r)]
+def per_row(model, a, c, r):
+    rows = [model.predict(float(x), float(y), float(z)) for x, y, z in zip(a, c, r)]
     return np.array([p[0] for p in rows]), np.array([p[1] for p in rows])
 
 
@@ -104,7 +117,7 @@ def assert_close(got, want, atol=EXACT):
 SHAPES = [
     {},  # iteration2's architecture at width 32
     {"width": 48, "re_coupling": "linear"},  # tuned's architecture
-    {"width": 8},
+    {"width": 48, "depth": 3, "lift_cl_phys": True},  # the wing model's architecture
     {"width": 5, "activation": "relu"},
     {"activation": "silu", "linear_layers": 3},
     {"activation": "softplus", "depth": 1, "inputs": ["alpha_deg", "log_re"]},
@@ -116,41 +129,35 @@ SHAPES = [
 
 
 @pytest.mark.parametrize("overrides", SHAPES)
-def test_fast_path_equals_reference_paths_on_random_models(overrides):
+def test_every_path_equals_the_plain_loop_and_torch_on_random_models(overrides):
     rom, net = random_rom(3, **overrides)
     a, c, r = queries(3 * fw.CHUNK_ROWS + 17)  # several chunks and a short last one
-    fast = rom.predict(a, c, r)
-    assert_close(fast, reference_predict(rom, a, c, r))
-    assert_close((fast[0][:300], fast[1][:300]), per_row(rom, a[:300], c[:300], r[:300]))
-    assert_close(fast, predict_torch(net, rom, a, c, r), atol=1e-10)  # torch: other rounding of the scalers
+    batch = rom.predict(a, c, r)
+    assert_close(batch, reference_predict(rom, a, c, r))
+    assert_close((batch[0][:300], batch[1][:300]), per_row(rom, a[:300], c[:300], r[:300]))  # the float path
+    assert_close(batch, predict_torch(net, rom, a, c, r), atol=1e-10)  # torch: other rounding of the scalers
 
 
-def test_fast_path_equals_reference_on_the_golden_fixture():
+def test_the_golden_fixture_predicts_what_it_recorded_on_every_path():
     rom = golden_rom()
     a, c, r = queries(20000, seed=5)
-    fast = rom.predict(a, c, r)
-    assert_close(fast, reference_predict(rom, a, c, r))
-    assert_close((fast[0][:500], fast[1][:500]), per_row(rom, a[:500], c[:500], r[:500]))
+    batch = rom.predict(a, c, r)
+    assert_close(batch, reference_predict(rom, a, c, r))
+    assert_close((batch[0][:500], batch[1][:500]), per_row(rom, a[:500], c[:500], r[:500]))
     golden = json.loads((GOLDEN / "golden.json").read_text())
     qa, qc, qr = (np.array(col, dtype=float) for col in zip(*golden["queries"]))
     big = [np.tile(q, 1000) for q in (qa, qc, qr)]  # the golden queries inside a large (chunked) batch
     cl, cd = rom.predict(*big)
     np.testing.assert_allclose(cl.reshape(1000, -1), np.broadcast_to(golden["cl"], (1000, len(qa))), rtol=0, atol=EXACT)
     np.testing.assert_allclose(cd.reshape(1000, -1), np.broadcast_to(golden["cd"], (1000, len(qa))), rtol=0, atol=1e-14)
-
-
-def test_batch_residuals_keep_their_shape_and_values():
-    rom, _ = random_rom(4, re_coupling="linear")
-    a, c, r = queries(5000)
-    raw = np.column_stack([a, c, np.log(r), rom.physics.predict(a, c, r)[0]])
-    got = rom.forward.batch(raw)
-    assert got.shape == (5000, 2)
-    np.testing.assert_allclose(got, reference_batch(rom.forward, raw), rtol=0, atol=EXACT)
+    singles = per_row(rom, qa, qc, qr)
+    np.testing.assert_allclose(singles[0], golden["cl"], rtol=0, atol=EXACT)
+    np.testing.assert_allclose(singles[1], golden["cd"], rtol=0, atol=1e-14)
 
 
 def test_small_batches_broadcasting_and_empty_input():
     rom, _ = random_rom(5)
-    for n in (0, 1, 2, 25, fw.CHUNK_ROWS, fw.CHUNK_ROWS + 1):  # scalar loop, partial tiles, one chunk, two
+    for n in (0, 1, 2, 25, fw.CHUNK_ROWS, fw.CHUNK_ROWS + 1):
         a, c, r = queries(n, seed=n)
         got = rom.predict(a, c, r)
         assert got[0].shape == got[1].shape == (n,)
@@ -162,73 +169,46 @@ def test_small_batches_broadcasting_and_empty_input():
     assert (cl, cd) == pytest.approx(rom.predict(5.0, 0.02, 5e5), abs=EXACT)
 
 
-def test_threads_and_chunking_do_not_change_results(monkeypatch):
-    rom, _ = random_rom(6, width=48, re_coupling="linear")
-    a, c, r = queries(50001)
-    stack = rom.forward.stacked
-    one = stack.predict(a, c, r, rom.physics, rom.positive_drag, threads=1)
-    monkeypatch.setattr(fw, "ROWS_PER_THREAD_MIN", 1000)
-    for threads in (2, 3, 7):
-        assert_close(stack.predict(a, c, r, rom.physics, rom.positive_drag, threads=threads), one, atol=1e-14)
-    monkeypatch.setattr(fw, "CHUNK_ROWS", 700)
-    assert_close(fw.StackedForward([rom.forward]).predict(a, c, r, rom.physics, rom.positive_drag), one, atol=1e-14)
+ENSEMBLES = [
+    {"width": 64, "depth": 3, "lift_cl_phys": True},  # the wing ensemble's architecture
+    {"width": 48, "re_coupling": "linear"},
+    {"activation": "sigmoid", "width": 12, "positive_drag": False},
+    {"activation": "relu", "depth": 0, "linear_layers": 1},
+]
 
 
-def test_concurrent_predictions_agree_and_restore_the_blas_threads():
-    from threadpoolctl import threadpool_info
-
-    rom, _ = random_rom(7)
-    a, c, r = queries(40000)
-    before = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
-    serial = rom.predict(a, c, r)
-    with ThreadPoolExecutor(4) as pool:
-        results = list(pool.map(lambda _: rom.predict(a, c, r), range(8)))
-    for got in results:
-        assert_close(got, serial, atol=1e-14)
-    assert [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"] == before
-
-
-def test_ensemble_is_the_mean_of_its_members():
-    shifted = {**PHYSICS, "lift": {**PHYSICS["lift"], "a0": 5.7}}  # one member with its own physics fit
-    members = [
-        random_rom(10)[0],
-        random_rom(11, width=24)[0],
-        random_rom(12, re_coupling="linear")[0],
-        random_rom(13, physics=shifted, positive_drag=False)[0],
-    ]
-    a, c, r = queries(9000)
-    stack = fw.StackedForward([m.forward for m in members])
-    cl, cd = stack.predict(a, c, r, [m.physics for m in members], [m.positive_drag for m in members])
-    each = [m.predict(a, c, r) for m in members]
-    np.testing.assert_allclose(cl, np.mean([e[0] for e in each], axis=0), rtol=0, atol=EXACT)
-    np.testing.assert_allclose(cd, np.mean([e[1] for e in each], axis=0), rtol=0, atol=EXACT)
-    raw = np.column_stack([a, c, np.log(r), members[0].physics.predict(a, c, r)[0]])
-    per_member = stack.residuals(raw)
-    assert per_member.shape == (4, 9000, 2)
-    np.testing.assert_allclose(per_member[1], reference_batch(members[1].forward, raw), rtol=0, atol=EXACT)
-    with pytest.raises(ValueError, match="share depth and activation"):
-        fw.StackedForward([members[0].forward, random_rom(14, depth=3)[0].forward])
-    with pytest.raises(ValueError, match="one positive_drag flag per member"):
-        stack.predict(a, c, r, members[0].physics, [True, True])
+@pytest.mark.parametrize("overrides", ENSEMBLES)
+def test_an_ensemble_is_the_mean_of_its_members_on_every_path(overrides):
+    members = [random_rom(40 + i, **overrides)[0] for i in range(5)]
+    ensemble = PIROMEnsemble(members)
+    ensemble.outside = "extrapolate"
+    a, c, r = queries(2 * fw.CHUNK_ROWS + 33, seed=1)
+    each = [reference_predict(m, a, c, r) for m in members]
+    want = np.mean([e[0] for e in each], axis=0), np.mean([e[1] for e in each], axis=0)
+    assert_close(ensemble.predict(a, c, r), want)
+    got = per_row(ensemble, a[:200], c[:200], r[:200])
+    assert type(ensemble.predict(5.0, 0.02, 5e5)[0]) is float
+    assert_close(got, (want[0][:200], want[1][:200]))
 
 
-@pytest.mark.parametrize("overrides", SHAPES)
-def test_float32_path_within_its_stated_tolerance(overrides):
-    rom, _ = random_rom(8, **overrides)
-    a, c, r = queries(20000)
-    cl, cd = fw.StackedForward([rom.forward], dtype=np.float32).predict(a, c, r, rom.physics, rom.positive_drag)
-    ref_cl, ref_cd = rom.predict(a, c, r)
-    assert np.abs(cl - ref_cl).max() <= F32_CL
-    assert np.abs(cd - ref_cd).max() <= F32_CD_REL * max(np.abs(ref_cd).max(), 1.0)
+def test_members_with_their_own_physics_average_their_own_predictions():
+    shifted = {**PHYSICS, "lift": {**PHYSICS["lift"], "a0": 5.7}}
+    members = [random_rom(60)[0], random_rom(61, physics=shifted)[0], random_rom(62)[0]]
+    ensemble = PIROMEnsemble(members)
+    ensemble.outside = "extrapolate"
+    assert ensemble.physics is None  # no one baseline: each member's network sees its own physics CL
+    a, c, r = queries(3000, seed=4)
+    each = [reference_predict(m, a, c, r) for m in members]
+    want = np.mean([e[0] for e in each], axis=0), np.mean([e[1] for e in each], axis=0)
+    assert_close(ensemble.predict(a, c, r), want)
+    assert_close(per_row(ensemble, a[:50], c[:50], r[:50]), (want[0][:50], want[1][:50]))
 
 
-def test_float32_path_on_the_golden_fixture():
-    rom = golden_rom()
-    a, c, r = queries(20000, seed=2)
-    cl, cd = fw.StackedForward([rom.forward], dtype=np.float32).predict(a, c, r, rom.physics, rom.positive_drag)
-    ref_cl, ref_cd = rom.predict(a, c, r)
-    assert np.abs(cl - ref_cl).max() <= F32_CL
-    assert (np.abs(cd - ref_cd) / np.abs(ref_cd)).max() <= F32_CD_REL
+def test_members_of_other_shapes_are_refused():
+    with pytest.raises(ValueError, match="members must share one architecture"):
+        PIROMEnsemble([random_rom(70)[0], random_rom(71, depth=3)[0]])
+    with pytest.raises(ValueError, match="must share depth, width, activation and re_coupling"):
+        fw.Network([(m.config, m.scalers, m.state) for m in (random_rom(72)[0], random_rom(73, width=8)[0])])
 
 
 def test_saturating_activations_stay_finite_and_quiet():
@@ -236,9 +216,9 @@ def test_saturating_activations_stay_finite_and_quiet():
         rom, _ = random_rom(9, weight_scale=300.0, activation=activation, positive_drag=False)  # beyond exp's range
         a, c, r = queries(3000)
         with np.errstate(all="raise", under="ignore"):  # NumPy ignores underflow by default
-            fast = rom.predict(a, c, r)
-        assert np.isfinite(fast[0]).all() and np.isfinite(fast[1]).all()
-        np.testing.assert_allclose(fast[0], reference_predict(rom, a, c, r)[0], rtol=1e-12, atol=1e-9)
+            got = rom.predict(a, c, r)
+        assert np.isfinite(got[0]).all() and np.isfinite(got[1]).all()
+        np.testing.assert_allclose(got[0], reference_predict(rom, a, c, r)[0], rtol=1e-12, atol=1e-9)
 
 
 def test_memory_of_a_million_queries_is_bounded():
@@ -251,92 +231,42 @@ def test_memory_of_a_million_queries_is_bounded():
         peak = tracemalloc.get_traced_memory()[1] - base
     finally:
         tracemalloc.stop()
-    # the two 8 MB outputs plus the input check's boolean masks (1 MB each) and chunk buffers (~1 MB per thread)
+    # the two 8 MB outputs plus the input check's boolean masks (1 MB each) and one chunk's arrays
     assert peak < 40e6, f"peak {peak / 1e6:.1f} MB"
     assert cl.shape == cd.shape == (1_000_000,)
 
 
-def test_models_pickle_and_load_warm_up_leaves_nothing_shared():
+def test_models_pickle_and_concurrent_callers_get_the_same_answers():
     rom = golden_rom()
-    clone = pickle.loads(pickle.dumps(rom))
-    a, c, r = queries(6000)
-    assert_close(clone.predict(a, c, r), rom.predict(a, c, r), atol=0.0)
-
-
-def test_every_tile_shape_equals_the_reference_maps():
-    """The batch kernel's register tiles: widths padded to whole tiles of outputs (5, 13, 49), one or two outputs per
-    branch, depths 0-3, stacks of members of different widths, in both dtypes, against the whole-array formula."""
-    for depth, widths in ((0, (4,)), (1, (5,)), (2, (13, 49)), (3, (49, 5, 32))):
-        members = [
-            random_rom(40 + i, width=w, depth=depth, re_coupling="linear" if i % 2 else "input")[0].forward
-            for i, w in enumerate(widths)
-        ]
-        raw = np.column_stack([*queries(999, seed=depth)[:2], np.linspace(9.0, 18.0, 999), np.linspace(-1, 2, 999)])
-        want = np.stack([reference_batch(m, raw) for m in members])
-        for dtype, atol in ((np.float64, EXACT), (np.float32, 2e-4)):
-            stack = fw.StackedForward(members, dtype=dtype)
-            assert stack.width % 4 == 0 and stack.width >= max(widths) * (depth > 0)
-            got = stack.residuals(raw, threads=1)
-            scale = np.maximum(np.abs(want).max(axis=1, keepdims=True), 1.0)  # float32: relative to each output
-            np.testing.assert_allclose(got / scale, want / scale, rtol=0, atol=atol)
-
-
-def test_batch_dtype_of_a_model_and_an_ensemble_can_be_switched():
-    from aerorom.rom.ensemble import PIROMEnsemble
-
-    rom, _ = random_rom(15)
-    ensemble = PIROMEnsemble([rom, random_rom(16)[0]])
+    ensemble = PIROMEnsemble([random_rom(90 + i, activation="silu")[0] for i in range(2)])
     ensemble.outside = "extrapolate"
-    a, c, r = queries(10000)
+    a, c, r = queries(6000)
     for model in (rom, ensemble):
-        exact = model.predict(a, c, r)
-        assert model.batch_dtype == "float64"
-        model.batch_dtype = "float32"
-        fast = model.predict(a, c, r)
-        assert model.batch_dtype == "float32"
-        assert np.abs(fast[0] - exact[0]).max() <= F32_CL and not np.array_equal(fast[0], exact[0])
-        assert np.abs(fast[1] / exact[1] - 1).max() <= F32_CD_REL
-        assert model.predict(5.0, 0.02, 5e5) == pytest.approx(exact_single := model._predict_valid(5.0, 0.02, 5e5))
-        assert type(exact_single[0]) is float  # single queries stay on the float64 kernel
-        for bad in ("float16", "double-ish", None):
-            with pytest.raises(ValueError, match="batch dtype .* is not one of float64, float32"):
-                model.batch_dtype = bad
-        model.batch_dtype = np.float64
-        assert_close(model.predict(a, c, r), exact, atol=0.0)
+        serial = model.predict(a, c, r)
+        assert_close(pickle.loads(pickle.dumps(model)).predict(a, c, r), serial, atol=0.0)
+        with ThreadPoolExecutor(4) as pool:
+            for got in pool.map(lambda _, m=model: m.predict(a, c, r), range(6)):
+                assert_close(got, serial, atol=0.0)
+            singles = list(zip(a[:100].tolist(), c[:100].tolist(), r[:100].tolist()))
+            want = [model.predict(*q) for q in singles]
+            assert list(pool.map(lambda q, m=model: m.predict(*q), singles)) == want
 
 
-def test_reused_scratch_gives_the_same_results_after_short_chunks():
-    """Per-thread scratch is reused across calls; a shorter last chunk's views overlap the full-chunk layout."""
-    shifted = {**PHYSICS, "lift": {**PHYSICS["lift"], "a0": 5.7}}
-    members = [random_rom(30)[0], random_rom(31, physics=shifted)[0]]  # distinct physics: one input block each
-    stack = fw.StackedForward([m.forward for m in members])
-    physics, flags = [m.physics for m in members], [m.positive_drag for m in members]
-    full, tile = stack.chunk_rows, stack.tile
-    # last chunks of 37 rows and of a whole number of tiles less than a full chunk, between full ones
-    for n in (full + 37, full, 2 * full - 3 * tile, full, 5, full):
-        a, c, r = queries(n, seed=n)
-        cl, cd = stack.predict(a, c, r, physics, flags, threads=1)
-        each = [m.predict(a, c, r) for m in members]
-        np.testing.assert_allclose(cl, np.mean([e[0] for e in each], axis=0), rtol=0, atol=EXACT)
-        np.testing.assert_allclose(cd, np.mean([e[1] for e in each], axis=0), rtol=0, atol=EXACT)
-
-
-def test_a_forked_child_predicts_large_batches():
-    """A child forked after the parent started the worker threads gets its own pool (else it would wait forever)."""
-    import multiprocessing
-
-    rom = golden_rom()  # load starts the batch path's worker threads
-    a, c, r = queries(3 * fw.ROWS_PER_THREAD_MIN)
-    expected = rom.predict(a, c, r)
-    with multiprocessing.get_context("fork").Pool(1) as pool:
-        got = pool.apply_async(rom.predict, (a, c, r)).get(timeout=120)
-    assert_close(got, expected, atol=1e-14)
-
-
-def test_every_activation_a_model_may_name_is_implemented_by_training_and_both_inference_paths():
-    from aerorom.rom import kernels
+def test_every_activation_a_model_may_name_is_implemented_by_training_and_inference():
     from aerorom.rom.features import ACTIVATION_NAMES
     from aerorom.rom.network import ACTIVATIONS
 
-    names = set(ACTIVATION_NAMES)
-    assert set(ACTIVATIONS) == names and set(fw.NUMPY_ACTIVATIONS) == names and set(kernels.ACTIVATION_CODES) == names
+    assert set(ACTIVATIONS) == set(ACTIVATION_NAMES) == set(fw.ACTIVATIONS) == set(PLAIN_ACTIVATIONS)
+
+
+def test_a_physics_only_model_and_ensemble_answer_their_baseline():
+    physics = PhysicsBaseline.from_dict(PHYSICS)
+    rom = PIROM(asdict(ModelConfig(name="physics", residual=False)), physics, ENVELOPE)
+    ensemble = PIROMEnsemble([rom, rom])
+    a, c, r = np.linspace(-4.0, 14.0, 50), 0.02, 5e5
+    want = physics.predict(a, c, r)
+    for model in (rom, ensemble):
+        assert model.network is None
+        assert_close(model.predict(a, c, r), want, atol=1e-15)
+        assert model.predict(5.0, 0.02, 5e5) == pytest.approx(physics.predict_scalar(5.0, 0.02, 5e5), abs=1e-15)
+    assert not math.isnan(rom.predict(5.0, 0.02, 5e5)[0])

@@ -115,7 +115,7 @@ def test_save_load_round_trip(rom, tmp_path):
 
 def test_physics_only_model_round_trip(data, tmp_path):
     model = fit_pirom(*data, {**TINY, "residual": False}, seed=0, progress=False)[0]
-    assert model.forward is None
+    assert model.network is None
     model.save(tmp_path / "p")
     loaded = PIROM.load(tmp_path / "p")
     assert loaded.predict(3.0, 0.02, 6e5) == model.physics.predict_scalar(3.0, 0.02, 6e5)

@@ -3,13 +3,13 @@ queries (NaN, inf, wrong shapes, camber in percent, non-numeric), on a small rea
 
 Issue 12 case -> test (module), for model files and queries:
 
-- PIROM.save wrote pirom.pt and meta.json as two writes: new weights beside old metadata loaded silently
+- PIROM.save wrote the weights and meta.json as two writes: new weights beside old metadata loaded silently
     -> test_weights_not_matching_their_metadata_are_refused (the torn folder),
        test_saving_over_a_model_replaces_it_whole_and_leaves_no_temporary_folder (here)
-- pirom.pt never byte-identical between runs (DVC sees a change)
+- the weights file never byte-identical between runs (DVC sees a change)
     -> test_saved_model_folder_is_byte_identical_when_the_weights_are (here); across processes:
        test_saved_model_reproduces_golden_values (tests/rom/test_golden.py)
-- Missing or corrupt meta.json / pirom.pt -> test_load_errors_name_the_file,
+- Missing or corrupt meta.json / weights.npz -> test_load_errors_name_the_file,
     test_a_model_folder_missing_either_file_names_it, test_meta_json_without_its_keys_or_version_is_refused_naming_it,
     test_an_edited_digest_is_refused (here); ensembles: test_ensemble_save_load_round_trip (tests/rom/test_wing.py);
     a folder the simulator cannot use: test_rom_aero_loads_a_pirom_folder_and_refuses_an_empty_one
@@ -32,11 +32,13 @@ Issue 12 case -> test (module), for model files and queries:
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import math
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -61,7 +63,6 @@ from tests.helpers.synthetic import TINY
         ((np.array([1.0, np.nan]), 0.02, 5e5), "alpha_deg"),
         ((1.0, np.array([0.0, np.inf]), 5e5), "camber"),
         ((1.0, 0.02, np.array([0.0])), "re"),
-        (("five", 0.02, 5e5), "alpha_deg"),
     ],
 )
 def test_bad_queries_raise_naming_the_argument(rom, args, name):
@@ -81,9 +82,6 @@ def test_shape_mismatch_and_envelope_nan(rom):
 @pytest.mark.parametrize(
     "args, name",
     [
-        ((None, 0.02, 5e5), "alpha_deg"),
-        ((1 + 2j, 0.02, 5e5), "alpha_deg must be numeric"),
-        ((np.array(["a"]), 0.0, 5e5), "alpha_deg must be numeric"),
         ((2.0, np.array([0.02, 4.0]), 5e5), "camber=4.0 .* fraction of chord"),
         ((2.0, 0.02, np.array([5e5, -np.inf])), "re=-inf"),
     ],
@@ -102,15 +100,20 @@ def test_load_errors_name_the_file(rom, tmp_path):
     with pytest.raises(ValueError, match=r"meta.json at line 2"):
         PIROM.load(tmp_path / "m")
     rom.save(tmp_path / "m")
-    (tmp_path / "m" / "pirom.pt").write_bytes(b"not a torch file")
-    with pytest.raises(ValueError, match="pirom.pt"):
+    (tmp_path / "m" / "weights.npz").write_bytes(b"not an npz archive")
+    with pytest.raises(ValueError, match="inconsistent: weights.npz does not match"):
+        PIROM.load(tmp_path / "m")
+    meta = json.loads((tmp_path / "m" / "meta.json").read_text())  # the digest of the bad bytes: read, refused
+    meta["state_sha256"] = hashlib.sha256(b"not an npz archive").hexdigest()
+    (tmp_path / "m" / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"cannot read model state .*m/weights\.npz"):
         PIROM.load(tmp_path / "m")
 
 
 def test_saved_model_folder_is_byte_identical_when_the_weights_are(tmp_path, rom):
     a = rom.save(tmp_path / "a")
     b = PIROM.load(a).save(tmp_path / "b")  # the same weights, from another object, into another folder
-    assert (a / "pirom.pt").read_bytes() == (b / "pirom.pt").read_bytes()
+    assert (a / "weights.npz").read_bytes() == (b / "weights.npz").read_bytes()
     assert (a / "meta.json").read_bytes() == (b / "meta.json").read_bytes()
 
 
@@ -119,8 +122,8 @@ def test_weights_not_matching_their_metadata_are_refused(tmp_path, rom, other_ro
     first.save(tmp_path / "m")
     second.save(tmp_path / "other")
     # what a crash between two separate writes used to leave: new weights beside the old metadata
-    (tmp_path / "m" / "pirom.pt").write_bytes((tmp_path / "other" / "pirom.pt").read_bytes())
-    with pytest.raises(ValueError, match="inconsistent.*pirom.pt does not match"):
+    (tmp_path / "m" / "weights.npz").write_bytes((tmp_path / "other" / "weights.npz").read_bytes())
+    with pytest.raises(ValueError, match="inconsistent.*weights.npz does not match"):
         PIROM.load(tmp_path / "m")
 
 
@@ -132,7 +135,7 @@ def test_saving_over_a_model_replaces_it_whole_and_leaves_no_temporary_folder(tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]
 
 
-@pytest.mark.parametrize("missing", ["pirom.pt", "meta.json"])
+@pytest.mark.parametrize("missing", ["weights.npz", "meta.json"])
 def test_a_model_folder_missing_either_file_names_it(rom, tmp_path, missing):
     (rom.save(tmp_path / "m") / missing).unlink()
     with pytest.raises(FileNotFoundError, match=f"PIROM model file missing: .*m/{missing}.*aerorom-train"):
@@ -161,7 +164,7 @@ def test_an_edited_digest_is_refused(rom, tmp_path):
     meta = json.loads(meta_path.read_text())
     meta["state_sha256"] = "0" * 64
     meta_path.write_text(json.dumps(meta))
-    with pytest.raises(ValueError, match="inconsistent: pirom.pt does not match the digest in meta.json"):
+    with pytest.raises(ValueError, match="inconsistent: weights.npz does not match the digest in meta.json"):
         PIROM.load(tmp_path / "m")
 
 
@@ -362,9 +365,9 @@ def test_an_envelope_beyond_the_plausible_range_still_refuses_implausible_float_
 
 
 @pytest.mark.parametrize("kind", ["pirom", "ensemble"])
-def test_load_warms_up_without_changing_what_a_user_sees(rom, other_rom, tmp_path, kind):
-    """load runs the prediction paths once (so the first query is not slower than the rest) on in-envelope queries:
-    the count of outside answers and the policy are those of a fresh model, and predictions are the saved model's."""
+def test_a_loaded_model_starts_with_a_fresh_count_and_the_safe_policy(rom, other_rom, tmp_path, kind):
+    """The count of outside answers and the policy of a loaded model are those of a fresh one, and its predictions
+    are the saved model's."""
     model = copy.deepcopy(rom) if kind == "pirom" else PIROMEnsemble([rom, other_rom], seeds=[0, 1])
     model.save(tmp_path / "m")
     loaded = (PIROM if kind == "pirom" else PIROMEnsemble).load(tmp_path / "m")
@@ -372,3 +375,143 @@ def test_load_warms_up_without_changing_what_a_user_sees(rom, other_rom, tmp_pat
     q = _inside_point(loaded)
     assert loaded.predict(*q) == pytest.approx(model.predict(*q), rel=0, abs=1e-12)
     assert loaded.outside_count == 0
+
+
+# ------------------------------------------------------------------------------------- issue 25: query types
+NOT_REAL = [
+    np.array([5 + 1j]),
+    5 + 1j,
+    True,
+    np.bool_(False),
+    "5",
+    b"5",
+    "5e5",
+    None,
+    np.array(["5"]),
+    [1.0, "2"],
+    np.array([True, False]),
+    {"alpha": 5.0},
+]
+
+
+@pytest.mark.parametrize("bad", NOT_REAL, ids=repr)
+@pytest.mark.parametrize("position, name", [(0, "alpha_deg"), (1, "camber"), (2, "re")])
+def test_a_query_that_is_not_real_numbers_is_a_type_error_naming_the_argument(enveloped, bad, position, name):
+    args = [5.0, 0.02, 5e5]
+    args[position] = bad
+    for call in (enveloped.predict, enveloped.coefficients, enveloped.in_envelope):
+        with pytest.raises(TypeError, match=f"^{name} must be a real number or an array of real numbers") as err:
+            call(*args)
+        assert "\n" not in str(err.value)
+    arrays = [np.full(8, v) for v in (5.0, 0.02, 5e5)]  # the batch path checks the same way
+    arrays[position] = bad
+    with pytest.raises(TypeError, match=f"^{name} must be a real number"):
+        enveloped.predict(*arrays)
+    assert enveloped.outside_count == 0
+
+
+def test_real_numbers_of_any_numeric_type_are_queries(enveloped):
+    a, c, r = _inside_point(enveloped)
+    want = enveloped.predict(float(a), float(c), float(r))
+    for args in ((np.float32(a), c, r), (a, np.float64(c), int(r)), ([a, a], [c, c], [r, r]), (np.array(a), c, r)):
+        cl, cd = enveloped.predict(*args)
+        assert np.allclose(cl, want[0], rtol=0, atol=1e-6) and np.allclose(cd, want[1], rtol=0, atol=1e-7)
+    assert enveloped.predict(int(round(a)), c, r) == pytest.approx(enveloped.predict(float(round(a)), c, r), abs=0)
+
+
+# ------------------------------------------------------------------------------- issue 25: concurrent save/load
+SAVE_TURNS = """
+import sys
+from aerorom.rom import PIROM
+models = [PIROM.load(p) for p in sys.argv[3:]]
+for i in range(int(sys.argv[2])):
+    models[i % 2].save(sys.argv[1])
+"""
+
+
+def test_loads_while_two_processes_save_the_folder_get_one_whole_model(rom, other_rom, tmp_path):
+    """Two real writer processes save two models in turn over one folder while this process loads it: every load
+    is one of the two models, whole (the reader read meta.json, then the weights twice, by path: 2 of 4,553 loads
+    mixed two saves). Bounded: the writers stop after their saves, the reader after 40 s at most."""
+    a, b = rom.save(tmp_path / "a"), other_rom.save(tmp_path / "b")
+    target = tmp_path / "m"
+    rom.save(target)
+    query = (np.linspace(-4.0, 12.0, 9), 0.02, 4e5)
+    want = [np.concatenate(m.predict(*query)) for m in (rom, other_rom)]
+    writers = [
+        subprocess.Popen([sys.executable, "-c", SAVE_TURNS, str(target), "1500", str(a), str(b)]) for _ in range(2)
+    ]
+    loads, deadline = 0, time.monotonic() + 40.0
+    try:
+        while any(w.poll() is None for w in writers) and time.monotonic() < deadline:
+            got = np.concatenate(PIROM.load(target).predict(*query))
+            assert any(np.array_equal(got, w) for w in want)
+            loads += 1
+    finally:
+        for w in writers:
+            stop(w, signal.SIGKILL)
+    assert loads >= 50, f"only {loads} loads overlapped the saves"
+
+
+def test_an_ensemble_load_during_saves_gets_one_whole_ensemble(rom, other_rom, tmp_path):
+    ensembles = [PIROMEnsemble([rom, other_rom], seeds=[0, 1]), PIROMEnsemble([other_rom, rom], seeds=[1, 0])]
+    sources = [e.save(tmp_path / f"e{i}") for i, e in enumerate(ensembles)]
+    target = tmp_path / "e"
+    ensembles[0].save(target)
+    script = SAVE_TURNS.replace("PIROM.load", "PIROMEnsemble.load").replace(
+        "from aerorom.rom import PIROM", "from aerorom.rom.ensemble import PIROMEnsemble"
+    )
+    writer = subprocess.Popen([sys.executable, "-c", script, str(target), "400", *map(str, sources)])
+    query = (np.linspace(-4.0, 12.0, 9), 0.02, 4e5)
+    want = np.concatenate(ensembles[0].predict(*query))  # the mean of the same two members either way round
+    loads, deadline = 0, time.monotonic() + 40.0
+    try:
+        while writer.poll() is None and time.monotonic() < deadline:
+            loaded = PIROMEnsemble.load(target)
+            assert loaded.seeds in ([0, 1], [1, 0])
+            np.testing.assert_allclose(np.concatenate(loaded.predict(*query)), want, rtol=0, atol=1e-14)
+            loads += 1
+    finally:
+        stop(writer, signal.SIGKILL)
+    assert loads >= 20, f"only {loads} loads overlapped the saves"
+
+
+# ------------------------------------------------------------------------------------ issue 25: bad metadata
+def _set(path: str, value):
+    def edit(meta):
+        *parents, key = path.split(".")
+        node = meta
+        for parent in parents:
+            node = node[parent]
+        node[key] = value
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        (_set("scalers", "oops"), r"scalers must be a mapping .*got str"),
+        (_set("config", "oops"), r"config must be a mapping, got str"),
+        (_set("envelope", "oops"), r"envelope must be a mapping"),
+        (_set("envelope.re", "wide"), r"envelope re must be a finite \(min, max\) pair"),
+        (_set("metrics", [1, 2]), r"metrics must be a mapping, got list"),
+        (_set("config.width", 16), r"config\.width 16 contradicts the weights: lift\.0\.weight has shape \(8, 3\)"),
+        (_set("config.depth", 3), r"config\.depth 3 / config\.linear_layers 0 contradict the weights"),
+        (_set("config.inputs", ["alpha_deg", "log_re"]), r"scalers\.feature_mean must be a list of 3 numbers"),
+        (_set("config.re_coupling", "linear"), r"config\.(inputs|re_coupling).* contradicts the weights"),
+        (_set("config.activation", "gelu"), r"model\.activation 'gelu' unknown"),
+        (_set("scalers.feature_std", [1.0, 0.0, 1.0, 1.0]), r"scalers\.feature_std must be positive"),
+        (_set("scalers.target_mean", [0.0]), r"scalers\.target_mean must be a list of 2 numbers"),
+        (_set("scalers.feature_names", ["a", "b", "c", "d"]), r"scalers\.feature_names .* do not match"),
+        (_set("physics.lift", "oops"), r"malformed physics parameters"),
+    ],
+)
+def test_metadata_contradicting_the_weights_names_the_file_and_key(rom, tmp_path, edit, problem):
+    meta_path = rom.save(tmp_path / "m") / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    edit(meta)
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=rf"^{tmp_path}/m/meta\.json: .*{problem}") as err:
+        PIROM.load(tmp_path / "m")
+    assert "\n" not in str(err.value)

@@ -113,13 +113,6 @@ class PhysicsBaseline:
         """Same as ``predict`` on Python floats, without NumPy call overhead (the control loop's path)."""
         return self.predict_scalar_log(alpha_deg, camber, math.log(re))
 
-    def scalar_params(self) -> tuple[float, ...]:
-        """The nine fitted parameters ``(a0, a1, b0, b1, g0, g1, g2, k0, k1)`` (LIFT_PARAMS then DRAG_PARAMS), for
-        an evaluator that computes the baseline itself (``rom.kernels.coefficients``)."""
-        if self._flat is None:
-            self._fitted()  # raises: not fitted
-        return self._flat  # type: ignore[return-value]  # set with lift_/drag_
-
     def predict_scalar_log(self, alpha_deg: float, camber: float, log_re: float) -> tuple[float, float]:
         """``predict_scalar`` given ln(Re) instead of Re [-], for a caller that needs ln Re itself (one logarithm,
         not two)."""

@@ -1,9 +1,8 @@
-"""Seed ensemble of PI-ROMs: the mean of its members' CL and CD, with PIROM's API (pure NumPy inference).
+"""Seed ensemble of PI-ROMs: the mean of its members' CL and CD, with PIROM's API (NumPy inference).
 
 One folder holds the members (``member_00/``, ``member_01/`` ..., each a normal PIROM folder) and a manifest
-(``ensemble.json``: names, seeds, the members' weight digests, metrics). The single-query path evaluates all
-members' networks at once: their layers are stacked into batched matrices (one ``matmul`` per layer for every
-member and both branches), so the ensemble costs a few NumPy calls per query, not members x one PIROM query.
+(``ensemble.json``: names, seeds, the members' weight digests, metrics). All members' networks are evaluated
+together (``forward.Network``: one stack of maps per layer for every member and both branches).
 """
 
 from __future__ import annotations
@@ -12,18 +11,16 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
-
 from aerorom import io
-from aerorom.rom.forward import StackedForward, check_batch_dtype
-from aerorom.rom.pirom import META_FILE, PIROM, SCALAR_LOOP_MAX, warm_up
-from aerorom.rom.query import INPUT_NAMES, Envelope, EnvelopePolicy, as_envelope
+from aerorom.rom.forward import Network
+from aerorom.rom.pirom import META_FILE, PIROM, STATE_FILE, ResidualModel, parse_json, read_folder
+from aerorom.rom.query import INPUT_NAMES, Envelope, as_envelope
 
 MANIFEST_FILE = "ensemble.json"
-ENSEMBLE_FORMAT_VERSION = 1
+ENSEMBLE_FORMAT_VERSION = 2
 
 
-class PIROMEnsemble(EnvelopePolicy):
+class PIROMEnsemble(ResidualModel):
     """Mean of several PI-ROMs (usually one configuration trained from different seeds); PIROM's prediction API
     (with the out-of-envelope policy of :class:`~aerorom.rom.query.EnvelopePolicy`)."""
 
@@ -46,61 +43,47 @@ class PIROMEnsemble(EnvelopePolicy):
         env = [m.envelope for m in members]  # the box every member was trained in (normally identical)
         self._set_envelope({k: (max(e[k][0] for e in env), min(e[k][1] for e in env)) for k in INPUT_NAMES})
         physics = [json.dumps(m.physics.to_dict(), sort_keys=True) for m in members]
-        self.physics = members[0].physics if len(set(physics)) == 1 else None  # shared physics: the fast path
+        self.physics = members[0].physics if len(set(physics)) == 1 else None  # None: each member has its own fit
+        self.baselines = [m.physics for m in members]
         has_net = [m.state is not None for m in members]
         if any(has_net) and not all(has_net):
             raise ValueError("ensemble members must all have a residual network, or none")
-        # all members' networks as one evaluator: the fused batch path, and single queries (one stacked call per
-        # layer for every member and branch)
-        self._stack = StackedForward([m.forward for m in members]) if all(has_net) else None  # type: ignore[misc]
-        # with shared physics, a single query is one compiled call (physics, every member's network, the mean)
-        self._point = (
-            self._stack.single_query.with_model(self.physics, self.positive_drag)
-            if self._stack is not None and self.physics is not None
-            else None
-        )
-        if self._point is not None:  # the instance's _predict_valid is the call itself: no Python frame (~0.1 us)
-            self._predict_valid = self._point  # type: ignore[method-assign]
-        self._n = len(members)
+        self.network = Network([(m.config, m.scalers, m.state) for m in members]) if all(has_net) else None  # type: ignore[misc]
 
     @property
     def name(self) -> str:
         return str(self.config.get("name", "ensemble"))
 
-    @property
-    def batch_dtype(self) -> str:
-        """As ``PIROM.batch_dtype``, for the fused pass over all members."""
-        return "float64" if self._stack is None else self._stack.dtype.name
+    def predict(self, alpha_deg, camber, re, outside: str | None = None):
+        """The members' mean section lift and drag coefficients (CL, CD).
 
-    @batch_dtype.setter
-    def batch_dtype(self, dtype: str) -> None:
-        if self._stack is not None:
-            self._stack = self._stack.astype(check_batch_dtype(dtype))
+        Parameters
+        ----------
+        alpha_deg : float or array_like of float
+            Angle of attack [deg].
+        camber : float or array_like of float
+            Maximum camber as a fraction of chord [-] (0.02 for 2 %).
+        re : float or array_like of float
+            Chord Reynolds number [-].
+        outside : {"raise", "clip", "nan", "extrapolate"}, optional
+            What to do with queries outside :attr:`envelope` (the box every member was trained in); default
+            :attr:`outside` (``"raise"``): see :data:`~aerorom.rom.query.OUTSIDE_POLICIES`.
 
-    # ---------------------------------------------------------------------------------------------- prediction
-    def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray):
-        if self._stack is None:  # physics-only members: each answers the checked queries
-            outs = [m._predict_checked(a, c, r) for m in self.members]
-            return np.mean([o[0] for o in outs], axis=0), np.mean([o[1] for o in outs], axis=0)
-        shape = a.shape
-        a, c, r = a.ravel(), c.ravel(), r.ravel()
-        if a.size <= SCALAR_LOOP_MAX:  # a batch pass has a fixed cost of tens of us
-            pairs = [self._predict_valid(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]  # checked above
-            return np.array([p[0] for p in pairs]).reshape(shape), np.array([p[1] for p in pairs]).reshape(shape)
-        # every member's network in one fused, chunked pass (bounded memory), then the mean
-        physics = self.physics if self.physics is not None else [m.physics for m in self.members]
-        cl, cd = self._stack.predict(a, c, r, physics, self.positive_drag)
-        return cl.reshape(shape), cd.reshape(shape)
+        Returns
+        -------
+        cl, cd : float or numpy.ndarray
+            Python floats for three real numbers in, else float64 arrays of the inputs' broadcast shape [-].
 
-    def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        """(CL, CD) of one plausible float query: the members' mean."""
-        if self._point is not None:  # shared physics: one compiled call (kernels.coefficients)
-            return self._point(alpha_deg, camber, re)
-        if self.physics is None:  # members with their own physics fits: each member's network sees its own CL
-            n = self._n
-            pairs = [m._predict_valid(alpha_deg, camber, re) for m in self.members]
-            return sum(p[0] for p in pairs) / n, sum(p[1] for p in pairs) / n
-        return self.physics.predict_scalar(alpha_deg, camber, re)  # physics-only members: all equal to it
+        Raises
+        ------
+        TypeError
+            An input is not a real number or an array of real numbers (a bool, a complex number, text).
+        ValueError
+            An input is non-finite or implausible, shapes do not broadcast, or
+            (:class:`~aerorom.rom.query.OutsideEnvelope`) a query lies outside the envelope under
+            ``outside="raise"``.
+        """
+        return super().predict(alpha_deg, camber, re, outside)
 
     # ---------------------------------------------------------------------------------------------- persistence
     def manifest(self) -> dict:
@@ -108,7 +91,7 @@ class PIROMEnsemble(EnvelopePolicy):
             "format_version": ENSEMBLE_FORMAT_VERSION,
             "kind": "pirom_ensemble",
             "name": self.name,
-            "members": [f"member_{i:02d}" for i in range(self._n)],
+            "members": [f"member_{i:02d}" for i in range(len(self.members))],
             "seeds": self.seeds,
             "envelope": {k: list(v) for k, v in self.envelope.items()},
             "metrics": self.metrics,
@@ -122,33 +105,47 @@ class PIROMEnsemble(EnvelopePolicy):
             digests = []
             for folder, member in zip(manifest["members"], self.members):
                 member.save(work / folder)
-                digests.append(json.loads((work / folder / META_FILE).read_text()).get("state_sha256"))
+                digests.append(json.loads((work / folder / META_FILE).read_text())["state_sha256"])
             manifest["state_sha256"] = digests
             io.write_json(work / MANIFEST_FILE, manifest)
         return directory
 
     @classmethod
     def load(cls, directory: str | os.PathLike) -> PIROMEnsemble:
+        """The ensemble saved in ``directory``: the manifest and every member's files read from one version of
+        the folder (see ``pirom.read_folder``); a FileNotFoundError or ValueError names the file at fault."""
         directory = Path(directory)
         path = directory / MANIFEST_FILE
-        if not path.is_file():
+        if not (directory / MANIFEST_FILE).is_file():
             raise FileNotFoundError(f"ensemble manifest missing: {path}")
-        try:
-            manifest = json.loads(path.read_text(encoding="utf-8"))
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ValueError(f"malformed ensemble manifest {path}: {exc}") from None
-        if not isinstance(manifest, dict):
-            raise ValueError(f"malformed ensemble manifest {path}: expected a JSON object")
-        if manifest.get("format_version") != ENSEMBLE_FORMAT_VERSION:
-            raise ValueError(f"{path}: format_version {manifest.get('format_version')} unsupported")
-        members = [PIROM.load(directory / folder) for folder in manifest["members"]]
-        for folder, digest in zip(manifest["members"], manifest.get("state_sha256") or []):
-            got = json.loads((directory / folder / META_FILE).read_text()).get("state_sha256")
-            if digest is not None and got != digest:
+        folders = _members(path, read_folder(directory, {"": (MANIFEST_FILE,)})[MANIFEST_FILE])
+        # the manifest again with every member's files, all from one version of the folder: the digests it records
+        # then match its members, whatever a concurrent save did after the first read of the member names
+        files = read_folder(directory, {"": (MANIFEST_FILE,), **{f: (META_FILE, STATE_FILE) for f in folders}})
+        manifest = json.loads(files[MANIFEST_FILE])
+        if _members(path, files[MANIFEST_FILE]) != folders:  # a save of another ensemble size came in between
+            return cls.load(directory)
+        members = []
+        for folder, digest in zip(folders, manifest["state_sha256"]):
+            meta, weights = files[os.path.join(folder, META_FILE)], files[os.path.join(folder, STATE_FILE)]
+            member = PIROM.from_bytes(directory / folder, meta, weights)
+            if json.loads(meta)["state_sha256"] != digest:
                 raise ValueError(f"ensemble {directory}: {folder} does not match the manifest's digest")
-        ensemble = cls(members, manifest.get("seeds"), manifest.get("metrics"))
-        warm_up(ensemble, ensemble._stack is not None)  # each member's load warmed its own paths, not these
-        return ensemble
+            members.append(member)
+        return cls(members, manifest.get("seeds"), manifest.get("metrics"))
+
+
+def _members(path: Path, raw: bytes) -> list[str]:
+    """The member folders a manifest names (a ValueError names the file if it is malformed)."""
+    manifest = parse_json(path, raw, ("format_version", "members", "state_sha256"))
+    if manifest["format_version"] != ENSEMBLE_FORMAT_VERSION:
+        raise ValueError(f"{path}: format_version {manifest['format_version']} unsupported")
+    folders, digests = manifest["members"], manifest["state_sha256"]
+    if not (isinstance(folders, list) and folders and all(isinstance(f, str) and "/" not in f for f in folders)):
+        raise ValueError(f"{path}: members must be a list of folder names, got {folders!r:.80}")
+    if not (isinstance(digests, list) and len(digests) == len(folders)):
+        raise ValueError(f"{path}: state_sha256 must give one digest per member")
+    return folders
 
 
 def is_ensemble(directory: str | os.PathLike) -> bool:

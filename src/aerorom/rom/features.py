@@ -27,8 +27,8 @@ def feature_names(inputs: list[str] | tuple[str, ...], lift_input: bool, lift_cl
 
 
 RE_COUPLINGS = ("input", "linear")
-#: The hidden activations a model may use: the one list of names. Training (``network.ACTIVATIONS``, torch) and both
-#: inference paths (``forward.NUMPY_ACTIVATIONS``, ``kernels.ACTIVATION_CODES``) implement each (a test checks).
+#: The hidden activations a model may use: the one list of names. Training (``network.ACTIVATIONS``, torch) and
+#: inference (``forward.ACTIVATIONS``, NumPy) implement each (a test checks).
 ACTIVATION_NAMES = ("tanh", "sigmoid", "silu", "softplus", "relu")
 
 

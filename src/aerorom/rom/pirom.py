@@ -1,40 +1,60 @@
 """PIROM: physics baseline + residual network, the object the control loop calls.
 
-Inference is pure NumPy (``forward.NumpyForward``); torch is only used to read the saved state dict.
+Inference needs NumPy only (``forward.Network``): a model folder holds ``meta.json`` (configuration, scalers,
+physics, envelope, metrics and the weights' SHA-256) and ``weights.npz`` (the network state, plain arrays).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
+import time
+import zipfile
+from collections.abc import Iterable, Mapping
+from io import BytesIO
 from pathlib import Path
 
 import numpy as np
 
 from aerorom import io
 from aerorom.rom.baseline import PhysicsBaseline
+from aerorom.rom.config import as_model_config
 from aerorom.rom.features import branch_columns, feature_names
-from aerorom.rom.forward import NumpyForward, check_batch_dtype
-from aerorom.rom.forward import warm_up as warm_up_batch
+from aerorom.rom.forward import Network, predict, predict_one
 from aerorom.rom.query import EnvelopePolicy, as_envelope
 
-STATE_FILE = "pirom.pt"
+STATE_FILE = "weights.npz"
 META_FILE = "meta.json"
-FORMAT_VERSION = 1
-# Array queries up to this many go through the scalar path one by one (~4 us each) instead of a batch pass.
-SCALAR_LOOP_MAX = 6
-# Scalar queries that end load's warm-up (see warm_up): with 3, the 3rd-5th query after load still took ~2x a
-# steady one (Python specialising the path's bytecode); 20 cost ~0.1-0.2 ms of a load of ~1.5 s
-WARM_UP_QUERIES = 20
+FORMAT_VERSION = 2
+META_KEYS = ("format_version", "config", "physics", "envelope", "has_network", "state_sha256")
+# A model folder is replaced whole by a concurrent save (io.atomic_folder): a reader that finds a file gone from the
+# folder it opened retries on the new one this many times before it reports the file missing.
+READ_ATTEMPTS = 5
 
 
-class PIROM(EnvelopePolicy):
-    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number.
+class ResidualModel(EnvelopePolicy):
+    """The prediction paths of a PIROM and of a seed ensemble: ``network`` (None: physics only) on the
+    ``baselines`` of the members, the members' mean."""
 
-    ``predict``, ``coefficients`` and ``in_envelope`` (with the out-of-envelope policy) come from
-    :class:`~aerorom.rom.query.EnvelopePolicy`.
+    network: Network | None
+    baselines: list[PhysicsBaseline]
+    positive_drag: bool
+
+    def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        cl, cd = predict(self.network, self.baselines, self.positive_drag, a.ravel(), c.ravel(), r.ravel())
+        return cl.reshape(a.shape), cd.reshape(a.shape)
+
+    def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+        return predict_one(self.network, self.baselines, self.positive_drag, alpha_deg, camber, re)
+
+
+class PIROM(ResidualModel):
+    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number [-].
+
+    ``state``: the network's weights as NumPy arrays keyed as ``ResidualNetwork.state_dict()`` (None: the physics
+    baseline alone); ``scalers``: the feature and target standardisation of ``features.fit_scalers``. A ValueError
+    names a key of ``config`` or ``scalers`` that contradicts the weights.
     """
 
     def __init__(
@@ -46,67 +66,56 @@ class PIROM(EnvelopePolicy):
         state: dict[str, np.ndarray] | None = None,
         metrics: dict | None = None,
     ):
+        for key, value, kind in (("config", config, Mapping), ("metrics", metrics, (Mapping, type(None)))):
+            if not isinstance(value, kind):
+                raise ValueError(f"{key} must be a mapping, got {type(value).__name__}")
         self.config = dict(config)
         self.physics = physics
+        self.baselines = [physics]
         self._set_envelope(as_envelope(envelope))
         self.scalers = scalers
-        self.state = state
+        self.state = None if state is None else {k: np.asarray(v, dtype=np.float64) for k, v in state.items()}
         self.metrics = dict(metrics or {})
         self.positive_drag = bool(self.config.get("positive_drag", False))
-        self.forward: NumpyForward | None = None
-        if state is not None:
-            lift_cl_phys = bool(self.config.get("lift_cl_phys", False))  # absent in models saved before the key
-            names = feature_names(self.config["inputs"], self.config["lift_input"], lift_cl_phys)
-            if scalers is None or list(scalers["feature_names"]) != names:
-                raise ValueError(f"scalers do not match the model inputs {names}")
-            lift_cols, drag_cols, re_col = branch_columns(
-                names, self.config.get("re_coupling", "input"), lift_cl_phys, bool(self.config["lift_input"])
-            )
-            self.forward = NumpyForward(
-                state, scalers, lift_cols, drag_cols, self.config["depth"], self.config["activation"], re_col
-            )
-        # the single query's one compiled call (physics + network + residuals, kernels.Point)
-        self._point = (
-            None if self.forward is None else self.forward.single_query.with_model(physics, self.positive_drag)
-        )
-        if self._point is not None:  # the instance's _predict_valid is the call itself: no Python frame (~0.1 us)
-            self._predict_valid = self._point  # type: ignore[method-assign]
+        self.network = None
+        if self.state is not None:
+            check_network(self.config, scalers, self.state)
+            self.network = Network([(self.config, scalers, self.state)])  # type: ignore[list-item]
 
     @property
     def name(self) -> str:
         return str(self.config.get("name", "pirom"))
 
-    @property
-    def batch_dtype(self) -> str:
-        """The batch path's arithmetic (``predict`` on arrays of more than a few queries): ``"float64"`` (the
-        default: equal to the single query to ~1e-15) or ``"float32"`` (about twice as fast; ~1e-6 relative,
-        the bound tests/rom/test_forward.py states). Single queries are float64 either way."""
-        return "float64" if self.forward is None else self.forward.stacked.dtype.name
+    def predict(self, alpha_deg, camber, re, outside: str | None = None):
+        """Section lift and drag coefficients (CL, CD) of the model.
 
-    @batch_dtype.setter
-    def batch_dtype(self, dtype: str) -> None:
-        if self.forward is not None:
-            self.forward.use_batch_dtype(check_batch_dtype(dtype))
+        Parameters
+        ----------
+        alpha_deg : float or array_like of float
+            Angle of attack [deg].
+        camber : float or array_like of float
+            Maximum camber as a fraction of chord [-] (0.02 for 2 %).
+        re : float or array_like of float
+            Chord Reynolds number [-].
+        outside : {"raise", "clip", "nan", "extrapolate"}, optional
+            What to do with queries outside :attr:`envelope` (the training data's box); default :attr:`outside`
+            (``"raise"``): see :data:`~aerorom.rom.query.OUTSIDE_POLICIES`.
 
-    # ---------------------------------------------------------------------------------------------- prediction
-    def _predict_checked(self, a: np.ndarray, c: np.ndarray, r: np.ndarray):
-        shape = a.shape
-        a, c, r = a.ravel(), c.ravel(), r.ravel()
-        if a.size <= SCALAR_LOOP_MAX:  # a batch pass has ~30 us of fixed cost
-            pairs = [self._predict_valid(*q) for q in zip(a.tolist(), c.tolist(), r.tolist())]  # checked above
-            return np.array([p[0] for p in pairs]).reshape(shape), np.array([p[1] for p in pairs]).reshape(shape)
-        if self.forward is None:
-            cl, cd = self.physics.predict(a, c, r)
-        else:  # physics, features, network and residuals fused chunk by chunk (bounded memory)
-            cl, cd = self.forward.stacked.predict(a, c, r, self.physics, self.positive_drag)
-        return cl.reshape(shape), cd.reshape(shape)
+        Returns
+        -------
+        cl, cd : float or numpy.ndarray
+            Python floats for three real numbers in, else float64 arrays of the inputs' broadcast shape [-].
 
-    def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        """(CL, CD) of one plausible float query (the control loop's path): one compiled call for the physics, the
-        network and the residuals (``kernels.Point``; the instance attribute replaces this method then)."""
-        if self._point is None:
-            return self.physics.predict_scalar(alpha_deg, camber, re)
-        return self._point(alpha_deg, camber, re)
+        Raises
+        ------
+        TypeError
+            An input is not a real number or an array of real numbers (a bool, a complex number, text).
+        ValueError
+            An input is non-finite or implausible (camber in percent, alpha beyond +-90 deg), shapes do not
+            broadcast, or (:class:`~aerorom.rom.query.OutsideEnvelope`) a query lies outside the envelope under
+            ``outside="raise"``.
+        """
+        return super().predict(alpha_deg, camber, re, outside)
 
     # ---------------------------------------------------------------------------------------------- persistence
     def meta(self) -> dict:
@@ -121,93 +130,174 @@ class PIROM(EnvelopePolicy):
         }
 
     def save(self, directory: str | os.PathLike) -> Path:
-        """Write the model folder (``pirom.pt`` + ``meta.json``) as one unit.
+        """Write the model folder (``weights.npz`` + ``meta.json``) as one unit.
 
-        Both files go into a new folder beside ``directory``, which then replaces it, so a crash leaves either the
-        old model or the new one, never new weights beside old metadata; ``meta.json`` also records the weights'
-        SHA-256, which :meth:`load` verifies. The state is written through a file handle: torch then names the
-        archive's records the same every time, so the same weights give the same bytes (DVC sees no change).
+        Both files go into a new folder beside ``directory``, which then replaces it (``io.atomic_folder``), so a
+        reader sees the old model or the new one, never a mix; ``meta.json`` records the weights' SHA-256, which
+        :meth:`load` verifies. The same weights give the same bytes (DVC sees no change).
         """
-        import torch  # only needed to write the state in torch's format
-
         directory = Path(directory)
+        weights = npz_bytes(self.state or {})
         with io.atomic_folder(directory) as work:
-            state = {k: torch.from_numpy(np.array(v)) for k, v in (self.state or {}).items()}
-            with (work / STATE_FILE).open("wb") as handle:
-                torch.save(state, handle)
-            meta = self.meta()
-            meta["state_sha256"] = _sha256(work / STATE_FILE)
-            io.write_json(work / META_FILE, meta)
+            (work / STATE_FILE).write_bytes(weights)
+            io.write_json(work / META_FILE, {**self.meta(), "state_sha256": hashlib.sha256(weights).hexdigest()})
         return directory
 
     @classmethod
-    def load(cls, directory) -> PIROM:
-        import torch  # reads the state dict only; prediction never calls torch
-
+    def load(cls, directory: str | os.PathLike) -> PIROM:
+        """The model saved in ``directory``; a FileNotFoundError or ValueError names the file (and key) at fault."""
         directory = Path(directory)
-        meta_path, state_path = directory / META_FILE, directory / STATE_FILE
-        for path in (meta_path, state_path):
-            if not path.is_file():
-                raise FileNotFoundError(f"PIROM model file missing: {path} (run aerorom-train for this model)")
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"malformed {meta_path} at line {exc.lineno}: {exc.msg}") from None
-        except UnicodeDecodeError:
-            raise ValueError(f"malformed {meta_path}: not a text (JSON) file") from None
-        if not isinstance(meta, dict):
-            raise ValueError(f"malformed {meta_path}: expected a JSON object, got {type(meta).__name__}")
-        missing = {"format_version", "config", "physics", "envelope", "has_network"} - set(meta)
-        if missing:
-            raise ValueError(f"malformed {meta_path}: missing keys {sorted(missing)}")
+        files = read_folder(directory, {"": (META_FILE, STATE_FILE)})
+        return cls.from_bytes(directory, files[META_FILE], files[STATE_FILE])
+
+    @classmethod
+    def from_bytes(cls, directory: Path, meta_bytes: bytes, weights: bytes) -> PIROM:
+        """The model of one folder's two files as read (``directory`` only names them in errors)."""
+        meta_path = directory / META_FILE
+        meta = parse_json(meta_path, meta_bytes, META_KEYS)
         if meta["format_version"] != FORMAT_VERSION:
             raise ValueError(
-                f"{meta_path}: format_version {meta['format_version']} unsupported (want {FORMAT_VERSION})"
+                f"{meta_path}: format_version {meta['format_version']} unsupported (want {FORMAT_VERSION}); "
+                f"retrain the model with aerorom-train"
             )
-        recorded = meta.get("state_sha256")  # absent in models saved before the digest was introduced
-        if recorded is not None and recorded != _sha256(state_path):
+        if hashlib.sha256(weights).hexdigest() != meta["state_sha256"]:
             raise ValueError(
                 f"model folder {directory} is inconsistent: {STATE_FILE} does not match the digest in {META_FILE} "
                 f"(an interrupted save or a replaced file); retrain it with aerorom-train"
             )
         try:
-            raw = torch.load(state_path, map_location="cpu", weights_only=True)
-        except Exception as exc:  # torch raises several types for a corrupt file
-            raise ValueError(f"cannot read model state {state_path}: {exc}") from None
-        state = (
-            {k: v.detach().cpu().numpy().astype(np.float64) for k, v in raw.items()} if meta["has_network"] else None
+            with np.load(BytesIO(weights), allow_pickle=False) as archive:
+                state = {key: archive[key] for key in archive.files}
+        except (OSError, ValueError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"cannot read model state {directory / STATE_FILE}: {exc}") from None
+        try:
+            return cls(
+                meta["config"],
+                PhysicsBaseline.from_dict(meta["physics"]),
+                meta["envelope"],
+                scalers=meta.get("scalers"),
+                state=state if meta["has_network"] else None,
+                metrics=meta.get("metrics"),
+            )
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
+            raise ValueError(f"{meta_path}: {exc}") from None
+
+
+def check_network(config: dict, scalers: object, state: dict[str, np.ndarray]) -> None:
+    """A ValueError naming the key of ``config`` (a ``ModelConfig`` as a dict) or ``scalers`` that does not fit
+    ``state``, the weights, or that the weights do not fit."""
+    cfg = as_model_config(config)  # a ConfigError names the key
+    names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
+    if not isinstance(scalers, dict):
+        raise ValueError(f"scalers must be a mapping (feature_names, feature_mean, ...), got {type(scalers).__name__}")
+    for key, size in (("feature_mean", len(names)), ("feature_std", len(names)), ("target_mean", 2), ("target_std", 2)):
+        values = scalers.get(key)
+        if not (isinstance(values, list) and len(values) == size and all(isinstance(v, (int, float)) for v in values)):
+            raise ValueError(f"scalers.{key} must be a list of {size} numbers, got {values!r:.80}")
+        if key.endswith("std") and not all(v > 0 for v in values):
+            raise ValueError(f"scalers.{key} must be positive, got {values}")
+    if scalers.get("feature_names") != names:
+        got = scalers.get("feature_names")
+        raise ValueError(f"scalers.feature_names {got!r} do not match the config's inputs {names}")
+    lift, drag, re_column = branch_columns(names, cfg.re_coupling, cfg.lift_cl_phys, cfg.lift_input)
+    n_out = 1 if re_column is None else 2
+    # nn.Sequential indices of network.make_branch: (Linear, activation) x depth, Linear x linear_layers, output
+    indices = [2 * i for i in range(cfg.depth)] + [2 * cfg.depth + i for i in range(cfg.linear_layers + 1)]
+    expected = {f"{p}.{i}.{kind}" for p in ("lift", "drag") for i in indices for kind in ("weight", "bias")}
+    if set(state) != expected:
+        raise ValueError(
+            f"config.depth {cfg.depth} / config.linear_layers {cfg.linear_layers} contradict the weights: expected "
+            f"layers {sorted(expected)}, the weights have {sorted(state)}"
         )
-        rom = cls(
-            meta["config"],
-            PhysicsBaseline.from_dict(meta["physics"]),
-            meta["envelope"],
-            scalers=meta.get("scalers"),
-            state=state,
-            metrics=meta.get("metrics"),
-        )
-        warm_up(rom, rom.forward is not None)
-        return rom
+    for prefix, columns in (("lift", lift), ("drag", drag)):
+        sizes = [len(columns)] + [cfg.width] * len(indices[:-1]) + [n_out]
+        for j, index in enumerate(indices):
+            for kind, want in (("weight", (sizes[j + 1], sizes[j])), ("bias", (sizes[j + 1],))):
+                got = state[f"{prefix}.{index}.{kind}"].shape
+                if got != want:
+                    setting = f"inputs {names}" if j == 0 and got[1:] != want[1:] else f"width {cfg.width}"
+                    if j == len(indices) - 1 and got[0] != want[0]:
+                        setting = f"re_coupling {cfg.re_coupling!r}"
+                    raise ValueError(
+                        f"config.{setting} contradicts the weights: {prefix}.{index}.{kind} has shape {got}, "
+                        f"the config gives {want}"
+                    )
+    for key, value in state.items():
+        if not np.isfinite(value).all():
+            raise ValueError(f"weights {key} hold non-finite values")
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """An ``.npz`` archive of ``arrays`` (float64, sorted keys, fixed time stamps): the same arrays give the same
+    bytes (``np.savez`` stamps each member with the current time)."""
+    buffer = BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for key in sorted(arrays):
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            with archive.open(info, "w") as member:
+                np.lib.format.write_array(member, np.ascontiguousarray(arrays[key], dtype=np.float64))
+    return buffer.getvalue()
 
 
-def warm_up(model: EnvelopePolicy, network: bool) -> None:
-    """Run the prediction paths of a just-loaded model (a PIROM or an ensemble) on its envelope's centre, so the
-    caller's first query is as fast as the rest. The first calls otherwise pay one-off costs: NumPy/BLAS dispatch
-    set-up, the thread pool and the BLAS controller of the batch path (``network``), the single-query path's
-    per-thread buffers, and Python's own warm-up (3.11 specialises a function's bytecode only after it has run a
-    few times, so a handful of scalar calls is not enough). The queries lie inside the envelope: ``outside_count``
-    and every other attribute a user sees stay as they were."""
-    (a0, a1), (c0, c1), (r0, r1) = model._valid_bounds  # the float fast path's box
-    if not (a0 <= a1 and c0 <= c1 and r0 <= r1):  # an envelope beyond the plausible range: no fast path to warm
-        return
-    alpha, camber, re = 0.5 * (a0 + a1), 0.5 * (c0 + c1), math.sqrt(r0 * r1)
-    if network:
-        warm_up_batch()
-    n = 4 * SCALAR_LOOP_MAX  # a batch pass, then the small-array path
-    model.predict(np.full(n, alpha), np.full(n, camber), np.full(n, re))
-    model.predict(np.array(alpha), np.array(camber), np.array(re))
-    for _ in range(WARM_UP_QUERIES):  # the scalar path last: the control loop's next call finds it hot
-        model.predict(alpha, camber, re)
+def parse_json(path: Path, raw: bytes, required: Iterable[str]) -> dict:
+    """The JSON object in ``raw`` (read from ``path``), with its ``required`` keys; a ValueError names the file."""
+    try:
+        obj = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError(f"malformed {path}: not a text (JSON) file") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"malformed {path} at line {exc.lineno}: {exc.msg}") from None
+    if not isinstance(obj, dict):
+        raise ValueError(f"malformed {path}: expected a JSON object, got {type(obj).__name__}")
+    missing = sorted(set(required) - set(obj))
+    if missing:
+        raise ValueError(f"malformed {path}: missing keys {missing}")
+    return obj
+
+
+def read_folder(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str, bytes]:
+    """The bytes of the ``files`` of a model folder, all read from one version of it.
+
+    ``files`` maps a sub-folder (``""`` for ``directory`` itself) to the names to read there; the result is keyed
+    by each file's path relative to ``directory``. The folder is opened once and every
+    file read relative to that open folder, so a concurrent save (which swaps in a new folder) cannot mix two
+    versions; if the old version's files are deleted while they are read, the read starts again on the new one.
+    """
+    for attempt in range(READ_ATTEMPTS):
+        try:
+            return _read_once(directory, files)
+        except FileNotFoundError as exc:
+            if attempt == READ_ATTEMPTS - 1:
+                raise FileNotFoundError(
+                    f"PIROM model file missing: {directory / exc.filename} (run aerorom-train for this model)"
+                ) from None
+            time.sleep(0.001 * (attempt + 1))  # a save's swap without renameat2 leaves a moment with no folder
+    raise AssertionError("unreachable")
+
+
+def _read_once(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str, bytes]:
+    out = {}
+    try:
+        root = os.open(directory, os.O_RDONLY | os.O_DIRECTORY)
+    except FileNotFoundError:
+        raise FileNotFoundError(None, None, META_FILE) from None
+    try:
+        for sub, names in files.items():
+            try:
+                folder = os.open(sub, os.O_RDONLY | os.O_DIRECTORY, dir_fd=root) if sub else root
+            except FileNotFoundError:
+                raise FileNotFoundError(None, None, os.path.join(sub, names[0])) from None
+            try:
+                for name in names:
+                    try:
+                        handle = os.open(name, os.O_RDONLY, dir_fd=folder)
+                    except FileNotFoundError:
+                        raise FileNotFoundError(None, None, os.path.join(sub, name)) from None
+                    with os.fdopen(handle, "rb") as f:
+                        out[os.path.join(sub, name)] = f.read()
+            finally:
+                if folder != root:
+                    os.close(folder)
+    finally:
+        os.close(root)
+    return out

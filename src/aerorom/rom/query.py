@@ -86,17 +86,35 @@ def check_scalar(alpha_deg: float, camber: float, re: float) -> None:
         raise bad_input("re", re)
 
 
-def check_query(alpha_deg, camber, re, plausible: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The three inputs as broadcast float arrays; a ValueError names the first bad one.
+def as_real(name: str, value: object) -> np.ndarray:
+    """``value`` as a float array if it is a real number (an int or a float, a NumPy one too) or an array (or list)
+    of them; anything else (a bool, a complex number, a string or bytes, None, an object array) is a one-line
+    TypeError naming ``name``: a number written as text or a flag is not silently turned into an angle."""
+    if isinstance(value, (bool, np.bool_)):
+        kind = "b"
+    elif isinstance(value, (int, float, np.integer, np.floating)):
+        return np.asarray(value, dtype=float)
+    else:
+        try:
+            arr = np.asarray(value)
+        except ValueError:  # a ragged list
+            arr = np.empty(0, dtype=object)
+        kind = arr.dtype.kind
+        if kind in "iuf":
+            return arr.astype(float, copy=False)
+    what = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes"}.get(kind, type(value).__name__)
+    raise TypeError(f"{name} must be a real number or an array of real numbers, got {what}: {value!r:.60}")
 
-    Non-finite values are always rejected; with ``plausible`` values outside :data:`VALID_RANGE` too.
+
+def check_query(alpha_deg, camber, re, plausible: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The three inputs as broadcast float arrays: the one check of every query path.
+
+    A TypeError names an input that is not real numbers (:func:`as_real`); a ValueError the first non-finite value,
+    and with ``plausible`` the first value outside :data:`VALID_RANGE`, or shapes that do not broadcast.
     """
     arrays = []
     for name, value in zip(INPUT_NAMES, (alpha_deg, camber, re)):
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be numeric, got {type(value).__name__}") from None
+        arr = as_real(name, value)
         if plausible:
             lo, hi = VALID_RANGE[name]
             bad = ~((arr >= lo) & (arr <= hi))  # NaN compares False: rejected here too
@@ -119,12 +137,17 @@ def envelope_of(frame: pd.DataFrame) -> Envelope:
 
 def as_envelope(raw: Mapping[str, object]) -> Envelope:
     """An envelope from JSON/config (lists) with its three keys checked."""
+    if not isinstance(raw, Mapping):
+        raise ValueError(f"envelope must be a mapping of {list(INPUT_NAMES)} to (min, max), got {type(raw).__name__}")
     missing = [k for k in INPUT_NAMES if k not in raw]
     if missing:
         raise ValueError(f"envelope lacks {missing}; expected keys {list(INPUT_NAMES)}")
     out = {}
     for k in INPUT_NAMES:
-        lo, hi = (float(v) for v in raw[k])  # type: ignore[attr-defined]
+        try:
+            lo, hi = (float(v) for v in raw[k])  # type: ignore[attr-defined]
+        except (TypeError, ValueError):
+            lo, hi = math.nan, math.nan
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
             raise ValueError(f"envelope {k} must be a finite (min, max) pair, got {raw[k]}")
         out[k] = (lo, hi)

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import tempfile
+import time
 import timeit
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import numpy as np
 
+from aerorom.data import xfoil
 from aerorom.rom.neuralfoil import kulfan_parameters, neuralfoil_available
 from aerorom.rom.query import Predictor
 
@@ -18,6 +22,47 @@ def _per_call_seconds(fn, number: int, repeats: int) -> tuple[float, float]:
     """(best, median) seconds per call over ``repeats`` timeit runs: best is the code's cost, median its noise."""
     runs = sorted(t / number for t in timeit.repeat(fn, number=number, repeat=repeats))
     return runs[0], runs[len(runs) // 2]
+
+
+def time_single_point(airfoil: str, re: float, alpha: float, ncrit: float = 9.0, repeats: int = 1) -> float:
+    """Median wall seconds for a cold XFOIL process to load the airfoil and solve one viscous point.
+
+    This is what one ad-hoc XFOIL query costs a controller that has no model: process start, paneling, inviscid
+    and viscous solution, polar write.
+    """
+
+    def one(path: Path) -> float:
+        start = time.perf_counter()
+        xfoil.run_polar(airfoil, re, [alpha], ncrit, path)
+        return time.perf_counter() - start
+
+    return _median_run(repeats, one)
+
+
+def time_sweep_per_point(
+    airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, repeats: int = 1
+) -> float:
+    """Median over repeats of the mean wall seconds XFOIL spends per angle inside one sweep.
+
+    Measured from sending ``ALFA`` to XFOIL's next prompt, so process start-up and paneling are excluded: the
+    marginal cost of one more point when XFOIL is already running and warm-started from its neighbour.
+    """
+
+    def mean_point(path: Path) -> float:
+        run = xfoil.run_polar_detailed(airfoil, re, alphas, ncrit, path)
+        return sum(run.point_seconds.values()) / len(run.point_seconds)
+
+    return _median_run(repeats, mean_point)
+
+
+def _median_run(repeats: int, measure: Callable[[Path], float]) -> float:
+    """The median of ``measure(polar_path)`` over ``repeats`` runs, each writing its own polar file."""
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    xfoil.fpe_shim()  # keep the one-off compile out of the timing
+    with tempfile.TemporaryDirectory(prefix="aerorom-xfoil-timing-") as work:
+        values = sorted(measure(Path(work) / f"t{i}.pol") for i in range(repeats))
+    return values[len(values) // 2]
 
 
 def speed_benchmark(
@@ -34,8 +79,6 @@ def speed_benchmark(
 
     Same case for all (default NACA 2412, Re 1e6, alpha 5 deg). Speedups are XFOIL time / ROM time.
     """
-    from aerorom.data import xfoil  # the data workstream's runner of the real binary
-
     case = dict(SPEED_CASE if case is None else case)
     a, c, r = float(case["alpha_deg"]), float(case["camber"]), float(case["re"])
     # the source study's case (Re 1e6) lies outside the paper models' envelope (Re 3e5-8e5): timed as extrapolated
@@ -53,8 +96,8 @@ def speed_benchmark(
         "rom_batch_us_per_query": batch / n_batch * 1e6,
         "rom_batch_size": float(n_batch),
     }
-    cold = xfoil.time_single_point(case["airfoil"], r, a, repeats=xfoil_repeats)
-    sweep = xfoil.time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=xfoil_repeats)
+    cold = time_single_point(case["airfoil"], r, a, repeats=xfoil_repeats)
+    sweep = time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=xfoil_repeats)
     out.update(
         {
             "xfoil_query_ms": cold * 1e3,

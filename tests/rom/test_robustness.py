@@ -453,6 +453,30 @@ def test_loads_while_two_processes_save_the_folder_get_one_whole_model(rom, othe
     assert loads >= 50, f"only {loads} loads overlapped the saves"
 
 
+def test_a_save_landing_after_the_reader_parsed_meta_json_does_not_mix_two_models(
+    rom, other_rom, tmp_path, monkeypatch
+):
+    """The race of the test above made certain: another model is saved over the folder (a real save) the moment
+    the reader has parsed meta.json. The load is then still one whole model (it read the weights from the same
+    version of the folder), not a refusal or a mix."""
+    target = rom.save(tmp_path / "m")
+    parse, saved = json.loads, []
+
+    def parse_then_save(text, *args, **kwargs):
+        obj = parse(text, *args, **kwargs)
+        if not saved and isinstance(obj, dict) and "state_sha256" in obj:
+            saved.append(other_rom.save(target))
+        return obj
+
+    monkeypatch.setattr(json, "loads", parse_then_save)
+    loaded = PIROM.load(target)
+    monkeypatch.undo()
+    assert saved  # the save did land in the middle of the load
+    query = (np.linspace(-4.0, 12.0, 9), 0.02, 4e5)
+    assert np.array_equal(np.concatenate(loaded.predict(*query)), np.concatenate(rom.predict(*query)))
+    assert np.array_equal(np.concatenate(PIROM.load(target).predict(*query)), np.concatenate(other_rom.predict(*query)))
+
+
 def test_an_ensemble_load_during_saves_gets_one_whole_ensemble(rom, other_rom, tmp_path):
     ensembles = [PIROMEnsemble([rom, other_rom], seeds=[0, 1]), PIROMEnsemble([other_rom, rom], seeds=[1, 0])]
     sources = [e.save(tmp_path / f"e{i}") for i, e in enumerate(ensembles)]

@@ -137,7 +137,7 @@ def test_ensemble_save_load_round_trip(ensemble, splits, tmp_path):
     # a replaced member is detected
     other = tmp_path / "other"
     PIROM.load(folder / manifest["members"][1]).save(other)
-    (folder / manifest["members"][0] / "pirom.pt").write_bytes((other / "pirom.pt").read_bytes())
+    (folder / manifest["members"][0] / "weights.npz").write_bytes((other / "weights.npz").read_bytes())
     with pytest.raises(ValueError):
         load_model(folder)
 

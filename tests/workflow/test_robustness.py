@@ -290,9 +290,9 @@ def test_a_replaced_champion_artifact_is_refused(tmp_path, two_roms, register_bo
     uri = register_both()
     best = min(two_roms, key=lambda n: two_roms[n][1])
     other = next(n for n in two_roms if n != best)
-    for stored in (tmp_path / "mlartifacts").rglob("pirom.pt"):
+    for stored in (tmp_path / "mlartifacts").rglob("weights.npz"):
         if PIROM.load(stored.parent).name == best:  # swap the champion's weights for the other model's
-            stored.write_bytes((two_roms[other][0] / "pirom.pt").read_bytes())
+            stored.write_bytes((two_roms[other][0] / "weights.npz").read_bytes())
     with pytest.raises(ValueError, match="does not match"):
         load_champion_files(uri, dest=str(tmp_path / "download"))
 
@@ -303,9 +303,9 @@ def test_a_champion_folder_replaced_whole_by_a_consistent_other_model_is_refused
     best = min(two_roms, key=lambda n: two_roms[n][1])
     other = next(n for n in two_roms if n != best)
     swapped = 0
-    for stored in (tmp_path / "mlartifacts").rglob("pirom.pt"):
+    for stored in (tmp_path / "mlartifacts").rglob("weights.npz"):
         if PIROM.load(stored.parent).name == best:
-            for name in ("pirom.pt", "meta.json"):
+            for name in ("weights.npz", "meta.json"):
                 (stored.parent / name).write_bytes((two_roms[other][0] / name).read_bytes())
             assert PIROM.load(stored.parent).name == other  # a model that loads on its own
             swapped += 1

@@ -5,7 +5,7 @@ Each member's state (``ResidualNetwork.state_dict()`` as NumPy arrays) becomes, 
 float64 affine maps on the raw features ``RAW_FEATURES``: the input standardisation is folded into the first map
 (features a branch does not see get zero weights), the output de-standardisation into the last, and layers with no
 activation between them are multiplied into one map. The maps of all members and both branches are stacked, so a
-layer is one ``matmul`` on a ``(nets, rows, width)`` array whatever the number of members.
+layer is one ``matmul`` on a ``(members, 2, rows, width)`` array whatever the number of members.
 """
 
 from __future__ import annotations
@@ -79,8 +79,9 @@ def branch_maps(config: dict, scalers: dict, state: dict[str, np.ndarray]) -> li
 class Network:
     """The residual networks of one model or of K members (a seed ensemble), evaluated together.
 
-    ``members``: ``(config, scalers, state)`` per member; they must share depth, width, activation and
-    ``re_coupling`` (a seed ensemble's members do).
+    ``members``: ``(config, scalers, state)`` per member, ``state`` float64 arrays keyed as
+    ``ResidualNetwork.state_dict()``; they must share depth, width, activation and ``re_coupling`` (a seed
+    ensemble's members do).
     """
 
     def __init__(self, members: Sequence[tuple[dict, dict, dict[str, np.ndarray]]]):

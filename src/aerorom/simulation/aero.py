@@ -282,7 +282,7 @@ class RomAero(AeroModel):
 
     @classmethod
     def load(cls, model_dir: str | Path) -> RomAero:
-        """A folder holding one PI-ROM (meta.json + pirom.pt) or a seed ensemble of them (ensemble.json)."""
+        """A folder holding one PI-ROM (meta.json + weights.npz) or a seed ensemble of them (ensemble.json)."""
         model_dir = Path(model_dir)
         if not model_dir.is_dir():
             raise FileNotFoundError(f"ROM model folder {model_dir} not found: train it first (aerorom-train)")

@@ -169,7 +169,7 @@ def promote_champion(
     return champion
 
 
-#: Model-version tag holding the SHA-256 of the version's weights (``pirom.pt``), as its meta.json records it.
+#: Model-version tag holding the SHA-256 of the version's weights (``weights.npz``), as its meta.json records it.
 STATE_DIGEST_TAG = "state_sha256"
 
 
@@ -218,7 +218,7 @@ def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MO
             f"model version {version.version} of {registered_model}: the weights' digest {found} "
             f"does not match the registered {recorded}; the artifact was replaced after registration"
         )
-    return load_model(folders[0])  # PIROM.load verifies each pirom.pt against its meta.json's digest too
+    return load_model(folders[0])  # PIROM.load verifies each weights.npz against its meta.json's digest too
 
 
 def load_champion(tracking_uri: str, registered_model: str = REGISTERED_MODEL) -> Any:

@@ -95,7 +95,7 @@ def test_physics_and_iteration1_variants_train(make_cfg, tmp_path):
     for name, objective in (("physics", physics), ("iteration1", iteration1)):
         saved = json.loads((tmp_path / "metrics" / "train" / f"{name}.json").read_text())
         assert objective == pytest.approx(saved["val_objective"]) and objective > 0
-    assert PIROM.load(tmp_path / "models" / "physics").forward is None
+    assert PIROM.load(tmp_path / "models" / "physics").network is None
     assert PIROM.load(tmp_path / "models" / "iteration1").positive_drag is False
 
 

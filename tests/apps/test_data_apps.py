@@ -38,7 +38,7 @@ def test_tiny_pipeline_end_to_end(make_cfg, tmp_path, capsys):
         "NACA0012_Re500000_N9.pol",
         "NACA2412_Re1000000_N9.pol",
         "NACA2412_Re500000_N9.pol",
-        "xfoil_inputs.json",
+        "manifest.json",
     ]
     assert read_metrics(tmp_path / "metrics" / "data" / "tiny.json") == pytest.approx(generated)
 
@@ -146,11 +146,11 @@ def test_changed_xfoil_input_reruns_and_dropped_polars_are_removed(make_cfg, tmp
     base = ["dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]"]
     raw = tmp_path / "data" / "raw" / "tiny"
     assert data_app.main(make_cfg(*base))["polars_run"] == 2
-    record = json.loads((raw / "xfoil_inputs.json").read_text())
+    record = json.loads((raw / "manifest.json").read_text())
     assert sorted(record) == ["NACA0012_Re1000000_N9.pol", "NACA0012_Re500000_N9.pol"]
     assert data_app.main(make_cfg(*base))["polars_run"] == 0
     assert data_app.main(make_cfg(*base, "dataset.xfoil_iter=120"))["polars_run"] == 2  # new XFOIL input
-    assert json.loads((raw / "xfoil_inputs.json").read_text()) != record
+    assert json.loads((raw / "manifest.json").read_text()) != record
     assert data_app.main(make_cfg(*base, "dataset.xfoil_iter=120", "dataset.overwrite=true"))["polars_run"] == 2
 
     shrunk = data_app.main(

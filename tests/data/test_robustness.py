@@ -30,10 +30,13 @@ Issue 12 case -> test (module), for data files:
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import shutil
 import signal
 import time
+from pathlib import Path
 
 import pytest
 
@@ -48,6 +51,7 @@ from tests.helpers.processes import BIN, cli, spawn, wait_until
 from tests.helpers.xfoil import HANGS_ON_ALFA, NEVER_WRITES, fake_xfoil, leftovers, write
 
 pytestmark = pytest.mark.xfoil
+REPO = Path(__file__).resolve().parents[2]
 
 
 # ------------------------------------------------------------------------------------------------ polar files
@@ -260,41 +264,63 @@ def test_schema_rejects_unknown_and_mistyped_keys():
 
 
 # ------------------------------------------------------------------------------- the pipeline's raw files, kills
-def test_stale_raw_file_is_refused_unless_overwrite(make_cfg, tmp_path):
+def test_an_edited_raw_file_is_refused_by_prepare_and_regenerated_by_data(make_cfg, tmp_path):
     cfg = make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]")
     data_app.main(cfg)
     stale = tmp_path / "data" / "raw" / "tiny" / "NACA0012_Re500000_N9.pol"
+    original = stale.read_bytes()
     stale.write_text(stale.read_text().replace("0.500 e 6", "0.300 e 6"))
-    with pytest.raises(
-        ValueError, match="NACA0012_Re500000_N9.pol does not match.*Re 3e\\+05 != 5e\\+05.*overwrite=true"
-    ):
-        data_app.main(cfg)
-    assert (
-        data_app.main(
-            make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]", "dataset.overwrite=true")
-        )["polars_run"]
-        == 2
-    )
-    assert "0.500 e 6" in stale.read_text()
+    with pytest.raises(ValueError, match=rf"{stale.name}: differs from the polar XFOIL wrote.*run `aerorom-data`"):
+        prepare_app.main(cfg)
+    assert data_app.main(cfg)["polars_run"] == 1  # only the edited one
+    assert stale.read_bytes() == original  # XFOIL is deterministic: the same polar again
+    assert prepare_app.main(cfg)["polars"] == 2
 
 
-def test_truncated_existing_raw_file_names_file_line_and_the_fix(make_cfg, tmp_path):
+def test_truncated_existing_raw_file_is_regenerated_and_refused_before(make_cfg, tmp_path):
     cfg = make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]")
     data_app.main(cfg)
     raw = tmp_path / "data" / "raw" / "tiny" / "NACA0012_Re1000000_N9.pol"
     lines = raw.read_text().splitlines()
     raw.write_text("\n".join(lines[:-1] + [lines[-1][:25]]))
-    with pytest.raises(PolarFormatError, match=rf"{raw.name}, line {len(lines)}: .*dataset.overwrite=true"):
-        data_app.main(cfg)
-    with pytest.raises(PolarFormatError, match=rf"{raw.name}, line {len(lines)}: expected 9 values"):
+    with pytest.raises(ValueError, match=rf"{raw.name}: differs from the polar XFOIL wrote"):
         prepare_app.main(cfg)
+    assert data_app.main(cfg)["polars_run"] == 1 and len(parse_polar(raw)) == len(lines) - 12  # header: 12 lines
+
+
+def test_a_polar_cut_at_a_row_boundary_is_never_booked_as_not_converged(make_cfg, tmp_path):
+    """The issue's case: the last 10 rows of a committed paper polar dropped (in a copy of data/raw). The file still
+    parses; only the manifest's file digest tells it from a polar whose last angles did not converge."""
+    raw_copy = tmp_path / "raw"
+    shutil.copytree(REPO / "data" / "raw", raw_copy)
+    cut = raw_copy / "paper" / "NACA2412_Re500000_N9.pol"
+    original = cut.read_bytes()
+    cut.write_text("\n".join(cut.read_text().splitlines()[:-10]) + "\n")
+    assert len(parse_polar(cut)) == len(parse_polar(REPO / "data" / "raw" / "paper" / cut.name)) - 10
+
+    args = [f"paths.root={tmp_path}", f"paths.raw_dir={raw_copy}", "tracking=none", f"hydra.run.dir={tmp_path}/run"]
+    done = cli("prepare", *args, "dataset=paper", cwd=tmp_path)
+    assert done.returncode == 1 and not (tmp_path / "data" / "processed").exists()
+    assert done.stderr.splitlines()[0] == (
+        f"aerorom-prepare: error: {cut}: differs from the polar XFOIL wrote (digest in manifest.json): truncated "
+        f"or edited; run `aerorom-data` for dataset 'paper' to regenerate it"
+    )
+    regenerated = data_app.main(make_cfg("dataset=paper", f"paths.raw_dir={raw_copy}"))
+    assert (regenerated["polars_run"], regenerated["polars_skipped"]) == (1, 15)
+    assert cut.read_bytes() == original
+    prepared = prepare_app.main(make_cfg("dataset=paper", f"paths.raw_dir={raw_copy}"))
+    committed = json.loads((REPO / "metrics" / "prepare" / "paper.json").read_text())
+    assert prepared == committed  # every point back, none booked as not converged
 
 
 def test_corrupt_manifest_names_the_file(make_cfg, tmp_path):
     raw = tmp_path / "data" / "raw" / "tiny"
     raw.mkdir(parents=True)
-    (raw / "xfoil_inputs.json").write_text('{"a.pol": "x",\n')
-    with pytest.raises(ValueError, match=r"xfoil_inputs.json, line 2: not valid JSON"):
+    (raw / "manifest.json").write_text('{"a.pol": "x",\n')
+    with pytest.raises(ValueError, match=r"manifest.json, line 2: not valid JSON"):
+        data_app.main(make_cfg("dataset=tiny"))
+    (raw / "manifest.json").write_text('{"a.pol": "x"}\n')  # the old format (input digests only)
+    with pytest.raises(ValueError, match=r"manifest.json: expected a JSON object .*delete it"):
         data_app.main(make_cfg("dataset=tiny"))
 
 
@@ -323,5 +349,5 @@ def test_a_killed_generation_leaves_only_whole_polars_and_the_rerun_completes(tm
 
     done = cli("data", *args, "dataset.workers=2", cwd=tmp_path)  # workers is no XFOIL input: the same polars
     assert done.returncode == 0, done.stderr[-2000:]
-    assert len(list(raw.glob("*.pol"))) == 4 and leftovers(raw)[-1] == "xfoil_inputs.json"
+    assert len(list(raw.glob("*.pol"))) == 4 and leftovers(raw)[-1] == "manifest.json"
     assert all(len(parse_polar(p)) > 5 for p in raw.glob("*.pol"))

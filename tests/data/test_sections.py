@@ -78,8 +78,10 @@ def test_coordinate_airfoils_enter_the_input_digest_and_plain_codes_keep_theirs(
     # the paper dataset's XFOIL input is unchanged: its committed manifest still matches every job
     paper = to_schema(OmegaConf.load(REPO / "conf" / "dataset" / "paper.yaml"), DatasetConfig, "dataset")
     raw = REPO / "data" / "raw" / "paper"
-    manifest = json.loads((raw / "xfoil_inputs.json").read_text())
-    assert {j.out_path.name: xfoil.input_digest(j) for j in jobs(paper, raw)} == manifest
+    manifest = json.loads((raw / "manifest.json").read_text())
+    assert {j.out_path.name: xfoil.input_digest(j) for j in jobs(paper, raw)} == {
+        name: entry["input"] for name, entry in manifest.items()
+    }
 
 
 @pytest.mark.xfoil

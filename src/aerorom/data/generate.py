@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from dataclasses import dataclass, field
@@ -15,8 +16,9 @@ from aerorom.data.polars import PolarFormatError, parse_polar
 from aerorom.data.spec import DatasetConfig, jobs
 from aerorom.io import write_json
 
-#: Beside the raw polars: which XFOIL input produced each file (see :func:`generate`).
-MANIFEST_NAME = "xfoil_inputs.json"
+#: Beside the raw polars: per polar file, the digest of the XFOIL input that produced it and of the file XFOIL wrote
+#: (see :func:`generate`; :func:`aerorom.data.prepare.require_raw` refuses a polar that no longer matches).
+MANIFEST_NAME = "manifest.json"
 _RE_TOLERANCE = 5e-3  # XFOIL prints Re with 4 significant digits
 
 
@@ -50,22 +52,27 @@ class GenerateResult:
 def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = True) -> GenerateResult:
     """Run XFOIL for every polar of ``spec`` into ``raw_dir``, skipping polars that are already up to date.
 
-    ``raw_dir/xfoil_inputs.json`` records, per polar file, the digest of the XFOIL input that produced it; a
-    polar is re-run when its input changed (angles, Ncrit, ITER...), when it has no record, or always with
-    ``spec.overwrite``. A kept file must also still match the spec in its header, otherwise this fails and says
-    to re-run with ``dataset.overwrite=true``. Polar files of this dataset that the spec no longer lists are
-    removed, so the directory always holds exactly the spec's polars. Up to ``spec.max_failed_polars`` XFOIL
-    failures are tolerated (wide families contain sections XFOIL cannot solve at low Re); their raw file is
-    absent afterwards and :func:`prepare` reports them as missing. The polars run where ``spec.engine`` says
-    (:func:`run_jobs`); the engine is not part of any polar's input.
+    ``raw_dir/manifest.json`` records, per polar file, the SHA-256 of the XFOIL input that produced it and of the
+    file itself. A polar is re-run when its input changed (angles, Ncrit, ITER...), when its file differs from the
+    one recorded (truncated, edited: a polar cut at a row boundary still parses, so only its digest tells), when it
+    has no record, or always with ``spec.overwrite``. A kept file must also still match the spec in its header,
+    otherwise this fails and says to re-run with ``dataset.overwrite=true``. Polar files of this dataset that the
+    spec no longer lists are removed, so the directory always holds exactly the spec's polars. Up to
+    ``spec.max_failed_polars`` XFOIL failures are tolerated (wide families contain sections XFOIL cannot solve at
+    low Re); their raw file is absent afterwards and :func:`prepare` reports them as missing. The polars run where
+    ``spec.engine`` says (:func:`run_jobs`); the engine is not part of any polar's input.
     """
     raw_dir = Path(raw_dir)
     todo = jobs(spec, raw_dir)
-    record = _read_manifest(raw_dir)
+    record = read_manifest(raw_dir)
     pending = []
     for job in todo:
-        up_to_date = record.get(job.out_path.name) == xfoil.input_digest(job)
-        if job.out_path.exists() and up_to_date and not spec.overwrite:
+        entry = record.get(job.out_path.name, {})
+        up_to_date = job.out_path.exists() and entry.get("input") == xfoil.input_digest(job)
+        if up_to_date and entry.get("output") != file_digest(job.out_path):
+            print(f"regenerating {job.out_path}: it differs from the polar XFOIL wrote (truncated or edited)")
+            up_to_date = False
+        if up_to_date and not spec.overwrite:
             hint = "re-run with dataset.overwrite=true to regenerate it"
             try:
                 existing = parse_polar(job.out_path)
@@ -87,7 +94,7 @@ def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = T
         if orphan.name not in wanted:
             print(f"removing {orphan}: not a polar of dataset '{spec.name}' any more")
             orphan.unlink()
-    write_json(raw_dir / MANIFEST_NAME, {j.out_path.name: xfoil.input_digest(j) for j in todo if j.out_path.exists()})
+    write_manifest(raw_dir, [j for j in todo if j.out_path.exists()])
     return GenerateResult(paths=[j.out_path for j in todo], results=results, failures=failures)
 
 
@@ -102,8 +109,24 @@ def run_jobs(spec: DatasetConfig, jobs: list[xfoil.PolarJob], progress: bool = T
     return xfoil.run_polars(jobs, workers=spec.workers or None, progress=progress)
 
 
-def _read_manifest(raw_dir: Path) -> dict[str, str]:
-    path = raw_dir / MANIFEST_NAME
+def file_digest(path: str | os.PathLike) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def write_manifest(raw_dir: Path, done: list[xfoil.PolarJob]) -> Path:
+    """Record the XFOIL input and the file digest of each polar of ``done`` (files as they are now)."""
+    entries = {j.out_path.name: {"input": xfoil.input_digest(j), "output": file_digest(j.out_path)} for j in done}
+    return write_json(raw_dir / MANIFEST_NAME, entries)
+
+
+def read_manifest(raw_dir: str | os.PathLike) -> dict[str, dict[str, str]]:
+    """``raw_dir/manifest.json`` as {polar file: {"input": digest, "output": digest}}; {} if there is none."""
+    path = Path(raw_dir) / MANIFEST_NAME
     if not path.exists():
         return {}
     try:
@@ -113,8 +136,14 @@ def _read_manifest(raw_dir: Path) -> dict[str, str]:
             f"{path}, line {exc.lineno}: not valid JSON ({exc.msg}); delete it to regenerate "
             f"every polar of this dataset"
         ) from None
-    if not isinstance(record, dict):
-        raise ValueError(f"{path}: expected a JSON object {{polar file: input digest}}")
+    if not isinstance(record, dict) or not all(
+        isinstance(e, dict) and isinstance(e.get("input"), str) and isinstance(e.get("output"), str)
+        for e in record.values()
+    ):
+        raise ValueError(
+            f"{path}: expected a JSON object {{polar file: {{'input': digest, 'output': digest}}}}; delete it to "
+            f"regenerate every polar of this dataset"
+        )
     return record
 
 

@@ -11,7 +11,7 @@ import pandas as pd
 
 from aerorom.data import xfoil
 from aerorom.data.cleaning import DROP_REASONS, clean_polar, flag_outliers
-from aerorom.data.generate import check_raw
+from aerorom.data.generate import MANIFEST_NAME, check_raw, file_digest, read_manifest
 from aerorom.data.naca import naca4_params
 from aerorom.data.polars import parse_polar
 from aerorom.data.spec import DatasetConfig, jobs
@@ -59,8 +59,14 @@ def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
 
 
 def require_raw(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list:
-    """The spec's polar jobs whose raw file is absent; raises if more are missing than the spec tolerates."""
-    missing = [job for job in jobs(spec, raw_dir) if not job.out_path.exists()]
+    """The spec's polar jobs whose raw file is absent; raises if more are missing than the spec tolerates, or if a
+    present file is not the one ``aerorom-data`` recorded for the spec's XFOIL input (``manifest.json``).
+
+    A polar cut at a row boundary or edited still parses: without its digest, its lost angles would be booked as
+    not converged and the model trained on fewer points.
+    """
+    todo = jobs(spec, raw_dir)
+    missing = [job for job in todo if not job.out_path.exists()]
     if len(missing) > spec.max_failed_polars:
         names = ", ".join(j.out_path.name for j in missing[:5]) + (" ..." if len(missing) > 5 else "")
         raise FileNotFoundError(
@@ -68,6 +74,25 @@ def require_raw(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list:
             f"dataset.max_failed_polars={spec.max_failed_polars}; run `aerorom-data` for "
             f"dataset '{spec.name}' first"
         )
+    present = [job for job in todo if job not in missing]
+    manifest = Path(raw_dir) / MANIFEST_NAME
+    record = read_manifest(raw_dir)
+    if present and not record:
+        raise FileNotFoundError(
+            f"{manifest} not found: the polars' digests are unknown; run `aerorom-data` for dataset '{spec.name}'"
+        )
+    fix = f"run `aerorom-data` for dataset '{spec.name}' to regenerate it"
+    for job in present:
+        entry = record.get(job.out_path.name)
+        if entry is None:
+            raise ValueError(f"{job.out_path}: not recorded in {manifest.name}; {fix}")
+        if entry["input"] != xfoil.input_digest(job):
+            raise ValueError(f"{job.out_path}: made from another XFOIL input than dataset '{spec.name}' asks; {fix}")
+        if entry["output"] != file_digest(job.out_path):
+            raise ValueError(
+                f"{job.out_path}: differs from the polar XFOIL wrote (digest in {manifest.name}): truncated or "
+                f"edited; {fix}"
+            )
     return missing
 
 

@@ -35,6 +35,9 @@ hydra:
     dir: multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra:job.num}
   callbacks:
+    # The run dir (or sweep dir) must not be the filesystem root, checked before Hydra creates it (aerorom.apps).
+    output_guard:
+      _target_: aerorom.apps.OutputGuard
     # A multirun is one MLflow parent run; every job's tracked_run becomes its child (see aerorom.workflow.tracking.multirun).
     mlflow_parent:
       _target_: aerorom.workflow.tracking.multirun.MultirunParentCallback

@@ -41,6 +41,39 @@ def to_schema(node: Any, schema: type[T], where: str) -> T:
     return obj  # type: ignore[return-value]  # OmegaConf.to_object of a structured schema is a schema instance
 
 
+#: The primary config's top-level keys (conf/config.yaml: its groups and its own sections); any other is a typo or
+#: an injection such as ``+callbacks._target_=...`` and is refused by :func:`check_root_keys`.
+ROOT_KEYS = frozenset(
+    {
+        "paths",
+        "dataset",
+        "model",
+        "track",
+        "vehicle",
+        "controller",
+        "aero",
+        "sim",
+        "tracking",
+        "seed",
+        "experiment_name",
+        "iteration",
+        "evaluate",
+        "publish",
+        "compare",
+        "hydra",
+    }
+)
+
+
+def check_root_keys(cfg: DictConfig) -> None:
+    """Refuse a top-level key the primary config does not define, naming it."""
+    unknown = sorted(str(k) for k in cfg.keys() if k not in ROOT_KEYS)
+    if unknown:
+        raise ConfigError(
+            f"unknown config key '{unknown[0]}' at the top level (known: {', '.join(sorted(ROOT_KEYS - {'hydra'}))})"
+        )
+
+
 def validate(cfg: DictConfig, schemas: Mapping[str, type]) -> dict[str, Any]:
     """Validate several groups of ``cfg`` at once; returns {group: schema instance}."""
     out: dict[str, Any] = {}

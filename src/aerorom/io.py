@@ -1,4 +1,9 @@
-"""Atomic file output: a reader never sees a half-written file, and a crash never leaves one behind."""
+"""Atomic file output: a reader never sees a half-written file, and a crash never leaves one behind.
+
+A target that is a symbolic link is written through it: the link's target is replaced atomically and the link
+stays. A write that fails because its file system is full raises ``OSError(ENOSPC)`` naming the target, whatever
+the writer raised (torch's serializer reports a full disk as a position mismatch, without errno).
+"""
 
 from __future__ import annotations
 
@@ -15,19 +20,52 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+#: Free space below which a failed write is taken for a full file system [bytes]: a write that ran out of space
+#: leaves less than a block free, some file systems a few blocks
+FULL_BELOW_BYTES = 64 << 10
+
+
+def _through_links(target: str | os.PathLike) -> Path:
+    """``target``, or where it points if it is a symbolic link (so the link survives the write)."""
+    target = Path(target)
+    return target.resolve() if target.is_symlink() else target
+
+
+def disk_full(path: str | os.PathLike) -> bool:
+    """Whether the file system holding ``path`` has (almost) no space or no inodes left for this user."""
+    try:
+        st = os.statvfs(path)
+    except OSError:
+        return False
+    root = os.geteuid() == 0  # root may use the blocks reserved for it
+    blocks, inodes = (st.f_bfree, st.f_ffree) if root else (st.f_bavail, st.f_favail)
+    return blocks * st.f_frsize < FULL_BELOW_BYTES or (st.f_files > 0 and inodes == 0)
+
+
+def no_space(exc: BaseException, target: Path) -> OSError | None:
+    """``OSError(ENOSPC)`` naming ``target`` if writing it failed for want of space, else None."""
+    if (isinstance(exc, OSError) and exc.errno == errno.ENOSPC) or disk_full(target.parent):
+        return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(target))
+    return None
+
 
 @contextmanager
 def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``target``; move it over ``target`` only if the block succeeds."""
-    target = Path(target)
+    target = _through_links(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     tmp_path = Path(tmp)
-    os.chmod(tmp_path, 0o666 & ~umask())  # mkstemp makes 0600; outputs should get the user's usual mode
     try:
+        os.chmod(tmp_path, 0o666 & ~umask())  # mkstemp makes 0600; outputs should get the user's usual mode
         yield tmp_path
         os.replace(tmp_path, target)
+    except Exception as exc:
+        full = no_space(exc, target)  # checked before the partial file is removed: it holds the space
+        if full is None:
+            raise
+        raise full from exc
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
@@ -74,12 +112,20 @@ def pid_alive(pid: int) -> bool:
     return True
 
 
+def _remove(path: Path) -> None:
+    """Remove a staging entry: a folder with its contents, a file or a link (never what a link points to)."""
+    if path.is_symlink() or not path.is_dir():
+        path.unlink(missing_ok=True)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
 def _remove_stale_staging(target: Path) -> None:
-    """Staging folders of ``target`` left by a process that was killed mid-write (theirs name their pid)."""
+    """Staging entries of ``target`` left by a process that was killed mid-write (theirs name their pid)."""
     for path in target.parent.glob(f".{target.name}.*.tmp"):
         match = _STAGING.match(path.name)
         if match and match["name"] == target.name and not pid_alive(int(match["pid"])):
-            shutil.rmtree(path, ignore_errors=True)
+            _remove(path)
 
 
 @contextmanager
@@ -89,9 +135,12 @@ def atomic_folder(target: str | os.PathLike) -> Iterator[Path]:
     A reader sees the old folder or the new one, never a mix and never none: the two are swapped with
     ``renameat2(RENAME_EXCHANGE)`` where the system has it (else: old moved aside, new moved in, a moment without
     ``target``). A failed block leaves ``target`` as it was; the folders of a writer killed mid-way are removed by
-    the next write of the same target.
+    the next write of the same target. A ``target`` that is a link to a folder is saved into the folder it points
+    to (swapped beside it), so the link keeps pointing at the current contents.
     """
-    target = Path(target)
+    if Path(target).is_symlink():
+        _remove_stale_staging(Path(target))  # left beside the link by a writer that replaced links
+    target = _through_links(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     _remove_stale_staging(target)
     work = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.new-", suffix=".tmp", dir=target.parent))
@@ -101,15 +150,20 @@ def atomic_folder(target: str | os.PathLike) -> Iterator[Path]:
         if not target.exists():
             os.replace(work, target)
         elif _exchange(work, target):
-            shutil.rmtree(work, ignore_errors=True)  # now holds the old folder
+            _remove(work)  # now holds the old folder
         else:
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old-", suffix=".tmp", dir=target.parent))
             os.replace(target, old / target.name)
             os.replace(work, target)
-            shutil.rmtree(old, ignore_errors=True)
+            _remove(old)
+    except Exception as exc:
+        full = no_space(exc, target)  # checked before the staging folder is removed: it holds the space
+        if full is None:
+            raise
+        raise full from exc
     finally:
-        if work.exists():
-            shutil.rmtree(work, ignore_errors=True)
+        if work.exists() or work.is_symlink():
+            _remove(work)
 
 
 def umask() -> int:

@@ -6,16 +6,20 @@
 - The toy Hydra app (tests/helpers/tracking_app), the workflow tests' stand-in for a stage app: single runs,
   multiruns, Optuna sweeps (``hparams_search=rom_optuna``) on SQLite, and long runs to interrupt.
 - Sweep workers sharing one study on PostgreSQL and MLflow as a server (fixtures in tests/helpers/services.py).
+- ``small_disk`` / ``fill``: a real, small file system (tmpfs) to run out of space on.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import sqlite3
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import optuna
@@ -175,9 +179,10 @@ def wait_for_running(client: MlflowClient, experiment: str = "toy", timeout: flo
 
 
 # ------------------------------------------------------------------------------------------- sweeps on SQLite
-def sweep_args(root: Path, n_trials: int, *extra: str, sweep_dir: str = "") -> list[str]:
+def sweep_args(root: Path, n_trials: int, *extra: str, sweep_dir: str = "", fixed_dir: Path | None = None) -> list[str]:
     """``hparams_search=rom_optuna`` over the toy app, its study in ``<root>/optuna.db`` unless ``extra`` names
-    another; one sweep dir per call (``<root>/multirun/<sweep_dir><time>``)."""
+    another; one sweep dir per call (``<root>/multirun/<sweep_dir><time>``), or ``fixed_dir`` (a resumed sweep)."""
+    where = fixed_dir or f"{root}/multirun/{sweep_dir}${{now:%H-%M-%S-%f}}"
     return [
         sys.executable,
         str(APP),
@@ -186,14 +191,16 @@ def sweep_args(root: Path, n_trials: int, *extra: str, sweep_dir: str = "") -> l
         f"paths.root={root}",
         "hparams_search=rom_optuna",
         f"hydra.sweeper.n_trials={n_trials}",
-        f"hydra.sweep.dir={root}/multirun/{sweep_dir}${{now:%H-%M-%S-%f}}",
+        f"hydra.sweep.dir={where}",
         *extra,
     ]
 
 
-def run_sweep(root: Path, n_trials: int, *extra: str, check: bool = True) -> subprocess.CompletedProcess:
+def run_sweep(
+    root: Path, n_trials: int, *extra: str, check: bool = True, fixed_dir: Path | None = None
+) -> subprocess.CompletedProcess:
     done = subprocess.run(
-        sweep_args(root, n_trials, *extra),
+        sweep_args(root, n_trials, *extra, fixed_dir=fixed_dir),
         cwd=root,
         capture_output=True,
         text=True,
@@ -206,9 +213,9 @@ def run_sweep(root: Path, n_trials: int, *extra: str, check: bool = True) -> sub
     return done
 
 
-def start_sweep(root: Path, n_trials: int, *extra: str) -> subprocess.Popen:
+def start_sweep(root: Path, n_trials: int, *extra: str, fixed_dir: Path | None = None) -> subprocess.Popen:
     return subprocess.Popen(
-        sweep_args(root, n_trials, *extra),
+        sweep_args(root, n_trials, *extra, fixed_dir=fixed_dir),
         cwd=root,
         env=clean_env(),
         stdout=subprocess.DEVNULL,
@@ -305,3 +312,39 @@ def sweep_runs(server, name: str):
     parents = [r for r in runs if r.data.tags.get("stage") == "multirun"]
     children = [r for r in runs if r.data.tags.get("stage") == "toy"]
     return client, parents, children
+
+
+# ------------------------------------------------------------------------------------------------ a full disk
+@contextmanager
+def small_disk(path: Path, size: str = "4m") -> Iterator[Path]:
+    """A real file system of ``size`` mounted at ``path`` (tmpfs) for the block, unmounted after.
+
+    Mounting needs root, which CI and this project's test machines run as; elsewhere this fails saying so.
+    """
+    path.mkdir(parents=True, exist_ok=True)
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", f"size={size},mode=0777", "tmpfs", str(path)], capture_output=True, text=True
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"cannot mount a {size} tmpfs at {path} (the disk-full tests need root): {done.stderr}")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", "-l", str(path)], check=True, timeout=60)
+
+
+def fill(fs: Path) -> Path:
+    """Fill the file system holding folder ``fs`` to its last byte with one file; returns it (delete it to free)."""
+    filler = fs / ".filler"
+    fd = os.open(filler, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    try:
+        for chunk in (1 << 20, 1 << 16, 1 << 12, 1):
+            try:
+                while True:
+                    os.write(fd, b"\0" * chunk)
+            except OSError as exc:
+                if exc.errno != errno.ENOSPC:
+                    raise
+    finally:
+        os.close(fd)
+    return filler

@@ -39,10 +39,14 @@ tests/simulation/test_robustness.py (tracks, solver limits), tests/apps/test_rob
 
 from __future__ import annotations
 
+import json
+import random
 import signal
 import socket
+import sqlite3
 import subprocess
 import sys
+from pathlib import Path
 
 import optuna
 import pytest
@@ -52,6 +56,7 @@ from aerorom.rom import PIROM
 from aerorom.workflow.sweeps import HOST_ATTR, PID_ATTR, fail_orphaned_trials
 from aerorom.workflow.tracking.registry import load_champion_files
 from aerorom.workflow.tracking.runs import NullRun, tracked_run
+from aerorom.workflow.tracking.store import StoreError, check_sqlite_store
 from tests.helpers.processes import (
     ROM_SEARCH_SPACE,
     client_for,
@@ -62,12 +67,14 @@ from tests.helpers.processes import (
     run_sweep,
     run_toy,
     runs_of,
+    spawn,
     start_holding_run,
     start_sweep,
     start_workers,
     stop,
     study_at,
     sweep_runs,
+    toy_args,
     wait_all,
     wait_for_running,
     wait_until,
@@ -312,3 +319,105 @@ def test_a_champion_folder_replaced_whole_by_a_consistent_other_model_is_refused
     assert swapped >= 1
     with pytest.raises(ValueError, match="the artifact was replaced after registration"):
         load_champion_files(uri, dest=str(tmp_path / "download"))
+
+
+# ------------------------------------------------------------------------------ the store: damage, first use
+def _damaged_copy(tmp_path) -> Path:
+    """A real store (one toy run) with 16 KB of random bytes written into its middle."""
+    run_toy(tmp_path)
+    copy = tmp_path / "damaged.db"
+    data = bytearray((tmp_path / "mlflow.db").read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 16384] = random.Random(0).randbytes(16384)
+    copy.write_bytes(bytes(data))
+    with sqlite3.connect(copy) as con:
+        try:
+            verdict = con.execute("PRAGMA integrity_check").fetchone()[0]
+        except sqlite3.DatabaseError as exc:
+            verdict = str(exc)
+    assert verdict != "ok", "the random bytes missed every page in use"
+    return copy
+
+
+def test_a_damaged_store_is_refused_and_left_as_it_was(tmp_path):
+    copy = _damaged_copy(tmp_path)
+    before = copy.read_bytes()
+    cfg = compose_toy(tmp_path, f"tracking.uri=sqlite:///{copy}")
+    with pytest.raises(StoreError, match=rf"MLflow store {copy} is damaged .*restore it from a backup"):
+        with tracked_run(cfg, stage="toy"):
+            pytest.fail("the block ran on a damaged store")
+    assert copy.read_bytes() == before
+    assert check_sqlite_store(tmp_path / "mlflow.db") is None  # the original store still passes
+    assert [r.info.status for r in runs_of(client_for(tmp_path), "toy")] == ["FINISHED"]
+
+
+def test_a_file_that_is_no_database_is_refused_in_one_line(tmp_path):
+    notes = tmp_path / "notes.db"
+    notes.write_text("my notes, not a database\n" * 100)
+    cfg = compose_toy(tmp_path, f"tracking.uri=sqlite:///{notes}")
+    with pytest.raises(StoreError, match=rf"^MLflow store {notes} is not a SQLite database; restore"):
+        with tracked_run(cfg, stage="toy"):
+            pass
+    assert notes.read_text() == "my notes, not a database\n" * 100
+
+
+def test_three_apps_starting_together_on_a_new_store_all_log_their_run(tmp_path):
+    """The store does not exist yet: all three create it at once (MLflow's schema migrations raced before)."""
+    args = [toy_args(tmp_path, f"hydra.run.dir={tmp_path}/outputs/{i}", f"toy.x={i}") for i in range(3)]
+    procs = [spawn(a, tmp_path, stderr=subprocess.PIPE) for a in args]
+    errors = [p.communicate(timeout=300)[1].decode()[-2000:] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0, 0], errors
+    runs = runs_of(client_for(tmp_path), "toy")
+    assert sorted(r.data.params["toy.x"] for r in runs) == ["0", "1", "2"]
+    assert {r.info.status for r in runs} == {"FINISHED"}
+    assert check_sqlite_store(tmp_path / "mlflow.db") is None
+
+
+# ------------------------------------------------------------------------------ a sweep resumed into its dir
+def test_a_sweep_resumed_into_its_dir_keeps_every_finished_trials_folder(tmp_path):
+    """Ctrl-C mid-sweep, then the same sweep dir again: Hydra numbered the new jobs from 0 and wrote their models
+    and metrics over the earlier trials' folders; each folder is now its trial's number."""
+    sweep = tmp_path / "multirun" / "resumed"
+    proc = start_sweep(tmp_path, 40, "toy.sleep_s=0.4", fixed_dir=sweep)
+    try:
+        wait_until(lambda: completed_trials_readonly(tmp_path / "optuna.db") >= 2, "the sweep stored no two trials")
+    finally:
+        stop(proc, signal.SIGINT)
+    first = completed(study_at(tmp_path))
+
+    def folder(trial) -> dict[str, bytes]:
+        return {str(p.relative_to(sweep)): p.read_bytes() for p in (sweep / str(trial.number)).rglob("*.json")}
+
+    kept = {t.number: folder(t) for t in first}
+    assert all(kept.values()), kept  # each finished trial wrote its metrics into its own folder
+    run_sweep(tmp_path, 2, fixed_dir=sweep)
+    trials = completed(study_at(tmp_path))
+    assert len(trials) == len(first) + 2
+    assert {t.number: folder(t) for t in first} == kept  # untouched
+    for trial in trials:
+        (metrics,) = (sweep / str(trial.number) / "metrics" / "toy").glob("*.json")
+        assert json.loads(metrics.read_text())["objective"] == pytest.approx(trial.value)
+
+
+# ------------------------------------------------------------------------------ saving through a link
+def test_saving_through_a_linked_model_folder_updates_its_target_and_keeps_the_link(tmp_path, two_roms):
+    short, longer = (PIROM.load(two_roms[n][0]) for n in ("short", "longer"))
+    target = tmp_path / "store" / "iteration2"
+    short.save(target)
+    link = tmp_path / "models" / "iteration2"
+    link.parent.mkdir()
+    link.symlink_to(target, target_is_directory=True)
+    # a writer killed mid-save through the link left a staging link (its pid no longer exists)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait(timeout=60)
+    stale = link.parent / f".iteration2.{dead.pid}.new-x.tmp"
+    stale.symlink_to(tmp_path / "gone", target_is_directory=True)
+    stale_in_target = target.parent / f".iteration2.{dead.pid}.old-y.tmp"
+    stale_in_target.symlink_to(tmp_path / "gone", target_is_directory=True)
+
+    longer.save(link)
+    assert link.is_symlink() and link.resolve() == target.resolve()
+    assert PIROM.load(target).name == "longer" and PIROM.load(link).name == "longer"
+    assert not stale.is_symlink() and not stale_in_target.is_symlink()  # both stale entries removed
+    assert sorted(p.name for p in target.parent.iterdir()) == ["iteration2"]
+    assert sorted(p.name for p in link.parent.iterdir()) == ["iteration2"]

@@ -6,14 +6,20 @@ them what they share:
 
 - where the configs are: ``<checkout>/conf`` in a source checkout (so edits there apply), else the copy installed
   with the package (``pkg://aerorom.conf``), so a plain ``pip install .`` runs every app;
-- the execution whitelist: configs may instantiate only this project's own Hydra callback (and Hydra's plugins);
-  any other ``_target_`` (e.g. ``+hydra.callbacks.x._target_=os.system``) is refused before anything runs;
-- user errors (a bad config value, a missing input, a malformed file) print one line and exit 1; set
-  ``AEROROM_TRACEBACK=1`` (or ``hydra.verbose=true``) for the full traceback.
+- the execution whitelist: configs may instantiate only this project's own Hydra callbacks (and Hydra's plugins);
+  any other ``_target_`` (e.g. ``+hydra.callbacks.x._target_=os.system``) is refused before anything runs, and so
+  is an unknown top-level key (``+callbacks._target_=...``);
+- no output in the filesystem root: every folder an app writes into (paths, run and sweep dirs, artifacts) and
+  every file it writes (published metrics, the MLflow store) is checked before anything is written
+  (:func:`check_outputs`; the run and sweep dirs by :class:`OutputGuard`, before Hydra creates them);
+- user errors (a bad config value, a missing input, a malformed file, Hydra refusing an override or a target, a
+  full disk) print one line and exit 1, also when Hydra itself raises them; set ``AEROROM_TRACEBACK=1`` (or
+  ``hydra.verbose=true``) for the full traceback.
 """
 
 from __future__ import annotations
 
+import errno
 import functools
 import os
 import sys
@@ -23,16 +29,42 @@ from pathlib import Path
 from typing import Any
 
 import hydra
+from hydra.errors import HydraException
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
-#: Targets a config may instantiate: the multirun callback and the sweeps' sampler. Hydra's sweeper/launcher plugins
-#: are trusted internally by Hydra itself.
+from aerorom.config import check_root_keys
+
+#: Targets a config may instantiate: the output guard, the multirun callback, the sweeps' sampler and sweeper.
+#: Hydra's own sweeper/launcher plugins are trusted internally by Hydra itself.
 EXECUTION_WHITELIST = [
+    "aerorom.apps.OutputGuard",
     "aerorom.workflow.tracking.multirun.MultirunParentCallback",
     "aerorom.workflow.sweeps.ResumableTPESampler",
+    "aerorom.workflow.sweeps.RegisterTrialFolderSweeper",
 ]
 #: Errors a user causes and can fix from the message alone; anything else is a bug and keeps its traceback.
-USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, OSError, RuntimeError)
+USER_ERRORS: tuple[type[BaseException], ...] = (
+    ValueError,
+    OSError,
+    RuntimeError,
+    HydraException,  # an override Hydra cannot apply, a target outside the whitelist
+    OmegaConfBaseException,  # an interpolation that does not resolve
+)
+#: Folders and files an app may write (beside ``paths.root``, the MLflow store and Hydra's run and sweep dirs).
+WRITTEN_DIRS = (
+    "paths.data_dir",
+    "paths.raw_dir",
+    "paths.processed_dir",
+    "paths.models_dir",
+    "paths.reports_dir",
+    "paths.metrics_dir",
+    "publish.plots_dir",
+    "compare.out_dir",
+    "tracking.artifact_root",
+)
+WRITTEN_FILES = ("publish.metrics_file", "publish.trace_file", "compare.metrics_file")
 _SOURCE_CONF = Path(__file__).resolve().parents[3] / "conf"
 
 
@@ -59,13 +91,25 @@ if not OmegaConf.has_resolver("aerorom_app_help"):
     OmegaConf.register_resolver("aerorom_app_help", _app_help)
 
 
-def _wants_traceback() -> bool:
-    """Full traceback when asked, and always when called from Python (``main(cfg)``: the caller handles it)."""
-    if os.environ.get("AEROROM_TRACEBACK") or os.environ.get("HYDRA_FULL_ERROR") == "1":
+#: The user's own HYDRA_FULL_ERROR while a console script runs (it sets the variable so that Hydra re-raises)
+_user_full_error: str | None = None
+
+
+def _asked_for_traceback() -> bool:
+    """``AEROROM_TRACEBACK=1``, the user's ``HYDRA_FULL_ERROR=1`` or ``hydra.verbose=true``."""
+    full_error = _user_full_error if _user_full_error is not None else os.environ.get("HYDRA_FULL_ERROR")
+    if os.environ.get("AEROROM_TRACEBACK") or full_error == "1":
         return True
     from hydra.core.hydra_config import HydraConfig
 
-    return not HydraConfig.initialized() or bool(HydraConfig.get().verbose)
+    return HydraConfig.initialized() and bool(HydraConfig.get().verbose)
+
+
+def _wants_traceback() -> bool:
+    """Full traceback when asked, and always when called from Python (``main(cfg)``: the caller handles it)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    return _asked_for_traceback() or not HydraConfig.initialized()
 
 
 def check_root(cfg: DictConfig) -> Path:
@@ -82,23 +126,128 @@ def check_root(cfg: DictConfig) -> Path:
     return root
 
 
-def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[[], Any]:
-    """The console-script entry point of an app whose work is ``run(cfg)``."""
+def _refuse_root_output(key: str, value: object, is_dir: bool) -> None:
+    """A folder an app writes into must not be the filesystem root, nor may a file it writes sit directly in it."""
+    path = Path(str(value)).expanduser().resolve()
+    top = Path(path.anchor)
+    if path == top or (not is_dir and path.parent == top):
+        where = "is" if path == top else "writes into"
+        raise ValueError(f"{key}={value!r} {where} the filesystem root; point it at a project folder")
+
+
+def check_outputs(cfg: DictConfig) -> None:
+    """Every folder and file an app writes (:data:`WRITTEN_DIRS`, :data:`WRITTEN_FILES`, the SQLite MLflow store)
+    stays out of the filesystem root; unset keys (``null``, or absent in this app's config) are skipped."""
+    for keys, is_dir in ((WRITTEN_DIRS, True), (WRITTEN_FILES, False)):
+        for key in keys:
+            value = OmegaConf.select(cfg, key, default=None, throw_on_resolution_failure=False)
+            if value not in (None, ""):
+                _refuse_root_output(key, value, is_dir)
+    uri = str(OmegaConf.select(cfg, "tracking.uri", default="", throw_on_resolution_failure=False) or "")
+    if uri.startswith("sqlite:///") and OmegaConf.select(cfg, "tracking.enabled", default=False):
+        _refuse_root_output("tracking.uri", uri.removeprefix("sqlite:///"), is_dir=False)
+
+
+class OutputRefused(BaseException):
+    """:class:`OutputGuard`'s refusal. Hydra turns a callback's ``Exception`` into a warning and goes on; only a
+    ``BaseException`` stops the run. The console script prints it like any user error."""
+
+
+class OutputGuard(Callback):
+    """Hydra callback: the run dir (single run) or sweep dir (multirun) must not be the filesystem root, checked
+    before Hydra creates it and writes its ``.hydra/`` folder there."""
+
+    def _check(self, config: DictConfig, key: str) -> None:
+        from hydra.core.hydra_config import HydraConfig
+
+        HydraConfig.instance().set_config(config)  # what Hydra does next; ${hydra:job.name} in the dir needs it
+        try:
+            _refuse_root_output(key, OmegaConf.select(config, key), is_dir=True)
+        except ValueError as exc:
+            raise OutputRefused(exc) from None
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        self._check(config, "hydra.run.dir")
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        self._check(config, "hydra.sweep.dir")
+
+
+def _chain(exc: BaseException):
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        seen.add(id(link))
+        yield link
+        link = link.__cause__ or link.__context__
+
+
+def error_line(exc: BaseException) -> str | None:
+    """The one line an app prints for ``exc``: a full disk (anywhere in its chain) as ``no space left on device:
+    <path>``, a user error as its message on one line; None for a bug (it keeps its traceback)."""
+    for link in _chain(exc):
+        if isinstance(link, OSError) and link.errno == errno.ENOSPC:
+            return "no space left on device" + (f": {link.filename}" if link.filename else "")
+    if isinstance(exc, USER_ERRORS):
+        return " ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    return None
+
+
+def _report(name: str, exc: BaseException) -> None:
+    line = error_line(exc)
+    if line is None:
+        raise exc
+    print(f"{name}: error: {line}", file=sys.stderr)
+    print(f"{name}: (set AEROROM_TRACEBACK=1 for the full traceback)", file=sys.stderr)
+    sys.exit(1)
+
+
+def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[..., Any]:
+    """The console-script entry point of an app whose work is ``run(cfg)``.
+
+    ``main()`` (the console script) reports user errors in one line, also those Hydra raises before or around the
+    task (a refused target, an override it cannot apply, a sweep's search-space change): Hydra is asked to re-raise
+    instead of printing its own traceback. ``main(cfg)`` (from Python) raises them.
+    """
+    name = f"aerorom-{run.__module__.rsplit('.', 1)[-1]}"
 
     @functools.wraps(run)
     def task(cfg: DictConfig) -> Any:
         try:
+            check_root_keys(cfg)
             check_root(cfg)
+            check_outputs(cfg)
             return run(cfg)
-        except USER_ERRORS as exc:
+        except Exception as exc:
             if _wants_traceback():
                 raise
-            name = f"aerorom-{run.__module__.rsplit('.', 1)[-1]}"
-            print(f"{name}: error: {exc}", file=sys.stderr)
-            print(f"{name}: (set AEROROM_TRACEBACK=1 for the full traceback)", file=sys.stderr)
-            sys.exit(1)
+            _report(name, exc)
 
-    return hydra.main(config_path=conf_dir(), config_name="config", execution_whitelist=EXECUTION_WHITELIST)(task)
+    hydra_main = hydra.main(config_path=conf_dir(), config_name="config", execution_whitelist=EXECUTION_WHITELIST)(task)
+
+    @functools.wraps(run)
+    def main(cfg: DictConfig | None = None) -> Any:
+        global _user_full_error
+        if cfg is not None:
+            return hydra_main(cfg)
+        _user_full_error = os.environ.get("HYDRA_FULL_ERROR", "")
+        os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises; the one-line form is printed here
+        try:
+            return hydra_main()
+        except OutputRefused as refused:
+            _report(name, refused.args[0])
+        except Exception as exc:
+            if _asked_for_traceback():
+                raise
+            _report(name, exc)
+        finally:
+            if _user_full_error:
+                os.environ["HYDRA_FULL_ERROR"] = _user_full_error
+            else:
+                os.environ.pop("HYDRA_FULL_ERROR", None)
+            _user_full_error = None
+
+    return main
 
 
 def compose(*overrides: str) -> DictConfig:

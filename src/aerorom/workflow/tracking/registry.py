@@ -25,6 +25,7 @@ from aerorom.workflow.tracking._mlflow_compat import fluent_uri
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS, PYFUNC_INPUTS, REGISTERED_MODEL, resolve_tracking_uri
 from aerorom.workflow.tracking.provenance import in_multirun
 from aerorom.workflow.tracking.runs import MlflowRun, NullRun
+from aerorom.workflow.tracking.store import open_client
 
 OUTSIDE_DEFAULT = EnvelopePolicy._outside  # the served model refuses what PIROM.predict refuses
 
@@ -196,7 +197,7 @@ def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MO
     import mlflow
 
     uri = resolve_tracking_uri(tracking_uri)
-    client = mlflow.MlflowClient(tracking_uri=uri, registry_uri=uri)
+    client = open_client(uri)
     version = client.get_model_version_by_alias(registered_model, CHAMPION_ALIAS)
     recorded = (version.tags or {}).get(STATE_DIGEST_TAG)
     target = dest or tempfile.mkdtemp(prefix="aerorom-champion-")

@@ -37,6 +37,7 @@ from aerorom.workflow.tracking.config import (
     tracking_config,
 )
 from aerorom.workflow.tracking.provenance import job_label, parent_run_of_job, readable_run_name, run_tags
+from aerorom.workflow.tracking.store import disk_full_named, open_client
 
 _PARAM_CHUNK = 100  # MLflow accepts at most 100 params per batch request
 _METRIC_CHUNK = 1000
@@ -169,10 +170,9 @@ class MlflowRun:
 
 
 def client_for(tcfg: TrackingConfig) -> tuple[Any, str]:
-    from mlflow.tracking import MlflowClient
-
+    """A client on the configured store (checked, its schema created under a lock: :func:`.store.open_client`)."""
     uri = resolve_tracking_uri(tcfg.uri)
-    return MlflowClient(tracking_uri=uri, registry_uri=uri), uri
+    return open_client(uri), uri
 
 
 def experiment_id_for(client: Any, name: str, artifact_root: str, description: str | None = None) -> str:
@@ -220,6 +220,14 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
         return
     parent = parent_run_of_job()
     client, uri = client_for(tcfg)
+    with disk_full_named(uri, tcfg.artifact_root):
+        yield from _run(cfg, stage, run_name, tcfg, client, uri, parent)
+
+
+def _run(
+    cfg: DictConfig, stage: str, run_name: str | None, tcfg: TrackingConfig, client: Any, uri: str, parent: Any
+) -> Iterator[MlflowRun]:
+    """The body of :func:`tracked_run` once the store is open."""
     if parent is not None and parent.get("uri") == uri:
         experiment_id = parent["experiment_id"]  # children sit with their parent so the UI nests them
     else:
@@ -243,12 +251,21 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
             run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
             yield run
     except (KeyboardInterrupt, SystemExit):
-        client.set_terminated(run.run_id, "KILLED")
+        _end_failed(client, run.run_id, "KILLED")
         raise
     except BaseException:
-        client.set_terminated(run.run_id, "FAILED")
+        _end_failed(client, run.run_id, "FAILED")
         raise
     client.set_terminated(run.run_id, "FINISHED")
+
+
+def _end_failed(client: Any, run_id: str, status: str) -> None:
+    """End a run whose block failed; if the store itself fails now (a full disk), the block's error is the one to
+    report: the run stays RUNNING and the next start closes it as KILLED (:func:`close_orphaned_runs`)."""
+    try:
+        client.set_terminated(run_id, status)
+    except Exception:
+        pass
 
 
 #: Which process owns a RUNNING run, so a later start can tell an orphan (its process is gone) from a live run.

@@ -42,30 +42,32 @@ def disk_full(path: str | os.PathLike) -> bool:
     return blocks * st.f_frsize < FULL_BELOW_BYTES or (st.f_files > 0 and inodes == 0)
 
 
-def no_space(exc: BaseException, target: Path) -> OSError | None:
-    """``OSError(ENOSPC)`` naming ``target`` if writing it failed for want of space, else None."""
-    if (isinstance(exc, OSError) and exc.errno == errno.ENOSPC) or disk_full(target.parent):
-        return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(target))
-    return None
+@contextmanager
+def _space_named(target: Path) -> Iterator[None]:
+    """Inside the block, a failure for want of space raises ``OSError(ENOSPC)`` naming ``target``. Use it before
+    the partial output is removed: that output holds the space."""
+    try:
+        yield
+    except Exception as exc:
+        if not ((isinstance(exc, OSError) and exc.errno == errno.ENOSPC) or disk_full(target.parent)):
+            raise
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(target)) from exc
 
 
 @contextmanager
 def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``target``; move it over ``target`` only if the block succeeds."""
     target = _through_links(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
+    with _space_named(target):
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        os.close(fd)
     tmp_path = Path(tmp)
     try:
-        os.chmod(tmp_path, 0o666 & ~umask())  # mkstemp makes 0600; outputs should get the user's usual mode
-        yield tmp_path
-        os.replace(tmp_path, target)
-    except Exception as exc:
-        full = no_space(exc, target)  # checked before the partial file is removed: it holds the space
-        if full is None:
-            raise
-        raise full from exc
+        with _space_named(target):
+            os.chmod(tmp_path, 0o666 & ~umask())  # mkstemp makes 0600; outputs should get the user's usual mode
+            yield tmp_path
+            os.replace(tmp_path, target)
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
@@ -141,26 +143,25 @@ def atomic_folder(target: str | os.PathLike) -> Iterator[Path]:
     if Path(target).is_symlink():
         _remove_stale_staging(Path(target))  # left beside the link by a writer that replaced links
     target = _through_links(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale_staging(target)
-    work = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.new-", suffix=".tmp", dir=target.parent))
+    with _space_named(target):
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale_staging(target)
+        work = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.new-", suffix=".tmp", dir=target.parent))
     try:
-        os.chmod(work, 0o777 & ~umask())  # mkdtemp makes 0700; the folder gets the user's usual mode
-        yield work
-        if not target.exists():
-            os.replace(work, target)
-        elif _exchange(work, target):
-            _remove(work)  # now holds the old folder
-        else:
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old-", suffix=".tmp", dir=target.parent))
-            os.replace(target, old / target.name)
-            os.replace(work, target)
-            _remove(old)
-    except Exception as exc:
-        full = no_space(exc, target)  # checked before the staging folder is removed: it holds the space
-        if full is None:
-            raise
-        raise full from exc
+        with _space_named(target):
+            os.chmod(work, 0o777 & ~umask())  # mkdtemp makes 0700; the folder gets the user's usual mode
+            yield work
+            if not target.exists():
+                os.replace(work, target)
+            elif _exchange(work, target):
+                _remove(work)  # now holds the old folder
+            else:
+                old = Path(
+                    tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old-", suffix=".tmp", dir=target.parent)
+                )
+                os.replace(target, old / target.name)
+                os.replace(work, target)
+                _remove(old)
     finally:
         if work.exists() or work.is_symlink():
             _remove(work)

@@ -23,6 +23,9 @@ Issue 12 case -> test (module), for the apps:
 
 from __future__ import annotations
 
+import os
+import sqlite3
+from contextlib import closing
 from pathlib import Path
 
 import pytest
@@ -30,8 +33,11 @@ from hydra.errors import ConfigCompositionException, MissingConfigException
 
 from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError, validate
+from aerorom.metrics_files import read_metrics
 from aerorom.rom.config import ModelConfig
-from tests.helpers.processes import cli
+from aerorom.rom.ensemble import load_model
+from aerorom.workflow.tracking.store import check_sqlite_store
+from tests.helpers.processes import cli, fill, small_disk
 from tests.helpers.sim import REPO, TRACKS_DIR, sim_overrides
 
 
@@ -79,8 +85,74 @@ def test_a_config_cannot_instantiate_targets_outside_the_whitelist(tmp_path):
         f"+hydra.callbacks.x.self={target}",
         cwd=tmp_path,
     )
-    assert done.returncode != 0 and "not in the Hydra execution whitelist" in done.stderr
+    assert done.returncode == 1 and "error: Target 'pathlib.Path.touch' is not in the Hydra execution whitelist" in (
+        done.stderr
+    )
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 2, done.stderr
     assert not target.exists()
+
+
+def test_an_unknown_top_level_key_is_refused_naming_it(tmp_path):
+    done = cli(
+        "train", f"paths.root={tmp_path}", "+callbacks._target_=os.system", "+callbacks.command=touch x", cwd=tmp_path
+    )
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert done.stderr.splitlines()[0].startswith(
+        "aerorom-train: error: unknown config key 'callbacks' at the top level"
+    )
+    assert "Traceback" not in done.stderr and not (tmp_path / "x").exists()
+
+
+def test_a_changed_search_space_on_resume_is_one_line(tmp_path):
+    sweep = [
+        "-m",
+        f"paths.root={tmp_path}",
+        f"paths.tracks_dir={TRACKS_DIR}",
+        f"aero.table_csv={REPO / 'data' / 'processed' / 'wing' / 'all.csv'}",
+        "tracking=none",
+        "aero=physics",
+        "track=circle",
+        "hparams_search=controller_optuna",
+        "hydra.sweeper.n_trials=1",
+        f"hydra.sweep.dir={tmp_path}/sweep",
+    ]
+    first = cli("simulate", *sweep, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    done = cli("simulate", *sweep, "controller.w_drag=interval(1.0,50.0)", cwd=tmp_path)
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    errors = [line for line in done.stderr.splitlines() if "aerorom-simulate:" in line]
+    assert len(errors) == 2 and "searched controller.w_drag over" in errors[0], done.stderr[-2000:]
+    assert "hydra.sweeper.study_name=<new name>" in errors[0]
+
+
+@pytest.mark.parametrize(
+    "app, override",
+    [
+        ("train", "paths.models_dir=/"),
+        ("train", "paths.metrics_dir=/"),
+        ("simulate", "publish.metrics_file=/x.json"),
+        ("simulate", "publish.plots_dir=/"),
+        ("simulate", "tracking.uri=sqlite:////aerorom-mlflow.db"),
+        ("train", "tracking.artifact_root=/"),
+        ("train", "hydra.run.dir=/"),
+    ],
+)
+def test_no_output_lands_in_the_filesystem_root(tmp_path, app, override):
+    before = sorted(os.listdir("/"))
+    done = cli(app, f"paths.root={tmp_path}", override, cwd=tmp_path)
+    key = override.split("=", 1)[0]
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert f"error: {key}=" in done.stderr and "the filesystem root" in done.stderr, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 2, done.stderr
+    assert sorted(os.listdir("/")) == before  # nothing written there: no model, metrics, timing/, store, .hydra
+    assert not (tmp_path / "mlflow.db").exists()  # refused before the store was opened
+
+
+def test_a_sweep_dir_in_the_filesystem_root_is_refused(tmp_path):
+    done = cli("train", "-m", f"paths.root={tmp_path}", "hydra.sweep.dir=/", "seed=1,2", cwd=tmp_path)
+    assert done.returncode == 1 and "error: hydra.sweep.dir='/' is the filesystem root" in done.stderr
+    assert not Path("/0").exists() and not Path("/.mlflow_parent_run.json").exists()
+    assert not (tmp_path / "mlflow.db").exists()
 
 
 def test_every_app_help_says_what_it_does_and_prints_no_warning(tmp_path):
@@ -173,3 +245,90 @@ def test_a_car_without_power_gets_an_error_not_a_lap_time(tmp_path):
     assert "error: the car stops at s=" in done.stderr and "not enough power" in done.stderr
     assert "Traceback" not in done.stderr and not done.stdout.strip()  # no metrics line
     assert not (tmp_path / "run" / "metrics.json").exists() and not (tmp_path / "metrics").exists()
+
+
+# ------------------------------------------------------------------------------------------------ a full disk
+def test_a_full_model_folder_is_named_and_the_previous_model_and_metrics_survive(tmp_path):
+    with small_disk(tmp_path / "disk", "2m") as disk:
+        args = [
+            f"paths.root={tmp_path}",
+            f"paths.processed_dir={REPO / 'data' / 'processed'}",
+            f"paths.models_dir={disk}/models",
+            f"paths.metrics_dir={disk}/metrics",
+            "tracking=none",
+            "model.epochs=5",
+            "model.width=8",
+            f"hydra.run.dir={tmp_path}/run",
+        ]
+        first = cli("train", *args, cwd=tmp_path)
+        assert first.returncode == 0, first.stderr[-2000:]
+        model, metrics = disk / "models" / "iteration2", disk / "metrics" / "train" / "iteration2.json"
+        saved = {p.name: p.read_bytes() for p in model.iterdir()}
+        scores = read_metrics(metrics)
+        filler = fill(disk)
+        done = cli("train", *args, "seed=7", cwd=tmp_path)
+        filler.unlink()
+        assert done.returncode == 1, done.stderr[-2000:]
+        errors = [line for line in done.stderr.splitlines() if line.startswith("aerorom-train:")]  # not the bar
+        assert errors[0] == f"aerorom-train: error: no space left on device: {model}", done.stderr[-2000:]
+        assert "Traceback" not in done.stderr and len(errors) == 2, done.stderr[-2000:]
+        assert {p.name: p.read_bytes() for p in model.iterdir()} == saved  # the previous model, whole
+        assert load_model(model).metrics["val_objective"] == pytest.approx(scores["val_objective"])  # digest checked
+        assert read_metrics(metrics) == scores
+        assert sorted(p.name for p in (disk / "models").iterdir()) == ["iteration2"]  # no staging folder left
+
+
+def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_path):
+    with small_disk(tmp_path / "disk", "8m") as disk:
+        store = disk / "mlflow.db"
+        args = [
+            f"paths.root={tmp_path}",
+            f"paths.tracks_dir={TRACKS_DIR}",
+            f"aero.table_csv={REPO / 'data' / 'processed' / 'wing' / 'all.csv'}",
+            "aero=physics",
+            "track=circle",
+            "sim.method=qss",
+            f"tracking.uri=sqlite:///{store}",
+        ]
+        first = cli("simulate", *args, f"hydra.run.dir={tmp_path}/run1", cwd=tmp_path)
+        assert first.returncode == 0, first.stderr[-2000:]
+        lap = read_metrics(tmp_path / "run1" / "metrics.json")
+        filler = fill(disk)
+        done = cli("simulate", *args, f"hydra.run.dir={tmp_path}/run2", cwd=tmp_path)
+        filler.unlink()
+        assert done.returncode == 1, done.stderr[-3000:]
+        errors = [line for line in done.stderr.splitlines() if line.startswith("aerorom-simulate:")]
+        assert errors[0] == f"aerorom-simulate: error: no space left on device: {store}", done.stderr[-3000:]
+        assert "Traceback" not in done.stderr and len(errors) == 2, done.stderr[-3000:]
+        check_sqlite_store(store)  # the store still passes SQLite's check, its runs readable
+        with closing(sqlite3.connect(store)) as con:
+            runs = con.execute("SELECT run_uuid, status FROM runs").fetchall()
+            (run_id,) = [r for r, status in runs if status == "FINISHED"]
+            (logged,) = con.execute(
+                "SELECT value FROM latest_metrics WHERE run_uuid = ? AND key = 'lap_time_s'", (run_id,)
+            ).fetchone()
+        assert logged == pytest.approx(lap["lap_time_s"])
+        assert read_metrics(tmp_path / "run1" / "metrics.json") == lap
+
+
+def test_a_store_that_is_no_database_stops_the_app_in_one_line(tmp_path):
+    notes = tmp_path / "notes.db"
+    notes.write_text("not a database\n" * 100)
+    done = cli(
+        "simulate",
+        f"paths.root={tmp_path}",
+        f"paths.tracks_dir={TRACKS_DIR}",
+        f"aero.table_csv={REPO / 'data' / 'processed' / 'wing' / 'all.csv'}",
+        "aero=physics",
+        "track=circle",
+        "sim.method=qss",
+        f"tracking.uri=sqlite:///{notes}",
+        f"hydra.run.dir={tmp_path}/run",
+        cwd=tmp_path,
+    )
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr[-3000:]
+    assert done.stderr.splitlines()[0] == (
+        f"aerorom-simulate: error: MLflow store {notes} is not a SQLite database; restore it from a backup, or point "
+        f"tracking.uri at another store"
+    )
+    assert notes.read_text() == "not a database\n" * 100 and not (tmp_path / "run" / "metrics.json").exists()

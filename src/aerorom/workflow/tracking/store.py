@@ -9,13 +9,15 @@ creating a new store at once do not race, and a full disk is named.
   exclusive ``fcntl.flock`` on ``<store>.lock`` beside the file, so the second waits and then finds the tables.
 - *A full disk* surfaced as a SQLAlchemy ``OperationalError`` inside an ``MlflowException``;
   :func:`disk_full_named` turns it into ``OSError(ENOSPC)`` naming the store (and an artifact copy's failure
-  naming the artifact folder), which the apps print as one line.
+  naming the artifact folder), which the apps print as one line; MLflow's own log record of it (the whole
+  SQLAlchemy traceback) is dropped, since the error is reported anyway (its chain holds the same traceback).
 """
 
 from __future__ import annotations
 
 import errno
 import fcntl
+import logging
 import os
 import sqlite3
 from collections.abc import Iterator
@@ -69,6 +71,17 @@ def store_lock(db: Path) -> Iterator[None]:
         os.close(fd)  # closing the descriptor releases the lock
 
 
+class _FullDiskReportedByCaller(logging.Filter):
+    """Drops MLflow's ERROR record of a full disk: the exception itself reaches the app (see the module doc)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return _SQLITE_FULL not in record.getMessage() and (exc is None or disk_full(exc, "") is None)
+
+
+_MLFLOW_DB_LOGGER = "mlflow.store.db.utils"
+
+
 def open_client(uri: str) -> Any:
     """An ``MlflowClient`` on ``uri`` (tracking and registry); a SQLite store is checked and its schema created or
     upgraded under :func:`store_lock`."""
@@ -77,6 +90,9 @@ def open_client(uri: str) -> Any:
     db = sqlite_path(uri)
     if db is None:
         return MlflowClient(tracking_uri=uri, registry_uri=uri)
+    mlflow_log = logging.getLogger(_MLFLOW_DB_LOGGER)
+    if not any(isinstance(f, _FullDiskReportedByCaller) for f in mlflow_log.filters):
+        mlflow_log.addFilter(_FullDiskReportedByCaller())
     with disk_full_named(uri), store_lock(db):
         if uri not in _checked:
             check_sqlite_store(db)

@@ -27,6 +27,7 @@ from hydra import compose, initialize_config_dir
 from mlflow.tracking import MlflowClient
 
 from aerorom.apps import conf_dir
+from aerorom.workflow.tracking.store import open_client
 
 BIN = Path(sys.executable).parent
 APP_CONF = Path(__file__).resolve().parent / "tracking_app"
@@ -151,8 +152,9 @@ def compose_toy(root: Path, *overrides: str):
 
 
 def client_for(root: Path) -> MlflowClient:
-    uri = f"sqlite:///{root}/mlflow.db"
-    return MlflowClient(tracking_uri=uri, registry_uri=uri)
+    """A client on the toy's store, opened as the apps open it (under the store's lock: a test polling a store that
+    an app is creating would otherwise race it to MLflow's schema migrations)."""
+    return open_client(f"sqlite:///{root}/mlflow.db")
 
 
 def runs_of(client: MlflowClient, experiment: str):

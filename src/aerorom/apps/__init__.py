@@ -42,7 +42,7 @@ EXECUTION_WHITELIST = [
     "aerorom.apps.OutputGuard",
     "aerorom.workflow.tracking.multirun.MultirunParentCallback",
     "aerorom.workflow.sweeps.ResumableTPESampler",
-    "aerorom.workflow.sweeps.RegisterTrialFolderSweeper",
+    "aerorom.workflow.sweeps.RegisterTrialFolderOptunaSweeper",
 ]
 #: Errors a user causes and can fix from the message alone; anything else is a bug and keeps its traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (

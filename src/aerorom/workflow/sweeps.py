@@ -17,9 +17,9 @@ Hydra's Optuna sweeper builds its sampler from the config (``hydra.sweeper.sampl
 
 And one fault of Hydra's Optuna sweeper: it numbers a sweep's jobs from 0 on every invocation, so a sweep resumed
 into the same ``hydra.sweep.dir`` wrote its first trials' models and metrics over those of the earlier trials
-(``<sweep dir>/0``, ``1``...). :class:`TrialFolderSweeper` names each job's folder by its Optuna trial number
+(``<sweep dir>/0``, ``1``...). :class:`TrialFolderOptunaSweeper` names each job's folder by its Optuna trial number
 instead, which no later trial of the study reuses. Hydra finds sweepers only among installed plugins; the sweep
-configs (conf/hparams_search) also set the callback :class:`RegisterTrialFolderSweeper`, which registers it before
+configs (conf/hparams_search) also set the callback :class:`RegisterTrialFolderOptunaSweeper`, which registers it before
 the multirun instantiates its sweeper.
 """
 
@@ -131,7 +131,7 @@ class _TrialFolderImpl(OptunaSweeperImpl):
         return [(*job, f"hydra.sweep.subdir={trial.number}") for job, trial in zip(overrides, trials)]
 
 
-class TrialFolderSweeper(OptunaSweeper):
+class TrialFolderOptunaSweeper(OptunaSweeper):
     """Hydra's Optuna sweeper with each job's folder named by its trial number (see the module docstring); the
     same parameters as ``hydra/sweeper=optuna``."""
 
@@ -152,9 +152,9 @@ class TrialFolderSweeper(OptunaSweeper):
         self.sweeper.custom_search_space_extender = plain.custom_search_space_extender
 
 
-class RegisterTrialFolderSweeper(Callback):
-    """Hydra callback: makes :class:`TrialFolderSweeper` a known sweeper plugin; a multirun calls its callbacks'
+class RegisterTrialFolderOptunaSweeper(Callback):
+    """Hydra callback: makes :class:`TrialFolderOptunaSweeper` a known sweeper plugin; a multirun calls its callbacks'
     ``on_multirun_start`` before it instantiates the sweeper."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        Plugins.instance().register(TrialFolderSweeper)
+        Plugins.instance().register(TrialFolderOptunaSweeper)

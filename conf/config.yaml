@@ -33,7 +33,8 @@ hydra:
     dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
     dir: multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S-%f}
-    subdir: ${hydra:job.num}
+    # the job number, or the next free one if an earlier (resumed) sweep's folder has it: never one folder twice
+    subdir: ${aerorom_job_folder:${hydra:sweep.dir},${hydra:job.num}}
   callbacks:
     # The run dir (or sweep dir) must not be the filesystem root, checked before Hydra creates it (aerorom.apps).
     output_guard:

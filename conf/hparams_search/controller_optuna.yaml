@@ -14,14 +14,7 @@ sim:
   compare_fixed: false
 
 hydra:
-  callbacks:
-    # makes the sweeper below known to Hydra before the multirun instantiates it
-    trial_folder_sweeper:
-      _target_: aerorom.workflow.sweeps.RegisterTrialFolderOptunaSweeper
   sweeper:
-    # Hydra's Optuna sweeper with each trial's job folder named <sweep dir>/<trial number>, so a sweep resumed into
-    # the same hydra.sweep.dir never writes over an earlier trial's folder (aerorom.workflow.sweeps)
-    _target_: aerorom.workflow.sweeps.TrialFolderOptunaSweeper
     direction: minimize
     storage: ${oc.env:OPTUNA_STORAGE,'sqlite:///${paths.root}/optuna.db'}
     study_name: controller_${controller.kind}_${track.name}_${model.name}

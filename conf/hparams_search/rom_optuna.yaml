@@ -25,14 +25,7 @@ paths:
   reports_dir: ${hydra:runtime.output_dir}/reports
 
 hydra:
-  callbacks:
-    # makes the sweeper below known to Hydra before the multirun instantiates it
-    trial_folder_sweeper:
-      _target_: aerorom.workflow.sweeps.RegisterTrialFolderOptunaSweeper
   sweeper:
-    # Hydra's Optuna sweeper with each trial's job folder named <sweep dir>/<trial number>, so a sweep resumed into
-    # the same hydra.sweep.dir never writes over an earlier trial's folder (aerorom.workflow.sweeps)
-    _target_: aerorom.workflow.sweeps.TrialFolderOptunaSweeper
     direction: minimize
     # Env OPTUNA_STORAGE (e.g. postgresql://user:pass@host/optuna) lets workers on many machines share the study.
     storage: ${oc.env:OPTUNA_STORAGE,'sqlite:///${paths.root}/optuna.db'}

@@ -167,6 +167,24 @@ def atomic_folder(target: str | os.PathLike) -> Iterator[Path]:
             _remove(work)
 
 
+def claim_numbered_folder(parent: str | os.PathLike, first: int) -> str:
+    """Create the first folder ``parent/<n>`` with ``n >= first`` that does not exist yet; returns its name ``n``.
+
+    ``os.mkdir`` either creates the folder or fails, so callers at the same time (the parallel jobs of one sweep) or
+    after one another (a sweep resumed into the same folder as the one it continues) never share a folder: a job
+    numbered 0 by a resumed sweep lands after the earlier sweep's folders instead of writing over its trial 0.
+    """
+    parent = Path(parent)
+    parent.mkdir(parents=True, exist_ok=True)
+    n = int(first)
+    while True:
+        try:
+            (parent / str(n)).mkdir()
+            return str(n)
+        except FileExistsError:
+            n += 1
+
+
 def umask() -> int:
     """The process's file-creation mask (read without changing it for longer than the call)."""
     mask = os.umask(0)

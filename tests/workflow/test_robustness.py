@@ -376,7 +376,7 @@ def test_three_apps_starting_together_on_a_new_store_all_log_their_run(tmp_path)
 # ------------------------------------------------------------------------------ a sweep resumed into its dir
 def test_a_sweep_resumed_into_its_dir_keeps_every_finished_trials_folder(tmp_path):
     """Ctrl-C mid-sweep, then the same sweep dir again: Hydra numbered the new jobs from 0 and wrote their models
-    and metrics over the earlier trials' folders; each folder is now its trial's number."""
+    and metrics over the earlier trials' folders; now every job claims a folder no earlier job had."""
     sweep = tmp_path / "multirun" / "resumed"
     proc = start_sweep(tmp_path, 40, "toy.sleep_s=0.4", fixed_dir=sweep)
     try:
@@ -385,18 +385,26 @@ def test_a_sweep_resumed_into_its_dir_keeps_every_finished_trials_folder(tmp_pat
         stop(proc, signal.SIGINT)
     first = completed(study_at(tmp_path))
 
-    def folder(trial) -> dict[str, bytes]:
-        return {str(p.relative_to(sweep)): p.read_bytes() for p in (sweep / str(trial.number)).rglob("*.json")}
+    def folders() -> dict[str, dict[str, bytes]]:
+        return {
+            job.name: {str(p.relative_to(job)): p.read_bytes() for p in job.rglob("*.json")}
+            for job in sweep.iterdir()
+            if job.is_dir() and job.name.isdigit()
+        }
 
-    kept = {t.number: folder(t) for t in first}
-    assert all(kept.values()), kept  # each finished trial wrote its metrics into its own folder
+    kept = {name: files for name, files in folders().items() if files}
+    assert len(kept) >= len(first)  # each finished trial wrote its metrics into a folder of its own
     run_sweep(tmp_path, 2, fixed_dir=sweep)
     trials = completed(study_at(tmp_path))
     assert len(trials) == len(first) + 2
-    assert {t.number: folder(t) for t in first} == kept  # untouched
-    for trial in trials:
-        (metrics,) = (sweep / str(trial.number) / "metrics" / "toy").glob("*.json")
-        assert json.loads(metrics.read_text())["objective"] == pytest.approx(trial.value)
+    after = folders()
+    assert {name: after[name] for name in kept} == kept  # the earlier trials' folders are untouched
+    objectives = sorted(
+        json.loads(metrics.read_text())["objective"]
+        for name in after
+        for metrics in (sweep / name / "metrics" / "toy").glob("*.json")
+    )
+    assert objectives == pytest.approx(sorted(t.value for t in trials))  # one folder per finished trial
 
 
 # ------------------------------------------------------------------------------ saving through a link

@@ -34,6 +34,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from aerorom import io
 from aerorom.config import check_root_keys
 
 #: Targets a config may instantiate: the output guard, the multirun callback, the sweeps' sampler and sweeper.
@@ -42,7 +43,6 @@ EXECUTION_WHITELIST = [
     "aerorom.apps.OutputGuard",
     "aerorom.workflow.tracking.multirun.MultirunParentCallback",
     "aerorom.workflow.sweeps.ResumableTPESampler",
-    "aerorom.workflow.sweeps.RegisterTrialFolderOptunaSweeper",
 ]
 #: Errors a user causes and can fix from the message alone; anything else is a bug and keeps its traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (
@@ -89,6 +89,10 @@ def _app_help(job_name: str) -> str:
 
 if not OmegaConf.has_resolver("aerorom_app_help"):
     OmegaConf.register_resolver("aerorom_app_help", _app_help)
+# a multirun job's folder under the sweep dir (hydra.sweep.subdir in conf/config.yaml): its job number, or the next
+# free one when a resumed sweep's earlier folders hold that number (io.claim_numbered_folder)
+if not OmegaConf.has_resolver("aerorom_job_folder"):
+    OmegaConf.register_new_resolver("aerorom_job_folder", lambda parent, num: io.claim_numbered_folder(parent, num))
 
 
 #: The user's own HYDRA_FULL_ERROR while a console script runs (it sets the variable so that Hydra re-raises)

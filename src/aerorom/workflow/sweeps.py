@@ -15,12 +15,10 @@ Hydra's Optuna sweeper builds its sampler from the config (``hydra.sweeper.sampl
 - *A changed search space* made Optuna fail deep inside with a raw message and left one more trial RUNNING. It is
   now refused up front, naming the parameter, its old and new ranges and the two ways out.
 
-And one fault of Hydra's Optuna sweeper: it numbers a sweep's jobs from 0 on every invocation, so a sweep resumed
-into the same ``hydra.sweep.dir`` wrote its first trials' models and metrics over those of the earlier trials
-(``<sweep dir>/0``, ``1``...). :class:`TrialFolderOptunaSweeper` names each job's folder by its Optuna trial number
-instead, which no later trial of the study reuses. Hydra finds sweepers only among installed plugins; the sweep
-configs (conf/hparams_search) also set the callback :class:`RegisterTrialFolderOptunaSweeper`, which registers it before
-the multirun instantiates its sweeper.
+Hydra's Optuna sweeper numbers a sweep's jobs from 0 on every invocation; a sweep resumed into the same
+``hydra.sweep.dir`` would write its first trials over the earlier trials' folders. The job folder
+(``hydra.sweep.subdir`` in conf/config.yaml) is therefore claimed with ``io.claim_numbered_folder``: the job's
+number, or the next one that no folder has yet.
 """
 
 from __future__ import annotations
@@ -31,11 +29,6 @@ import socket
 from typing import Any
 
 import optuna
-from hydra.core.plugins import Plugins
-from hydra.experimental.callback import Callback
-from hydra_plugins.hydra_optuna_sweeper._impl import OptunaSweeperImpl
-from hydra_plugins.hydra_optuna_sweeper.optuna_sweeper import OptunaSweeper
-from omegaconf import DictConfig
 from optuna.distributions import BaseDistribution
 from optuna.samplers import TPESampler
 from optuna.trial import FrozenTrial, TrialState
@@ -122,39 +115,3 @@ class ResumableTPESampler(TPESampler):
                     f"(hydra.sweeper.study_name=<new name>)"
                 )
         return super().sample_independent(study, trial, param_name, param_distribution)
-
-
-class _TrialFolderImpl(OptunaSweeperImpl):
-    def _configure_trials(self, trials: list[optuna.trial.Trial], *args: Any) -> list[tuple[str, ...]]:
-        overrides = super()._configure_trials(trials, *args)
-        # the job's folder under the sweep dir: its trial's number (a Hydra override, so every launcher honours it)
-        return [(*job, f"hydra.sweep.subdir={trial.number}") for job, trial in zip(overrides, trials)]
-
-
-class TrialFolderOptunaSweeper(OptunaSweeper):
-    """Hydra's Optuna sweeper with each job's folder named by its trial number (see the module docstring); the
-    same parameters as ``hydra/sweeper=optuna``."""
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        plain = self.sweeper
-        self.sweeper = _TrialFolderImpl(
-            plain.sampler,
-            plain.direction,
-            plain.storage,
-            plain.study_name,
-            plain.n_trials,
-            plain.n_jobs,
-            plain.max_failure_rate,
-            None,
-            plain.params,
-        )
-        self.sweeper.custom_search_space_extender = plain.custom_search_space_extender
-
-
-class RegisterTrialFolderOptunaSweeper(Callback):
-    """Hydra callback: makes :class:`TrialFolderOptunaSweeper` a known sweeper plugin; a multirun calls its callbacks'
-    ``on_multirun_start`` before it instantiates the sweeper."""
-
-    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        Plugins.instance().register(TrialFolderOptunaSweeper)

@@ -33,6 +33,8 @@ model:
 hydra:
   job:
     chdir: false
+  sweep:
+    subdir: ${aerorom_job_folder:${hydra:sweep.dir},${hydra:job.num}}  # as conf/config.yaml: never one folder twice
   callbacks:
     mlflow_parent:
       _target_: aerorom.workflow.tracking.multirun.MultirunParentCallback

@@ -42,7 +42,7 @@ hydra:
 # aerorom-evaluate (schema aerorom.rom.evaluation.EvaluateConfig): speed-benchmark sizes (tests make them small) and
 # the optional NeuralFoil comparison on the same test split.
 evaluate:
-  n_single: 20000
+  n_single: 2000
   n_batch: 100000
   repeats: 5
   xfoil_repeats: 3

@@ -221,6 +221,22 @@ def test_saturating_activations_stay_finite_and_quiet():
         np.testing.assert_allclose(got[0], reference_predict(rom, a, c, r)[0], rtol=1e-12, atol=1e-9)
 
 
+def test_the_exp_based_tanh_matches_numpys_everywhere_without_warnings():
+    rng = np.random.default_rng(3)
+    magnitudes = np.concatenate([np.geomspace(5e-324, 1.7e308, 20001), rng.uniform(0.0, 25.0, 20001), [0.0, 1.0]])
+    x = np.concatenate([magnitudes, -magnitudes, [np.inf, -np.inf, np.nan, -0.0]])
+    want = np.tanh(x)
+    with np.errstate(all="raise", under="ignore"):  # NumPy ignores underflow by default
+        got = fw.tanh(x, out=np.empty_like(x))
+    finite = np.isfinite(x)
+    assert np.max(np.abs(got[finite] - want[finite])) <= 4.5e-16  # two ulp of 1
+    assert np.array_equal(got[~finite], want[~finite], equal_nan=True)  # +-1 at +-inf, NaN at NaN
+    assert np.array_equal(np.signbit(got), np.signbit(want))  # -0 stays -0, every sign as np.tanh's
+    assert np.all(np.abs(got[~np.isnan(x)]) <= 1.0)
+    h = x.reshape(2, -1).copy()
+    assert fw.tanh(h, out=h) is h and np.array_equal(h.ravel(), got, equal_nan=True)  # in place, as the layers call it
+
+
 def test_memory_of_a_million_queries_is_bounded():
     rom = golden_rom()
     a, c, r = queries(1_000_000)

@@ -78,7 +78,8 @@ def run(cfg: DictConfig) -> dict:
             "lift_surface": plots.plot_lift_surface(rom, test_re),
             "prediction_time": plots.plot_speed(timing),
         }
-        paths += [save_figure(out / f"{key}.png", fig) for key, fig in figures.items()]
+        # the figures lay themselves out (constrained layout): no "tight" bounding box, which renders each twice
+        paths += [save_figure(out / f"{key}.png", fig, bbox_inches=None) for key, fig in figures.items()]
         write_metrics(Path(cfg.paths.metrics_dir) / "evaluate" / f"{name}.json", metrics)
         tracker.log_metrics(metrics)
         for path in paths:

@@ -18,10 +18,10 @@ from aerorom.rom.pirom import PIROM
 class EvaluateConfig:
     """Schema of the ``evaluate`` config node (speed benchmark sizes, NeuralFoil comparison)."""
 
-    n_single: int = 20000  # timed single queries per repeat
+    n_single: int = 2000  # timed single queries per repeat
     n_batch: int = 100000  # size of the timed batch
     repeats: int = 5  # timeit repeats (best is reported, median too)
-    xfoil_repeats: int = 3  # XFOIL runs per timing (median)
+    xfoil_repeats: int = 3  # cold XFOIL processes timed (median)
     neuralfoil: bool = True  # compare with NeuralFoil if installed (the `neuralfoil` extra)
 
     def __post_init__(self):

@@ -24,6 +24,21 @@ LOG_RE = RAW_FEATURES.index("log_re")
 CHUNK_ROWS = 1024
 
 
+def tanh(h: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``np.tanh(h)`` through ``exp`` by the exact identity ``tanh|h| = (1 - t) / (1 + t)``, ``t = exp(-2|h|)``,
+    with ``h``'s sign: NumPy's float64 ``exp`` costs a fraction of its ``tanh`` an element, and the activation, not
+    the matmul, sets a batch's cost. ``t`` is ``exp(-|h|)`` squared, so no product overflows for any finite ``h``;
+    ``copysign`` keeps -0 and NaN as ``np.tanh`` does, and +-inf give +-1. Absolute error within 2 ulp of 1."""
+    t = np.abs(h)
+    np.negative(t, out=t)
+    np.exp(t, out=t)
+    np.multiply(t, t, out=t)
+    num = np.subtract(1.0, t)
+    t += 1.0
+    np.divide(num, t, out=num)
+    return np.copysign(num, h, out=out)
+
+
 def _silu(h: np.ndarray, out: np.ndarray) -> np.ndarray:
     return np.multiply(h, expit(h), out=out)
 
@@ -37,7 +52,7 @@ def _relu(h: np.ndarray, out: np.ndarray) -> np.ndarray:
 
 
 #: The hidden activations as ``act(h, out)``; one per ``features.ACTIVATION_NAMES`` (as ``network.ACTIVATIONS``).
-ACTIVATIONS = {"tanh": np.tanh, "sigmoid": expit, "silu": _silu, "softplus": _softplus, "relu": _relu}
+ACTIVATIONS = {"tanh": tanh, "sigmoid": expit, "silu": _silu, "softplus": _softplus, "relu": _relu}
 
 
 def branch_maps(config: dict, scalers: dict, state: dict[str, np.ndarray]) -> list[list[tuple[np.ndarray, np.ndarray]]]:

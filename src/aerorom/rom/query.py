@@ -280,6 +280,12 @@ class EnvelopePolicy:
             return float(cl), float(cd)
         return cl, cd
 
+    def predict_inside(self, a: np.ndarray, c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(CL, CD) float arrays at queries a caller has already checked (:func:`check_query`) and moved inside
+        :attr:`envelope` (:func:`clip`), as the simulation's aero adapter does: no second check and no count in
+        :attr:`outside_count` (that caller counts its own)."""
+        return self._predict_checked(a, c, r)
+
     def _scalar_outside(self, alpha_deg: float, camber: float, re: float, outside: str | None) -> tuple[float, float]:
         """A float query outside the fast path's box (implausible, or outside the envelope), without the array
         path's set-up cost."""

@@ -65,9 +65,15 @@ def _median_run(repeats: int, measure: Callable[[Path], float]) -> float:
     return values[len(values) // 2]
 
 
+# Calls of the slow references per timing: a NeuralFoil call or an XFOIL sweep costs milliseconds to seconds, so a
+# handful of them gives its per-query time to a few per cent, which its ratio to the ROM's does not need finer.
+REFERENCE_CALLS = 5
+REFERENCE_REPEATS = 3
+
+
 def speed_benchmark(
     rom: Predictor,
-    n_single: int = 20000,
+    n_single: int = 2000,
     n_batch: int = 100000,
     repeats: int = 5,
     xfoil_repeats: int = 3,
@@ -77,7 +83,10 @@ def speed_benchmark(
 ) -> dict[str, float]:
     """ROM single-query latency and batched throughput vs XFOIL (cold process and per point in a sweep).
 
-    Same case for all (default NACA 2412, Re 1e6, alpha 5 deg). Speedups are XFOIL time / ROM time.
+    Same case for all (default NACA 2412, Re 1e6, alpha 5 deg). Speedups are XFOIL time / ROM time. The ROM's
+    figures are the best of ``repeats`` runs; XFOIL's cold query the median of ``xfoil_repeats`` processes, its
+    sweep point the mean over one sweep of ``sweep_alphas``; NeuralFoil's the best of :data:`REFERENCE_REPEATS`
+    runs of :data:`REFERENCE_CALLS` calls (a batch of up to 10,000 queries: one call).
     """
     case = dict(SPEED_CASE if case is None else case)
     a, c, r = float(case["alpha_deg"]), float(case["camber"]), float(case["re"])
@@ -97,7 +106,8 @@ def speed_benchmark(
         "rom_batch_size": float(n_batch),
     }
     cold = time_single_point(case["airfoil"], r, a, repeats=xfoil_repeats)
-    sweep = time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=xfoil_repeats)
+    # one sweep already times every one of its angles: its mean per point needs no repeat
+    sweep = time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=1)
     out.update(
         {
             "xfoil_query_ms": cold * 1e3,
@@ -112,13 +122,15 @@ def speed_benchmark(
 
         kulfan = kulfan_parameters(case["airfoil"])
         nf_single, _ = _per_call_seconds(
-            lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, model_size="xlarge"), 200, repeats
+            lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, model_size="xlarge"),
+            REFERENCE_CALLS,
+            REFERENCE_REPEATS,
         )
         nb = min(n_batch, 10000)
         nf_batch, _ = _per_call_seconds(
             lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=ab[:nb], Re=rb[:nb], model_size="xlarge"),
             1,
-            repeats,
+            REFERENCE_REPEATS,
         )
         out.update({"neuralfoil_query_us": nf_single * 1e6, "neuralfoil_batch_us_per_query": nf_batch / nb * 1e6})
     return out

@@ -308,7 +308,7 @@ class RomAero(AeroModel):
         return np.asarray(self.rom.in_envelope(alpha_deg, camber, re), dtype=bool)
 
     def _predict(self, a, c, r):
-        cl, cd = self.rom.predict(a, c, r, outside="clip")  # already clipped by coefficients(): a no-op guard
+        cl, cd = self.rom.predict_inside(a, c, r)  # checked and clipped by coefficients(): not checked again
         return np.asarray(cl, dtype=float), np.maximum(np.asarray(cd, dtype=float), 1e-5)
 
 

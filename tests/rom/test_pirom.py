@@ -101,6 +101,21 @@ def test_in_envelope_uses_training_ranges(rom, data):
     assert flags.tolist() == [True, False, False]
 
 
+def test_the_simulations_adapter_answers_what_predict_clip_answers_and_counts_nothing(rom):
+    from aerorom.simulation.aero import RomAero
+
+    aero = RomAero(rom)
+    a, c = np.meshgrid(np.linspace(-20.0, 30.0, 11), np.linspace(-0.01, 0.08, 4), indexing="ij")
+    r = np.full(a.shape, 2e6)  # mostly outside: clipped by the adapter before the ROM is asked
+    want = rom.predict(a, c, r, outside="clip")
+    rom.outside_count = 0
+    got = aero.coefficients(a, c, r)
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], np.maximum(want[1], 1e-5))
+    assert rom.outside_count == 0  # the controller counts outside queries itself
+    assert aero.point(3.0, 0.02, 5e5) == pytest.approx(rom.predict(3.0, 0.02, 5e5), abs=1e-15)
+
+
 def test_save_load_round_trip(rom, tmp_path):
     rom.save(tmp_path / "m")
     loaded = PIROM.load(tmp_path / "m")

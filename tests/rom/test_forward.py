@@ -235,6 +235,9 @@ def test_the_exp_based_tanh_matches_numpys_everywhere_without_warnings():
     assert np.all(np.abs(got[~np.isnan(x)]) <= 1.0)
     h = x.reshape(2, -1).copy()
     assert fw.tanh(h, out=h) is h and np.array_equal(h.ravel(), got, equal_nan=True)  # in place, as the layers call it
+    small = x[:: x.size // (fw.EXP_TANH_MIN_SIZE // 2)]  # a single query's layer: np.tanh itself
+    assert small.size < fw.EXP_TANH_MIN_SIZE
+    assert np.array_equal(fw.tanh(small, out=np.empty_like(small)), np.tanh(small), equal_nan=True)
 
 
 def test_memory_of_a_million_queries_is_bounded():

@@ -22,13 +22,19 @@ RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE = RAW_FEATURES.index("log_re")
 # Rows per pass of a batch: a chunk's activations (nets x rows x width floats) stay a few MB whatever the batch size.
 CHUNK_ROWS = 1024
+#: Fewest values for which ``tanh`` goes through ``exp`` (measured break-even: about 150 values).
+EXP_TANH_MIN_SIZE = 256
 
 
 def tanh(h: np.ndarray, out: np.ndarray) -> np.ndarray:
     """``np.tanh(h)`` through ``exp`` by the exact identity ``tanh|h| = (1 - t) / (1 + t)``, ``t = exp(-2|h|)``,
     with ``h``'s sign: NumPy's float64 ``exp`` costs a fraction of its ``tanh`` an element, and the activation, not
     the matmul, sets a batch's cost. ``t`` is ``exp(-|h|)`` squared, so no product overflows for any finite ``h``;
-    ``copysign`` keeps -0 and NaN as ``np.tanh`` does, and +-inf give +-1. Absolute error within 2 ulp of 1."""
+    ``copysign`` keeps -0 and NaN as ``np.tanh`` does, and +-inf give +-1. Absolute error within 2 ulp of 1.
+    Below :data:`EXP_TANH_MIN_SIZE` values (a single query's layer) it is ``np.tanh`` itself: there NumPy's fixed
+    cost per call, not the per-value one, sets the price, and the identity takes eight calls to ``np.tanh``'s one."""
+    if h.size < EXP_TANH_MIN_SIZE:
+        return np.tanh(h, out=out)
     t = np.abs(h)
     np.negative(t, out=t)
     np.exp(t, out=t)

@@ -27,6 +27,7 @@ pytestmark = pytest.mark.xfoil
 REPO = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_tiny_pipeline_end_to_end(make_cfg, tmp_path, capsys):
     cfg = make_cfg("dataset=tiny")
     generated = data_app.main(cfg)
@@ -95,6 +96,7 @@ def test_committed_paper_data_is_what_prepare_makes_of_the_committed_raw(make_cf
     assert 450 <= len(result.tables["train"]) + len(result.tables["val"]) <= 492
 
 
+@pytest.mark.slow
 def test_cli_logs_to_real_mlflow(tmp_path):
     """The console script as users run it, tracking into a SQLite MLflow store under tmp."""
     env = {k: v for k, v in os.environ.items() if k not in ("MLFLOW_TRACKING_URI", "AEROROM_XFOIL")}
@@ -118,6 +120,7 @@ def test_cli_logs_to_real_mlflow(tmp_path):
     assert by_stage["prepare"].data.params["dataset.name"] == "tiny"
 
 
+@pytest.mark.slow
 def test_tolerated_xfoil_failures_are_reported_as_missing_polars(make_cfg, tmp_path, monkeypatch):
     base = ["dataset=tiny", "dataset.re=[5e5,1e6]"]
     data_app.main(make_cfg(*base, "dataset.airfoils=[NACA0012]"))  # real XFOIL: these two polars exist
@@ -142,6 +145,7 @@ def test_tolerated_xfoil_failures_are_reported_as_missing_polars(make_cfg, tmp_p
         prepare_app.main(make_cfg(*wider))
 
 
+@pytest.mark.slow
 def test_changed_xfoil_input_reruns_and_dropped_polars_are_removed(make_cfg, tmp_path):
     base = ["dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]"]
     raw = tmp_path / "data" / "raw" / "tiny"

@@ -33,7 +33,7 @@ from hydra.errors import ConfigCompositionException, MissingConfigException
 
 from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError, validate
-from aerorom.metrics_files import read_metrics
+from aerorom.workflow.metrics_files import read_metrics
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.ensemble import load_model
 from aerorom.workflow.tracking.store import check_sqlite_store
@@ -41,6 +41,7 @@ from tests.helpers.processes import cli, fill, small_disk
 from tests.helpers.sim import REPO, TRACKS_DIR, sim_overrides
 
 
+@pytest.mark.slow
 def test_a_bad_config_value_is_one_line_and_exit_1(tmp_path):
     done = cli("train", f"paths.root={tmp_path}", "model.width=-3", cwd=tmp_path)
     assert done.returncode == 1
@@ -49,11 +50,13 @@ def test_a_bad_config_value_is_one_line_and_exit_1(tmp_path):
     assert not (tmp_path / "mlflow.db").exists()
 
 
+@pytest.mark.slow
 def test_the_full_traceback_is_there_on_request(tmp_path):
     done = cli("train", f"paths.root={tmp_path}", "model.width=-3", cwd=tmp_path, AEROROM_TRACEBACK="1")
     assert done.returncode == 1 and "Traceback" in done.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("root", ["/", "/does/not/exist"])
 def test_a_root_that_is_not_a_project_is_refused_before_anything_is_written(tmp_path, root):
     done = cli("simulate", f"paths.root={root}", cwd=tmp_path)
@@ -61,6 +64,7 @@ def test_a_root_that_is_not_a_project_is_refused_before_anything_is_written(tmp_
     assert not Path("/mlflow.db").exists() and not Path("/mlartifacts").exists()
 
 
+@pytest.mark.slow
 def test_missing_inputs_fail_before_the_mlflow_store_is_created(tmp_path):
     for app, args in (
         ("simulate", ["track=sprint"]),
@@ -76,6 +80,7 @@ def test_missing_inputs_fail_before_the_mlflow_store_is_created(tmp_path):
         assert not (tmp_path / "mlartifacts").exists(), app
 
 
+@pytest.mark.slow
 def test_a_config_cannot_instantiate_targets_outside_the_whitelist(tmp_path):
     target = tmp_path / "pwned"
     done = cli(
@@ -155,6 +160,7 @@ def test_a_sweep_dir_in_the_filesystem_root_is_refused(tmp_path):
     assert not (tmp_path / "mlflow.db").exists()
 
 
+@pytest.mark.slow
 def test_every_app_help_says_what_it_does_and_prints_no_warning(tmp_path):
     for app in ("data", "prepare", "train", "evaluate", "simulate", "compare", "report"):
         done = cli(app, "--help", cwd=tmp_path)
@@ -164,6 +170,7 @@ def test_every_app_help_says_what_it_does_and_prints_no_warning(tmp_path):
         assert "Warning" not in done.stderr and "warn" not in done.stderr.lower(), (app, done.stderr)
 
 
+@pytest.mark.slow
 def test_app_modules_import_no_heavy_library_before_their_run():
     """What makes ``--help`` and a config error answer in about a second: importing an app (as its console script
     does before Hydra parses the command line) loads neither torch, MLflow, matplotlib nor the numba kernels."""
@@ -182,6 +189,7 @@ def test_app_modules_import_no_heavy_library_before_their_run():
     assert done.stdout.strip() == "", f"imported before run(): {done.stdout.strip()}"
 
 
+@pytest.mark.slow
 def test_a_root_that_is_a_file_is_refused_before_anything_is_written(tmp_path):
     (tmp_path / "docs").mkdir()
     root = tmp_path / "docs" / "notes.txt"
@@ -191,6 +199,7 @@ def test_a_root_that_is_a_file_is_refused_before_anything_is_written(tmp_path):
     assert [p.name for p in root.parent.iterdir()] == ["notes.txt"] and root.read_text() == "not a project\n"
 
 
+@pytest.mark.slow
 def test_bad_values_and_keys_fail_naming_them(make_cfg):
     with pytest.raises(ConfigError, match=r"model\.width must be >= 1, got -3"):
         validate(make_cfg("model.width=-3"), {"model": ModelConfig})
@@ -204,6 +213,7 @@ def test_bad_values_and_keys_fail_naming_them(make_cfg):
         make_cfg("experiment=iteration9")
 
 
+@pytest.mark.slow
 def test_a_real_app_stops_at_start_on_a_bad_override(tmp_path):
     done = cli("train", f"paths.root={tmp_path}", "tracking=none", "model.depth=99", cwd=tmp_path, timeout=120)
     assert done.returncode != 0
@@ -220,12 +230,14 @@ def test_a_real_app_stops_at_start_on_a_bad_override(tmp_path):
         ("sim.control_period_s=2.0", "sim.control_period_s"),
     ],
 )
+@pytest.mark.slow
 def test_bad_config_is_rejected_naming_the_key(make_cfg, tmp_path, override, message):
     cfg = make_cfg(*sim_overrides("aero=xfoil_table", override))
     with pytest.raises(ConfigError, match=message):
         simulate(cfg, str(tmp_path / "out"))
 
 
+@pytest.mark.slow
 def test_a_car_without_power_gets_an_error_not_a_lap_time(tmp_path):
     """The issue's command (the ODE solver's refusal: tests/simulation/test_robustness.py)."""
     done = cli(

@@ -34,6 +34,7 @@ def _write_dataset(root, name="tiny"):
     return df
 
 
+@pytest.mark.slow
 def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
     _write_dataset(tmp_path)
     cfg = make_cfg("dataset=tiny", "model=iteration2", "tracking=mlflow", *SMALL, *EVALUATE_SMALL)
@@ -88,6 +89,7 @@ def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
     assert stages["evaluate"].data.metrics["test_cl_mae"] == pytest.approx(metrics["test_cl_mae"])
 
 
+@pytest.mark.slow
 def test_physics_and_iteration1_variants_train(make_cfg, tmp_path):
     _write_dataset(tmp_path)
     physics = train_app.main(make_cfg("dataset=tiny", "model=physics"))
@@ -110,6 +112,7 @@ def test_bad_config_and_missing_inputs_are_clear(make_cfg, tmp_path):
         evaluate_app.main(make_cfg("dataset=tiny"))
 
 
+@pytest.mark.slow
 def test_wing_seed_ensemble_trains_then_the_distilled_wing_model_from_it(make_cfg, tmp_path):
     _write_dataset(tmp_path)
     small = ["model.width=8", "model.depth=2", "model.epochs=20", "model.lbfgs_steps=5", "model.eval_every=5"]

@@ -19,6 +19,7 @@ from aerorom.workflow.metrics_files import read_metrics
 from tests.helpers.sim import REPO, rom_dir, sim_overrides
 
 
+@pytest.mark.slow
 def test_simulate_writes_metrics_trace_and_plots(make_cfg, tmp_path):
     cfg = make_cfg(*sim_overrides("aero=xfoil_table", "controller=objective", "track=sprint"))
     out = tmp_path / "out"
@@ -31,6 +32,7 @@ def test_simulate_writes_metrics_trace_and_plots(make_cfg, tmp_path):
     assert metrics["lap_time_fixed_s"] > 0 and "lap_time_gain_vs_fixed_s" in metrics
 
 
+@pytest.mark.slow
 def test_rom_decides_on_a_real_circuit_with_the_f1_car(make_cfg, tmp_path):
     cfg = make_cfg(
         *sim_overrides(
@@ -90,6 +92,7 @@ def test_csv_track_needs_a_path(make_cfg, tmp_path):
         simulate(cfg, str(tmp_path / "out"))
 
 
+@pytest.mark.slow
 def test_csv_track_by_path_and_circle_by_radius(make_cfg, tmp_path):
     path = Path(REPO, "..", "shared", "tracks", "centerlines", "Norisring.csv").resolve()
     cfg = make_cfg(
@@ -101,6 +104,7 @@ def test_csv_track_by_path_and_circle_by_radius(make_cfg, tmp_path):
     assert norisring["lap_time_s"] > 40 and circle["v_max_kmh"] == pytest.approx(circle["v_min_kmh"], rel=1e-3)
 
 
+@pytest.mark.slow
 def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
     cfg = make_cfg(
         *sim_overrides(
@@ -119,6 +123,7 @@ def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
     assert {k: v for k, v in again.items() if k not in timing} == {k: v for k, v in metrics.items() if k not in timing}
 
 
+@pytest.mark.slow
 def test_a_multirun_over_circuits_gives_each_lap_its_files_and_its_mlflow_run(tmp_path):
     """The pipeline's form (dvc.yaml, stage simulate): one process drives an experiment's circuits, a Hydra multirun
     over track.name; each lap publishes its own metrics, trace and plots under its track's name (the ${track.name}

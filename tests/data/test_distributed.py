@@ -33,6 +33,7 @@ def generate_under(make_cfg, root: Path, *overrides: str) -> dict:
     return data_app.main(make_cfg("dataset=tiny", f"paths.root={root}", *overrides))
 
 
+@pytest.mark.slow
 def test_dask_cluster_polars_are_byte_identical_to_the_thread_pool(make_cfg, tmp_path):
     local = generate_under(make_cfg, tmp_path / "local", "dataset.workers=2")
     on_own_cluster = generate_under(make_cfg, tmp_path / "dask", "dataset.engine.kind=dask", "dataset.engine.workers=2")
@@ -57,6 +58,7 @@ def test_dask_cluster_polars_are_byte_identical_to_the_thread_pool(make_cfg, tmp
     assert raw_files(tmp_path / "attached") == reference
 
 
+@pytest.mark.slow
 def test_dask_engine_reports_failed_polars_like_the_thread_pool(tmp_path, monkeypatch):
     broken = tmp_path / "xfoil"
     broken.write_text("#!/bin/sh\nkill -SEGV $$\n")

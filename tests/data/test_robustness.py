@@ -324,6 +324,7 @@ def test_corrupt_manifest_names_the_file(make_cfg, tmp_path):
         data_app.main(make_cfg("dataset=tiny"))
 
 
+@pytest.mark.slow
 def test_a_killed_generation_leaves_only_whole_polars_and_the_rerun_completes(tmp_path):
     """aerorom-data in its own process group (it and its XFOIL processes), killed with SIGKILL after its first polar;
     then the same command again."""

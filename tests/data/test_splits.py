@@ -71,6 +71,7 @@ def test_schema_rejects_bad_val_re(val_re, problem):
         to_schema({**base, "val_re": val_re}, DatasetConfig, "dataset")
 
 
+@pytest.mark.slow
 def test_committed_paper_splits_follow_the_config(make_cfg):
     cfg = make_cfg("dataset=paper")
     paper = validate(cfg, {"dataset": DatasetConfig})["dataset"]

@@ -38,6 +38,7 @@ def test_ncrit_is_applied(tmp_path):
     assert low["Top_Xtr"].iloc[0] < high["Top_Xtr"].iloc[0]
 
 
+@pytest.mark.slow
 def test_rerun_is_byte_identical_to_committed_paper_polar(tmp_path):
     committed = Path(__file__).resolve().parents[2] / "data" / "raw" / "paper" / "NACA2412_Re1000000_N9.pol"
     alphas = [-5 + 0.5 * i for i in range(41)]
@@ -61,6 +62,7 @@ def test_shim_is_built_once_into_the_cache(tmp_path, monkeypatch):
     assert leftovers(shim.parent) == [shim.name]  # no temporary files left beside it
 
 
+@pytest.mark.slow
 def test_failed_angles_are_exactly_those_missing_from_the_polar(tmp_path):
     alphas = [-5 + 0.5 * i for i in range(41)]
     run = xfoil.run_polar_detailed("NACA2412", 1e6, alphas, out_path=tmp_path / "p.pol")
@@ -70,6 +72,7 @@ def test_failed_angles_are_exactly_those_missing_from_the_polar(tmp_path):
     assert set(run.point_seconds) == set(alphas)
 
 
+@pytest.mark.slow
 def test_a_stalled_branch_is_abandoned(tmp_path):
     # XFOIL cannot solve this thin, strongly cambered section at low Re from 0 deg upwards
     run = xfoil.run_polar_detailed(

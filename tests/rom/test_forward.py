@@ -177,6 +177,7 @@ ENSEMBLES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("overrides", ENSEMBLES)
 def test_an_ensemble_is_the_mean_of_its_members_on_every_path(overrides):
     members = [random_rom(40 + i, **overrides)[0] for i in range(5)]
@@ -240,6 +241,7 @@ def test_the_exp_based_tanh_matches_numpys_everywhere_without_warnings():
     assert np.array_equal(fw.tanh(small, out=np.empty_like(small)), np.tanh(small), equal_nan=True)
 
 
+@pytest.mark.slow
 def test_memory_of_a_million_queries_is_bounded():
     rom = golden_rom()
     a, c, r = queries(1_000_000)
@@ -255,6 +257,7 @@ def test_memory_of_a_million_queries_is_bounded():
     assert cl.shape == cd.shape == (1_000_000,)
 
 
+@pytest.mark.slow
 def test_models_pickle_and_concurrent_callers_get_the_same_answers():
     rom = golden_rom()
     ensemble = PIROMEnsemble([random_rom(90 + i, activation="silu")[0] for i in range(2)])

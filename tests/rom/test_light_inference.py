@@ -14,6 +14,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import pytest
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
@@ -51,6 +52,7 @@ def _base_distributions() -> set[str]:
     return seen
 
 
+@pytest.mark.slow
 def test_rom_inference_imports_with_the_base_install_only():
     base = _base_distributions()
     assert not base & {canonicalize_name(n) for n in ("torch", "mlflow", "dvc", "hydra-core", "optuna")}

@@ -56,6 +56,7 @@ def test_numpy_path_equals_torch_model(data, overrides):
         assert cl_s == pytest.approx(cl_n[i], abs=1e-12) and cd_s == pytest.approx(cd_n[i], abs=1e-12)
 
 
+@pytest.mark.slow
 def test_residual_beats_physics_floor(data):
     train, val = data
     physics = fit_pirom(train, val, {**TINY, "residual": False}, seed=0, progress=False)[0]
@@ -136,6 +137,7 @@ def test_physics_only_model_round_trip(data, tmp_path):
     assert loaded.predict(3.0, 0.02, 6e5) == model.physics.predict_scalar(3.0, 0.02, 6e5)
 
 
+@pytest.mark.slow
 def test_training_is_deterministic_for_a_seed(data):
     first, h1 = fit_pirom(*data, {**TINY, "epochs": 40, "batch_size": 32}, seed=7, progress=False)
     second, h2 = fit_pirom(*data, {**TINY, "epochs": 40, "batch_size": 32}, seed=7, progress=False)
@@ -208,6 +210,7 @@ def test_training_runs_on_one_thread_and_restores_the_callers_setting():
     assert torch.get_num_threads() == before
 
 
+@pytest.mark.slow
 def test_refit_with_val_keeps_held_out_val_metrics(data):
     train, val = data
     plain = fit_pirom(train, val, {**TINY, "epochs": 60}, seed=0, progress=False)[0]
@@ -256,6 +259,7 @@ def test_lift_slope_penalty_is_zero_where_lift_is_no_steeper_than_the_bounds(rom
         assert float(penalty(_torch_network(rom), slice(None))) == 0.0
 
 
+@pytest.mark.slow
 def test_lift_slope_penalty_spreads_a_stall_cliff_the_data_do_not_resolve():
     """A 0.5 drop of CL within one 0.5 deg sample step: the plain fit puts it in one cliff; with the penalty it is
     spread (the data either side still pull it into place, so it cannot fall below ~0.18 per 0.18 deg step)."""

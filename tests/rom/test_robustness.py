@@ -65,6 +65,7 @@ from tests.helpers.synthetic import TINY
         ((1.0, 0.02, np.array([0.0])), "re"),
     ],
 )
+@pytest.mark.slow
 def test_bad_queries_raise_naming_the_argument(rom, args, name):
     with pytest.raises(ValueError, match=name):
         rom.predict(*args)
@@ -210,6 +211,7 @@ for i in range(10**9):
 """
 
 
+@pytest.mark.slow
 def test_a_save_killed_midway_leaves_the_old_model_or_the_new_one_whole(rom, other_rom, tmp_path):
     """A real process saving two models in turn over one folder, killed (-9) while it saves; three times."""
     a, b = rom.save(tmp_path / "a"), other_rom.save(tmp_path / "b")
@@ -429,6 +431,7 @@ for i in range(int(sys.argv[2])):
 """
 
 
+@pytest.mark.slow
 def test_loads_while_two_processes_save_the_folder_get_one_whole_model(rom, other_rom, tmp_path):
     """Two real writer processes save two models in turn over one folder while this process loads it: every load
     is one of the two models, whole (the reader read meta.json, then the weights twice, by path: 2 of 4,553 loads
@@ -477,6 +480,7 @@ def test_a_save_landing_after_the_reader_parsed_meta_json_does_not_mix_two_model
     assert np.array_equal(np.concatenate(PIROM.load(target).predict(*query)), np.concatenate(other_rom.predict(*query)))
 
 
+@pytest.mark.slow
 def test_an_ensemble_load_during_saves_gets_one_whole_ensemble(rom, other_rom, tmp_path):
     ensembles = [PIROMEnsemble([rom, other_rom], seeds=[0, 1]), PIROMEnsemble([other_rom, rom], seeds=[1, 0])]
     sources = [e.save(tmp_path / f"e{i}") for i, e in enumerate(ensembles)]

@@ -68,6 +68,7 @@ def test_wing_config_is_valid_and_fixed_length():
     assert cfg.selection == "fixed" and cfg.ensemble_size >= 1 and cfg.re_coupling == "input"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["member", "ensemble"])
 def test_envelope_inside_and_outside(members, ensemble, splits, model):
     rom = members[0] if model == "member" else ensemble
@@ -142,6 +143,7 @@ def test_ensemble_save_load_round_trip(ensemble, splits, tmp_path):
         load_model(folder)
 
 
+@pytest.mark.slow
 def test_fit_ensemble_metrics_and_determinism(splits):
     train, val, test = splits
     cfg = _wing_cfg(ensemble_size=2, epochs=10)
@@ -153,6 +155,7 @@ def test_fit_ensemble_metrics_and_determinism(splits):
     assert first.metrics["val_objective"] > 0
 
 
+@pytest.mark.slow
 def test_members_trained_side_by_side_equal_those_trained_one_after_another(splits):
     train, val, _ = splits
     one, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10), seed=3, progress=False)
@@ -164,6 +167,7 @@ def test_members_trained_side_by_side_equal_those_trained_one_after_another(spli
             np.testing.assert_array_equal(a.state[key], b.state[key])
 
 
+@pytest.mark.slow
 def test_the_distilled_network_follows_its_teacher(ensemble, members, splits):
     train, val, test = splits
     cfg = _wing_cfg(

@@ -24,6 +24,7 @@ def _decide(kind, car, s, speed=30.0, position=(15.0, 0.02), dt=10.0, aero=None,
     return ctl.decide(Observation(s, speed, speed, *position), dt)
 
 
+@pytest.mark.slow
 def test_objective_wants_downforce_in_corners_and_low_drag_on_straights(car):
     corner = _decide("objective", car, 250.0)  # R 35 m
     straight = _decide("objective", car, 450.0)
@@ -55,6 +56,7 @@ def test_out_of_envelope_reynolds_is_counted(car):
     assert fast.out_of_envelope == fast.queries > 0
 
 
+@pytest.mark.slow
 def test_ode_trace_respects_actuator_limits(car):
     cfg = dict(alpha_rate_deg_s=40.0, camber_rate_per_s=0.08)
     ctl = build_controller(ControllerConfig(kind="curvature", **cfg), plant(), car)
@@ -140,6 +142,7 @@ def test_curvature_inversion_respects_the_rate_limited_box(car):
     assert d.alpha_deg == pytest.approx(-5.0 + 60.0 * 0.04) and d.camber == pytest.approx(0.12 * 0.04)
 
 
+@pytest.mark.slow
 def test_a_worse_model_gives_the_curvature_controller_a_worse_lap(car):
     """A decider that overestimates CL by 25 % sets a smaller angle for the same target: less downforce in the
     corners, a slower lap; its own belief of the downforce is off by exactly 25 % of the plant's."""

@@ -33,6 +33,7 @@ def test_metrics_have_the_contract_keys():
     assert result.trace["s"].is_monotonic_increasing and result.trace["t"].is_monotonic_increasing
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_steady_speed_on_a_circle_with_downforce(method):
     """The default car is rear-limited: v^2 = mu W_r / (share_r m kappa - mu rho/2 (ClA_r,body + A CL_wing(v)))
@@ -57,6 +58,7 @@ def test_steady_speed_on_a_circle_with_downforce(method):
     assert result.metrics["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_terminal_speed_from_power_and_drag(method):
     car = vehicle(power_w=120e3)
@@ -78,6 +80,7 @@ def test_terminal_speed_from_power_and_drag(method):
     assert result.metrics["v_max_kmh"] / 3.6 <= v_term * (1 + 1e-3)
 
 
+@pytest.mark.slow
 def test_coast_down_matches_closed_form():
     """No power, no wing: dv/dt = -(A + B v^2) -> v(t) = sqrt(A/B) tan(atan(v0 sqrt(B/A)) - sqrt(AB) t)."""
     car = vehicle(power_w=0.0, has_wing=False)
@@ -94,6 +97,7 @@ def test_coast_down_matches_closed_form():
     assert result.metrics["energy_propulsive_kj"] == 0.0
 
 
+@pytest.mark.slow
 def test_energy_balance_ode_active_wing():
     """Propulsive work = kinetic energy change + drag + rolling + braking, within 0.5 %."""
     car = vehicle()
@@ -107,6 +111,7 @@ def test_energy_balance_ode_active_wing():
     assert m["grip_usage_max"] <= 1.0 + GRIP_TOLERANCE  # the driver never asks more than the tyres have
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("track_name", ["sprint", "Spielberg"])
 def test_ode_and_qss_agree_within_one_percent_fixed_wing(track_name):
     if track_name == "sprint":
@@ -124,6 +129,7 @@ def test_ode_and_qss_agree_within_one_percent_fixed_wing(track_name):
         assert ode.metrics["v_exit_kmh"] == pytest.approx(ode.metrics["v_entry_kmh"], rel=0.01)
 
 
+@pytest.mark.slow
 def test_wing_settings_change_corner_and_straight_speeds():
     """More rear downforce -> faster corners on the rear-limited default car (the wing moves its balance); less drag
     -> faster straights; active wings beat the fixed one (F1 car, real circuit, QSS)."""
@@ -157,6 +163,7 @@ def test_wing_settings_change_corner_and_straight_speeds():
     assert pred.metrics["energy_drag_kj"] < base.metrics["energy_drag_kj"]
 
 
+@pytest.mark.slow
 def test_wind_is_seeded():
     car = vehicle()
     ctl = controller("objective", car)
@@ -170,6 +177,7 @@ def test_wind_is_seeded():
     assert np.any(a.trace["airspeed"] != a.trace["v"]) and np.all(calm.trace["airspeed"] == calm.trace["v"])
 
 
+@pytest.mark.slow
 def test_same_inputs_same_ode_lap():
     car = vehicle()
     ctl = controller("curvature", car)
@@ -179,6 +187,7 @@ def test_same_inputs_same_ode_lap():
     assert a.trace["v"].equals(b.trace["v"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["sprint", "Spielberg"])
 def test_oracle_is_never_slower_than_any_controller(case):
     """The oracle takes at every node the best setting within the actuator's limits for the phase: no controller
@@ -203,12 +212,14 @@ def test_oracle_is_never_slower_than_any_controller(case):
     assert oracle.trace["camber"].between(cfg.camber_min, cfg.camber_max).all()
 
 
+@pytest.mark.slow
 def test_oracle_exists_only_in_the_qss_solver():
     car = vehicle()
     with pytest.raises(ValueError, match="only in the quasi-steady solver.*sim.method=qss"):
         simulate_lap(T.sprint(), car, controller("oracle", car), plant(), SimConfig(method="ode"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_a_decider_equal_to_the_plant_believes_exactly_what_the_plant_makes(method):
     car = vehicle()
@@ -224,6 +235,7 @@ def test_a_decider_equal_to_the_plant_believes_exactly_what_the_plant_makes(meth
     assert m["energy_wing_drag_believed_kj"] == pytest.approx(m["energy_wing_drag_kj"], abs=1e-9)
 
 
+@pytest.mark.slow
 def test_a_drag_biased_decider_believes_more_drag_energy():
     from aerorom.simulation.sensitivity import DegradedAero
 
@@ -246,6 +258,7 @@ def test_a_drag_biased_decider_believes_more_drag_energy():
     assert m["belief_drag_err_max_n"] == pytest.approx(float((0.3 * section).max()), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_wing_envelope_covers_every_circuit_for_both_cars():
     """The wing model's envelope (the wing dataset's: Re 1.5e5-2e6, alpha -8..20, camber 0-0.06) holds the
     controller's queries on every circuit: the fixed-wing lap's Reynolds numbers on all racelines for both cars,
@@ -332,6 +345,7 @@ def _soft_braking(car):
     return soft(car.cfg, car.body_cda, car.body_cla)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("closed", [False, True])
 @pytest.mark.parametrize("car_index", range(4))
 def test_speed_profile_equals_a_per_point_reference(car_index, closed):

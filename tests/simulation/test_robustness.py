@@ -180,6 +180,7 @@ def _lemniscate(a=200.0, step=5.0):
     return x[keep], y[keep]
 
 
+@pytest.mark.slow
 def test_figure_eight_loads_with_zero_turns_and_drives(tmp_path):
     x, y = _lemniscate()
     path = _write(tmp_path / "eight.csv", [f"{a:.4f},{b:.4f}" for a, b in zip(x, y)])
@@ -233,6 +234,7 @@ def test_a_car_without_power_stops_on_a_circle_in_both_solvers(method):
         simulate_lap(T.circle(100.0), car, controller("objective", car), plant(), SimConfig(method=method))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["qss", "ode"])
 @pytest.mark.parametrize("case", ["sprint", "Spielberg"])
 def test_grip_usage_never_exceeds_one(method, case):
@@ -279,6 +281,7 @@ def test_a_line_going_round_twice_is_refused_not_driven_as_a_double_lap(tmp_path
     assert T.from_csv(_write(tmp_path / "once.csv", once)).length == pytest.approx(2 * math.pi * 100.0, rel=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["qss", "ode"])
 def test_a_car_without_power_gains_no_energy_in_either_solver(method):
     """A car with no power reports no drive energy: the QSS trace once showed 0.0009 kJ at the power unit (its

@@ -23,6 +23,7 @@ def test_lifting_line_reduces_slope_and_adds_induced_drag():
         lift_slope_factor(-1.0, 0.9)
 
 
+@pytest.mark.slow
 def test_f1_totals_split_into_body_and_wing_reproduce_the_car():
     cfg = VehicleConfig(
         name="f1",
@@ -182,6 +183,7 @@ def _random_states(n, seed=0):
     return v, kappa, cl, cd, cd_open, rng.uniform(-12.0, 12.0, n)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("car_index", range(4))
 def test_accel_limits_are_the_acceleration_limit_on_every_branch(car_index):
     """Vehicle.accel_limits gives exactly the floats of Vehicle.accel_limit, element by element, and so do the QSS
@@ -209,6 +211,7 @@ def test_accel_limits_are_the_acceleration_limit_on_every_branch(car_index):
     assert np.any(accel_ref < 0) and np.any(accel_ref > 0)  # past the top speed or the grip, and below it
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("car_index", range(4))
 def test_forces_along_and_grip_usages_are_forces_and_grip_usage_on_every_branch(car_index):
     """Vehicle.forces_along gives exactly the floats of Vehicle.forces, field by field and element by element, and
@@ -231,6 +234,7 @@ def test_forces_along_and_grip_usages_are_forces_and_grip_usage_on_every_branch(
     assert len(seen) >= 5  # within and past the grip, driving and braking, axles past their lateral limit
 
 
+@pytest.mark.slow
 def test_forces_along_of_a_car_with_its_own_scalar_methods_come_from_them():
     """A car with its own forces or grip_usage gets the array forms from them, element by element."""
     from aerorom.simulation.vehicle import CarForces, Vehicle
@@ -252,6 +256,7 @@ def test_forces_along_of_a_car_with_its_own_scalar_methods_come_from_them():
     np.testing.assert_array_equal(car.grip_usages(along, fx), ref)
 
 
+@pytest.mark.slow
 def test_accel_limits_of_a_car_with_its_own_accel_limit_come_from_it():
     """A subclass (or an instance) with its own accel_limit gets accel_limits from it, element by element."""
     from aerorom.simulation.vehicle import Vehicle

@@ -24,6 +24,7 @@ def _is_params(dep) -> bool:
     return type(dep).__name__ == "ParamsDependency"
 
 
+@pytest.mark.slow
 def test_every_dependency_exists_or_is_produced_by_another_stage(stages):
     produced = {str(Path(o.def_path)) for s in stages.values() for o in s.outs}
     for name, stage in stages.items():
@@ -73,6 +74,7 @@ def test_committed_data_outputs_are_not_cached(stages):
     assert not outs["data/raw/paper"].use_cache and not outs["data/processed/paper"].use_cache
 
 
+@pytest.mark.slow
 def test_report_depends_on_every_evaluation_and_lap():
     dot = subprocess.run(
         [str(Path(sys.executable).parent / "dvc"), "dag", "--dot", "report"],

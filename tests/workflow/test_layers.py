@@ -49,6 +49,7 @@ def test_pyproject_lists_every_package():
     assert found | {"aerorom.conf"} == listed
 
 
+@pytest.mark.slow
 def test_a_plain_install_runs_the_apps_with_its_packaged_configs(tmp_path):
     """A wheel (not an editable checkout) ships conf/ as ``aerorom.conf``; its apps compose and run from there."""
     import os

@@ -16,6 +16,8 @@ import pytest
 
 from tests.helpers.processes import BIN, clean_env, client_for, completed, run_sweep, study_at
 
+pytestmark = pytest.mark.slow  # real servers, sweeps or the whole pipeline: minutes, not seconds
+
 
 def test_seeded_sampler_proposes_the_same_trials(tmp_path):
     first, second = tmp_path / "a", tmp_path / "b"

@@ -40,6 +40,7 @@ def _project(tmp_path: Path, fail: bool = False) -> Path:
     return tmp_path
 
 
+@pytest.mark.slow
 def test_every_stage_is_timed_slowest_first_and_unchanged_ones_at_zero(tmp_path, monkeypatch):
     project = _project(tmp_path)
     monkeypatch.chdir(project)
@@ -57,6 +58,7 @@ def test_every_stage_is_timed_slowest_first_and_unchanged_ones_at_zero(tmp_path,
     assert code == 0 and set(again["status"]) == {"unchanged"} and again["seconds"].sum() == 0.0
 
 
+@pytest.mark.slow
 def test_a_failing_stage_is_flagged_and_the_exit_status_kept(tmp_path, monkeypatch, capsys):
     project = _project(tmp_path, fail=True)
     monkeypatch.chdir(project)

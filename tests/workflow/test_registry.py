@@ -20,6 +20,7 @@ from aerorom.workflow.tracking.runs import tracked_run
 from tests.helpers.processes import client_for, compose_toy
 
 
+@pytest.mark.slow
 def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms, capfd):
     cfg = compose_toy(tmp_path)
     versions = {}
@@ -64,6 +65,7 @@ def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms, capfd)
         by_version.predict(queries.drop(columns=["camber"]))
 
 
+@pytest.mark.slow
 def test_non_finite_score_is_refused(tmp_path, two_roms):
     cfg = compose_toy(tmp_path)
     with tracked_run(cfg, stage="train") as run:

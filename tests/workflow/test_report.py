@@ -75,6 +75,7 @@ def test_tables_put_source_figures_beside_this_runs(tmp_path):
     assert laps.loc["drs", "source lap_time_s"] != laps.loc["drs", "source lap_time_s"]  # NaN: not in the study
 
 
+@pytest.mark.slow
 def test_write_report_writes_markdown_figures_and_tables(tmp_path):
     metrics = _stage_metrics(tmp_path)
     stage_fig = tmp_path / "reports" / "figures" / "train_tuned_loss.png"
@@ -97,6 +98,7 @@ def test_report_without_metrics_says_what_is_missing(tmp_path):
     assert "No evaluation metrics found" in text and "No lap metrics found" in text
 
 
+@pytest.mark.slow
 def test_report_lists_contract_metrics_a_stage_did_not_write(tmp_path):
     metrics = _stage_metrics(tmp_path)
     write_json(metrics / "simulate" / "drs" / "Sakhir.json", {"lap_time_s": 70.0})
@@ -160,6 +162,7 @@ AFTER = {
 }
 
 
+@pytest.mark.slow
 def test_the_stage_time_chart_is_written_and_referenced(tmp_path):
     reports = tmp_path / "reports"
     _times(reports / "pipeline_times.csv", AFTER)
@@ -170,6 +173,7 @@ def test_the_stage_time_chart_is_written_and_referenced(tmp_path):
     assert "Per stage" not in text  # no earlier run to compare with
 
 
+@pytest.mark.slow
 def test_before_after_table_has_a_row_per_stage_with_both_times_and_absent_stages_shown(tmp_path):
     reports = tmp_path / "reports"
     _times(reports / "pipeline_times.csv", AFTER)
@@ -190,6 +194,7 @@ def test_before_after_table_has_a_row_per_stage_with_both_times_and_absent_stage
     assert (total["before s"], total["after s"], total["ran after"]) == (4383.0, 181.0, "4 of 5")
 
 
+@pytest.mark.slow
 def test_a_missing_or_malformed_stage_time_file_is_named(tmp_path):
     reports = tmp_path / "reports"
     with pytest.raises(FileNotFoundError, match="stage-time file not found: .*nope.csv"):

@@ -85,6 +85,7 @@ COMPLETE, FAIL, RUNNING = State.COMPLETE, State.FAIL, State.RUNNING
 
 
 # ---------------------------------------------------------------------------------------------- single runs
+@pytest.mark.slow
 def test_sigterm_ends_the_run_killed(tmp_path):
     proc = start_holding_run(tmp_path)
     run = wait_for_running(client_for(tmp_path))
@@ -92,6 +93,7 @@ def test_sigterm_ends_the_run_killed(tmp_path):
     assert client_for(tmp_path).get_run(run.info.run_id).info.status == "KILLED"
 
 
+@pytest.mark.slow
 def test_ctrl_c_ends_a_single_run_killed(tmp_path):
     proc = start_holding_run(tmp_path)
     run = wait_for_running(client_for(tmp_path))
@@ -99,6 +101,7 @@ def test_ctrl_c_ends_a_single_run_killed(tmp_path):
     assert client_for(tmp_path).get_run(run.info.run_id).info.status == "KILLED"
 
 
+@pytest.mark.slow
 def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
     proc = start_holding_run(tmp_path)
     run = wait_for_running(client_for(tmp_path))
@@ -113,6 +116,7 @@ def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path):
     done = run_toy(tmp_path, "toy.x=0,1", "toy.fail_at_x=1", multirun=True, check=False)
     assert done.returncode != 0 and "toy job asked to fail at x=1" in done.stderr
@@ -121,6 +125,7 @@ def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path):
     assert status == {"multirun": "FAILED", "toy0": "FINISHED", "toy1": "FAILED"}
 
 
+@pytest.mark.slow
 def test_tracked_run_marks_a_failed_block_failed_and_reraises(tmp_path):
     cfg = compose_toy(tmp_path)
     with pytest.raises(RuntimeError, match="boom"):
@@ -131,6 +136,7 @@ def test_tracked_run_marks_a_failed_block_failed_and_reraises(tmp_path):
     assert failed.info.status == "FAILED" and failed.data.metrics["partial"] == 1.0
 
 
+@pytest.mark.slow
 def test_non_numeric_metric_is_rejected_naming_the_key(tmp_path):
     cfg = compose_toy(tmp_path)
     with tracked_run(cfg, stage="toy") as run:
@@ -140,6 +146,7 @@ def test_non_numeric_metric_is_rejected_naming_the_key(tmp_path):
         NullRun().log_metrics({"v_max_kmh": None})
 
 
+@pytest.mark.slow
 def test_bad_tracking_value_fails_naming_the_key(tmp_path):
     cfg = compose_toy(tmp_path, "tracking.uri=' '")
     with pytest.raises(ConfigError, match="tracking.uri"):
@@ -152,6 +159,7 @@ def test_bad_tracking_value_fails_naming_the_key(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------ sweeps on SQLite
+@pytest.mark.slow
 def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     # a long sweep, interrupted (Ctrl-C) once two trials are stored
     proc = start_sweep(tmp_path, 40, "toy.sleep_s=0.4")
@@ -179,6 +187,7 @@ def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
     assert resumed.data.metrics["best_objective"] == pytest.approx(min(t.value for t in after))  # whole study
 
 
+@pytest.mark.slow
 def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path):
     run_sweep(tmp_path, 3)
     first = [t.params for t in study_at(tmp_path).trials]
@@ -194,6 +203,7 @@ def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path):
     assert [t.params for t in study_at(other).trials] == [t.params for t in trials]
 
 
+@pytest.mark.slow
 def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_start(tmp_path):
     proc = start_sweep(tmp_path, 40, "toy.sleep_s=2.0")
     try:
@@ -208,6 +218,7 @@ def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_star
     assert RUNNING not in states and FAIL in states
 
 
+@pytest.mark.slow
 def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
     run_sweep(tmp_path, 2)
     done = run_sweep(tmp_path, 2, "model.width=choice(8,12)", check=False)
@@ -245,6 +256,7 @@ def test_a_trial_interrupted_before_its_owner_was_written_is_closed_once_it_is_c
 
 
 # ------------------------------------------------------------------- two workers on PostgreSQL, MLflow server
+@pytest.mark.slow
 def test_interrupted_two_worker_sweep_resumes_on_postgres(tmp_path, postgres, mlflow_server):
     name = "pg_interrupted"
     study = prepare_study(postgres, mlflow_server, name)
@@ -285,6 +297,7 @@ def test_interrupted_two_worker_sweep_resumes_on_postgres(tmp_path, postgres, ml
 
 
 # ----------------------------------------------------------------------------------- the champion's artifact
+@pytest.mark.slow
 def test_champion_loads_from_its_files_without_running_artifact_code(tmp_path, two_roms, register_both):
     uri = register_both()
     best = min(two_roms, key=lambda n: two_roms[n][1])
@@ -293,6 +306,7 @@ def test_champion_loads_from_its_files_without_running_artifact_code(tmp_path, t
     assert not list((tmp_path / "mlartifacts").rglob("*.pkl"))  # a model from code: no pickle in the store
 
 
+@pytest.mark.slow
 def test_a_replaced_champion_artifact_is_refused(tmp_path, two_roms, register_both):
     uri = register_both()
     best = min(two_roms, key=lambda n: two_roms[n][1])
@@ -304,6 +318,7 @@ def test_a_replaced_champion_artifact_is_refused(tmp_path, two_roms, register_bo
         load_champion_files(uri, dest=str(tmp_path / "download"))
 
 
+@pytest.mark.slow
 def test_a_champion_folder_replaced_whole_by_a_consistent_other_model_is_refused(tmp_path, two_roms, register_both):
     """Weights and meta.json swapped together: the folder is self-consistent, only the registry's digest tells."""
     uri = register_both()

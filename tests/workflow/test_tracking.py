@@ -21,6 +21,7 @@ from tests.helpers.processes import client_for, compose_toy, run_toy, runs_of
 LR_TERM = (math.log10(0.003) + 2.5) ** 2  # the toy objective's learning-rate term at the default model.lr
 
 
+@pytest.mark.slow
 def test_single_run_logs_params_metrics_tags_and_artifacts(tmp_path):
     run_toy(tmp_path, "toy.x=3", "toy.y=1")
     client = client_for(tmp_path)
@@ -39,6 +40,7 @@ def test_single_run_logs_params_metrics_tags_and_artifacts(tmp_path):
     assert (tmp_path / "mlartifacts" / "toy").is_dir()
 
 
+@pytest.mark.slow
 def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path):
     run_toy(tmp_path, "toy.x=0,2", multirun=True)
     client = client_for(tmp_path)
@@ -52,6 +54,7 @@ def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path):
     assert "toy.x=0,2" in parents[0].data.tags["sweep_overrides"]
 
 
+@pytest.mark.slow
 def test_joblib_launcher_children_in_worker_processes_find_their_parent(tmp_path):
     run_toy(tmp_path, "toy.x=1,5", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", multirun=True)
     client = client_for(tmp_path)
@@ -63,6 +66,7 @@ def test_joblib_launcher_children_in_worker_processes_find_their_parent(tmp_path
     assert sorted(c.data.metrics["objective"] for c in children) == pytest.approx([4.0 + LR_TERM, 20.0 + LR_TERM])
 
 
+@pytest.mark.slow
 def test_tracking_none_logs_nothing_but_the_app_still_runs(tmp_path):
     run_toy(tmp_path, "tracking=none", "toy.x=1")
     assert not (tmp_path / "mlflow.db").exists()
@@ -71,6 +75,7 @@ def test_tracking_none_logs_nothing_but_the_app_still_runs(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_long_param_values_are_cut_to_mlflow_limit(tmp_path):
     cfg = compose_toy(tmp_path, f"+toy.note={'n' * 7000}")
     with tracked_run(cfg, stage="toy") as run:
@@ -96,6 +101,7 @@ def test_dataset_hash_changes_with_content_and_flatten_keeps_lists_whole(tmp_pat
     assert flat == {"a.b": 1, "a.c": "[1, 2]", "d": 1}
 
 
+@pytest.mark.slow
 def test_stage_runs_follow_the_naming_scheme_with_readable_names_and_described_experiments(tmp_path, make_cfg):
     cfg = make_cfg("tracking=mlflow", "experiment=iteration3", "track=circuit", "track.name=Montreal")
     with tracked_run(cfg, stage="simulate"):

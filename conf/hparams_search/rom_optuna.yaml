@@ -1,15 +1,19 @@
 # @package _global_
 # Optuna search over the PI-ROM residual network, through the train app:
 #   aerorom-train -m hparams_search=rom_optuna [model=iteration2] [hydra.sweeper.n_trials=20]
-# The wing ensemble's sweep (one member per trial; the search space is given on the command line, replacing `params`
-# below key by key; stage 4 of conf/model/wing_ensemble.yaml, run as two workers sharing the study):
-#   aerorom-train -m hparams_search=rom_optuna dataset=wing model=wing_ensemble tracking=none hydra.sweeper.n_trials=7 \
-#     hydra.sweeper.sampler.n_startup_trials=5 hydra.sweeper.storage=sqlite:///outputs/optuna/rom_wing.db \
-#     hydra.sweeper.study_name=rom_wing_stage4 hydra.sweep.dir=outputs/optuna/multirun_stage4_w1 \
-#     model.ensemble_size=1 model.refit_with_val=false model.loss=huber 'model.width=choice(64,96)' \
-#     'model.lr=tag(log,interval(2e-3,8e-3))' 'model.weight_decay=tag(log,interval(1e-8,1e-5))' \
-#     'model.epochs=choice(600,1200)' 'model.lbfgs_steps=choice(500,1000,2000,3000)' \
-#     'model.huber_delta=tag(log,interval(0.01,0.2))'
+# The wing ensemble's sweep (one member per trial, no refit: <= 60 s of CPU a trial; the search space is given on the
+# command line, replacing `params` below key by key; run as two workers sharing the study, each with its own seed and
+# sweep folder; report: reports/rom_sweep/README.md):
+#   aerorom-train -m hparams_search=rom_optuna dataset=wing model=wing_ensemble tracking=none seed=<worker> \
+#     hydra.sweeper.n_trials=15 hydra.sweeper.sampler.n_startup_trials=8 \
+#     hydra.sweeper.storage=sqlite:///outputs/optuna/rom_wing.db hydra.sweeper.study_name=rom_wing_fast \
+#     hydra.sweep.dir=outputs/optuna/multirun_fast_w<worker> \
+#     model.ensemble_size=1 model.refit_with_val=false model.dtype=float32 model.lbfgs_dtype=float32 \
+#     model.lbfgs_tolerance=1e-5 model.depth=3 model.activation=tanh model.loss=huber \
+#     'model.width=choice(48,64)' 'model.lr=tag(log,interval(2e-3,1e-2))' \
+#     'model.weight_decay=tag(log,interval(1e-8,1e-5))' 'model.epochs=choice(100,200)' \
+#     'model.batch_size=choice(256,512)' 'model.lbfgs_steps=choice(250,500)' \
+#     'model.huber_delta=tag(log,interval(0.02,0.2))'
 # The objective is what aerorom-train returns: the validation objective (val CL + CD range-normalised MAPE, %);
 # the test split is never looked at. Trials persist in the Optuna storage, so a stopped sweep resumes where it was
 # and several workers (processes or machines) can share one study (see README: scaling out).
@@ -38,7 +42,8 @@ hydra:
       _target_: aerorom.workflow.sweeps.ResumableTPESampler
       seed: ${seed}
       n_startup_trials: 8
-    # A trial costs ~epochs x steps per epoch (full batch = 1 step; 128 = 3 on the paper data): 10 s to ~4 min here.
+    # A trial costs ~epochs x steps per epoch (full batch = 1 step; 128 = 3 on the paper data) plus ~10 s of app
+    # start-up; on the paper data with patience (conf/model/iteration1.yaml) 10 s to ~1 min here.
     params:
       model.width: choice(16, 32, 64, 96)
       model.depth: range(1, 4)

@@ -23,6 +23,9 @@ cd_loss_weight: 1.0
 loss: mse
 huber_delta: 0.05
 lbfgs_steps: 0
+lbfgs_tolerance: 0.0
+dtype: float64
+lbfgs_dtype: float64
 eval_every: 10
 # alpha range [deg] of the physics least-squares fit (the formulas model attached flow)
 attached_alpha_min_deg: -5.0
@@ -37,3 +40,7 @@ refit_with_val: true
 # 5-check trailing mean is within 2 % of the smoothed minimum: the same epoch under kernels=default, 1 and 4 ulps
 # (benchmarks/rom_repro.py, metrics/seeds/<variant>_repro.json).
 selection: smoothed
+# The held-out run stops 1000 epochs after the smoothed validation minimum (patience): on the whole 3000 / 6000-epoch
+# schedules every paper variant's minimum came within 400 epochs of the previous one, so the stop selects the same
+# epoch (same weights) at a third of the epochs.
+patience: 1000

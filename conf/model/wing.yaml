@@ -19,12 +19,12 @@ defaults:
 name: wing
 teacher: wing_ensemble
 width: 48
-distill_points: 20000
+distill_points: 6000
 ensemble_size: 1
 ensemble_workers: 1
 refit_with_val: false
 loss: mse
-batch_size: 512
-epochs: 600
-lbfgs_steps: 2000
+batch_size: 1024
+epochs: 100
+lbfgs_steps: 300
 lr: 0.003

@@ -55,9 +55,12 @@ lr: 0.002016697034062748
 lr_final: 3.0e-05
 weight_decay: "1.0535179945522698e-08"  # quoted: DVC rewrites a 17-digit float in dvc.lock a digit off (the stage
 # then looked changed after every repro); the schema (ModelConfig) reads the string as this exact float
-epochs: 1200
-lbfgs_steps: 3000
-batch_size: 128
+epochs: 200
+lbfgs_steps: 500
+lbfgs_tolerance: 1.0e-05
+batch_size: 256
+dtype: float32
+lbfgs_dtype: float32
 loss: huber
 huber_delta: 0.08993174882425575
 cl_loss_weight: 1.0

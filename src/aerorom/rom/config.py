@@ -10,6 +10,7 @@ from aerorom.rom.features import ACTIVATION_NAMES, BASE_INPUTS, RE_COUPLINGS
 
 SELECTIONS = ("best", "smoothed", "fixed")
 LOSSES = ("mse", "huber")
+DTYPES = ("float64", "float32")
 
 
 @dataclass
@@ -36,6 +37,13 @@ class ModelConfig:
     # L-BFGS iterations (full batch, strong-Wolfe line search) after Adam, on the same loss plus the L2 penalty
     # Adam's weight_decay stands for; counted as epochs epochs+1.. in the history. 0 = Adam only.
     lbfgs_steps: int = 0
+    # The L-BFGS phase ends early once the objective fell by less than this (relative) over the last `eval_every`
+    # iterations: converged, further steps only chase the post-stall scatter. 0 = always run all `lbfgs_steps`.
+    lbfgs_tolerance: float = 0.0
+    # Floating-point type of the Adam phase ("float64" or "float32"; L-BFGS and the saved weights are float64).
+    # Adam's steps are noisier than float32's rounding, and a float32 step costs about half a float64 one.
+    dtype: str = "float64"
+    lbfgs_dtype: str = "float64"  # the same for the L-BFGS phase
     batch_size: int = 0  # 0 = full batch
     cl_loss_weight: float = 1.0
     cd_loss_weight: float = 1.0
@@ -61,6 +69,11 @@ class ModelConfig:
     ensemble_workers: int = 1
     selection_window: int = 5
     selection_tolerance: float = 0.02
+    # With validation and selection "best"/"smoothed": the run ends once this many epochs passed without a new
+    # minimum of the curve the selection reads (raw or smoothed), and the selection sees the curve up to there. The
+    # schedule (cosine over `epochs`) is unchanged, so a run whose minimum lies before the stop selects exactly the
+    # epoch the whole schedule would have. 0 = always run the whole schedule.
+    patience: int = 0
     # Knowledge distillation: the name of a trained model under models/ (a seed ensemble) this one is fitted to
     # instead of to the data. Its training set is the teacher's predictions at the data's points (train + val) and
     # at `distill_points` more drawn uniformly (seeded) over the teacher's envelope in alpha, camber and ln Re; the
@@ -110,6 +123,11 @@ class ModelConfig:
         require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
         require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
         require(self.lbfgs_steps >= 0, f"model.lbfgs_steps must be >= 0, got {self.lbfgs_steps}")
+        require(self.lbfgs_tolerance >= 0, f"model.lbfgs_tolerance must be >= 0, got {self.lbfgs_tolerance}")
+        require(self.dtype in DTYPES, f"model.dtype '{self.dtype}' unknown; choose from {list(DTYPES)}")
+        require(
+            self.lbfgs_dtype in DTYPES, f"model.lbfgs_dtype '{self.lbfgs_dtype}' unknown; choose from {list(DTYPES)}"
+        )
         require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")
         require(
             self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
@@ -134,6 +152,7 @@ class ModelConfig:
         require(
             self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"
         )
+        require(self.patience >= 0, f"model.patience must be >= 0 (0 = off), got {self.patience}")
         require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
         require(
             self.attached_alpha_min_deg < self.attached_alpha_max_deg,

@@ -6,11 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from sklearn.metrics import mean_absolute_error, r2_score
 
 from aerorom.config import require
 from aerorom.rom.ensemble import PIROMEnsemble
-from aerorom.rom.metrics import coefficient_metrics, range_nmape
+from aerorom.rom.metrics import coefficient_metrics, mean_absolute_error, r2_score, range_nmape
 from aerorom.rom.pirom import PIROM
 
 
@@ -41,7 +40,7 @@ def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
 
 
 def evaluate(rom: PIROM | PIROMEnsemble, test_df: pd.DataFrame, prefix: str = "test") -> dict[str, float]:
-    """MAE, range-normalised MAPE, R^2 (scikit-learn) for CL and CD, plus the out-of-envelope fraction."""
+    """MAE, range-normalised MAPE, R^2 for CL and CD, plus the out-of-envelope fraction."""
     table = predictions(rom, test_df)
     metrics = table_metrics(table, prefix)
     metrics[f"{prefix}_out_of_envelope_frac"] = float(1.0 - table["in_envelope"].mean())

@@ -3,7 +3,22 @@
 from __future__ import annotations
 
 import numpy as np
-from sklearn.metrics import mean_absolute_error, r2_score
+
+
+def mean_absolute_error(y_true, y_pred) -> float:
+    return float(np.mean(np.abs(np.asarray(y_true, dtype=float) - np.asarray(y_pred, dtype=float))))
+
+
+def r2_score(y_true, y_pred) -> float:
+    """Coefficient of determination, 1 - SS_res / SS_tot (a constant truth: 1 if matched exactly, else 0).
+
+    Plain NumPy: importing scikit-learn for these two lines cost every training run ~3 s."""
+    y_true, y_pred = np.asarray(y_true, dtype=float), np.asarray(y_pred, dtype=float)
+    ss_res = float(np.sum((y_true - y_pred) ** 2))
+    ss_tot = float(np.sum((y_true - y_true.mean()) ** 2))
+    if ss_tot == 0.0:
+        return 1.0 if ss_res == 0.0 else 0.0
+    return 1.0 - ss_res / ss_tot
 
 
 def range_nmape(y_true, y_pred) -> float:

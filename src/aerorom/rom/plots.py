@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
-from sklearn.metrics import mean_absolute_error, r2_score
 
+from aerorom.rom.metrics import mean_absolute_error, r2_score
 from aerorom.rom.query import Predictor
 
 

@@ -1,7 +1,9 @@
-"""Training of the PI-ROM: least-squares physics fit, then Adam on the standardised residuals (MSE).
+"""Training of the PI-ROM: least-squares physics fit, then the residual network on the standardised residuals
+(``ModelConfig.loss``: mse or huber; Adam with cosine decay, then optionally L-BFGS).
 
-Model selection uses the validation split only (``ModelConfig.selection``: best, smoothed or fixed-length); the test
-split is never seen.
+The members of a seed ensemble train side by side as one stacked network (``network.StackedNetworks``), each with
+its own initial weights and mini-batch order, so each ends where it would alone. Model selection uses the
+validation split only (``ModelConfig.selection``: best, smoothed or fixed-length); the test split is never seen.
 """
 
 from __future__ import annotations
@@ -33,13 +35,9 @@ from aerorom.rom.features import (
     residual_targets,
 )
 from aerorom.rom.metrics import coefficient_metrics, objective
-from aerorom.rom.network import ResidualNetwork
+from aerorom.rom.network import ResidualNetwork, StackedNetworks
 from aerorom.rom.pirom import PIROM
-from aerorom.rom.query import inside
-
-
-def envelope_of(df: pd.DataFrame) -> dict[str, tuple[float, float]]:
-    return {k: (float(df[k].min()), float(df[k].max())) for k in ("alpha_deg", "camber", "re")}
+from aerorom.rom.query import envelope_of, inside
 
 
 class _Prepared:
@@ -118,6 +116,26 @@ class LiftSlopePenalty:
         change = (r1 - r0) * self.cl_std + self.d_phys[:, idx]
         return (torch.relu(change.abs() - self.bounds) / self.bounds).square().mean()
 
+    def stacked(self, networks: StackedNetworks, idx) -> torch.Tensor:
+        """The penalty per member (E,) of stacked networks; ``idx`` (E, B) picks each member's probes (a slice:
+        all of them for every member)."""
+        size = networks.size
+        probes = self.probes[idx] if not isinstance(idx, slice) else self.probes.expand(size, *self.probes.shape)
+        neighbours = self.features[:, idx] if not isinstance(idx, slice) else self.features.unsqueeze(1)
+        neighbours = neighbours.expand(3, size, *probes.shape[1:])  # (3, E, B, F)
+        d_phys = self.d_phys[:, idx] if not isinstance(idx, slice) else self.d_phys.unsqueeze(1)
+        n = probes.shape[1]
+        r0 = networks.lift_residual(probes.to(networks_dtype(networks)))  # (E, B, 1)
+        flat = neighbours.transpose(0, 1).reshape(size, 3 * n, -1).to(r0.dtype)
+        r1 = networks.lift_residual(flat).view(size, 3, n, 1).transpose(0, 1)  # (3, E, B, 1)
+        change = (r1 - r0) * self.cl_std + d_phys.to(r0.dtype)
+        bounds = self.bounds.view(3, 1, 1, 1).to(r0.dtype)
+        return (torch.relu(change.abs() - bounds) / bounds).square().mean(dim=(0, 2, 3))
+
+
+def networks_dtype(module: torch.nn.Module) -> torch.dtype:
+    return next(module.parameters()).dtype
+
 
 def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray]:
     """Prediction through the torch modules (reference for the NumPy path; not for production use)."""
@@ -156,22 +174,33 @@ def fit_pirom(
     cfg = as_model_config(model_cfg)
     train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
     val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
-    rom, history = _fit_once(train_df, val_df, cfg, seed, progress)
-    metrics = split_metrics(rom, train_df, "train")
-    if val_df is not None:
-        metrics.update(split_metrics(rom, val_df, "val"))
-        metrics["val_objective"] = objective(metrics, "val")
-        best_epoch = selected_epoch(history)
-        if len(history):
-            metrics["best_epoch"] = float(best_epoch)
-            metrics["min_val_loss_epoch"] = float(history.loc[history["val_loss"].idxmin(), "epoch"])
-        if cfg.refit_with_val:
-            full = pd.concat([train_df, val_df], ignore_index=True)
-            rom, _ = _fit_once(full, None, cfg, seed, progress, stop_epoch=best_epoch)
-            metrics.update(split_metrics(rom, full, "refit"))
-            metrics["refit_epochs"] = float(best_epoch)
-    rom.metrics = metrics
+    ((rom, history),) = _fit_seeds(train_df, val_df, cfg, [seed], progress)
     return rom, history
+
+
+def _fit_seeds(
+    train_df: pd.DataFrame, val_df: pd.DataFrame | None, cfg: ModelConfig, seeds: list[int], progress: bool
+) -> list[tuple[PIROM, pd.DataFrame]]:
+    """:func:`fit_pirom` for each seed, the members trained side by side (checked tables)."""
+    roms, histories = _fit_members(train_df, val_df, cfg, seeds, progress)
+    for rom in roms:
+        rom.metrics = split_metrics(rom, train_df, "train")
+    if val_df is None:
+        return list(zip(roms, histories))
+    epochs = [selected_epoch(h) for h in histories]
+    for rom, history, best_epoch in zip(roms, histories, epochs):
+        rom.metrics.update(split_metrics(rom, val_df, "val"))
+        rom.metrics["val_objective"] = objective(rom.metrics, "val")
+        if len(history):
+            rom.metrics["best_epoch"] = float(best_epoch)
+            rom.metrics["min_val_loss_epoch"] = float(history.loc[history["val_loss"].idxmin(), "epoch"])
+    if cfg.refit_with_val:
+        full = pd.concat([train_df, val_df], ignore_index=True)
+        refits, _ = _fit_members(full, None, cfg, seeds, progress, stop_epochs=epochs)
+        for refit, rom, best_epoch in zip(refits, roms, epochs):
+            refit.metrics = {**rom.metrics, **split_metrics(refit, full, "refit"), "refit_epochs": float(best_epoch)}
+        roms = refits
+    return list(zip(roms, histories))
 
 
 def fit_ensemble(
@@ -185,28 +214,31 @@ def fit_ensemble(
     first member's.
     """
     cfg = as_model_config(model_cfg)
+    train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
+    val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
     seeds = [seed + k for k in range(cfg.ensemble_size)]
     workers = cfg.ensemble_workers or (os.cpu_count() or 1)
     workers = max(1, min(workers, len(seeds)))
+    groups = [list(g) for g in np.array_split(seeds, workers)]
     if workers == 1:
-        fits = [fit_pirom(train_df, val_df, cfg, seed=s, progress=progress) for s in seeds]
+        fits = _fit_seeds(train_df, val_df, cfg, seeds, progress)
     else:
-        # one process per member (each trains on one thread, see one_torch_thread): spawned, so no worker inherits
-        # the parent's torch/OpenMP state; results come back in seed order
+        # one process per group of members (each trains its group side by side on one thread, see
+        # one_torch_thread): spawned, so no worker inherits the parent's torch/OpenMP state; results in seed order
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(fit_pirom, train_df, val_df, cfg, s, False) for s in seeds]
+            futures = [pool.submit(_fit_seeds, train_df, val_df, cfg, [int(s) for s in g], False) for g in groups]
             done = tqdm(
                 as_completed(futures), total=len(futures), desc=f"train {cfg.name} members", disable=not progress
             )
             for _ in done:
                 pass
-            fits = [f.result() for f in futures]
+            fits = [fit for f in futures for fit in f.result()]
     members = [rom for rom, _ in fits]
     history = fits[0][1]
     ensemble = PIROMEnsemble(members, seeds)
     metrics = split_metrics(ensemble, train_df, "train")
-    if val_df is not None and len(val_df):
+    if val_df is not None:
         member_objectives = np.array([m.metrics["val_objective"] for m in members])
         metrics["member_mean_val_objective"] = float(member_objectives.mean())
         metrics["member_std_val_objective"] = float(member_objectives.std(ddof=1)) if len(members) > 1 else 0.0
@@ -270,7 +302,9 @@ def distill_pirom(
         physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
             seen["alpha_deg"], seen["camber"], seen["re"], seen["cl"], seen["cd"]
         )
-    student, history = _fit_once(rows, None, cfg, seed, progress, physics=physics, envelope=dict(teacher.envelope))
+    (student,), (history,) = _fit_members(
+        rows, None, cfg, [seed], progress, physics=physics, envelope=dict(teacher.envelope)
+    )
     metrics = split_metrics(student, train_df, "train")
     cl, cd = student.predict(rows["alpha_deg"].to_numpy(), rows["camber"].to_numpy(), rows["re"].to_numpy())
     gap_cl, gap_cd = np.abs(cl - rows["cl"].to_numpy()), np.abs(cd - rows["cd"].to_numpy())
@@ -293,40 +327,51 @@ def distill_pirom(
     return student, history
 
 
-def _fit_once(
+def _fit_members(
     train_df: pd.DataFrame,
     val_df: pd.DataFrame | None,
     cfg: ModelConfig,
-    seed: int,
+    seeds: list[int],
     progress: bool,
-    stop_epoch: int | None = None,
+    stop_epochs: list[int] | None = None,
     physics: PhysicsBaseline | None = None,
     envelope: dict | None = None,
-) -> tuple[PIROM, pd.DataFrame]:
-    """One fit on ``train_df``; ``physics`` and ``envelope`` (default: fitted to / the box of ``train_df``) are
-    given when the rows are not measurements (distillation: the teacher's baseline and envelope)."""
+) -> tuple[list[PIROM], list[pd.DataFrame]]:
+    """One fit per seed on ``train_df``, the networks trained side by side (:func:`_train_members`); each member's
+    initial weights and mini-batch order come from its own seed, as if it were trained alone. The physics baseline
+    and scalers are the rows' own, shared. ``physics`` and ``envelope`` (default: fitted to / the box of
+    ``train_df``) are given when the rows are not measurements (distillation: the teacher's baseline and envelope).
+    ``stop_epochs``: per member, the epoch to stop at (a refit for a selected length)."""
     if physics is None:
         physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
             train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
         )
     envelope, config = envelope or envelope_of(train_df), asdict(cfg)
     if not cfg.residual:
-        return PIROM(config, physics, envelope), pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
-    torch.manual_seed(seed)
-    generator = torch.Generator().manual_seed(seed)
+        empty = pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
+        return [PIROM(config, physics, envelope) for _ in seeds], [empty.copy() for _ in seeds]
     names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
     train = _Prepared(train_df, physics, cfg, names)
     scalers = fit_scalers(train.features, train.residuals, names)
     x_train, y_train = train.tensors(scalers)
     x_val, y_val = _Prepared(val_df, physics, cfg, names).tensors(scalers) if val_df is not None else (None, None)
-    network = build_network(cfg)
+    networks = []
+    for seed in seeds:
+        torch.manual_seed(seed)
+        networks.append(build_network(cfg))
+    generators = [torch.Generator().manual_seed(seed) for seed in seeds]
     slope = None
     if cfg.lift_slope_weight:  # one probe per training row, so each step's rows idx pick a random set of probes
-        slope = LiftSlopePenalty(envelope, physics, names, scalers, len(train_df), seed)
+        slope = LiftSlopePenalty(envelope, physics, names, scalers, len(train_df), seeds[0])
     with one_torch_thread():
-        history = _train_network(network, cfg, x_train, y_train, x_val, y_val, generator, progress, stop_epoch, slope)
-    state = {k: v.detach().numpy().copy() for k, v in network.state_dict().items()}
-    return PIROM(config, physics, envelope, scalers=scalers, state=state), history
+        histories = _train_members(
+            networks, cfg, x_train, y_train, x_val, y_val, generators, progress, stop_epochs, slope
+        )
+    roms = []
+    for network in networks:
+        state = {k: v.detach().numpy().copy() for k, v in network.state_dict().items()}
+        roms.append(PIROM(config, physics, envelope, scalers=copy.deepcopy(scalers), state=state))
+    return roms, histories
 
 
 @contextlib.contextmanager
@@ -357,6 +402,20 @@ def selected_epoch(history: pd.DataFrame) -> int:
     return int(history.loc[history["val_loss"].idxmin(), "epoch"])
 
 
+def _minimum_check(val_loss: np.ndarray, cfg: ModelConfig) -> int:
+    """Index of the lowest check of the curve ``cfg.selection`` reads (raw, or smoothed as in :func:`select_check`)."""
+    if cfg.selection == "best":
+        return int(np.nanargmin(val_loss))
+    return int(np.nanargmin(_smoothed(val_loss, cfg.selection_window)))
+
+
+def _smoothed(val_loss: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over ``window`` checks (fewer at the start)."""
+    kernel = np.ones(window)
+    sums = np.convolve(val_loss, kernel)[: len(val_loss)]
+    return sums / np.convolve(np.ones(len(val_loss)), kernel)[: len(val_loss)]
+
+
 def select_check(val_loss: np.ndarray, selection: str, window: int = 5, tolerance: float = 0.02) -> int:
     """Index of the check whose state is kept (see ``ModelConfig.selection``).
 
@@ -369,10 +428,7 @@ def select_check(val_loss: np.ndarray, selection: str, window: int = 5, toleranc
         return len(val_loss) - 1
     if selection == "best":
         return int(np.nanargmin(val_loss))
-    kernel = np.ones(window)
-    sums = np.convolve(val_loss, kernel)[: len(val_loss)]
-    counts = np.convolve(np.ones(len(val_loss)), kernel)[: len(val_loss)]
-    smooth = sums / counts
+    smooth = _smoothed(val_loss, window)
     return int(np.flatnonzero(smooth <= np.nanmin(smooth) * (1.0 + tolerance))[0])
 
 
@@ -382,93 +438,153 @@ def split_metrics(rom: PIROM | PIROMEnsemble, df: pd.DataFrame, prefix: str) -> 
     return coefficient_metrics(df["cl"], df["cd"], cl, cd, prefix)
 
 
-def _train_network(
-    network: ResidualNetwork,
+def _train_members(
+    networks: list[ResidualNetwork],
     cfg: ModelConfig,
-    x_train,
-    y_train,
-    x_val,
-    y_val,
-    generator: torch.Generator,
+    x_train: torch.Tensor,
+    y_train: torch.Tensor,
+    x_val: torch.Tensor | None,
+    y_val: torch.Tensor | None,
+    generators: list[torch.Generator],
     progress: bool,
-    stop_epoch: int | None = None,
+    stop_epochs: list[int] | None = None,
     slope: LiftSlopePenalty | None = None,
-) -> pd.DataFrame:
-    """Adam + cosine learning-rate decay, then ``lbfgs_steps`` L-BFGS iterations from Adam's last state; keeps
-    the state ``cfg.selection`` picks over both phases (no validation or ``fixed``: the last one); the history's
-    ``selected`` column marks it.
+) -> list[pd.DataFrame]:
+    """Adam + cosine learning-rate decay on all members at once (:class:`StackedNetworks`, in ``cfg.dtype``), then
+    per member up to ``lbfgs_steps`` full-batch L-BFGS iterations in float64 from Adam's last state (ending early
+    once ``lbfgs_tolerance`` says it has converged). Keeps per member the state ``cfg.selection`` picks over both
+    phases (no validation or ``fixed``: the last one); each history's ``selected`` column marks it.
 
-    ``stop_epoch`` ends the run early on the same schedule (used to refit for a selected number of epochs).
-    ``slope``: the lift smoothness penalty, added with weight ``cfg.lift_slope_weight`` to the optimised loss
-    (on the same rows as each step's data term); the history's losses are the data term alone.
+    A member's loss is its own rows' mean, and the members' losses are summed, so each member's gradient is its
+    own; Adam is element-wise, so each member follows the trajectory it would follow alone. Each member draws its
+    mini-batch order from its own generator. ``stop_epochs`` ends each member early on the same schedule (used to
+    refit for a selected number of epochs). ``slope``: the lift smoothness penalty, added with weight
+    ``cfg.lift_slope_weight`` to the optimised loss (on the same rows as each step's data term); the histories'
+    losses are the data term alone.
     """
+    size, total = len(networks), cfg.epochs + cfg.lbfgs_steps
+    lasts = [total if stop_epochs is None else max(1, min(e, total)) for e in stop_epochs or [total] * size]
     weights = torch.tensor([cfg.cl_loss_weight, cfg.cd_loss_weight], dtype=torch.float64)
     weights = weights / weights.sum()
 
-    def loss_fn(x, y):
+    def member_loss(out: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """Weighted mean over rows per member: (..., N, 2) -> (...)."""
         if cfg.loss == "huber":  # x2: the quadratic zone equals the mse loss (same weight-decay balance)
-            per_point = 2.0 * torch.nn.functional.huber_loss(network(x), y, reduction="none", delta=cfg.huber_delta)
+            per_point = 2.0 * torch.nn.functional.huber_loss(out, y, reduction="none", delta=cfg.huber_delta)
         else:
-            per_point = (network(x) - y).square()
-        return (weights * per_point.mean(dim=0)).sum()
+            per_point = (out - y).square()
+        return (per_point.mean(dim=-2) * weights.to(out.dtype)).sum(dim=-1)
 
-    def full_loss():
-        loss = loss_fn(x_train, y_train)
-        if slope is not None:
-            loss = loss + cfg.lift_slope_weight * slope(network, slice(None))
-        return loss
+    keep_all = x_val is not None and cfg.selection != "fixed"
+    rows: list[list[dict]] = [[] for _ in networks]
+    states: list[list[dict]] = [[] for _ in networks]  # state at each check (selection needs the whole curve)
 
-    optimiser = torch.optim.Adam(network.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    def record(e: int, epoch: int, lr: float, train_loss: float, val_loss: float) -> None:
+        rows[e].append({"epoch": epoch, "lr": lr, "train_loss": train_loss, "val_loss": val_loss})
+        if keep_all and cfg.patience and epoch < lasts[e]:
+            curve = np.array([row["val_loss"] for row in rows[e]])
+            if epoch - rows[e][_minimum_check(curve, cfg)]["epoch"] >= cfg.patience:
+                lasts[e] = epoch  # stalled: the selection sees the curve up to here
+        if keep_all or epoch == lasts[e]:
+            states[e].append(copy.deepcopy(networks[e].state_dict()))
+
+    # phase 1: Adam on the stacked members
+    dtype = getattr(torch, cfg.dtype)
+    stack = StackedNetworks(networks).to(dtype)
+    xs, ys = x_train.to(dtype), y_train.to(dtype)
+    n = xs.shape[0]
+    x_all, y_all = xs.expand(size, *xs.shape), ys.expand(size, *ys.shape)
+    xv = yv = None
+    if x_val is not None and y_val is not None:
+        xv, yv = x_val.to(dtype).expand(size, *x_val.shape), y_val.to(dtype).expand(size, *y_val.shape)
+    optimiser = torch.optim.Adam(stack.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=cfg.epochs, eta_min=cfg.lr_final)
-    n = x_train.shape[0]
     batch = n if cfg.batch_size == 0 else min(cfg.batch_size, n)
-    rows: list[dict] = []
-    states: list[dict] = []  # state at each check (selection needs the whole validation curve)
-    total = cfg.epochs + cfg.lbfgs_steps
-    last = total if stop_epoch is None else max(1, min(stop_epoch, total))
-    lbfgs = None
-    bar = tqdm(range(1, last + 1), desc=f"train {cfg.name}", disable=not progress, mininterval=1.0)
+    adam_last = min(cfg.epochs, max(lasts))
+    bar = tqdm(range(1, adam_last + 1), desc=f"train {cfg.name}", disable=not progress, mininterval=1.0)
     for epoch in bar:
-        network.train()
-        if epoch <= cfg.epochs:
-            order = torch.randperm(n, generator=generator) if batch < n else None
-            for start in range(0, n, batch):
-                idx = order[start : start + batch] if order is not None else slice(None)
-                optimiser.zero_grad()
-                loss = loss_fn(x_train[idx], y_train[idx])
-                if slope is not None:
-                    loss = loss + cfg.lift_slope_weight * slope(network, idx)
-                loss.backward()
-                optimiser.step()
-            schedule.step()
-            lr = optimiser.param_groups[0]["lr"]
-        else:
-            lbfgs = lbfgs or _LbfgsPhase(network, full_loss, cfg.weight_decay)
-            lbfgs.step()
-            lr = float("nan")
-        if epoch % cfg.eval_every == 0 or epoch == last:
-            network.eval()
+        if epoch > max(lasts):
+            break
+        orders = torch.stack([torch.randperm(n, generator=g) for g in generators]) if batch < n else None
+        for start in range(0, n, batch):
+            optimiser.zero_grad()
+            if orders is None:
+                loss = member_loss(stack(x_all), y_all)
+                idx: Any = slice(None)
+            else:
+                idx = orders[:, start : start + batch]
+                loss = member_loss(stack(xs[idx]), ys[idx])
+            if slope is not None:
+                loss = loss + cfg.lift_slope_weight * slope.stacked(stack, idx)
+            loss.sum().backward()
+            optimiser.step()
+        schedule.step()
+        due = [e for e in range(size) if epoch <= lasts[e] and (epoch % cfg.eval_every == 0 or epoch == lasts[e])]
+        if due:
             with torch.no_grad():
-                train_loss = float(loss_fn(x_train, y_train))
-                val_loss = float(loss_fn(x_val, y_val)) if x_val is not None else float("nan")
-            rows.append({"epoch": epoch, "lr": lr, "train_loss": train_loss, "val_loss": val_loss})
-            keep_all = x_val is not None and cfg.selection != "fixed"
-            if keep_all or epoch == last:
-                states.append(copy.deepcopy(network.state_dict()))
-            bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}", refresh=False)
-    history = pd.DataFrame(rows)
-    if not rows:
-        return history
-    if x_val is None or cfg.selection == "fixed":
-        chosen, state = len(rows) - 1, states[-1]
-    else:
-        chosen = select_check(
-            history["val_loss"].to_numpy(), cfg.selection, cfg.selection_window, cfg.selection_tolerance
-        )
-        state = states[chosen]
-    network.load_state_dict(state)
-    history["selected"] = np.arange(len(rows)) == chosen
-    return history
+                train_loss = member_loss(stack(x_all), y_all).tolist()
+                val_loss = [float("nan")] * size
+                if xv is not None and yv is not None:
+                    val_loss = member_loss(stack(xv), yv).tolist()
+            stack.write_to(networks)
+            lr = optimiser.param_groups[0]["lr"]
+            for e in due:
+                record(e, epoch, lr, train_loss[e], val_loss[e])
+            bar.set_postfix(train=f"{np.mean(train_loss):.2e}", val=f"{np.mean(val_loss):.2e}", refresh=False)
+    stack.write_to(networks)
+
+    # phase 2: L-BFGS per member, in cfg.lbfgs_dtype (the networks are float64 again afterwards)
+    lbfgs_dtype = getattr(torch, cfg.lbfgs_dtype)
+    xl, yl = x_train.to(lbfgs_dtype), y_train.to(lbfgs_dtype)
+    xlv, ylv = (
+        (x_val.to(lbfgs_dtype), y_val.to(lbfgs_dtype)) if x_val is not None and y_val is not None else (None, None)
+    )
+    for e, network in enumerate(networks):
+        if lasts[e] <= cfg.epochs:
+            continue
+        network.to(lbfgs_dtype)
+
+        def full_loss(network: ResidualNetwork = network) -> torch.Tensor:
+            loss = member_loss(network(xl), yl)
+            if slope is not None:
+                loss = loss + cfg.lift_slope_weight * slope(network, slice(None))
+            return loss
+
+        lbfgs = _LbfgsPhase(network, full_loss, cfg.weight_decay)
+        previous = float("inf")
+        for epoch in range(cfg.epochs + 1, lasts[e] + 1):
+            objective_now = lbfgs.step()
+            if epoch % cfg.eval_every == 0 or epoch == lasts[e]:
+                # converged: the objective fell by less than lbfgs_tolerance (relative) since the last check
+                if previous - objective_now <= cfg.lbfgs_tolerance * abs(objective_now) and epoch < lasts[e]:
+                    lasts[e] = epoch
+                previous = objective_now
+                with torch.no_grad():
+                    train_loss_e = float(member_loss(network(xl), yl))
+                    val_loss_e = float("nan")
+                    if xlv is not None and ylv is not None:
+                        val_loss_e = float(member_loss(network(xlv), ylv))
+                record(e, epoch, float("nan"), train_loss_e, val_loss_e)
+                if epoch == lasts[e]:
+                    break
+        network.double()
+
+    histories = []
+    for e, network in enumerate(networks):
+        history = pd.DataFrame(rows[e])
+        if not rows[e]:
+            histories.append(history)
+            continue
+        if keep_all:
+            chosen = select_check(
+                history["val_loss"].to_numpy(), cfg.selection, cfg.selection_window, cfg.selection_tolerance
+            )
+        else:
+            chosen = len(rows[e]) - 1
+        network.load_state_dict(states[e][chosen if keep_all else -1])
+        history["selected"] = np.arange(len(rows[e])) == chosen
+        histories.append(history)
+    return histories
 
 
 class _LbfgsPhase:
@@ -500,5 +616,6 @@ class _LbfgsPhase:
         loss.backward()
         return loss
 
-    def step(self) -> None:
-        self.optimiser.step(self._closure)
+    def step(self) -> float:
+        """One iteration; returns the objective at its start."""
+        return float(self.optimiser.step(self._closure).detach())

@@ -3,13 +3,12 @@
 # seed's (metrics/seeds/wing.json), but it costs five networks per query; this network is fitted to that answer at
 # the data's points and at `distill_points` more spread uniformly over the envelope, so it carries the ensemble's
 # accuracy at less than one member's cost (the report's throughput table).
-# A member's depth, activation and physics baseline, narrower (below); the rows are the teacher's smooth answers, not XFOIL's
-# scattered ones, so the loss is mse, and with 20,000+ rows a wider batch keeps an epoch short.
-# Width 48, not the teacher's 64 (a student need not copy its teacher's shape): 42 % fewer operations per query.
-# Chosen on the distillation gap (the student's distance from its teacher over the distillation rows; the test
-# split played no part): CL / CD gap MAE width 64 0.00104 / 0.000090, 48 0.00119 / 0.000101, 40 0.00148 /
-# 0.000127 (64 x 2: train loss 5x the others'). The test split afterwards: 64 0.00358 / 0.000519, 48 0.00359 /
-# 0.000512, 40 0.00379 / 0.000538.
+# A member's depth, activation and physics baseline, narrower (below); the rows are the teacher's smooth answers, not
+# XFOIL's scattered ones, so the loss is mse. Width 48, not the teacher's 64 (a student need not copy its teacher's
+# shape): 42 % fewer operations per query; chosen on the distillation gap (the student's distance from its teacher
+# over the distillation rows; the test split played no part). Schedule: the teacher's float32 Adam + L-BFGS, shorter
+# (100 epochs at batch 1024, <= 300 L-BFGS steps) on the data's points plus 6000 uniform ones (was 20,000: the
+# distillation then cost a third of the wing's training time); figures in docs/performance.md (ROM training).
 # Trained with dataset=wing after wing_ensemble (DVC stage `distill`); its val_* metrics are the teacher's held-out
 # ones (it saw the teacher's answers at the val points), distill_gap_* its distance from the teacher.
 defaults:

@@ -5,38 +5,22 @@
 # The physics baseline fits the attached range only; the residual carries stall (depth 3, width 64, the physics CL
 # in both branches).
 # Seed ensemble (ensemble_size 5: seeds seed..seed+4, mean CL/CD; rom/ensemble.py), each member refitted on
-# train+val for the same fixed schedule (refit_with_val; its val_* metrics are the held-out fit's); the members
-# train side by side, one per core (ensemble_workers 0), each on one thread: the same weights as one after another.
-# Selection: a deterministic fixed-length schedule (selection: fixed): Adam + cosine over `epochs`, then
-# `lbfgs_steps` full-batch L-BFGS iterations; the last state is kept (no best-epoch jump between CPUs).
+# train+val for the same fixed schedule (refit_with_val; its val_* metrics are the held-out fit's). The members train
+# side by side as one stacked network (rom.network.StackedNetworks: each its own initial weights and mini-batch
+# order, so each ends where it would alone), in one process per core (ensemble_workers 0), each on one thread.
+# Selection: a deterministic fixed-length schedule (selection: fixed): Adam + cosine over `epochs` (float32, batch
+# 256), then up to `lbfgs_steps` full-batch L-BFGS iterations (float32; ended early once the objective falls by
+# less than lbfgs_tolerance over eval_every iterations); the last state is kept (no best-epoch jump between CPUs).
 # Loss: huber (quadratic below huber_delta standardised units, linear above): XFOIL's post-stall points scatter
 # from polar to polar (benchmarks/rom_data_floor.py: there neighbouring-polar interpolation is no better cubic than
-# linear), and their squared errors pulled the fit in the attached range, where a cubic interpolant of the
-# neighbouring polars was twice as accurate as the mse-trained ensemble.
+# linear), and their squared errors pulled the fit in the attached range.
 #
 # Hyper-parameters: Optuna TPE on the VALIDATION objective only (val CL + CD range-normalised MAPE, %; one member,
-# seed 42, no refit), Hydra multirun `hparams_search=rom_optuna dataset=wing model=wing_ensemble`, SQLite storage
-# outputs/optuna/rom_wing.db (command in conf/hparams_search/rom_optuna.yaml), activation tanh, batch 128.
-#   stage 1 (study rom_wing, 10 trials; mse, Adam only): width 64, depth 3, lr 4.28e-3, 600 epochs -> 0.433
-#   stage 2 (rom_wing_stage2, width {64,96}, 1200 epochs): 1 trial, 0.463
-#   stage 3 (rom_wing_stage3, mse, + L-BFGS steps {0,500,1000,2000}, width {64,96,128}, depth {2,3}): 9 trials,
-#     best 0.382 (64 x 3, 600 epochs + 2000 L-BFGS). Until this stage the L-BFGS phase did nothing (torch's
-#     default evaluation budget left its line search none; fixed in rom/train.py, tested).
-#   stage 4 (rom_wing_stage4, huber, depth 3): width {64,96}, lr log[2e-3,8e-3], weight_decay log[1e-8,1e-5],
-#     epochs {600,1200}, lbfgs_steps {500,1000,2000,3000}, huber_delta log[0.01,0.2]; 11 trials (5 random):
-#       trial  width  lr       wd       epochs  lbfgs  delta   val obj
-#        6     64     2.02e-3  1.05e-8  1200    3000   0.090   0.349   <- selected
-#        8     64     2.04e-3  1.41e-8  1200    3000   0.054   0.373
-#        3     64     2.68e-3  3.51e-8  1200    3000   0.015   0.374
-#        1, 0  96     ~6e-3    ~1e-6    600     500/1000 0.010 0.388
-#        9, 2, 5, 7, 10, 4 (lr ~ 8e-3, or 500 L-BFGS steps, or width 96 with delta 0.125)   0.399-0.458
-#     One fit ~2.5 min alone on one core (4.4 min two side by side).
-#   Seed spread (benchmarks/rom_seeds.py -> metrics/seeds/wing.json, seeds 42-46): held-out val objective
-#   0.396 +- 0.033 (the sweep's 0.349 is seed 42's), against 0.445 +- 0.015 for the stage-1 configuration (mse,
-#   Adam only). On test each member: CL MAE 0.00419 +- 0.00033 (was 0.00490 +- 0.00038), CD MAE 0.00057 +- 0.00009
-#   (was 0.00048 +- 0.00003); the ensemble CL 0.00331 (was 0.00431), CD 0.00052 (was 0.00043). Validation ranks
-#   this one better in CD as well (held-out val CD MAE 0.000560 against 0.000571), test does not: kept, as chosen
-#   on validation; the long L-BFGS phase with almost no weight decay fits some seeds' post-stall drag tightly.
+# seed 42, no refit; <= 60 s of CPU a trial), study rom_wing_fast (30 trials, two workers; command in
+# conf/hparams_search/rom_optuna.yaml, table in reports/rom_sweep/README.md): width {48,64}, lr, weight_decay,
+# epochs {100,200}, batch {256,512}, lbfgs_steps {250,500}, huber_delta. Kept: its best trial (below). The earlier
+# sweeps (1200 epochs batch 128 + 3000 L-BFGS, ~20x the arithmetic a member) and what the shorter schedule costs in
+# accuracy: docs/performance.md (ROM training), benchmarks/rom_budget.py.
 defaults:
   - iteration2
   - _self_
@@ -51,9 +35,9 @@ width: 64
 depth: 3
 activation: tanh
 linear_layers: 0
-lr: 0.002016697034062748
+lr: 0.007620648010409119
 lr_final: 3.0e-05
-weight_decay: "1.0535179945522698e-08"  # quoted: DVC rewrites a 17-digit float in dvc.lock a digit off (the stage
+weight_decay: "7.669789261479209e-07"  # quoted: DVC rewrites a 16-17-digit float in dvc.lock a digit off (the stage
 # then looked changed after every repro); the schema (ModelConfig) reads the string as this exact float
 epochs: 200
 lbfgs_steps: 500
@@ -62,7 +46,7 @@ batch_size: 256
 dtype: float32
 lbfgs_dtype: float32
 loss: huber
-huber_delta: 0.08993174882425575
+huber_delta: 0.04133336394315869
 cl_loss_weight: 1.0
 cd_loss_weight: 1.0
 eval_every: 20

@@ -157,11 +157,14 @@ def test_members_trained_side_by_side_equal_those_trained_one_after_another(spli
     train, val, _ = splits
     one, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10), seed=3, progress=False)
     two, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10, ensemble_workers=2), seed=3, progress=False)
-    assert one.seeds == two.seeds == [3, 4] and one.metrics == two.metrics
-    for a, b in zip(one.members, two.members):  # same machine, one thread each: the same arithmetic
+    assert one.seeds == two.seeds == [3, 4]
+    assert one.metrics == pytest.approx(two.metrics, rel=1e-9)
+    # one process stacks both members (one batched product per layer), two processes one each: the same arithmetic
+    # up to the batched product's summation order
+    for a, b in zip(one.members, two.members):
         assert a.state.keys() == b.state.keys()
         for key in a.state:
-            np.testing.assert_array_equal(a.state[key], b.state[key])
+            np.testing.assert_allclose(a.state[key], b.state[key], rtol=1e-9, atol=1e-12)
 
 
 def test_the_distilled_network_follows_its_teacher(ensemble, members, splits):

@@ -155,8 +155,10 @@ def test_fit_ensemble_metrics_and_determinism(splits):
 
 def test_members_trained_side_by_side_equal_those_trained_one_after_another(splits):
     train, val, _ = splits
-    one, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10), seed=3, progress=False)
-    two, _ = fit_ensemble(train, val, _wing_cfg(ensemble_size=2, epochs=10, ensemble_workers=2), seed=3, progress=False)
+    # float64: in float32 the two summation orders' roundings grow apart through L-BFGS to ~1e-3 of the weights
+    cfg = _wing_cfg(ensemble_size=2, epochs=10, dtype="float64", lbfgs_dtype="float64")
+    one, _ = fit_ensemble(train, val, cfg, seed=3, progress=False)
+    two, _ = fit_ensemble(train, val, {**cfg, "ensemble_workers": 2}, seed=3, progress=False)
     assert one.seeds == two.seeds == [3, 4]
     assert one.metrics == pytest.approx(two.metrics, rel=1e-9)
     # one process stacks both members (one batched product per layer), two processes one each: the same arithmetic

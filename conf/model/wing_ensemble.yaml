@@ -66,6 +66,8 @@ eval_every: 20
 attached_alpha_min_deg: -5.0
 attached_alpha_max_deg: 10.0
 selection: fixed
+# the whole fixed-length schedule, as chosen (iteration1's early stop of the held-out run would shorten it)
+patience: 0
 refit_with_val: true
 selection_window: 5
 selection_tolerance: 0.02

@@ -60,6 +60,7 @@ ROOT_KEYS = frozenset(
         "evaluate",
         "publish",
         "compare",
+        "report",
         "hydra",
     }
 )

@@ -3,6 +3,7 @@ dvc.yaml agrees with the experiment configs. Bad values and keys: tests/apps/tes
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -112,10 +113,25 @@ def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     assert set(experiments) == set(EXPERIMENTS)
     for stage in ("sprint", "simulate"):
         body = spec["stages"][stage].get("do", spec["stages"][stage])
-        deps = set(body["deps"])
-        params = {next(iter(p)) if isinstance(p, dict) else p for p in body["params"]}
-        for experiment in experiments:
+        for experiment, item in experiments.items():
+
+            def expand(text: str, key: str = experiment, item: dict = item) -> str:  # DVC's ${key}, ${item.<field>}
+                text = text.replace("${key}", key)
+                return re.sub(r"\$\{item\.(\w+)\}", lambda m: str(item[m.group(1)]), text)
+
+            deps = {expand(d) for d in body["deps"]}
+            params = {expand(next(iter(p)) if isinstance(p, dict) else p) for p in body["params"]}
             cfg = make(f"experiment={experiment}", f"paths.root={tmp_path}")
             if cfg.aero.kind == "rom":
                 assert f"models/{cfg.model.name}" in deps, (stage, experiment)
             assert f"conf/controller/{cfg.controller.kind}.yaml" in params, (stage, experiment)
+            assert f"conf/aero/{cfg.aero.kind}.yaml" in params, (stage, experiment)
+
+
+def test_the_known_top_level_keys_are_exactly_the_primary_configs():
+    """check_root_keys refuses what conf/config.yaml does not define: its list must follow the file, or a section
+    added there is refused by every app."""
+    from aerorom.apps import compose
+    from aerorom.config import ROOT_KEYS
+
+    assert set(compose().keys()) == ROOT_KEYS - {"hydra"}

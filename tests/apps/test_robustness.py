@@ -33,9 +33,9 @@ from hydra.errors import ConfigCompositionException, MissingConfigException
 
 from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError, validate
-from aerorom.workflow.metrics_files import read_metrics
 from aerorom.rom.config import ModelConfig
 from aerorom.rom.ensemble import load_model
+from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.tracking.store import check_sqlite_store
 from tests.helpers.processes import cli, fill, small_disk
 from tests.helpers.sim import REPO, TRACKS_DIR, sim_overrides

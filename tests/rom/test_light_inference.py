@@ -20,7 +20,8 @@ from packaging.utils import canonicalize_name
 
 REPO = Path(__file__).resolve().parents[2]
 INFERENCE_MODULES = ("aerorom.rom.pirom", "aerorom.rom.ensemble", "aerorom.rom.query", "aerorom.rom.forward")
-NEVER = ("torch", "mlflow", "dvc", "hydra", "optuna", "sklearn", "matplotlib")
+NEVER = ("torch", "mlflow", "dvc", "hydra", "optuna", "sklearn", "matplotlib", "numba")
+GOLDEN = REPO / "tests" / "fixtures" / "rom_golden"
 PROBE = """
 import importlib, importlib.abc, json, sys
 absent = set(json.loads(sys.argv[1]))
@@ -32,8 +33,11 @@ class BaseInstallOnly(importlib.abc.MetaPathFinder):
         return None
 
 sys.meta_path.insert(0, BaseInstallOnly())
-for module in sys.argv[2:]:
+for module in sys.argv[3:]:
     importlib.import_module(module)
+from aerorom.rom.pirom import PIROM
+cl, cd = PIROM.load(sys.argv[2]).predict(2.0, 0.02, 5e5, outside="clip")  # a saved model answers, too
+assert cd > 0, (cl, cd)
 print(json.dumps(sorted({m.split(".")[0] for m in sys.modules})))
 """
 
@@ -53,7 +57,7 @@ def _base_distributions() -> set[str]:
 
 
 @pytest.mark.slow
-def test_rom_inference_imports_with_the_base_install_only():
+def test_rom_inference_loads_and_predicts_with_the_base_install_only():
     base = _base_distributions()
     assert not base & {canonicalize_name(n) for n in ("torch", "mlflow", "dvc", "hydra-core", "optuna")}
     # modules of installed distributions outside the base install (aerorom itself and the stdlib are not among them)
@@ -64,7 +68,7 @@ def test_rom_inference_imports_with_the_base_install_only():
     ]
     env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
     done = subprocess.run(
-        [sys.executable, "-c", PROBE, json.dumps(absent), *INFERENCE_MODULES],
+        [sys.executable, "-c", PROBE, json.dumps(absent), str(GOLDEN), *INFERENCE_MODULES],
         capture_output=True,
         text=True,
         timeout=120,

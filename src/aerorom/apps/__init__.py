@@ -92,7 +92,7 @@ if not OmegaConf.has_resolver("aerorom_app_help"):
 # a multirun job's folder under the sweep dir (hydra.sweep.subdir in conf/config.yaml): its job number, or the next
 # free one when a resumed sweep's earlier folders hold that number (io.claim_numbered_folder)
 if not OmegaConf.has_resolver("aerorom_job_folder"):
-    OmegaConf.register_new_resolver("aerorom_job_folder", lambda parent, num: io.claim_numbered_folder(parent, num))
+    OmegaConf.register_resolver("aerorom_job_folder", lambda parent, num: io.claim_numbered_folder(parent, num))
 
 
 #: The user's own HYDRA_FULL_ERROR while a console script runs (it sets the variable so that Hydra re-raises)

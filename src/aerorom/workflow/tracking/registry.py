@@ -3,7 +3,7 @@
 Trust model. ``mlflow.pyfunc.load_model`` runs the model's Python code (here: the short model-from-code file
 ``pyfunc_model.py``, stored with each version, and the installed ``aerorom``), so load models through pyfunc only
 from a store you trust. :func:`load_champion_files` is the no-code path: it downloads the champion's model folder
-and loads it with ``PIROM.load`` (JSON + a ``weights_only`` torch state), after checking the weights' SHA-256
+and loads it with ``PIROM.load`` (JSON + NumPy arrays, no pickle), after checking the weights' SHA-256
 against the digest the registry recorded when the version was registered.
 """
 

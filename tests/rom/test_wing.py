@@ -19,6 +19,9 @@ from aerorom.rom.ensemble import MANIFEST_FILE, PIROMEnsemble, load_model
 from aerorom.rom.evaluation import drag_positivity, evaluate, lift_continuity
 from aerorom.rom.train import distill_pirom, fit_ensemble, fit_pirom, select_check
 
+# its module fixtures are built once: its tests stay on one xdist worker (scripts/test.sh: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("wing")
+
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[2]
 WING = ROOT / "data" / "processed" / "wing"

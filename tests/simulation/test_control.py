@@ -13,6 +13,9 @@ from aerorom.simulation.lap import SimConfig
 from aerorom.simulation.vehicle import VehicleConfig, build_vehicle
 from tests.helpers.sim import TRACKS_DIR, plant, rom_aero
 
+# its module fixtures are built once: its tests stay on one xdist worker (scripts/test.sh: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("control")
+
 
 @pytest.fixture(scope="module")
 def car():

@@ -11,6 +11,9 @@ import pytest
 import yaml
 from dvc.repo import Repo
 
+# its module fixtures are built once: its tests stay on one xdist worker (scripts/test.sh: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("dvc")
+
 REPO = Path(__file__).resolve().parents[2]
 
 

@@ -18,7 +18,10 @@ from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS
 from aerorom.workflow.tracking.provenance import dataset_hash
 
-pytestmark = pytest.mark.slow  # real servers, sweeps or the whole pipeline: minutes, not seconds
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.xdist_group("e2e"),
+]  # real servers, sweeps or the whole pipeline: minutes, not seconds
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent

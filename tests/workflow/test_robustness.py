@@ -257,6 +257,7 @@ def test_a_trial_interrupted_before_its_owner_was_written_is_closed_once_it_is_c
 
 # ------------------------------------------------------------------- two workers on PostgreSQL, MLflow server
 @pytest.mark.slow
+@pytest.mark.xdist_group("services")  # the PostgreSQL and MLflow servers start once, on the worker of test_scaleout
 def test_interrupted_two_worker_sweep_resumes_on_postgres(tmp_path, postgres, mlflow_server):
     name = "pg_interrupted"
     study = prepare_study(postgres, mlflow_server, name)

@@ -20,7 +20,10 @@ from omegaconf import OmegaConf
 from aerorom.apps import conf_dir
 from tests.helpers.processes import cli, client_for, prepare_study, run_toy, start_workers, sweep_runs, wait_all
 
-pytestmark = pytest.mark.slow  # real servers, sweeps or the whole pipeline: minutes, not seconds
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.xdist_group("services"),
+]  # real servers, sweeps or the whole pipeline: minutes, not seconds
 
 COMPLETE = optuna.trial.TrialState.COMPLETE
 

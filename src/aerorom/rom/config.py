@@ -96,7 +96,7 @@ class ModelConfig:
         unknown = [x for x in self.inputs if x not in BASE_INPUTS]
         require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
         require(
-            len(set(self.inputs)) == len(self.inputs) and self.inputs,
+            len(set(self.inputs)) == len(self.inputs) and bool(self.inputs),
             f"model.inputs must be non-empty and unique, got {self.inputs}",
         )
         require(

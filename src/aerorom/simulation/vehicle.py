@@ -575,7 +575,7 @@ class Vehicle:
                 self.share_rear,
             ),
         )
-        u_lim = np.inf
+        u_lim: np.ndarray | float = np.inf
         for a_load, b_aero, k_lat, mu_ref, share in axles:
             d = k_lat * kappa  # lateral load transfer per tyre per unit u (a_y = kappa u)
             m0 = mu_ref - k * c.tyre_reference_load_n

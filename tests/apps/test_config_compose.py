@@ -104,6 +104,7 @@ def test_optuna_storage_env_override(tmp_path, monkeypatch):
     assert cfg.hydra.sweeper.storage == "postgresql://u:p@db/optuna"
 
 
+@pytest.mark.slow
 def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     """The lap stages' deps/params cover the model and controller each experiment really selects."""
     spec = yaml.safe_load((REPO / "dvc.yaml").read_text())

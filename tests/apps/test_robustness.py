@@ -97,6 +97,7 @@ def test_a_config_cannot_instantiate_targets_outside_the_whitelist(tmp_path):
     assert not target.exists()
 
 
+@pytest.mark.slow
 def test_an_unknown_top_level_key_is_refused_naming_it(tmp_path):
     done = cli(
         "train", f"paths.root={tmp_path}", "+callbacks._target_=os.system", "+callbacks.command=touch x", cwd=tmp_path
@@ -108,6 +109,7 @@ def test_an_unknown_top_level_key_is_refused_naming_it(tmp_path):
     assert "Traceback" not in done.stderr and not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_a_changed_search_space_on_resume_is_one_line(tmp_path):
     sweep = [
         "-m",
@@ -260,6 +262,7 @@ def test_a_car_without_power_gets_an_error_not_a_lap_time(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------------ a full disk
+@pytest.mark.slow
 def test_a_full_model_folder_is_named_and_the_previous_model_and_metrics_survive(tmp_path):
     with small_disk(tmp_path / "disk", "2m") as disk:
         args = [
@@ -290,6 +293,7 @@ def test_a_full_model_folder_is_named_and_the_previous_model_and_metrics_survive
         assert sorted(p.name for p in (disk / "models").iterdir()) == ["iteration2"]  # no staging folder left
 
 
+@pytest.mark.slow
 def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_path):
     with small_disk(tmp_path / "disk", "8m") as disk:
         store = disk / "mlflow.db"
@@ -323,6 +327,7 @@ def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_
         assert read_metrics(tmp_path / "run1" / "metrics.json") == lap
 
 
+@pytest.mark.slow
 def test_a_store_that_is_no_database_stops_the_app_in_one_line(tmp_path):
     notes = tmp_path / "notes.db"
     notes.write_text("not a database\n" * 100)

@@ -101,6 +101,7 @@ def test_physics_and_iteration1_variants_train(make_cfg, tmp_path):
     assert PIROM.load(tmp_path / "models" / "iteration1").positive_drag is False
 
 
+@pytest.mark.slow
 def test_bad_config_and_missing_inputs_are_clear(make_cfg, tmp_path):
     with pytest.raises(ConfigError, match=r"model\.width"):
         train_app.main(make_cfg("dataset=tiny", "model.width=0"))

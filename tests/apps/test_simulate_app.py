@@ -51,6 +51,7 @@ def test_rom_decides_on_a_real_circuit_with_the_f1_car(make_cfg, tmp_path):
     assert metrics["controller_step_p99_ms"] > 0
 
 
+@pytest.mark.slow
 def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
     metrics_file = tmp_path / "metrics" / "simulate" / "sprint.json"
     cmd = [

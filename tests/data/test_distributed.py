@@ -77,6 +77,7 @@ def test_dask_engine_reports_failed_polars_like_the_thread_pool(tmp_path, monkey
     assert not (tmp_path / "a.pol").exists()
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_is_a_one_line_setup_error(tmp_path):
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))

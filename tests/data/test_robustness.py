@@ -120,6 +120,7 @@ def test_binary_file_is_rejected(tmp_path):
 
 
 # ------------------------------------------------------------------------------------ XFOIL crashing, hanging
+@pytest.mark.slow
 def test_hung_xfoil_is_killed_and_leaves_nothing(tmp_path, monkeypatch):
     monkeypatch.setenv("AEROROM_XFOIL", str(fake_xfoil(tmp_path, HANGS_ON_ALFA)))
     out_dir = tmp_path / "raw"
@@ -264,6 +265,7 @@ def test_schema_rejects_unknown_and_mistyped_keys():
 
 
 # ------------------------------------------------------------------------------- the pipeline's raw files, kills
+@pytest.mark.slow
 def test_an_edited_raw_file_is_refused_by_prepare_and_regenerated_by_data(make_cfg, tmp_path):
     cfg = make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]")
     data_app.main(cfg)
@@ -277,6 +279,7 @@ def test_an_edited_raw_file_is_refused_by_prepare_and_regenerated_by_data(make_c
     assert prepare_app.main(cfg)["polars"] == 2
 
 
+@pytest.mark.slow
 def test_truncated_existing_raw_file_is_regenerated_and_refused_before(make_cfg, tmp_path):
     cfg = make_cfg("dataset=tiny", "dataset.airfoils=[NACA0012]", "dataset.re=[5e5,1e6]")
     data_app.main(cfg)
@@ -288,6 +291,7 @@ def test_truncated_existing_raw_file_is_regenerated_and_refused_before(make_cfg,
     assert data_app.main(cfg)["polars_run"] == 1 and len(parse_polar(raw)) == len(lines) - 12  # header: 12 lines
 
 
+@pytest.mark.slow
 def test_a_polar_cut_at_a_row_boundary_is_never_booked_as_not_converged(make_cfg, tmp_path):
     """The issue's case: the last 10 rows of a committed paper polar dropped (in a copy of data/raw). The file still
     parses; only the manifest's file digest tells it from a polar whose last angles did not converge."""

@@ -49,6 +49,7 @@ def test_stacked_networks_compute_each_members_network_and_write_back_its_state(
             torch.testing.assert_close(state[key], 2.0 * old[key], rtol=0, atol=0)
 
 
+@pytest.mark.slow
 def test_members_trained_together_equal_each_trained_alone(data):
     train, val = data
     cfg = {**TINY, "epochs": 40, "batch_size": 64, "lbfgs_steps": 10, "eval_every": 5}
@@ -60,6 +61,7 @@ def test_members_trained_together_equal_each_trained_alone(data):
         assert member.metrics["val_objective"] == pytest.approx(alone.metrics["val_objective"], rel=1e-9)
 
 
+@pytest.mark.slow
 def test_patience_stops_the_held_out_run_and_selects_the_same_epoch(data):
     train, val = data
     cfg = {**TINY, "epochs": 300, "eval_every": 5, "selection": "smoothed"}
@@ -80,6 +82,7 @@ def test_patience_stops_the_held_out_run_and_selects_the_same_epoch(data):
         np.testing.assert_array_equal(stopped.state[key], whole.state[key])
 
 
+@pytest.mark.slow
 def test_lbfgs_phase_ends_once_converged(data):
     train, _ = data
     cfg = {**TINY, "epochs": 30, "lbfgs_steps": 400, "eval_every": 10}

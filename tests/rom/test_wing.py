@@ -90,6 +90,7 @@ def test_envelope_inside_and_outside(members, ensemble, splits, model):
         rom.predict(float("nan"), 0.02, 5e5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["member", "ensemble"])
 def test_positive_drag_and_continuous_lift_on_dense_grid(members, ensemble, model):
     rom = members[0] if model == "member" else ensemble

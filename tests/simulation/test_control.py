@@ -40,6 +40,7 @@ def test_objective_wants_downforce_in_corners_and_low_drag_on_straights(car):
     assert corner.queries == 9 * 5 and corner.out_of_envelope == 0
 
 
+@pytest.mark.slow
 def test_predictive_moves_before_the_corner_objective_does_not(car):
     before = 185.0  # 15 m before the tight corner, on the slight curve
     pred = _decide("predictive", car, before, speed=25.0, preview_s=0.8)

@@ -39,6 +39,7 @@ def test_every_dependency_exists_or_is_produced_by_another_stage(stages):
             assert (REPO / path).exists() or upstream, f"{name}: dependency {path} neither exists nor is produced"
 
 
+@pytest.mark.slow
 def test_params_files_and_keys_exist(stages):
     for name, stage in stages.items():
         for dep in filter(_is_params, stage.deps):

@@ -227,6 +227,7 @@ def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
     assert RUNNING not in [t.state for t in study_at(tmp_path).trials]
 
 
+@pytest.mark.slow
 def test_two_workers_closing_the_same_orphan_at_once_do_not_crash(tmp_path, monkeypatch):
     # the race CI met on Postgres: both workers saw the orphan RUNNING, one closed it first
     storage = f"sqlite:///{tmp_path / 'race.db'}"
@@ -355,6 +356,7 @@ def _damaged_copy(tmp_path) -> Path:
     return copy
 
 
+@pytest.mark.slow
 def test_a_damaged_store_is_refused_and_left_as_it_was(tmp_path):
     copy = _damaged_copy(tmp_path)
     before = copy.read_bytes()
@@ -377,6 +379,7 @@ def test_a_file_that_is_no_database_is_refused_in_one_line(tmp_path):
     assert notes.read_text() == "my notes, not a database\n" * 100
 
 
+@pytest.mark.slow
 def test_three_apps_starting_together_on_a_new_store_all_log_their_run(tmp_path):
     """The store does not exist yet: all three create it at once (MLflow's schema migrations raced before)."""
     args = [toy_args(tmp_path, f"hydra.run.dir={tmp_path}/outputs/{i}", f"toy.x={i}") for i in range(3)]
@@ -390,6 +393,7 @@ def test_three_apps_starting_together_on_a_new_store_all_log_their_run(tmp_path)
 
 
 # ------------------------------------------------------------------------------ a sweep resumed into its dir
+@pytest.mark.slow
 def test_a_sweep_resumed_into_its_dir_keeps_every_finished_trials_folder(tmp_path):
     """Ctrl-C mid-sweep, then the same sweep dir again: Hydra numbered the new jobs from 0 and wrote their models
     and metrics over the earlier trials' folders; now every job claims a folder no earlier job had."""

@@ -12,7 +12,7 @@ def mean_absolute_error(y_true, y_pred) -> float:
 def r2_score(y_true, y_pred) -> float:
     """Coefficient of determination, 1 - SS_res / SS_tot (a constant truth: 1 if matched exactly, else 0).
 
-    Plain NumPy: importing scikit-learn for these two lines cost every training run ~3 s."""
+    Plain NumPy, so neither training nor evaluation needs scikit-learn."""
     y_true, y_pred = np.asarray(y_true, dtype=float), np.asarray(y_pred, dtype=float)
     ss_res = float(np.sum((y_true - y_pred) ** 2))
     ss_tot = float(np.sum((y_true - y_true.mean()) ** 2))

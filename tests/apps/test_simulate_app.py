@@ -65,16 +65,7 @@ def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
             f"hydra.run.dir={tmp_path / 'run'}",
         ),
     ]
-    proc = subprocess.run(
-        cmd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=tmp_path,
-        # this checkout's package (a relative PYTHONPATH would not survive cwd=tmp_path)
-        env={**os.environ, "AEROROM_CONF": str(REPO / "conf"), "PYTHONPATH": str(REPO / "src")},
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    proc = _run_console_script(cmd, tmp_path)
     last = proc.stdout.strip().splitlines()[-1]
     printed = json.loads(last)
     assert read_metrics(metrics_file) == pytest.approx(printed)
@@ -148,15 +139,7 @@ def test_a_multirun_over_circuits_gives_each_lap_its_files_and_its_mlflow_run(tm
             f"hydra.sweep.dir={tmp_path / 'sweep'}",
         ),
     ]
-    proc = subprocess.run(
-        cmd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=tmp_path,
-        env={**os.environ, "AEROROM_CONF": str(REPO / "conf"), "PYTHONPATH": str(REPO / "src")},
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    proc = _run_console_script(cmd, tmp_path)
     printed = [json.loads(line) for line in proc.stdout.splitlines() if line.startswith("{")]
     times = {name: read_metrics(tmp_path / "metrics" / f"{name}.json")["lap_time_s"] for name in circuits}
     assert sorted(times.values()) == sorted(p["lap_time_s"] for p in printed) and len(set(times.values())) == 2
@@ -175,3 +158,12 @@ def test_a_multirun_over_circuits_gives_each_lap_its_files_and_its_mlflow_run(tm
     assert sorted(r.data.metrics["lap_time_s"] for r in laps) == pytest.approx(sorted(times.values()))
     parents = {r.data.tags.get("mlflow.parentRunId") for r in laps}
     assert len(parents) == 1 and None not in parents and all(r.info.status == "FINISHED" for r in laps)
+
+
+def _run_console_script(cmd: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """Run ``cmd`` on this checkout's package and configs (a relative PYTHONPATH would not survive ``cwd``);
+    fails the test if it exits non-zero."""
+    env = {**os.environ, "AEROROM_CONF": str(REPO / "conf"), "PYTHONPATH": str(REPO / "src")}
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=cwd, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc

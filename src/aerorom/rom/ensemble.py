@@ -54,37 +54,6 @@ class PIROMEnsemble(ResidualModel):
     def name(self) -> str:
         return str(self.config.get("name", "ensemble"))
 
-    def predict(self, alpha_deg, camber, re, outside: str | None = None):
-        """The members' mean section lift and drag coefficients (CL, CD).
-
-        Parameters
-        ----------
-        alpha_deg : float or array_like of float
-            Angle of attack [deg].
-        camber : float or array_like of float
-            Maximum camber as a fraction of chord [-] (0.02 for 2 %).
-        re : float or array_like of float
-            Chord Reynolds number [-].
-        outside : {"raise", "clip", "nan", "extrapolate"}, optional
-            What to do with queries outside :attr:`envelope` (the box every member was trained in); default
-            :attr:`outside` (``"raise"``): see :data:`~aerorom.rom.query.OUTSIDE_POLICIES`.
-
-        Returns
-        -------
-        cl, cd : float or numpy.ndarray
-            Python floats for three real numbers in, else float64 arrays of the inputs' broadcast shape [-].
-
-        Raises
-        ------
-        TypeError
-            An input is not a real number or an array of real numbers (a bool, a complex number, text).
-        ValueError
-            An input is non-finite or implausible, shapes do not broadcast, or
-            (:class:`~aerorom.rom.query.OutsideEnvelope`) a query lies outside the envelope under
-            ``outside="raise"``.
-        """
-        return super().predict(alpha_deg, camber, re, outside)
-
     # ---------------------------------------------------------------------------------------------- persistence
     def manifest(self) -> dict:
         return {

@@ -250,11 +250,32 @@ class EnvelopePolicy:
         raise NotImplementedError
 
     def predict(self, alpha_deg, camber, re, outside: str | None = None):
-        """(CL, CD) at angle of attack [deg], camber [fraction of chord] and Reynolds number [-].
+        """Section lift and drag coefficients (CL, CD) of the model (an ensemble: its members' mean).
 
-        NumPy broadcasting; Python floats in give Python floats out (the fast path). Queries outside the envelope
-        follow ``outside`` (default :attr:`outside`, see :data:`OUTSIDE_POLICIES`); non-finite or implausible
-        inputs (camber in percent, alpha beyond +-90 deg) are always a ValueError naming the input.
+        Parameters
+        ----------
+        alpha_deg : float or array_like of float
+            Angle of attack [deg].
+        camber : float or array_like of float
+            Maximum camber as a fraction of chord [-] (0.02 for 2 %).
+        re : float or array_like of float
+            Chord Reynolds number [-].
+        outside : {"raise", "clip", "nan", "extrapolate"}, optional
+            What to do with queries outside :attr:`envelope` (the training data's box); default :attr:`outside`
+            (``"raise"``): see :data:`OUTSIDE_POLICIES`.
+
+        Returns
+        -------
+        cl, cd : float or numpy.ndarray
+            Python floats for three real numbers in, else float64 arrays of the inputs' broadcast shape [-].
+
+        Raises
+        ------
+        TypeError
+            An input is not a real number or an array of real numbers (a bool, a complex number, text).
+        ValueError
+            An input is non-finite or implausible (camber in percent, alpha beyond +-90 deg), shapes do not
+            broadcast, or (:class:`OutsideEnvelope`) a query lies outside the envelope under ``outside="raise"``.
         """
         if type(alpha_deg) is float and type(camber) is float and type(re) is float:
             (a0, a1), (c0, c1), (r0, r1) = self._valid_bounds  # inside the envelope and plausible

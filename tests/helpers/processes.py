@@ -223,6 +223,7 @@ def start_sweep(root: Path, n_trials: int, *extra: str, fixed_dir: Path | None =
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         stdin=subprocess.DEVNULL,
+        preexec_fn=_default_sigint,
     )
 
 
@@ -276,6 +277,7 @@ def start_workers(root: Path, name: str, n_trials: int, pg, server, *extra: str)
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 stdin=subprocess.DEVNULL,
+                preexec_fn=_default_sigint,  # CI starts the suite in the background: Ctrl-C would be ignored
             )
         )
         out.close()

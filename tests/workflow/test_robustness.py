@@ -50,10 +50,12 @@ from pathlib import Path
 
 import optuna
 import pytest
+from omegaconf import DictConfig
 
 from aerorom.config import ConfigError
 from aerorom.rom import PIROM
 from aerorom.workflow.sweeps import HOST_ATTR, PID_ATTR, fail_orphaned_trials
+from aerorom.workflow.tracking.multirun import MultirunParentCallback
 from aerorom.workflow.tracking.registry import load_champion_files
 from aerorom.workflow.tracking.runs import NullRun, tracked_run
 from aerorom.workflow.tracking.store import StoreError, check_sqlite_store
@@ -225,6 +227,26 @@ def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
     assert done.returncode != 0
     assert "searched model.width over" in done.stderr and "hydra.sweeper.study_name" in done.stderr
     assert RUNNING not in [t.state for t in study_at(tmp_path).trials]
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the dropped Ctrl-C, on purpose
+def test_a_ctrl_c_swallowed_by_a_finaliser_still_stops_the_next_job():
+    # CI: the Ctrl-C landed in a weakref callback of SQLAlchemy's; Python prints "Exception ignored" and goes on
+    callback = MultirunParentCallback()
+    callback._watch_sigint()
+    try:
+
+        class Finalised:
+            def __del__(self):
+                signal.raise_signal(signal.SIGINT)  # the handler raises inside the finaliser: dropped by Python
+
+        Finalised()
+        callback.on_job_start(DictConfig({}))
+        raise AssertionError("the next job started after a Ctrl-C")
+    except KeyboardInterrupt:
+        pass
+    finally:
+        callback._restore_sigint()
 
 
 @pytest.mark.slow

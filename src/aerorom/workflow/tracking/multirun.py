@@ -83,6 +83,12 @@ class MultirunParentCallback(Callback):
         except ValueError:
             return
 
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        # Python drops an exception raised inside a finaliser ("Exception ignored in ..."): a Ctrl-C that landed in
+        # SQLAlchemy's weakref callback left the sweep running all its trials (CI). The next job does not start.
+        if self._interrupted:
+            raise KeyboardInterrupt
+
     def _restore_sigint(self) -> None:
         if self._previous_sigint is not None:
             try:

@@ -15,10 +15,9 @@ import torch
 
 from aerorom.rom import PIROM
 from aerorom.rom.config import ModelConfig
-from aerorom.rom.evaluation import CONTINUITY_BOUNDS, lift_continuity
 from aerorom.rom.features import feature_names
-from aerorom.rom.train import LiftSlopePenalty, build_network, fit_pirom, predict_torch
-from tests.helpers.synthetic import TINY, split_at_re, synthetic_polars
+from aerorom.rom.train import build_network, fit_pirom, predict_torch
+from tests.helpers.synthetic import TINY
 
 
 def _torch_network(rom):
@@ -149,7 +148,7 @@ def test_training_is_deterministic_for_a_seed(data):
 
 
 def test_physics_cl_feeds_only_the_branches_that_ask_for_it():
-    from aerorom.rom.features import branch_columns, feature_names
+    from aerorom.rom.features import branch_columns
 
     names = feature_names(["alpha_deg", "camber", "log_re"], lift_input=False, lift_cl_phys=True)
     assert names == ["alpha_deg", "camber", "log_re", "cl_phys"]
@@ -175,10 +174,10 @@ def test_lbfgs_phase_recovers_from_an_overshooting_first_step():
     module = torch.nn.Module()
     module.p = torch.nn.Parameter(torch.tensor([0.1], dtype=torch.float64))
     phase = _LbfgsPhase(module, lambda: module.p.square().sum(), weight_decay=0.0)
-    phase.step()
+    phase.run(1)
     assert abs(module.p.item()) < 0.1
     for _ in range(5):
-        phase.step()
+        phase.run(1)
     assert abs(module.p.item()) < 1e-6
 
 
@@ -249,27 +248,3 @@ def test_pickle_and_threads_give_the_same_predictions(rom):
     with ThreadPoolExecutor(4) as pool:  # no shared scratch state: concurrent queries agree
         for _ in range(5):
             assert list(pool.map(lambda q: rom.predict(*q), queries)) == serial
-
-
-def test_lift_slope_penalty_is_zero_where_lift_is_no_steeper_than_the_bounds(rom):
-    names = feature_names(rom.config["inputs"], rom.config["lift_input"], rom.config["lift_cl_phys"])
-    penalty = LiftSlopePenalty(rom.envelope, rom.physics, names, rom.scalers, 2000, seed=0)
-    assert lift_continuity(rom)["grid_cl_jump_alpha_deg"] < 0.8 * CONTINUITY_BOUNDS["alpha_deg"]  # a smooth model
-    with torch.no_grad():
-        assert float(penalty(_torch_network(rom), slice(None))) == 0.0
-
-
-@pytest.mark.slow
-def test_lift_slope_penalty_spreads_a_stall_cliff_the_data_do_not_resolve():
-    """A 0.5 drop of CL within one 0.5 deg sample step: the plain fit puts it in one cliff; with the penalty it is
-    spread (the data either side still pull it into place, so it cannot fall below ~0.18 per 0.18 deg step)."""
-    df = synthetic_polars(alphas=tuple(np.arange(-4.0, 16.1, 0.5)), nonlinear=0.0)
-    df.loc[df["alpha_deg"] >= 12.0, "cl"] -= 0.5
-    train, val = split_at_re(df)
-    cfg = {**TINY, "width": 16, "epochs": 400, "lbfgs_steps": 100}
-    plain = fit_pirom(train, val, cfg, seed=0, progress=False)[0]
-    smooth = fit_pirom(train, val, {**cfg, "lift_slope_weight": 1.0}, seed=0, progress=False)[0]
-    jump_plain = lift_continuity(plain)["grid_cl_jump_alpha_deg"]
-    jump_smooth = lift_continuity(smooth)["grid_cl_jump_alpha_deg"]
-    assert jump_plain > CONTINUITY_BOUNDS["alpha_deg"]  # the unpenalised fit has the cliff
-    assert jump_smooth < 0.85 * jump_plain

@@ -181,7 +181,6 @@ def test_an_edited_digest_is_refused(rom, tmp_path):
         ({"epochs": 0}, "model.epochs"),
         ({"loss": "l1"}, "model.loss"),
         ({"loss": "huber", "huber_delta": 0.0}, "model.huber_delta"),
-        ({"lift_slope_weight": -1.0}, "model.lift_slope_weight"),
     ],
 )
 def test_bad_model_config_is_named(data, overrides, key):

@@ -37,7 +37,6 @@ def test_stacked_networks_compute_each_members_network_and_write_back_its_state(
         out = stack(x)
         for e, member in enumerate(members):
             torch.testing.assert_close(out[e], member(x[e]), rtol=1e-13, atol=1e-13)
-            torch.testing.assert_close(stack.lift_residual(x)[e], member.lift_residual(x[e]), rtol=1e-13, atol=1e-13)
         before = [{k: v.clone() for k, v in m.state_dict().items()} for m in members]
         for p in stack.parameters():
             p.mul_(2.0)
@@ -80,6 +79,15 @@ def test_patience_stops_the_held_out_run_and_selects_the_same_epoch(data):
     assert stopped.metrics["best_epoch"] == best
     for key in whole.state:
         np.testing.assert_array_equal(stopped.state[key], whole.state[key])
+
+
+def test_lbfgs_weights_do_not_depend_on_how_often_the_run_is_checked(data):
+    # the L-BFGS phase runs from check to check in one call: the iterates must be those of one call per iteration
+    train, _ = data
+    cfg = {**TINY, "epochs": 20, "lbfgs_steps": 60}
+    weights = [fit_pirom(train, None, {**cfg, "eval_every": k}, seed=0, progress=False)[0].state for k in (1, 7)]
+    for key in weights[0]:
+        np.testing.assert_array_equal(weights[1][key], weights[0][key])
 
 
 @pytest.mark.slow

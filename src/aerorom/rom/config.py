@@ -81,15 +81,6 @@ class ModelConfig:
     # ensemble's averaged answer at one member's cost. Empty: fit the data.
     teacher: str = ""
     distill_points: int = 20000
-    # Lift smoothness: weight of a penalty on CL changes between each training row and its neighbours one step of
-    # the evaluation's continuity grid away (alpha, camber, Re; evaluation.continuity_steps) beyond
-    # LIFT_SLOPE_MARGIN x CONTINUITY_BOUNDS (rom.train.LiftSlopePenalty). Between polars the data say nothing
-    # about CL, and a network can put a stall cliff there far steeper than any the data show. 0 = off.
-    # Measured on the wing distillation (validation split; steepest CL change per continuity step alpha / camber /
-    # Re, bounds 0.1 / 0.3 / 0.3): 0 -> 0.29 / 0.43 / 0.51, val CL MAE 0.00193; 0.1 -> 0.20 / 0.38 / 0.38, 0.00200;
-    # 1.0 -> 0.15 / 0.34 / 0.35, 0.00218, at 3x the training time. The cliffs shrink but stay: the teacher's answers
-    # at the data's points pin them (XFOIL's stall at Re 1.5e5-2.4e5), so the deployed model keeps 0.
-    lift_slope_weight: float = 0.0
 
     def __post_init__(self):
         require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
@@ -147,7 +138,6 @@ class ModelConfig:
         )
         require(self.teacher != self.name, f"model.teacher must name another model than this one ('{self.name}')")
         require(self.distill_points >= 0, f"model.distill_points must be >= 0, got {self.distill_points}")
-        require(self.lift_slope_weight >= 0, f"model.lift_slope_weight must be >= 0, got {self.lift_slope_weight}")
         require(self.selection_window >= 1, f"model.selection_window must be >= 1, got {self.selection_window}")
         require(
             self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"

@@ -73,10 +73,6 @@ class ResidualNetwork(nn.Module):
             out = out[:, :1] + z * out[:, 1:]
         return out
 
-    def lift_residual(self, features: torch.Tensor) -> torch.Tensor:
-        """The standardised CL residual alone (N, 1): the lift branch, without evaluating the drag one."""
-        return self._branch(self.lift, self.lift_columns, features)
-
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         lift = self._branch(self.lift, self.lift_columns, features)
         drag = self._branch(self.drag, self.drag_columns, features)
@@ -130,10 +126,6 @@ class StackedNetworks(nn.Module):
             z = features[:, :, self.re_column : self.re_column + 1]
             h = h[:, :, :1] + z * h[:, :, 1:]
         return h
-
-    def lift_residual(self, features: torch.Tensor) -> torch.Tensor:
-        """The standardised CL residual alone (E, N, 1)."""
-        return self._branch("lift", self.lift_columns, features)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         lift = self._branch("lift", self.lift_columns, features)

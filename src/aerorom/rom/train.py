@@ -59,80 +59,6 @@ class _Prepared:
         return self.standardised(scalers), torch.from_numpy(y)
 
 
-# The smoothness penalty aims under the continuity check's bounds by this factor, so a model that meets the
-# penalty passes the check with room (the check's grid points are not the training rows).
-LIFT_SLOPE_MARGIN = 0.8
-
-
-class LiftSlopePenalty:
-    """Mean over probe points and axes of ``(max(|dCL| - bound, 0) / bound)^2``: ``dCL`` the model's CL change from
-    a probe to its neighbour one continuity-grid step along alpha, camber or Re (``evaluation.continuity_steps`` of
-    the envelope), ``bound`` = ``LIFT_SLOPE_MARGIN`` x ``evaluation.CONTINUITY_BOUNDS`` of that axis.
-
-    The probes are ``n`` points drawn uniformly (seeded) over the envelope in alpha, camber and ln Re, not the
-    training rows: probed only at the rows, the penalty flattens CL next to each row and pushes an unresolved drop
-    into the gap between rows, steeper than before. Zero wherever CL is no steeper than the bound, so the fit is
-    untouched there; it acts on cliffs only. The probes' and neighbours' standardised features and the physics CL
-    change are computed once; a call evaluates the lift branch at the probes ``idx`` and their three neighbours.
-    """
-
-    def __init__(self, envelope: dict, physics: PhysicsBaseline, names: list[str], scalers: dict, n: int, seed: int):
-        from aerorom.rom.evaluation import CONTINUITY_BOUNDS, continuity_steps
-
-        rng = np.random.default_rng(seed)
-        (a0, a1), (c0, c1), (r0, r1) = (envelope[k] for k in ("alpha_deg", "camber", "re"))
-        a, c = rng.uniform(a0, a1, n), rng.uniform(c0, c1, n)
-        r = np.exp(rng.uniform(np.log(r0), np.log(r1), n))
-        steps = continuity_steps(envelope)
-        mean, std = np.asarray(scalers["feature_mean"]), np.asarray(scalers["feature_std"])
-
-        def standardised(a, c, r, cl_phys):
-            return torch.from_numpy((build_features(names, a, c, r, cl_phys) - mean) / std)
-
-        base = physics.predict_cl(a, c)
-        self.probes = standardised(a, c, r, base)  # (N, F)
-        shifted = {
-            "alpha_deg": (a + steps["alpha_deg"], c, r),
-            "camber": (a, c + steps["camber"], r),
-            "re": (a, c, r * steps["re"]),
-        }
-        feats, d_phys = [], []
-        for name in CONTINUITY_BOUNDS:
-            a2, c2, r2 = shifted[name]
-            cl2 = physics.predict_cl(a2, c2)
-            feats.append(standardised(a2, c2, r2, cl2))
-            d_phys.append(torch.from_numpy(cl2 - base))
-        self.features = torch.stack(feats)  # (3, N, F)
-        self.d_phys = torch.stack(d_phys).unsqueeze(-1)  # (3, N, 1)
-        bounds = [LIFT_SLOPE_MARGIN * b for b in CONTINUITY_BOUNDS.values()]
-        self.bounds = torch.tensor(bounds, dtype=torch.float64).view(3, 1, 1)
-        self.cl_std = float(scalers["target_std"][0])
-
-    def __call__(self, network: ResidualNetwork, idx) -> torch.Tensor:
-        r0 = network.lift_residual(self.probes[idx])
-        neighbours = self.features[:, idx]
-        n = neighbours.shape[1]
-        r1 = network.lift_residual(neighbours.reshape(3 * n, -1)).view(3, n, 1)
-        change = (r1 - r0) * self.cl_std + self.d_phys[:, idx]
-        return (torch.relu(change.abs() - self.bounds) / self.bounds).square().mean()
-
-    def stacked(self, networks: StackedNetworks, idx) -> torch.Tensor:
-        """The penalty per member (E,) of stacked networks; ``idx`` (E, B) picks each member's probes (a slice:
-        all of them for every member)."""
-        size = networks.size
-        probes = self.probes[idx] if not isinstance(idx, slice) else self.probes.expand(size, *self.probes.shape)
-        neighbours = self.features[:, idx] if not isinstance(idx, slice) else self.features.unsqueeze(1)
-        neighbours = neighbours.expand(3, size, *probes.shape[1:])  # (3, E, B, F)
-        d_phys = self.d_phys[:, idx] if not isinstance(idx, slice) else self.d_phys.unsqueeze(1)
-        n = probes.shape[1]
-        r0 = networks.lift_residual(probes.to(networks_dtype(networks)))  # (E, B, 1)
-        flat = neighbours.transpose(0, 1).reshape(size, 3 * n, -1).to(r0.dtype)
-        r1 = networks.lift_residual(flat).view(size, 3, n, 1).transpose(0, 1)  # (3, E, B, 1)
-        change = (r1 - r0) * self.cl_std + d_phys.to(r0.dtype)
-        bounds = self.bounds.view(3, 1, 1, 1).to(r0.dtype)
-        return (torch.relu(change.abs() - bounds) / bounds).square().mean(dim=(0, 2, 3))
-
-
 def networks_dtype(module: torch.nn.Module) -> torch.dtype:
     return next(module.parameters()).dtype
 
@@ -360,13 +286,8 @@ def _fit_members(
         torch.manual_seed(seed)
         networks.append(build_network(cfg))
     generators = [torch.Generator().manual_seed(seed) for seed in seeds]
-    slope = None
-    if cfg.lift_slope_weight:  # one probe per training row, so each step's rows idx pick a random set of probes
-        slope = LiftSlopePenalty(envelope, physics, names, scalers, len(train_df), seeds[0])
     with one_torch_thread():
-        histories = _train_members(
-            networks, cfg, x_train, y_train, x_val, y_val, generators, progress, stop_epochs, slope
-        )
+        histories = _train_members(networks, cfg, x_train, y_train, x_val, y_val, generators, progress, stop_epochs)
     roms = []
     for network in networks:
         state = {k: v.detach().numpy().copy() for k, v in network.state_dict().items()}
@@ -448,7 +369,6 @@ def _train_members(
     generators: list[torch.Generator],
     progress: bool,
     stop_epochs: list[int] | None = None,
-    slope: LiftSlopePenalty | None = None,
 ) -> list[pd.DataFrame]:
     """Adam + cosine learning-rate decay on all members at once (:class:`StackedNetworks`, in ``cfg.dtype``), then
     per member up to ``lbfgs_steps`` full-batch L-BFGS iterations in float64 from Adam's last state (ending early
@@ -458,9 +378,7 @@ def _train_members(
     A member's loss is its own rows' mean, and the members' losses are summed, so each member's gradient is its
     own; Adam is element-wise, so each member follows the trajectory it would follow alone. Each member draws its
     mini-batch order from its own generator. ``stop_epochs`` ends each member early on the same schedule (used to
-    refit for a selected number of epochs). ``slope``: the lift smoothness penalty, added with weight
-    ``cfg.lift_slope_weight`` to the optimised loss (on the same rows as each step's data term); the histories'
-    losses are the data term alone.
+    refit for a selected number of epochs).
     """
     size, total = len(networks), cfg.epochs + cfg.lbfgs_steps
     lasts = [total if stop_epochs is None else max(1, min(e, total)) for e in stop_epochs or [total] * size]
@@ -510,12 +428,9 @@ def _train_members(
             optimiser.zero_grad()
             if orders is None:
                 loss = member_loss(stack(x_all), y_all)
-                idx: Any = slice(None)
             else:
                 idx = orders[:, start : start + batch]
                 loss = member_loss(stack(xs[idx]), ys[idx])
-            if slope is not None:
-                loss = loss + cfg.lift_slope_weight * slope.stacked(stack, idx)
             loss.sum().backward()
             optimiser.step()
         schedule.step()
@@ -545,28 +460,26 @@ def _train_members(
         network.to(lbfgs_dtype)
 
         def full_loss(network: ResidualNetwork = network) -> torch.Tensor:
-            loss = member_loss(network(xl), yl)
-            if slope is not None:
-                loss = loss + cfg.lift_slope_weight * slope(network, slice(None))
-            return loss
+            return member_loss(network(xl), yl)
 
         lbfgs = _LbfgsPhase(network, full_loss, cfg.weight_decay)
-        previous = float("inf")
-        for epoch in range(cfg.epochs + 1, lasts[e] + 1):
-            objective_now = lbfgs.step()
-            if epoch % cfg.eval_every == 0 or epoch == lasts[e]:
-                # converged: the objective fell by less than lbfgs_tolerance (relative) since the last check
-                if previous - objective_now <= cfg.lbfgs_tolerance * abs(objective_now) and epoch < lasts[e]:
-                    lasts[e] = epoch
-                previous = objective_now
-                with torch.no_grad():
-                    train_loss_e = float(member_loss(network(xl), yl))
-                    val_loss_e = float("nan")
-                    if xlv is not None and ylv is not None:
-                        val_loss_e = float(member_loss(network(xlv), ylv))
-                record(e, epoch, float("nan"), train_loss_e, val_loss_e)
-                if epoch == lasts[e]:
-                    break
+        previous, epoch = float("inf"), cfg.epochs
+        while epoch < lasts[e]:
+            # up to the next check in one call: torch's L-BFGS evaluates the loss once more at the start of every
+            # call, so one call per iteration cost twice the evaluations (the iterates are the same)
+            stop = min((epoch // cfg.eval_every + 1) * cfg.eval_every, lasts[e])
+            objective_now = lbfgs.run(stop - epoch)
+            epoch = stop
+            # converged: the objective fell by less than lbfgs_tolerance (relative) since the last check
+            if previous - objective_now <= cfg.lbfgs_tolerance * abs(objective_now) and epoch < lasts[e]:
+                lasts[e] = epoch
+            previous = objective_now
+            with torch.no_grad():
+                train_loss_e = float(member_loss(network(xl), yl))
+                val_loss_e = float("nan")
+                if xlv is not None and ylv is not None:
+                    val_loss_e = float(member_loss(network(xlv), ylv))
+            record(e, epoch, float("nan"), train_loss_e, val_loss_e)
         network.double()
 
     histories = []
@@ -597,11 +510,9 @@ class _LbfgsPhase:
         self.optimiser = torch.optim.LBFGS(
             self.params,
             lr=1.0,
-            max_iter=1,
-            # torch's default max_eval (max_iter * 5 // 4 = 1) leaves the line search no evaluation: a first trial
-            # step that overshoots is then rejected with t = 0 and every later step repeats it (the phase did
-            # nothing). 25 evaluations per step, torch's own max_ls.
-            max_eval=25,
+            # max_iter and max_eval are set per call (run). torch's default max_eval (max_iter * 5 // 4) left the
+            # line search of one iteration no evaluation: a first trial step that overshoots was then rejected with
+            # t = 0 and every later step repeated it (the phase did nothing). 25 per iteration, torch's own max_ls.
             history_size=50,
             tolerance_grad=1e-12,
             tolerance_change=1e-15,
@@ -616,6 +527,8 @@ class _LbfgsPhase:
         loss.backward()
         return loss
 
-    def step(self) -> float:
-        """One iteration; returns the objective at its start."""
+    def run(self, iterations: int) -> float:
+        """``iterations`` iterations (each line search up to 25 evaluations); returns the objective at the start."""
+        group = self.optimiser.param_groups[0]
+        group["max_iter"], group["max_eval"] = iterations, 25 * iterations
         return float(self.optimiser.step(self._closure).detach())

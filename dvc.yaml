@@ -8,22 +8,14 @@
 vars:
   # model variant -> the model config it inherits from (Hydra defaults), so a change there re-trains it too, and the
   # dataset it is trained and tested on: `paper` reproduces the source study (test = unseen Re 1e6), `wing` is the
-  # model the lap deploys (test = held-out cambers and Reynolds numbers inside the wing's operating range)
-  # `trained` are fitted to their dataset (stage train); `variants` are every model evaluated: those plus `wing`,
-  # distilled from the seed ensemble `wing_ensemble` (stage distill). DVC's vars cannot merge two dicts, hence both.
-  - trained:
-      physics: {base: iteration2, dataset: paper}
-      iteration1: {base: iteration1, dataset: paper}
-      iteration2: {base: iteration2, dataset: paper}
-      tuned: {base: iteration2, dataset: paper}
-      wing_ensemble: {base: iteration2, dataset: wing}
+  # model the lap deploys (a seed ensemble; test = held-out cambers and Reynolds numbers inside the wing's operating
+  # range). Each is trained (stage train) and evaluated (stage evaluate).
   - variants:
       physics: {base: iteration2, dataset: paper}
       iteration1: {base: iteration1, dataset: paper}
       iteration2: {base: iteration2, dataset: paper}
       tuned: {base: iteration2, dataset: paper}
-      wing_ensemble: {base: iteration2, dataset: wing}
-      wing: {base: wing_ensemble, dataset: wing}
+      wing: {base: iteration2, dataset: wing}
   # conf/experiment/<name>.yaml: which ROM and controller each iteration of the study uses. Per experiment what its
   # laps read, so a change re-runs only the experiments it touches: its controller config (and the one that config
   # inherits from: predictive <- objective), its aero config, and what its controller decides with (the model
@@ -129,7 +121,7 @@ stages:
           cache: false
 
   train:
-    foreach: ${trained}
+    foreach: ${variants}
     do:
       cmd: aerorom-train model=${key} dataset=${item.dataset}
       deps:
@@ -153,33 +145,6 @@ stages:
         - reports/figures/rom/${key}/history.csv:
             x: epoch
             y: val_loss
-
-  # The deployed wing model: one network fitted to the seed ensemble's answers (model.teacher: wing_ensemble)
-  distill:
-    cmd: aerorom-train model=wing dataset=wing
-    deps:
-      - models/wing_ensemble
-      - data/processed/wing
-      - src/aerorom/data/tables.py
-      - src/aerorom/rom
-      - src/aerorom/apps/train.py
-    params:
-      - conf/model/wing.yaml:
-      - conf/model/wing_ensemble.yaml:
-      - conf/model/iteration2.yaml:
-      - conf/model/iteration1.yaml:
-      - conf/config.yaml:
-          - seed
-    outs:
-      - models/wing
-    metrics:
-      - metrics/train/wing.json:
-          cache: false
-    plots:
-      - reports/figures/rom/wing/training_history.png
-      - reports/figures/rom/wing/history.csv:
-          x: epoch
-          y: train_loss
 
   evaluate:
     foreach: ${variants}
@@ -440,18 +405,12 @@ plots:
       y_label: weighted MSE of standardised residuals
       y:
         reports/figures/rom/tuned/history.csv: [train_loss, val_loss]
-  - loss_wing_ensemble:
-      title: "wing_ensemble (first member) - training and validation loss"
+  - loss_wing:
+      title: "wing (the held-out fit of the first member) - training and validation loss"
       x: epoch
       y_label: weighted huber loss of standardised residuals
       y:
-        reports/figures/rom/wing_ensemble/history.csv: [train_loss, val_loss]
-  - loss_wing:
-      title: "wing (distilled from wing_ensemble) - training loss on the teacher's answers"
-      x: epoch
-      y_label: weighted MSE of standardised residuals
-      y:
-        reports/figures/rom/wing/history.csv: [train_loss]
+        reports/figures/rom/wing/history.csv: [train_loss, val_loss]
   - sprint_speed:
       title: "sprint - speed (m/s) over distance (m)"
       x: s

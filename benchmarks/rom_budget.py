@@ -1,15 +1,15 @@
-"""Accuracy of the wing model against its training time: the seed ensemble and the network distilled from it, trained
-at several budgets (members, Adam epochs, L-BFGS steps), scored on the wing test split. Run by hand (not a DVC stage):
+"""Accuracy of the wing model against its training time: the deployed seed ensemble (conf/model/wing.yaml) trained at
+several budgets (members, Adam epochs, L-BFGS iterations, floating-point type), scored on the wing test split. Run by
+hand (not a DVC stage; each budget trains the model once more):
 
-    python benchmarks/rom_budget.py [--data data/processed/wing] [--out reports/rom_budget] [--budgets b1,b3]
+    python benchmarks/rom_budget.py [--data data/processed/wing] [--out reports/rom_budget] [--budgets b1,b2]
 
-Each budget is the deployed configuration (conf/model/wing_ensemble.yaml, conf/model/wing.yaml) with the schedule
-keys below replaced; ``deployed`` is the committed configuration itself. Writes ``budget.csv`` (one row per budget:
-wall and CPU seconds of the ensemble and of the distillation, in-process, without the app's start-up; the test CL /
-CD MAE and R^2 of the ensemble and of the distilled network) and ``budget.png`` (test MAE against training time), and
-prints the table. ``--today`` adds the configuration before the batched trainer as a point read from
-``--today-metrics`` (metrics/evaluate/wing.json) and its measured stage times (``--today-seconds``), not re-run: it
-takes an hour.
+Each budget is conf/model/wing.yaml with the schedule keys below replaced; ``deployed`` is the committed
+configuration itself. Writes ``budget.csv`` (one row per budget: wall and CPU seconds of ``fit_ensemble``
+in-process, without the app's start-up; the test CL / CD MAE and R^2) and ``budget.png`` (test MAE against training
+time, with the issue-23 targets), and prints the table. Rows already in ``budget.csv`` for other budgets are kept;
+``--before`` adds the model the pipeline deployed before this schedule (a five-seed ensemble distilled into one
+network, 2961 s + 950 s) as a point read from ``--before-metrics``, not re-run: it takes an hour.
 """
 
 from __future__ import annotations
@@ -24,38 +24,34 @@ from pathlib import Path
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
+# the deployed model's test figures before this schedule (metrics/evaluate/wing.json of that reproduction), and the
+# issue's bound: no worse than those by more than 5 %
+BEFORE = {"test_cl_mae": 0.003572748547596505, "test_cd_mae": 0.0005120799090045891}
+BEFORE.update(test_cl_r2=0.9995220564720236, test_cd_r2=0.9949618574522775)
+BEFORE_SECONDS = 2961.0 + 950.0
 
-# name -> (teacher overrides, student overrides): the schedule keys only; everything else is the deployed config
-BUDGETS: dict[str, tuple[dict, dict]] = {
-    "b1": (
-        {"ensemble_size": 3, "epochs": 60, "batch_size": 512, "lbfgs_steps": 100},
-        {"epochs": 40, "lbfgs_steps": 60, "distill_points": 3000},
-    ),
-    "b2": (
-        {"ensemble_size": 5, "epochs": 100, "batch_size": 512, "lbfgs_steps": 200},
-        {"epochs": 60, "lbfgs_steps": 150, "distill_points": 6000},
-    ),
-    "deployed": ({}, {}),
-    "b4": (
-        {"ensemble_size": 5, "epochs": 300, "batch_size": 256, "lbfgs_steps": 1000},
-        {"epochs": 150, "lbfgs_steps": 600, "distill_points": 10000},
-    ),
+# name -> the schedule keys replaced in conf/model/wing.yaml
+BUDGETS: dict[str, dict] = {
+    "b1": {"ensemble_size": 2, "epochs": 150, "batch_size": 256, "lbfgs_steps": 300, "lbfgs_dtype": "float32"},
+    "b2": {"ensemble_size": 4, "epochs": 300, "batch_size": 256, "lbfgs_steps": 1000, "lbfgs_dtype": "float32"},
+    "deployed": {},
+    "b4": {"ensemble_size": 4, "epochs": 600, "batch_size": 256, "lbfgs_steps": 2000, "lbfgs_dtype": "float64"},
 }
 
 
-def _model_cfg(name: str, overrides: dict) -> dict:
+def model_config(overrides: dict) -> dict:
+    """conf/model/wing.yaml merged over the configs it inherits from (Hydra defaults), then ``overrides``."""
     from omegaconf import OmegaConf
 
-    def load(n: str) -> dict:
-        raw = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{n}.yaml"))
+    def load(name: str) -> dict:
+        raw = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{name}.yaml"))
         assert isinstance(raw, dict)
-        parents = [d for d in raw.pop("defaults", []) if d != "_self_"]
         merged: dict = {}
-        for parent in parents:
+        for parent in (d for d in raw.pop("defaults", []) if d != "_self_"):
             merged.update(load(parent))
         return {**merged, **raw}
 
-    return {**load(name), **overrides}
+    return {**load("wing"), **overrides}
 
 
 def _cpu_seconds() -> float:
@@ -67,30 +63,16 @@ def _cpu_seconds() -> float:
 def run_budget(name: str, data: Path, seed: int) -> dict:
     from aerorom.data.tables import read_table
     from aerorom.rom.evaluation import evaluate
-    from aerorom.rom.train import distill_pirom, fit_ensemble
+    from aerorom.rom.train import fit_ensemble
 
-    teacher_over, student_over = BUDGETS[name]
     train, val, test = (read_table(data, s) for s in ("train", "val", "test"))
-    row: dict = {"budget": name, **{f"teacher_{k}": v for k, v in teacher_over.items()}}
-    row.update({f"student_{k}": v for k, v in student_over.items()})
+    row: dict = {"budget": name, **BUDGETS[name]}
     t0, c0 = time.perf_counter(), _cpu_seconds()
-    ensemble, _ = fit_ensemble(train, val, _model_cfg("wing_ensemble", teacher_over), seed=seed, progress=False)
-    t1, c1 = time.perf_counter(), _cpu_seconds()
-    student, _ = distill_pirom(ensemble, train, val, _model_cfg("wing", student_over), seed=seed, progress=False)
-    t2, c2 = time.perf_counter(), _cpu_seconds()
-    row.update(
-        teacher_wall_s=t1 - t0,
-        teacher_cpu_s=c1 - c0,
-        student_wall_s=t2 - t1,
-        student_cpu_s=c2 - c1,
-        wall_s=t2 - t0,
-        cpu_s=c2 - c0,
-        val_objective=ensemble.metrics["val_objective"],
-    )
-    for who, model in (("teacher", ensemble), ("wing", student)):
-        scores = evaluate(model, test)
-        for key in ("test_cl_mae", "test_cd_mae", "test_cl_r2", "test_cd_r2"):
-            row[f"{who}_{key}"] = scores[key]
+    ensemble, _ = fit_ensemble(train, val, model_config(BUDGETS[name]), seed=seed, progress=False)
+    row.update(wall_s=time.perf_counter() - t0, cpu_s=_cpu_seconds() - c0)
+    row["val_objective"] = ensemble.metrics["val_objective"]
+    scores = evaluate(ensemble, test)
+    row.update({k: scores[k] for k in BEFORE})
     return row
 
 
@@ -101,22 +83,19 @@ def plot(table: pd.DataFrame, path: Path) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(10, 4.2), layout="constrained")
-    for ax, coef, target in zip(fig.subplots(1, 2), ("cl", "cd"), (0.0036, 0.00051)):
-        for who, style in (("wing", "o-"), ("teacher", "s--")):
-            label = "wing (distilled, deployed)" if who == "wing" else "wing_ensemble (teacher)"
-            ax.plot(table["wall_s"], table[f"{who}_test_{coef}_mae"], style, label=label)
+    for ax, coef in zip(fig.subplots(1, 2), ("cl", "cd")):
+        key = f"test_{coef}_mae"
+        ax.plot(table["wall_s"], table[key], "o-", label="wing (deployed seed ensemble)")
         for _, r in table.iterrows():
-            ax.annotate(
-                r["budget"], (r["wall_s"], r[f"wing_test_{coef}_mae"]), textcoords="offset points", xytext=(4, 4)
-            )
-        ax.axhline(target, color="k", lw=0.8, ls=":", label=f"issue 23 target {target:g}")
+            ax.annotate(r["budget"], (r["wall_s"], r[key]), textcoords="offset points", xytext=(4, 4))
+        ax.axhline(1.05 * BEFORE[key], color="k", lw=0.8, ls=":", label="issue 23: within 5 % of before")
         ax.axvline(180.0, color="r", lw=0.8, ls=":", label="180 s (all ROM training)")
         ax.set_xscale("log")
-        ax.set_xlabel("wing training wall time [s] (ensemble + distillation, in-process)")
+        ax.set_xlabel("wing training wall time [s] (in-process, 2 cores)")
         ax.set_ylabel(f"test {coef.upper()} MAE")
         ax.grid(True, which="both", alpha=0.3)
     fig.axes[0].legend(fontsize=8)
-    fig.suptitle("wing model: test accuracy against training time (2-core machine shared with other jobs)")
+    fig.suptitle("wing model: test accuracy against training time")
     fig.savefig(path, dpi=120)
 
 
@@ -126,12 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "reports" / "rom_budget")
     parser.add_argument("--budgets", default=",".join(BUDGETS), help=f"comma-separated, of {list(BUDGETS)}")
     parser.add_argument("--seed", type=int, default=42)
-    parser.add_argument("--today", action="store_true", help="add the configuration before the batched trainer")
-    parser.add_argument("--today-metrics", type=Path, default=ROOT / "metrics" / "evaluate" / "wing.json")
-    parser.add_argument(
-        "--today-teacher-metrics", type=Path, default=ROOT / "metrics" / "evaluate" / "wing_ensemble.json"
-    )
-    parser.add_argument("--today-seconds", type=float, nargs=2, default=(2961.0, 950.0), metavar=("TEACHER", "WING"))
+    parser.add_argument("--before", action="store_true", help="add the model deployed before this schedule")
     args = parser.parse_args(argv)
     names = [b for b in args.budgets.split(",") if b]
     unknown = [b for b in names if b not in BUDGETS]
@@ -144,19 +118,14 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(run_budget(name, args.data, args.seed))
         print(f"{name}: {rows[-1]['wall_s']:.0f} s", file=sys.stderr, flush=True)
         pd.DataFrame(rows).to_csv(csv, index=False)  # each budget as soon as it is done
-    if args.today:
-        wing, teacher = (json.loads(p.read_text()) for p in (args.today_metrics, args.today_teacher_metrics))
-        today = {"budget": "before", "teacher_wall_s": args.today_seconds[0], "student_wall_s": args.today_seconds[1]}
-        today["wall_s"] = sum(args.today_seconds)
-        for who, scores in (("teacher", teacher), ("wing", wing)):
-            today.update({f"{who}_{k}": scores[k] for k in ("test_cl_mae", "test_cd_mae", "test_cl_r2", "test_cd_r2")})
-        rows = [r for r in rows if r["budget"] != "before"] + [today]
+    if args.before:
+        rows = [r for r in rows if r["budget"] != "before"] + [{"budget": "before", "wall_s": BEFORE_SECONDS, **BEFORE}]
     table = pd.DataFrame(rows).sort_values("wall_s")
     table.to_csv(csv, index=False)
     plot(table, args.out / "budget.png")
-    cols = ["budget", "wall_s", "cpu_s", "teacher_test_cl_mae", "teacher_test_cd_mae", "wing_test_cl_mae"]
-    cols += ["wing_test_cd_mae", "wing_test_cl_r2", "wing_test_cd_r2"]
+    cols = ["budget", "wall_s", "cpu_s", *BEFORE]
     print(table[[c for c in cols if c in table]].to_string(index=False, float_format=lambda v: f"{v:.5g}"))
+    print(json.dumps({"bound_cl_mae": 1.05 * BEFORE["test_cl_mae"], "bound_cd_mae": 1.05 * BEFORE["test_cd_mae"]}))
     return 0
 
 

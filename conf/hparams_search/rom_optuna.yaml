@@ -4,7 +4,7 @@
 # The wing ensemble's sweep (one member per trial, no refit: <= 60 s of CPU a trial; the search space is given on the
 # command line, replacing `params` below key by key; run as two workers sharing the study, each with its own seed and
 # sweep folder; report: reports/rom_sweep/README.md):
-#   aerorom-train -m hparams_search=rom_optuna dataset=wing model=wing_ensemble tracking=none seed=<worker> \
+#   aerorom-train -m hparams_search=rom_optuna dataset=wing model=wing tracking=none seed=<worker> \
 #     hydra.sweeper.n_trials=15 hydra.sweeper.sampler.n_startup_trials=8 \
 #     hydra.sweeper.storage=sqlite:///outputs/optuna/rom_wing.db hydra.sweeper.study_name=rom_wing_fast \
 #     hydra.sweep.dir=outputs/optuna/multirun_fast_w<worker> \

@@ -1,32 +1,78 @@
-# The wing model the lap deploys (aero=rom, experiment=iteration4): one network distilled from the seed ensemble
-# `wing_ensemble` (model.teacher; rom.train.distill_pirom). The ensemble's averaged answer is steadier than any one
-# seed's (metrics/seeds/wing.json), but it costs five networks per query; this network is fitted to that answer at
-# the data's points and at `distill_points` more spread uniformly over the envelope, so it carries the ensemble's
-# accuracy at less than one member's cost (the report's throughput table).
-# A member's depth, activation and physics baseline, narrower (below); the rows are the teacher's smooth answers, not
-# XFOIL's scattered ones, so the loss is mse. Width 48, not the teacher's 64 (a student need not copy its teacher's
-# shape): 42 % fewer operations per query; chosen on the distillation gap (the student's distance from its teacher
-# over the distillation rows; the test split played no part). Schedule: the previous one (float64, 600 epochs at
-# batch 512 + 2000 L-BFGS steps, 20,000 uniform points): the short float32 one (100 + 300, 6000 points) left the
-# student 2x its teacher's test CL error (reports/rom_budget/, docs/performance.md).
-# Trained with dataset=wing after wing_ensemble (DVC stage `distill`); its val_* metrics are the teacher's held-out
-# ones (it saw the teacher's answers at the val points), distill_gap_* its distance from the teacher.
+# The active rear wing's section model, what the lap deploys: a seed ensemble on NACA m412, camber 0-6 %,
+# Re 1.5e5-2e6, alpha -8..20 deg (into stall); trained with dataset=wing (DVC stage train@wing).
+# Test/val hold out whole cambers or Reynolds numbers with training neighbours on both sides, so this is
+# interpolation: ln Re is a hidden-layer input (re_coupling: input), not the affine extrapolation of `tuned`.
+# The physics baseline fits the attached range only; the residual carries stall (depth 3, width 64, the physics CL
+# in both branches).
+# Seed ensemble (ensemble_size members: seeds seed, seed+1, ..., mean CL/CD; rom/ensemble.py). A fixed schedule keeps
+# its last state, so a held-out run chooses nothing: one member (seed `seed`) is fitted on train and scored on val
+# (the val_* metrics, as a sweep trial), and every member trains once on train+val (refit_with_val). The tasks run
+# one per core (ensemble_workers 0), each on one thread, the members in stacked pairs (rom.train.STACKED_MEMBERS).
+# All members are evaluated as one stacked network (rom.forward.Network), so a single query costs about one
+# network's; an earlier design distilled the ensemble into one network, at 950 s of training (docs/performance.md).
+# Selection: a deterministic fixed-length schedule (selection: fixed): Adam + cosine over `epochs`, then
+# `lbfgs_steps` full-batch L-BFGS iterations; the last state is kept (no best-epoch jump between CPUs).
+# Loss: huber (quadratic below huber_delta standardised units, linear above): XFOIL's post-stall points scatter
+# from polar to polar (benchmarks/rom_data_floor.py: there neighbouring-polar interpolation is no better cubic than
+# linear), and their squared errors pulled the fit in the attached range, where a cubic interpolant of the
+# neighbouring polars was twice as accurate as the mse-trained ensemble.
+#
+# Hyper-parameters: Optuna TPE on the VALIDATION objective only (val CL + CD range-normalised MAPE, %; one member,
+# seed 42, no refit), Hydra multirun `hparams_search=rom_optuna dataset=wing model=wing`, SQLite storage
+# outputs/optuna/rom_wing.db (command in conf/hparams_search/rom_optuna.yaml), activation tanh, batch 128.
+#   stage 1 (study rom_wing, 10 trials; mse, Adam only): width 64, depth 3, lr 4.28e-3, 600 epochs -> 0.433
+#   stage 2 (rom_wing_stage2, width {64,96}, 1200 epochs): 1 trial, 0.463
+#   stage 3 (rom_wing_stage3, mse, + L-BFGS steps {0,500,1000,2000}, width {64,96,128}, depth {2,3}): 9 trials,
+#     best 0.382 (64 x 3, 600 epochs + 2000 L-BFGS). Until this stage the L-BFGS phase did nothing (torch's
+#     default evaluation budget left its line search none; fixed in rom/train.py, tested).
+#   stage 4 (rom_wing_stage4, huber, depth 3): width {64,96}, lr log[2e-3,8e-3], weight_decay log[1e-8,1e-5],
+#     epochs {600,1200}, lbfgs_steps {500,1000,2000,3000}, huber_delta log[0.01,0.2]; 11 trials (5 random):
+#       trial  width  lr       wd       epochs  lbfgs  delta   val obj
+#        6     64     2.02e-3  1.05e-8  1200    3000   0.090   0.349   <- selected
+#        8     64     2.04e-3  1.41e-8  1200    3000   0.054   0.373
+#        3     64     2.68e-3  3.51e-8  1200    3000   0.015   0.374
+#        1, 0  96     ~6e-3    ~1e-6    600     500/1000 0.010 0.388
+#        9, 2, 5, 7, 10, 4 (lr ~ 8e-3, or 500 L-BFGS steps, or width 96 with delta 0.125)   0.399-0.458
+#     One fit ~2.5 min alone on one core (4.4 min two side by side).
+#   Seed spread (benchmarks/rom_seeds.py -> metrics/seeds/wing.json, seeds 42-46): held-out val objective
+#   0.396 +- 0.033 (the sweep's 0.349 is seed 42's), against 0.445 +- 0.015 for the stage-1 configuration (mse,
+#   Adam only). On test each member: CL MAE 0.00419 +- 0.00033 (was 0.00490 +- 0.00038), CD MAE 0.00057 +- 0.00009
+#   (was 0.00048 +- 0.00003); the ensemble CL 0.00331 (was 0.00431), CD 0.00052 (was 0.00043). Validation ranks
+#   this one better in CD as well (held-out val CD MAE 0.000560 against 0.000571), test does not: kept, as chosen
+#   on validation; the long L-BFGS phase with almost no weight decay fits some seeds' post-stall drag tightly.
 defaults:
-  - wing_ensemble
+  - iteration2
   - _self_
 
 name: wing
-teacher: wing_ensemble
-width: 48
-distill_points: 20000
-ensemble_size: 1
-ensemble_workers: 1
-refit_with_val: false
-loss: mse
-batch_size: 512
-epochs: 600
-lbfgs_steps: 2000
-lbfgs_tolerance: 0.0
-dtype: float64
-lbfgs_dtype: float64
-lr: 0.003
+inputs: [alpha_deg, camber, log_re]
+re_coupling: input
+lift_input: true
+lift_cl_phys: true
+positive_drag: true
+width: 64
+depth: 3
+activation: tanh
+linear_layers: 0
+lr: 0.002016697034062748
+lr_final: 3.0e-05
+weight_decay: "1.0535179945522698e-08"  # quoted: DVC rewrites a 17-digit float in dvc.lock a digit off (the stage
+# then looked changed after every repro); the schema (ModelConfig) reads the string as this exact float
+epochs: 1200
+lbfgs_steps: 3000
+batch_size: 128
+loss: huber
+huber_delta: 0.08993174882425575
+cl_loss_weight: 1.0
+cd_loss_weight: 1.0
+eval_every: 20
+attached_alpha_min_deg: -5.0
+attached_alpha_max_deg: 10.0
+selection: fixed
+# the whole fixed-length schedule, as chosen (iteration1's early stop of the held-out run would shorten it)
+patience: 0
+refit_with_val: true
+selection_window: 5
+selection_tolerance: 0.02
+ensemble_size: 5
+ensemble_workers: 0

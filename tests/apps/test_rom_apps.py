@@ -114,32 +114,18 @@ def test_bad_config_and_missing_inputs_are_clear(make_cfg, tmp_path):
 
 
 @pytest.mark.slow
-def test_wing_seed_ensemble_trains_then_the_distilled_wing_model_from_it(make_cfg, tmp_path):
+def test_the_wing_seed_ensemble_trains_scores_one_held_out_member_and_evaluates(make_cfg, tmp_path):
     _write_dataset(tmp_path)
     small = ["model.width=8", "model.depth=2", "model.epochs=20", "model.lbfgs_steps=5", "model.eval_every=5"]
-    members = ["model.ensemble_size=2", "model.ensemble_workers=2"]  # the members in two processes
-    cfg = make_cfg(
-        "dataset=tiny", "model=wing_ensemble", *small, *members, *EVALUATE_SMALL, "evaluate.neuralfoil=false"
-    )
+    members = ["model.ensemble_size=3", "model.ensemble_workers=2"]  # the tasks in two processes
+    cfg = make_cfg("dataset=tiny", "model=wing", *small, *members, *EVALUATE_SMALL, "evaluate.neuralfoil=false")
     objective = train_app.main(cfg)
-    saved = json.loads((tmp_path / "metrics" / "train" / "wing_ensemble.json").read_text())
-    assert objective == pytest.approx(saved["val_objective"]) and saved["ensemble_size"] == 2
-    assert (tmp_path / "models" / "wing_ensemble" / "ensemble.json").is_file()
+    saved = json.loads((tmp_path / "metrics" / "train" / "wing.json").read_text())
+    assert objective == pytest.approx(saved["val_objective"]) and saved["ensemble_size"] == 3
+    assert saved["refit_n"] > saved["train_n"]  # every member trained on train + val
+    assert (tmp_path / "models" / "wing" / "ensemble.json").is_file()
+    history = pd.read_csv(tmp_path / "models" / "wing" / "history.csv")
+    assert history["val_loss"].notna().all()  # the held-out member's curve
     metrics = evaluate_app.main(cfg)
     assert metrics["grid_cd_nonpositive"] == 0 and np.isfinite(metrics["test_cl_mae"])
     assert metrics["rom_query_us"] > 0
-
-    student_cfg = make_cfg(
-        "dataset=tiny", "model=wing", *small, "model.distill_points=500", *EVALUATE_SMALL, "evaluate.neuralfoil=false"
-    )
-    assert train_app.main(student_cfg) == pytest.approx(objective)  # the teacher's held-out val objective
-    student = json.loads((tmp_path / "metrics" / "train" / "wing.json").read_text())
-    assert student["distill_rows"] > 500 and student["distill_gap_cl_mae"] < student["train_cl_mae"]
-    assert (tmp_path / "models" / "wing" / "meta.json").is_file()  # one network, not an ensemble
-    assert np.isfinite(evaluate_app.main(student_cfg)["test_cl_mae"])
-
-
-def test_distilling_from_a_model_not_trained_yet_says_which(make_cfg, tmp_path):
-    _write_dataset(tmp_path)
-    with pytest.raises(FileNotFoundError, match=r"model\.teacher 'wing_ensemble'.*aerorom-train model=wing_ensemble"):
-        train_app.main(make_cfg("dataset=tiny", "model=wing"))

@@ -1,6 +1,6 @@
 """The wing model type on a slice of the committed wing data: envelope, drag positivity and CL continuity on a dense
-grid, the seed ensemble (mean of its members, save/load round trip, single-query path, members trained in parallel),
-the network distilled from it, robust selection and determinism."""
+grid, the seed ensemble (mean of its members, save/load round trip, single-query path, members trained in parallel, one
+held-out member scoring it), robust selection and determinism."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 from omegaconf import OmegaConf
@@ -17,7 +18,7 @@ from aerorom.rom import PIROM
 from aerorom.rom.config import ModelConfig, as_model_config
 from aerorom.rom.ensemble import MANIFEST_FILE, PIROMEnsemble, load_model
 from aerorom.rom.evaluation import drag_positivity, evaluate, lift_continuity
-from aerorom.rom.train import distill_pirom, fit_ensemble, fit_pirom, select_check
+from aerorom.rom.train import fit_ensemble, fit_pirom, select_check
 
 # its module fixtures are built once: its tests stay on one xdist worker (scripts/test.sh: --dist loadgroup)
 pytestmark = pytest.mark.xdist_group("wing")
@@ -39,7 +40,7 @@ SMALL = {
 
 
 def _wing_cfg(**overrides) -> dict:
-    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / "wing_ensemble.yaml"))
+    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / "wing.yaml"))
     assert isinstance(cfg, dict)
     cfg.pop("defaults", None)
     return {**cfg, **SMALL, **overrides}
@@ -177,36 +178,22 @@ def test_members_trained_side_by_side_equal_those_trained_one_after_another(spli
 
 
 @pytest.mark.slow
-def test_the_distilled_network_follows_its_teacher(ensemble, members, splits):
-    train, val, test = splits
-    cfg = _wing_cfg(
-        name="student",
-        teacher="teacher",
-        ensemble_size=1,
-        refit_with_val=False,
-        loss="mse",
-        epochs=150,
-        lbfgs_steps=100,
-        distill_points=3000,
-    )
-    student, _ = distill_pirom(ensemble, train, val, cfg, seed=0, progress=False)
-    assert student.envelope == ensemble.envelope and student.physics is ensemble.physics
-    assert student.metrics["val_objective"] == ensemble.metrics.get("val_objective", student.metrics["val_objective"])
-    a, c, r = (test[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
-    teacher_cl = ensemble.predict(a, c, r)[0]
-    to_student = np.abs(student.predict(a, c, r)[0] - teacher_cl).mean()
-    to_member = np.abs(members[0].predict(a, c, r)[0] - teacher_cl).mean()
-    assert to_student < to_member  # closer to the ensemble's answer than any one of its seeds
-    again, _ = distill_pirom(ensemble, train, val, cfg, seed=0, progress=False)
-    assert again.metrics == student.metrics  # seeded rows and training: the same student
-    assert drag_positivity(student, n_alpha=41, n_camber=9, n_re=9)["grid_cd_nonpositive"] == 0
+def test_a_fixed_schedule_ensemble_is_scored_by_one_held_out_member_and_trains_each_on_train_and_val(splits):
+    train, val, _ = splits
+    cfg = _wing_cfg(ensemble_size=3, epochs=10, dtype="float64", lbfgs_dtype="float64")
+    ensemble, history = fit_ensemble(train, val, cfg, seed=5, progress=False)
+    held_out, held_history = fit_pirom(train, val, {**cfg, "refit_with_val": False}, seed=5, progress=False)
+    scores = {k: v for k, v in held_out.metrics.items() if k.startswith("val_")}
+    assert {k: ensemble.metrics[k] for k in scores} == scores  # the first seed's held-out fit, as a sweep trial
+    assert history.equals(held_history)
+    full = pd.concat([train, val], ignore_index=True)
+    last, _ = fit_pirom(full, None, {**cfg, "refit_with_val": False}, seed=7, progress=False)  # a member alone
+    for key in last.state:
+        np.testing.assert_allclose(ensemble.members[2].state[key], last.state[key], rtol=1e-9, atol=1e-12)
+    assert ensemble.metrics["refit_n"] == len(full)
 
 
-def test_a_teacher_with_an_ensemble_or_itself_is_refused():
-    with pytest.raises(ValueError, match=r"model\.teacher"):
-        as_model_config(_wing_cfg(teacher="wing_ensemble", ensemble_size=3))
-    with pytest.raises(ValueError, match=r"model\.teacher"):
-        as_model_config(_wing_cfg(name="wing", teacher="wing", ensemble_size=1, refit_with_val=False))
+def test_a_bad_worker_count_is_refused():
     with pytest.raises(ValueError, match=r"model\.ensemble_workers"):
         as_model_config(_wing_cfg(ensemble_workers=-1))
 

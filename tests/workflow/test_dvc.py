@@ -57,10 +57,8 @@ def test_stage_metrics_are_where_the_report_reads_them(stages):
     # a simulate@<experiment> stage drives every circuit in one process; a sprint@<experiment> stage the sprint
     laps = {(n.split("@")[1], c): n for n in stages if n.startswith("simulate@") for c in circuits}
     laps.update({(n.split("@")[1], "sprint"): n for n in stages if n.startswith("sprint@")})
-    assert variants == {"physics", "iteration1", "iteration2", "tuned", "wing_ensemble", "wing"}
-    trained = {n.split("@")[1] for n in stages if n.startswith("train@")}
-    assert trained == variants - {"wing"}  # the deployed wing model is distilled from the ensemble, not trained
-    assert "models/wing_ensemble" in {str(d.def_path) for d in stages["distill"].deps}
+    assert variants == {"physics", "iteration1", "iteration2", "tuned", "wing"}
+    assert {n.split("@")[1] for n in stages if n.startswith("train@")} == variants  # each trained, then evaluated
     assert "metrics/train/wing.json" in metrics
     assert {f"metrics/evaluate/{v}.json" for v in variants} <= metrics
     assert len(laps) >= 6 * 6

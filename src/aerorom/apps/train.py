@@ -5,11 +5,9 @@ Saves models/<model.name>/ (weights, meta.json, history.csv), <paths.metrics_dir
 MLflow and registers it. Returns the validation objective (val CL + CD range-normalised MAPE, %), which
 hparams_search=rom_optuna minimises. The test split is never read.
 
-With model.ensemble_size > 1 (model=wing_ensemble) the folder is a seed ensemble (members + manifest,
-rom.ensemble). With model.teacher set (model=wing) the model is one network distilled from that trained model
-(models/<model.teacher>/, e.g. the seed ensemble): its averaged answer at one network's cost (rom.train.distill_pirom).
+With model.ensemble_size > 1 (model=wing) the folder is a seed ensemble (members + manifest, rom.ensemble).
 
-Main overrides: model=iteration1|iteration2|tuned|physics|wing_ensemble|wing  model.width=48  model.epochs=2000  seed=1
+Main overrides: model=iteration1|iteration2|tuned|physics|wing  model.width=48  model.epochs=2000  seed=1
 """
 
 from __future__ import annotations
@@ -28,10 +26,10 @@ def run(cfg: DictConfig) -> float:
     # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.data.tables import read_table
     from aerorom.io import save_figure, write_csv, write_json
-    from aerorom.rom.ensemble import PIROMEnsemble, load_model
+    from aerorom.rom.ensemble import PIROMEnsemble
     from aerorom.rom.pirom import PIROM
     from aerorom.rom.plots import plot_training_history
-    from aerorom.rom.train import distill_pirom, fit_ensemble, fit_pirom
+    from aerorom.rom.train import fit_ensemble, fit_pirom
     from aerorom.workflow.tracking.registry import log_pirom_model
     from aerorom.workflow.tracking.runs import tracked_run
 
@@ -41,15 +39,7 @@ def run(cfg: DictConfig) -> float:
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
     with tracked_run(cfg, stage="train") as tracker:
         rom: PIROM | PIROMEnsemble
-        if model_cfg.teacher:
-            teacher_dir = Path(cfg.paths.models_dir) / model_cfg.teacher
-            if not teacher_dir.is_dir():
-                raise FileNotFoundError(
-                    f"model.teacher '{model_cfg.teacher}': no trained model at {teacher_dir} "
-                    f"(train it first: aerorom-train model={model_cfg.teacher})"
-                )
-            rom, history = distill_pirom(load_model(teacher_dir), train_df, val_df, model_cfg, seed=int(cfg.seed))
-        elif model_cfg.ensemble_size > 1:
+        if model_cfg.ensemble_size > 1:
             rom, history = fit_ensemble(train_df, val_df, model_cfg, seed=int(cfg.seed))
         else:
             rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))

@@ -64,8 +64,8 @@ class ModelConfig:
     selection: str = "best"
     # > 1: deploy a seed ensemble (rom.ensemble.PIROMEnsemble) of this many members, seeds seed, seed+1, ...
     ensemble_size: int = 1
-    # processes training the members side by side (each on one thread; the same weights as one after another);
-    # 0 = one per core, at most ensemble_size
+    # processes training the members (in stacked pairs, each process on one thread; the same weights whatever the
+    # number); 0 = one per core
     ensemble_workers: int = 1
     selection_window: int = 5
     selection_tolerance: float = 0.02
@@ -74,13 +74,6 @@ class ModelConfig:
     # schedule (cosine over `epochs`) is unchanged, so a run whose minimum lies before the stop selects exactly the
     # epoch the whole schedule would have. 0 = always run the whole schedule.
     patience: int = 0
-    # Knowledge distillation: the name of a trained model under models/ (a seed ensemble) this one is fitted to
-    # instead of to the data. Its training set is the teacher's predictions at the data's points (train + val) and
-    # at `distill_points` more drawn uniformly (seeded) over the teacher's envelope in alpha, camber and ln Re; the
-    # schedule is this config's own (epochs, lbfgs_steps, batch_size, loss). One network then carries the
-    # ensemble's averaged answer at one member's cost. Empty: fit the data.
-    teacher: str = ""
-    distill_points: int = 20000
 
     def __post_init__(self):
         require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
@@ -130,14 +123,6 @@ class ModelConfig:
         )
         require(1 <= self.ensemble_size <= 32, f"model.ensemble_size must be in [1, 32], got {self.ensemble_size}")
         require(self.ensemble_workers >= 0, f"model.ensemble_workers must be >= 0, got {self.ensemble_workers}")
-        require("/" not in self.teacher, f"model.teacher must be a plain folder name, got '{self.teacher}'")
-        require(
-            not self.teacher or (self.ensemble_size == 1 and self.residual and not self.refit_with_val),
-            "model.teacher (distillation) fits one network: it needs model.ensemble_size 1, model.residual true and "
-            "model.refit_with_val false",
-        )
-        require(self.teacher != self.name, f"model.teacher must name another model than this one ('{self.name}')")
-        require(self.distill_points >= 0, f"model.distill_points must be >= 0, got {self.distill_points}")
         require(self.selection_window >= 1, f"model.selection_window must be >= 1, got {self.selection_window}")
         require(
             self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"

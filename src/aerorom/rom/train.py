@@ -14,7 +14,7 @@ import multiprocessing
 import os
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from typing import Any
 
 import numpy as np
@@ -37,7 +37,7 @@ from aerorom.rom.features import (
 from aerorom.rom.metrics import coefficient_metrics, objective
 from aerorom.rom.network import ResidualNetwork, StackedNetworks
 from aerorom.rom.pirom import PIROM
-from aerorom.rom.query import envelope_of, inside
+from aerorom.rom.query import envelope_of
 
 
 class _Prepared:
@@ -57,10 +57,6 @@ class _Prepared:
     def tensors(self, scalers: dict) -> tuple[torch.Tensor, torch.Tensor]:
         y = (self.residuals - np.asarray(scalers["target_mean"])) / np.asarray(scalers["target_std"])
         return self.standardised(scalers), torch.from_numpy(y)
-
-
-def networks_dtype(module: torch.nn.Module) -> torch.dtype:
-    return next(module.parameters()).dtype
 
 
 def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray]:
@@ -134,37 +130,43 @@ def fit_ensemble(
 ) -> tuple[PIROMEnsemble, pd.DataFrame]:
     """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...`` (each exactly as :func:`fit_pirom`), averaged.
 
-    Metrics: the ensemble's own train/val metrics and objective, plus ``member_mean_val_objective`` and
-    ``member_std_val_objective``; with ``refit_with_val`` the members saw val, so the ``val_*`` figures are the
-    members' held-out fits' (mean over seeds) and the ensemble's own are ``refit_*`` (train+val). The history is the
-    first member's.
+    With ``refit_with_val`` and a ``fixed`` schedule the held-out run chooses nothing (the last state is kept), so it
+    runs for one member only, seed ``seed``, as a sweep trial runs: its ``val_*`` figures score the configuration
+    (held out, honest), and every member is then trained once, on train + val. Otherwise each member is fitted as
+    :func:`fit_pirom`, and the ``val_*`` figures are the ensemble's own (without refit) or the mean of the members'
+    held-out fits (``member_mean_val_objective`` / ``member_std_val_objective`` their spread).
+    The ensemble's ``refit_*`` figures are on train + val. The history is the first member's.
     """
     cfg = as_model_config(model_cfg)
     train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
     val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
     seeds = [seed + k for k in range(cfg.ensemble_size)]
-    workers = cfg.ensemble_workers or (os.cpu_count() or 1)
-    workers = max(1, min(workers, len(seeds)))
-    groups = [list(g) for g in np.array_split(seeds, workers)]
-    if workers == 1:
-        fits = _fit_seeds(train_df, val_df, cfg, seeds, progress)
+    one_held_out = val_df is not None and cfg.refit_with_val and cfg.selection == "fixed"
+    # members train in stacked pairs whatever the number of workers: a pair's float32 rounding differs from a
+    # member's alone, so the tasks, not the machine's cores, fix the weights
+    groups = [seeds[i : i + STACKED_MEMBERS] for i in range(0, len(seeds), STACKED_MEMBERS)]
+    if one_held_out:
+        full = pd.concat([train_df, val_df], ignore_index=True)
+        refit_cfg = replace(cfg, refit_with_val=False)
+        tasks: list[_Task] = [(train_df, val_df, refit_cfg, [seed])]  # first: it is the shortest task
+        tasks += [(full, None, refit_cfg, g) for g in groups]
     else:
-        # one process per group of members (each trains its group side by side on one thread, see
-        # one_torch_thread): spawned, so no worker inherits the parent's torch/OpenMP state; results in seed order
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(_fit_seeds, train_df, val_df, cfg, [int(s) for s in g], False) for g in groups]
-            done = tqdm(
-                as_completed(futures), total=len(futures), desc=f"train {cfg.name} members", disable=not progress
-            )
-            for _ in done:
-                pass
-            fits = [fit for f in futures for fit in f.result()]
+        tasks = [(train_df, val_df, cfg, g) for g in groups]
+    workers = max(1, min(cfg.ensemble_workers or (os.cpu_count() or 1), len(tasks)))
+    results = _run_tasks(tasks, workers, f"train {cfg.name} members", progress)
+    if one_held_out:
+        ((held_out, history),), *refits = results
+        fits = [fit for group in refits for fit in group]
+    else:
+        fits = [fit for group in results for fit in group]
+        history = fits[0][1]
     members = [rom for rom, _ in fits]
-    history = fits[0][1]
     ensemble = PIROMEnsemble(members, seeds)
     metrics = split_metrics(ensemble, train_df, "train")
-    if val_df is not None:
+    if one_held_out:
+        metrics.update({k: v for k, v in held_out.metrics.items() if k.startswith("val_")})
+        metrics.update(split_metrics(ensemble, full, "refit"))
+    elif val_df is not None:
         member_objectives = np.array([m.metrics["val_objective"] for m in members])
         metrics["member_mean_val_objective"] = float(member_objectives.mean())
         metrics["member_std_val_objective"] = float(member_objectives.std(ddof=1)) if len(members) > 1 else 0.0
@@ -185,72 +187,22 @@ def fit_ensemble(
     return ensemble, history
 
 
-def distill_pirom(
-    teacher: PIROM | PIROMEnsemble,
-    train_df: pd.DataFrame,
-    val_df: pd.DataFrame | None,
-    model_cfg: Any,
-    seed: int,
-    progress: bool = True,
-) -> tuple[PIROM, pd.DataFrame]:
-    """One PI-ROM fitted to ``teacher``'s answers (``model.teacher``): knowledge distillation.
+#: Members of an ensemble trained as one stacked network (one task of :func:`_run_tasks`).
+STACKED_MEMBERS = 2
+_Task = tuple[pd.DataFrame, "pd.DataFrame | None", ModelConfig, list[int]]
 
-    The rows are the teacher's (CL, CD) at every data point (train + val) inside its envelope plus at
-    ``model.distill_points`` points drawn uniformly (seeded) over that envelope in alpha, camber and ln Re: between
-    and around the polars, where the data say nothing and the teacher's averaged answer is what is deployed. The
-    student keeps the teacher's physics baseline and envelope, so only the residual network is new.
 
-    Metrics: ``train_*`` / ``refit_*`` against the data (train; train + val); ``val_*`` and ``val_objective``
-    are the teacher's held-out figures when it has them (the student saw the teacher's answers at the val points,
-    so its own val figures would not be held out); ``distill_gap_*``: the student against the teacher on its rows.
-    """
-    cfg = as_model_config(model_cfg)
-    physics = teacher.physics  # an ensemble's is None if its members' baselines differ: then one is fitted below
-    train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
-    val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
-    seen = pd.concat([train_df, val_df], ignore_index=True) if val_df is not None else train_df
-    a, c, r = (seen[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
-    keep = inside(teacher.envelope, a, c, r)
-    rng = np.random.default_rng(seed)
-    (a0, a1), (c0, c1), (r0, r1) = (teacher.envelope[k] for k in ("alpha_deg", "camber", "re"))
-    n = cfg.distill_points
-    rows = pd.DataFrame(
-        {
-            "alpha_deg": np.concatenate([a[keep], rng.uniform(a0, a1, n)]),
-            "camber": np.concatenate([c[keep], rng.uniform(c0, c1, n)]),
-            "re": np.concatenate([r[keep], np.exp(rng.uniform(np.log(r0), np.log(r1), n))]),
-        }
-    )
-    rows["cl"], rows["cd"] = teacher.predict(
-        rows["alpha_deg"].to_numpy(), rows["camber"].to_numpy(), rows["re"].to_numpy(), outside="raise"
-    )
-    if physics is None:
-        physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
-            seen["alpha_deg"], seen["camber"], seen["re"], seen["cl"], seen["cd"]
-        )
-    (student,), (history,) = _fit_members(
-        rows, None, cfg, [seed], progress, physics=physics, envelope=dict(teacher.envelope)
-    )
-    metrics = split_metrics(student, train_df, "train")
-    cl, cd = student.predict(rows["alpha_deg"].to_numpy(), rows["camber"].to_numpy(), rows["re"].to_numpy())
-    gap_cl, gap_cd = np.abs(cl - rows["cl"].to_numpy()), np.abs(cd - rows["cd"].to_numpy())
-    metrics.update(
-        distill_rows=float(len(rows)),
-        distill_gap_cl_mae=float(gap_cl.mean()),
-        distill_gap_cd_mae=float(gap_cd.mean()),
-        distill_gap_cl_max_abs=float(gap_cl.max()),
-        distill_gap_cd_max_abs=float(gap_cd.max()),
-    )
-    if val_df is not None:
-        metrics.update(split_metrics(student, seen, "refit"))
-        held_out = {k: v for k, v in teacher.metrics.items() if k.startswith(("val_", "member_"))}
-        if "val_objective" in held_out:
-            metrics.update(held_out)
-        else:
-            metrics.update(split_metrics(student, val_df, "val"))
-            metrics["val_objective"] = objective(metrics, "val")
-    student.metrics = metrics
-    return student, history
+def _run_tasks(tasks: list[_Task], workers: int, desc: str, progress: bool) -> list[list[tuple[PIROM, pd.DataFrame]]]:
+    """:func:`_fit_seeds` of each task ``(train, val, cfg, seeds)``, in order; with ``workers`` > 1 in that many
+    processes, spawned (no worker inherits the parent's torch/OpenMP state), each training on one thread."""
+    if workers == 1:
+        return [_fit_seeds(*task, progress) for task in tasks]
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = [pool.submit(_fit_seeds, *task, False) for task in tasks]
+        for _ in tqdm(as_completed(futures), total=len(futures), desc=desc, disable=not progress):
+            pass
+        return [f.result() for f in futures]
 
 
 def _fit_members(
@@ -260,19 +212,15 @@ def _fit_members(
     seeds: list[int],
     progress: bool,
     stop_epochs: list[int] | None = None,
-    physics: PhysicsBaseline | None = None,
-    envelope: dict | None = None,
 ) -> tuple[list[PIROM], list[pd.DataFrame]]:
     """One fit per seed on ``train_df``, the networks trained side by side (:func:`_train_members`); each member's
-    initial weights and mini-batch order come from its own seed, as if it were trained alone. The physics baseline
-    and scalers are the rows' own, shared. ``physics`` and ``envelope`` (default: fitted to / the box of
-    ``train_df``) are given when the rows are not measurements (distillation: the teacher's baseline and envelope).
-    ``stop_epochs``: per member, the epoch to stop at (a refit for a selected length)."""
-    if physics is None:
-        physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
-            train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
-        )
-    envelope, config = envelope or envelope_of(train_df), asdict(cfg)
+    initial weights and mini-batch order come from its own seed, as if it were trained alone. The physics baseline,
+    scalers and envelope are the rows' own, shared. ``stop_epochs``: per member, the epoch to stop at (a refit for a
+    selected length)."""
+    physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
+        train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
+    )
+    envelope, config = envelope_of(train_df), asdict(cfg)
     if not cfg.residual:
         empty = pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
         return [PIROM(config, physics, envelope) for _ in seeds], [empty.copy() for _ in seeds]

@@ -143,9 +143,6 @@ def write_report(
             for size in ("xlarge", "xxxlarge")
         }
         targets = target_table(wing, WING_TARGETS)
-        if "wing_ensemble" in results.rom:  # the seed ensemble the deployed network was distilled from
-            teacher = results.rom["wing_ensemble"]
-            targets["seed ensemble (teacher)"] = [teacher.get(k, math.nan) for k in targets["metric"]]
         for label, values in nf_row.items():
             targets[label] = [values[k] for k in targets["metric"]]
         lines += [
@@ -154,8 +151,8 @@ def write_report(
             "Trained on the `wing` dataset (NACA m412, camber 0-6 % in 0.5 % steps, Re 1.5e5-2e6, alpha -8 to "
             "20 deg); tested on whole polars of held-out cambers (1.5, 3.5 %) and held-out Reynolds numbers "
             "(3.04e5, 9.87e5), interpolation the model never saw in training or selection. `value` is the deployed "
-            "network, distilled from the five-seed ensemble beside it (one network's cost); NeuralFoil is scored "
-            "on the same points with XFOIL's own geometry.",
+            f"seed ensemble ({int(wing.get('ensemble_size', 1))} members, evaluated as one stacked network); "
+            "NeuralFoil is scored on the same points with XFOIL's own geometry.",
             "",
             markdown_table(targets),
             "",

@@ -50,7 +50,7 @@ WING_TARGETS = {
 # (which stages, bound s). A stage belongs to a group when its name starts with one of the prefixes.
 PIPELINE_TIME_TARGETS = {
     "dvc repro (every stage)": (("",), 600.0),
-    "ROM training (train@*, distill)": (("train@", "distill"), 180.0),
+    "ROM training (train@*, distill)": (("train@", "distill"), 180.0),  # distill: the earlier wing model
     "laps (sprint@*, simulate@*)": (("sprint@", "simulate@"), 120.0),
 }
 

@@ -32,10 +32,10 @@ BEFORE_SECONDS = 2961.0 + 950.0
 
 # name -> the schedule keys replaced in conf/model/wing.yaml
 BUDGETS: dict[str, dict] = {
-    "b1": {"ensemble_size": 2, "epochs": 150, "batch_size": 256, "lbfgs_steps": 300, "lbfgs_dtype": "float32"},
-    "b2": {"ensemble_size": 4, "epochs": 300, "batch_size": 256, "lbfgs_steps": 1000, "lbfgs_dtype": "float32"},
+    "b1": {"epochs": 150, "lbfgs_steps": 100},
+    "b2": {"epochs": 300, "lbfgs_steps": 250},
+    "b3": {"epochs": 600, "lbfgs_steps": 500},
     "deployed": {},
-    "b4": {"ensemble_size": 4, "epochs": 600, "batch_size": 256, "lbfgs_steps": 2000, "lbfgs_dtype": "float64"},
 }
 
 

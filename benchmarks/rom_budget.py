@@ -9,7 +9,7 @@ configuration itself. Writes ``budget.csv`` (one row per budget: wall and CPU se
 in-process, without the app's start-up; the test CL / CD MAE and R^2) and ``budget.png`` (test MAE against training
 time, with the issue-23 targets), and prints the table. Rows already in ``budget.csv`` for other budgets are kept;
 ``--before`` adds the model the pipeline deployed before this schedule (a five-seed ensemble distilled into one
-network, 2961 s + 950 s) as a point read from ``--before-metrics``, not re-run: it takes an hour.
+network, 2961 s + 950 s) as a point from its committed test figures (``BEFORE``), not re-run: it took an hour.
 """
 
 from __future__ import annotations

@@ -25,6 +25,7 @@ _EXPORTS = {
     "prepare": "aerorom.data.prepare",
     "read_table": "aerorom.data.tables",
     "PIROM": "aerorom.rom.pirom",
+    "load_model": "aerorom.rom.ensemble",
     "ModelConfig": "aerorom.rom.config",
     "fit_pirom": "aerorom.rom.train",
     "SectionModel": "aerorom.rom.query",

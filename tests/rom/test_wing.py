@@ -169,8 +169,7 @@ def test_members_trained_side_by_side_equal_those_trained_one_after_another(spli
     two, _ = fit_ensemble(train, val, {**cfg, "ensemble_workers": 2}, seed=3, progress=False)
     assert one.seeds == two.seeds == [3, 4]
     assert one.metrics == pytest.approx(two.metrics, rel=1e-9)
-    # one process stacks both members (one batched product per layer), two processes one each: the same arithmetic
-    # up to the batched product's summation order
+    # the same tasks (the members in one stacked pair) in this process or in a spawned worker
     for a, b in zip(one.members, two.members):
         assert a.state.keys() == b.state.keys()
         for key in a.state:

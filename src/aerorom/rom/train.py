@@ -128,7 +128,7 @@ def _fit_seeds(
 def fit_ensemble(
     train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int, progress: bool = True
 ) -> tuple[PIROMEnsemble, pd.DataFrame]:
-    """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...`` (each exactly as :func:`fit_pirom`), averaged.
+    """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...``, averaged.
 
     With ``refit_with_val`` and a ``fixed`` schedule the held-out run chooses nothing (the last state is kept), so it
     runs for one member only, seed ``seed``, as a sweep trial runs: its ``val_*`` figures score the configuration
@@ -161,6 +161,8 @@ def fit_ensemble(
         fits = [fit for group in results for fit in group]
         history = fits[0][1]
     members = [rom for rom, _ in fits]
+    for member in members:  # each trained on train + val: its saved config says so
+        member.config["refit_with_val"] = cfg.refit_with_val
     ensemble = PIROMEnsemble(members, seeds)
     metrics = split_metrics(ensemble, train_df, "train")
     if one_held_out:
@@ -416,8 +418,8 @@ def _train_members(
             # up to the next check in one call: torch's L-BFGS evaluates the loss once more at the start of every
             # call, so one call per iteration cost twice the evaluations (the iterates are the same)
             stop = min((epoch // cfg.eval_every + 1) * cfg.eval_every, lasts[e])
-            objective_now = lbfgs.run(stop - epoch)
-            epoch = stop
+            lbfgs.run(stop - epoch)
+            epoch, objective_now = stop, lbfgs.objective()
             # converged: the objective fell by less than lbfgs_tolerance (relative) since the last check
             if previous - objective_now <= cfg.lbfgs_tolerance * abs(objective_now) and epoch < lasts[e]:
                 lasts[e] = epoch
@@ -467,16 +469,33 @@ class _LbfgsPhase:
             line_search_fn="strong_wolfe",
         )
 
-    def _closure(self):
-        self.optimiser.zero_grad()
+    def _objective(self) -> torch.Tensor:
         loss = self.train_loss()
         if self.weight_decay:
             loss = loss + 0.5 * self.weight_decay * sum(p.square().sum() for p in self.params)
+        return loss
+
+    def _closure(self):
+        self.optimiser.zero_grad()
+        loss = self._objective()
         loss.backward()
         return loss
 
-    def run(self, iterations: int) -> float:
-        """``iterations`` iterations (each line search up to 25 evaluations); returns the objective at the start."""
+    def objective(self) -> float:
+        """The objective at the current weights."""
+        with torch.no_grad():
+            return float(self._objective())
+
+    def run(self, iterations: int) -> None:
+        """``iterations`` iterations (the line searches share 25 evaluations an iteration); calls torch again for
+        the rest if it ended early, until it makes no more progress."""
+        state = self.optimiser.state[self.params[0]]
         group = self.optimiser.param_groups[0]
-        group["max_iter"], group["max_eval"] = iterations, 25 * iterations
-        return float(self.optimiser.step(self._closure).detach())
+        while iterations > 0:
+            before = state.get("n_iter", 0)
+            group["max_iter"], group["max_eval"] = iterations, 25 * iterations
+            self.optimiser.step(self._closure)
+            done = state["n_iter"] - before
+            if done == 0:  # converged: no step left to take
+                return
+            iterations -= done

@@ -151,7 +151,7 @@ def write_report(
             "Trained on the `wing` dataset (NACA m412, camber 0-6 % in 0.5 % steps, Re 1.5e5-2e6, alpha -8 to "
             "20 deg); tested on whole polars of held-out cambers (1.5, 3.5 %) and held-out Reynolds numbers "
             "(3.04e5, 9.87e5), interpolation the model never saw in training or selection. `value` is the deployed "
-            f"seed ensemble ({int(wing.get('ensemble_size', 1))} members, evaluated as one stacked network); "
+            "seed ensemble (its members evaluated as one stacked network); "
             "NeuralFoil is scored on the same points with XFOIL's own geometry.",
             "",
             markdown_table(targets),

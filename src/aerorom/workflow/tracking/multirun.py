@@ -33,6 +33,7 @@ class MultirunParentCallback(Callback):
         self._previous_sigint: Any = None
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        self._watch_sigint()  # with tracking off too: a sweep's SQLite study goes through SQLAlchemy all the same
         tcfg = tracking_config(config)
         if not tcfg.enabled:
             return
@@ -59,7 +60,6 @@ class MultirunParentCallback(Callback):
         )
         # a failing job or Ctrl-C skips on_multirun_end: the parent must not stay RUNNING forever
         atexit.register(self._end_unfinished)
-        self._watch_sigint()
 
     def _watch_sigint(self) -> None:
         """Remember a Ctrl-C, then let it act as before (KeyboardInterrupt). Code between the job and this
@@ -103,11 +103,11 @@ class MultirunParentCallback(Callback):
             self._run = None
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        self._restore_sigint()
         if self._run is None:
             return
         # Hydra calls this from a `finally`: an exception in flight means a failed job or Ctrl-C
         in_flight = sys.exc_info()[1]
-        self._restore_sigint()
         if self._interrupted or isinstance(in_flight, KeyboardInterrupt):
             status = "KILLED"
         else:

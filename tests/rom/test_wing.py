@@ -118,6 +118,7 @@ def test_continuity_check_flags_a_step():
 def test_ensemble_is_the_mean_of_its_members(members, ensemble):
     rng = np.random.default_rng(0)
     a, c, r = rng.uniform(-8, 20, 200), rng.uniform(0.01, 0.04, 200), np.exp(rng.uniform(np.log(2.4e5), 13.9, 200))
+    assert len(ensemble.baselines) == 1  # trained on the same rows: one baseline, evaluated once for all
     cl, cd = ensemble.predict(a, c, r)
     outs = [m.predict(a, c, r) for m in members]
     np.testing.assert_allclose(cl, np.mean([o[0] for o in outs], axis=0), rtol=0, atol=1e-12)

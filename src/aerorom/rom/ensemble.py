@@ -44,7 +44,8 @@ class PIROMEnsemble(ResidualModel):
         self._set_envelope({k: (max(e[k][0] for e in env), min(e[k][1] for e in env)) for k in INPUT_NAMES})
         physics = [json.dumps(m.physics.to_dict(), sort_keys=True) for m in members]
         self.physics = members[0].physics if len(set(physics)) == 1 else None  # None: each member has its own fit
-        self.baselines = [m.physics for m in members]
+        # members trained on the same rows share one baseline: it is evaluated once for all of them
+        self.baselines = [self.physics] if self.physics is not None else [m.physics for m in members]
         has_net = [m.state is not None for m in members]
         if any(has_net) and not all(has_net):
             raise ValueError("ensemble members must all have a residual network, or none")

@@ -22,8 +22,9 @@ RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE = RAW_FEATURES.index("log_re")
 # Rows per pass of a batch: a chunk's activations (nets x rows x width floats) stay a few MB whatever the batch size.
 CHUNK_ROWS = 1024
-#: Fewest values for which ``tanh`` goes through ``exp`` (measured break-even: about 150 values).
-EXP_TANH_MIN_SIZE = 256
+#: Fewest values for which ``tanh`` goes through ``exp`` (measured break-even here: 2000-4000 values; a single
+#: query of a four-member ensemble is 512 values a layer).
+EXP_TANH_MIN_SIZE = 4096
 
 
 def tanh(h: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -136,11 +137,13 @@ class Network:
 
 
 def _members_mean(network: Network | None, base: np.ndarray, a, c, log_re, positive_drag: bool):
-    """The members' mean (CL, CD) from their baselines ``base`` (K, 2, rows: CL, CD) at raw inputs (rows,)."""
-    k = base.shape[0]
+    """The members' mean (CL, CD) from their baselines ``base`` (K, 2, rows: CL, CD; or 1, 2, rows: one baseline
+    all members share) at raw inputs (rows,)."""
     if network is None:
+        k = base.shape[0]
         return base[:, 0].sum(axis=0) / k, base[:, 1].sum(axis=0) / k
-    x = np.empty((base.shape[0], base.shape[2], len(RAW_FEATURES)))
+    k = network.n_members
+    x = np.empty((k, base.shape[2], len(RAW_FEATURES)))
     x[..., 0], x[..., 1], x[..., LOG_RE] = a, c, log_re
     x[..., RAW_FEATURES.index(LIFT_FEATURE)] = base[:, 0]
     cl, cd = apply_residuals(base[:, 0], base[:, 1], network.residuals(x), positive_drag)
@@ -151,7 +154,8 @@ def predict(
     network: Network | None, physics: Sequence, positive_drag: bool, alpha_deg, camber, re
 ) -> tuple[np.ndarray, np.ndarray]:
     """The members' mean (CL, CD) = physics + residual at 1-D float arrays of checked queries, in chunks of
-    ``CHUNK_ROWS``. ``physics``: each member's ``PhysicsBaseline``; ``network`` None: physics only."""
+    ``CHUNK_ROWS``. ``physics``: each member's ``PhysicsBaseline``, or one all members share; ``network`` None:
+    physics only."""
     alpha_deg, camber, re = (np.asarray(v, dtype=np.float64) for v in (alpha_deg, camber, re))
     cl, cd = np.empty(alpha_deg.size), np.empty(alpha_deg.size)
     for lo in range(0, alpha_deg.size, CHUNK_ROWS):

@@ -85,7 +85,9 @@ def plot(table: pd.DataFrame, path: Path) -> None:
     fig = Figure(figsize=(10, 4.2), layout="constrained")
     for ax, coef in zip(fig.subplots(1, 2), ("cl", "cd")):
         key = f"test_{coef}_mae"
-        ax.plot(table["wall_s"], table[key], "o-", label="wing (deployed seed ensemble)")
+        ours, before = table[table["budget"] != "before"], table[table["budget"] == "before"]
+        ax.plot(ours["wall_s"], ours[key], "o-", label="wing: four-seed ensemble (this schedule, budgets)")
+        ax.plot(before["wall_s"], before[key], "k*", ms=10, label="before: five seeds distilled into one network")
         for _, r in table.iterrows():
             ax.annotate(r["budget"], (r["wall_s"], r[key]), textcoords="offset points", xytext=(4, 4))
         ax.axhline(1.05 * BEFORE[key], color="k", lw=0.8, ls=":", label="issue 23: within 5 % of before")

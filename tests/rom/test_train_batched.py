@@ -51,7 +51,7 @@ def test_stacked_networks_compute_each_members_network_and_write_back_its_state(
 @pytest.mark.slow
 def test_members_trained_together_equal_each_trained_alone(data):
     train, val = data
-    cfg = {**TINY, "epochs": 40, "batch_size": 64, "lbfgs_steps": 10, "eval_every": 5}
+    cfg = {**TINY, "epochs": 40, "batch_size": 64, "lbfgs_steps": 10, "eval_every": 5, "selection": "fixed"}
     together, _ = fit_ensemble(train, val, {**cfg, "ensemble_size": 3, "ensemble_workers": 1}, seed=4, progress=False)
     for seed, member in zip((4, 5, 6), together.members):
         alone, _ = fit_pirom(train, val, cfg, seed=seed, progress=False)

@@ -193,9 +193,11 @@ def test_a_fixed_schedule_ensemble_is_scored_by_one_held_out_member_and_trains_e
     assert ensemble.metrics["refit_n"] == len(full)
 
 
-def test_a_bad_worker_count_is_refused():
+def test_a_bad_worker_count_or_an_ensemble_selected_on_val_is_refused():
     with pytest.raises(ValueError, match=r"model\.ensemble_workers"):
         as_model_config(_wing_cfg(ensemble_workers=-1))
+    with pytest.raises(ValueError, match=r"model\.selection 'fixed'"):
+        as_model_config(_wing_cfg(ensemble_size=2, selection="smoothed"))
 
 
 def test_selection_modes():

@@ -122,6 +122,10 @@ class ModelConfig:
             f"model.selection '{self.selection}' unknown; choose from {list(SELECTIONS)}",
         )
         require(1 <= self.ensemble_size <= 32, f"model.ensemble_size must be in [1, 32], got {self.ensemble_size}")
+        require(
+            self.ensemble_size == 1 or self.selection == "fixed",
+            "model.ensemble_size > 1 needs model.selection 'fixed' (a seed ensemble keeps each member's last state)",
+        )
         require(self.ensemble_workers >= 0, f"model.ensemble_workers must be >= 0, got {self.ensemble_workers}")
         require(self.selection_window >= 1, f"model.selection_window must be >= 1, got {self.selection_window}")
         require(

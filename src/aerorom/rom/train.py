@@ -128,65 +128,42 @@ def _fit_seeds(
 def fit_ensemble(
     train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int, progress: bool = True
 ) -> tuple[PIROMEnsemble, pd.DataFrame]:
-    """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...``, averaged.
+    """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...``, averaged; the schedule is fixed-length
+    (``selection: fixed``), so a held-out run chooses nothing.
 
-    With ``refit_with_val`` and a ``fixed`` schedule the held-out run chooses nothing (the last state is kept), so it
-    runs for one member only, seed ``seed``, as a sweep trial runs: its ``val_*`` figures score the configuration
-    (held out, honest), and every member is then trained once, on train + val. Otherwise each member is fitted as
-    :func:`fit_pirom`, and the ``val_*`` figures are the ensemble's own (without refit) or the mean of the members'
-    held-out fits (``member_mean_val_objective`` / ``member_std_val_objective`` their spread).
-    The ensemble's ``refit_*`` figures are on train + val. The history is the first member's.
+    With ``refit_with_val`` one member, seed ``seed``, is fitted on train and scored on val, as a sweep trial is:
+    its ``val_*`` figures score the configuration (held out), and every member trains once on train + val (the
+    ensemble's ``refit_*`` figures). Without, the members train on train and the ensemble itself is scored on val.
+    The history is the held-out member's, or the first member's.
     """
     cfg = as_model_config(model_cfg)
     train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
     val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
     seeds = [seed + k for k in range(cfg.ensemble_size)]
-    one_held_out = val_df is not None and cfg.refit_with_val and cfg.selection == "fixed"
+    held_out = val_df is not None and cfg.refit_with_val
+    rows = pd.concat([train_df, val_df], ignore_index=True) if held_out else train_df
+    member_cfg = replace(cfg, refit_with_val=False)
     # members train in stacked pairs whatever the number of workers: a pair's float32 rounding differs from a
     # member's alone, so the tasks, not the machine's cores, fix the weights
-    groups = [seeds[i : i + STACKED_MEMBERS] for i in range(0, len(seeds), STACKED_MEMBERS)]
-    if one_held_out:
-        full = pd.concat([train_df, val_df], ignore_index=True)
-        refit_cfg = replace(cfg, refit_with_val=False)
-        tasks: list[_Task] = [(train_df, val_df, refit_cfg, [seed])]  # first: it is the shortest task
-        tasks += [(full, None, refit_cfg, g) for g in groups]
-    else:
-        tasks = [(train_df, val_df, cfg, g) for g in groups]
+    tasks: list[_Task] = [(train_df, val_df, member_cfg, [seed])] if held_out else []  # first: the shortest
+    for i in range(0, len(seeds), STACKED_MEMBERS):
+        tasks.append((rows, None if held_out else val_df, member_cfg, seeds[i : i + STACKED_MEMBERS]))
     workers = max(1, min(cfg.ensemble_workers or (os.cpu_count() or 1), len(tasks)))
     results = _run_tasks(tasks, workers, f"train {cfg.name} members", progress)
-    if one_held_out:
-        ((held_out, history),), *refits = results
-        fits = [fit for group in refits for fit in group]
-    else:
-        fits = [fit for group in results for fit in group]
-        history = fits[0][1]
+    fits = [fit for group in results[held_out:] for fit in group]
     members = [rom for rom, _ in fits]
-    for member in members:  # each trained on train + val: its saved config says so
+    for member in members:  # its saved config says what it was trained on
         member.config["refit_with_val"] = cfg.refit_with_val
     ensemble = PIROMEnsemble(members, seeds)
     metrics = split_metrics(ensemble, train_df, "train")
-    if one_held_out:
-        metrics.update({k: v for k, v in held_out.metrics.items() if k.startswith("val_")})
-        metrics.update(split_metrics(ensemble, full, "refit"))
+    if held_out:
+        metrics.update({k: v for k, v in results[0][0][0].metrics.items() if k.startswith("val_")})
+        metrics.update(split_metrics(ensemble, rows, "refit"))
     elif val_df is not None:
-        member_objectives = np.array([m.metrics["val_objective"] for m in members])
-        metrics["member_mean_val_objective"] = float(member_objectives.mean())
-        metrics["member_std_val_objective"] = float(member_objectives.std(ddof=1)) if len(members) > 1 else 0.0
-        if cfg.refit_with_val:
-            # the members were refitted on train+val: the honest val figures are the held-out fits' (mean over seeds)
-            for key in members[0].metrics:
-                if key.startswith("val_"):
-                    metrics[key] = float(np.mean([m.metrics[key] for m in members]))
-            metrics.update(split_metrics(ensemble, pd.concat([train_df, val_df], ignore_index=True), "refit"))
-        else:
-            metrics.update(split_metrics(ensemble, val_df, "val"))
-            metrics["val_objective"] = objective(metrics, "val")
-        for key in ("best_epoch", "refit_epochs"):
-            if key in members[0].metrics:
-                metrics[key] = members[0].metrics[key]
-    metrics["ensemble_size"] = float(len(members))
-    ensemble.metrics = metrics
-    return ensemble, history
+        metrics.update(split_metrics(ensemble, val_df, "val"))
+        metrics["val_objective"] = objective(metrics, "val")
+    ensemble.metrics = {**metrics, "ensemble_size": float(len(members))}
+    return ensemble, results[0][0][1]
 
 
 #: Members of an ensemble trained as one stacked network (one task of :func:`_run_tasks`).

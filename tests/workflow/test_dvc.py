@@ -90,3 +90,11 @@ def test_report_depends_on_every_evaluation_and_lap():
         names = [s.name for s in repo.index.stages]
     for name in names:
         assert f'"{name}"' in dot, f"report does not depend on {name}"
+
+
+def test_the_lock_file_records_only_the_pipelines_stages(stages):
+    # DVC keeps the entry of a renamed or removed stage, and re-reads the whole lock file around every stage it
+    # runs: 36 stale entries (two thirds of the file) cost each stage ~4 s of YAML parsing
+    locked = yaml.safe_load((REPO / "dvc.lock").read_text())["stages"]
+    stale = sorted(set(locked) - set(stages))
+    assert not stale, f"dvc.lock holds entries of stages dvc.yaml no longer has: {stale}"

@@ -1,5 +1,5 @@
 # The study as a DVC pipeline: data -> prepare -> train (per model variant) -> evaluate (per variant)
-#   -> laps (per experiment x track) -> compare -> report.
+#   -> laps (per experiment: the sprint and the circuits) -> compare -> report.
 # Every stage is one aerorom-* Hydra app run on the defaults in conf/ plus the overrides below; `params` point at the
 # YAML files under conf/ that the stage reads, so a config change re-runs only the stages it touches.
 # XFOIL's raw polars and the processed dataset are committed to git (cache: false), so `dvc repro` in a fresh clone
@@ -27,9 +27,8 @@ vars:
       iteration2: {controller: curvature, base: curvature, aero: rom, decider: models/iteration2}
       iteration3: {controller: objective, base: objective, aero: rom, decider: models/iteration2}
       iteration4: {controller: predictive, base: objective, aero: rom, decider: models/wing}
-  # real circuits (racing lines in shared/tracks beside the clone), driven by the F1-like car with the fast
-  # quasi-steady-state solver, as one Hydra multirun per experiment (track.name=<this list>; the outs of stage
-  # `simulate` name each one); the study's synthetic sprint is driven by the default car with the ODE reference
+  # the real circuits each experiment drives besides the sprint (conf/lap/<name>.yaml each; the outs of stage
+  # `simulate` name each one)
   - circuits: Sakhir,Catalunya,Montreal,Budapest,Spielberg
 
 stages:
@@ -185,20 +184,30 @@ stages:
         - reports/figures/rom/${key}/lift_surface.png
         - reports/figures/rom/${key}/prediction_time.png
 
-  # One lap per experiment on the sprint (default car, ODE reference integrator); its deps and params are what this
-  # experiment's lap reads (vars: experiments)
-  sprint:
+  # The laps of one experiment (its vars entry: what they read, so a change re-runs only the experiments it
+  # touches): the study's synthetic sprint (default car, ODE reference integrator) and the real circuits (racing lines
+  # in shared/tracks beside the clone, F1-like car, QSS solver), one drive each of conf/lap. They run as one Hydra
+  # multirun over lap=..., in one process (the basic launcher: imports, the MLflow store, the plant table and the
+  # ROM once); each lap is its own MLflow run with its own files, named by its track (\${track.name} is left to Hydra).
+  simulate:
     foreach: ${experiments}
     do:
       # compare_fixed=false: the fixed-wing baseline is its own experiment here, so it is not simulated twice
       cmd: >-
-        aerorom-simulate experiment=${key} track=sprint vehicle=default sim.method=ode sim.compare_fixed=false
-        publish.metrics_file=metrics/simulate/${key}/sprint.json
-        publish.trace_file=reports/traces/${key}/sprint.csv
-        publish.plots_dir=reports/figures/simulate/${key}/sprint
+        aerorom-simulate --multirun experiment=${key} lap=sprint,${circuits} sim.compare_fixed=false
+        'publish.metrics_file=metrics/simulate/${key}/\${track.name}.json'
+        'publish.trace_file=reports/traces/${key}/\${track.name}.csv'
+        'publish.plots_dir=reports/figures/simulate/${key}/\${track.name}'
+      # deps, outs, metrics and plots: one entry per lap (DVC cannot expand a list into them)
       deps:
         - ${item.decider}
         - data/processed/wing
+        - ../shared/tracks/racelines/Sakhir.csv
+        - ../shared/tracks/racelines/Catalunya.csv
+        - ../shared/tracks/racelines/Montreal.csv
+        - ../shared/tracks/racelines/Budapest.csv
+        - ../shared/tracks/racelines/Spielberg.csv
+        - conf/lap
         - src/aerorom/simulation
         - src/aerorom/rom
         - src/aerorom/apps/simulate.py
@@ -208,54 +217,13 @@ stages:
         - conf/controller/${item.base}.yaml:
         - conf/aero/${item.aero}.yaml:
         - conf/track/sprint.yaml:
+        - conf/track/circuit.yaml:
         - conf/vehicle/default.yaml:
+        - conf/vehicle/f1.yaml:
         - conf/sim/default.yaml:
       outs:
         - metrics/simulate/${key}/timing/sprint.json:
             cache: false
-      metrics:
-        - metrics/simulate/${key}/sprint.json:
-            cache: false
-      plots:
-        - reports/traces/${key}/sprint.csv:
-            x: s
-            y: v
-            title: speed (m/s) over distance (m)
-        - reports/figures/simulate/${key}/sprint
-
-  # One lap per experiment x circuit (F1-like car on the racing line, QSS solver): the laps of one experiment run in
-  # one process (a Hydra multirun over track.name, the basic launcher: imports, the MLflow store, the plant table and
-  # the ROM once), each lap its own MLflow run and its own files, named by the track (\${track.name} is left to Hydra).
-  simulate:
-    foreach: ${experiments}
-    do:
-      cmd: >-
-        aerorom-simulate --multirun experiment=${key} track=circuit track.name=${circuits} vehicle=f1
-        sim.method=qss sim.compare_fixed=false
-        'publish.metrics_file=metrics/simulate/${key}/\${track.name}.json'
-        'publish.trace_file=reports/traces/${key}/\${track.name}.csv'
-        'publish.plots_dir=reports/figures/simulate/${key}/\${track.name}'
-      # deps, outs, metrics and plots: one entry per circuit of vars.circuits (DVC cannot expand a list into them)
-      deps:
-        - ${item.decider}
-        - data/processed/wing
-        - ../shared/tracks/racelines/Sakhir.csv
-        - ../shared/tracks/racelines/Catalunya.csv
-        - ../shared/tracks/racelines/Montreal.csv
-        - ../shared/tracks/racelines/Budapest.csv
-        - ../shared/tracks/racelines/Spielberg.csv
-        - src/aerorom/simulation
-        - src/aerorom/rom
-        - src/aerorom/apps/simulate.py
-      params:
-        - conf/experiment/${key}.yaml:
-        - conf/controller/${item.controller}.yaml:
-        - conf/controller/${item.base}.yaml:
-        - conf/aero/${item.aero}.yaml:
-        - conf/track/circuit.yaml:
-        - conf/vehicle/f1.yaml:
-        - conf/sim/default.yaml:
-      outs:
         - metrics/simulate/${key}/timing/Sakhir.json:
             cache: false
         - metrics/simulate/${key}/timing/Catalunya.json:
@@ -267,6 +235,8 @@ stages:
         - metrics/simulate/${key}/timing/Spielberg.json:
             cache: false
       metrics:
+        - metrics/simulate/${key}/sprint.json:
+            cache: false
         - metrics/simulate/${key}/Sakhir.json:
             cache: false
         - metrics/simulate/${key}/Catalunya.json:
@@ -278,14 +248,16 @@ stages:
         - metrics/simulate/${key}/Spielberg.json:
             cache: false
       plots:
-        - reports/traces/${key}/Sakhir.csv: &trace
+        - reports/traces/${key}/sprint.csv: &trace
             x: s
             y: v
             title: speed (m/s) over distance (m)
+        - reports/traces/${key}/Sakhir.csv: *trace
         - reports/traces/${key}/Catalunya.csv: *trace
         - reports/traces/${key}/Montreal.csv: *trace
         - reports/traces/${key}/Budapest.csv: *trace
         - reports/traces/${key}/Spielberg.csv: *trace
+        - reports/figures/simulate/${key}/sprint
         - reports/figures/simulate/${key}/Sakhir
         - reports/figures/simulate/${key}/Catalunya
         - reports/figures/simulate/${key}/Montreal

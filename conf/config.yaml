@@ -11,6 +11,8 @@ defaults:
   - tracking: mlflow
   - _self_
   - experiment: null
+  # one drive of the study's laps (conf/lap: the sprint, or a circuit with its car and solver); null: the groups above
+  - lap: null
   - hparams_search: null
 
 # Global seed: data splits, network initialisation, batching, wind disturbances.

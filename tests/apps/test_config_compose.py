@@ -105,6 +105,17 @@ def test_optuna_storage_env_override(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("lap", options("lap"))
+def test_a_lap_is_its_track_car_and_solver_set_by_hand(lap):
+    """lap=<name> (the pipeline's drives) composes exactly what the explicit overrides give, on top of any
+    experiment: the sprint with the default car and the ODE, a circuit with the F1 car and QSS."""
+    by_hand = ["track=sprint", "vehicle=default", "sim.method=ode"]
+    if lap != "sprint":
+        name = [] if lap == "circuit" else [f"track.name={lap}"]
+        by_hand = ["track=circuit", *name, "vehicle=f1", "sim.method=qss"]
+    assert make("experiment=iteration4", f"lap={lap}") == make("experiment=iteration4", *by_hand)
+
+
 def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     """The lap stages' deps/params cover the model and controller each experiment really selects."""
     spec = yaml.safe_load((REPO / "dvc.yaml").read_text())
@@ -112,7 +123,7 @@ def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     variants = next(v["variants"] for v in spec["vars"] if "variants" in v)
     assert set(variants) == set(options("model"))
     assert set(experiments) == set(EXPERIMENTS)
-    for stage in ("sprint", "simulate"):
+    for stage in ("simulate",):
         body = spec["stages"][stage].get("do", spec["stages"][stage])
         for experiment, item in experiments.items():
 

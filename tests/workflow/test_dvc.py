@@ -54,9 +54,8 @@ def test_stage_metrics_are_where_the_report_reads_them(stages):
     metrics = {str(o.def_path) for s in stages.values() for o in s.outs if o.metric}
     variants = {n.split("@")[1] for n in stages if n.startswith("evaluate@")}
     circuits = ["Sakhir", "Catalunya", "Montreal", "Budapest", "Spielberg"]
-    # a simulate@<experiment> stage drives every circuit in one process; a sprint@<experiment> stage the sprint
-    laps = {(n.split("@")[1], c): n for n in stages if n.startswith("simulate@") for c in circuits}
-    laps.update({(n.split("@")[1], "sprint"): n for n in stages if n.startswith("sprint@")})
+    # a simulate@<experiment> stage drives the sprint and every circuit in one process (a multirun over lap=...)
+    laps = {(n.split("@")[1], c): n for n in stages if n.startswith("simulate@") for c in ["sprint", *circuits]}
     assert variants == {"physics", "iteration1", "iteration2", "tuned", "wing"}
     assert {n.split("@")[1] for n in stages if n.startswith("train@")} == variants  # each trained, then evaluated
     assert "metrics/train/wing.json" in metrics
@@ -66,8 +65,8 @@ def test_stage_metrics_are_where_the_report_reads_them(stages):
         assert f"metrics/simulate/{experiment}/{track}.json" in metrics
         published = f"publish.metrics_file=metrics/simulate/{experiment}/{track}.json"
         multirun = f"publish.metrics_file=metrics/simulate/{experiment}/${{track.name}}.json"
-        swept = multirun in stages[name].cmd and track in stages[name].cmd.split("track.name=")[1].split()[0]
-        assert published in stages[name].cmd or (track != "sprint" and swept), name
+        swept = multirun in stages[name].cmd and track in stages[name].cmd.split(" lap=")[1].split()[0].split(",")
+        assert published in stages[name].cmd or swept, name
     assert all(not o.use_cache for s in stages.values() for o in s.outs if o.metric)  # metrics go to git
 
 

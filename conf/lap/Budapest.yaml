@@ -1,0 +1,6 @@
+# @package _global_
+defaults:
+  - circuit
+
+track:
+  name: Budapest

@@ -70,6 +70,7 @@ compare:
   circuits: [Spielberg, Catalunya, Hockenheim, Budapest, Montreal, Sakhir]
   out_dir: ${paths.reports_dir}/lap_compare
   metrics_file: ${paths.metrics_dir}/compare/qss.json
+  workers: 0  # processes driving the laps (0: one per core; the table is the same whatever the number)
 
 # aerorom-report (schema aerorom.workflow.report.ReportConfig): the stage-time CSVs of a `dvc repro`
 # (python -m aerorom.workflow.pipeline_times) drawn in the report; null: <paths.reports_dir>/pipeline_times.csv and

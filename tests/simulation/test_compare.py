@@ -46,3 +46,21 @@ def test_without_an_oracle_row_the_share_is_nan():
     table = pd.DataFrame([_row("A", "fixed", 70.0), _row("A", "drs", 69.7)])
     out = add_deltas(table)
     assert all(math.isnan(x) for x in out["gain_vs_fixed_pct_of_oracle"])
+
+
+@pytest.mark.slow  # spawns worker processes
+def test_the_table_is_the_same_whatever_the_number_of_worker_processes():
+    from aerorom.simulation import track as tracks
+    from aerorom.simulation.compare import compare_controllers
+    from aerorom.simulation.lap import SimConfig
+    from tests.helpers.sim import plant, rom_aero, vehicle
+
+    cases = [(tracks.sprint(), vehicle()), (tracks.circle(80.0), vehicle())]
+    deciders = {"rom": rom_aero(), "xfoil_table": plant()}
+    kinds = ("fixed", "drs", "objective", "oracle")
+    sim = SimConfig(method="qss", compare_fixed=False)
+    timing = ["controller_step_mean_ms", "controller_step_p99_ms"]  # wall clock: differs run to run
+    serial = compare_controllers(cases, plant(), deciders, kinds=kinds, sim=sim, progress=False, workers=1)
+    parallel = compare_controllers(cases, plant(), deciders, kinds=kinds, sim=sim, progress=False, workers=2)
+    assert len(serial) == 2 * (3 + 2)  # passive kinds once, the objective controller once per decider
+    pd.testing.assert_frame_equal(serial.drop(columns=timing), parallel.drop(columns=timing), check_exact=True)

@@ -58,7 +58,7 @@ def run(cfg: DictConfig) -> dict:
     folder = Path(cfg.paths.tracks_dir) / "racelines"
     cases += [(tracks.from_csv(folder / f"{name}.csv", name=name), circuit_car) for name in opts.circuits]
     with tracked_run(cfg, stage="compare") as tracker:
-        table = compare_controllers(cases, plant, deciders, sim=sim)
+        table = compare_controllers(cases, plant, deciders, sim=sim, workers=opts.workers)
         out = Path(opts.out_dir)
         shown = table[SHOWN].round(3)
         files = [

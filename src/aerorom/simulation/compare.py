@@ -6,7 +6,11 @@ what deciding with the ROM costs against having XFOIL itself in the loop (rom_mi
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,9 +54,12 @@ class CompareConfig:
     )
     out_dir: str = "reports/lap_compare"  # table (CSV, Markdown) and bar plots
     metrics_file: str | None = None  # headline figures as JSON (DVC metrics)
+    # processes driving the laps (each lap is independent: the same table whatever the number); 0 = one per core
+    workers: int = 0
 
     def __post_init__(self):
         require(self.method in ("ode", "qss"), f"compare.method must be ode|qss, got {self.method!r}")
+        require(self.workers >= 0, f"compare.workers must be >= 0, got {self.workers}")
         require(all(bool(c) for c in self.circuits), f"compare.circuits must be circuit names, got {self.circuits}")
 
 
@@ -64,33 +71,54 @@ def compare_controllers(
     kinds=(*CONTROLLERS, *SOLVERS),
     sim: SimConfig | None = None,
     progress: bool = True,
+    workers: int = 1,
 ) -> pd.DataFrame:
-    """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table."""
+    """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table.
+
+    ``workers`` > 1 drives the laps in that many spawned processes (0: one per core), each given the cases and
+    models once; the rows come back in order, equal to a serial run's."""
     base_cfg = base_cfg or ControllerConfig()
     if (sim or SimConfig()).method != "qss":
         kinds = tuple(k for k in kinds if k not in QSS_ONLY)
     jobs = [
-        (track, car, kind, name)
-        for track, car in cases
+        (i, kind, name)
+        for i in range(len(cases))
         for kind in kinds
         for name in (["none"] if kind in PASSIVE else list(deciders))
     ]
-    rows = []
-    for track, car, kind, name in tqdm(jobs, desc="laps", disable=not progress):
-        aero = plant if name == "none" else deciders[name]
-        ctl = build_controller(dataclasses.replace(base_cfg, kind=kind), aero, car, track)
-        m = simulate_lap(track, car, ctl, plant, sim).metrics
-        rows.append(
-            {
-                "track": track.name,
-                "vehicle": car.name,
-                "controller": kind,
-                "aero": name,
-                **{k: m[k] for k in COLUMNS[4:]},
-            }
-        )
+    shared = (cases, plant, deciders, base_cfg, sim)
+    workers = min(workers or os.cpu_count() or 1, len(jobs))
+    with contextlib.ExitStack() as stack:
+        if workers > 1:  # spawned: no worker inherits the parent's threads or open stores
+            pool = ProcessPoolExecutor(
+                workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker, initargs=shared
+            )
+            laps = stack.enter_context(pool).map(_lap_row, jobs)
+        else:
+            _init_worker(*shared)
+            laps = map(_lap_row, jobs)
+        rows = list(tqdm(laps, total=len(jobs), desc="laps", disable=not progress))
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     return add_deltas(table)
+
+
+_shared: tuple = ()
+
+
+def _init_worker(*shared) -> None:
+    global _shared
+    _shared = shared
+
+
+def _lap_row(job: tuple[int, str, str]) -> dict:
+    cases, plant, deciders, base_cfg, sim = _shared
+    case, kind, name = job
+    track, car = cases[case]
+    aero = plant if name == "none" else deciders[name]
+    ctl = build_controller(dataclasses.replace(base_cfg, kind=kind), aero, car, track)
+    m = simulate_lap(track, car, ctl, plant, sim).metrics
+    row = {"track": track.name, "vehicle": car.name, "controller": kind, "aero": name}
+    return {**row, **{k: m[k] for k in COLUMNS[4:]}}
 
 
 def add_deltas(table: pd.DataFrame) -> pd.DataFrame:

@@ -156,9 +156,10 @@ def test_no_output_lands_in_the_filesystem_root(tmp_path, app, override):
 
 
 def test_a_sweep_dir_in_the_filesystem_root_is_refused(tmp_path):
+    before = sorted(os.listdir("/"))  # what else put there is not this test's business: only what the app adds
     done = cli("train", "-m", f"paths.root={tmp_path}", "hydra.sweep.dir=/", "seed=1,2", cwd=tmp_path)
     assert done.returncode == 1 and "error: hydra.sweep.dir='/' is the filesystem root" in done.stderr
-    assert not Path("/0").exists() and not Path("/.mlflow_parent_run.json").exists()
+    assert sorted(os.listdir("/")) == before  # no job folder 0/, .hydra, multirun.yaml, parent-run file
     assert not (tmp_path / "mlflow.db").exists()
 
 

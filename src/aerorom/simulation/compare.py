@@ -6,8 +6,8 @@ what deciding with the ROM costs against having XFOIL itself in the loop (rom_mi
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
+import functools
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -75,50 +75,40 @@ def compare_controllers(
 ) -> pd.DataFrame:
     """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table.
 
-    ``workers`` > 1 drives the laps in that many spawned processes (0: one per core), each given the cases and
-    models once; the rows come back in order, equal to a serial run's."""
+    ``workers`` > 1 drives the laps in that many spawned processes (0: one per core); the rows come back in order,
+    equal to a serial run's."""
     base_cfg = base_cfg or ControllerConfig()
     if (sim or SimConfig()).method != "qss":
         kinds = tuple(k for k in kinds if k not in QSS_ONLY)
     jobs = [
-        (i, kind, name)
-        for i in range(len(cases))
+        (track, car, kind, name)
+        for track, car in cases
         for kind in kinds
         for name in (["none"] if kind in PASSIVE else list(deciders))
     ]
-    shared = (cases, plant, deciders, base_cfg, sim)
+    lap = functools.partial(_lap_row, plant, deciders, base_cfg, sim)
     workers = min(workers or os.cpu_count() or 1, len(jobs))
-    with contextlib.ExitStack() as stack:
-        if workers > 1:  # spawned: no worker inherits the parent's threads or open stores
-            pool = ProcessPoolExecutor(
-                workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker, initargs=shared
-            )
-            laps = stack.enter_context(pool).map(_lap_row, jobs)
-        else:
-            _init_worker(*shared)
-            laps = map(_lap_row, jobs)
-        rows = list(tqdm(laps, total=len(jobs), desc="laps", disable=not progress))
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
-    return add_deltas(table)
+    if workers > 1:  # spawned: no worker inherits the parent's threads or open stores
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            rows = list(tqdm(pool.map(lap, jobs), total=len(jobs), desc="laps", disable=not progress))
+    else:
+        rows = [lap(job) for job in tqdm(jobs, desc="laps", disable=not progress)]
+    return add_deltas(pd.DataFrame(rows, columns=list(COLUMNS)))
 
 
-_shared: tuple = ()
-
-
-def _init_worker(*shared) -> None:
-    global _shared
-    _shared = shared
-
-
-def _lap_row(job: tuple[int, str, str]) -> dict:
-    cases, plant, deciders, base_cfg, sim = _shared
-    case, kind, name = job
-    track, car = cases[case]
+def _lap_row(plant: AeroModel, deciders: dict[str, AeroModel], base_cfg: ControllerConfig, sim, job) -> dict:
+    """One row of the table: ``job`` is (track, car, controller kind, decider name), driven with the plant."""
+    track, car, kind, name = job
     aero = plant if name == "none" else deciders[name]
     ctl = build_controller(dataclasses.replace(base_cfg, kind=kind), aero, car, track)
     m = simulate_lap(track, car, ctl, plant, sim).metrics
-    row = {"track": track.name, "vehicle": car.name, "controller": kind, "aero": name}
-    return {**row, **{k: m[k] for k in COLUMNS[4:]}}
+    return {
+        "track": track.name,
+        "vehicle": car.name,
+        "controller": kind,
+        "aero": name,
+        **{k: m[k] for k in COLUMNS[4:]},
+    }
 
 
 def add_deltas(table: pd.DataFrame) -> pd.DataFrame:

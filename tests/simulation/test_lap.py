@@ -330,28 +330,12 @@ def _reference_profile(car, s, kappa, cl, cd, head, closed, v_start, heun=True):
     return np.append(v, v[0])
 
 
-class _SofterBrakes:
-    """Mixin: a car whose brakes give 80 % (a Vehicle subclass with its own accel_limit)."""
-
-    def accel_limit(self, speed, airspeed, kappa, cl_wing, cd_wing, braking):
-        a = super().accel_limit(speed, airspeed, kappa, cl_wing, cd_wing, braking)
-        return 0.8 * a if braking else a
-
-
-def _soft_braking(car):
-    from aerorom.simulation.vehicle import Vehicle
-
-    soft = type("SoftBrakes", (_SofterBrakes, Vehicle), {})
-    return soft(car.cfg, car.body_cda, car.body_cla)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("closed", [False, True])
 @pytest.mark.parametrize("car_index", range(4))
 def test_speed_profile_equals_a_per_point_reference(car_index, closed):
     """On a small track with wind and a wing whose lift and drag change along it, the solver's passes (array steps
-    from the limit, Vehicle.accel_limit's steps below it) give the per-point reference's speeds, Heun and Euler; a
-    Vehicle subclass with its own accel_limit is driven by that method."""
+    from the limit, Vehicle.accel_limit's steps below it) give the per-point reference's speeds, Heun and Euler."""
     from aerorom.simulation.qss import speed_profile
 
     def hairpins(s):
@@ -366,33 +350,20 @@ def test_speed_profile_equals_a_per_point_reference(car_index, closed):
         v, _ = speed_profile(car, s, kappa, cl, cd, head, closed, 20.0, heun)
         ref = _reference_profile(car, s, kappa, cl, cd, head, closed, 20.0, heun)
         np.testing.assert_allclose(v, ref, rtol=1e-12, atol=0)
-    soft = _soft_braking(car)
-    v_soft, _ = speed_profile(soft, s, kappa, cl, cd, head, closed, 20.0)
-    np.testing.assert_allclose(v_soft, _reference_profile(soft, s, kappa, cl, cd, head, closed, 20.0), rtol=1e-12)
-    assert np.max(v - v_soft) > 0.5  # softer brakes: slower into the corners
 
 
 def test_limits_check_all_at_once_gives_the_per_segment_verdict():
-    """check_limits of a plain car (Vehicle.accel_limits) and of a subclass with its own accel_limit (accel_limits
-    from it, one element at a time) pass the same lap and reject the same tampered one (a node driven 10 % slower:
-    braking into it and accelerating out of it harder than the car can) with the same message."""
+    """check_limits passes the solver's lap and rejects a tampered one (a node driven 10 % slower: braking into it
+    and accelerating out of it harder than the car can), naming the segment."""
     from aerorom.simulation.qss import LimitViolation, check_limits, speed_profile
 
     car = vehicle("f1")
-    same = type("SameCar", (type(car),), {"accel_limit": lambda self, *a: type(car).accel_limit(self, *a)})
-    twin = same(car.cfg, car.body_cda, car.body_cla)
     track = T.sprint()
     s, kappa = track.grid(5.0)
     cl, cd, head = np.full_like(s, 1.2), np.full_like(s, 0.1), np.zeros_like(s)
     v, vlim = speed_profile(car, s, kappa, cl, cd, head, False, 20.0)
-    for c in (car, twin):
-        check_limits(c, s, v, kappa, cl, cd, head, vlim)
+    check_limits(car, s, v, kappa, cl, cd, head, vlim)
     tampered = v.copy()
     tampered[40] *= 0.9
-    messages = []
-    for c in (car, twin):
-        with pytest.raises(LimitViolation) as err:
-            check_limits(c, s, tampered, kappa, cl, cd, head, vlim)
-        messages.append(str(err.value))
-    assert messages[0] == messages[1]
-    assert f"s={s[39]:.1f}-{s[40]:.1f} m" in messages[0]
+    with pytest.raises(LimitViolation, match=rf"s={s[39]:.1f}-{s[40]:.1f} m"):
+        check_limits(car, s, tampered, kappa, cl, cd, head, vlim)

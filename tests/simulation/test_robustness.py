@@ -144,7 +144,7 @@ def test_wild_point_names_its_line(tmp_path):
 
 
 def test_noisy_line_is_refused_and_the_suggested_smoothing_works(tmp_path):
-    x, y = T.read_xy_csv(TRACKS_DIR / "racelines" / "Spielberg.csv")
+    x, y, _ = T.read_xy_lines(TRACKS_DIR / "racelines" / "Spielberg.csv")
     rng = np.random.default_rng(1)
     nx, ny = x + rng.normal(0, 0.5, x.size), y + rng.normal(0, 0.5, y.size)
     path = _write(tmp_path / "noisy.csv", [f"{a:.4f},{b:.4f}" for a, b in zip(nx, ny)])

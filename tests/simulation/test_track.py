@@ -49,7 +49,7 @@ def test_real_circuit_curvature_integrates_to_one_turn_and_is_smooth(line, name)
 
 
 def test_spline_curvature_is_robust_to_position_noise_where_raw_differences_are_not():
-    x, y = T.read_xy_csv(TRACKS_DIR / "racelines" / "Spielberg.csv")
+    x, y, _ = T.read_xy_lines(TRACKS_DIR / "racelines" / "Spielberg.csv")
     rng = np.random.default_rng(0)
     nx, ny = x + rng.normal(0, 0.15, x.size), y + rng.normal(0, 0.15, y.size)
     clean, noisy = T.from_xy("clean", x, y), T.from_xy("noisy", nx, ny)

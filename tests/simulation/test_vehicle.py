@@ -80,13 +80,6 @@ def axle_closed_form_speed(car, kappa, wing_cla):
     return math.sqrt(front), math.sqrt(rear)
 
 
-def test_tyre_friction_falls_with_load():
-    car = build_vehicle(VehicleConfig(mu_x=1.8, mu_y=2.0, mu_load_sensitivity=5e-5))
-    assert car.friction(3000.0) == pytest.approx((1.8, 2.0))  # per tyre, at the reference load
-    assert car.friction(5000.0) == pytest.approx((1.8 - 0.1, 2.0 - 0.1))
-    assert car.friction(1e6) == pytest.approx((0.2 * 1.8, 0.2 * 2.0))  # floored at 20 % of nominal
-
-
 def test_front_limited_steady_cornering_matches_the_axle_closed_form():
     car = two_axle()
     kappa, wing_cla = 1 / 60.0, 0.6
@@ -232,58 +225,3 @@ def test_forces_along_and_grip_usages_are_forces_and_grip_usage_on_every_branch(
         assert usages[i] == usage, (i, usages[i], usage)
         seen.add((usage > 1.0, usage == np.inf, ref.usage_front >= 1.0 or ref.usage_rear >= 1.0, fx[i] >= 0))
     assert len(seen) >= 5  # within and past the grip, driving and braking, axles past their lateral limit
-
-
-@pytest.mark.slow
-def test_forces_along_of_a_car_with_its_own_scalar_methods_come_from_them():
-    """A car with its own forces or grip_usage gets the array forms from them, element by element."""
-    from aerorom.simulation.vehicle import CarForces, Vehicle
-
-    class Heavy(Vehicle):
-        def forces(self, speed, airspeed, kappa, cl_wing, cd_wing, a_x=0.0):
-            return super().forces(speed, airspeed, kappa, cl_wing, cd_wing, a_x)._replace(drag=123.0)
-
-        def grip_usage(self, f, fx):
-            return 0.5 * super().grip_usage(f, fx)
-
-    f1 = branch_cars()[1]
-    car = Heavy(f1.cfg, f1.body_cda, f1.body_cla)
-    v, kappa, cl, cd, _, head = _random_states(200, seed=3)
-    along = car.forces_along(v, v + head, kappa, cl, cd)
-    assert isinstance(along, CarForces) and np.all(along.drag == 123.0)
-    fx = np.full(len(v), 1e3)
-    ref = [car.grip_usage(CarForces(*(float(x[i]) for x in along)), 1e3) for i in range(len(v))]
-    np.testing.assert_array_equal(car.grip_usages(along, fx), ref)
-
-
-@pytest.mark.slow
-def test_accel_limits_of_a_car_with_its_own_accel_limit_come_from_it():
-    """A subclass (or an instance) with its own accel_limit gets accel_limits from it, element by element."""
-    from aerorom.simulation.vehicle import Vehicle
-
-    class WeakTyres(Vehicle):
-        def accel_limit(self, speed, airspeed, kappa, cl_wing, cd_wing, braking):
-            return 0.7 * super().accel_limit(speed, airspeed, kappa, cl_wing, cd_wing, braking)
-
-    f1 = branch_cars()[1]
-    weak = WeakTyres(f1.cfg, f1.body_cda, f1.body_cla)
-    patched = Vehicle(f1.cfg, f1.body_cda, f1.body_cla)
-    patched.accel_limit = lambda *args: 0.5 * Vehicle.accel_limit(patched, *args)  # type: ignore[method-assign]
-    v, kappa, cl, cd, _, head = _random_states(300, seed=7)
-    for car in (weak, patched):
-        for braking in (True, False):
-            ref = [car.accel_limit(*row, braking) for row in zip(v, v + head, kappa, cl, cd)]
-            np.testing.assert_array_equal(car.accel_limits(v, v + head, kappa, cl, cd, braking), ref)
-            plain = f1.accel_limits(v, v + head, kappa, cl, cd, braking)
-            assert np.any(np.abs(np.asarray(ref)) < np.abs(plain))
-
-
-@pytest.mark.parametrize("method", ["_grip", "drive_force", "steerable_accel"])
-def test_a_car_cannot_replace_one_compiled_force_law(method):
-    """The grip, the power unit and the steerability check are the compiled kernels' and accel_limit uses them
-    directly: a subclass that overrides one of them alone (the QSS would drive another car than the ODE) is refused
-    when the class is made, naming the method and what to override instead."""
-    from aerorom.simulation.vehicle import Vehicle
-
-    with pytest.raises(TypeError, match=rf"overrides {method}:.*override accel_limit .* and forces_fy"):
-        type("Tweaked", (Vehicle,), {method: lambda self, *args: 0.0})

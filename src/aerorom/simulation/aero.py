@@ -61,8 +61,7 @@ class AeroModel:
     def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
         """(cl, cd) of shape (len(alphas), len(cambers)) at one Reynolds number: the controller's feasible set."""
         a, c = np.meshgrid(alphas, cambers, indexing="ij")
-        cl, cd = self.coefficients(a, c, np.full(a.shape, re))
-        return cl, cd
+        return self.coefficients(a, c, np.full(a.shape, re))
 
     def point(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """One query on floats (clipped into the envelope); the ODE right-hand side's path."""
@@ -202,11 +201,7 @@ class XfoilTableAero(AeroModel):
         self.n_filled_ = int(
             len(cambers) * len(res) * len(alphas) - len(df.drop_duplicates(["camber", "re", "alpha_deg"]))
         )
-        self._wc, self._wr, self._wa = (
-            _CardinalWeights(cambers),
-            _CardinalWeights(np.log(res)),
-            _CardinalWeights(alphas),
-        )
+        self._wc, self._wr, self._wa = (_CardinalWeights(nodes) for nodes in (cambers, np.log(res), alphas))
         self.envelope = {
             "alpha_deg": (float(alphas[0]), float(alphas[-1])),
             "camber": (float(cambers[0]), float(cambers[-1])),

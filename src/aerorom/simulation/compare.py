@@ -26,19 +26,9 @@ from aerorom.simulation.vehicle import Vehicle
 
 PASSIVE = ("fixed", "drs", "curvature", "oracle")  # these never query an aero model (one row each, aero "none")
 QSS_ONLY = tuple(SOLVERS)  # the oracle exists only in the quasi-steady solver: left out of an ODE comparison
-COLUMNS = (
-    "track",
-    "vehicle",
-    "controller",
-    "aero",
-    "lap_time_s",
-    "energy_drag_kj",
-    "energy_wing_drag_kj",
-    "v_max_kmh",
-    "v_min_kmh",
-    "controller_step_mean_ms",
-    "controller_step_p99_ms",
-    "rom_out_of_envelope_frac",
+COLUMNS = tuple(
+    "track vehicle controller aero lap_time_s energy_drag_kj energy_wing_drag_kj v_max_kmh v_min_kmh "
+    "controller_step_mean_ms controller_step_p99_ms rom_out_of_envelope_frac".split()
 )
 
 

@@ -18,19 +18,6 @@ from aerorom.simulation.aero import AeroModel
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 
-#: The one registry of wing controllers: ``controller.kind`` -> class (filled by :func:`register`).
-CONTROLLERS: dict[str, type[WingController]] = {}
-
-
-def register(kind: str):
-    """Class decorator: make a controller selectable as ``controller.kind=<kind>``."""
-
-    def add(cls: type[WingController]) -> type[WingController]:
-        CONTROLLERS[kind] = cls
-        return cls
-
-    return add
-
 
 @dataclass
 class ControllerConfig:
@@ -78,18 +65,13 @@ class ControllerConfig:
             self.camber_min < self.camber_max,
             f"controller.camber_min={self.camber_min} must be < camber_max={self.camber_max}",
         )
-        for key in ("alpha_deg", "drs_alpha_deg"):
-            v = getattr(self, key)
-            require(
-                self.alpha_min_deg <= v <= self.alpha_max_deg,
-                f"controller.{key}={v} is outside the actuator limits [{self.alpha_min_deg}, {self.alpha_max_deg}]",
-            )
-        for key in ("camber", "drs_camber"):
-            v = getattr(self, key)
-            require(
-                self.camber_min <= v <= self.camber_max,
-                f"controller.{key}={v} is outside the actuator limits [{self.camber_min}, {self.camber_max}]",
-            )
+        for keys, lo, hi in (
+            (("alpha_deg", "drs_alpha_deg"), self.alpha_min_deg, self.alpha_max_deg),
+            (("camber", "drs_camber"), self.camber_min, self.camber_max),
+        ):
+            for key in keys:
+                v = getattr(self, key)
+                require(lo <= v <= hi, f"controller.{key}={v} is outside the actuator limits [{lo}, {hi}]")
         for key in ("alpha_rate_deg_s", "camber_rate_per_s", "kappa_ref", "drs_kappa_open"):
             v = getattr(self, key)
             require(math.isfinite(v) and v > 0, f"controller.{key} must be a finite number > 0, got {v}")
@@ -178,7 +160,6 @@ class WingController:
         raise NotImplementedError
 
 
-@register("fixed")
 class FixedWing(WingController):
     """The baseline: the wing stays at its fixed setting (the QSS solver needs no schedule for it)."""
 
@@ -188,7 +169,6 @@ class FixedWing(WingController):
         return self._toward(self.cfg.alpha_deg, self.cfg.camber, a_lo, a_hi, c_lo, c_hi)
 
 
-@register("drs")
 class DrsWing(WingController):
     """Two positions, as a drag-reduction system: open on straights, closed (fixed setting) where a corner is near."""
 
@@ -199,7 +179,6 @@ class DrsWing(WingController):
         return self._toward(*target, a_lo, a_hi, c_lo, c_hi)
 
 
-@register("curvature")
 class CurvatureWing(WingController):
     """Lift scheduled from the local curvature (the source study's iteration 1, on a lift target).
 
@@ -250,7 +229,6 @@ class CurvatureWing(WingController):
         return Decision(min(max(alpha, a_lo), a_hi), camber, n, 0 if lo <= re <= hi else n)
 
 
-@register("objective")
 class ObjectiveWing(WingController):
     """Maximise J = w_df * corner * CL - w_drag * (1 - corner) * CD over the reachable box (the study's iteration 3).
 
@@ -283,7 +261,6 @@ class ObjectiveWing(WingController):
         return Decision(float(alphas[i]), float(cambers[j]), n, outside)
 
 
-@register("predictive")
 class PredictiveWing(ObjectiveWing):
     """The objective controller on the curvature ahead (preview_s at the current speed), so the wing is already
     in place, given its rate limits, when braking for a corner starts."""
@@ -292,17 +269,21 @@ class PredictiveWing(ObjectiveWing):
         return self.corner_weight(self._kappa(obs.s, obs.speed * self.cfg.preview_s))
 
 
+#: The one registry of wing controllers: ``controller.kind`` -> class.
+CONTROLLERS: dict[str, type[WingController]] = {
+    "fixed": FixedWing,
+    "drs": DrsWing,
+    "curvature": CurvatureWing,
+    "objective": ObjectiveWing,
+    "predictive": PredictiveWing,
+}
+
+
 def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
     """A controller may not be asked to leave its aero model's envelope: its actuator limits must lie inside it."""
-    env = aero.envelope
-    checks = (
-        ("alpha_min_deg", cfg.alpha_min_deg, "alpha_deg"),
-        ("alpha_max_deg", cfg.alpha_max_deg, "alpha_deg"),
-        ("camber_min", cfg.camber_min, "camber"),
-        ("camber_max", cfg.camber_max, "camber"),
-    )
-    for key, value, dim in checks:
-        lo, hi = env[dim]
+    for key in ("alpha_min_deg", "alpha_max_deg", "camber_min", "camber_max"):
+        dim = "alpha_deg" if key.startswith("alpha") else "camber"
+        value, (lo, hi) = getattr(cfg, key), aero.envelope[dim]
         if not (lo - 1e-9 <= value <= hi + 1e-9):
             raise ValueError(
                 f"controller.{key}={value} is outside the {aero.name} model's envelope {dim} [{lo:g}, {hi:g}]"
@@ -311,17 +292,9 @@ def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
 
 @dataclass(frozen=True)
 class OracleSpec:
-    """``controller.kind=oracle``: not a feedback controller but the oracle lap solver (:mod:`.oracle`), which picks
-    at every QSS node the best wing setting within the actuator's position limits (rate limits ignored).
-    :func:`~aerorom.simulation.lap.simulate_lap` hands it to that solver; it exists only with ``sim.method=qss``.
-
-    Attributes
-    ----------
-    cfg : ControllerConfig
-        The actuator's position limits [deg, chord fraction] it searches and the fixed and DRS settings it adds.
-    aero : AeroModel
-        The model its lap's belief metrics compare the plant with (the oracle itself decides with the plant).
-    """
+    """``controller.kind=oracle``: not a feedback controller but the oracle lap solver (:mod:`.oracle`, QSS only),
+    which searches cfg's actuator position limits (rate limits ignored) with the plant's own coefficients; aero is
+    only what the lap's belief metrics compare the plant with."""
 
     cfg: ControllerConfig
     aero: AeroModel

@@ -1,14 +1,12 @@
 """The car's grip and acceleration limits as compiled kernels (numba): the inner loop of every lap solver.
 
-One implementation of each force law, used everywhere: ``Vehicle._grip``, ``Vehicle.accel_limit`` and friends call
-these functions on floats (the ODE's right-hand side, the QSS passes) and the ``*_along`` loops run the very same
-functions over arrays (the QSS passes' batched steps, the limits check, the trace), so a scalar and an array answer
-are the same float by construction. The quasi-steady passes call the limits ~10^4 times a lap; in plain Python they
-were ~6 us a call, here ~0.5 us (mostly the call itself).
+One implementation of each force law: ``Vehicle.forces_fy``, ``Vehicle.accel_limit`` and friends call these
+functions on floats (the ODE's right-hand side, the QSS passes) and the ``*_along`` loops run the very same functions
+over arrays (the QSS passes' batched steps, the limits check, the trace), so a scalar and an array answer are the same
+float by construction.
 
-Compiled without fast-math, so every operation is the IEEE one in the order written (the same floats as the Python
-it replaces, on any x86-64). ``cache=True`` keeps the machine code beside this file (or in numba's user cache dir
-when the package folder is read-only), so only a fresh installation compiles (a few seconds, once, at import).
+Compiled without fast-math, so every operation is the IEEE one in the order written. ``cache=True`` keeps the machine
+code beside this file (or in numba's user cache dir), so only a fresh installation compiles (once, at import).
 
 The car enters as one float64 vector (``Vehicle._kernel_constants``, laid out by the ``K_*`` indices below) and
 the power unit's wheel-force table (``Vehicle._drive_array``, on a DRIVE_TABLE_STEP speed grid).

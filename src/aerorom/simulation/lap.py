@@ -27,22 +27,14 @@ from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind, WindConfig, build_wind
 
 PLAN_DS_M = 1.0  # the ODE driver plans its braking on the track's own 1 m curvature grid
-METRIC_KEYS = (
-    "lap_time_s",
-    "energy_drag_kj",
-    "energy_wing_drag_kj",
-    "energy_propulsive_kj",
-    "v_max_kmh",
-    "v_min_kmh",
-    "controller_step_mean_ms",
-    "controller_step_p99_ms",
-    "rom_out_of_envelope_frac",
-    # what the controller's aero model believed the wing made, against what the plant made (see belief_metrics)
-    "belief_downforce_err_mean_n",
-    "belief_downforce_err_max_n",
-    "belief_drag_err_mean_n",
-    "belief_drag_err_max_n",
-    "energy_wing_drag_believed_kj",
+METRIC_KEYS = tuple(
+    (
+        "lap_time_s energy_drag_kj energy_wing_drag_kj energy_propulsive_kj v_max_kmh v_min_kmh "
+        "controller_step_mean_ms controller_step_p99_ms rom_out_of_envelope_frac "
+        # what the controller's aero model believed the wing made, against what the plant made (see belief_metrics)
+        "belief_downforce_err_mean_n belief_downforce_err_max_n belief_drag_err_mean_n belief_drag_err_max_n "
+        "energy_wing_drag_believed_kj"
+    ).split()
 )
 
 
@@ -85,7 +77,7 @@ class LapResult:
     controller: str
 
 
-def _qss_trace(lap: QssLap, vehicle: Vehicle, plant: AeroModel) -> dict:
+def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
     """Forces and energies at the QSS nodes; per-segment forces make the energy sums telescope exactly."""
     s, v = lap.s, lap.v
     ds = np.diff(s)
@@ -154,9 +146,9 @@ def _qss_grip_usage(lap: QssLap, vehicle: Vehicle, ax: np.ndarray, fx: np.ndarra
     return np.where(at_start <= 1.0, at_start, np.minimum(at_start, usage(end)))
 
 
-def _distance_mean(values: np.ndarray, s: np.ndarray) -> float:
-    """Mean over distance (the trace's samples are spaced in time for the ODE)."""
-    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(s)) / max(s[-1] - s[0], 1e-9))
+def _mean_over(values: np.ndarray, x: np.ndarray) -> float:
+    """Trapezoid mean of values over x: distance, or time (the ODE trace's samples are spaced in time)."""
+    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(x)) / max(x[-1] - x[0], 1e-9))
 
 
 def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
@@ -183,13 +175,9 @@ def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
         "lateral_offset_max_m": float(trace["n_m"].abs().max()),
         "v_entry_kmh": float(trace["v"].iloc[0] * 3.6),
         "v_exit_kmh": float(trace["v"].iloc[-1] * 3.6),
-        "downforce_mean_n": _distance_mean(trace["downforce_n"].to_numpy(), trace["s"].to_numpy()),
+        "downforce_mean_n": _mean_over(trace["downforce_n"].to_numpy(), trace["s"].to_numpy()),
         "controller_steps": int(steps.size),
     }
-
-
-def _time_mean(values: np.ndarray, t: np.ndarray) -> float:
-    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(t)) / max(t[-1] - t[0], 1e-9))
 
 
 def believed_wing_forces(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) -> tuple[np.ndarray, np.ndarray]:
@@ -216,9 +204,9 @@ def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, df_b: np.ndarray, dr_b
     e_df, e_dr = np.abs(df_b - df_p), np.abs(dr_b - dr_p)
     d_energy = float(np.sum(0.5 * ((dr_b - dr_p)[1:] + (dr_b - dr_p)[:-1]) * np.diff(s)))
     return {
-        "belief_downforce_err_mean_n": _time_mean(e_df, t),
+        "belief_downforce_err_mean_n": _mean_over(e_df, t),
         "belief_downforce_err_max_n": float(e_df.max()),
-        "belief_drag_err_mean_n": _time_mean(e_dr, t),
+        "belief_drag_err_mean_n": _mean_over(e_dr, t),
         "belief_drag_err_max_n": float(e_dr.max()),
         "energy_wing_drag_believed_kj": float((trace["e_wing_drag_j"].iloc[-1] + d_energy) / 1e3),
     }
@@ -277,46 +265,27 @@ def simulate_lap(
             f"controller={controller.cfg.kind} exists only in the quasi-steady solver (it picks the best wing "
             "setting per QSS node, ignoring the actuator's rate limits): use sim.method=qss"
         )
+    wind = wind or build_wind(sim.wind, track, seed, trial)
     # a lap is one serial control loop over tiny matrices: BLAS worker threads only add latency spikes
     with threadpool_limits(limits=1, user_api="blas"):
-        return _simulate_lap(track, vehicle, controller, plant_aero, sim, seed, trial, wind, progress)
-
-
-def _simulate_lap(track, vehicle, controller, plant_aero, sim: SimConfig, seed, trial, wind, progress) -> LapResult:
-    if wind is None:
-        wind = build_wind(sim.wind, track, seed, trial)
-    if isinstance(controller, OracleSpec):
-        plan = solve_oracle(track, vehicle, controller.cfg, plant_aero, wind, sim.ds_m, sim.start_speed_mps)
-        return _result(_qss_trace(plan, vehicle, plant_aero), plan.log, vehicle, controller, sim, track)
-    if controller.track is not track:
-        controller = controller.with_track(track)
-    # the ODE's driver only needs the plan's braking points: one schedule pass is enough for it
-    plan = solve_qss(
-        track,
-        vehicle,
-        controller,
-        plant_aero,
-        wind,
-        ds_m=sim.ds_m if sim.method == "qss" else min(sim.ds_m, PLAN_DS_M),
-        period_s=sim.control_period_s,
-        start_speed=sim.start_speed_mps,
-        schedule_iterations=2 if sim.method == "qss" else 1,
-    )
-    if sim.method == "qss":
-        return _result(_qss_trace(plan, vehicle, plant_aero), plan.log, vehicle, controller, sim, track)
-    lap = simulate_ode(
-        track,
-        vehicle,
-        controller,
-        plant_aero,
-        wind,
-        plan,
-        period_s=sim.control_period_s,
-        rtol=sim.rtol,
-        start_speed=None if track.closed else sim.start_speed_mps,
-        progress=progress,
-    )
-    return _result(lap.trace, lap.log, vehicle, controller, sim, track)
+        if isinstance(controller, OracleSpec):
+            plan = solve_oracle(track, vehicle, controller.cfg, plant_aero, wind, sim.ds_m, sim.start_speed_mps)
+            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track)
+        if controller.track is not track:
+            controller = controller.with_track(track)
+        qss = sim.method == "qss"
+        # the ODE's driver only needs the plan's braking points: one schedule pass is enough for it
+        ds_m, iterations = (sim.ds_m, 2) if qss else (min(sim.ds_m, PLAN_DS_M), 1)
+        plan = solve_qss(
+            track, vehicle, controller, plant_aero, wind, ds_m, sim.control_period_s, sim.start_speed_mps, iterations
+        )
+        if qss:
+            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track)
+        start = None if track.closed else sim.start_speed_mps
+        lap = simulate_ode(
+            track, vehicle, controller, plant_aero, wind, plan, sim.control_period_s, sim.rtol, start, progress
+        )
+        return _result(lap.trace, lap.log, vehicle, controller, sim, track)
 
 
 def _result(trace: dict, log: ControlLog, vehicle: Vehicle, controller, sim: SimConfig, track: Track) -> LapResult:

@@ -36,33 +36,9 @@ BRAKING_MARGIN = 0.5  # m/s^2 beyond coasting (drag + rolling) that marks the pl
 MAX_LAP_FACTOR = 3.0  # give up if a lap takes this many times the planned lap time
 
 S, N, XI, V, ALPHA, CAMBER, E_PROP, E_BRAKE, E_DRAG, E_WING, E_ROLL = range(11)
-TRACE_FIELDS = (
-    "t",
-    "s",
-    "n_m",
-    "heading_error_rad",
-    "v",
-    "alpha_deg",
-    "camber",
-    "airspeed",
-    "re",
-    "cl_wing",
-    "cd_wing",
-    "downforce_n",
-    "drag_n",
-    "wing_drag_n",
-    "rolling_n",
-    "fx_n",
-    "fy_n",
-    "ax",
-    "ay",
-    "kappa",
-    "grip_usage",
-    "e_prop_j",
-    "e_brake_j",
-    "e_drag_j",
-    "e_wing_drag_j",
-    "e_roll_j",
+TRACE_FIELDS = tuple(
+    "t s n_m heading_error_rad v alpha_deg camber airspeed re cl_wing cd_wing downforce_n drag_n wing_drag_n rolling_n "
+    "fx_n fy_n ax ay kappa grip_usage e_prop_j e_brake_j e_drag_j e_wing_drag_j e_roll_j".split()
 )
 
 
@@ -79,7 +55,7 @@ class _Dynamics:
 
     def __init__(self, track: Track, vehicle: Vehicle, plant: AeroModel, wind: Wind, plan: QssLap):
         self.track, self.vehicle, self.plant, self.wind, self.plan = track, vehicle, plant, wind, plan
-        self.rates = (0.0, 0.0)
+        self.rates = (0.0, 0.0)  # d alpha / dt [deg/s], d camber / dt [1/s]
         self._ds = float(plan.s[1] - plan.s[0])  # QSS nodes are uniform
         self._plan_v = plan.v.tolist()
         self._plan_slope = (np.diff(plan.v) / self._ds).tolist()
@@ -129,44 +105,11 @@ class _Dynamics:
                 a_x = a_hold
                 fx = veh.mass * a_x + f.drag + f.rolling
         f = veh.forces_fy(v, air, fy, cl, cd, a_x)
-        v_dot = a_x
         grip = veh.grip_usage(f, fx)
-        extras = (
-            t,
-            s,
-            n,
-            xi,
-            v,
-            alpha,
-            camber,
-            air,
-            re,
-            cl,
-            cd,
-            f.downforce,
-            f.drag,
-            f.wing_drag,
-            f.rolling,
-            fx,
-            fy,
-            v_dot,
-            fy / veh.mass,
-            kappa,
-            grip,
-        )
-        return (
-            s_dot,
-            v * math.sin(xi),
-            fy / (veh.mass * v) - kappa * s_dot,
-            v_dot,
-            self.rates[0],
-            self.rates[1],
-            max(fx, 0.0) * v,
-            max(-fx, 0.0) * v,
-            f.drag * v,
-            f.wing_drag * v,
-            f.rolling * v,
-        ), extras
+        derivatives = (s_dot, v * math.sin(xi), fy / (veh.mass * v) - kappa * s_dot, a_x, *self.rates)
+        powers = (max(fx, 0.0) * v, max(-fx, 0.0) * v, f.drag * v, f.wing_drag * v, f.rolling * v)  # E_PROP..E_ROLL
+        forces = (f.downforce, f.drag, f.wing_drag, f.rolling, fx, fy, a_x, fy / veh.mass, kappa, grip)
+        return derivatives + powers, (t, s, n, xi, v, alpha, camber, air, re, cl, cd) + forces  # TRACE_FIELDS[:21]
 
     def __call__(self, t, y):
         return self.evaluate(t, y)[0]

@@ -20,6 +20,7 @@ from aerorom.simulation.aero import AeroModel
 from aerorom.simulation.control import ControllerConfig
 from aerorom.simulation.qss import (
     RE_TOLERANCE,
+    NodeLimits,
     check_limits,
     envelope,
     first_guess,
@@ -126,17 +127,8 @@ def solve_oracle(
         brake_set = _braking_best(cl, cd)
         cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set)
         v_old = v
-        v = envelope(
-            s,
-            vlim,
-            track.closed,
-            start_speed,
-            cands.brake_at,
-            cands.accel_at,
-            True,
-            cands.brake_all,
-            cands.accel_all,
-        )
+        lim = NodeLimits(cands.brake_at, cands.accel_at, cands.brake_all, cands.accel_all)
+        v = envelope(s, vlim, track.closed, start_speed, lim)
         t = lap_times(s, v)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break

@@ -51,7 +51,7 @@ LimitsAt = Callable[[np.ndarray, np.ndarray], np.ndarray]  # the same on arrays 
 @dataclass(frozen=True)
 class NodeLimits:
     """The car's limits at the solver's nodes (see node_limits): brake_at / accel_at on one node and speed,
-    brake_all / accel_all on arrays of them."""
+    brake_all / accel_all on arrays of them (the oracle's candidates offer the same four)."""
 
     brake_at: LimitAt
     accel_at: LimitAt
@@ -65,8 +65,8 @@ def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLim
     accelerating if given; brake_all / accel_all the same through ``vehicle.accel_limits`` on arrays of nodes and
     speeds. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
 
-    Only the node's values are bound here (as lists for the scalar forms: the passes' inner loop, ~10^4 calls a
-    lap, reads floats faster from lists); the physics is the Vehicle's, so a car with its own methods keeps them.
+    Only the node's values are bound here (as lists for the scalar forms: the passes' inner loop reads floats faster
+    from lists); the physics is the Vehicle's.
     """
     kappa_a, cl_a, cd_a, head_a = (np.asarray(x, dtype=float) for x in (kappa, cl, cd, head))
     cdf_a = cd_a if cd_accel is None else np.asarray(cd_accel, dtype=float)
@@ -114,15 +114,15 @@ def _steps_from_limit(ds: float, limit_all: LimitsAt, vlim: list, order: list, h
     return out
 
 
-def _pass(ds, limit_at, vlim, order, v_first, where, heun=True, limit_all: LimitsAt | None = None):
+def _pass(ds, limit_at: LimitAt, limit_all: LimitsAt, vlim, order, v_first, where, heun=True):
     """One forward (or, with a braking limit over the reversed order, backward) pass in v^2: Heun steps (second
     order), or explicit Euler steps for a rough first profile. limit_at(i, v) is the acceleration (or deceleration)
-    [m/s^2] the car has at node i and speed v [m/s]; limit_all, if given, the same on arrays (then the steps from
-    nodes at their limit vlim are taken all at once, see _steps_from_limit)."""
+    [m/s^2] the car has at node i and speed v [m/s]; limit_all the same on arrays (the steps from nodes at their
+    limit vlim are taken all at once, see _steps_from_limit)."""
     v = list(vlim)
     v[order[0]] = min(v_first, vlim[order[0]])
     two_ds = 2.0 * ds
-    from_limit = [None] * (len(order) - 1) if limit_all is None else _steps_from_limit(ds, limit_all, vlim, order, heun)
+    from_limit = _steps_from_limit(ds, limit_all, vlim, order, heun)
     for i, j, u_limit in zip(order[:-1], order[1:], from_limit):
         vi = v[i]
         u = u_limit if vi == vlim[i] else None
@@ -151,23 +151,12 @@ def speed_profile(
     that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
     """
     vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
-    lim = node_limits(vehicle, kappa, cl, cd, head, cd_accel)
-    return envelope(s, vlim, closed, v_start, lim.brake_at, lim.accel_at, heun, lim.brake_all, lim.accel_all), vlim
+    return envelope(s, vlim, closed, v_start, node_limits(vehicle, kappa, cl, cd, head, cd_accel), heun), vlim
 
 
-def envelope(
-    s,
-    vlim,
-    closed: bool,
-    v_start: float,
-    brake_at: LimitAt,
-    accel_at: LimitAt,
-    heun: bool = True,
-    brake_all: LimitsAt | None = None,
-    accel_all: LimitsAt | None = None,
-) -> np.ndarray:
+def envelope(s, vlim, closed: bool, v_start: float, lim: NodeLimits, heun: bool = True) -> np.ndarray:
     """The speed profile [m/s] under the cornering limits vlim [m/s] with the node-wise braking and acceleration
-    limits (brake_at, accel_at; brake_all, accel_all: the same on arrays, optional, see _pass).
+    limits lim (see _pass).
 
     The braking envelope first; the forward pass then accelerates from the speeds actually driven and follows
     the envelope where it meets it, so every segment is one the car can drive (a plain min of the two passes
@@ -181,11 +170,11 @@ def envelope(
         start = int(np.argmin(vlim[:m]))
         fwd_order = [(start + k) % m for k in range(m + 1)]
         bwd_order = fwd_order[::-1]
-        v_b = _pass(ds, brake_at, vlim_l[:m], bwd_order, vlim_l[start], s, heun, brake_all)
+        v_b = _pass(ds, lim.brake_at, lim.brake_all, vlim_l[:m], bwd_order, vlim_l[start], s, heun)
         cap = np.minimum(vlim[:m], v_b).tolist()
         v_first = float(cap[start])
         for _ in range(FLYING_LAP_PASSES):
-            v_f = _pass(ds, accel_at, cap, fwd_order, v_first, s, heun, accel_all)
+            v_f = _pass(ds, lim.accel_at, lim.accel_all, cap, fwd_order, v_first, s, heun)
             # a flying lap ends at the speed it started with; a car that arrives slower cannot hold that speed
             if v_f[start] >= v_first * (1.0 - 1e-6):
                 break
@@ -198,9 +187,9 @@ def envelope(
             )
         return np.append(v_f, v_f[0])
     order = list(range(n))
-    v_free = _pass(ds, accel_at, vlim_l, order, v_start, s, heun, accel_all)
-    v_b = _pass(ds, brake_at, vlim_l, order[::-1], float(v_free[-1]), s, heun, brake_all)
-    return _pass(ds, accel_at, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun, accel_all)
+    v_free = _pass(ds, lim.accel_at, lim.accel_all, vlim_l, order, v_start, s, heun)
+    v_b = _pass(ds, lim.brake_at, lim.brake_all, vlim_l, order[::-1], float(v_free[-1]), s, heun)
+    return _pass(ds, lim.accel_at, lim.accel_all, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun)
 
 
 def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:

@@ -156,9 +156,7 @@ def run_sensitivity(
         "camber": (c0.camber_min, c0.camber_max),
         "re": (max(plant.envelope["re"][0], 2e5), min(plant.envelope["re"][1], 1.2e6)),
     }
-    deciders = {}
-    for case in cases:
-        deciders[case.label] = DegradedAero(plant, case.cl_bias, case.cd_bias, case.cl_noise, case.cd_noise, seed)
+    deciders = {c.label: DegradedAero(plant, c.cl_bias, c.cd_bias, c.cl_noise, c.cd_noise, seed) for c in cases}
     errors = {label: model_error(d, plant, box) for label, d in deciders.items()}
     rows = []
     for track in tracks:
@@ -229,8 +227,7 @@ def plot_sensitivity(rows: list[dict], path: str | Path) -> Path:
             if pts:
                 ax.plot(*zip(*[(100 * x, y) for x, y in pts]), marker="o", label=label)
         noisy = [(r["cl_rmse"], r["d_lap_time_s"]) for r in g if r["cl_noise"] > 0 or r["cd_noise"] > 0]
-        perfect = [(0.0, 0.0)]
-        axes[2].plot(*zip(*sorted(perfect + noisy)), marker="s", label=label)
+        axes[2].plot(*zip(*sorted([(0.0, 0.0)] + noisy)), marker="s", label=label)
     axes[0].set_xlabel("decider CL bias [%]")
     axes[1].set_xlabel("decider CD bias [%]")
     axes[2].set_xlabel("decider smooth noise: CL RMS error [-]")

@@ -178,17 +178,10 @@ def circle(radius_m: float, closed: bool = True) -> Track:
     )
 
 
-def read_xy_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """x, y columns of a racing-line (`# x_m,y_m`) or centre-line (`# x_m,y_m,w_tr_right_m,w_tr_left_m`) file.
-
-    Every malformed value is reported with file and line, so a broken export is found quickly.
-    """
-    x, y, _ = read_xy_lines(path)
-    return x, y
-
-
 def read_xy_lines(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """read_xy_csv plus the file's line number of every point (for the geometry checks' messages)."""
+    """x, y columns of a racing-line (`# x_m,y_m`) or centre-line (`# x_m,y_m,w_tr_right_m,w_tr_left_m`) file and
+    the file's line number of every point (for the geometry checks' messages). Every malformed value is reported with
+    file and line, so a broken export is found quickly."""
     path = Path(path)
     if not path.is_file():
         raise TrackError(f"track file not found: {path}")

@@ -103,21 +103,9 @@ class VehicleConfig:
 
     def __post_init__(self):
         positive = (
-            "mass_kg",
-            "air_density",
-            "gravity",
-            "drivetrain_efficiency",
-            "mu_x",
-            "mu_y",
-            "tyre_reference_load_n",
-            "reference_speed_mps",
-            "cog_to_front_axle_m",
-            "cog_to_rear_axle_m",
-            "track_front_m",
-            "track_rear_m",
-            "emotor_efficiency",
-            "tyre_circumference_m",
-        )
+            "mass_kg air_density gravity drivetrain_efficiency mu_x mu_y tyre_reference_load_n reference_speed_mps "
+            "cog_to_front_axle_m cog_to_rear_axle_m track_front_m track_rear_m emotor_efficiency tyre_circumference_m"
+        ).split()
         for key in positive:
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0, f"vehicle.{key} must be a finite number > 0, got {value}")
@@ -130,17 +118,13 @@ class VehicleConfig:
             self.cog_height_m < self.cog_to_front_axle_m + self.cog_to_rear_axle_m,
             f"vehicle.cog_height_m={self.cog_height_m} is not below the wheelbase: not a car",
         )
-        require(
-            0 <= self.rolling_resistance < 0.5,
-            f"vehicle.rolling_resistance must be in [0, 0.5), got {self.rolling_resistance}",
-        )
-        require(
-            0 <= self.mu_load_sensitivity < 1e-3,
-            f"vehicle.mu_load_sensitivity must be in [0, 1e-3) per N, got {self.mu_load_sensitivity}",
-        )
-        require(
-            self.driven_axle in ("rear", "both"), f"vehicle.driven_axle must be rear|both, got {self.driven_axle!r}"
-        )
+        for key, ok, rule in (
+            ("rolling_resistance", 0 <= self.rolling_resistance < 0.5, "in [0, 0.5)"),
+            ("mu_load_sensitivity", 0 <= self.mu_load_sensitivity < 1e-3, "in [0, 1e-3) per N"),
+            ("driven_axle", self.driven_axle in ("rear", "both"), "rear|both"),
+        ):
+            value = getattr(self, key)
+            require(ok, f"vehicle.{key} must be {rule}, got {value!r}")
         for key in ("mu_x", "mu_y", "mu_x_rear", "mu_y_rear"):
             value = getattr(self, key)
             require(
@@ -199,30 +183,10 @@ class CarForces(NamedTuple):
     usage_rear: float
 
 
-# The array forms (accel_limits, forces_along, grip_usages) run the same force laws as the scalar methods. A car
-# that overrides a scalar method (a subclass, or a method set on the instance) and not its array form gets the array
-# form from its own scalar method, one element at a time. The grip, the power unit and the acceleration limit are the
-# compiled kernels' (aerorom.simulation.kernels); a subclass changes them through these public methods (see
-# Vehicle.__init_subclass__).
-_SCALAR_LIMIT_METHODS = ("accel_limit",)
-_SCALAR_FORCE_METHODS = ("forces", "forces_fy")
-_SCALAR_USAGE_METHODS = ("grip_usage",)
-_KERNEL_METHODS = ("_grip", "drive_force", "drive_forces", "steerable_accel")
-
-
 class Vehicle:
-    """The car's force laws: floats for the solvers' hot paths and arrays for the QSS passes, both through the
-    compiled kernels (aerorom.simulation.kernels) for the grip and the limits; NumPy for the cornering limit."""
-
-    def __init_subclass__(cls, **kwargs):
-        super().__init_subclass__(**kwargs)
-        own = [name for name in _KERNEL_METHODS if name in vars(cls)]
-        if own:  # the kernels' accel_limit would not see them: the QSS and the ODE would drive different cars
-            raise TypeError(
-                f"{cls.__name__} overrides {', '.join(own)}: those are the compiled force laws' "
-                "(aerorom.simulation.kernels), which accel_limit uses directly; override accel_limit (the QSS "
-                "passes' limits) and forces_fy (the ODE's forces) instead"
-            )
+    """The car's force laws: floats for the solvers' hot paths and arrays for the QSS passes (the same floats element
+    by element), both through the compiled kernels (aerorom.simulation.kernels) for the grip and the limits; NumPy for
+    the cornering limit."""
 
     def __init__(self, cfg: VehicleConfig, body_cda_m2: float, body_cla_m2: float):
         self.cfg = c = cfg
@@ -269,12 +233,9 @@ class Vehicle:
             c.mu_y if c.mu_y_rear is None else c.mu_y_rear,
         )
         self._rear_driven = c.driven_axle == "rear"
-        self._half_rho = 0.5 * self.rho
-        self._cla_body = self.cla_front + self.cla_rear_body
-        self._weight = self.mass * self.g
         self._build_drive_table()
         # the kernels' view of the car: every constant they read, computed once (the same products and sums the
-        # force laws would form, so the same floats), in kernels.K_*'s order
+        # force laws would form, so the same floats), keyed by kernels.K_*
         constants = {
             kernels.K_MU_SENS: c.mu_load_sensitivity,
             kernels.K_F0: c.tyre_reference_load_n,
@@ -298,12 +259,12 @@ class Vehicle:
             kernels.K_SHARE_FRONT: self.share_front,
             kernels.K_SHARE_REAR: self.share_rear,
             kernels.K_REAR_DRIVEN: float(self._rear_driven),
-            kernels.K_HALF_RHO: self._half_rho,
+            kernels.K_HALF_RHO: 0.5 * self.rho,
             kernels.K_WING_AREA: self.wing_area,
             kernels.K_BODY_CDA: self.body_cda,
             kernels.K_ROLLING: c.rolling_resistance,
-            kernels.K_WEIGHT: self._weight,
-            kernels.K_CLA_BODY: self._cla_body,
+            kernels.K_WEIGHT: self.mass * self.g,
+            kernels.K_CLA_BODY: self.cla_front + self.cla_rear_body,
             kernels.K_TYRE_FLOOR: TYRE_LOAD_FLOOR_N,
             kernels.K_DRIVE_STEP: DRIVE_TABLE_STEP,
         }
@@ -366,23 +327,7 @@ class Vehicle:
         cl = cl_2d * self.lift_factor
         return cl, cd_2d + cl * cl / (math.pi * self.span_efficiency * self.aspect_ratio)
 
-    def axle_downforce(self, airspeed, cl_wing):
-        """(front, rear) axle downforce in N; the wing's all on the rear axle (the aero balance moves with it)."""
-        q = 0.5 * self.rho * np.asarray(airspeed) * np.abs(airspeed)
-        return q * self.cla_front, q * (self.cla_rear_body + self.wing_area * np.asarray(cl_wing))
-
     # ------------------------------------------------------------------------------------------------ tyres
-    def friction(self, tyre_load: float) -> tuple[float, float]:
-        """Front (mu_x, mu_y) at this load per tyre: linear load sensitivity, floored at 20 % of nominal."""
-        c = self.cfg
-        drop = c.mu_load_sensitivity * (tyre_load - c.tyre_reference_load_n)
-        return max(c.mu_x - drop, MU_FLOOR_FRACTION * c.mu_x), max(c.mu_y - drop, MU_FLOOR_FRACTION * c.mu_y)
-
-    def _grip(self, q: float, fy: float, wing_cla: float, a_x: float) -> tuple[float, float, float, float, float]:
-        """Axle grip at dynamic pressure q [Pa], lateral force fy [N] and longitudinal acceleration a_x [m/s^2]:
-        (lateral usage front, rear, traction left, braking left, braking with no lateral load), see kernels.grip."""
-        return kernels.grip(self._kernel_constants, q, fy, wing_cla, a_x)
-
     def forces(
         self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, a_x: float = 0.0
     ) -> CarForces:
@@ -397,34 +342,21 @@ class Vehicle:
         """``forces`` for a given lateral force fy (N) instead of a curvature (the ODE's driver picks fy)."""
         q = 0.5 * self.rho * airspeed * abs(airspeed)
         wing_cla = self.wing_area * cl_wing
-        grips = self._grip(q, fy, wing_cla, a_x)
+        grips = kernels.grip(self._kernel_constants, q, fy, wing_cla, a_x)  # the axles' usages and grip left
         fy_max = abs(fy) / max(grips[0], grips[1]) if fy != 0 else math.inf
         return self._car_forces(q, fy, wing_cla, cd_wing, grips, fy_max, self.drive_force(speed))
 
     def _car_forces(self, q, fy, wing_cla, cd_wing, grips, fy_max, drive) -> CarForces:
         """CarForces from the dynamic pressure q [Pa], the lateral force fy [N], the wing's lift area wing_cla [m^2]
-        and drag coefficient, the axles' grips (Vehicle._grip's five), the lateral limit fy_max [N] and the power
+        and drag coefficient, the axles' grips (kernels.grip's five), the lateral limit fy_max [N] and the power
         unit's force drive [N]: floats (forces_fy) or arrays (forces_along) alike, with the same operations."""
         downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
         wing_drag = q * self.wing_area * cd_wing
         normal = self.mass * self.g + downforce
+        drag, rolling = q * self.body_cda + wing_drag, self.cfg.rolling_resistance * normal
         u_f, u_r, traction, braking, brake_max = grips
-        return CarForces._make(  # of floats, or of arrays (each field then holds the values of every element)
-            (
-                downforce,
-                q * self.body_cda + wing_drag,
-                wing_drag,
-                normal,
-                fy,
-                fy_max,
-                brake_max,
-                traction,
-                braking,
-                drive,
-                self.cfg.rolling_resistance * normal,
-                u_f,
-                u_r,
-            )
+        return CarForces(  # of floats, or of arrays (each field then holds the values of every element)
+            downforce, drag, wing_drag, normal, fy, fy_max, brake_max, traction, braking, drive, rolling, u_f, u_r
         )
 
     def accel_limit(
@@ -444,41 +376,15 @@ class Vehicle:
 
     def accel_limits(self, speed, airspeed, kappa, cl_wing, cd_wing, braking: bool) -> np.ndarray:
         """accel_limit element by element on arrays of one shape: speed, airspeed [m/s] (finite), kappa [1/m], the
-        wing's 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each.
-
-        A subclass may override it together with accel_limit; one that overrides only accel_limit is asked through
-        it, one element at a time.
-        """
+        wing's 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each."""
         arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
-        if self._overrides_scalar("accel_limits", _SCALAR_LIMIT_METHODS):
-            rows = zip(*(x.ravel().tolist() for x in arrays))
-            flat = np.array([self.accel_limit(v, air, k, cl, cd, braking) for v, air, k, cl, cd in rows], dtype=float)
-        else:
-            v, air, k, cl, cd = (np.ascontiguousarray(x.ravel()) for x in arrays)
-            flat = kernels.accel_limits_along(self._kernel_constants, self._drive_array, v, air, k, cl, cd, braking)
+        v, air, k, cl, cd = (np.ascontiguousarray(x.ravel()) for x in arrays)
+        flat = kernels.accel_limits_along(self._kernel_constants, self._drive_array, v, air, k, cl, cd, braking)
         return flat.reshape(arrays[0].shape)
-
-    def _overrides_scalar(self, array_method: str, scalar_methods: tuple[str, ...]) -> bool:
-        """True if this car has its own version of one of the scalar methods that array_method transcribes but not of
-        array_method itself (a subclass, or a method set on the instance): then the array form must ask the scalar
-        methods, one element at a time."""
-        cls, own = type(self), vars(self)
-        if array_method in own or getattr(cls, array_method) is not getattr(Vehicle, array_method):
-            return False
-        return any(name in own or getattr(cls, name) is not getattr(Vehicle, name) for name in scalar_methods)
 
     def forces_along(self, speed, airspeed, kappa, cl_wing, cd_wing, a_x=0.0) -> CarForces:
         """``forces`` on arrays of one shape (speed, airspeed [m/s], kappa [1/m], the wing's 3D coefficients, a_x
-        [m/s^2]): a CarForces of arrays, element by element the floats ``forces`` gives (the QSS trace's path). A car
-        that overrides a scalar method this transcribes gets it from its own ``forces``, one element at a time."""
-        if self._overrides_scalar("forces_along", _SCALAR_FORCE_METHODS):
-            rows = zip(
-                *np.broadcast_arrays(
-                    *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x))
-                )
-            )
-            per_node = [self.forces(*(float(x) for x in row)) for row in rows]
-            return CarForces._make(np.array(column, dtype=float) for column in zip(*per_node))
+        [m/s^2]): a CarForces of arrays, element by element the floats ``forces`` gives (the QSS trace's path)."""
         speed, airspeed, kappa, cl_wing, cd_wing, a_x = np.broadcast_arrays(
             *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x))
         )
@@ -514,9 +420,6 @@ class Vehicle:
         """grip_usage on arrays: f a CarForces of arrays (forces_along), fx [N] (+ drive / - brake) of their shape;
         element by element the floats grip_usage gives."""
         fx = np.asarray(fx, dtype=float)
-        if self._overrides_scalar("grip_usages", _SCALAR_USAGE_METHODS):
-            rows = zip(*(np.asarray(x, dtype=float).ravel().tolist() for x in f), fx.ravel().tolist())
-            return np.array([self.grip_usage(CarForces(*row[:-1]), row[-1]) for row in rows]).reshape(fx.shape)
         usage_front, usage_rear = np.asarray(f.usage_front, dtype=float), np.asarray(f.usage_rear, dtype=float)
         cap = np.where(fx >= 0, f.fx_grip, f.fx_brake)
         fx_abs = np.abs(fx)
@@ -559,21 +462,11 @@ class Vehicle:
         c = self.cfg
         kappa = np.abs(np.asarray(kappa, dtype=float))
         k = -c.mu_load_sensitivity
+        b_front = 0.25 * self.rho * self.cla_front * aero_scale
+        b_rear = 0.25 * self.rho * (self.cla_rear_body + np.asarray(wing_cla, dtype=float)) * aero_scale
         axles = (
-            (
-                self.static_front,
-                0.25 * self.rho * self.cla_front * aero_scale,
-                self.k_lat_front,
-                self.mu[1],
-                self.share_front,
-            ),
-            (
-                self.static_rear,
-                0.25 * self.rho * (self.cla_rear_body + np.asarray(wing_cla, dtype=float)) * aero_scale,
-                self.k_lat_rear,
-                self.mu[3],
-                self.share_rear,
-            ),
+            (self.static_front, b_front, self.k_lat_front, self.mu[1], self.share_front),
+            (self.static_rear, b_rear, self.k_lat_rear, self.mu[3], self.share_rear),
         )
         u_lim: np.ndarray | float = np.inf
         for a_load, b_aero, k_lat, mu_ref, share in axles:

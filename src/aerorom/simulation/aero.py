@@ -194,7 +194,6 @@ class XfoilTableAero(AeroModel):
             grid[:, i, j] = _fill_from_neighbours(grid, i, j, np.log(res), alphas, line, cambers[i])
         self.n_lines_from_neighbours_ = len(sparse)
         self.cambers_, self.res_, self.alpha_nodes_ = cambers, res, alphas
-        self.grid_ = grid
         self._flat_grid = grid.reshape(-1, len(alphas))
         self._flat_grid_t = np.ascontiguousarray(self._flat_grid.T)
         self._grid_re_last = np.ascontiguousarray(grid.transpose(0, 1, 3, 2))

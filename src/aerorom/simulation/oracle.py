@@ -88,24 +88,8 @@ def solve_oracle(
     ds_m: float = 5.0,
     start_speed: float = 20.0,
 ) -> QssLap:
-    """The oracle's QSS lap (see the module docstring).
-
-    Parameters
-    ----------
-    track, vehicle, plant, wind
-        The lap's track, car, plant aero model (the oracle decides with the plant's own coefficients) and wind.
-    cfg : ControllerConfig
-        The actuator's position limits searched (alpha [deg], camber [chord fraction]) and the fixed and DRS settings.
-    ds_m : float
-        Node spacing [m].
-    start_speed : float
-        Speed at the start of an open track [m/s] (a closed track is a flying lap).
-
-    Returns
-    -------
-    QssLap
-        The lap on the nodes; alpha_deg / camber say which setting the oracle used at each node; an empty log.
-    """
+    """The oracle's QSS lap (see the module docstring) on nodes every ds_m [m], from start_speed [m/s] on an open
+    track: alpha_deg / camber say which of cfg's candidate settings it used at each node; an empty log."""
     s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, cfg.camber), ds_m, start_speed)
     settings = candidate_settings(cfg)
     n = len(s)

@@ -31,8 +31,6 @@ RE_ITERATIONS = 3  # speed <-> Reynolds-number fixed point (the wing's coefficie
 RE_TOLERANCE = 2e-3  # relative speed change that ends the Reynolds iteration
 PREROLL_S = 3.0  # closed tracks: seconds of the lap's end the controller drives before the flying lap starts
 SCHEDULE_ITERATIONS = 2  # speed profile <-> active wing schedule fixed point
-
-
 FLYING_LAP_PASSES = 4  # closed tracks: forward passes allowed for the lap's end speed to meet its start speed
 LIMIT_TOLERANCE = 0.02  # relative slack of the limits check (the passes' Heun steps average two nodes' limits)
 LIMIT_SLACK_MPS2 = 0.05  # absolute slack of the limits check
@@ -66,8 +64,7 @@ def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLim
     speeds. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
 
     Only the node's values are bound here (as lists for the scalar forms: the passes' inner loop reads floats faster
-    from lists); the physics is the Vehicle's.
-    """
+    from lists); the physics is the Vehicle's."""
     kappa_a, cl_a, cd_a, head_a = (np.asarray(x, dtype=float) for x in (kappa, cl, cd, head))
     cdf_a = cd_a if cd_accel is None else np.asarray(cd_accel, dtype=float)
     k_l, cl_l, cd_l, h_l, cdf_l = (x.tolist() for x in (kappa_a, cl_a, cd_a, head_a, cdf_a))
@@ -194,7 +191,11 @@ def envelope(s, vlim, closed: bool, v_start: float, lim: NodeLimits, heun: bool 
 
 def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
     """Raise LimitViolation if the profile corners faster than the car's limit, or accelerates / brakes harder on
-    any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere)."""
+    any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere).
+
+    All segments at once: along a segment the car passes through the curvatures and the speeds of both ends (Heun
+    steps use the end node's limit at the start's speed), so the largest limit of those four (node, speed)
+    combinations bounds what the step may use."""
     v_l = np.asarray(v, dtype=float).tolist()
     over = np.asarray(v) > np.asarray(vlim) * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2
     if np.any(over):
@@ -203,37 +204,24 @@ def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
             f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
         )
     lim = node_limits(vehicle, kappa, cl, cd, head)
-    failed = _first_over_limit(lim.brake_all, lim.accel_all, np.asarray(s, dtype=float), np.asarray(v_l))
-    if failed is not None:
-        i, need, cap, braking = failed
-        what = "braking" if braking else "acceleration (energy from nowhere: more than power and grip give)"
-        raise LimitViolation(
-            f"the lap needs {need:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap:.2f}"
-        )
-
-
-def _first_over_limit(
-    brake_all: LimitsAt, accel_all: LimitsAt, s: np.ndarray, v: np.ndarray
-) -> tuple[int, float, float, bool] | None:
-    """check_limits' segment test on all segments at once: (segment, need [m/s^2], cap [m/s^2], braking) of the
-    first that fails, or None. Along a segment the car passes through the curvatures and the speeds of both ends
-    (Heun steps use the end node's limit at the start's speed): the largest limit of those four (node, speed)
-    combinations bounds what the step may use."""
+    s, v = np.asarray(s, dtype=float), np.asarray(v_l)
     a_seg = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * (s[1:] - s[:-1]))
     braking = a_seg < 0
     need = np.where(braking, -a_seg, a_seg)
     seg = np.arange(len(a_seg))
     cap = np.full(len(a_seg), -math.inf)
-    for mask, limit_all in ((braking, brake_all), (~braking, accel_all)):
+    for mask, limit_all in ((braking, lim.brake_all), (~braking, lim.accel_all)):
         rows = seg[mask]
         for nodes, speeds in ((rows, v[rows]), (rows + 1, v[rows + 1]), (rows + 1, v[rows]), (rows, v[rows + 1])):
             cap[rows] = np.maximum(cap[rows], limit_all(nodes, speeds))
     bound = np.where(cap > 0, cap * (1.0 + LIMIT_TOLERANCE) + LIMIT_SLACK_MPS2, cap + LIMIT_SLACK_MPS2)
     failed = np.flatnonzero(need > bound)
-    if failed.size == 0:
-        return None
-    i = int(failed[0])
-    return i, float(need[i]), float(cap[i]), bool(braking[i])
+    if failed.size:
+        i = int(failed[0])
+        what = "braking" if braking[i] else "acceleration (energy from nowhere: more than power and grip give)"
+        raise LimitViolation(
+            f"the lap needs {need[i]:.2f} m/s^2 of {what} at s={s[i]:.1f}-{s[i + 1]:.1f} m, the car has {cap[i]:.2f}"
+        )
 
 
 def lap_times(s, v):
@@ -248,20 +236,13 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
     log = ControlLog()
     alpha, camber = start_position
     for tk in np.arange(max(t[-1] - preroll_s, 0.0), t[-1], period) if preroll_s > 0 else ():
-        obs = Observation(
-            float(np.interp(tk, t, s)),
-            float(np.interp(tk, t, v)),
-            float(np.interp(tk, t, v) + np.interp(tk, t, head)),
-            alpha,
-            camber,
-        )
+        air = np.interp(tk, t, v) + np.interp(tk, t, head)
+        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)), float(air), alpha, camber)
         decision = controller.decide(obs, period)
         alpha, camber = decision.alpha_deg, decision.camber
     times = np.arange(0.0, t[-1] + period, period)
     pos_a, pos_c = [alpha], [camber]
-    s_k = np.interp(times, t, s)
-    v_k = np.interp(times, t, v)
-    h_k = np.interp(times, t, head)
+    s_k, v_k, h_k = (np.interp(times, t, x) for x in (s, v, head))
     for k in range(len(times) - 1):
         obs = Observation(float(s_k[k]), float(v_k[k]), float(v_k[k] + h_k[k]), alpha, camber)
         decision, seconds = timed_decision(controller, obs, period)

@@ -213,7 +213,6 @@ class Vehicle:
                 f"{self.body_cla:.3f} m^2 (whole car minus the wing)"
             )
         self.cla_rear_body = max(self.cla_rear_body, 0.0)
-        self.has_wing = cfg.has_wing
         w = cfg.wing
         self.wing_area = w.area_m2 if cfg.has_wing else 0.0
         self.wing_chord = w.chord_m

@@ -116,7 +116,7 @@ def solve_oracle(
         t = lap_times(s, v)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break
-    pick = _node_settings(v, vlim, corner_pick, cands, track.closed)
+    pick = _node_settings(v, corner_pick, cands, track.closed)
     idx = np.arange(n)
     cl_n, cd_n = cl[pick, idx], cd[pick, idx]
     check_limits(vehicle, s, v, kappa, cl_n, cd_n, head, vlim)
@@ -161,7 +161,7 @@ class _Candidates:
         return np.max([f(nodes, v) for f in self._accel_all], axis=0)
 
 
-def _node_settings(v, vlim, corner_pick, cands: _Candidates, closed: bool) -> np.ndarray:
+def _node_settings(v, corner_pick, cands: _Candidates, closed: bool) -> np.ndarray:
     """The setting at each node, at the node's speed: the best for braking if the car brakes into it (the braking
     pass steps back from that node, with its braking limit) or out of it, the best for acceleration if it
     accelerates out of it, else (at the cornering limit, steady) the corner setting."""
@@ -171,8 +171,7 @@ def _node_settings(v, vlim, corner_pick, cands: _Candidates, closed: bool) -> np
     for i in range(n):
         a_in = a_seg[i - 1] if i > 0 else (a_seg[-1] if closed else 0.0)
         a_out = a_seg[i] if i < n - 1 else (a_seg[0] if closed else 0.0)
-        if a_in < 0 or a_out < 0:
-            pick[i] = cands.best(i % (n - 1) if closed else i, float(v[i]), True)[1]
-        elif a_out > 0:
-            pick[i] = cands.best(i % (n - 1) if closed else i, float(v[i]), False)[1]
+        braking = a_in < 0 or a_out < 0
+        if braking or a_out > 0:
+            pick[i] = cands.best(i % (n - 1) if closed else i, float(v[i]), braking)[1]
     return pick

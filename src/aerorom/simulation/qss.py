@@ -288,19 +288,17 @@ def solve_qss(
     alpha = np.full_like(s, controller.start_position[0])
     camber = np.full_like(s, controller.start_position[1])
 
-    wing_re = [np.empty(0)]
-
     def solve(alpha, camber, v, t, heun=True):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
         cl, cd = wing_coefficients_at(vehicle, plant, alpha, camber, v + head)
         v_new, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed, heun)
-        wing_re[0] = vehicle.reynolds(np.maximum(v + head, 1.0))  # logged: the Re the coefficients were taken at
-        return v_new, lap_times(s, v_new), head, cl, cd, vlim
+        re = vehicle.reynolds(np.maximum(v + head, 1.0))  # logged: the Re the coefficients were taken at
+        return v_new, lap_times(s, v_new), head, cl, cd, vlim, re
 
     v, t, *_ = solve(alpha, camber, v, t, heun=False)
     for _ in range(RE_ITERATIONS):
         v_old = v
-        v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
+        v, t, head, cl, cd, vlim, re = solve(alpha, camber, v, t)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break
     log = ControlLog()
@@ -310,6 +308,6 @@ def solve_qss(
         alpha, camber, log = schedule_along(controller, s, t, v, head, period_s, position, preroll)
         if track.closed:  # flying lap: the wing starts where it ended
             position, preroll = (float(alpha[-1]), float(camber[-1])), 0.0
-        v, t, head, cl, cd, vlim = solve(alpha, camber, v, t)
+        v, t, head, cl, cd, vlim, re = solve(alpha, camber, v, t)
     check_limits(vehicle, s, v, kappa, cl, cd, head, vlim)
-    return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(wing_re[0], float))
+    return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(re, float))

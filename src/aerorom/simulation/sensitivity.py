@@ -26,6 +26,11 @@ from aerorom.simulation.vehicle import Vehicle
 
 FIELD_MODES = 12  # cosines in the random error field
 FIELD_WAVENUMBER = 2.0 * math.pi  # rad per envelope width (std of the random wavenumbers): ~1 wave per envelope
+# the lap metrics of run_sensitivity's rows
+LAP_KEYS = tuple(
+    "lap_time_s energy_propulsive_kj energy_wing_drag_kj energy_wing_drag_believed_kj belief_downforce_err_mean_n "
+    "belief_drag_err_mean_n".split()
+)
 
 
 class DegradedAero(AeroModel):
@@ -165,18 +170,8 @@ def run_sensitivity(
             for case in cases:
                 ctl = build_controller(cfg, deciders[case.label], vehicle, track)
                 m = simulate_lap(track, vehicle, ctl, plant, sim, seed=seed).metrics
-                row = {
-                    "track": track.name,
-                    "controller": cfg.kind,
-                    **asdict(case),
-                    **errors[case.label],
-                    "lap_time_s": m["lap_time_s"],
-                    "energy_propulsive_kj": m["energy_propulsive_kj"],
-                    "energy_wing_drag_kj": m["energy_wing_drag_kj"],
-                    "energy_wing_drag_believed_kj": m["energy_wing_drag_believed_kj"],
-                    "belief_downforce_err_mean_n": m["belief_downforce_err_mean_n"],
-                    "belief_drag_err_mean_n": m["belief_drag_err_mean_n"],
-                }
+                row = {"track": track.name, "controller": cfg.kind, **asdict(case), **errors[case.label]}
+                row.update({k: m[k] for k in LAP_KEYS})
                 if ref is None:
                     ref = row
                 row["d_lap_time_s"] = row["lap_time_s"] - ref["lap_time_s"]

@@ -270,7 +270,6 @@ class Vehicle:
         assert sorted(constants) == list(range(kernels.N_CONSTANTS))
         self._kernel_constants = np.array([constants[i] for i in range(kernels.N_CONSTANTS)], dtype=float)
 
-    # ------------------------------------------------------------------------------------------------ power unit
     def _build_drive_table(self) -> None:
         """Largest wheel force of the power unit vs speed, tabulated (the hot paths interpolate it)."""
         c = self.cfg
@@ -312,7 +311,6 @@ class Vehicle:
         )
         return flat.reshape(speed.shape)
 
-    # ------------------------------------------------------------------------------------------------ aero
     def reynolds(self, airspeed):
         """Wing Reynolds number at this airspeed (the number the aero model is asked at)."""
         return np.abs(airspeed) * self.wing_chord / AIR_KINEMATIC_VISCOSITY
@@ -326,7 +324,6 @@ class Vehicle:
         cl = cl_2d * self.lift_factor
         return cl, cd_2d + cl * cl / (math.pi * self.span_efficiency * self.aspect_ratio)
 
-    # ------------------------------------------------------------------------------------------------ tyres
     def forces(
         self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, a_x: float = 0.0
     ) -> CarForces:

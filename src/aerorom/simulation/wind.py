@@ -46,10 +46,6 @@ class Wind:
         self.gust_phase = rng.uniform(0.0, 2.0 * math.pi, N_GUSTS)
         self.is_calm = self.speed == 0.0 and gust_mps == 0.0
 
-    @classmethod
-    def calm(cls, track: Track) -> Wind:
-        return cls(track, 0.0, 0.0, 0)
-
     def headwind(self, s, t):
         """Air speed minus ground speed (m/s): positive when the wind comes at the car (vectorised)."""
         if self.is_calm:
@@ -63,5 +59,5 @@ class Wind:
 
 def build_wind(cfg: WindConfig, track: Track, seed: int, trial: int = 0) -> Wind:
     if not cfg.enabled:
-        return Wind.calm(track)
+        return Wind(track)  # calm
     return Wind(track, cfg.speed_mps, cfg.gust_mps, (cfg.seed if cfg.seed is not None else seed) + trial)

@@ -480,24 +480,6 @@ class Vehicle:
         return np.sqrt(u_lim)
 
 
-def body_areas(cfg: VehicleConfig, plant_aero=None) -> tuple[float, float]:
-    """Body CdA, ClA: given directly, or the whole-car totals minus the wing at its reference (fixed) setting."""
-    if cfg.body_cda_m2 is not None and cfg.body_cla_m2 is not None:
-        return cfg.body_cda_m2, cfg.body_cla_m2
-    if plant_aero is None:
-        raise ValueError(f"vehicle {cfg.name!r} is given as whole-car totals: building it needs the plant aero model")
-    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None), 0.0, 0.0)  # only its wing geometry is used
-    re = float(probe.reynolds(cfg.reference_speed_mps))
-    lo, hi = plant_aero.envelope["re"]
-    cl2, cd2 = plant_aero.coefficients(
-        np.array([cfg.reference_alpha_deg]), np.array([cfg.reference_camber]), np.array([min(max(re, lo), hi)])
-    )
-    cl3, cd3 = probe.wing_coefficients(cl2, cd2)
-    area = cfg.wing.area_m2
-    assert cfg.total_cda_m2 is not None and cfg.total_cla_m2 is not None  # VehicleConfig checks one pair is given
-    return cfg.total_cda_m2 - area * float(cd3[0]), cfg.total_cla_m2 - area * float(cl3[0])
-
-
 def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
     """The car of the validated ``vehicle`` config group.
 
@@ -517,4 +499,17 @@ def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
     Vehicle
         The car, with its body drag and lift areas [m^2].
     """
-    return Vehicle(cfg, *body_areas(cfg, plant_aero))
+    if cfg.body_cda_m2 is not None and cfg.body_cla_m2 is not None:
+        return Vehicle(cfg, cfg.body_cda_m2, cfg.body_cla_m2)
+    if plant_aero is None:
+        raise ValueError(f"vehicle {cfg.name!r} is given as whole-car totals: building it needs the plant aero model")
+    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None), 0.0, 0.0)  # only its wing geometry is used
+    re = float(probe.reynolds(cfg.reference_speed_mps))
+    lo, hi = plant_aero.envelope["re"]
+    cl2, cd2 = plant_aero.coefficients(
+        np.array([cfg.reference_alpha_deg]), np.array([cfg.reference_camber]), np.array([min(max(re, lo), hi)])
+    )
+    cl3, cd3 = probe.wing_coefficients(cl2, cd2)
+    area = cfg.wing.area_m2
+    assert cfg.total_cda_m2 is not None and cfg.total_cla_m2 is not None  # VehicleConfig checks one pair is given
+    return Vehicle(cfg, cfg.total_cda_m2 - area * float(cd3[0]), cfg.total_cla_m2 - area * float(cl3[0]))

@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 from aerorom.config import ConfigError, to_schema
 from aerorom.data import xfoil
 from aerorom.data.cleaning import flag_outliers
-from aerorom.data.naca import coordinates_for, is_plain_code, naca4_coordinates, naca4_params, section_label
+from aerorom.data.naca import coordinates_for, naca4_coordinates, naca4_params, section_label
 from aerorom.data.polars import parse_polar
 from aerorom.data.spec import DatasetConfig, airfoils, jobs
 from aerorom.data.splits import assign_splits
@@ -42,7 +42,7 @@ def test_fractional_labels_round_trip(camber, label):
     m, p, t = naca4_params(label)
     assert m == pytest.approx(camber, abs=1e-12) and t == 0.12 and p == (0.4 if camber else 0.0)
     assert section_label(m, 0.4, 0.12) == label
-    assert is_plain_code(label) == (camber * 100 == int(camber * 100))
+    assert (xfoil.coordinate_file(label) is None) == (camber * 100 == int(camber * 100))  # a plain code: NACA
 
 
 def test_every_wing_camber_round_trips_and_integer_ones_keep_their_code():

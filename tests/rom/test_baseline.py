@@ -16,24 +16,24 @@ def _fit(df, **kwargs):
 def test_fit_recovers_exact_parameters_without_nonlinearity():
     model = _fit(synthetic_polars(nonlinear=0.0))
     for key, value in TRUE_LIFT.items():
-        assert getattr(model.lift_, key) == pytest.approx(value, rel=1e-8, abs=1e-10), key
+        assert model.to_dict()["lift"][key] == pytest.approx(value, rel=1e-8, abs=1e-10), key
     for key, value in TRUE_DRAG.items():
-        assert getattr(model.drag_, key) == pytest.approx(value, rel=1e-6, abs=1e-9), key
+        assert model.to_dict()["drag"][key] == pytest.approx(value, rel=1e-6, abs=1e-9), key
 
 
 def test_fit_recovers_parameters_from_noisy_data():
     model = _fit(synthetic_polars(nonlinear=0.0, noise=0.002, seed=3, alphas=np.arange(-5.0, 10.5, 0.5)))
-    assert model.lift_.a0 == pytest.approx(TRUE_LIFT["a0"], rel=0.02)
-    assert model.lift_.b1 == pytest.approx(TRUE_LIFT["b1"], rel=0.05)
-    assert model.drag_.g2 == pytest.approx(TRUE_DRAG["g2"], rel=0.2)
+    assert model.to_dict()["lift"]["a0"] == pytest.approx(TRUE_LIFT["a0"], rel=0.02)
+    assert model.to_dict()["lift"]["b1"] == pytest.approx(TRUE_LIFT["b1"], rel=0.05)
+    assert model.to_dict()["drag"]["g2"] == pytest.approx(TRUE_DRAG["g2"], rel=0.2)
 
 
 def test_attached_range_keeps_stall_out_of_the_slope():
     df = synthetic_polars(nonlinear=3.0, alphas=np.arange(-5.0, 16.0, 1.0))
     narrow = _fit(df, attached_alpha_deg=(-5.0, 6.0))
     wide = _fit(df, attached_alpha_deg=(-5.0, 15.0))
-    assert abs(narrow.lift_.a0 - TRUE_LIFT["a0"]) < abs(wide.lift_.a0 - TRUE_LIFT["a0"])
-    assert narrow.lift_.a0 == pytest.approx(TRUE_LIFT["a0"], rel=0.02)
+    assert abs(narrow.to_dict()["lift"]["a0"] - TRUE_LIFT["a0"]) < abs(wide.to_dict()["lift"]["a0"] - TRUE_LIFT["a0"])
+    assert narrow.to_dict()["lift"]["a0"] == pytest.approx(TRUE_LIFT["a0"], rel=0.02)
 
 
 def test_predict_matches_scalar_path_and_round_trips():

@@ -125,7 +125,7 @@ def test_save_load_round_trip(rom, tmp_path):
     assert loaded.envelope == rom.envelope and loaded.metrics == rom.metrics and loaded.config == rom.config
     meta = json.loads((tmp_path / "m" / "meta.json").read_text())
     assert set(meta) >= {"config", "scalers", "physics", "envelope", "metrics"}
-    assert meta["physics"]["lift"]["a0"] == pytest.approx(rom.physics.lift_.a0)
+    assert meta["physics"]["lift"]["a0"] == pytest.approx(rom.physics.to_dict()["lift"]["a0"])
 
 
 def test_physics_only_model_round_trip(data, tmp_path):

@@ -116,9 +116,4 @@ def run_polars(
                 run = dataclasses.replace(remote.run, path=job.out_path)
                 results.append(xfoil.PolarResult(job, run, remote.seconds))
             bar.update(1)
-    position = {id(job): i for i, job in enumerate(jobs)}
-    results.sort(key=lambda r: position[id(r.job)])
-    failures.sort(key=lambda f: position[id(f[0])])
-    if failures:
-        raise xfoil.XfoilBatchError(failures, results)
-    return results
+    return xfoil.batch_outcome(jobs, results, failures)

@@ -17,7 +17,6 @@ import re as _re
 
 import numpy as np
 
-_NACA4 = _re.compile(r"^\s*NACA\s*(\d)(\d)(\d\d)\s*$", _re.IGNORECASE)
 # NACA1.5412 -> ("1.5", "4", "12"); the camber digit may carry decimals, position and thickness may not
 _SECTION = _re.compile(r"^\s*NACA\s*(\d(?:\.\d+)?)(\d)(\d\d)\s*$", _re.IGNORECASE)
 _CAMBER_DECIMALS = 4  # camber in percent is written with at most this many decimals (0.0001 % of chord)
@@ -26,11 +25,6 @@ _CAMBER_DECIMALS = 4  # camber in percent is written with at most this many deci
 NSIDE = 123
 _SPACING_EXPONENT = 1.5
 _TE_COEFFICIENT = -0.1015  # the original open-trailing-edge NACA thickness polynomial, as in XFOIL
-
-
-def is_plain_code(label: str) -> bool:
-    """True for an integer 4-digit code (``NACA2412``) that XFOIL's own ``NACA`` command can build."""
-    return bool(_NACA4.match(label))
 
 
 def naca4_params(code: str) -> tuple[float, float, float]:

@@ -102,38 +102,22 @@ def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> Pre
     todo = jobs(spec, raw_dir)
     missing = require_raw(spec, raw_dir)
     for job in todo:
+        row = {"airfoil": job.airfoil, "re": float(job.re), "ncrit": float(job.ncrit), "file": ""}
+        row["requested"] = len(job.alphas)
         if job in missing:
-            rows.append(
-                {
-                    "airfoil": job.airfoil,
-                    "re": float(job.re),
-                    "ncrit": float(job.ncrit),
-                    "file": "",
-                    "requested": len(job.alphas),
-                    "parsed": 0,
-                    "not_converged": len(job.alphas),
-                    **dict.fromkeys(DROP_REASONS, 0),
-                    "outlier": 0,
-                    "kept": 0,
-                    "outlier_alphas": "",
-                }
-            )
+            row.update(parsed=0, not_converged=len(job.alphas), **dict.fromkeys(DROP_REASONS, 0))
+            rows.append({**row, "outlier": 0, "kept": 0, "outlier_alphas": ""})
             continue
         raw = load_polar_table(job)
         kept, dropped = clean_polar(raw)
         kept["outlier"] = flag_outliers(kept, spec)
         frames.append(kept)
         converged = raw["alpha_deg"].dropna().round(6).unique()
+        not_converged = sum(1 for a in job.alphas if np.min(np.abs(converged - a), initial=1.0) > 1e-3)
+        row.update(file=job.out_path.name, parsed=len(raw), not_converged=int(not_converged), **dropped)
         rows.append(
             {
-                "airfoil": job.airfoil,
-                "re": float(job.re),
-                "ncrit": float(job.ncrit),
-                "file": job.out_path.name,
-                "requested": len(job.alphas),
-                "parsed": len(raw),
-                "not_converged": int(sum(1 for a in job.alphas if np.min(np.abs(converged - a), initial=1.0) > 1e-3)),
-                **dropped,
+                **row,
                 "outlier": int(kept["outlier"].sum()),
                 "kept": int((~kept["outlier"]).sum()),
                 "outlier_alphas": " ".join(f"{a:g}" for a in kept.loc[kept["outlier"], "alpha_deg"]),

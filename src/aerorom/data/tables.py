@@ -15,23 +15,8 @@ import numpy as np
 import pandas as pd
 
 #: Columns of the processed tables (the data contract).
-COLUMNS = [
-    "airfoil",
-    "camber",
-    "camber_pos",
-    "thickness",
-    "re",
-    "ncrit",
-    "alpha_deg",
-    "cl",
-    "cd",
-    "cdp",
-    "cm",
-    "xtr_top",
-    "xtr_bot",
-    "outlier",
-    "split",
-]
+COLUMNS = ["airfoil", "camber", "camber_pos", "thickness", "re", "ncrit", "alpha_deg"]
+COLUMNS += ["cl", "cd", "cdp", "cm", "xtr_top", "xtr_bot", "outlier", "split"]
 #: What a section model is queried with, and what it answers.
 QUERY_COLUMNS = ("alpha_deg", "camber", "re")
 COEFFICIENT_COLUMNS = ("cl", "cd")
@@ -41,13 +26,6 @@ SPLITS = ("all", "train", "val", "test")
 
 class TableError(ValueError):
     """A processed table is missing, lacks columns or holds non-finite values; the message names the file."""
-
-
-def table_path(dataset_dir: str | os.PathLike, split: str) -> Path:
-    """``<dataset_dir>/<split>.csv`` for one of :data:`SPLITS`."""
-    if split not in SPLITS:
-        raise ValueError(f"unknown split {split!r}; choose from {list(SPLITS)}")
-    return Path(dataset_dir) / f"{split}.csv"
 
 
 def usable_rows(frame: pd.DataFrame) -> pd.DataFrame:
@@ -86,7 +64,9 @@ def read_table(
     With ``drop_outliers`` (the default) flagged outliers are removed and the ``required`` columns are checked
     for finite values; without it the file is returned as written (``all.csv`` keeps its outliers, flagged).
     """
-    path = table_path(source, split) if split is not None else Path(source)
+    if split is not None and split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; choose from {list(SPLITS)}")
+    path = Path(source) / f"{split}.csv" if split is not None else Path(source)
     if not path.is_file():
         raise FileNotFoundError(f"processed table not found: {path} (run aerorom-prepare for this dataset)")
     frame = pd.read_csv(path)

@@ -337,22 +337,10 @@ class PolarRun:
     skipped: tuple[float, ...]  # not attempted: their branch had stalled (``stop_after`` failures in a row)
 
 
-def run_polar(
-    airfoil: str,
-    re: float,
-    alphas: Sequence[float],
-    ncrit: float = 9.0,
-    out_path: str | os.PathLike | None = None,
-    timeout_s: float = DEFAULT_TIMEOUT_S,
-    iter: int = DEFAULT_ITER,
-    stop_after: int = DEFAULT_STOP_AFTER,
-    load: bool | None = None,
-) -> Path:
-    """Run one XFOIL polar and move its polar file to ``out_path`` (default: canonical name in the cwd).
-
-    See :func:`run_polar_detailed` (which also reports per-angle timing and convergence).
-    """
-    return run_polar_detailed(airfoil, re, alphas, ncrit, out_path, timeout_s, iter, stop_after, load).path
+def run_polar(airfoil: str, re: float, alphas: Sequence[float], *args, **kwargs) -> Path:
+    """:func:`run_polar_detailed` (same arguments), returning only the polar file (default: canonical name in the
+    cwd)."""
+    return run_polar_detailed(airfoil, re, alphas, *args, **kwargs).path
 
 
 def run_polar_detailed(
@@ -538,6 +526,13 @@ def run_polars(jobs: Iterable[PolarJob], workers: int | None = None, progress: b
                 failures.append((jobs[i], err))
                 bar.write(f"FAILED: {str(err).splitlines()[0]}")
             bar.update(1)
+    return batch_outcome(jobs, results, failures)
+
+
+def batch_outcome(
+    jobs: list[PolarJob], results: list[PolarResult], failures: list[tuple[PolarJob, XfoilError]]
+) -> list[PolarResult]:
+    """The results in job order, or :class:`XfoilBatchError` if any job failed (the failures in job order)."""
     position = {id(job): i for i, job in enumerate(jobs)}
     results.sort(key=lambda r: position[id(r.job)])
     failures.sort(key=lambda f: position[id(f[0])])

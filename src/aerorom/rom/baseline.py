@@ -13,35 +13,14 @@ well-posed least-squares problem:
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, astuple, dataclass
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
 
-LIFT_PARAMS = ("a0", "a1", "b0", "b1")
+LIFT_PARAMS = ("a0", "a1", "b0", "b1")  # lift-curve slope a0 + a1*c [1/rad], zero-lift angle b0 + b1*c [rad]
+DRAG_PARAMS = ("g0", "g1", "g2", "k0", "k1")  # zero-lift drag g0 + g1*c + g2*ln(Re), factor k0 + k1*c
 _DEG = math.pi / 180.0
-DRAG_PARAMS = ("g0", "g1", "g2", "k0", "k1")
-
-
-@dataclass(frozen=True)
-class LiftParams:
-    """Lift-curve slope ``a0 + a1*c`` [1/rad] and zero-lift angle ``b0 + b1*c`` [rad]."""
-
-    a0: float
-    a1: float
-    b0: float
-    b1: float
-
-
-@dataclass(frozen=True)
-class DragParams:
-    """Zero-lift drag ``g0 + g1*c + g2*ln(Re)`` and induced/profile factor ``k0 + k1*c``."""
-
-    g0: float
-    g1: float
-    g2: float
-    k0: float
-    k1: float
 
 
 def _finite_1d(name: str, value) -> np.ndarray:
@@ -63,11 +42,8 @@ class PhysicsBaseline:
         if not lo < hi:
             raise ValueError(f"attached_alpha_deg must be an increasing pair, got {attached_alpha_deg}")
         self.attached_alpha_deg = (lo, hi)
-        self.lift_: LiftParams | None = None
-        self.drag_: DragParams | None = None
-        self._flat: tuple[float, ...] | None = None
+        self.params: tuple[float, ...] | None = None  # LIFT_PARAMS then DRAG_PARAMS, as one flat tuple
 
-    # ----------------------------------------------------------------------------------------------- fitting
     def fit(self, alpha_deg, camber, re, cl, cd) -> PhysicsBaseline:
         alpha_deg, camber, re = (
             _finite_1d(n, v) for n, v in (("alpha_deg", alpha_deg), ("camber", camber), ("re", re))
@@ -89,25 +65,20 @@ class PhysicsBaseline:
             raise ValueError("physics fit needs at least two distinct Reynolds numbers (ln Re term)")
         a, c = np.radians(alpha_deg[mask]), camber[mask]
         lift = _fit_lift(a, c, cl[mask])
-        return self._set_params(lift, _fit_drag(c, re[mask], _lift(lift, alpha_deg[mask], c), cd[mask]))
+        self.params = (*lift, *_fit_drag(c, re[mask], _lift(lift, alpha_deg[mask], c), cd[mask]))
+        return self
 
-    # ----------------------------------------------------------------------------------------------- predict
-    def _fitted(self) -> tuple[LiftParams, DragParams]:
-        if self.lift_ is None or self.drag_ is None:
+    def _fitted(self) -> tuple[float, ...]:
+        if self.params is None:
             raise RuntimeError("PhysicsBaseline is not fitted; call fit() or from_dict() first")
-        return self.lift_, self.drag_
-
-    def predict_cl(self, alpha_deg, camber) -> np.ndarray:
-        return _lift(self._fitted()[0], alpha_deg, camber)
-
-    def predict_cd(self, cl_phys, camber, re) -> np.ndarray:
-        p = self._fitted()[1]
-        camber = np.asarray(camber, dtype=float)
-        return p.g0 + p.g1 * camber + p.g2 * np.log(re) + (p.k0 + p.k1 * camber) * np.square(cl_phys)
+        return self.params
 
     def predict(self, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray]:
-        cl = self.predict_cl(alpha_deg, camber)
-        return cl, self.predict_cd(cl, camber, re)
+        params = self._fitted()
+        g0, g1, g2, k0, k1 = params[4:]
+        camber = np.asarray(camber, dtype=float)
+        cl = _lift(params, alpha_deg, camber)
+        return cl, g0 + g1 * camber + g2 * np.log(re) + (k0 + k1 * camber) * np.square(cl)
 
     def predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         """Same as ``predict`` on Python floats, without NumPy call overhead (the control loop's path)."""
@@ -116,47 +87,36 @@ class PhysicsBaseline:
     def predict_scalar_log(self, alpha_deg: float, camber: float, log_re: float) -> tuple[float, float]:
         """``predict_scalar`` given ln(Re) instead of Re [-], for a caller that needs ln Re itself (one logarithm,
         not two)."""
-        if self._flat is None:
-            self._fitted()  # raises: not fitted
-        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self._flat  # type: ignore[misc]  # set with lift_/drag_
+        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self.params or self._fitted()  # no call when fitted: the hot path
         cl = (a0 + a1 * camber) * (alpha_deg * _DEG - (b0 + b1 * camber))
         return cl, g0 + g1 * camber + g2 * log_re + (k0 + k1 * camber) * cl * cl
 
-    def _set_params(self, lift: LiftParams, drag: DragParams) -> PhysicsBaseline:
-        """Store the fitted parameters, and all nine as one flat tuple for ``predict_scalar`` (nine attribute
-        look-ups cost as much as its arithmetic)."""
-        self.lift_, self.drag_ = lift, drag
-        self._flat = (*astuple(lift), *astuple(drag))
-        return self
-
-    # ----------------------------------------------------------------------------------------------- persistence
     def to_dict(self) -> dict:
-        lift, drag = self._fitted()
+        params = self._fitted()
         return {
             "attached_alpha_deg": list(self.attached_alpha_deg),
-            "lift": asdict(lift),
-            "drag": asdict(drag),
+            "lift": dict(zip(LIFT_PARAMS, params[:4])),
+            "drag": dict(zip(DRAG_PARAMS, params[4:])),
         }
 
     @classmethod
     def from_dict(cls, data: dict) -> PhysicsBaseline:
         try:
             obj = cls(tuple(data["attached_alpha_deg"]))
-            obj._set_params(
-                LiftParams(**{k: float(data["lift"][k]) for k in LIFT_PARAMS}),
-                DragParams(**{k: float(data["drag"][k]) for k in DRAG_PARAMS}),
-            )
+            lift = [float(data["lift"][k]) for k in LIFT_PARAMS]
+            obj.params = (*lift, *(float(data["drag"][k]) for k in DRAG_PARAMS))
         except (KeyError, TypeError) as exc:
             raise ValueError(f"malformed physics parameters: missing or bad entry {exc}") from None
         return obj
 
 
-def _lift(p: LiftParams, alpha_deg, camber) -> np.ndarray:
+def _lift(params: Sequence[float], alpha_deg, camber) -> np.ndarray:
+    a0, a1, b0, b1 = params[:4]
     camber = np.asarray(camber, dtype=float)
-    return (p.a0 + p.a1 * camber) * (np.radians(alpha_deg) - (p.b0 + p.b1 * camber))
+    return (a0 + a1 * camber) * (np.radians(alpha_deg) - (b0 + b1 * camber))
 
 
-def _fit_lift(alpha_rad: np.ndarray, camber: np.ndarray, cl: np.ndarray) -> LiftParams:
+def _fit_lift(alpha_rad: np.ndarray, camber: np.ndarray, cl: np.ndarray) -> tuple[float, ...]:
     """Bilinear model: start from the equivalent linear regression, then refine the 4 parameters exactly."""
     # CL = a0*a + a1*c*a - a0*b0 - (a0*b1 + a1*b0)*c - a1*b1*c^2 : linear in 5 coefficients.
     design = np.column_stack([alpha_rad, camber * alpha_rad, np.ones_like(camber), camber, camber**2])
@@ -171,11 +131,11 @@ def _fit_lift(alpha_rad: np.ndarray, camber: np.ndarray, cl: np.ndarray) -> Lift
         return (theta[0] + theta[1] * camber) * (alpha_rad - (theta[2] + theta[3] * camber)) - cl
 
     sol = least_squares(residual, x0=[a0, a1, b0, b1], method="lm", xtol=1e-14, ftol=1e-14)
-    return LiftParams(*map(float, sol.x))
+    return tuple(map(float, sol.x))
 
 
-def _fit_drag(camber: np.ndarray, re: np.ndarray, cl_phys: np.ndarray, cd: np.ndarray) -> DragParams:
+def _fit_drag(camber: np.ndarray, re: np.ndarray, cl_phys: np.ndarray, cd: np.ndarray) -> tuple[float, ...]:
     cl2 = cl_phys**2
     design = np.column_stack([np.ones_like(camber), camber, np.log(re), cl2, camber * cl2])
     p, *_ = np.linalg.lstsq(design, cd, rcond=None)
-    return DragParams(*map(float, p))
+    return tuple(map(float, p))

@@ -97,18 +97,6 @@ REFINE_RATIO_BOUND = 0.75
 _CHUNK = 40000
 
 
-def continuity_steps(envelope) -> dict[str, float]:
-    """The check's base grid steps over ``envelope``: alpha [deg] and camber [-] as differences, Re as a ratio
-    (the grid is log-spaced in Re)."""
-    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, envelope[k])) for k in ("alpha_deg", "camber", "re"))
-    n = CONTINUITY_GRID
-    return {
-        "alpha_deg": (a1 - a0) / (n["alpha_deg"] - 1),
-        "camber": (c1 - c0) / (n["camber"] - 1),
-        "re": (r1 / r0) ** (1.0 / (n["re"] - 1)),
-    }
-
-
 def _predict_cl(rom, aa: np.ndarray, cc: np.ndarray, rr: np.ndarray) -> np.ndarray:
     flat = [x.ravel() for x in (aa, cc, rr)]
     parts = [rom.predict(*(x[i : i + _CHUNK] for x in flat))[0] for i in range(0, flat[0].size, _CHUNK)]

@@ -12,13 +12,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-ACTIVATIONS = {
-    "tanh": nn.Tanh,
-    "sigmoid": nn.Sigmoid,
-    "silu": nn.SiLU,
-    "softplus": nn.Softplus,
-    "relu": nn.ReLU,
-}  # one per features.ACTIVATION_NAMES (inference implements each too)
+# one per features.ACTIVATION_NAMES (inference implements each too)
+ACTIVATIONS = {"tanh": nn.Tanh, "sigmoid": nn.Sigmoid, "silu": nn.SiLU, "softplus": nn.Softplus, "relu": nn.ReLU}
 
 
 def make_branch(

@@ -7,8 +7,6 @@ import re
 import numpy as np
 import pandas as pd
 
-from aerorom.rom.evaluation import table_metrics
-
 # NeuralFoil sizes the evaluation scores beside the ROM: its default-accuracy large net and its largest one.
 COMPARED_SIZES = ("xlarge", "xxxlarge")
 
@@ -57,7 +55,3 @@ def neuralfoil_predictions(df: pd.DataFrame, model_size: str = "xlarge") -> pd.D
         out.loc[g.index, "cd_pred"] = np.asarray(res["CD"], dtype=float).ravel()
     out["cl_err"], out["cd_err"] = out["cl_pred"] - out["cl"], out["cd_pred"] - out["cd"]
     return out
-
-
-def neuralfoil_metrics(df: pd.DataFrame, prefix: str = "neuralfoil", model_size: str = "xlarge") -> dict[str, float]:
-    return table_metrics(neuralfoil_predictions(df, model_size), prefix)

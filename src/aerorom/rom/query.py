@@ -188,10 +188,9 @@ def outside_error(envelope: Envelope, a: np.ndarray, c: np.ndarray, r: np.ndarra
     """The ``raise`` policy's error: how many queries are outside, the first one, which input and the envelope."""
     first = int(np.flatnonzero(~ok.ravel())[0])
     values = {k: float(v.ravel()[first]) for k, v in zip(INPUT_NAMES, (a, c, r))}
-    lows = widened(envelope)
     beyond = [
         f"{k}={values[k]:g} outside [{envelope[k][0]:g}, {envelope[k][1]:g}]"
-        for k, (lo, hi) in zip(INPUT_NAMES, lows)
+        for k, (lo, hi) in zip(INPUT_NAMES, widened(envelope))
         if not lo <= values[k] <= hi
     ]
     count = f"{ok.size - int(np.count_nonzero(ok))} of {ok.size} queries lie" if ok.size > 1 else "the query lies"
@@ -206,8 +205,8 @@ class EnvelopePolicy:
     """``predict`` / ``coefficients`` / ``in_envelope`` of a trained section model, with the envelope policy.
 
     Subclasses set :attr:`envelope` through :meth:`_set_envelope` and implement ``_predict_valid(a, c, r)`` (Python
-    floats already checked plausible -> (cl, cd) floats; ``_predict_scalar`` is it with the check) and
-    ``_predict_checked(a, c, r)`` (checked, broadcast arrays -> (cl, cd) arrays of their shape). :attr:`outside`
+    floats already checked plausible -> (cl, cd) floats) and ``_predict_checked(a, c, r)`` (checked, broadcast
+    arrays -> (cl, cd) arrays of their shape). :attr:`outside`
     is the default policy of :meth:`predict`; :attr:`outside_count` counts the queries answered outside the
     envelope (clipped, NaN or extrapolated) since the model was built or the count was reset.
     """
@@ -236,12 +235,6 @@ class EnvelopePolicy:
             (max(lo, VALID_RANGE[k][0]), min(hi, VALID_RANGE[k][1])) for k, (lo, hi) in zip(INPUT_NAMES, self._bounds)
         )
         self.outside_count = 0
-
-    def _predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        """(cl, cd) of one float query: a ValueError for an implausible input (:func:`check_scalar`), else
-        :meth:`_predict_valid`."""
-        check_scalar(alpha_deg, camber, re)
-        return self._predict_valid(alpha_deg, camber, re)
 
     def _predict_valid(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
         raise NotImplementedError
@@ -322,7 +315,8 @@ class EnvelopePolicy:
         if policy == "clip":
             (a0, a1), (c0, c1), (r0, r1) = (self.envelope[k] for k in INPUT_NAMES)
             alpha_deg, camber, re = min(max(alpha_deg, a0), a1), min(max(camber, c0), c1), min(max(re, r0), r1)
-        return self._predict_scalar(alpha_deg, camber, re)
+            check_scalar(alpha_deg, camber, re)  # an envelope read from a file may reach beyond VALID_RANGE
+        return self._predict_valid(alpha_deg, camber, re)
 
     def coefficients(self, alpha_deg, camber, re):
         """(CL, CD) with queries outside the envelope answered at its nearest point (the :class:`SectionModel`

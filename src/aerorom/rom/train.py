@@ -40,23 +40,18 @@ from aerorom.rom.pirom import PIROM
 from aerorom.rom.query import envelope_of
 
 
-class _Prepared:
-    """Standardised tensors of one split for the network (features, residual targets)."""
+def _features(df: pd.DataFrame, physics: PhysicsBaseline, cfg: ModelConfig, names: list[str]):
+    """(features, residual targets) of one split's rows, before standardisation."""
+    a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    cl_phys, cd_phys = physics.predict(a, c, r)
+    targets = residual_targets(df["cl"], df["cd"], cl_phys, cd_phys, cfg.positive_drag)
+    return build_features(names, a, c, r, cl_phys), targets
 
-    def __init__(self, df: pd.DataFrame, physics: PhysicsBaseline, cfg: ModelConfig, names: list[str]):
-        a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
-        self.cl_phys, self.cd_phys = physics.predict(a, c, r)
-        self.features = build_features(names, a, c, r, self.cl_phys)
-        self.residuals = residual_targets(df["cl"], df["cd"], self.cl_phys, self.cd_phys, cfg.positive_drag)
 
-    def standardised(self, scalers: dict) -> torch.Tensor:
-        return torch.from_numpy(
-            (self.features - np.asarray(scalers["feature_mean"])) / np.asarray(scalers["feature_std"])
-        )
-
-    def tensors(self, scalers: dict) -> tuple[torch.Tensor, torch.Tensor]:
-        y = (self.residuals - np.asarray(scalers["target_mean"])) / np.asarray(scalers["target_std"])
-        return self.standardised(scalers), torch.from_numpy(y)
+def _tensors(features: np.ndarray, targets: np.ndarray, scalers: dict) -> tuple[torch.Tensor, torch.Tensor]:
+    x = (features - np.asarray(scalers["feature_mean"])) / np.asarray(scalers["feature_std"])
+    y = (targets - np.asarray(scalers["target_mean"])) / np.asarray(scalers["target_std"])
+    return torch.from_numpy(x), torch.from_numpy(y)
 
 
 def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray]:
@@ -66,9 +61,8 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
     s = rom.scalers
     if s is None:
         raise ValueError(f"{rom.name} has no residual network (physics only): nothing to run through torch")
-    x = (build_features(s["feature_names"], a, c, r, cl_phys) - np.asarray(s["feature_mean"])) / np.asarray(
-        s["feature_std"]
-    )
+    features = build_features(s["feature_names"], a, c, r, cl_phys)
+    x = (features - np.asarray(s["feature_mean"])) / np.asarray(s["feature_std"])
     with torch.no_grad():
         out = network(torch.from_numpy(x)).numpy()
     res = out * np.asarray(s["target_std"]) + np.asarray(s["target_mean"])
@@ -93,11 +87,16 @@ def fit_pirom(
     retrained from the same seed on train+val for exactly the selected number of epochs (more Reynolds numbers per
     airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
     """
+    ((rom, history),) = _fit_seeds(*_checked(train_df, val_df, model_cfg), [seed], progress)
+    return rom, history
+
+
+def _checked(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any):
+    """The tables without outliers (checked; an empty val is None) and the model config as a schema."""
     cfg = as_model_config(model_cfg)
     train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
     val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
-    ((rom, history),) = _fit_seeds(train_df, val_df, cfg, [seed], progress)
-    return rom, history
+    return train_df, val_df, cfg
 
 
 def _fit_seeds(
@@ -109,7 +108,8 @@ def _fit_seeds(
         rom.metrics = split_metrics(rom, train_df, "train")
     if val_df is None:
         return list(zip(roms, histories))
-    epochs = [selected_epoch(h) for h in histories]
+    # the epoch of each kept state (the history's ``selected`` row)
+    epochs = [int(h.loc[h["selected"], "epoch"].iloc[0]) if len(h) else 0 for h in histories]
     for rom, history, best_epoch in zip(roms, histories, epochs):
         rom.metrics.update(split_metrics(rom, val_df, "val"))
         rom.metrics["val_objective"] = objective(rom.metrics, "val")
@@ -136,9 +136,7 @@ def fit_ensemble(
     ensemble's ``refit_*`` figures). Without, the members train on train and the ensemble itself is scored on val.
     The history is the held-out member's, or the first member's.
     """
-    cfg = as_model_config(model_cfg)
-    train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
-    val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
+    train_df, val_df, cfg = _checked(train_df, val_df, model_cfg)
     seeds = [seed + k for k in range(cfg.ensemble_size)]
     held_out = val_df is not None and cfg.refit_with_val
     rows = pd.concat([train_df, val_df], ignore_index=True) if held_out else train_df
@@ -204,10 +202,10 @@ def _fit_members(
         empty = pd.DataFrame(columns=["epoch", "lr", "train_loss", "val_loss"])
         return [PIROM(config, physics, envelope) for _ in seeds], [empty.copy() for _ in seeds]
     names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
-    train = _Prepared(train_df, physics, cfg, names)
-    scalers = fit_scalers(train.features, train.residuals, names)
-    x_train, y_train = train.tensors(scalers)
-    x_val, y_val = _Prepared(val_df, physics, cfg, names).tensors(scalers) if val_df is not None else (None, None)
+    features, targets = _features(train_df, physics, cfg, names)
+    scalers = fit_scalers(features, targets, names)
+    x_train, y_train = _tensors(features, targets, scalers)
+    x_val, y_val = _tensors(*_features(val_df, physics, cfg, names), scalers) if val_df is not None else (None, None)
     networks = []
     for seed in seeds:
         torch.manual_seed(seed)
@@ -224,15 +222,9 @@ def _fit_members(
 
 @contextlib.contextmanager
 def one_torch_thread() -> Iterator[None]:
-    """Train on one intra-op thread, then restore the caller's setting.
-
-    These networks are <= 128 wide on a few thousand rows: each product is microseconds of work, and splitting it
-    across cores costs more than it saves. Measured here (2 cores, a wing member, 600 epochs): the whole training
-    run 34 s on one thread against 85 s on torch's default two, and with two trainings side by side (a two-worker
-    sweep, an ensemble's members) the default threads spun against each other at ~5 s an epoch instead of 0.03 s.
-    The wing member's weights were byte-identical; the full-batch paper models moved ~1e-10 relative (a reduction
-    over ~1000 rows is no longer split in two). One thread is also one summation order on any machine.
-    """
+    """Train on one intra-op thread, then restore the caller's setting: these networks are <= 128 wide on a few
+    thousand rows, so splitting a product across cores costs more than it saves (and two trainings side by side
+    spin against each other); one thread is also one summation order on any machine."""
     before = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
@@ -241,20 +233,10 @@ def one_torch_thread() -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-def selected_epoch(history: pd.DataFrame) -> int:
-    """Epoch of the kept state (the ``selected`` column of a ``_train_network`` history; 0 for no history)."""
-    if not len(history):
-        return 0
-    if "selected" in history:
-        return int(history.loc[history["selected"].astype(bool), "epoch"].iloc[0])
-    return int(history.loc[history["val_loss"].idxmin(), "epoch"])
-
-
 def _minimum_check(val_loss: np.ndarray, cfg: ModelConfig) -> int:
     """Index of the lowest check of the curve ``cfg.selection`` reads (raw, or smoothed as in :func:`select_check`)."""
-    if cfg.selection == "best":
-        return int(np.nanargmin(val_loss))
-    return int(np.nanargmin(_smoothed(val_loss, cfg.selection_window)))
+    curve = val_loss if cfg.selection == "best" else _smoothed(val_loss, cfg.selection_window)
+    return int(np.nanargmin(curve))
 
 
 def _smoothed(val_loss: np.ndarray, window: int) -> np.ndarray:
@@ -409,21 +391,15 @@ def _train_members(
             record(e, epoch, float("nan"), train_loss_e, val_loss_e)
         network.double()
 
-    histories = []
-    for e, network in enumerate(networks):
-        history = pd.DataFrame(rows[e])
-        if not rows[e]:
-            histories.append(history)
-            continue
-        if keep_all:
-            chosen = select_check(
-                history["val_loss"].to_numpy(), cfg.selection, cfg.selection_window, cfg.selection_tolerance
-            )
-        else:
-            chosen = len(rows[e]) - 1
-        network.load_state_dict(states[e][chosen if keep_all else -1])
-        history["selected"] = np.arange(len(rows[e])) == chosen
-        histories.append(history)
+    histories = [pd.DataFrame(member_rows) for member_rows in rows]
+    for network, history, member_states in zip(networks, histories, states):
+        if len(history):
+            chosen = len(history) - 1
+            if keep_all:
+                curve = history["val_loss"].to_numpy()
+                chosen = select_check(curve, cfg.selection, cfg.selection_window, cfg.selection_tolerance)
+            network.load_state_dict(member_states[chosen if keep_all else -1])
+            history["selected"] = np.arange(len(history)) == chosen
     return histories
 
 

@@ -250,10 +250,6 @@ def sample_family(family: FamilyConfig) -> list[str]:
     return list(dict.fromkeys(codes))
 
 
-def polar_path(raw_dir: str | os.PathLike, airfoil: str, re: float, ncrit: float) -> Path:
-    return Path(raw_dir) / xfoil.polar_filename(airfoil, re, ncrit)
-
-
 def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob]:
     """Every (airfoil, Re) polar of the spec, writing to ``raw_dir/<AIRFOIL>_Re<int>_N<ncrit>.pol``."""
     grid = tuple(float(a) for a in alphas(spec))
@@ -262,7 +258,7 @@ def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob
             airfoil=a,
             re=float(r),
             alphas=grid,
-            out_path=polar_path(raw_dir, a, r, spec.ncrit),
+            out_path=Path(raw_dir) / xfoil.polar_filename(a, r, spec.ncrit),
             ncrit=spec.ncrit,
             timeout_s=spec.timeout_s,
             iter=spec.xfoil_iter,

@@ -121,9 +121,7 @@ def fpe_shim() -> Path:
             src.write_bytes(source)
             with atomic_path(target) as tmp:
                 proc = subprocess.run(
-                    [compiler, "-shared", "-fPIC", "-O2", "-o", str(tmp), str(src)],
-                    capture_output=True,
-                    text=True,
+                    [compiler, "-shared", "-fPIC", "-O2", "-o", str(tmp), str(src)], capture_output=True, text=True
                 )
                 if proc.returncode != 0:
                     raise XfoilSetupError(
@@ -191,14 +189,9 @@ def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
 
 
 def setup_commands(
-    airfoil: str,
-    re: float,
-    ncrit: float = 9.0,
-    iter: int = DEFAULT_ITER,
-    polar_name: str = _POLAR_NAME,
-    load: bool | None = None,
+    airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER, load: bool | None = None
 ) -> list[str]:
-    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar_name``.
+    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar.pol``.
 
     Plain NACA codes use XFOIL's ``NACA`` command; other labels ``LOAD`` the coordinate file ``foil.dat`` (written
     into XFOIL's working directory, see :func:`coordinate_file`, which also explains ``load``) and repanel it with
@@ -207,21 +200,9 @@ def setup_commands(
     label = _airfoil_label(airfoil)
     loads = coordinate_file(label, load) is not None
     geometry = [f"LOAD {_COORD_NAME}", "PANE"] if loads else [f"NACA {label[4:]}"]
-    return [
-        "PLOP",
-        "G F",
-        "",  # no graphics window
-        *geometry,
-        "OPER",
-        "VPAR",
-        f"N {ncrit:g}",
-        "",  # transition amplification factor
-        f"VISC {re:.6g}",
-        f"ITER {int(iter)}",
-        "PACC",
-        polar_name,
-        "",  # polar file, no dump file
-    ]
+    # the empty lines leave a menu: PLOP (no graphics window), VPAR (after Ncrit), PACC (no dump file)
+    commands = ["PLOP", "G F", "", *geometry, "OPER", "VPAR", f"N {ncrit:g}", ""]
+    return commands + [f"VISC {re:.6g}", f"ITER {int(iter)}", "PACC", _POLAR_NAME, ""]
 
 
 _PROMPT = _re.compile(rb"[A-Za-z]>[ \t]*$")  # every XFOIL prompt ends like ".OPERva   c>  ", then XFOIL blocks on stdin
@@ -298,9 +279,9 @@ class _Session:
         return self.output.decode(errors="replace")
 
 
-def _tail(text: str, n: int = 12) -> str:
-    lines = [ln.rstrip() for ln in text.splitlines() if ln.strip()]
-    return "\n".join("    " + ln for ln in lines[-n:]) or "    (no output)"
+def _last_output(session: _Session, n: int = 12) -> str:
+    lines = [ln.rstrip() for ln in session.text().splitlines() if ln.strip()]
+    return "\nlast output:\n" + ("\n".join("    " + ln for ln in lines[-n:]) or "    (no output)")
 
 
 def _exit_description(returncode: int) -> str:
@@ -363,15 +344,8 @@ def run_polar_detailed(
     chooses between XFOIL's ``NACA`` command and LOADed coordinates (default: the command for plain codes, see
     :func:`coordinate_file`).
     """
-    if not (
-        math.isfinite(re)
-        and re > 0
-        and math.isfinite(ncrit)
-        and ncrit > 0
-        and timeout_s > 0
-        and iter > 0
-        and stop_after > 0
-    ):
+    positive = all(v > 0 for v in (re, ncrit, timeout_s, iter, stop_after))
+    if not (positive and math.isfinite(re) and math.isfinite(ncrit)):
         raise ValueError(
             f"bad XFOIL settings for {airfoil}: re={re}, ncrit={ncrit}, timeout_s={timeout_s}, "
             f"iter={iter}, stop_after={stop_after} must be finite and > 0"
@@ -422,14 +396,12 @@ def run_polar_detailed(
         except subprocess.TimeoutExpired:
             _kill(session.proc)
             raise XfoilTimeout(
-                f"XFOIL timed out after {timeout_s:g} s on {what} and was killed\nlast output:\n{_tail(session.text())}"
+                f"XFOIL timed out after {timeout_s:g} s on {what} and was killed{_last_output(session)}"
             ) from None
         except _Ended:
             returncode = session.proc.wait()
-            raise XfoilCrash(
-                f"XFOIL ended before finishing the polar on {what} ({_exit_description(returncode)})\n"
-                f"last output:\n{_tail(session.text())}"
-            ) from None
+            ended = f"XFOIL ended before finishing the polar on {what} ({_exit_description(returncode)})"
+            raise XfoilCrash(ended + _last_output(session)) from None
         except BaseException:  # e.g. Ctrl-C: XFOIL runs in its own session and would outlive us
             _kill(session.proc)
             raise
@@ -437,14 +409,10 @@ def run_polar_detailed(
             for stream in (session.stdin, session.stdout):
                 stream.close()
         if returncode != 0:
-            raise XfoilCrash(
-                f"XFOIL crashed on {what} ({_exit_description(returncode)})\nlast output:\n{_tail(session.text())}"
-            )
+            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(returncode)}){_last_output(session)}")
         written = Path(work) / _POLAR_NAME
         if not written.exists():
-            raise XfoilCrash(
-                f"XFOIL exited normally on {what} but wrote no polar file\nlast output:\n{_tail(session.text())}"
-            )
+            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file{_last_output(session)}")
         with atomic_path(out) as tmp:
             shutil.copyfile(written, tmp)
     return PolarRun(out, times, tuple(failed), tuple(skipped))

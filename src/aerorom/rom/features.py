@@ -18,10 +18,7 @@ CD_FLOOR = 1e-4
 
 def feature_names(inputs: list[str] | tuple[str, ...], lift_input: bool, lift_cl_phys: bool = False) -> list[str]:
     """All features the network may see: the physics CL is added if a branch gets it (the drag branch with
-    ``lift_input``, the lift branch with ``lift_cl_phys``)."""
-    unknown = [name for name in inputs if name not in BASE_INPUTS]
-    if unknown:
-        raise ValueError(f"unknown model inputs {unknown}; choose from {list(BASE_INPUTS)}")
+    ``lift_input``, the lift branch with ``lift_cl_phys``); ``inputs`` are checked by ``ModelConfig``."""
     names = [name for name in BASE_INPUTS if name in inputs]
     return names + [LIFT_FEATURE] if lift_input or lift_cl_phys else names
 
@@ -37,14 +34,8 @@ def branch_columns(
 ) -> tuple[list[int], list[int], int | None]:
     """Hidden-layer input columns of the lift branch and the drag branch (each sees the physics CL only if its
     flag says so), and the ln Re column that multiplies the output with ``re_coupling="linear"`` (then ln Re is
-    not a hidden-layer input)."""
-    if re_coupling not in RE_COUPLINGS:
-        raise ValueError(f"unknown re_coupling '{re_coupling}'; choose from {list(RE_COUPLINGS)}")
-    re_column = None
-    if re_coupling == "linear":
-        if "log_re" not in names:
-            raise ValueError("re_coupling 'linear' needs 'log_re' among the model inputs")
-        re_column = names.index("log_re")
+    not a hidden-layer input; ``ModelConfig`` checks that there is one)."""
+    re_column = names.index("log_re") if re_coupling == "linear" else None
     hidden = [i for i in range(len(names)) if i != re_column]
     lift = hidden if lift_cl_phys else [i for i in hidden if names[i] != LIFT_FEATURE]
     drag = hidden if drag_cl_phys else [i for i in hidden if names[i] != LIFT_FEATURE]

@@ -1,10 +1,9 @@
-"""The residual network (torch, used for training only; inference runs on ``forward.NumpyForward``).
+"""The residual network (torch, for training only; inference runs on ``forward.Network``).
 
-Two branches with the source design (``depth`` hidden layers with a smooth activation, then ``linear_layers``
-identity layers, then one output): one predicts the CL residual, the other the CD residual. They are separate
-so that the ``lift_input`` switch can feed the physics CL to the drag branch only (``lift_cl_phys`` gives it
-to the lift branch too). Both read the same standardised
-feature vector; each branch's ``columns`` says which features it sees.
+Two branches of the source design (``depth`` hidden layers with an activation, ``linear_layers`` identity layers,
+one output), one for the CL residual and one for the CD residual, separate so that the physics CL can feed the drag
+branch only (``lift_input``; ``lift_cl_phys`` feeds the lift branch too). Each branch's ``columns`` say which of the
+standardised features it sees.
 """
 
 from __future__ import annotations
@@ -20,8 +19,6 @@ def make_branch(
     n_inputs: int, width: int, depth: int, activation: str, linear_layers: int, n_outputs: int = 1
 ) -> nn.Sequential:
     """Linear+activation ``depth`` times, ``linear_layers`` plain Linear layers, one Linear output layer."""
-    if activation not in ACTIVATIONS:
-        raise ValueError(f"unknown activation '{activation}'; choose from {sorted(ACTIVATIONS)}")
     layers: list[nn.Module] = []
     size = n_inputs
     for _ in range(depth):

@@ -251,22 +251,13 @@ def _read_once(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str, 
     except FileNotFoundError:
         raise FileNotFoundError(None, None, META_FILE) from None
     try:
-        for sub, names in files.items():
+        for path in (os.path.join(sub, name) for sub, names in files.items() for name in names):
             try:
-                folder = os.open(sub, os.O_RDONLY | os.O_DIRECTORY, dir_fd=root) if sub else root
+                handle = os.open(path, os.O_RDONLY, dir_fd=root)  # relative to the folder opened: one version
             except FileNotFoundError:
-                raise FileNotFoundError(None, None, os.path.join(sub, names[0])) from None
-            try:
-                for name in names:
-                    try:
-                        handle = os.open(name, os.O_RDONLY, dir_fd=folder)
-                    except FileNotFoundError:
-                        raise FileNotFoundError(None, None, os.path.join(sub, name)) from None
-                    with os.fdopen(handle, "rb") as f:
-                        out[os.path.join(sub, name)] = f.read()
-            finally:
-                if folder != root:
-                    os.close(folder)
+                raise FileNotFoundError(None, None, path) from None
+            with os.fdopen(handle, "rb") as f:
+                out[path] = f.read()
     finally:
         os.close(root)
     return out

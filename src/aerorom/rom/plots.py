@@ -10,7 +10,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from aerorom.rom.metrics import mean_absolute_error, r2_score
-from aerorom.rom.query import Predictor
+from aerorom.rom.query import EnvelopePolicy
 
 
 def _grid(n: int, width: float = 4.2, height: float = 3.4) -> tuple[Figure, list]:
@@ -87,7 +87,7 @@ def plot_error_heatmaps(table: pd.DataFrame, title: str = "") -> Figure:
     return fig
 
 
-def plot_lift_surface(rom: Predictor, re: float, alpha_range=None, camber_range=None, n: int = 60) -> Figure:
+def plot_lift_surface(rom: EnvelopePolicy, re: float, alpha_range=None, camber_range=None, n: int = 60) -> Figure:
     """Predicted CL over an (alpha, camber) grid at one Reynolds number (contours), envelope outlined."""
     env = rom.envelope
     (a_lo, a_hi), (c_lo, c_hi) = alpha_range or env["alpha_deg"], camber_range or env["camber"]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
@@ -49,16 +49,6 @@ class SectionModel(Protocol):
 
     def in_envelope(self, alpha_deg, camber, re) -> np.ndarray | bool:
         """True where the query lies inside :attr:`envelope`."""
-        ...
-
-
-@runtime_checkable
-class Predictor(SectionModel, Protocol):
-    """A section model that also answers raw (unclipped) predictions: the PI-ROM and its seed ensemble."""
-
-    def predict(self, alpha_deg, camber, re, outside: str | None = None) -> tuple[Any, Any]:
-        """(cl, cd) at the queries (floats in, floats out; arrays broadcast); ``outside`` chooses what happens to
-        queries outside :attr:`envelope` (:data:`OUTSIDE_POLICIES`)."""
         ...
 
 

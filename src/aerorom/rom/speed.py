@@ -12,7 +12,7 @@ import numpy as np
 
 from aerorom.data import xfoil
 from aerorom.rom.neuralfoil import kulfan_parameters, neuralfoil_available
-from aerorom.rom.query import Predictor
+from aerorom.rom.query import EnvelopePolicy
 
 # The speed case: NACA 2412, Re 1e6, alpha 5 deg.
 SPEED_CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}
@@ -72,7 +72,7 @@ REFERENCE_REPEATS = 3
 
 
 def speed_benchmark(
-    rom: Predictor,
+    rom: EnvelopePolicy,
     n_single: int = 2000,
     n_batch: int = 100000,
     repeats: int = 5,

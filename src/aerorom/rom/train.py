@@ -40,7 +40,9 @@ from aerorom.rom.pirom import PIROM
 from aerorom.rom.query import envelope_of
 
 
-def _features(df: pd.DataFrame, physics: PhysicsBaseline, cfg: ModelConfig, names: list[str]):
+def _features(
+    df: pd.DataFrame, physics: PhysicsBaseline, cfg: ModelConfig, names: list[str]
+) -> tuple[np.ndarray, np.ndarray]:
     """(features, residual targets) of one split's rows, before standardisation."""
     a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
     cl_phys, cd_phys = physics.predict(a, c, r)
@@ -91,7 +93,9 @@ def fit_pirom(
     return rom, history
 
 
-def _checked(train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any):
+def _checked(
+    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any
+) -> tuple[pd.DataFrame, pd.DataFrame | None, ModelConfig]:
     """The tables without outliers (checked; an empty val is None) and the model config as a schema."""
     cfg = as_model_config(model_cfg)
     train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
@@ -170,8 +174,8 @@ _Task = tuple[pd.DataFrame, "pd.DataFrame | None", ModelConfig, list[int]]
 
 
 def _run_tasks(tasks: list[_Task], workers: int, desc: str, progress: bool) -> list[list[tuple[PIROM, pd.DataFrame]]]:
-    """:func:`_fit_seeds` of each task ``(train, val, cfg, seeds)``, in order; with ``workers`` > 1 in that many
-    processes, spawned (no worker inherits the parent's torch/OpenMP state), each training on one thread."""
+    """:func:`_fit_seeds` of each task, in order; with ``workers`` > 1 in that many spawned processes (no worker
+    inherits the parent's torch/OpenMP state)."""
     if workers == 1:
         return [_fit_seeds(*task, progress) for task in tasks]
     context = multiprocessing.get_context("spawn")
@@ -190,10 +194,8 @@ def _fit_members(
     progress: bool,
     stop_epochs: list[int] | None = None,
 ) -> tuple[list[PIROM], list[pd.DataFrame]]:
-    """One fit per seed on ``train_df``, the networks trained side by side (:func:`_train_members`); each member's
-    initial weights and mini-batch order come from its own seed, as if it were trained alone. The physics baseline,
-    scalers and envelope are the rows' own, shared. ``stop_epochs``: per member, the epoch to stop at (a refit for a
-    selected length)."""
+    """One fit per seed on ``train_df``, the networks trained side by side (:func:`_train_members`) from their own
+    seeds; the physics baseline, scalers and envelope are the rows' own, shared."""
     physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
         train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
     )
@@ -280,14 +282,13 @@ def _train_members(
     stop_epochs: list[int] | None = None,
 ) -> list[pd.DataFrame]:
     """Adam + cosine learning-rate decay on all members at once (:class:`StackedNetworks`, in ``cfg.dtype``), then
-    per member up to ``lbfgs_steps`` full-batch L-BFGS iterations in float64 from Adam's last state (ending early
-    once ``lbfgs_tolerance`` says it has converged). Keeps per member the state ``cfg.selection`` picks over both
-    phases (no validation or ``fixed``: the last one); each history's ``selected`` column marks it.
+    per member up to ``lbfgs_steps`` full-batch L-BFGS iterations (``cfg.lbfgs_dtype``, ending early once
+    ``lbfgs_tolerance`` says it has converged). Keeps per member the state ``cfg.selection`` picks over both phases
+    (no validation or ``fixed``: the last one); each history's ``selected`` column marks it. ``stop_epochs`` ends
+    each member early on the same schedule (a refit for a selected number of epochs).
 
-    A member's loss is its own rows' mean, and the members' losses are summed, so each member's gradient is its
-    own; Adam is element-wise, so each member follows the trajectory it would follow alone. Each member draws its
-    mini-batch order from its own generator. ``stop_epochs`` ends each member early on the same schedule (used to
-    refit for a selected number of epochs).
+    The members' losses are summed, so each member's gradient is its own; Adam is element-wise and each member
+    draws its mini-batch order from its own generator, so each follows the trajectory it would follow alone.
     """
     size, total = len(networks), cfg.epochs + cfg.lbfgs_steps
     lasts = [total if stop_epochs is None else max(1, min(e, total)) for e in stop_epochs or [total] * size]

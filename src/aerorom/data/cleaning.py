@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from aerorom.data.spec import DatasetConfig
+from aerorom.data.tables import POLAR_VALUES
 
 #: Why a row can be dropped, in the order the rules are applied (columns of cleaning_report.csv).
 DROP_REASONS = ["nan", "duplicate", "nonpositive_cd"]
@@ -34,8 +35,7 @@ def clean_polar(frame: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, int]]:
     solution at 0 deg.
     """
     counts = {}
-    values = ["alpha_deg", "cl", "cd", "cdp", "cm", "xtr_top", "xtr_bot"]
-    bad = frame[values].isna().any(axis=1) | ~np.isfinite(frame[values].to_numpy(float)).all(axis=1)
+    bad = frame[POLAR_VALUES].isna().any(axis=1) | ~np.isfinite(frame[POLAR_VALUES].to_numpy(float)).all(axis=1)
     counts["nan"] = int(bad.sum())
     frame = frame[~bad]
     dup = frame.duplicated(subset=["alpha_deg"], keep="first")

@@ -13,10 +13,10 @@ from aerorom.data import xfoil
 from aerorom.data.cleaning import DROP_REASONS, clean_polar, flag_outliers
 from aerorom.data.generate import MANIFEST_NAME, check_raw, file_digest, read_manifest
 from aerorom.data.naca import naca4_params
-from aerorom.data.polars import parse_polar
+from aerorom.data.polars import POLAR_COLUMNS, parse_polar
 from aerorom.data.spec import DatasetConfig, jobs
 from aerorom.data.splits import assign_splits
-from aerorom.data.tables import COLUMNS
+from aerorom.data.tables import COLUMNS, POLAR_VALUES
 from aerorom.io import write_csv
 
 
@@ -39,23 +39,9 @@ def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
     raw = parse_polar(job.out_path)
     check_raw(job, raw, hint="regenerate the raw data with `aerorom-data dataset.overwrite=true`")
     camber, camber_pos, thickness = naca4_params(job.airfoil)
-    return pd.DataFrame(
-        {
-            "airfoil": job.airfoil,
-            "camber": camber,
-            "camber_pos": camber_pos,
-            "thickness": thickness,
-            "re": float(job.re),
-            "ncrit": float(job.ncrit),
-            "alpha_deg": raw["alpha"],
-            "cl": raw["CL"],
-            "cd": raw["CD"],
-            "cdp": raw["CDp"],
-            "cm": raw["CM"],
-            "xtr_top": raw["Top_Xtr"],
-            "xtr_bot": raw["Bot_Xtr"],
-        }
-    )
+    section = {"airfoil": job.airfoil, "camber": camber, "camber_pos": camber_pos, "thickness": thickness}
+    values = {name: raw[column] for name, column in zip(POLAR_VALUES, POLAR_COLUMNS)}
+    return pd.DataFrame({**section, "re": float(job.re), "ncrit": float(job.ncrit), **values})
 
 
 def require_raw(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list:

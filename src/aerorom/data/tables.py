@@ -15,8 +15,9 @@ import numpy as np
 import pandas as pd
 
 #: Columns of the processed tables (the data contract).
-COLUMNS = ["airfoil", "camber", "camber_pos", "thickness", "re", "ncrit", "alpha_deg"]
-COLUMNS += ["cl", "cd", "cdp", "cm", "xtr_top", "xtr_bot", "outlier", "split"]
+#: The values XFOIL gives per angle (``polars.POLAR_COLUMNS`` in this schema's names).
+POLAR_VALUES = ["alpha_deg", "cl", "cd", "cdp", "cm", "xtr_top", "xtr_bot"]
+COLUMNS = ["airfoil", "camber", "camber_pos", "thickness", "re", "ncrit", *POLAR_VALUES, "outlier", "split"]
 #: What a section model is queried with, and what it answers.
 QUERY_COLUMNS = ("alpha_deg", "camber", "re")
 COEFFICIENT_COLUMNS = ("cl", "cd")

@@ -68,10 +68,10 @@ def breakdown(table: pd.DataFrame, by: str) -> pd.DataFrame:
 
 def _grid(rom, n_alpha: int, n_camber: int, n_re: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense (alpha, camber, Re) grid over the envelope (Re log-spaced), as broadcast 3-D arrays."""
-    env = rom.envelope
-    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, env[k])) for k in ("alpha_deg", "camber", "re"))
-    a, c, r = np.linspace(a0, a1, n_alpha), np.linspace(c0, c1, n_camber), np.geomspace(r0, r1, n_re)
-    aa, cc, rr = np.meshgrid(a, c, r, indexing="ij")
+    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, rom.envelope[k])) for k in ("alpha_deg", "camber", "re"))
+    aa, cc, rr = np.meshgrid(
+        np.linspace(a0, a1, n_alpha), np.linspace(c0, c1, n_camber), np.geomspace(r0, r1, n_re), indexing="ij"
+    )
     return aa, cc, rr
 
 

@@ -96,8 +96,7 @@ def speed_benchmark(
     rng = np.random.default_rng(0)
     env = rom.envelope
     ab, cb = rng.uniform(*env["alpha_deg"], n_batch), rng.uniform(*env["camber"], n_batch)
-    log_re_lo, log_re_hi = np.log(env["re"][0]), np.log(env["re"][1])
-    rb = np.exp(rng.uniform(log_re_lo, log_re_hi, n_batch))
+    rb = np.exp(rng.uniform(np.log(env["re"][0]), np.log(env["re"][1]), n_batch))
     batch, _ = _per_call_seconds(lambda: rom.predict(ab, cb, rb), 1, repeats)
     out = {
         "rom_query_us": single * 1e6,

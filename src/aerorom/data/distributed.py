@@ -94,26 +94,17 @@ def run_polars(
     if not jobs:
         return []
     n_local = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    results: list[xfoil.PolarResult] = []
-    failures: list[tuple[xfoil.PolarJob, xfoil.XfoilError]] = []
+
+    def finish(job: xfoil.PolarJob, value: tuple[xfoil.PolarResult, bytes]) -> xfoil.PolarResult:
+        remote, data = value
+        with atomic_path(job.out_path) as tmp:
+            Path(tmp).write_bytes(data)
+        return xfoil.PolarResult(job, dataclasses.replace(remote.run, path=job.out_path), remote.seconds)
+
     with (
         dask_client(address, n_local, timeout_s) as client,
         tqdm(total=len(jobs), desc="XFOIL polars (dask)", unit="polar", disable=not progress) as bar,
     ):
         # pure=False: a re-run of the same job is a new task, not a cached result of the scheduler's
-        futures = {client.submit(_run_on_worker, job, pure=False): i for i, job in enumerate(jobs)}
-        for future in as_completed(futures):
-            i = futures[future]
-            job = jobs[i]
-            try:
-                remote, data = future.result()
-            except xfoil.XfoilError as err:
-                failures.append((job, err))
-                bar.write(f"FAILED: {str(err).splitlines()[0]}")
-            else:
-                with atomic_path(job.out_path) as tmp:
-                    Path(tmp).write_bytes(data)
-                run = dataclasses.replace(remote.run, path=job.out_path)
-                results.append(xfoil.PolarResult(job, run, remote.seconds))
-            bar.update(1)
-    return xfoil.batch_outcome(jobs, results, failures)
+        futures = {client.submit(_run_on_worker, job, pure=False): job for job in jobs}
+        return xfoil.gather(jobs, futures, as_completed(futures), bar, finish)

@@ -32,7 +32,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from tqdm.auto import tqdm
 
@@ -479,28 +479,29 @@ def run_polars(jobs: Iterable[PolarJob], workers: int | None = None, progress: b
         return []
     fpe_shim()  # build once up front, not racily in every thread
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    results: list[PolarResult] = []
-    failures: list[tuple[PolarJob, XfoilError]] = []
     with (
         ThreadPoolExecutor(max_workers=workers) as pool,
         tqdm(total=len(jobs), desc="XFOIL polars", unit="polar", disable=not progress) as bar,
     ):
-        futures = {pool.submit(_timed_run, job): i for i, job in enumerate(jobs)}
-        for future in as_completed(futures):
-            i = futures[future]
-            try:
-                results.append(future.result())
-            except XfoilError as err:
-                failures.append((jobs[i], err))
-                bar.write(f"FAILED: {str(err).splitlines()[0]}")
-            bar.update(1)
-    return batch_outcome(jobs, results, failures)
+        futures = {pool.submit(_timed_run, job): job for job in jobs}
+        return gather(jobs, futures, as_completed(futures), bar)
 
 
-def batch_outcome(
-    jobs: list[PolarJob], results: list[PolarResult], failures: list[tuple[PolarJob, XfoilError]]
-) -> list[PolarResult]:
-    """The results in job order, or :class:`XfoilBatchError` if any job failed (the failures in job order)."""
+def gather(jobs: list[PolarJob], futures: dict, completed: Iterable, bar: Any, finish=None) -> list[PolarResult]:
+    """Every future's result as it completes (``finish(job, value)``, or the value itself), each failure noted on
+    ``bar``; then the results in job order, or :class:`XfoilBatchError` listing the failures in job order."""
+    results: list[PolarResult] = []
+    failures: list[tuple[PolarJob, XfoilError]] = []
+    for future in completed:
+        job = futures[future]
+        try:
+            value = future.result()
+        except XfoilError as err:
+            failures.append((job, err))
+            bar.write(f"FAILED: {str(err).splitlines()[0]}")
+        else:
+            results.append(value if finish is None else finish(job, value))
+        bar.update(1)
     position = {id(job): i for i, job in enumerate(jobs)}
     results.sort(key=lambda r: position[id(r.job)])
     failures.sort(key=lambda f: position[id(f[0])])

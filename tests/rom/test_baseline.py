@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -39,10 +41,10 @@ def test_attached_range_keeps_stall_out_of_the_slope():
 def test_predict_matches_scalar_path_and_round_trips():
     model = _fit(synthetic_polars())
     cl, cd = model.predict(np.array([3.0]), np.array([0.02]), np.array([6e5]))
-    cl_s, cd_s = model.predict_scalar(3.0, 0.02, 6e5)
+    cl_s, cd_s = model.predict_scalar_log(3.0, 0.02, math.log(6e5))
     assert cl_s == pytest.approx(cl[0], abs=1e-15) and cd_s == pytest.approx(cd[0], abs=1e-15)
     clone = PhysicsBaseline.from_dict(model.to_dict())
-    assert clone.predict_scalar(3.0, 0.02, 6e5) == (cl_s, cd_s)
+    assert clone.predict_scalar_log(3.0, 0.02, math.log(6e5)) == (cl_s, cd_s)
 
 
 @pytest.mark.parametrize("column", ["alpha_deg", "cl", "cd"])

@@ -290,5 +290,6 @@ def test_a_physics_only_model_and_ensemble_answer_their_baseline():
     for model in (rom, ensemble):
         assert model.network is None
         assert_close(model.predict(a, c, r), want, atol=1e-15)
-        assert model.predict(5.0, 0.02, 5e5) == pytest.approx(physics.predict_scalar(5.0, 0.02, 5e5), abs=1e-15)
+        scalar = physics.predict_scalar_log(5.0, 0.02, math.log(5e5))
+        assert model.predict(5.0, 0.02, 5e5) == pytest.approx(scalar, abs=1e-15)
     assert not math.isnan(rom.predict(5.0, 0.02, 5e5)[0])

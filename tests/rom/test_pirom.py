@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 
 import numpy as np
 import pandas as pd
@@ -133,7 +134,7 @@ def test_physics_only_model_round_trip(data, tmp_path):
     assert model.network is None
     model.save(tmp_path / "p")
     loaded = PIROM.load(tmp_path / "p")
-    assert loaded.predict(3.0, 0.02, 6e5) == model.physics.predict_scalar(3.0, 0.02, 6e5)
+    assert loaded.predict(3.0, 0.02, 6e5) == model.physics.predict_scalar_log(3.0, 0.02, math.log(6e5))
 
 
 @pytest.mark.slow

@@ -84,10 +84,6 @@ class XfoilBatchError(XfoilError):
 # Environment: the executable and the FPE shim
 
 
-def cache_dir() -> Path:
-    return Path(os.environ.get("AEROROM_CACHE") or Path.home() / ".cache" / "aerorom")
-
-
 def xfoil_executable() -> str:
     """The XFOIL binary to run: ``$AEROROM_XFOIL`` or ``xfoil`` on PATH."""
     configured = os.environ.get("AEROROM_XFOIL")
@@ -105,7 +101,7 @@ def fpe_shim() -> Path:
     """Path of the compiled no-FPE-trap shim, building it on first use (atomically, keyed by the source hash)."""
     source = resources.files("aerorom.data").joinpath("_native/nofpe.c").read_bytes()
     digest = hashlib.sha256(source).hexdigest()[:12]
-    target = cache_dir() / f"nofpe-{digest}.so"
+    target = Path(os.environ.get("AEROROM_CACHE") or Path.home() / ".cache" / "aerorom") / f"nofpe-{digest}.so"
     with _shim_lock:
         if target.exists():
             return target

@@ -80,13 +80,9 @@ class PhysicsBaseline:
         cl = _lift(params, alpha_deg, camber)
         return cl, g0 + g1 * camber + g2 * np.log(re) + (k0 + k1 * camber) * np.square(cl)
 
-    def predict_scalar(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        """Same as ``predict`` on Python floats, without NumPy call overhead (the control loop's path)."""
-        return self.predict_scalar_log(alpha_deg, camber, math.log(re))
-
     def predict_scalar_log(self, alpha_deg: float, camber: float, log_re: float) -> tuple[float, float]:
-        """``predict_scalar`` given ln(Re) instead of Re [-], for a caller that needs ln Re itself (one logarithm,
-        not two)."""
+        """``predict`` on Python floats, without NumPy call overhead (the control loop's path), given ln(Re): its
+        caller needs ln Re itself (one logarithm, not two)."""
         a0, a1, b0, b1, g0, g1, g2, k0, k1 = self.params or self._fitted()  # no call when fitted: the hot path
         cl = (a0 + a1 * camber) * (alpha_deg * _DEG - (b0 + b1 * camber))
         return cl, g0 + g1 * camber + g2 * log_re + (k0 + k1 * camber) * cl * cl

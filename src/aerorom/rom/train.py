@@ -152,8 +152,7 @@ def fit_ensemble(
         tasks.append((rows, None if held_out else val_df, member_cfg, seeds[i : i + STACKED_MEMBERS]))
     workers = max(1, min(cfg.ensemble_workers or (os.cpu_count() or 1), len(tasks)))
     results = _run_tasks(tasks, workers, f"train {cfg.name} members", progress)
-    fits = [fit for group in results[held_out:] for fit in group]
-    members = [rom for rom, _ in fits]
+    members = [rom for group in results[held_out:] for rom, _ in group]
     for member in members:  # its saved config says what it was trained on
         member.config["refit_with_val"] = cfg.refit_with_val
     ensemble = PIROMEnsemble(members, seeds)

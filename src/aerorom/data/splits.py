@@ -58,7 +58,10 @@ def assign_splits(table: pd.DataFrame, spec: DatasetConfig, seed: int) -> pd.Ser
 
 def _held_out(table: pd.DataFrame, res: list[float], cambers: list[float]) -> pd.Series:
     """Rows whose Re is in ``res`` OR whose camber is in ``cambers`` (membership up to float rounding)."""
-    return _in(table["re"], res) | _in(table["camber"], cambers)
+    held = _in(table["re"], res)
+    if cambers:
+        held |= _in(table["camber"], cambers)
+    return held
 
 
 def _in(values: pd.Series, wanted: list[float]) -> pd.Series:

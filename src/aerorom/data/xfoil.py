@@ -187,11 +187,8 @@ def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
 def setup_commands(
     airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER, load: bool | None = None
 ) -> list[str]:
-    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar.pol``.
-
-    Plain NACA codes use XFOIL's ``NACA`` command; other labels ``LOAD`` the coordinate file ``foil.dat`` (written
-    into XFOIL's working directory, see :func:`coordinate_file`, which also explains ``load``) and repanel it with
-    ``PANE`` as ``NACA`` does.
+    """XFOIL keystrokes before the sweep: graphics off, the geometry (``NACA`` command, or ``LOAD`` of the
+    :func:`coordinate_file` ``foil.dat`` and ``PANE`` as ``NACA`` does), viscous at ``re``, the polar to ``polar.pol``.
     """
     label = _airfoil_label(airfoil)
     loads = coordinate_file(label, load) is not None
@@ -331,14 +328,11 @@ def run_polar_detailed(
     stop_after: int = DEFAULT_STOP_AFTER,
     load: bool | None = None,
 ) -> PolarRun:
-    """Run one XFOIL polar: sweep up from 0 deg, re-initialise, sweep down; return per-angle details.
+    """Run one XFOIL polar (the session of the module doc); return per-angle details.
 
-    XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``;
-    the file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are simply
-    absent from the file, as XFOIL writes it. After ``stop_after`` consecutive failures a branch is abandoned
-    (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations). ``load``
-    chooses between XFOIL's ``NACA`` command and LOADed coordinates (default: the command for plain codes, see
-    :func:`coordinate_file`).
+    XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``; the
+    file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are absent from it. A
+    branch ends after ``stop_after`` consecutive failures. ``load``: see :func:`coordinate_file`.
     """
     positive = all(v > 0 for v in (re, ncrit, timeout_s, iter, stop_after))
     if not (positive and math.isfinite(re) and math.isfinite(ncrit)):

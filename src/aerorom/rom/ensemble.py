@@ -56,8 +56,10 @@ class PIROMEnsemble(ResidualModel):
         return str(self.config.get("name", "ensemble"))
 
     # ---------------------------------------------------------------------------------------------- persistence
-    def manifest(self) -> dict:
-        return {
+    def save(self, directory: str | os.PathLike) -> Path:
+        """Write the folder (members + manifest) as one unit: built beside ``directory``, then swapped in."""
+        directory = Path(directory)
+        manifest = {
             "format_version": ENSEMBLE_FORMAT_VERSION,
             "kind": "pirom_ensemble",
             "name": self.name,
@@ -66,12 +68,7 @@ class PIROMEnsemble(ResidualModel):
             "envelope": {k: list(v) for k, v in self.envelope.items()},
             "metrics": self.metrics,
         }
-
-    def save(self, directory: str | os.PathLike) -> Path:
-        """Write the folder (members + manifest) as one unit: built beside ``directory``, then swapped in."""
-        directory = Path(directory)
         with io.atomic_folder(directory) as work:
-            manifest = self.manifest()
             digests = []
             for folder, member in zip(manifest["members"], self.members):
                 member.save(work / folder)
@@ -86,7 +83,7 @@ class PIROMEnsemble(ResidualModel):
         the folder (see ``pirom.read_folder``); a FileNotFoundError or ValueError names the file at fault."""
         directory = Path(directory)
         path = directory / MANIFEST_FILE
-        if not (directory / MANIFEST_FILE).is_file():
+        if not path.is_file():
             raise FileNotFoundError(f"ensemble manifest missing: {path}")
         folders = _members(path, read_folder(directory, {"": (MANIFEST_FILE,)})[MANIFEST_FILE])
         # the manifest again with every member's files, all from one version of the folder: the digests it records

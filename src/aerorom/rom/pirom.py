@@ -87,17 +87,6 @@ class PIROM(ResidualModel):
         return str(self.config.get("name", "pirom"))
 
     # ---------------------------------------------------------------------------------------------- persistence
-    def meta(self) -> dict:
-        return {
-            "format_version": FORMAT_VERSION,
-            "config": self.config,
-            "physics": self.physics.to_dict(),
-            "scalers": self.scalers,
-            "envelope": {k: list(v) for k, v in self.envelope.items()},
-            "metrics": self.metrics,
-            "has_network": self.state is not None,
-        }
-
     def save(self, directory: str | os.PathLike) -> Path:
         """Write the model folder (``weights.npz`` + ``meta.json``) as one unit.
 
@@ -107,9 +96,19 @@ class PIROM(ResidualModel):
         """
         directory = Path(directory)
         weights = npz_bytes(self.state or {})
+        meta = {
+            "format_version": FORMAT_VERSION,
+            "config": self.config,
+            "physics": self.physics.to_dict(),
+            "scalers": self.scalers,
+            "envelope": {k: list(v) for k, v in self.envelope.items()},
+            "metrics": self.metrics,
+            "has_network": self.state is not None,
+            "state_sha256": hashlib.sha256(weights).hexdigest(),
+        }
         with io.atomic_folder(directory) as work:
             (work / STATE_FILE).write_bytes(weights)
-            io.write_json(work / META_FILE, {**self.meta(), "state_sha256": hashlib.sha256(weights).hexdigest()})
+            io.write_json(work / META_FILE, meta)
         return directory
 
     @classmethod
@@ -228,9 +227,9 @@ def read_folder(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str,
     """The bytes of the ``files`` of a model folder, all read from one version of it.
 
     ``files`` maps a sub-folder (``""`` for ``directory`` itself) to the names to read there; the result is keyed
-    by each file's path relative to ``directory``. The folder is opened once and every
-    file read relative to that open folder, so a concurrent save (which swaps in a new folder) cannot mix two
-    versions; if the old version's files are deleted while they are read, the read starts again on the new one.
+    by each file's path relative to ``directory``. Every file is read relative to the folder opened once, so a
+    concurrent save (which swaps in a new folder) cannot mix two versions; if the old version's files are deleted
+    while they are read, the read starts again on the new one.
     """
     for attempt in range(READ_ATTEMPTS):
         try:

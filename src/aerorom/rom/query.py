@@ -196,9 +196,8 @@ class EnvelopePolicy:
 
     Subclasses set :attr:`envelope` through :meth:`_set_envelope` and implement ``_predict_valid(a, c, r)`` (Python
     floats already checked plausible -> (cl, cd) floats) and ``_predict_checked(a, c, r)`` (checked, broadcast
-    arrays -> (cl, cd) arrays of their shape). :attr:`outside`
-    is the default policy of :meth:`predict`; :attr:`outside_count` counts the queries answered outside the
-    envelope (clipped, NaN or extrapolated) since the model was built or the count was reset.
+    arrays -> (cl, cd) arrays of their shape). :attr:`outside` is the default policy of :meth:`predict`;
+    :attr:`outside_count` counts the queries answered outside the envelope (clipped, NaN or extrapolated).
     """
 
     envelope: Envelope

@@ -55,7 +55,6 @@ class PIROMEnsemble(ResidualModel):
     def name(self) -> str:
         return str(self.config.get("name", "ensemble"))
 
-    # ---------------------------------------------------------------------------------------------- persistence
     def save(self, directory: str | os.PathLike) -> Path:
         """Write the folder (members + manifest) as one unit: built beside ``directory``, then swapped in."""
         directory = Path(directory)

@@ -114,15 +114,8 @@ def data_floor(model: Any, test: pd.DataFrame, seen: pd.DataFrame) -> dict[str, 
     common = table.dropna(subset=[f"{n}_{q}" for n in STENCILS for q in ("cl", "cd")])
     result = floor_table(common)
     # the bands' cubic error weighted by their points, over the points, over the scatter's share of it
-    per_band = result.index != "all"
-    scatter = {
-        q: float(
-            (result.loc[per_band, f"cubic_{q}"] * result.loc[per_band, "n"]).sum()
-            / result.loc["all", "n"]
-            / CUBIC_SCATTER_FACTOR
-        )
-        for q in ("cl", "cd")
-    }
+    bands, n_all = result[result.index != "all"], result.loc["all", "n"]
+    scatter = {q: float((bands[f"cubic_{q}"] * bands["n"]).sum() / n_all / CUBIC_SCATTER_FACTOR) for q in ("cl", "cd")}
     return {
         "points": int(len(common)),
         "points_one_axis": int(len(table)),

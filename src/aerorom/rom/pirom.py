@@ -86,7 +86,6 @@ class PIROM(ResidualModel):
     def name(self) -> str:
         return str(self.config.get("name", "pirom"))
 
-    # ---------------------------------------------------------------------------------------------- persistence
     def save(self, directory: str | os.PathLike) -> Path:
         """Write the model folder (``weights.npz`` + ``meta.json``) as one unit.
 

@@ -72,12 +72,9 @@ def predict_torch(network: ResidualNetwork, rom: PIROM, alpha_deg, camber, re) -
 
 
 def build_network(cfg: ModelConfig) -> ResidualNetwork:
-    lift_cols, drag_cols, re_col = branch_columns(
-        feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys), cfg.re_coupling, cfg.lift_cl_phys, cfg.lift_input
-    )
-    return ResidualNetwork(
-        lift_cols, drag_cols, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers, re_col
-    ).double()
+    names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
+    lift, drag, re_col = branch_columns(names, cfg.re_coupling, cfg.lift_cl_phys, cfg.lift_input)
+    return ResidualNetwork(lift, drag, cfg.width, cfg.depth, cfg.activation, cfg.linear_layers, re_col).double()
 
 
 def fit_pirom(

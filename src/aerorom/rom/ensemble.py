@@ -58,18 +58,19 @@ class PIROMEnsemble(ResidualModel):
     def save(self, directory: str | os.PathLike) -> Path:
         """Write the folder (members + manifest) as one unit: built beside ``directory``, then swapped in."""
         directory = Path(directory)
-        manifest = {
+        folders = [f"member_{i:02d}" for i in range(len(self.members))]
+        manifest: dict = {
             "format_version": ENSEMBLE_FORMAT_VERSION,
             "kind": "pirom_ensemble",
             "name": self.name,
-            "members": [f"member_{i:02d}" for i in range(len(self.members))],
+            "members": folders,
             "seeds": self.seeds,
             "envelope": {k: list(v) for k, v in self.envelope.items()},
             "metrics": self.metrics,
         }
         with io.atomic_folder(directory) as work:
             digests = []
-            for folder, member in zip(manifest["members"], self.members):
+            for folder, member in zip(folders, self.members):
                 member.save(work / folder)
                 digests.append(json.loads((work / folder / META_FILE).read_text())["state_sha256"])
             manifest["state_sha256"] = digests

@@ -96,11 +96,8 @@ def naca4_coordinates(camber: float, camber_pos: float, thickness: float, nside:
     an = _SPACING_EXPONENT
     x = 1.0 - (an + 1) * f * (1 - f) ** an - (1 - f) ** (an + 1)
     x[-1] = 1.0
-    yt = (
-        (0.29690 * np.sqrt(x) - 0.12600 * x - 0.35160 * x**2 + 0.28430 * x**3 + _TE_COEFFICIENT * x**4)
-        * thickness
-        / 0.20
-    )
+    poly = 0.29690 * np.sqrt(x) - 0.12600 * x - 0.35160 * x**2 + 0.28430 * x**3 + _TE_COEFFICIENT * x**4
+    yt = poly * thickness / 0.20
     if camber > 0:
         m, p = camber, camber_pos
         yc = np.where(x < p, m / p**2 * (2 * p * x - x**2), m / (1 - p) ** 2 * ((1 - 2 * p) + 2 * p * x - x**2))

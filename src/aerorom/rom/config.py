@@ -40,7 +40,7 @@ class ModelConfig:
     # The L-BFGS phase ends early once the objective fell by less than this (relative) over the last `eval_every`
     # iterations: converged, further steps only chase the post-stall scatter. 0 = always run all `lbfgs_steps`.
     lbfgs_tolerance: float = 0.0
-    # Floating-point type of the Adam phase ("float64" or "float32"; L-BFGS and the saved weights are float64).
+    # Floating-point type of the Adam phase ("float64" or "float32"; the saved weights are float64).
     # Adam's steps are noisier than float32's rounding, and a float32 step costs about half a float64 one.
     dtype: str = "float64"
     lbfgs_dtype: str = "float64"  # the same for the L-BFGS phase

@@ -94,7 +94,9 @@ def generate(spec: DatasetConfig, raw_dir: str | os.PathLike, progress: bool = T
         if orphan.name not in wanted:
             print(f"removing {orphan}: not a polar of dataset '{spec.name}' any more")
             orphan.unlink()
-    write_manifest(raw_dir, [j for j in todo if j.out_path.exists()])
+    done = [j for j in todo if j.out_path.exists()]  # their XFOIL input and file digests, as the files are now
+    entries = {j.out_path.name: {"input": xfoil.input_digest(j), "output": file_digest(j.out_path)} for j in done}
+    write_json(raw_dir / MANIFEST_NAME, entries)
     return GenerateResult(paths=[j.out_path for j in todo], results=results, failures=failures)
 
 
@@ -116,12 +118,6 @@ def file_digest(path: str | os.PathLike) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
-
-
-def write_manifest(raw_dir: Path, done: list[xfoil.PolarJob]) -> Path:
-    """Record the XFOIL input and the file digest of each polar of ``done`` (files as they are now)."""
-    entries = {j.out_path.name: {"input": xfoil.input_digest(j), "output": file_digest(j.out_path)} for j in done}
-    return write_json(raw_dir / MANIFEST_NAME, entries)
 
 
 def read_manifest(raw_dir: str | os.PathLike) -> dict[str, dict[str, str]]:

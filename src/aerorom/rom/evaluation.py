@@ -97,14 +97,12 @@ REFINE_RATIO_BOUND = 0.75
 _CHUNK = 40000
 
 
-def _predict_cl(rom, aa: np.ndarray, cc: np.ndarray, rr: np.ndarray) -> np.ndarray:
+def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
+    """Largest |CL change| along ``axis`` of the envelope grid of ``sizes`` (predicted in chunks of ``_CHUNK``)."""
+    aa, cc, rr = _grid(rom, *sizes)
     flat = [x.ravel() for x in (aa, cc, rr)]
     parts = [rom.predict(*(x[i : i + _CHUNK] for x in flat))[0] for i in range(0, flat[0].size, _CHUNK)]
-    return np.concatenate(parts).reshape(aa.shape)
-
-
-def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
-    return float(np.abs(np.diff(_predict_cl(rom, *_grid(rom, *sizes)), axis=axis)).max())
+    return float(np.abs(np.diff(np.concatenate(parts).reshape(aa.shape), axis=axis)).max())
 
 
 def lift_continuity(

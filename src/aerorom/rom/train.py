@@ -231,12 +231,6 @@ def one_torch_thread() -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-def _minimum_check(val_loss: np.ndarray, cfg: ModelConfig) -> int:
-    """Index of the lowest check of the curve ``cfg.selection`` reads (raw, or smoothed as in :func:`select_check`)."""
-    curve = val_loss if cfg.selection == "best" else _smoothed(val_loss, cfg.selection_window)
-    return int(np.nanargmin(curve))
-
-
 def _smoothed(val_loss: np.ndarray, window: int) -> np.ndarray:
     """Trailing mean over ``window`` checks (fewer at the start)."""
     kernel = np.ones(window)
@@ -306,8 +300,10 @@ def _train_members(
     def record(e: int, epoch: int, lr: float, train_loss: float, val_loss: float) -> None:
         rows[e].append({"epoch": epoch, "lr": lr, "train_loss": train_loss, "val_loss": val_loss})
         if keep_all and cfg.patience and epoch < lasts[e]:
-            curve = np.array([row["val_loss"] for row in rows[e]])
-            if epoch - rows[e][_minimum_check(curve, cfg)]["epoch"] >= cfg.patience:
+            curve = np.array([row["val_loss"] for row in rows[e]])  # the curve the selection reads: raw or smoothed
+            if cfg.selection != "best":
+                curve = _smoothed(curve, cfg.selection_window)
+            if epoch - rows[e][int(np.nanargmin(curve))]["epoch"] >= cfg.patience:
                 lasts[e] = epoch  # stalled: the selection sees the curve up to here
         if keep_all or epoch == lasts[e]:
             states[e].append(copy.deepcopy(networks[e].state_dict()))

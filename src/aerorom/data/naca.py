@@ -17,7 +17,6 @@ import re as _re
 
 import numpy as np
 
-_NACA4 = _re.compile(r"^\s*NACA\s*(\d)(\d)(\d\d)\s*$", _re.IGNORECASE)
 # NACA1.5412 -> ("1.5", "4", "12"); the camber digit may carry decimals, position and thickness may not
 _SECTION = _re.compile(r"^\s*NACA\s*(\d(?:\.\d+)?)(\d)(\d\d)\s*$", _re.IGNORECASE)
 _CAMBER_DECIMALS = 4  # camber in percent is written with at most this many decimals (0.0001 % of chord)
@@ -26,11 +25,6 @@ _CAMBER_DECIMALS = 4  # camber in percent is written with at most this many deci
 NSIDE = 123
 _SPACING_EXPONENT = 1.5
 _TE_COEFFICIENT = -0.1015  # the original open-trailing-edge NACA thickness polynomial, as in XFOIL
-
-
-def is_plain_code(label: str) -> bool:
-    """True for an integer 4-digit code (``NACA2412``) that XFOIL's own ``NACA`` command can build."""
-    return bool(_NACA4.match(label))
 
 
 def naca4_params(code: str) -> tuple[float, float, float]:
@@ -102,11 +96,8 @@ def naca4_coordinates(camber: float, camber_pos: float, thickness: float, nside:
     an = _SPACING_EXPONENT
     x = 1.0 - (an + 1) * f * (1 - f) ** an - (1 - f) ** (an + 1)
     x[-1] = 1.0
-    yt = (
-        (0.29690 * np.sqrt(x) - 0.12600 * x - 0.35160 * x**2 + 0.28430 * x**3 + _TE_COEFFICIENT * x**4)
-        * thickness
-        / 0.20
-    )
+    poly = 0.29690 * np.sqrt(x) - 0.12600 * x - 0.35160 * x**2 + 0.28430 * x**3 + _TE_COEFFICIENT * x**4
+    yt = poly * thickness / 0.20
     if camber > 0:
         m, p = camber, camber_pos
         yc = np.where(x < p, m / p**2 * (2 * p * x - x**2), m / (1 - p) ** 2 * ((1 - 2 * p) + 2 * p * x - x**2))

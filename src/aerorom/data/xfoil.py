@@ -32,7 +32,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from tqdm.auto import tqdm
 
@@ -84,10 +84,6 @@ class XfoilBatchError(XfoilError):
 # Environment: the executable and the FPE shim
 
 
-def cache_dir() -> Path:
-    return Path(os.environ.get("AEROROM_CACHE") or Path.home() / ".cache" / "aerorom")
-
-
 def xfoil_executable() -> str:
     """The XFOIL binary to run: ``$AEROROM_XFOIL`` or ``xfoil`` on PATH."""
     configured = os.environ.get("AEROROM_XFOIL")
@@ -105,7 +101,7 @@ def fpe_shim() -> Path:
     """Path of the compiled no-FPE-trap shim, building it on first use (atomically, keyed by the source hash)."""
     source = resources.files("aerorom.data").joinpath("_native/nofpe.c").read_bytes()
     digest = hashlib.sha256(source).hexdigest()[:12]
-    target = cache_dir() / f"nofpe-{digest}.so"
+    target = Path(os.environ.get("AEROROM_CACHE") or Path.home() / ".cache" / "aerorom") / f"nofpe-{digest}.so"
     with _shim_lock:
         if target.exists():
             return target
@@ -121,9 +117,7 @@ def fpe_shim() -> Path:
             src.write_bytes(source)
             with atomic_path(target) as tmp:
                 proc = subprocess.run(
-                    [compiler, "-shared", "-fPIC", "-O2", "-o", str(tmp), str(src)],
-                    capture_output=True,
-                    text=True,
+                    [compiler, "-shared", "-fPIC", "-O2", "-o", str(tmp), str(src)], capture_output=True, text=True
                 )
                 if proc.returncode != 0:
                     raise XfoilSetupError(
@@ -191,37 +185,17 @@ def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
 
 
 def setup_commands(
-    airfoil: str,
-    re: float,
-    ncrit: float = 9.0,
-    iter: int = DEFAULT_ITER,
-    polar_name: str = _POLAR_NAME,
-    load: bool | None = None,
+    airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER, load: bool | None = None
 ) -> list[str]:
-    """XFOIL keystrokes before the sweep: graphics off, viscous at ``re``, accumulate the polar to ``polar_name``.
-
-    Plain NACA codes use XFOIL's ``NACA`` command; other labels ``LOAD`` the coordinate file ``foil.dat`` (written
-    into XFOIL's working directory, see :func:`coordinate_file`, which also explains ``load``) and repanel it with
-    ``PANE`` as ``NACA`` does.
+    """XFOIL keystrokes before the sweep: graphics off, the geometry (``NACA`` command, or ``LOAD`` of the
+    :func:`coordinate_file` ``foil.dat`` and ``PANE`` as ``NACA`` does), viscous at ``re``, the polar to ``polar.pol``.
     """
     label = _airfoil_label(airfoil)
     loads = coordinate_file(label, load) is not None
     geometry = [f"LOAD {_COORD_NAME}", "PANE"] if loads else [f"NACA {label[4:]}"]
-    return [
-        "PLOP",
-        "G F",
-        "",  # no graphics window
-        *geometry,
-        "OPER",
-        "VPAR",
-        f"N {ncrit:g}",
-        "",  # transition amplification factor
-        f"VISC {re:.6g}",
-        f"ITER {int(iter)}",
-        "PACC",
-        polar_name,
-        "",  # polar file, no dump file
-    ]
+    # the empty lines leave a menu: PLOP (no graphics window), VPAR (after Ncrit), PACC (no dump file)
+    commands = ["PLOP", "G F", "", *geometry, "OPER", "VPAR", f"N {ncrit:g}", ""]
+    return commands + [f"VISC {re:.6g}", f"ITER {int(iter)}", "PACC", _POLAR_NAME, ""]
 
 
 _PROMPT = _re.compile(rb"[A-Za-z]>[ \t]*$")  # every XFOIL prompt ends like ".OPERva   c>  ", then XFOIL blocks on stdin
@@ -298,9 +272,9 @@ class _Session:
         return self.output.decode(errors="replace")
 
 
-def _tail(text: str, n: int = 12) -> str:
-    lines = [ln.rstrip() for ln in text.splitlines() if ln.strip()]
-    return "\n".join("    " + ln for ln in lines[-n:]) or "    (no output)"
+def _last_output(session: _Session, n: int = 12) -> str:
+    lines = [ln.rstrip() for ln in session.text().splitlines() if ln.strip()]
+    return "\nlast output:\n" + ("\n".join("    " + ln for ln in lines[-n:]) or "    (no output)")
 
 
 def _exit_description(returncode: int) -> str:
@@ -337,22 +311,10 @@ class PolarRun:
     skipped: tuple[float, ...]  # not attempted: their branch had stalled (``stop_after`` failures in a row)
 
 
-def run_polar(
-    airfoil: str,
-    re: float,
-    alphas: Sequence[float],
-    ncrit: float = 9.0,
-    out_path: str | os.PathLike | None = None,
-    timeout_s: float = DEFAULT_TIMEOUT_S,
-    iter: int = DEFAULT_ITER,
-    stop_after: int = DEFAULT_STOP_AFTER,
-    load: bool | None = None,
-) -> Path:
-    """Run one XFOIL polar and move its polar file to ``out_path`` (default: canonical name in the cwd).
-
-    See :func:`run_polar_detailed` (which also reports per-angle timing and convergence).
-    """
-    return run_polar_detailed(airfoil, re, alphas, ncrit, out_path, timeout_s, iter, stop_after, load).path
+def run_polar(airfoil: str, re: float, alphas: Sequence[float], *args, **kwargs) -> Path:
+    """:func:`run_polar_detailed` (same arguments), returning only the polar file (default: canonical name in the
+    cwd)."""
+    return run_polar_detailed(airfoil, re, alphas, *args, **kwargs).path
 
 
 def run_polar_detailed(
@@ -366,24 +328,14 @@ def run_polar_detailed(
     stop_after: int = DEFAULT_STOP_AFTER,
     load: bool | None = None,
 ) -> PolarRun:
-    """Run one XFOIL polar: sweep up from 0 deg, re-initialise, sweep down; return per-angle details.
+    """Run one XFOIL polar (the session of the module doc); return per-angle details.
 
-    XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``;
-    the file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are simply
-    absent from the file, as XFOIL writes it. After ``stop_after`` consecutive failures a branch is abandoned
-    (past stall XFOIL rarely recovers, and each failed angle costs the full ``iter`` iterations). ``load``
-    chooses between XFOIL's ``NACA`` command and LOADed coordinates (default: the command for plain codes, see
-    :func:`coordinate_file`).
+    XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``; the
+    file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are absent from it. A
+    branch ends after ``stop_after`` consecutive failures. ``load``: see :func:`coordinate_file`.
     """
-    if not (
-        math.isfinite(re)
-        and re > 0
-        and math.isfinite(ncrit)
-        and ncrit > 0
-        and timeout_s > 0
-        and iter > 0
-        and stop_after > 0
-    ):
+    positive = all(v > 0 for v in (re, ncrit, timeout_s, iter, stop_after))
+    if not (positive and math.isfinite(re) and math.isfinite(ncrit)):
         raise ValueError(
             f"bad XFOIL settings for {airfoil}: re={re}, ncrit={ncrit}, timeout_s={timeout_s}, "
             f"iter={iter}, stop_after={stop_after} must be finite and > 0"
@@ -434,14 +386,12 @@ def run_polar_detailed(
         except subprocess.TimeoutExpired:
             _kill(session.proc)
             raise XfoilTimeout(
-                f"XFOIL timed out after {timeout_s:g} s on {what} and was killed\nlast output:\n{_tail(session.text())}"
+                f"XFOIL timed out after {timeout_s:g} s on {what} and was killed{_last_output(session)}"
             ) from None
         except _Ended:
             returncode = session.proc.wait()
-            raise XfoilCrash(
-                f"XFOIL ended before finishing the polar on {what} ({_exit_description(returncode)})\n"
-                f"last output:\n{_tail(session.text())}"
-            ) from None
+            ended = f"XFOIL ended before finishing the polar on {what} ({_exit_description(returncode)})"
+            raise XfoilCrash(ended + _last_output(session)) from None
         except BaseException:  # e.g. Ctrl-C: XFOIL runs in its own session and would outlive us
             _kill(session.proc)
             raise
@@ -449,14 +399,10 @@ def run_polar_detailed(
             for stream in (session.stdin, session.stdout):
                 stream.close()
         if returncode != 0:
-            raise XfoilCrash(
-                f"XFOIL crashed on {what} ({_exit_description(returncode)})\nlast output:\n{_tail(session.text())}"
-            )
+            raise XfoilCrash(f"XFOIL crashed on {what} ({_exit_description(returncode)}){_last_output(session)}")
         written = Path(work) / _POLAR_NAME
         if not written.exists():
-            raise XfoilCrash(
-                f"XFOIL exited normally on {what} but wrote no polar file\nlast output:\n{_tail(session.text())}"
-            )
+            raise XfoilCrash(f"XFOIL exited normally on {what} but wrote no polar file{_last_output(session)}")
         with atomic_path(out) as tmp:
             shutil.copyfile(written, tmp)
     return PolarRun(out, times, tuple(failed), tuple(skipped))
@@ -523,21 +469,29 @@ def run_polars(jobs: Iterable[PolarJob], workers: int | None = None, progress: b
         return []
     fpe_shim()  # build once up front, not racily in every thread
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    results: list[PolarResult] = []
-    failures: list[tuple[PolarJob, XfoilError]] = []
     with (
         ThreadPoolExecutor(max_workers=workers) as pool,
         tqdm(total=len(jobs), desc="XFOIL polars", unit="polar", disable=not progress) as bar,
     ):
-        futures = {pool.submit(_timed_run, job): i for i, job in enumerate(jobs)}
-        for future in as_completed(futures):
-            i = futures[future]
-            try:
-                results.append(future.result())
-            except XfoilError as err:
-                failures.append((jobs[i], err))
-                bar.write(f"FAILED: {str(err).splitlines()[0]}")
-            bar.update(1)
+        futures = {pool.submit(_timed_run, job): job for job in jobs}
+        return gather(jobs, futures, as_completed(futures), bar)
+
+
+def gather(jobs: list[PolarJob], futures: dict, completed: Iterable, bar: Any, finish=None) -> list[PolarResult]:
+    """Every future's result as it completes (``finish(job, value)``, or the value itself), each failure noted on
+    ``bar``; then the results in job order, or :class:`XfoilBatchError` listing the failures in job order."""
+    results: list[PolarResult] = []
+    failures: list[tuple[PolarJob, XfoilError]] = []
+    for future in completed:
+        job = futures[future]
+        try:
+            value = future.result()
+        except XfoilError as err:
+            failures.append((job, err))
+            bar.write(f"FAILED: {str(err).splitlines()[0]}")
+        else:
+            results.append(value if finish is None else finish(job, value))
+        bar.update(1)
     position = {id(job): i for i, job in enumerate(jobs)}
     results.sort(key=lambda r: position[id(r.job)])
     failures.sort(key=lambda f: position[id(f[0])])

@@ -68,10 +68,10 @@ def breakdown(table: pd.DataFrame, by: str) -> pd.DataFrame:
 
 def _grid(rom, n_alpha: int, n_camber: int, n_re: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense (alpha, camber, Re) grid over the envelope (Re log-spaced), as broadcast 3-D arrays."""
-    env = rom.envelope
-    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, env[k])) for k in ("alpha_deg", "camber", "re"))
-    a, c, r = np.linspace(a0, a1, n_alpha), np.linspace(c0, c1, n_camber), np.geomspace(r0, r1, n_re)
-    aa, cc, rr = np.meshgrid(a, c, r, indexing="ij")
+    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, rom.envelope[k])) for k in ("alpha_deg", "camber", "re"))
+    aa, cc, rr = np.meshgrid(
+        np.linspace(a0, a1, n_alpha), np.linspace(c0, c1, n_camber), np.geomspace(r0, r1, n_re), indexing="ij"
+    )
     return aa, cc, rr
 
 
@@ -97,26 +97,12 @@ REFINE_RATIO_BOUND = 0.75
 _CHUNK = 40000
 
 
-def continuity_steps(envelope) -> dict[str, float]:
-    """The check's base grid steps over ``envelope``: alpha [deg] and camber [-] as differences, Re as a ratio
-    (the grid is log-spaced in Re)."""
-    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, envelope[k])) for k in ("alpha_deg", "camber", "re"))
-    n = CONTINUITY_GRID
-    return {
-        "alpha_deg": (a1 - a0) / (n["alpha_deg"] - 1),
-        "camber": (c1 - c0) / (n["camber"] - 1),
-        "re": (r1 / r0) ** (1.0 / (n["re"] - 1)),
-    }
-
-
-def _predict_cl(rom, aa: np.ndarray, cc: np.ndarray, rr: np.ndarray) -> np.ndarray:
+def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
+    """Largest |CL change| along ``axis`` of the envelope grid of ``sizes`` (predicted in chunks of ``_CHUNK``)."""
+    aa, cc, rr = _grid(rom, *sizes)
     flat = [x.ravel() for x in (aa, cc, rr)]
     parts = [rom.predict(*(x[i : i + _CHUNK] for x in flat))[0] for i in range(0, flat[0].size, _CHUNK)]
-    return np.concatenate(parts).reshape(aa.shape)
-
-
-def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
-    return float(np.abs(np.diff(_predict_cl(rom, *_grid(rom, *sizes)), axis=axis)).max())
+    return float(np.abs(np.diff(np.concatenate(parts).reshape(aa.shape), axis=axis)).max())
 
 
 def lift_continuity(

@@ -86,18 +86,6 @@ class PIROM(ResidualModel):
     def name(self) -> str:
         return str(self.config.get("name", "pirom"))
 
-    # ---------------------------------------------------------------------------------------------- persistence
-    def meta(self) -> dict:
-        return {
-            "format_version": FORMAT_VERSION,
-            "config": self.config,
-            "physics": self.physics.to_dict(),
-            "scalers": self.scalers,
-            "envelope": {k: list(v) for k, v in self.envelope.items()},
-            "metrics": self.metrics,
-            "has_network": self.state is not None,
-        }
-
     def save(self, directory: str | os.PathLike) -> Path:
         """Write the model folder (``weights.npz`` + ``meta.json``) as one unit.
 
@@ -107,9 +95,19 @@ class PIROM(ResidualModel):
         """
         directory = Path(directory)
         weights = npz_bytes(self.state or {})
+        meta = {
+            "format_version": FORMAT_VERSION,
+            "config": self.config,
+            "physics": self.physics.to_dict(),
+            "scalers": self.scalers,
+            "envelope": {k: list(v) for k, v in self.envelope.items()},
+            "metrics": self.metrics,
+            "has_network": self.state is not None,
+            "state_sha256": hashlib.sha256(weights).hexdigest(),
+        }
         with io.atomic_folder(directory) as work:
             (work / STATE_FILE).write_bytes(weights)
-            io.write_json(work / META_FILE, {**self.meta(), "state_sha256": hashlib.sha256(weights).hexdigest()})
+            io.write_json(work / META_FILE, meta)
         return directory
 
     @classmethod
@@ -228,9 +226,9 @@ def read_folder(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str,
     """The bytes of the ``files`` of a model folder, all read from one version of it.
 
     ``files`` maps a sub-folder (``""`` for ``directory`` itself) to the names to read there; the result is keyed
-    by each file's path relative to ``directory``. The folder is opened once and every
-    file read relative to that open folder, so a concurrent save (which swaps in a new folder) cannot mix two
-    versions; if the old version's files are deleted while they are read, the read starts again on the new one.
+    by each file's path relative to ``directory``. Every file is read relative to the folder opened once, so a
+    concurrent save (which swaps in a new folder) cannot mix two versions; if the old version's files are deleted
+    while they are read, the read starts again on the new one.
     """
     for attempt in range(READ_ATTEMPTS):
         try:
@@ -251,22 +249,13 @@ def _read_once(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str, 
     except FileNotFoundError:
         raise FileNotFoundError(None, None, META_FILE) from None
     try:
-        for sub, names in files.items():
+        for path in (os.path.join(sub, name) for sub, names in files.items() for name in names):
             try:
-                folder = os.open(sub, os.O_RDONLY | os.O_DIRECTORY, dir_fd=root) if sub else root
+                handle = os.open(path, os.O_RDONLY, dir_fd=root)  # relative to the folder opened: one version
             except FileNotFoundError:
-                raise FileNotFoundError(None, None, os.path.join(sub, names[0])) from None
-            try:
-                for name in names:
-                    try:
-                        handle = os.open(name, os.O_RDONLY, dir_fd=folder)
-                    except FileNotFoundError:
-                        raise FileNotFoundError(None, None, os.path.join(sub, name)) from None
-                    with os.fdopen(handle, "rb") as f:
-                        out[os.path.join(sub, name)] = f.read()
-            finally:
-                if folder != root:
-                    os.close(folder)
+                raise FileNotFoundError(None, None, path) from None
+            with os.fdopen(handle, "rb") as f:
+                out[path] = f.read()
     finally:
         os.close(root)
     return out

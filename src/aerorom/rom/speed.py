@@ -12,7 +12,7 @@ import numpy as np
 
 from aerorom.data import xfoil
 from aerorom.rom.neuralfoil import kulfan_parameters, neuralfoil_available
-from aerorom.rom.query import Predictor
+from aerorom.rom.query import EnvelopePolicy
 
 # The speed case: NACA 2412, Re 1e6, alpha 5 deg.
 SPEED_CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}
@@ -72,7 +72,7 @@ REFERENCE_REPEATS = 3
 
 
 def speed_benchmark(
-    rom: Predictor,
+    rom: EnvelopePolicy,
     n_single: int = 2000,
     n_batch: int = 100000,
     repeats: int = 5,
@@ -96,8 +96,7 @@ def speed_benchmark(
     rng = np.random.default_rng(0)
     env = rom.envelope
     ab, cb = rng.uniform(*env["alpha_deg"], n_batch), rng.uniform(*env["camber"], n_batch)
-    log_re_lo, log_re_hi = np.log(env["re"][0]), np.log(env["re"][1])
-    rb = np.exp(rng.uniform(log_re_lo, log_re_hi, n_batch))
+    rb = np.exp(rng.uniform(np.log(env["re"][0]), np.log(env["re"][1]), n_batch))
     batch, _ = _per_call_seconds(lambda: rom.predict(ab, cb, rb), 1, repeats)
     out = {
         "rom_query_us": single * 1e6,

@@ -19,10 +19,10 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import quad
 
-from aerorom.data import xfoil
 from aerorom.data.naca import naca4_params
 from aerorom.data.spec import DatasetConfig
 from aerorom.data.spec import alphas as alpha_grid
+from aerorom.rom import speed
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -87,8 +87,8 @@ def main() -> None:
     print(pd.DataFrame(rows).to_string(index=False))
 
     sweep = [float(a) for a in alpha_grid(DatasetConfig(name="paper", airfoils=["NACA2412"], re=[1e6]))]
-    single = xfoil.time_single_point("NACA2412", 1e6, 5.0, repeats=args.repeats)
-    per_point = xfoil.time_sweep_per_point("NACA2412", 1e6, sweep, repeats=max(1, args.repeats // 2))
+    single = speed.time_single_point("NACA2412", 1e6, 5.0, repeats=args.repeats)
+    per_point = speed.time_sweep_per_point("NACA2412", 1e6, sweep, repeats=max(1, args.repeats // 2))
     print(f"\nXFOIL cost (NACA 2412, Re 1e6, median of {args.repeats}):")
     print(f"  cold process, one point (alpha 5 deg): {single * 1e3:.1f} ms")
     print(f"  one angle inside the running paper sweep ({len(sweep)} angles): {per_point * 1e3:.1f} ms/point")

@@ -19,6 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from aerorom.data import xfoil
+from aerorom.rom import speed
 
 CASES = [("NACA2412", 1e6, 5.0), ("NACA0012", 3e5, 5.0), ("NACA4412", 5e5, 10.0)]
 SWEEP = [-5.0 + 0.5 * i for i in range(41)]
@@ -45,8 +46,8 @@ def main() -> None:
                 "airfoil": airfoil,
                 "re": f"{re:.0e}",
                 "alpha_deg": alpha,
-                "cold_single_point_ms": 1e3 * xfoil.time_single_point(airfoil, re, alpha, repeats=args.repeats),
-                "in_sweep_ms_per_point": 1e3 * xfoil.time_sweep_per_point(airfoil, re, SWEEP, repeats=args.repeats),
+                "cold_single_point_ms": 1e3 * speed.time_single_point(airfoil, re, alpha, repeats=args.repeats),
+                "in_sweep_ms_per_point": 1e3 * speed.time_sweep_per_point(airfoil, re, SWEEP, repeats=args.repeats),
                 "amortised_sweep_ms_per_point": 1e3 * amortised_seconds_per_point(airfoil, re, args.repeats),
             }
         )

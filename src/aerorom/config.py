@@ -7,7 +7,6 @@ and mistyped values, and ``__post_init__`` checks of a schema reject out-of-rang
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
@@ -44,25 +43,8 @@ def to_schema(node: Any, schema: type[T], where: str) -> T:
 #: The primary config's top-level keys (conf/config.yaml: its groups and its own sections); any other is a typo or
 #: an injection such as ``+callbacks._target_=...`` and is refused by :func:`check_root_keys`.
 ROOT_KEYS = frozenset(
-    {
-        "paths",
-        "dataset",
-        "model",
-        "track",
-        "vehicle",
-        "controller",
-        "aero",
-        "sim",
-        "tracking",
-        "seed",
-        "experiment_name",
-        "iteration",
-        "evaluate",
-        "publish",
-        "compare",
-        "report",
-        "hydra",
-    }
+    {"paths", "dataset", "model", "track", "vehicle", "controller", "aero", "sim", "tracking"}  # its groups
+    | {"seed", "experiment_name", "iteration", "evaluate", "publish", "compare", "report", "hydra"}  # its sections
 )
 
 
@@ -89,9 +71,3 @@ def require(condition: bool, message: str) -> None:
     """Range check for schema ``__post_init__``: raise a ValueError naming the bad value."""
     if not condition:
         raise ValueError(message)
-
-
-def as_dict(obj: Any) -> dict[str, Any]:
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return dataclasses.asdict(obj)
-    return dict(obj)

@@ -36,6 +36,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from aerorom import io
 from aerorom.config import check_root_keys
+from aerorom.workflow.tracking.store import exception_chain
 
 #: Targets a config may instantiate: the output guard, the multirun callback, the sweeps' sampler and sweeper.
 #: Hydra's own sweeper/launcher plugins are trusted internally by Hydra itself.
@@ -177,19 +178,10 @@ class OutputGuard(Callback):
         self._check(config, "hydra.sweep.dir")
 
 
-def _chain(exc: BaseException):
-    seen: set[int] = set()
-    link: BaseException | None = exc
-    while link is not None and id(link) not in seen:
-        seen.add(id(link))
-        yield link
-        link = link.__cause__ or link.__context__
-
-
 def error_line(exc: BaseException) -> str | None:
     """The one line an app prints for ``exc``: a full disk (anywhere in its chain) as ``no space left on device:
     <path>``, a user error as its message on one line; None for a bug (it keeps its traceback)."""
-    for link in _chain(exc):
+    for link in exception_chain(exc):
         if isinstance(link, OSError) and link.errno == errno.ENOSPC:
             return "no space left on device" + (f": {link.filename}" if link.filename else "")
     if isinstance(exc, USER_ERRORS):

@@ -8,11 +8,13 @@ XFOIL: Table 2; lap time and energy per wing strategy: Table 4, here for every t
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -67,8 +69,6 @@ def write_report(
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     reports_dir = Path(reports_dir)
     figures_dir = reports_dir / "figures"
     tables_dir = reports_dir / "tables"
@@ -84,11 +84,9 @@ def write_report(
 
     lines += ["## ROM accuracy on the test split (source Tables 1 and 3)", ""]
     if results.variants:
-        accuracy = accuracy_table(results)
+        accuracy, speed = accuracy_table(results), speed_table(results)
         io.write_csv(tables_dir / "accuracy.csv", accuracy)
-        fig = figure_accuracy(results)
-        io.save_figure(figures_dir / "report_accuracy.png", fig)
-        plt.close(fig)
+        _save_figure(figures_dir / "report_accuracy.png", figure_accuracy(results))
         lines += [
             markdown_table(accuracy),
             "",
@@ -101,12 +99,12 @@ def write_report(
         lines += [
             "## Query speed against XFOIL (source Table 2)",
             "",
-            markdown_table(speed_table(results)),
+            markdown_table(speed),
             "",
             "One query = NACA 2412, Re 1e6, alpha 5 deg, averaged over repeated calls (ROM in µs, XFOIL in ms).",
             "",
         ]
-        io.write_csv(tables_dir / "speed.csv", speed_table(results))
+        io.write_csv(tables_dir / "speed.csv", speed)
     else:
         lines += ["_No evaluation metrics found (metrics/evaluate/*.json)._", ""]
 
@@ -119,9 +117,7 @@ def write_report(
             ("lap_time_s", "lap time vs fixed (s)", "report_lap_time.png", False),
             ("energy_drag_kj", "drag energy vs fixed (%)", "report_energy_drag.png", True),
         ):
-            fig = figure_vs_fixed(results, metric, label, relative)
-            io.save_figure(figures_dir / name, fig)
-            plt.close(fig)
+            _save_figure(figures_dir / name, figure_vs_fixed(results, metric, label, relative))
             lines += [f"![{label}](figures/{name})", ""]
         for track in results.tracks:
             table = lap_table(results, track)
@@ -138,13 +134,9 @@ def write_report(
 
     if "wing" in results.rom:
         wing = results.rom["wing"]
-        nf_row = {
-            f"NeuralFoil {size}": {k: wing.get(f"neuralfoil_{size}_{k}", math.nan) for k in WING_TARGETS}
-            for size in ("xlarge", "xxxlarge")
-        }
         targets = target_table(wing, WING_TARGETS)
-        for label, values in nf_row.items():
-            targets[label] = [values[k] for k in targets["metric"]]
+        for size in ("xlarge", "xxxlarge"):
+            targets[f"NeuralFoil {size}"] = [wing.get(f"neuralfoil_{size}_{k}", math.nan) for k in targets["metric"]]
         lines += [
             "## The wing model (what the lap deploys)",
             "",
@@ -163,9 +155,6 @@ def write_report(
 
     reference = reports_dir / "lap_reference" / "lap_reference.json"
     if reference.exists():
-        import json
-
-        data = json.loads(reference.read_text())
         lines += [
             "## The car against TUM's laptime-simulation",
             "",
@@ -173,7 +162,7 @@ def write_report(
             "`shared/tracks`, against the lap times and cornering speeds of TUM's open-source simulator "
             "(`aerorom-reference`; no per-track tuning).",
             "",
-            markdown_table(pd.DataFrame(data["rows"])),
+            markdown_table(pd.DataFrame(json.loads(reference.read_text())["rows"])),
             "",
             "![reference](lap_reference/lap_reference.png)",
             "",
@@ -196,14 +185,8 @@ def write_report(
             "",
         ]
 
-    missing = missing_metrics(results)
-    if missing:
-        lines += [
-            "## Missing measurements",
-            "",
-            *[f"- {where}: {', '.join(keys)}" for where, keys in missing.items()],
-            "",
-        ]
+    if missing := missing_metrics(results):
+        lines += ["## Missing measurements", "", *[f"- {where}: {', '.join(k)}" for where, k in missing.items()], ""]
 
     lines += stage_time_lines(*stage_time_files(reports_dir, stage_times, stage_times_before), figures_dir, tables_dir)
 
@@ -218,12 +201,17 @@ def write_report(
     return io.write_text(reports_dir / "report.md", "\n".join(lines))
 
 
+def _save_figure(path: Path, fig: Any) -> None:
+    import matplotlib.pyplot as plt
+
+    io.save_figure(path, fig)
+    plt.close(fig)
+
+
 def floor_lines(path: Path) -> list[str]:
     """The wing model beside interpolating the neighbouring polars (``aerorom-floor``), if measured."""
     if not path.is_file():
         return []
-    import json
-
     from aerorom.rom.floor import floor_frame
 
     data = json.loads(path.read_text())
@@ -265,15 +253,11 @@ def stage_time_lines(
     after and the totals against the time targets (tables also as CSV); nothing without a timing file."""
     if after_path is None:
         return []
-    import matplotlib.pyplot as plt
-
     from aerorom.workflow.pipeline_times import read_table
 
     after = read_table(after_path)
     before = read_table(before_path) if before_path is not None else None
-    fig = figure_stage_times(after, before)
-    io.save_figure(figures_dir / "report_stage_times.png", fig)
-    plt.close(fig)
+    _save_figure(figures_dir / "report_stage_times.png", figure_stage_times(after, before))
     targets = time_target_table(after, before)
     io.write_csv(tables_dir / "pipeline_time_targets.csv", targets)
     ran = after[after["status"] != "unchanged"]

@@ -20,29 +20,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from aerorom.workflow.report.tables import StudyResults
+from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS, StudyResults
 from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, TrackingConfig, resolve_tracking_uri
 from aerorom.workflow.tracking.runs import MlflowRun, experiment_id_for
 
-#: The metrics the side-by-side view is about (README: "The study in the MLflow UI").
-ROM_KEYS = (
-    "test_cl_mae",
-    "test_cd_mae",
-    "test_cl_r2",
-    "test_cd_r2",
-    "test_cl_nmape",
-    "test_cd_nmape",
-    "rom_query_us",
-    "speedup_vs_xfoil",
-)
-LAP_KEYS = (
-    "lap_time_s",
-    "energy_drag_kj",
-    "energy_wing_drag_kj",
-    "energy_propulsive_kj",
-    "v_max_kmh",
-    "rom_out_of_envelope_frac",
-)
+#: The metrics the side-by-side view is about (README: "The study in the MLflow UI"): the report's, less timings the
+#: comparison does not need
+ROM_KEYS = tuple(k for k in ROM_METRICS if k != "xfoil_query_ms")
+LAP_KEYS = tuple(k for k in LAP_METRICS if k != "controller_step_p99_ms")
 STUDY_TAG = "aerorom.study"
 
 
@@ -74,6 +59,17 @@ def log_study(
     for old in client.search_runs([experiment_id], filter_string=f"tags.`{STUDY_TAG}` = 'true'", max_results=5000):
         client.delete_run(old.info.run_id)
     written: dict[str, str] = {}
+
+    def finished_run(run_name: str, tags: dict[str, str], metrics: dict[str, float], params: dict | None = None) -> str:
+        created = client.create_run(experiment_id, run_name=run_name, tags=tags)
+        run = MlflowRun(client, created.info.run_id, experiment_id, uri)
+        run.log_metrics(metrics)
+        if params:
+            run.log_params(params)
+        client.set_terminated(run.run_id, "FINISHED")
+        written[run_name] = run.run_id
+        return run.run_id
+
     for name in results.experiments:
         info = experiments.get(name)
         if info is None:
@@ -96,20 +92,11 @@ def log_study(
         for track, metrics in laps.items():
             parent_metrics.update({f"{track}/{k}": v for k, v in _finite(metrics, LAP_KEYS).items()})
         parent_metrics["tracks"] = float(len(laps))
-        parent = client.create_run(experiment_id, run_name=name, tags={**base_tags, "track": "all"})
-        run = MlflowRun(client, parent.info.run_id, experiment_id, uri)
-        run.log_metrics(parent_metrics)
-        run.log_params({"tracks": ",".join(laps), "model_variant": info.model_variant, "controller": info.controller})
-        client.set_terminated(run.run_id, "FINISHED")
-        written[name] = run.run_id
+        params = {"tracks": ",".join(laps), "model_variant": info.model_variant, "controller": info.controller}
+        parent = finished_run(name, {**base_tags, "track": "all"}, parent_metrics, params)
         for track, metrics in laps.items():
-            child_name = f"{name} · {track}"
-            child = client.create_run(
-                experiment_id, run_name=child_name, tags={**base_tags, "track": track, "mlflow.parentRunId": run.run_id}
-            )
-            MlflowRun(client, child.info.run_id, experiment_id, uri).log_metrics({**rom, **_finite(metrics, LAP_KEYS)})
-            client.set_terminated(child.info.run_id, "FINISHED")
-            written[child_name] = child.info.run_id
+            tags = {**base_tags, "track": track, "mlflow.parentRunId": parent}
+            finished_run(f"{name} · {track}", tags, {**rom, **_finite(metrics, LAP_KEYS)})
     return written
 
 

@@ -6,12 +6,12 @@ import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from aerorom.config import require, to_schema
+from aerorom.workflow.tracking.store import sqlite_path
 
 PARENT_RUN_FILE = ".mlflow_parent_run.json"
 REGISTERED_MODEL = "aerorom-pirom"
@@ -36,9 +36,7 @@ class TrackingConfig:
     def __post_init__(self) -> None:
         if self.enabled:
             require(bool(self.uri.strip()), "tracking.uri must not be empty when tracking.enabled is true")
-            require(bool(self.experiment_name.strip()), "tracking.experiment_name must not be empty")
-            require(bool(self.registered_model.strip()), "tracking.registered_model must not be empty")
-            for key in ("sweep_experiment_name", "study_experiment_name"):
+            for key in ("experiment_name", "registered_model", "sweep_experiment_name", "study_experiment_name"):
                 require(bool(getattr(self, key).strip()), f"tracking.{key} must not be empty")
         require(
             self.register in ("auto", "always", "never"),
@@ -73,14 +71,12 @@ def tracking_config(cfg: DictConfig) -> TrackingConfig:
 def resolve_tracking_uri(uri: str) -> str:
     """Env ``MLFLOW_TRACKING_URI`` wins; a relative SQLite path is made absolute so every job hits the same file."""
     uri = os.environ.get("MLFLOW_TRACKING_URI") or uri
-    prefix = "sqlite:///"
-    if uri.startswith(prefix):
-        db = Path(uri[len(prefix) :])
-        if not db.is_absolute():
-            db = db.resolve()
-        db.parent.mkdir(parents=True, exist_ok=True)
-        return prefix + str(db)
-    return uri
+    db = sqlite_path(uri)
+    if db is None:
+        return uri
+    db = db if db.is_absolute() else db.resolve()
+    db.parent.mkdir(parents=True, exist_ok=True)
+    return f"sqlite:///{db}"
 
 
 def flatten_config(cfg: DictConfig | Mapping, prefix: str = "") -> dict[str, Any]:

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import atexit
-import os
 import signal
-import socket
 import sys
 from pathlib import Path
 from typing import Any
@@ -16,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 from aerorom import io
 from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, PARENT_RUN_FILE, flatten_config, tracking_config
 from aerorom.workflow.tracking.provenance import run_tags
-from aerorom.workflow.tracking.runs import OWNER_HOST_TAG, OWNER_PID_TAG, MlflowRun, client_for, experiment_id_for
+from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for, owner_tags
 
 
 class MultirunParentCallback(Callback):
@@ -43,12 +41,10 @@ class MultirunParentCallback(Callback):
         )
         overrides = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
         job_name = str(OmegaConf.select(config, "hydra.job.name", default="multirun"))
-        tags = run_tags(config, stage="multirun")
-        tags.update({OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())})
-        tags["sweep_overrides"] = " ".join(overrides)[:5000]
-        sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
-        tags["sweeper"] = str(sweeper)
-        kind = "optuna sweep" if "optuna" in str(sweeper).lower() else "multirun"
+        sweeper = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
+        tags = {**run_tags(config, stage="multirun"), **owner_tags()}
+        tags.update(sweep_overrides=" ".join(overrides)[:5000], sweeper=sweeper)
+        kind = "optuna sweep" if "optuna" in sweeper.lower() else "multirun"
         created = client.create_run(experiment_id, run_name=f"{kind} · {job_name} · {tags['experiment']}", tags=tags)
         self._run = MlflowRun(client, created.info.run_id, experiment_id, uri)
         params = OmegaConf.select(config, "hydra.sweeper.params", default=None)

@@ -17,17 +17,12 @@ from aerorom.workflow.tracking.config import PARENT_RUN_FILE
 def git_commit(repo_dir: str | os.PathLike | None = None) -> str:
     """The commit the code runs at (``+dirty`` if the tree has changes); ``unknown`` outside a git checkout."""
     where = Path(repo_dir) if repo_dir else Path(__file__).resolve().parent
+    git = lambda *args: subprocess.run(["git", *args], cwd=where, capture_output=True, text=True, timeout=10)
     try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10)
+        sha = git("rev-parse", "HEAD")
         if sha.returncode != 0:
             return "unknown"
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=where,
-            capture_output=True,
-            text=True,
-            timeout=10,
-        )
+        dirty = git("status", "--porcelain", "--untracked-files=no")
         return sha.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -112,21 +107,17 @@ def _hydra_config() -> Any | None:
 
 def _hydra_choice(group: str) -> str | None:
     hydra_cfg = _hydra_config()
-    if hydra_cfg is None:
-        return None
-    choice = hydra_cfg.runtime.choices.get(group)
+    choice = hydra_cfg.runtime.choices.get(group) if hydra_cfg is not None else None
     return str(choice) if choice else None
 
 
 def _sweep_dir_of_job() -> Path | None:
     """The sweep directory when this process runs a Hydra multirun job, else None."""
     hydra_cfg = _hydra_config()
-    if hydra_cfg is None:
-        return None
     try:
         from hydra.types import RunMode
 
-        if hydra_cfg.mode != RunMode.MULTIRUN:
+        if hydra_cfg is None or hydra_cfg.mode != RunMode.MULTIRUN:
             return None
         return Path(str(hydra_cfg.sweep.dir)).resolve()
     except Exception:
@@ -134,14 +125,13 @@ def _sweep_dir_of_job() -> Path | None:
 
 
 def job_label() -> str | None:
+    """The job's override string (``hydra.job.override_dirname``), None outside a Hydra job or without overrides."""
     hydra_cfg = _hydra_config()
-    if hydra_cfg is None:
-        return None
     try:
-        label = hydra_cfg.job.override_dirname
-        return str(label) if label else None
+        label = hydra_cfg.job.override_dirname if hydra_cfg is not None else None
     except Exception:
         return None
+    return str(label) if label else None
 
 
 def parent_run_of_job() -> dict[str, str] | None:

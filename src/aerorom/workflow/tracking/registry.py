@@ -155,17 +155,14 @@ def promote_champion(
     client: Any, registered_model: str = REGISTERED_MODEL, score_name: str = "val_objective"
 ) -> str | None:
     """Point the ``champion`` alias at the version with the lowest ``score`` tag; returns that version."""
-    best: tuple[float, int] | None = None
-    for version in client.search_model_versions(f"name='{registered_model}'"):
-        tags = version.tags or {}
-        if tags.get("score_name") != score_name or "score" not in tags:
-            continue
-        key = (float(tags["score"]), -int(version.version))  # ties go to the newest version
-        if best is None or key < best:
-            best = key
-    if best is None:
+    scored = [  # (score, -version): ties go to the newest version
+        (float(tags["score"]), -int(version.version))
+        for version in client.search_model_versions(f"name='{registered_model}'")
+        if (tags := version.tags or {}).get("score_name") == score_name and "score" in tags
+    ]
+    if not scored:
         return None
-    champion = str(-best[1])
+    champion = str(-min(scored)[1])
     client.set_registered_model_alias(registered_model, CHAMPION_ALIAS, champion)
     return champion
 

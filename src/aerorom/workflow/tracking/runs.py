@@ -19,12 +19,14 @@ import time
 import warnings
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
+from dataclasses import dataclass
 from numbers import Real
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig
 
+from aerorom import io
 from aerorom.workflow.tracking.config import (
     EXPERIMENT_DESCRIPTIONS,
     MLFLOW_DEFAULT_EXPERIMENT,
@@ -39,8 +41,8 @@ from aerorom.workflow.tracking.config import (
 from aerorom.workflow.tracking.provenance import job_label, parent_run_of_job, readable_run_name, run_tags
 from aerorom.workflow.tracking.store import disk_full_named, open_client
 
-_PARAM_CHUNK = 100  # MLflow accepts at most 100 params per batch request
-_METRIC_CHUNK = 1000
+#: The most entries of each kind MLflow accepts in one batch request
+_BATCH_LIMITS = {"params": 100, "tags": 100, "metrics": 1000}
 
 
 class NullRun:
@@ -52,29 +54,13 @@ class NullRun:
     registered_model = REGISTERED_MODEL
     enabled = False
 
-    def log_params(self, params: Mapping[str, Any]) -> None:
-        pass
-
     def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
-        _check_metrics(metrics)
+        _check_metrics(metrics)  # a bad value fails with tracking off too
 
-    def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
+    def _drop(self, *args: Any, **kwargs: Any) -> None:
         pass
 
-    def log_artifacts(self, directory: str | os.PathLike, artifact_path: str | None = None) -> None:
-        pass
-
-    def log_dict(self, obj: Any, artifact_file: str) -> None:
-        pass
-
-    def log_figure(self, figure: Any, artifact_file: str) -> None:
-        pass
-
-    def set_tags(self, tags: Mapping[str, Any]) -> None:
-        pass
-
-    def log_dataset(self, frame: Any, name: str, source: str | os.PathLike, context: str) -> None:
-        pass
+    log_params = log_artifact = log_artifacts = log_dict = log_figure = set_tags = log_dataset = _drop
 
 
 def _check_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
@@ -89,42 +75,32 @@ def _check_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
     return out
 
 
+@dataclass
 class MlflowRun:
     """One MLflow run, driven through an explicit ``MlflowClient`` (no fluent global state to leak between jobs)."""
 
+    client: Any
+    run_id: str
+    experiment_id: str
+    tracking_uri: str
+    registered_model: str = REGISTERED_MODEL  # the registry name log_pirom_model uses (tracking.registered_model)
+    register_policy: str = "auto"  # tracking.register: auto | always | never
     enabled = True
-
-    def __init__(
-        self,
-        client: Any,
-        run_id: str,
-        experiment_id: str,
-        tracking_uri: str,
-        registered_model: str = REGISTERED_MODEL,
-        register_policy: str = "auto",
-    ) -> None:
-        self.client = client
-        self.run_id = run_id
-        self.experiment_id = experiment_id
-        self.tracking_uri = tracking_uri
-        self.registered_model = registered_model  # the registry name log_pirom_model uses (tracking.registered_model)
-        self.register_policy = register_policy  # tracking.register: auto | always | never
 
     def log_params(self, params: Mapping[str, Any]) -> None:
         from mlflow.entities import Param
         from mlflow.utils.validation import MAX_ENTITY_KEY_LENGTH, MAX_PARAM_VAL_LENGTH
 
-        items = [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], param_value(v, MAX_PARAM_VAL_LENGTH)) for k, v in params.items()]
-        for start in range(0, len(items), _PARAM_CHUNK):
-            self.client.log_batch(self.run_id, params=items[start : start + _PARAM_CHUNK])
+        self._log_batch(
+            "params",
+            [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], param_value(v, MAX_PARAM_VAL_LENGTH)) for k, v in params.items()],
+        )
 
     def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
         from mlflow.entities import Metric
 
         stamp = int(time.time() * 1000)
-        items = [Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()]
-        for start in range(0, len(items), _METRIC_CHUNK):
-            self.client.log_batch(self.run_id, metrics=items[start : start + _METRIC_CHUNK])
+        self._log_batch("metrics", [Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()])
 
     def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
         path = Path(path)
@@ -164,9 +140,13 @@ class MlflowRun:
     def set_tags(self, tags: Mapping[str, Any]) -> None:
         from mlflow.entities import RunTag
 
-        items = [RunTag(str(k), str(v)) for k, v in tags.items()]
-        for start in range(0, len(items), _PARAM_CHUNK):
-            self.client.log_batch(self.run_id, tags=items[start : start + _PARAM_CHUNK])
+        self._log_batch("tags", [RunTag(str(k), str(v)) for k, v in tags.items()])
+
+    def _log_batch(self, kind: str, items: list[Any]) -> None:
+        """``client.log_batch`` in the chunks MLflow accepts per request."""
+        size = _BATCH_LIMITS[kind]
+        for start in range(0, len(items), size):
+            self.client.log_batch(self.run_id, **{kind: items[start : start + size]})
 
 
 def client_for(tcfg: TrackingConfig) -> tuple[Any, str]:
@@ -221,42 +201,33 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
     parent = parent_run_of_job()
     client, uri = client_for(tcfg)
     with disk_full_named(uri, tcfg.artifact_root):
-        yield from _run(cfg, stage, run_name, tcfg, client, uri, parent)
-
-
-def _run(
-    cfg: DictConfig, stage: str, run_name: str | None, tcfg: TrackingConfig, client: Any, uri: str, parent: Any
-) -> Iterator[MlflowRun]:
-    """The body of :func:`tracked_run` once the store is open."""
-    if parent is not None and parent.get("uri") == uri:
-        experiment_id = parent["experiment_id"]  # children sit with their parent so the UI nests them
-    else:
-        parent = None
-        experiment_id = experiment_id_for(
-            client, tcfg.experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["experiment_name"]
-        )
-    close_orphaned_runs(client, experiment_id)
-    tags = run_tags(cfg, stage)
-    tags.update({OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())})
-    if parent is not None:
-        tags["mlflow.parentRunId"] = parent["run_id"]
-    label = job_label()
-    if label:
-        tags["overrides"] = label[:5000]  # the job's override string (a multirun's job) as a tag, not the name
-    created = client.create_run(experiment_id, run_name=(run_name or readable_run_name(tags))[:250], tags=tags)
-    run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model, tcfg.register)
-    try:
-        with terminate_as_exit():
-            run.log_params(flatten_config(cfg))
-            run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
-            yield run
-    except (KeyboardInterrupt, SystemExit):
-        _end_failed(client, run.run_id, "KILLED")
-        raise
-    except BaseException:
-        _end_failed(client, run.run_id, "FAILED")
-        raise
-    client.set_terminated(run.run_id, "FINISHED")
+        if parent is not None and parent.get("uri") == uri:
+            experiment_id = parent["experiment_id"]  # children sit with their parent so the UI nests them
+        else:
+            parent = None
+            experiment_id = experiment_id_for(
+                client, tcfg.experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["experiment_name"]
+            )
+        close_orphaned_runs(client, experiment_id)
+        tags = {**run_tags(cfg, stage), **owner_tags()}
+        if parent is not None:
+            tags["mlflow.parentRunId"] = parent["run_id"]
+        if label := job_label():
+            tags["overrides"] = label[:5000]  # the job's override string (a multirun's job) as a tag, not the name
+        created = client.create_run(experiment_id, run_name=(run_name or readable_run_name(tags))[:250], tags=tags)
+        run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model, tcfg.register)
+        try:
+            with terminate_as_exit():
+                run.log_params(flatten_config(cfg))
+                run.log_dict(to_plain(cfg), "config/resolved_config.yaml")
+                yield run
+        except (KeyboardInterrupt, SystemExit):
+            _end_failed(client, run.run_id, "KILLED")
+            raise
+        except BaseException:
+            _end_failed(client, run.run_id, "FAILED")
+            raise
+        client.set_terminated(run.run_id, "FINISHED")
 
 
 def _end_failed(client: Any, run_id: str, status: str) -> None:
@@ -271,6 +242,10 @@ def _end_failed(client: Any, run_id: str, status: str) -> None:
 #: Which process owns a RUNNING run, so a later start can tell an orphan (its process is gone) from a live run.
 OWNER_HOST_TAG = "aerorom.host"
 OWNER_PID_TAG = "aerorom.pid"
+
+
+def owner_tags() -> dict[str, str]:
+    return {OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())}
 
 
 @contextmanager
@@ -293,16 +268,6 @@ def terminate_as_exit() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _process_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # exists, owned by someone else
-        return True
-    return True
-
-
 def close_orphaned_runs(client: Any, experiment_id: str) -> list[str]:
     """End as KILLED (with a note) every RUNNING run of ``experiment_id`` whose owning process on this host is gone.
 
@@ -315,7 +280,7 @@ def close_orphaned_runs(client: Any, experiment_id: str) -> list[str]:
         if tags.get(OWNER_HOST_TAG) != host or not tags.get(OWNER_PID_TAG, "").isdigit():
             continue
         pid = int(tags[OWNER_PID_TAG])
-        if pid == os.getpid() or _process_alive(pid):  # ours (e.g. this multirun's parent) or still running
+        if pid == os.getpid() or io.pid_alive(pid):  # ours (e.g. this multirun's parent) or still running
             continue
         client.set_tag(
             found.info.run_id,

@@ -101,7 +101,8 @@ def open_client(uri: str) -> Any:
     return client
 
 
-def _chain(exc: BaseException) -> Iterator[BaseException]:
+def exception_chain(exc: BaseException) -> Iterator[BaseException]:
+    """``exc`` and the exceptions it was raised from or during, each once."""
     seen: set[int] = set()
     while exc is not None and id(exc) not in seen:
         seen.add(id(exc))
@@ -111,7 +112,7 @@ def _chain(exc: BaseException) -> Iterator[BaseException]:
 
 def disk_full(exc: BaseException, store: str, artifacts: str | None = None) -> OSError | None:
     """``OSError(ENOSPC)`` naming where MLflow found no space, if that is what ``exc`` says; else None."""
-    for link in _chain(exc):
+    for link in exception_chain(exc):
         if isinstance(link, OSError) and link.errno == errno.ENOSPC:
             return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), link.filename or artifacts or store)
         if _SQLITE_FULL in str(link):

@@ -1,8 +1,9 @@
 """Thin Hydra entry points, one per pipeline stage (console scripts ``aerorom-*``).
 
 Each app module holds a ``run(cfg)`` that validates its config groups, calls one library function, logs and writes
-its outputs, and ``main = hydra_app(run)``; the module docstring is the app's ``--help`` text. This package gives
-them what they share:
+its outputs, and ``main = hydra_app(run)``; the module docstring is the app's ``--help`` text. ``run`` imports the
+library itself, not the module's top: ``--help``, a config error or a missing input answer in ~1 s, not ~8. This
+package gives them what they share:
 
 - where the configs are: ``<checkout>/conf`` in a source checkout (so edits there apply), else the copy installed
   with the package (``pkg://aerorom.conf``), so a plain ``pip install .`` runs every app;
@@ -29,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import hydra
+from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
@@ -105,16 +107,7 @@ def _asked_for_traceback() -> bool:
     full_error = _user_full_error if _user_full_error is not None else os.environ.get("HYDRA_FULL_ERROR")
     if os.environ.get("AEROROM_TRACEBACK") or full_error == "1":
         return True
-    from hydra.core.hydra_config import HydraConfig
-
     return HydraConfig.initialized() and bool(HydraConfig.get().verbose)
-
-
-def _wants_traceback() -> bool:
-    """Full traceback when asked, and always when called from Python (``main(cfg)``: the caller handles it)."""
-    from hydra.core.hydra_config import HydraConfig
-
-    return _asked_for_traceback() or not HydraConfig.initialized()
 
 
 def check_root(cfg: DictConfig) -> Path:
@@ -163,8 +156,6 @@ class OutputGuard(Callback):
     before Hydra creates it and writes its ``.hydra/`` folder there."""
 
     def _check(self, config: DictConfig, key: str) -> None:
-        from hydra.core.hydra_config import HydraConfig
-
         HydraConfig.instance().set_config(config)  # what Hydra does next; ${hydra:job.name} in the dir needs it
         try:
             _refuse_root_output(key, OmegaConf.select(config, key), is_dir=True)
@@ -215,7 +206,7 @@ def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[..., Any]:
             check_outputs(cfg)
             return run(cfg)
         except Exception as exc:
-            if _wants_traceback():
+            if _asked_for_traceback() or not HydraConfig.initialized():  # main(cfg) from Python: the caller handles it
                 raise
             _report(name, exc)
 

@@ -36,7 +36,6 @@ SHOWN = [
 
 
 def run(cfg: DictConfig) -> dict:
-    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     import pandas as pd
 
     from aerorom.io import write_csv, write_text

@@ -18,7 +18,6 @@ from aerorom.config import validate
 
 
 def run(cfg: DictConfig) -> dict:
-    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.data.generate import generate
     from aerorom.data.spec import DatasetConfig, estimate_cost
     from aerorom.workflow.metrics_files import write_metrics

@@ -22,7 +22,6 @@ from aerorom.rom.config import ModelConfig
 
 
 def run(cfg: DictConfig) -> dict:
-    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.data.tables import read_table
     from aerorom.io import save_figure, write_csv
     from aerorom.rom import evaluation, neuralfoil, plots, speed
@@ -59,14 +58,8 @@ def run(cfg: DictConfig) -> dict:
         for by in ("camber", "re"):
             if by in test_df:
                 tables[f"compare_per_{by}"] = evaluation.compare_table(compared, by)
-        timing = speed.speed_benchmark(
-            rom,
-            n_single=opts.n_single,
-            n_batch=opts.n_batch,
-            repeats=opts.repeats,
-            xfoil_repeats=opts.xfoil_repeats,
-            neuralfoil=use_nf,
-        )
+        sizes = {k: getattr(opts, k) for k in ("n_single", "n_batch", "repeats", "xfoil_repeats")}
+        timing = speed.speed_benchmark(rom, **sizes, neuralfoil=use_nf)
         metrics.update(timing)
         tables["targets"] = target_table(metrics)
         paths = [write_csv(out / f"{key}.csv", frame) for key, frame in tables.items()]

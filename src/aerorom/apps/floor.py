@@ -20,7 +20,6 @@ from aerorom.rom.config import ModelConfig
 
 
 def run(cfg: DictConfig) -> dict:
-    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     import pandas as pd
 
     from aerorom.data.tables import read_table

@@ -19,7 +19,6 @@ from aerorom.config import validate
 
 
 def run(cfg: DictConfig) -> dict:
-    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     import pandas as pd
 
     from aerorom.simulation import reference

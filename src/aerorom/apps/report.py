@@ -44,7 +44,6 @@ def run(cfg: DictConfig) -> str:
     figures_dir = reports_dir / "figures"
     if not metrics_dir.is_dir():  # before the MLflow store is touched
         raise FileNotFoundError(f"no metrics in {metrics_dir}: run the pipeline's stages first (dvc repro)")
-    # the library is imported here, not at the top: ``--help`` and a missing input answer in ~1 s, not ~8
     from mlflow.tracking import MlflowClient
     from rich.console import Console
 
@@ -80,7 +79,7 @@ def run(cfg: DictConfig) -> str:
         tracker.log_artifact(report, "report")
         for folder in ("figures", "tables"):
             if (reports_dir / folder).is_dir():
-                tracker.log_artifacts(reports_dir / folder, f"report/{folder}")
+                tracker.log_artifact(reports_dir / folder, f"report/{folder}")
     console = Console()
     for table in summary_tables(results):
         console.print(table)

@@ -23,7 +23,6 @@ from aerorom.rom.config import ModelConfig
 
 def run(cfg: DictConfig) -> float:
     model_cfg = validate(cfg, {"model": ModelConfig})["model"]
-    # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.data.tables import read_table
     from aerorom.io import save_figure, write_csv, write_json
     from aerorom.rom.ensemble import PIROMEnsemble

@@ -61,10 +61,7 @@ class MultirunParentCallback(Callback):
         """Remember a Ctrl-C, then let it act as before (KeyboardInterrupt). Code between the job and this
         callback can turn the interrupt into another exception (a trial store refusing the interrupted trial) or
         swallow it, and the parent must still end KILLED."""
-        try:
-            previous = signal.getsignal(signal.SIGINT)
-        except ValueError:  # not the main thread: no handler can be set; the exception in flight decides
-            return
+        previous = signal.getsignal(signal.SIGINT)
 
         def on_sigint(signum: int, frame: Any) -> None:
             self._interrupted = True
@@ -75,9 +72,9 @@ class MultirunParentCallback(Callback):
 
         try:
             signal.signal(signal.SIGINT, on_sigint)
-            self._previous_sigint = previous
-        except ValueError:
+        except ValueError:  # not the main thread: no handler can be set; the exception in flight decides
             return
+        self._previous_sigint = previous
 
     def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
         # Python drops an exception raised inside a finaliser ("Exception ignored in ..."): a Ctrl-C that landed in
@@ -109,26 +106,24 @@ class MultirunParentCallback(Callback):
         else:
             status = "FINISHED" if in_flight is None else "FAILED"
         try:
-            for name in ("optimization_results.yaml", "multirun.yaml"):
-                path = self._sweep_dir / name if self._sweep_dir else None
-                if path is not None and path.is_file():
-                    self._run.log_artifact(path, "sweep")
-            self._log_best_child()
+            if self._sweep_dir is not None:
+                for name in ("optimization_results.yaml", "multirun.yaml"):
+                    if (self._sweep_dir / name).is_file():
+                        self._run.log_artifact(self._sweep_dir / name, "sweep")
+                self._log_best_child(self._run, self._sweep_dir / "optimization_results.yaml")
         finally:
             self._run.client.set_terminated(self._run.run_id, status)
             self._run = None
             atexit.unregister(self._end_unfinished)
 
-    def _log_best_child(self) -> None:
+    @staticmethod
+    def _log_best_child(run: MlflowRun, results_file: Path) -> None:
         """Copy the sweep's objective (from optimization_results.yaml) onto the parent for one-glance comparison."""
-        path = self._sweep_dir / "optimization_results.yaml" if self._sweep_dir else None
-        if path is None or not path.is_file():
-            return
-        results = OmegaConf.load(path)
-        if self._run is None or not isinstance(results, DictConfig):
+        results = OmegaConf.load(results_file) if results_file.is_file() else None
+        if not isinstance(results, DictConfig):
             return
         best = results.get("best_value")
         if isinstance(best, (int, float)) and not isinstance(best, bool):
-            self._run.log_metrics({"best_objective": float(best)})
+            run.log_metrics({"best_objective": float(best)})
         if results.get("best_params"):
-            self._run.set_tags({f"best.{k}": v for k, v in flatten_config(results.best_params).items()})
+            run.set_tags({f"best.{k}": v for k, v in flatten_config(results.best_params).items()})

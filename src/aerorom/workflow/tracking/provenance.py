@@ -28,14 +28,6 @@ def git_commit(repo_dir: str | os.PathLike | None = None) -> str:
         return "unknown"
 
 
-def dataset_name(cfg: DictConfig) -> str | None:
-    """``dataset.name``, else the Hydra choice of the dataset group (None when neither is known)."""
-    dataset = cfg.get("dataset") if isinstance(cfg, DictConfig) else None
-    if isinstance(dataset, DictConfig) and dataset.get("name"):
-        return str(dataset.name)
-    return _hydra_choice("dataset")
-
-
 def dataset_hash(processed_dir: str | os.PathLike) -> str:
     """SHA-256 (first 16 hex digits) over the names and bytes of the processed dataset's CSV files.
 
@@ -58,7 +50,8 @@ def dataset_hash(processed_dir: str | os.PathLike) -> str:
 
 def run_tags(cfg: DictConfig, stage: str) -> dict[str, str]:
     """The tags every run carries, so the MLflow UI can filter and group by them."""
-    name = dataset_name(cfg)
+    dataset = cfg.get("dataset") if isinstance(cfg, DictConfig) else None  # else the Hydra choice of the group
+    name = str(dataset.name) if isinstance(dataset, DictConfig) and dataset.get("name") else _hydra_choice("dataset")
     processed_root = OmegaConf.select(cfg, "paths.processed_dir", default=None)
     data_hash = dataset_hash(Path(processed_root) / name) if processed_root and name else "none"
     commit = git_commit()

@@ -60,7 +60,7 @@ class NullRun:
     def _drop(self, *args: Any, **kwargs: Any) -> None:
         pass
 
-    log_params = log_artifact = log_artifacts = log_dict = log_figure = set_tags = log_dataset = _drop
+    log_params = log_artifact = log_dict = log_figure = set_tags = log_dataset = _drop
 
 
 def _check_metrics(metrics: Mapping[str, Any]) -> dict[str, float]:
@@ -103,6 +103,7 @@ class MlflowRun:
         self._log_batch("metrics", [Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()])
 
     def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
+        """A file, or a folder with everything in it, under ``artifact_path``."""
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"artifact to log does not exist: {path}")
@@ -110,12 +111,6 @@ class MlflowRun:
             self.client.log_artifacts(self.run_id, str(path), artifact_path)
         else:
             self.client.log_artifact(self.run_id, str(path), artifact_path)
-
-    def log_artifacts(self, directory: str | os.PathLike, artifact_path: str | None = None) -> None:
-        directory = Path(directory)
-        if not directory.is_dir():
-            raise NotADirectoryError(f"artifact directory to log does not exist: {directory}")
-        self.client.log_artifacts(self.run_id, str(directory), artifact_path)
 
     def log_dict(self, obj: Any, artifact_file: str) -> None:
         self.client.log_dict(self.run_id, obj, artifact_file)
@@ -282,11 +277,8 @@ def close_orphaned_runs(client: Any, experiment_id: str) -> list[str]:
         pid = int(tags[OWNER_PID_TAG])
         if pid == os.getpid() or io.pid_alive(pid):  # ours (e.g. this multirun's parent) or still running
             continue
-        client.set_tag(
-            found.info.run_id,
-            "mlflow.note.content",
-            f"closed as KILLED by a later run: its process {pid} on {host} had ended",
-        )
+        note = f"closed as KILLED by a later run: its process {pid} on {host} had ended"
+        client.set_tag(found.info.run_id, "mlflow.note.content", note)
         client.set_terminated(found.info.run_id, "KILLED")
         closed.append(found.info.run_id)
     return closed

@@ -25,8 +25,6 @@ def run(cfg: DictConfig) -> float:
     model_cfg = validate(cfg, {"model": ModelConfig})["model"]
     from aerorom.data.tables import read_table
     from aerorom.io import save_figure, write_csv, write_json
-    from aerorom.rom.ensemble import PIROMEnsemble
-    from aerorom.rom.pirom import PIROM
     from aerorom.rom.plots import plot_training_history
     from aerorom.rom.train import fit_ensemble, fit_pirom
     from aerorom.workflow.tracking.registry import log_pirom_model
@@ -37,11 +35,8 @@ def run(cfg: DictConfig) -> float:
     model_dir = Path(cfg.paths.models_dir) / model_cfg.name
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
     with tracked_run(cfg, stage="train") as tracker:
-        rom: PIROM | PIROMEnsemble
-        if model_cfg.ensemble_size > 1:
-            rom, history = fit_ensemble(train_df, val_df, model_cfg, seed=int(cfg.seed))
-        else:
-            rom, history = fit_pirom(train_df, val_df, model_cfg, seed=int(cfg.seed))
+        fit = fit_ensemble if model_cfg.ensemble_size > 1 else fit_pirom
+        rom, history = fit(train_df, val_df, model_cfg, seed=int(cfg.seed))
         rom.save(model_dir)
         write_csv(model_dir / "history.csv", history)
         write_csv(figures / "history.csv", history)  # the loss curves as data: a DVC plot

@@ -50,6 +50,3 @@ def figure_vs_fixed(results: StudyResults, metric: str, label: str, relative: bo
     ax.legend(fontsize=8, ncol=3)
     fig.tight_layout()
     return fig
-
-
-# --------------------------------------------------------------------------------------------------------------

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS, StudyResults
-from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, TrackingConfig, resolve_tracking_uri
-from aerorom.workflow.tracking.runs import MlflowRun, experiment_id_for
+from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, TrackingConfig
+from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for
 
 #: The metrics the side-by-side view is about (README: "The study in the MLflow UI"): the report's, less timings the
 #: comparison does not need
@@ -49,10 +49,7 @@ def log_study(
     results: StudyResults, experiments: Mapping[str, ExperimentInfo], tcfg: TrackingConfig, git_commit: str = "unknown"
 ) -> dict[str, str]:
     """Write the study's comparison runs; returns {run name: run id} (parents and children)."""
-    from mlflow.tracking import MlflowClient
-
-    uri = resolve_tracking_uri(tcfg.uri)
-    client = MlflowClient(tracking_uri=uri, registry_uri=uri)
+    client, uri = client_for(tcfg)
     experiment_id = experiment_id_for(
         client, tcfg.study_experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["study_experiment_name"]
     )

@@ -136,9 +136,6 @@ def lap_overview(results: StudyResults) -> pd.DataFrame:
     return pd.DataFrame(data).reindex(results.experiments).rename_axis("experiment")
 
 
-# --------------------------------------------------------------------------------------------------------------
-
-
 def wing_tables(reports_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
     """The wing model's comparison with NeuralFoil per camber and per Re (written by its evaluate stage)."""
     folder = Path(reports_dir) / "figures" / "rom" / "wing"

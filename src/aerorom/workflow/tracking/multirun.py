@@ -1,4 +1,8 @@
-"""Hydra callback: a multirun is one MLflow parent run, and each job's run becomes its child."""
+"""Hydra callback: a multirun is one MLflow parent run, and each job's ``tracked_run`` becomes its child.
+
+The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
+process (basic launcher) or in worker processes (joblib launcher), with no process-global state.
+"""
 
 from __future__ import annotations
 
@@ -18,11 +22,7 @@ from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_
 
 
 class MultirunParentCallback(Callback):
-    """Hydra callback: a multirun is one MLflow parent run; each job's ``tracked_run`` becomes its child.
-
-    The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
-    process (basic launcher) or in worker processes (joblib launcher), with no process-global state.
-    """
+    """The multirun's parent run: opened at its start, ended (FINISHED, FAILED or KILLED) at its end or exit."""
 
     def __init__(self) -> None:
         self._run: MlflowRun | None = None

@@ -3,8 +3,7 @@
 Apps wrap their work in ``with tracked_run(cfg, stage="train") as run:``. The run logs the flattened, resolved
 config as params, the tags users filter on in the MLflow UI (experiment, iteration, stage, git commit, dataset
 hash) and the resolved config as an artifact. Inside a Hydra multirun the run becomes a child of the sweep's
-parent run, which :class:`MultirunParentCallback` opens at ``on_multirun_start`` and records in a file in the sweep
-directory, so jobs run in the same process (basic launcher) and in worker processes (joblib launcher) find it.
+parent run (:class:`.multirun.MultirunParentCallback`).
 
 ``tracking=none`` gives a :class:`NullRun`: the same methods, logging nothing, so apps need no branches.
 """

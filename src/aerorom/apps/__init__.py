@@ -30,6 +30,9 @@ from pathlib import Path
 from typing import Any
 
 import hydra
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir, initialize_config_module
+from hydra.core.global_hydra import GlobalHydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
@@ -37,7 +40,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from aerorom import io
-from aerorom.config import check_root_keys
+from aerorom.config import check_root_keys, to_schema
 from aerorom.workflow.tracking.store import exception_chain
 
 #: Targets a config may instantiate: the output guard, the multirun callback, the sweeps' sampler and sweeper.
@@ -239,16 +242,10 @@ def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[..., Any]:
 
 def compose(*overrides: str) -> DictConfig:
     """The primary config as an app would see it, from outside an app (scripts, benchmarks, tests)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
     if GlobalHydra.instance().is_initialized():  # inside a running app: compose in its context
         return hydra_compose(config_name="config", overrides=list(overrides))
     source = conf_dir()
     if source.startswith("pkg://"):
-        from hydra import initialize_config_module
-
         context: Any = initialize_config_module(config_module=source.removeprefix("pkg://"))
     else:
         context = initialize_config_dir(config_dir=source)
@@ -258,7 +255,6 @@ def compose(*overrides: str) -> DictConfig:
 
 def vehicle_from_conf(name: str, plant: Any = None, **overrides: Any) -> Any:
     """``conf/vehicle/<name>.yaml`` (plus ``key=value`` overrides) as a built vehicle (``Vehicle``)."""
-    from aerorom.config import to_schema
     from aerorom.simulation.vehicle import VehicleConfig, build_vehicle
 
     cfg = compose(f"vehicle={name}", *(f"vehicle.{k}={v}" for k, v in overrides.items()))

@@ -19,6 +19,7 @@ from typing import Any
 import pandas as pd
 
 from aerorom import io
+from aerorom.workflow.pipeline_times import read_table
 from aerorom.workflow.report.figures import figure_accuracy, figure_vs_fixed
 from aerorom.workflow.report.source_study import WING_TARGETS
 from aerorom.workflow.report.stage_times import before_after_table, figure_stage_times, time_target_table
@@ -253,8 +254,6 @@ def stage_time_lines(
     after and the totals against the time targets (tables also as CSV); nothing without a timing file."""
     if after_path is None:
         return []
-    from aerorom.workflow.pipeline_times import read_table
-
     after = read_table(after_path)
     before = read_table(before_path) if before_path is not None else None
     _save_figure(figures_dir / "report_stage_times.png", figure_stage_times(after, before))

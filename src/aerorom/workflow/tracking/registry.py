@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from mlflow.pyfunc import PythonModel
 
-from aerorom.rom.ensemble import saved_envelope
+from aerorom.rom.ensemble import load_model, saved_envelope
 from aerorom.rom.query import EnvelopePolicy
 from aerorom.rom.speed import SPEED_CASE
 from aerorom.workflow.tracking._mlflow_compat import fluent_uri
@@ -38,8 +38,6 @@ class PIROMPyfunc(PythonModel):
     """
 
     def load_context(self, context: Any) -> None:
-        from aerorom.rom.ensemble import load_model
-
         self.rom = load_model(context.artifacts["pirom"])  # one PIROM folder or a seed ensemble
 
     def predict(self, context: Any, model_input: pd.DataFrame, params: dict | None = None) -> pd.DataFrame:
@@ -198,14 +196,9 @@ def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MO
     version = client.get_model_version_by_alias(registered_model, CHAMPION_ALIAS)
     recorded = (version.tags or {}).get(STATE_DIGEST_TAG)
     target = dest or tempfile.mkdtemp(prefix="aerorom-champion-")
+    model_uri = f"models:/{registered_model}/{version.version}"
     with fluent_uri(uri):
-        local = Path(
-            mlflow.artifacts.download_artifacts(
-                artifact_uri=f"models:/{registered_model}/{version.version}", dst_path=target
-            )
-        )
-    from aerorom.rom.ensemble import load_model
-
+        local = Path(mlflow.artifacts.download_artifacts(artifact_uri=model_uri, dst_path=target))
     ensembles = [p.parent for p in local.rglob("ensemble.json")]
     folders = ensembles or [p.parent for p in local.rglob("meta.json")]
     if len(folders) != 1:

@@ -47,15 +47,14 @@ def _finite(metrics: Mapping[str, float], keys: tuple[str, ...]) -> dict[str, fl
 
 def log_study(
     results: StudyResults, experiments: Mapping[str, ExperimentInfo], tcfg: TrackingConfig, git_commit: str = "unknown"
-) -> dict[str, str]:
-    """Write the study's comparison runs; returns {run name: run id} (parents and children)."""
+) -> None:
+    """Write the study's comparison runs (a parent per experiment, a child per track), replacing the previous ones."""
     client, uri = client_for(tcfg)
     experiment_id = experiment_id_for(
         client, tcfg.study_experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["study_experiment_name"]
     )
     for old in client.search_runs([experiment_id], filter_string=f"tags.`{STUDY_TAG}` = 'true'", max_results=5000):
         client.delete_run(old.info.run_id)
-    written: dict[str, str] = {}
 
     def finished_run(run_name: str, tags: dict[str, str], metrics: dict[str, float], params: dict | None = None) -> str:
         created = client.create_run(experiment_id, run_name=run_name, tags=tags)
@@ -64,7 +63,6 @@ def log_study(
         if params:
             run.log_params(params)
         client.set_terminated(run.run_id, "FINISHED")
-        written[run_name] = run.run_id
         return run.run_id
 
     for name in results.experiments:
@@ -94,7 +92,6 @@ def log_study(
         for track, metrics in laps.items():
             tags = {**base_tags, "track": track, "mlflow.parentRunId": parent}
             finished_run(f"{name} · {track}", tags, {**rom, **_finite(metrics, LAP_KEYS)})
-    return written
 
 
 def compare_url(ui: str, experiment_id: str, run_ids: list[str]) -> str:

@@ -47,12 +47,6 @@ _BATCH_LIMITS = {"params": 100, "tags": 100, "metrics": 1000}
 class NullRun:
     """What ``tracking=none`` returns: every logging call is accepted and dropped (a user option, not a mock)."""
 
-    run_id: str | None = None
-    experiment_id: str | None = None
-    tracking_uri: str | None = None
-    registered_model = REGISTERED_MODEL
-    enabled = False
-
     def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
         _check_metrics(metrics)  # a bad value fails with tracking off too
 
@@ -84,7 +78,6 @@ class MlflowRun:
     tracking_uri: str
     registered_model: str = REGISTERED_MODEL  # the registry name log_pirom_model uses (tracking.registered_model)
     register_policy: str = "auto"  # tracking.register: auto | always | never
-    enabled = True
 
     def log_params(self, params: Mapping[str, Any]) -> None:
         from mlflow.entities import Param
@@ -262,13 +255,12 @@ def terminate_as_exit() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def close_orphaned_runs(client: Any, experiment_id: str) -> list[str]:
+def close_orphaned_runs(client: Any, experiment_id: str) -> None:
     """End as KILLED (with a note) every RUNNING run of ``experiment_id`` whose owning process on this host is gone.
 
     Runs of other hosts are left alone: from here nobody can tell whether they still run.
     """
     host = socket.gethostname()
-    closed = []
     for found in client.search_runs([experiment_id], filter_string="attributes.status = 'RUNNING'", max_results=500):
         tags = found.data.tags
         if tags.get(OWNER_HOST_TAG) != host or not tags.get(OWNER_PID_TAG, "").isdigit():
@@ -279,5 +271,3 @@ def close_orphaned_runs(client: Any, experiment_id: str) -> list[str]:
         note = f"closed as KILLED by a later run: its process {pid} on {host} had ended"
         client.set_tag(found.info.run_id, "mlflow.note.content", note)
         client.set_terminated(found.info.run_id, "KILLED")
-        closed.append(found.info.run_id)
-    return closed

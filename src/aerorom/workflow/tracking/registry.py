@@ -71,27 +71,16 @@ def _pyfunc_signature() -> Any:
     )
 
 
-def log_pirom_model(
-    run: MlflowRun | NullRun,
-    rom_dir: str | os.PathLike,
-    *,
-    score: float | None = None,
-    score_name: str = "val_objective",
-    register: bool | None = None,
-    registered_model: str | None = None,
-) -> str | None:
+def log_pirom_model(run: MlflowRun | NullRun, rom_dir: str | os.PathLike, *, score: float | None = None) -> str | None:
     """Log ``models/<variant>/`` as a pyfunc model in ``run``, register it, and keep ``champion`` on the best.
 
-    ``score`` (lower is better, e.g. the validation objective: never a test metric) is stored on the model version; the
-    ``champion`` alias then moves to the version with the lowest score among those scored with ``score_name``.
-    Returns the registered version (or None when tracking is off / not registering). The registry name is
-    ``registered_model`` or else the run's ``tracking.registered_model``.
+    ``score`` (lower is better: the validation objective, never a test metric) is stored on the model version; the
+    ``champion`` alias then moves to the version with the lowest score. Returns the registered version (None when
+    tracking is off or ``tracking.register`` says not to). The registry name is ``tracking.registered_model``.
     """
     if not isinstance(run, MlflowRun):  # tracking=none
         return None
-    if register is None:
-        register = should_register(run.register_policy)
-    registered_model = registered_model or run.registered_model
+    score_name, registered_model = "val_objective", run.registered_model
     rom_dir = Path(rom_dir)
     if not rom_dir.is_dir():
         raise FileNotFoundError(f"ROM directory to log does not exist: {rom_dir}")
@@ -103,7 +92,7 @@ def log_pirom_model(
     # An explicit requirement list avoids MLflow's slow import-probing subprocess.
     with fluent_uri(run.tracking_uri):
         info = _log_pyfunc_into(run, rom_dir, requirements)
-        if not register:
+        if not should_register(run.register_policy):
             return None
         version = mlflow.register_model(info.model_uri, registered_model)
     tags = {"variant": rom_dir.name, "source_run": run.run_id, STATE_DIGEST_TAG: _state_digest(rom_dir)}

@@ -113,7 +113,7 @@ def _asked_for_traceback() -> bool:
     return HydraConfig.initialized() and bool(HydraConfig.get().verbose)
 
 
-def check_root(cfg: DictConfig) -> Path:
+def check_root(cfg: DictConfig) -> None:
     """``paths.root`` must be an existing project folder, checked before anything is written there.
 
     Every output (data, models, metrics, the MLflow store) lives under it; a mistyped root such as ``/`` would
@@ -124,7 +124,6 @@ def check_root(cfg: DictConfig) -> Path:
         raise ValueError(f"paths.root={cfg.paths.root!r} is the filesystem root; point it at a project folder")
     if not root.is_dir():
         raise ValueError(f"paths.root={cfg.paths.root!r} is not an existing folder ({root})")
-    return root
 
 
 def _refuse_root_output(key: str, value: object, is_dir: bool) -> None:

@@ -14,9 +14,9 @@ from omegaconf import DictConfig, OmegaConf
 from aerorom.workflow.tracking.config import PARENT_RUN_FILE
 
 
-def git_commit(repo_dir: str | os.PathLike | None = None) -> str:
+def git_commit() -> str:
     """The commit the code runs at (``+dirty`` if the tree has changes); ``unknown`` outside a git checkout."""
-    where = Path(repo_dir) if repo_dir else Path(__file__).resolve().parent
+    where = Path(__file__).resolve().parent
     git = lambda *args: subprocess.run(["git", *args], cwd=where, capture_output=True, text=True, timeout=10)
     try:
         sha = git("rev-parse", "HEAD")

@@ -174,7 +174,7 @@ def experiment_id_for(client: Any, name: str, artifact_root: str, description: s
 
 
 @contextmanager
-def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Iterator[MlflowRun | NullRun]:
+def tracked_run(cfg: DictConfig, stage: str) -> Iterator[MlflowRun | NullRun]:
     """Open an MLflow run for one stage invocation (child of the multirun parent inside a Hydra multirun).
 
     The run ends FINISHED when the block completes, KILLED when the process is interrupted (Ctrl-C, or SIGTERM as
@@ -201,7 +201,7 @@ def tracked_run(cfg: DictConfig, stage: str, run_name: str | None = None) -> Ite
             tags["mlflow.parentRunId"] = parent["run_id"]
         if label := job_label():
             tags["overrides"] = label[:5000]  # the job's override string (a multirun's job) as a tag, not the name
-        created = client.create_run(experiment_id, run_name=(run_name or readable_run_name(tags))[:250], tags=tags)
+        created = client.create_run(experiment_id, run_name=readable_run_name(tags)[:250], tags=tags)
         run = MlflowRun(client, created.info.run_id, experiment_id, uri, tcfg.registered_model, tcfg.register)
         try:
             with terminate_as_exit():

@@ -44,15 +44,14 @@ def run(cfg: DictConfig) -> str:
     figures_dir = reports_dir / "figures"
     if not metrics_dir.is_dir():  # before the MLflow store is touched
         raise FileNotFoundError(f"no metrics in {metrics_dir}: run the pipeline's stages first (dvc repro)")
-    from mlflow.tracking import MlflowClient
     from rich.console import Console
 
     from aerorom.workflow.report import ReportConfig, StudyResults, metrics_mapping, summary_tables, write_report
     from aerorom.workflow.report.markdown import stage_time_files
     from aerorom.workflow.report.study_runs import compare_url, log_study, study_summary
-    from aerorom.workflow.tracking.config import resolve_tracking_uri, tracking_config
+    from aerorom.workflow.tracking.config import tracking_config
     from aerorom.workflow.tracking.provenance import git_commit
-    from aerorom.workflow.tracking.runs import tracked_run
+    from aerorom.workflow.tracking.runs import client_for, tracked_run
 
     # every stage figure except the lap plots of circuits (30 folders; they stay in reports/figures/simulate/)
     stage_figures = [
@@ -85,9 +84,9 @@ def run(cfg: DictConfig) -> str:
         console.print(table)
     console.print(f"report: {report.resolve()}")
     if tcfg.enabled:
-        uri = resolve_tracking_uri(tcfg.uri)
+        client, uri = client_for(tcfg)
         console.print(f"MLflow store: {uri}  (open: mlflow ui --backend-store-uri {uri})")
-        summary = study_summary(MlflowClient(tracking_uri=uri), tcfg)
+        summary = study_summary(client, tcfg)
         if summary and summary[1]:
             console.print("iterations side by side: " + compare_url("http://127.0.0.1:5000", *summary))
     return str(report)

@@ -108,8 +108,3 @@ def to_plain(node: Any) -> Any:
         return OmegaConf.to_container(node, resolve=True)
     except Exception:
         return OmegaConf.to_container(node, resolve=False)
-
-
-def param_value(value: Any, limit: int) -> str:
-    text = "None" if value is None else str(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."

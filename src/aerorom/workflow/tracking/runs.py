@@ -32,7 +32,6 @@ from aerorom.workflow.tracking.config import (
     REGISTERED_MODEL,
     TrackingConfig,
     flatten_config,
-    param_value,
     resolve_tracking_uri,
     to_plain,
     tracking_config,
@@ -83,9 +82,10 @@ class MlflowRun:
         from mlflow.entities import Param
         from mlflow.utils.validation import MAX_ENTITY_KEY_LENGTH, MAX_PARAM_VAL_LENGTH
 
+        cut = lambda text, limit: text if len(text) <= limit else text[: limit - 3] + "..."  # MLflow's length limits
         self._log_batch(
             "params",
-            [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], param_value(v, MAX_PARAM_VAL_LENGTH)) for k, v in params.items()],
+            [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], cut(str(v), MAX_PARAM_VAL_LENGTH)) for k, v in params.items()],
         )
 
     def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:

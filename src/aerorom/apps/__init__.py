@@ -1,8 +1,9 @@
 """Thin Hydra entry points, one per pipeline stage (console scripts ``aerorom-*``).
 
 Each app module holds a ``run(cfg)`` that validates its config groups, calls one library function, logs and writes
-its outputs, and ``main = hydra_app(run)``; the module docstring is the app's ``--help`` text. This package gives
-them what they share:
+its outputs, and ``main = hydra_app(run)``; the module docstring is the app's ``--help`` text. ``run`` imports the
+library itself, not the module's top: ``--help``, a config error or a missing input answer in ~1 s, not ~8. This
+package gives them what they share:
 
 - where the configs are: ``<checkout>/conf`` in a source checkout (so edits there apply), else the copy installed
   with the package (``pkg://aerorom.conf``), so a plain ``pip install .`` runs every app;
@@ -29,13 +30,18 @@ from pathlib import Path
 from typing import Any
 
 import hydra
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir, initialize_config_module
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from aerorom import io
-from aerorom.config import check_root_keys
+from aerorom.config import check_root_keys, to_schema
+from aerorom.workflow.tracking.store import exception_chain
 
 #: Targets a config may instantiate: the output guard, the multirun callback, the sweeps' sampler and sweeper.
 #: Hydra's own sweeper/launcher plugins are trusted internally by Hydra itself.
@@ -104,19 +110,10 @@ def _asked_for_traceback() -> bool:
     full_error = _user_full_error if _user_full_error is not None else os.environ.get("HYDRA_FULL_ERROR")
     if os.environ.get("AEROROM_TRACEBACK") or full_error == "1":
         return True
-    from hydra.core.hydra_config import HydraConfig
-
     return HydraConfig.initialized() and bool(HydraConfig.get().verbose)
 
 
-def _wants_traceback() -> bool:
-    """Full traceback when asked, and always when called from Python (``main(cfg)``: the caller handles it)."""
-    from hydra.core.hydra_config import HydraConfig
-
-    return _asked_for_traceback() or not HydraConfig.initialized()
-
-
-def check_root(cfg: DictConfig) -> Path:
+def check_root(cfg: DictConfig) -> None:
     """``paths.root`` must be an existing project folder, checked before anything is written there.
 
     Every output (data, models, metrics, the MLflow store) lives under it; a mistyped root such as ``/`` would
@@ -127,7 +124,6 @@ def check_root(cfg: DictConfig) -> Path:
         raise ValueError(f"paths.root={cfg.paths.root!r} is the filesystem root; point it at a project folder")
     if not root.is_dir():
         raise ValueError(f"paths.root={cfg.paths.root!r} is not an existing folder ({root})")
-    return root
 
 
 def _refuse_root_output(key: str, value: object, is_dir: bool) -> None:
@@ -162,8 +158,6 @@ class OutputGuard(Callback):
     before Hydra creates it and writes its ``.hydra/`` folder there."""
 
     def _check(self, config: DictConfig, key: str) -> None:
-        from hydra.core.hydra_config import HydraConfig
-
         HydraConfig.instance().set_config(config)  # what Hydra does next; ${hydra:job.name} in the dir needs it
         try:
             _refuse_root_output(key, OmegaConf.select(config, key), is_dir=True)
@@ -177,19 +171,10 @@ class OutputGuard(Callback):
         self._check(config, "hydra.sweep.dir")
 
 
-def _chain(exc: BaseException):
-    seen: set[int] = set()
-    link: BaseException | None = exc
-    while link is not None and id(link) not in seen:
-        seen.add(id(link))
-        yield link
-        link = link.__cause__ or link.__context__
-
-
 def error_line(exc: BaseException) -> str | None:
     """The one line an app prints for ``exc``: a full disk (anywhere in its chain) as ``no space left on device:
     <path>``, a user error as its message on one line; None for a bug (it keeps its traceback)."""
-    for link in _chain(exc):
+    for link in exception_chain(exc):
         if isinstance(link, OSError) and link.errno == errno.ENOSPC:
             return "no space left on device" + (f": {link.filename}" if link.filename else "")
     if isinstance(exc, USER_ERRORS):
@@ -223,7 +208,7 @@ def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[..., Any]:
             check_outputs(cfg)
             return run(cfg)
         except Exception as exc:
-            if _wants_traceback():
+            if _asked_for_traceback() or not HydraConfig.initialized():  # main(cfg) from Python: the caller handles it
                 raise
             _report(name, exc)
 
@@ -256,16 +241,10 @@ def hydra_app(run: Callable[[DictConfig], Any]) -> Callable[..., Any]:
 
 def compose(*overrides: str) -> DictConfig:
     """The primary config as an app would see it, from outside an app (scripts, benchmarks, tests)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
     if GlobalHydra.instance().is_initialized():  # inside a running app: compose in its context
         return hydra_compose(config_name="config", overrides=list(overrides))
     source = conf_dir()
     if source.startswith("pkg://"):
-        from hydra import initialize_config_module
-
         context: Any = initialize_config_module(config_module=source.removeprefix("pkg://"))
     else:
         context = initialize_config_dir(config_dir=source)
@@ -275,7 +254,6 @@ def compose(*overrides: str) -> DictConfig:
 
 def vehicle_from_conf(name: str, plant: Any = None, **overrides: Any) -> Any:
     """``conf/vehicle/<name>.yaml`` (plus ``key=value`` overrides) as a built vehicle (``Vehicle``)."""
-    from aerorom.config import to_schema
     from aerorom.simulation.vehicle import VehicleConfig, build_vehicle
 
     cfg = compose(f"vehicle={name}", *(f"vehicle.{k}={v}" for k, v in overrides.items()))

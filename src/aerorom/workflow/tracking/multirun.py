@@ -1,11 +1,13 @@
-"""Hydra callback: a multirun is one MLflow parent run, and each job's run becomes its child."""
+"""Hydra callback: a multirun is one MLflow parent run, and each job's ``tracked_run`` becomes its child.
+
+The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
+process (basic launcher) or in worker processes (joblib launcher), with no process-global state.
+"""
 
 from __future__ import annotations
 
 import atexit
-import os
 import signal
-import socket
 import sys
 from pathlib import Path
 from typing import Any
@@ -16,15 +18,11 @@ from omegaconf import DictConfig, OmegaConf
 from aerorom import io
 from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, PARENT_RUN_FILE, flatten_config, tracking_config
 from aerorom.workflow.tracking.provenance import run_tags
-from aerorom.workflow.tracking.runs import OWNER_HOST_TAG, OWNER_PID_TAG, MlflowRun, client_for, experiment_id_for
+from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for, owner_tags
 
 
 class MultirunParentCallback(Callback):
-    """Hydra callback: a multirun is one MLflow parent run; each job's ``tracked_run`` becomes its child.
-
-    The parent's id is written to ``<sweep dir>/.mlflow_parent_run.json``, which jobs read whether they run in this
-    process (basic launcher) or in worker processes (joblib launcher), with no process-global state.
-    """
+    """The multirun's parent run: opened at its start, ended (FINISHED, FAILED or KILLED) at its end or exit."""
 
     def __init__(self) -> None:
         self._run: MlflowRun | None = None
@@ -43,12 +41,10 @@ class MultirunParentCallback(Callback):
         )
         overrides = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
         job_name = str(OmegaConf.select(config, "hydra.job.name", default="multirun"))
-        tags = run_tags(config, stage="multirun")
-        tags.update({OWNER_HOST_TAG: socket.gethostname(), OWNER_PID_TAG: str(os.getpid())})
-        tags["sweep_overrides"] = " ".join(overrides)[:5000]
-        sweeper = OmegaConf.select(config, "hydra.sweeper._target_", default="")
-        tags["sweeper"] = str(sweeper)
-        kind = "optuna sweep" if "optuna" in str(sweeper).lower() else "multirun"
+        sweeper = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
+        tags = {**run_tags(config, stage="multirun"), **owner_tags()}
+        tags.update(sweep_overrides=" ".join(overrides)[:5000], sweeper=sweeper)
+        kind = "optuna sweep" if "optuna" in sweeper.lower() else "multirun"
         created = client.create_run(experiment_id, run_name=f"{kind} · {job_name} · {tags['experiment']}", tags=tags)
         self._run = MlflowRun(client, created.info.run_id, experiment_id, uri)
         params = OmegaConf.select(config, "hydra.sweeper.params", default=None)
@@ -65,10 +61,7 @@ class MultirunParentCallback(Callback):
         """Remember a Ctrl-C, then let it act as before (KeyboardInterrupt). Code between the job and this
         callback can turn the interrupt into another exception (a trial store refusing the interrupted trial) or
         swallow it, and the parent must still end KILLED."""
-        try:
-            previous = signal.getsignal(signal.SIGINT)
-        except ValueError:  # not the main thread: no handler can be set; the exception in flight decides
-            return
+        previous = signal.getsignal(signal.SIGINT)
 
         def on_sigint(signum: int, frame: Any) -> None:
             self._interrupted = True
@@ -79,9 +72,9 @@ class MultirunParentCallback(Callback):
 
         try:
             signal.signal(signal.SIGINT, on_sigint)
-            self._previous_sigint = previous
-        except ValueError:
+        except ValueError:  # not the main thread: no handler can be set; the exception in flight decides
             return
+        self._previous_sigint = previous
 
     def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
         # Python drops an exception raised inside a finaliser ("Exception ignored in ..."): a Ctrl-C that landed in
@@ -113,26 +106,24 @@ class MultirunParentCallback(Callback):
         else:
             status = "FINISHED" if in_flight is None else "FAILED"
         try:
-            for name in ("optimization_results.yaml", "multirun.yaml"):
-                path = self._sweep_dir / name if self._sweep_dir else None
-                if path is not None and path.is_file():
-                    self._run.log_artifact(path, "sweep")
-            self._log_best_child()
+            if self._sweep_dir is not None:
+                for name in ("optimization_results.yaml", "multirun.yaml"):
+                    if (self._sweep_dir / name).is_file():
+                        self._run.log_artifact(self._sweep_dir / name, "sweep")
+                self._log_best_child(self._run, self._sweep_dir / "optimization_results.yaml")
         finally:
             self._run.client.set_terminated(self._run.run_id, status)
             self._run = None
             atexit.unregister(self._end_unfinished)
 
-    def _log_best_child(self) -> None:
+    @staticmethod
+    def _log_best_child(run: MlflowRun, results_file: Path) -> None:
         """Copy the sweep's objective (from optimization_results.yaml) onto the parent for one-glance comparison."""
-        path = self._sweep_dir / "optimization_results.yaml" if self._sweep_dir else None
-        if path is None or not path.is_file():
-            return
-        results = OmegaConf.load(path)
-        if self._run is None or not isinstance(results, DictConfig):
+        results = OmegaConf.load(results_file) if results_file.is_file() else None
+        if not isinstance(results, DictConfig):
             return
         best = results.get("best_value")
         if isinstance(best, (int, float)) and not isinstance(best, bool):
-            self._run.log_metrics({"best_objective": float(best)})
+            run.log_metrics({"best_objective": float(best)})
         if results.get("best_params"):
-            self._run.set_tags({f"best.{k}": v for k, v in flatten_config(results.best_params).items()})
+            run.set_tags({f"best.{k}": v for k, v in flatten_config(results.best_params).items()})

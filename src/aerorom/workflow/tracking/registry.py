@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from mlflow.pyfunc import PythonModel
 
-from aerorom.rom.ensemble import saved_envelope
+from aerorom.rom.ensemble import load_model, saved_envelope
 from aerorom.rom.query import EnvelopePolicy
 from aerorom.rom.speed import SPEED_CASE
 from aerorom.workflow.tracking._mlflow_compat import fluent_uri
@@ -38,8 +38,6 @@ class PIROMPyfunc(PythonModel):
     """
 
     def load_context(self, context: Any) -> None:
-        from aerorom.rom.ensemble import load_model
-
         self.rom = load_model(context.artifacts["pirom"])  # one PIROM folder or a seed ensemble
 
     def predict(self, context: Any, model_input: pd.DataFrame, params: dict | None = None) -> pd.DataFrame:
@@ -73,27 +71,16 @@ def _pyfunc_signature() -> Any:
     )
 
 
-def log_pirom_model(
-    run: MlflowRun | NullRun,
-    rom_dir: str | os.PathLike,
-    *,
-    score: float | None = None,
-    score_name: str = "val_objective",
-    register: bool | None = None,
-    registered_model: str | None = None,
-) -> str | None:
+def log_pirom_model(run: MlflowRun | NullRun, rom_dir: str | os.PathLike, *, score: float | None = None) -> str | None:
     """Log ``models/<variant>/`` as a pyfunc model in ``run``, register it, and keep ``champion`` on the best.
 
-    ``score`` (lower is better, e.g. the validation objective: never a test metric) is stored on the model version; the
-    ``champion`` alias then moves to the version with the lowest score among those scored with ``score_name``.
-    Returns the registered version (or None when tracking is off / not registering). The registry name is
-    ``registered_model`` or else the run's ``tracking.registered_model``.
+    ``score`` (lower is better: the validation objective, never a test metric) is stored on the model version; the
+    ``champion`` alias then moves to the version with the lowest score. Returns the registered version (None when
+    tracking is off or ``tracking.register`` says not to). The registry name is ``tracking.registered_model``.
     """
     if not isinstance(run, MlflowRun):  # tracking=none
         return None
-    if register is None:
-        register = should_register(run.register_policy)
-    registered_model = registered_model or run.registered_model
+    score_name, registered_model = "val_objective", run.registered_model
     rom_dir = Path(rom_dir)
     if not rom_dir.is_dir():
         raise FileNotFoundError(f"ROM directory to log does not exist: {rom_dir}")
@@ -105,7 +92,7 @@ def log_pirom_model(
     # An explicit requirement list avoids MLflow's slow import-probing subprocess.
     with fluent_uri(run.tracking_uri):
         info = _log_pyfunc_into(run, rom_dir, requirements)
-        if not register:
+        if not should_register(run.register_policy):
             return None
         version = mlflow.register_model(info.model_uri, registered_model)
     tags = {"variant": rom_dir.name, "source_run": run.run_id, STATE_DIGEST_TAG: _state_digest(rom_dir)}
@@ -155,17 +142,14 @@ def promote_champion(
     client: Any, registered_model: str = REGISTERED_MODEL, score_name: str = "val_objective"
 ) -> str | None:
     """Point the ``champion`` alias at the version with the lowest ``score`` tag; returns that version."""
-    best: tuple[float, int] | None = None
-    for version in client.search_model_versions(f"name='{registered_model}'"):
-        tags = version.tags or {}
-        if tags.get("score_name") != score_name or "score" not in tags:
-            continue
-        key = (float(tags["score"]), -int(version.version))  # ties go to the newest version
-        if best is None or key < best:
-            best = key
-    if best is None:
+    scored = [  # (score, -version): ties go to the newest version
+        (float(tags["score"]), -int(version.version))
+        for version in client.search_model_versions(f"name='{registered_model}'")
+        if (tags := version.tags or {}).get("score_name") == score_name and "score" in tags
+    ]
+    if not scored:
         return None
-    champion = str(-best[1])
+    champion = str(-min(scored)[1])
     client.set_registered_model_alias(registered_model, CHAMPION_ALIAS, champion)
     return champion
 
@@ -201,14 +185,9 @@ def load_champion_files(tracking_uri: str, registered_model: str = REGISTERED_MO
     version = client.get_model_version_by_alias(registered_model, CHAMPION_ALIAS)
     recorded = (version.tags or {}).get(STATE_DIGEST_TAG)
     target = dest or tempfile.mkdtemp(prefix="aerorom-champion-")
+    model_uri = f"models:/{registered_model}/{version.version}"
     with fluent_uri(uri):
-        local = Path(
-            mlflow.artifacts.download_artifacts(
-                artifact_uri=f"models:/{registered_model}/{version.version}", dst_path=target
-            )
-        )
-    from aerorom.rom.ensemble import load_model
-
+        local = Path(mlflow.artifacts.download_artifacts(artifact_uri=model_uri, dst_path=target))
     ensembles = [p.parent for p in local.rglob("ensemble.json")]
     folders = ensembles or [p.parent for p in local.rglob("meta.json")]
     if len(folders) != 1:

@@ -8,19 +8,21 @@ import numpy as np
 import pytest
 
 from aerorom.simulation.vehicle import VehicleConfig, WingConfig, build_vehicle
-from aerorom.simulation.wing import finite_span, lift_slope_factor
 from tests.helpers.sim import branch_cars, plant
 
 
 def test_lifting_line_reduces_slope_and_adds_induced_drag():
-    f = lift_slope_factor(4.0, 0.9)
+    car = build_vehicle(VehicleConfig(wing=WingConfig(area_m2=1.0, span_m=2.0, span_efficiency=0.9)))  # AR 4
+    f = car.lift_factor
     assert f == pytest.approx(1 / (1 + 2 * math.pi / (math.pi * 0.9 * 4.0)))
-    assert lift_slope_factor(1e6, 1.0) == pytest.approx(1.0, abs=1e-5)
-    cl, cd = finite_span(np.array([0.0, 1.0]), np.array([0.01, 0.02]), 4.0, 0.9)
+    long = build_vehicle(VehicleConfig(wing=WingConfig(area_m2=1e-3, span_m=31.6, span_efficiency=1.0)))
+    assert long.lift_factor == pytest.approx(1.0, abs=1e-5)
+    cl, cd = car.wing_coefficients(np.array([0.0, 1.0]), np.array([0.01, 0.02]))
     assert cl[0] == 0 and cd[0] == pytest.approx(0.01)
     assert cl[1] == pytest.approx(f) and cd[1] == pytest.approx(0.02 + f**2 / (math.pi * 0.9 * 4.0))
-    with pytest.raises(ValueError, match="aspect_ratio"):
-        lift_slope_factor(-1.0, 0.9)
+    assert car.wing_point(1.0, 0.02) == (cl[1], cd[1])  # the ODE's float path: the same floats
+    with pytest.raises(ValueError, match="vehicle.wing.span_m"):
+        WingConfig(span_m=-1.0)
 
 
 @pytest.mark.slow

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import bisect
 import functools
-import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,9 +23,10 @@ from aerorom.config import require
 from aerorom.data.tables import read_table, usable_rows
 from aerorom.rom import query
 from aerorom.rom.baseline import PhysicsBaseline
+from aerorom.rom.ensemble import MANIFEST_FILE, is_ensemble, load_model
+from aerorom.rom.pirom import META_FILE
 
 TABLE_COLUMNS = ("camber", "re", "alpha_deg", "cl", "cd")
-ENSEMBLE_MANIFEST = "ensemble.json"  # aerorom.rom.ensemble's manifest: a folder holding a seed ensemble of PI-ROMs
 
 
 @dataclass
@@ -281,22 +281,11 @@ class RomAero(AeroModel):
         model_dir = Path(model_dir)
         if not model_dir.is_dir():
             raise FileNotFoundError(f"ROM model folder {model_dir} not found: train it first (aerorom-train)")
-        if (model_dir / ENSEMBLE_MANIFEST).is_file():
-            try:  # the ensemble class lives in the ROM workstream; imported only when a folder needs it
-                module = importlib.import_module("aerorom.rom.ensemble")
-            except ImportError as exc:
-                raise ImportError(
-                    f"{model_dir} holds a PI-ROM ensemble ({ENSEMBLE_MANIFEST}) but aerorom.rom.ensemble is not "
-                    f"available in this installation ({exc}); update aerorom or point aero.model_dir at one PI-ROM"
-                ) from exc
-            return cls(module.PIROMEnsemble.load(model_dir))
-        from aerorom.rom import PIROM  # the ROM package is optional until a model is trained
-
-        if not (model_dir / "meta.json").is_file():
+        if not (is_ensemble(model_dir) or (model_dir / META_FILE).is_file()):
             raise FileNotFoundError(
-                f"ROM model folder {model_dir} holds neither a PI-ROM (meta.json) nor an ensemble ({ENSEMBLE_MANIFEST})"
+                f"ROM model folder {model_dir} holds neither a PI-ROM (meta.json) nor an ensemble ({MANIFEST_FILE})"
             )
-        return cls(PIROM.load(model_dir))
+        return cls(load_model(model_dir))
 
     def in_envelope(self, alpha_deg, camber, re) -> np.ndarray:
         return np.asarray(self.rom.in_envelope(alpha_deg, camber, re), dtype=bool)

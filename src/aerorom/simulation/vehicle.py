@@ -17,7 +17,6 @@ import numpy as np
 
 from aerorom.config import require
 from aerorom.simulation import kernels
-from aerorom.simulation.wing import finite_span, lift_slope_factor
 
 AIR_KINEMATIC_VISCOSITY = 1.5e-5  # m^2/s, air near 20 C
 MIN_SPEED_FOR_POWER = 1.0  # m/s: below this the power limit P/v is capped (traction limits anyway)
@@ -25,6 +24,7 @@ TYRE_LOAD_FLOOR_N = 30.0  # a lifted inner tyre keeps this load (TUM's floor): t
 MU_FLOOR_FRACTION = 0.2  # load sensitivity never takes mu below this fraction of its reference value
 DRIVE_TABLE_STEP = 0.05  # m/s: the power unit's wheel force is tabulated on this speed step (the hot path reads it)
 DRIVE_TABLE_TOP = 150.0  # m/s
+THIN_AIRFOIL_LIFT_SLOPE = 2.0 * math.pi  # per radian
 
 
 @dataclass
@@ -218,7 +218,9 @@ class Vehicle:
         self.wing_chord = w.chord_m
         self.aspect_ratio = w.span_m**2 / w.area_m2
         self.span_efficiency = w.span_efficiency
-        self.lift_factor = lift_slope_factor(self.aspect_ratio, self.span_efficiency)
+        # Prandtl's lifting line: CL_alpha_3D = CL_alpha_2D / (1 + CL_alpha_2D / (pi e AR)), applied as a factor on the
+        # section's lift (which keeps its zero-lift angle and stall shape), plus the induced drag CL^2 / (pi e AR)
+        self.lift_factor = 1.0 / (1.0 + THIN_AIRFOIL_LIFT_SLOPE / (math.pi * self.span_efficiency * self.aspect_ratio))
         # per-tyre static loads and load transfer (N per m/s^2 of a_x, a_y)
         self.static_front = 0.5 * m * self.g * self.share_front
         self.static_rear = 0.5 * m * self.g * self.share_rear
@@ -284,20 +286,15 @@ class Vehicle:
             revs = vv[:, None] / (circ[:, None] * ratios[None, :])  # engine 1/s in every gear
             below = revs < (np.asarray(c.gear_shift_rpm) / 60.0)[None, :]
             gear = np.where(below.any(axis=1), below.argmax(axis=1), len(ratios) - 1)
-            n = revs[np.arange(len(vv)), gear]
-            p_ice = self._engine_power(n)
+            # TUM's engine curve: a cubic through the three rpm points, engine speed clamped to [0.75 begin, 1.2 end]
+            nb, nm, ne = c.engine_rpm_begin / 60, c.engine_rpm_max / 60, c.engine_rpm_end / 60
+            a = np.array([[nb**3, nb**2, nb, 1], [3 * nm**2, 2 * nm, 1, 0], [nm**3, nm**2, nm, 1], [ne**3, ne**2, ne, 1]])
+            b = np.array([c.power_w - c.engine_power_drop_w, 0.0, c.power_w, c.power_w - c.engine_power_drop_w])
+            coef = np.linalg.solve(a, b)
+            nn = np.clip(revs[np.arange(len(vv)), gear], 0.75 * nb, 1.2 * ne)
+            p_ice = np.maximum(((coef[0] * nn + coef[1]) * nn + coef[2]) * nn + coef[3], 0.0)
             force = c.drivetrain_efficiency * (p_ice + p_em) / (np.asarray(c.gear_inertia_factors)[gear] * vv)
         self._drive_array = np.ascontiguousarray(force, dtype=float)
-
-    def _engine_power(self, n):
-        """TUM's engine curve: cubic through the three rpm points, engine speed clamped to [0.75 begin, 1.2 end]."""
-        c = self.cfg
-        nb, nm, ne = c.engine_rpm_begin / 60, c.engine_rpm_max / 60, c.engine_rpm_end / 60
-        a = np.array([[nb**3, nb**2, nb, 1], [3 * nm**2, 2 * nm, 1, 0], [nm**3, nm**2, nm, 1], [ne**3, ne**2, ne, 1]])
-        b = np.array([c.power_w - c.engine_power_drop_w, 0.0, c.power_w, c.power_w - c.engine_power_drop_w])
-        coef = np.linalg.solve(a, b)
-        nn = np.clip(n, 0.75 * nb, 1.2 * ne)
-        return np.maximum(((coef[0] * nn + coef[1]) * nn + coef[2]) * nn + coef[3], 0.0)
 
     def drive_force(self, speed: float) -> float:
         """Largest tractive force [N] of the power unit at this speed [m/s] (>= 0; linear in the table)."""
@@ -316,11 +313,12 @@ class Vehicle:
         return np.abs(airspeed) * self.wing_chord / AIR_KINEMATIC_VISCOSITY
 
     def wing_coefficients(self, cl_2d, cd_2d):
-        """3D wing CL, CD from the section's: lifting-line correction."""
-        return finite_span(cl_2d, cd_2d, self.aspect_ratio, self.span_efficiency)
+        """3D wing CL, CD from the section's (arrays): lifting-line lift factor and induced drag."""
+        cl = np.asarray(cl_2d, dtype=float) * self.lift_factor
+        return cl, np.asarray(cd_2d, dtype=float) + cl**2 / (math.pi * self.span_efficiency * self.aspect_ratio)
 
     def wing_point(self, cl_2d: float, cd_2d: float) -> tuple[float, float]:
-        """wing_coefficients on floats (the ODE's hot path); same lifting-line formulas."""
+        """wing_coefficients on floats (the ODE's hot path)."""
         cl = cl_2d * self.lift_factor
         return cl, cd_2d + cl * cl / (math.pi * self.span_efficiency * self.aspect_ratio)
 

@@ -72,14 +72,8 @@ class DegradedAero(AeroModel):
 
     def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
         cl, cd = self.base.coefficients_grid(alphas, cambers, re)
-        e = self.envelope
-        a, c = np.meshgrid(
-            np.clip(np.asarray(alphas, float), *e["alpha_deg"]),
-            np.clip(np.asarray(cambers, float), *e["camber"]),
-            indexing="ij",
-        )
-        r = np.full(a.shape, min(max(float(re), e["re"][0]), e["re"][1]))
-        return self._degrade(cl, cd, a, c, r)
+        a, c = np.meshgrid(alphas, cambers, indexing="ij")
+        return self._degrade(cl, cd, *self.clip(a, c, np.full(a.shape, float(re))))
 
 
 def model_error(model: AeroModel, truth: AeroModel, box: dict[str, tuple[float, float]], n: int = 9) -> dict:

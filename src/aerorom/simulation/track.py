@@ -248,11 +248,8 @@ def from_xy(
     """Closed loop through x, y: periodic smoothing spline, analytic curvature, uniform 1 m resampling.
 
     Any closed loop whose curvature integrates to -1, 0 or +1 turns is accepted (a circuit either way round, or a
-    figure-eight). Refused, naming the file and line (`lines`: the file's line of every point): coordinates beyond
-    +-1000 km, a loop shorter than 20 m or longer than 100 km, one going round more than once, coinciding points,
-    a step of more than 4 median spacings, a gap between the last and first points, and a line so noisy or kinked
-    that its curvature has spikes (radius < 3 m) or does not integrate to whole turns. For a noisy line a larger
-    smoothing is suggested only if it was tried and works.
+    figure-eight); the geometry checks (the limits above) name the file and line (`lines`: the file's line of every
+    point). For a noisy line a larger smoothing is suggested only if it was tried and works.
     """
     where = source or name
     x = np.asarray(x, dtype=float)
@@ -291,7 +288,8 @@ def from_xy(
             f"{at(bad + 1)}: {steps[bad]:.1f} m from the previous point, {steps[bad] / spacing:.0f}x the median "
             f"spacing {spacing:.2f} m: a wild point or a missing stretch of the line"
         )
-    length_est = float(steps.sum()) + math.hypot(x[-1] - x[0], y[-1] - y[0])
+    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
+    length_est = float(steps.sum()) + gap
     if length_est < MIN_LENGTH_M:
         raise TrackError(
             f"{where}: the loop is {length_est:.3g} m long (at least {MIN_LENGTH_M:g} m): not a circuit in metres "
@@ -302,7 +300,6 @@ def from_xy(
             f"{where}: the loop is {length_est / 1e3:.0f} km long (at most {MAX_LENGTH_M / 1e3:.0f} km): "
             "not a circuit in metres"
         )
-    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
     if gap > CLOSURE_FACTOR * spacing:
         raise TrackError(
             f"{at(len(x) - 1)}: not a closed loop: the gap between the last and first points is {gap:.1f} m "

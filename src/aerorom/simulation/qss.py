@@ -58,13 +58,10 @@ class NodeLimits:
 
 
 def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLimits:
-    """The car's largest deceleration (brake_at(i, v)) and acceleration (accel_at(i, v)) [m/s^2] at node i and
-    speed v [m/s]: ``vehicle.accel_limit(v, v + head[i], kappa[i], cl[i], cd[i], braking)``, with cd_accel[i]
-    accelerating if given; brake_all / accel_all the same through ``vehicle.accel_limits`` on arrays of nodes and
-    speeds. kappa in 1/m, head (headwind) in m/s, cl/cd the wing's 3D coefficients at the nodes.
-
-    Only the node's values are bound here (as lists for the scalar forms: the passes' inner loop reads floats faster
-    from lists); the physics is the Vehicle's."""
+    """The car's largest deceleration (brake_at(i, v)) and acceleration (accel_at(i, v), with cd_accel if given)
+    [m/s^2] at node i and speed v [m/s], and the same on arrays (brake_all / accel_all): ``vehicle.accel_limit(s)``
+    with the node's kappa [1/m], headwind [m/s] and wing coefficients bound (as lists for the scalar forms: the
+    passes' inner loop reads floats faster from lists)."""
     kappa_a, cl_a, cd_a, head_a = (np.asarray(x, dtype=float) for x in (kappa, cl, cd, head))
     cdf_a = cd_a if cd_accel is None else np.asarray(cd_accel, dtype=float)
     k_l, cl_l, cd_l, h_l, cdf_l = (x.tolist() for x in (kappa_a, cl_a, cd_a, head_a, cdf_a))

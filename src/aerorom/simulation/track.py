@@ -77,7 +77,7 @@ class Track:
     closed: bool
     x: np.ndarray | None = None
     y: np.ndarray | None = None
-    heading: np.ndarray = field(default=None)  # type: ignore[arg-type]  # rad, integral of kappa
+    heading: np.ndarray = field(init=False)  # rad, integral of kappa
 
     def __post_init__(self):
         self.s = np.asarray(self.s, dtype=float)
@@ -88,9 +88,8 @@ class Track:
             raise TrackError(f"track {self.name!r}: s or kappa contains NaN/inf")
         if np.any(np.diff(self.s) <= 0):
             raise TrackError(f"track {self.name!r}: s must increase strictly")
-        if self.heading is None:
-            steps = 0.5 * (self.kappa[1:] + self.kappa[:-1]) * np.diff(self.s)
-            self.heading = np.concatenate([[0.0], np.cumsum(steps)])
+        steps = 0.5 * (self.kappa[1:] + self.kappa[:-1]) * np.diff(self.s)
+        self.heading = np.concatenate([[0.0], np.cumsum(steps)])
 
         self._step = float(self.s[1] - self.s[0])
         self._uniform = bool(np.allclose(np.diff(self.s), self._step, rtol=1e-9, atol=1e-9))

@@ -341,15 +341,14 @@ class Vehicle:
         return self._car_forces(q, fy, wing_cla, cd_wing, grips, fy_max, self.drive_force(speed))
 
     def _car_forces(self, q, fy, wing_cla, cd_wing, grips, fy_max, drive) -> CarForces:
-        """CarForces from the dynamic pressure q [Pa], the lateral force fy [N], the wing's lift area wing_cla [m^2]
-        and drag coefficient, the axles' grips (kernels.grip's five), the lateral limit fy_max [N] and the power
-        unit's force drive [N]: floats (forces_fy) or arrays (forces_along) alike, with the same operations."""
+        """CarForces from q [Pa], fy [N], wing_cla [m^2], cd_wing, kernels.grip's five, fy_max [N] and drive [N]:
+        floats (forces_fy) or arrays (forces_along) alike, with the same operations."""
         downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
         wing_drag = q * self.wing_area * cd_wing
         normal = self.mass * self.g + downforce
         drag, rolling = q * self.body_cda + wing_drag, self.cfg.rolling_resistance * normal
         u_f, u_r, traction, braking, brake_max = grips
-        return CarForces(  # of floats, or of arrays (each field then holds the values of every element)
+        return CarForces(
             downforce, drag, wing_drag, normal, fy, fy_max, brake_max, traction, braking, drive, rolling, u_f, u_r
         )
 

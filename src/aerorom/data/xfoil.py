@@ -340,20 +340,18 @@ def run_polar_detailed(
             f"bad XFOIL settings for {airfoil}: re={re}, ncrit={ncrit}, timeout_s={timeout_s}, "
             f"iter={iter}, stop_after={stop_after} must be finite and > 0"
         )
+    what = _describe(airfoil, re, ncrit)
     if len(alphas) == 0:
-        raise ValueError(f"no angles of attack given for {_describe(airfoil, re, ncrit)}")
+        raise ValueError(f"no angles of attack given for {what}")
     bad = [a for a in alphas if not (math.isfinite(a) and abs(a) <= 90)]
     if bad:
-        raise ValueError(
-            f"angles of attack {bad} for {_describe(airfoil, re, ncrit)} must be finite and within +-90 deg"
-        )
+        raise ValueError(f"angles of attack {bad} for {what} must be finite and within +-90 deg")
     out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
     setup = setup_commands(airfoil, re, ncrit, iter, load=load)
     up, down = sweep_order(alphas)
     exe = xfoil_executable()
     env = dict(os.environ)
     env["LD_PRELOAD"] = " ".join(p for p in (str(fpe_shim()), env.get("LD_PRELOAD", "")) if p)
-    what = _describe(airfoil, re, ncrit)
     times: dict[float, float] = {}
     failed: list[float] = []
     skipped: list[float] = []

@@ -9,7 +9,7 @@ import pandas as pd
 
 from aerorom.config import require
 from aerorom.rom.ensemble import PIROMEnsemble
-from aerorom.rom.metrics import coefficient_metrics, mean_absolute_error, r2_score, range_nmape
+from aerorom.rom.metrics import coefficient_metrics
 from aerorom.rom.pirom import PIROM
 
 
@@ -56,13 +56,8 @@ def breakdown(table: pd.DataFrame, by: str) -> pd.DataFrame:
     """Per-group accuracy of a ``predictions`` table (e.g. ``by="airfoil"`` or ``by="re"``)."""
     rows = []
     for key, g in table.groupby(by, sort=True):
-        row = {by: key, "n": len(g)}
-        for name in ("cl", "cd"):
-            row[f"{name}_mae"] = mean_absolute_error(g[name], g[f"{name}_pred"])
-            row[f"{name}_nmape"] = range_nmape(g[name], g[f"{name}_pred"])
-            row[f"{name}_r2"] = r2_score(g[name], g[f"{name}_pred"]) if len(g) > 1 else float("nan")
-            row[f"{name}_max_abs"] = float(np.abs(g[f"{name}_err"]).max())
-        rows.append(row)
+        m = coefficient_metrics(g["cl"], g["cd"], g["cl_pred"], g["cd_pred"], "")  # keys "_cl_mae", ...
+        rows.append({by: key, "n": len(g), **{k[1:]: v for k, v in m.items() if k not in ("_n", "_cd_min_pred")}})
     return pd.DataFrame(rows)
 
 

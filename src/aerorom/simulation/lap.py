@@ -180,36 +180,32 @@ def lap_metrics(trace: pd.DataFrame, log: ControlLog, vehicle: Vehicle) -> dict:
     }
 
 
-def believed_wing_forces(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) -> tuple[np.ndarray, np.ndarray]:
-    """The wing's downforce and drag [N] along the trace as the controller's aero model predicts them: its section
-    coefficients at the wing setting, airspeed and Reynolds number the car actually had (clipped into its envelope,
-    as the controller's own queries are), through the same lifting-line correction as the plant's."""
+def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) -> tuple[dict, np.ndarray, np.ndarray]:
+    """What the controller's aero model believed the wing made along the trace against what the plant made: its
+    section coefficients at the wing setting, airspeed and Reynolds number the car actually had (clipped into its
+    envelope, as the controller's own queries are), through the plant's lifting-line correction.
+
+    Returns the metrics (mean over time and max of the absolute error of the wing's downforce and drag [N], and the
+    wing-drag energy the controller would have predicted [kJ]: the plant's energy plus the integral of the drag
+    error over distance, so a decider equal to the plant predicts the plant's energy exactly) and the believed
+    downforce and drag [N] along the trace."""
     air = trace["airspeed"].to_numpy()
     cl2, cd2 = decider.coefficients(trace["alpha_deg"].to_numpy(), trace["camber"].to_numpy(), trace["re"].to_numpy())
     cl3, cd3 = vehicle.wing_coefficients(cl2, cd2)
     qa = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area
-    return qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
-
-
-def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, df_b: np.ndarray, dr_b: np.ndarray) -> dict:
-    """What the controller believed (the wing's downforce df_b and drag dr_b [N] along the trace, see
-    believed_wing_forces) against what the plant produced, over the lap: mean (over time) and max of the absolute
-    error of the wing's downforce and drag [N], and the wing-drag energy the controller would have predicted [kJ]
-    (the plant's energy plus the integral of the drag error over distance, so a decider equal to the plant predicts
-    the plant's energy exactly)."""
-    air = trace["airspeed"].to_numpy()
-    df_p = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area * trace["cl_wing"].to_numpy()
-    dr_p = trace["wing_drag_n"].to_numpy()
+    df_b, dr_b = qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
+    df_p, dr_p = qa * trace["cl_wing"].to_numpy(), trace["wing_drag_n"].to_numpy()
     t, s = trace["t"].to_numpy(), trace["s"].to_numpy()
     e_df, e_dr = np.abs(df_b - df_p), np.abs(dr_b - dr_p)
     d_energy = float(np.sum(0.5 * ((dr_b - dr_p)[1:] + (dr_b - dr_p)[:-1]) * np.diff(s)))
-    return {
+    metrics = {
         "belief_downforce_err_mean_n": _mean_over(e_df, t),
         "belief_downforce_err_max_n": float(e_df.max()),
         "belief_drag_err_mean_n": _mean_over(e_dr, t),
         "belief_drag_err_max_n": float(e_dr.max()),
         "energy_wing_drag_believed_kj": float((trace["e_wing_drag_j"].iloc[-1] + d_energy) / 1e3),
     }
+    return metrics, df_b, dr_b
 
 
 def simulate_lap(
@@ -293,8 +289,8 @@ def _result(trace: dict, log: ControlLog, vehicle: Vehicle, controller, sim: Sim
     frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
     frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
     metrics = lap_metrics(frame, log, vehicle)
-    df_b, dr_b = believed_wing_forces(frame, vehicle, controller.aero)
-    metrics.update(belief_metrics(frame, vehicle, df_b, dr_b))
+    belief, df_b, dr_b = belief_metrics(frame, vehicle, controller.aero)
+    metrics.update(belief)
     frame["wing_downforce_believed_n"], frame["wing_drag_believed_n"] = df_b, dr_b
     return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind)
 

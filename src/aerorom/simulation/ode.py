@@ -46,8 +46,6 @@ TRACE_FIELDS = tuple(
 class OdeLap:
     trace: dict  # TRACE_FIELDS -> np.ndarray, sampled at every control instant and at the finish
     log: ControlLog
-    lap_time: float
-    finished: bool
 
 
 class _Dynamics:
@@ -144,7 +142,6 @@ def simulate_ode(
 
     finish.terminal = True  # type: ignore[attr-defined]  # solve_ivp's event attributes
     finish.direction = 1  # type: ignore[attr-defined]
-    finished = False
     while t < t_max:
         _, extras = dyn.evaluate(t, y)
         rows.append(extras + tuple(y[E_PROP:]))
@@ -166,7 +163,6 @@ def simulate_ode(
             raise RuntimeError(f"ODE integration failed at t={t:.2f} s, s={y[S]:.1f} m: {sol.message}")
         if sol.t_events[0].size:
             t, y = float(sol.t_events[0][0]), sol.y_events[0][0]
-            finished = True
             break
         t, y = float(sol.t[-1]), sol.y[:, -1].copy()
         y[ALPHA], y[CAMBER] = decision.alpha_deg, decision.camber  # the constant rate lands exactly on the command
@@ -174,7 +170,7 @@ def simulate_ode(
             raise CarStopped(f"the car stopped at s={y[S]:.1f} m, t={t:.1f} s")
         if progress is not None:
             progress(min(y[S], track.length))
-    if not finished:
+    else:
         raise RuntimeError(
             f"lap not finished after {t:.1f} s (planned {plan.lap_time:.1f} s): "
             f"the driver lost the car at s={y[S]:.1f} m"
@@ -182,4 +178,4 @@ def simulate_ode(
     _, extras = dyn.evaluate(t, y)
     rows.append(extras + tuple(y[E_PROP:]))
     columns = np.array(rows, dtype=float).T
-    return OdeLap(dict(zip(TRACE_FIELDS, columns)), log, t, finished)
+    return OdeLap(dict(zip(TRACE_FIELDS, columns)), log)

@@ -288,7 +288,9 @@ class Vehicle:
             gear = np.where(below.any(axis=1), below.argmax(axis=1), len(ratios) - 1)
             # TUM's engine curve: a cubic through the three rpm points, engine speed clamped to [0.75 begin, 1.2 end]
             nb, nm, ne = c.engine_rpm_begin / 60, c.engine_rpm_max / 60, c.engine_rpm_end / 60
-            a = np.array([[nb**3, nb**2, nb, 1], [3 * nm**2, 2 * nm, 1, 0], [nm**3, nm**2, nm, 1], [ne**3, ne**2, ne, 1]])
+            a = np.array(
+                [[nb**3, nb**2, nb, 1], [3 * nm**2, 2 * nm, 1, 0], [nm**3, nm**2, nm, 1], [ne**3, ne**2, ne, 1]]
+            )
             b = np.array([c.power_w - c.engine_power_drop_w, 0.0, c.power_w, c.power_w - c.engine_power_drop_w])
             coef = np.linalg.solve(a, b)
             nn = np.clip(revs[np.arange(len(vv)), gear], 0.75 * nb, 1.2 * ne)

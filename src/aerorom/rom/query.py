@@ -56,9 +56,6 @@ class OutsideEnvelope(ValueError):
     """A query outside the model's envelope under the ``raise`` policy."""
 
 
-(_ALPHA_LO, _ALPHA_HI), (_CAMBER_LO, _CAMBER_HI), (_RE_LO, _RE_HI) = (VALID_RANGE[k] for k in INPUT_NAMES)
-
-
 def bad_input(name: str, value: object) -> ValueError:
     lo, hi = VALID_RANGE[name]
     hint = " (camber is a fraction of chord: 0.02 for 2%)" if name == "camber" else ""
@@ -68,12 +65,10 @@ def bad_input(name: str, value: object) -> ValueError:
 def check_scalar(alpha_deg: float, camber: float, re: float) -> None:
     """:func:`check_query`'s plausibility check on three floats, with plain comparisons (no array set-up); they are
     False for NaN, so NaN and infinities are rejected too."""
-    if not _ALPHA_LO <= alpha_deg <= _ALPHA_HI:
-        raise bad_input("alpha_deg", alpha_deg)
-    if not _CAMBER_LO <= camber <= _CAMBER_HI:
-        raise bad_input("camber", camber)
-    if not _RE_LO <= re <= _RE_HI:
-        raise bad_input("re", re)
+    for name, value in zip(INPUT_NAMES, (alpha_deg, camber, re)):
+        lo, hi = VALID_RANGE[name]
+        if not lo <= value <= hi:
+            raise bad_input(name, value)
 
 
 def as_real(name: str, value: object) -> np.ndarray:

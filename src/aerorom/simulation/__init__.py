@@ -1,6 +1,6 @@
 """The simulation layer: a car with an active rear wing on a track given by its curvature, the ROM in the loop.
 
-- :mod:`.track`, :mod:`.vehicle`, :mod:`.wing`, :mod:`.wind`: the world and the car (SI units);
+- :mod:`.track`, :mod:`.vehicle` (its wing's lifting line too), :mod:`.wind`: the world and the car (SI units);
 - :mod:`.aero`: the section models a controller decides with (PI-ROM, XFOIL table, physics) and the plant;
 - :mod:`.control`: wing controllers under actuator limits (one registry, ``CONTROLLERS``);
 - :mod:`.ode`, :mod:`.qss`, :mod:`.lap`: the two lap solvers and :func:`simulate_lap`;

@@ -111,9 +111,3 @@ def naca4_coordinates(camber: float, camber_pos: float, thickness: float, nside:
 def coordinates_for(label: str) -> np.ndarray:
     """XFOIL-identical coordinates of a section label (see :func:`naca4_coordinates`)."""
     return naca4_coordinates(*naca4_params(label))
-
-
-def dat_text(name: str, xy: np.ndarray) -> str:
-    """A labelled coordinate file (name line first, so XFOIL's ``LOAD`` asks no question)."""
-    rows = "".join(f" {x:.9f} {y: .9f}\n" for x, y in xy)
-    return f"{name}\n{rows}"

@@ -167,7 +167,8 @@ def coordinate_file(airfoil: str, load: bool | None = None) -> str | None:
         return None
     if len(label) != 8 and "." not in label:
         raise ValueError(f"{airfoil!r}: coordinates are written for NACA 4-digit sections only")
-    return naca.dat_text(label, naca.coordinates_for(label))
+    rows = "".join(f" {x:.9f} {y: .9f}\n" for x, y in naca.coordinates_for(label))
+    return f"{label}\n{rows}"  # the name line first, so XFOIL's LOAD asks no question
 
 
 def _describe(airfoil: str, re: float, ncrit: float) -> str:

@@ -104,10 +104,9 @@ def _lap_row(plant: AeroModel, deciders: dict[str, AeroModel], base_cfg: Control
 def add_deltas(table: pd.DataFrame) -> pd.DataFrame:
     out = table.copy()
     for ref in ("fixed", "drs"):
-        ref_time = out[out["controller"] == ref].set_index("track")["lap_time_s"]
-        ref_energy = out[out["controller"] == ref].set_index("track")["energy_drag_kj"]
-        out[f"delta_vs_{ref}_s"] = out["lap_time_s"] - out["track"].map(ref_time)
-        out[f"drag_energy_vs_{ref}_kj"] = out["energy_drag_kj"] - out["track"].map(ref_energy)
+        base = out[out["controller"] == ref].set_index("track")
+        out[f"delta_vs_{ref}_s"] = out["lap_time_s"] - out["track"].map(base["lap_time_s"])
+        out[f"drag_energy_vs_{ref}_kj"] = out["energy_drag_kj"] - out["track"].map(base["energy_drag_kj"])
     # each controller's gain over the fixed wing as a share of the oracle's (100 %: all an active wing can give)
     oracle_gain = -out[out["controller"] == "oracle"].set_index("track")["delta_vs_fixed_s"]
     gain = -out["delta_vs_fixed_s"]

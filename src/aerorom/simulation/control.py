@@ -57,14 +57,9 @@ class ControllerConfig:
     def __post_init__(self):
         kinds = [*CONTROLLERS, *SOLVERS]
         require(self.kind in kinds, f"controller.kind must be one of {'|'.join(kinds)}, got {self.kind!r}")
-        require(
-            self.alpha_min_deg < self.alpha_max_deg,
-            f"controller.alpha_min_deg={self.alpha_min_deg} must be < alpha_max_deg={self.alpha_max_deg}",
-        )
-        require(
-            self.camber_min < self.camber_max,
-            f"controller.camber_min={self.camber_min} must be < camber_max={self.camber_max}",
-        )
+        for low, high in (("alpha_min_deg", "alpha_max_deg"), ("camber_min", "camber_max")):
+            lo, hi = getattr(self, low), getattr(self, high)
+            require(lo < hi, f"controller.{low}={lo} must be < {high}={hi}")
         for keys, lo, hi in (
             (("alpha_deg", "drs_alpha_deg"), self.alpha_min_deg, self.alpha_max_deg),
             (("camber", "drs_camber"), self.camber_min, self.camber_max),

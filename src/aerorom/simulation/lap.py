@@ -82,7 +82,8 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
     s, v = lap.s, lap.v
     ds = np.diff(s)
     ax_seg = np.diff(v**2) / (2 * ds)
-    f = vehicle.forces_along(v, v + lap.headwind, lap.kappa, lap.cl_wing, lap.cd_wing)._asdict()
+    air = v + lap.headwind
+    f = vehicle.forces_along(v, air, lap.kappa, lap.cl_wing, lap.cd_wing)._asdict()
     ax = np.append(ax_seg, ax_seg[-1] if not lap.closed else ax_seg[0])
 
     def mean_over_segment(x: np.ndarray) -> np.ndarray:
@@ -98,7 +99,6 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
     powered = np.maximum(drive, np.append(drive[1:], drive[1] if lap.closed else drive[-1])) > 0.0
     prop = np.where(powered, np.maximum(fx, 0.0), 0.0)
     seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
-    air = v + lap.headwind
     return {
         "t": lap.t,
         "s": s,

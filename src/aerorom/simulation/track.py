@@ -77,7 +77,7 @@ class Track:
     closed: bool
     x: np.ndarray | None = None
     y: np.ndarray | None = None
-    heading: np.ndarray = field(default=None)  # type: ignore[arg-type]  # rad, integral of kappa
+    heading: np.ndarray = field(init=False)  # rad, integral of kappa
 
     def __post_init__(self):
         self.s = np.asarray(self.s, dtype=float)
@@ -88,9 +88,8 @@ class Track:
             raise TrackError(f"track {self.name!r}: s or kappa contains NaN/inf")
         if np.any(np.diff(self.s) <= 0):
             raise TrackError(f"track {self.name!r}: s must increase strictly")
-        if self.heading is None:
-            steps = 0.5 * (self.kappa[1:] + self.kappa[:-1]) * np.diff(self.s)
-            self.heading = np.concatenate([[0.0], np.cumsum(steps)])
+        steps = 0.5 * (self.kappa[1:] + self.kappa[:-1]) * np.diff(self.s)
+        self.heading = np.concatenate([[0.0], np.cumsum(steps)])
 
         self._step = float(self.s[1] - self.s[0])
         self._uniform = bool(np.allclose(np.diff(self.s), self._step, rtol=1e-9, atol=1e-9))
@@ -248,11 +247,8 @@ def from_xy(
     """Closed loop through x, y: periodic smoothing spline, analytic curvature, uniform 1 m resampling.
 
     Any closed loop whose curvature integrates to -1, 0 or +1 turns is accepted (a circuit either way round, or a
-    figure-eight). Refused, naming the file and line (`lines`: the file's line of every point): coordinates beyond
-    +-1000 km, a loop shorter than 20 m or longer than 100 km, one going round more than once, coinciding points,
-    a step of more than 4 median spacings, a gap between the last and first points, and a line so noisy or kinked
-    that its curvature has spikes (radius < 3 m) or does not integrate to whole turns. For a noisy line a larger
-    smoothing is suggested only if it was tried and works.
+    figure-eight); the geometry checks (the limits above) name the file and line (`lines`: the file's line of every
+    point). For a noisy line a larger smoothing is suggested only if it was tried and works.
     """
     where = source or name
     x = np.asarray(x, dtype=float)
@@ -291,7 +287,8 @@ def from_xy(
             f"{at(bad + 1)}: {steps[bad]:.1f} m from the previous point, {steps[bad] / spacing:.0f}x the median "
             f"spacing {spacing:.2f} m: a wild point or a missing stretch of the line"
         )
-    length_est = float(steps.sum()) + math.hypot(x[-1] - x[0], y[-1] - y[0])
+    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
+    length_est = float(steps.sum()) + gap
     if length_est < MIN_LENGTH_M:
         raise TrackError(
             f"{where}: the loop is {length_est:.3g} m long (at least {MIN_LENGTH_M:g} m): not a circuit in metres "
@@ -302,7 +299,6 @@ def from_xy(
             f"{where}: the loop is {length_est / 1e3:.0f} km long (at most {MAX_LENGTH_M / 1e3:.0f} km): "
             "not a circuit in metres"
         )
-    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
     if gap > CLOSURE_FACTOR * spacing:
         raise TrackError(
             f"{at(len(x) - 1)}: not a closed loop: the gap between the last and first points is {gap:.1f} m "

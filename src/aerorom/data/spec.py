@@ -157,13 +157,8 @@ class DatasetConfig:
         require(
             len(self.re) > 0 and all(r > 0 for r in self.re), f"dataset.re must be positive values, got {list(self.re)}"
         )
-        for key in ("re", "val_re"):
-            values = list(getattr(self, key))
-            require(len(set(values)) == len(values), f"dataset.{key} has repeated values: {values}")
-        for key, low in _AT_LEAST.items():
-            require(getattr(self, key) >= low, f"dataset.{key} must be >= {low}, got {getattr(self, key)}")
-        for key in ("alpha_step", "timeout_s", "outlier_mad"):
-            require(getattr(self, key) > 0, f"dataset.{key} must be > 0, got {getattr(self, key)}")
+        require(len(set(self.re)) == len(self.re), f"dataset.re has repeated values: {list(self.re)}")
+        require(self.alpha_step > 0, f"dataset.alpha_step must be > 0, got {self.alpha_step}")
         require(self.alpha_min <= self.alpha_max, f"dataset.alpha_min={self.alpha_min} > alpha_max={self.alpha_max}")
         require(-30 <= self.alpha_min and self.alpha_max <= 30, "dataset alpha range must lie within [-30, 30] deg")
         n_steps = (self.alpha_max - self.alpha_min) / self.alpha_step
@@ -172,11 +167,18 @@ class DatasetConfig:
             f"dataset.alpha_step={self.alpha_step} does not divide [{self.alpha_min}, {self.alpha_max}]",
         )
         require(0 < self.ncrit <= 20, f"dataset.ncrit must be in (0, 20], got {self.ncrit}")
-        for key in ("test_re", "val_re"):
-            unknown = [r for r in getattr(self, key) if r not in self.re]
-            require(not unknown, f"dataset.{key} {unknown} not in dataset.re {list(self.re)}")
+        require(self.xfoil_iter >= 1, f"dataset.xfoil_iter must be >= 1, got {self.xfoil_iter}")
+        require(self.xfoil_stop_after >= 1, f"dataset.xfoil_stop_after must be >= 1, got {self.xfoil_stop_after}")
+        require(self.timeout_s > 0, f"dataset.timeout_s must be > 0, got {self.timeout_s}")
+        require(self.workers >= 0, f"dataset.workers must be >= 0, got {self.workers}")
+        require(self.max_failed_polars >= 0, f"dataset.max_failed_polars must be >= 0, got {self.max_failed_polars}")
+        unknown = [r for r in self.test_re if r not in self.re]
+        require(not unknown, f"dataset.test_re {unknown} not in dataset.re {list(self.re)}")
         require(len(self.test_re) < len(self.re), "dataset.test_re must leave at least one training Re")
         require(0 <= self.val_fraction < 1, f"dataset.val_fraction must be in [0, 1), got {self.val_fraction}")
+        require(len(set(self.val_re)) == len(self.val_re), f"dataset.val_re has repeated values: {list(self.val_re)}")
+        unknown = [r for r in self.val_re if r not in self.re]
+        require(not unknown, f"dataset.val_re {unknown} not in dataset.re {list(self.re)}")
         overlap = [r for r in self.val_re if r in self.test_re]
         require(not overlap, f"dataset.val_re {overlap} is also in dataset.test_re (val must come from training Re)")
         require(
@@ -185,6 +187,9 @@ class DatasetConfig:
             f"in dataset.re {list(self.re)}",
         )
         self._check_cambers()
+        require(self.outlier_max_flags >= 0, f"dataset.outlier_max_flags must be >= 0, got {self.outlier_max_flags}")
+        require(self.outlier_window >= 2, f"dataset.outlier_window must be >= 2, got {self.outlier_window}")
+        require(self.outlier_mad > 0, f"dataset.outlier_mad must be > 0, got {self.outlier_mad}")
         require(self.outlier_min_cl >= 0 and self.outlier_min_log_cd >= 0, "dataset outlier floors must be >= 0")
 
     def _check_cambers(self) -> None:
@@ -209,11 +214,6 @@ class DatasetConfig:
             f"dataset.test_camber {list(self.test_camber)} with val_camber {list(self.val_camber)} leaves no "
             f"training camber in dataset.section.camber {cambers}",
         )
-
-
-#: DatasetConfig's settings with a lowest value.
-_AT_LEAST = {"xfoil_iter": 1, "xfoil_stop_after": 1, "workers": 0, "max_failed_polars": 0}
-_AT_LEAST |= {"outlier_max_flags": 0, "outlier_window": 2}
 
 
 def alphas(spec: DatasetConfig) -> np.ndarray:

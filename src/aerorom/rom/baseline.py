@@ -83,7 +83,7 @@ class PhysicsBaseline:
     def predict_scalar_log(self, alpha_deg: float, camber: float, log_re: float) -> tuple[float, float]:
         """``predict`` on Python floats, without NumPy call overhead (the control loop's path), given ln(Re): its
         caller needs ln Re itself (one logarithm, not two)."""
-        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self.params or self._fitted()  # no call when fitted: the hot path
+        a0, a1, b0, b1, g0, g1, g2, k0, k1 = self._fitted()
         cl = (a0 + a1 * camber) * (alpha_deg * _DEG - (b0 + b1 * camber))
         return cl, g0 + g1 * camber + g2 * log_re + (k0 + k1 * camber) * cl * cl
 

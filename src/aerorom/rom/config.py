@@ -83,54 +83,60 @@ class ModelConfig:
             len(set(self.inputs)) == len(self.inputs) and bool(self.inputs),
             f"model.inputs must be non-empty and unique, got {self.inputs}",
         )
-        for key, choices in _CHOICES.items():
-            value = getattr(self, key)
-            require(value in choices, f"model.{key} '{value}' unknown; choose from {list(choices)}")
+        require(
+            self.re_coupling in RE_COUPLINGS,
+            f"model.re_coupling '{self.re_coupling}' unknown; choose from {list(RE_COUPLINGS)}",
+        )
         require(
             self.re_coupling != "linear" or "log_re" in self.inputs,
             "model.re_coupling 'linear' needs 'log_re' in model.inputs",
         )
+        require(self.width >= 1, f"model.width must be >= 1, got {self.width}")
         require(self.loss in LOSSES, f"model.loss must be one of {list(LOSSES)}, got '{self.loss}'")
         require(self.huber_delta > 0, f"model.huber_delta must be > 0, got {self.huber_delta}")
-        for low, keys in _AT_LEAST.items():
-            for key in keys:
-                require(getattr(self, key) >= low, f"model.{key} must be >= {low}, got {getattr(self, key)}")
-        for key, (low, high) in _RANGES.items():
-            value = getattr(self, key)
-            require(low <= value <= high, f"model.{key} must be in [{low}, {high}], got {value}")
+        require(0 <= self.depth <= 8, f"model.depth must be in [0, 8], got {self.depth}")
+        require(0 <= self.linear_layers <= 8, f"model.linear_layers must be in [0, 8], got {self.linear_layers}")
+        require(
+            self.activation in ACTIVATION_NAMES,
+            f"model.activation '{self.activation}' unknown; choose from {sorted(ACTIVATION_NAMES)}",
+        )
         require(
             self.lr > 0 and 0 < self.lr_final <= self.lr,
             f"need 0 < model.lr_final <= model.lr, got lr={self.lr}, lr_final={self.lr_final}",
         )
+        require(self.weight_decay >= 0, f"model.weight_decay must be >= 0, got {self.weight_decay}")
+        require(self.epochs >= 1, f"model.epochs must be >= 1, got {self.epochs}")
+        require(self.lbfgs_steps >= 0, f"model.lbfgs_steps must be >= 0, got {self.lbfgs_steps}")
+        require(self.lbfgs_tolerance >= 0, f"model.lbfgs_tolerance must be >= 0, got {self.lbfgs_tolerance}")
+        require(self.dtype in DTYPES, f"model.dtype '{self.dtype}' unknown; choose from {list(DTYPES)}")
+        require(
+            self.lbfgs_dtype in DTYPES, f"model.lbfgs_dtype '{self.lbfgs_dtype}' unknown; choose from {list(DTYPES)}"
+        )
         require(self.batch_size >= 0, f"model.batch_size must be >= 0 (0 = full batch), got {self.batch_size}")
-        require(self.patience >= 0, f"model.patience must be >= 0 (0 = off), got {self.patience}")
         require(
             self.cl_loss_weight >= 0 and self.cd_loss_weight >= 0 and self.cl_loss_weight + self.cd_loss_weight > 0,
             "model.cl_loss_weight and model.cd_loss_weight must be >= 0 and not both 0",
         )
         require(
+            self.selection in SELECTIONS,
+            f"model.selection '{self.selection}' unknown; choose from {list(SELECTIONS)}",
+        )
+        require(1 <= self.ensemble_size <= 32, f"model.ensemble_size must be in [1, 32], got {self.ensemble_size}")
+        require(
             self.ensemble_size == 1 or self.selection == "fixed",
             "model.ensemble_size > 1 needs model.selection 'fixed' (a seed ensemble keeps each member's last state)",
         )
+        require(self.ensemble_workers >= 0, f"model.ensemble_workers must be >= 0, got {self.ensemble_workers}")
+        require(self.selection_window >= 1, f"model.selection_window must be >= 1, got {self.selection_window}")
+        require(
+            self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"
+        )
+        require(self.patience >= 0, f"model.patience must be >= 0 (0 = off), got {self.patience}")
+        require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
         require(
             self.attached_alpha_min_deg < self.attached_alpha_max_deg,
             "model.attached_alpha_min_deg must be below model.attached_alpha_max_deg",
         )
-
-
-# The checks of __post_init__ as tables: a setting's choices, the settings >= a lowest value, [lowest, highest] ranges.
-_CHOICES = {
-    "re_coupling": RE_COUPLINGS,
-    "activation": sorted(ACTIVATION_NAMES),
-    "dtype": DTYPES,
-    "lbfgs_dtype": DTYPES,
-    "selection": SELECTIONS,
-}
-_AT_LEAST = {
-    1: ("width", "epochs", "selection_window", "eval_every"),
-    0: ("weight_decay", "lbfgs_steps", "lbfgs_tolerance", "ensemble_workers", "selection_tolerance"),
-}
-_RANGES = {"depth": (0, 8), "linear_layers": (0, 8), "ensemble_size": (1, 32)}
 
 
 def as_model_config(model_cfg: Any) -> ModelConfig:

@@ -249,13 +249,15 @@ def _read_once(directory: Path, files: dict[str, tuple[str, ...]]) -> dict[str, 
     except FileNotFoundError:
         raise FileNotFoundError(None, None, META_FILE) from None
     try:
-        for path in (os.path.join(sub, name) for sub, names in files.items() for name in names):
-            try:
-                handle = os.open(path, os.O_RDONLY, dir_fd=root)  # relative to the folder opened: one version
-            except FileNotFoundError:
-                raise FileNotFoundError(None, None, path) from None
-            with os.fdopen(handle, "rb") as f:
-                out[path] = f.read()
+        for sub, names in files.items():
+            for name in names:
+                path = os.path.join(sub, name)
+                try:
+                    handle = os.open(path, os.O_RDONLY, dir_fd=root)  # relative to the folder opened: one version
+                except FileNotFoundError:
+                    raise FileNotFoundError(None, None, path) from None
+                with os.fdopen(handle, "rb") as f:
+                    out[path] = f.read()
     finally:
         os.close(root)
     return out

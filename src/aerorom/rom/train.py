@@ -86,8 +86,7 @@ def fit_pirom(
     retrained from the same seed on train+val for exactly the selected number of epochs (more Reynolds numbers per
     airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
     """
-    ((rom, history),) = _fit_seeds(*_checked(train_df, val_df, model_cfg), [seed], progress)
-    return rom, history
+    return _fit_seeds(*_checked(train_df, val_df, model_cfg), [seed], progress)[0]
 
 
 def _checked(

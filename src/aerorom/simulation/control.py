@@ -276,8 +276,12 @@ CONTROLLERS: dict[str, type[WingController]] = {
 
 def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
     """A controller may not be asked to leave its aero model's envelope: its actuator limits must lie inside it."""
-    for key in ("alpha_min_deg", "alpha_max_deg", "camber_min", "camber_max"):
-        dim = "alpha_deg" if key.startswith("alpha") else "camber"
+    for key, dim in (
+        ("alpha_min_deg", "alpha_deg"),
+        ("alpha_max_deg", "alpha_deg"),
+        ("camber_min", "camber"),
+        ("camber_max", "camber"),
+    ):
         value, (lo, hi) = getattr(cfg, key), aero.envelope[dim]
         if not (lo - 1e-9 <= value <= hi + 1e-9):
             raise ValueError(

@@ -98,7 +98,10 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
     drive = f["drive"]
     powered = np.maximum(drive, np.append(drive[1:], drive[1] if lap.closed else drive[-1])) > 0.0
     prop = np.where(powered, np.maximum(fx, 0.0), 0.0)
-    seg = lambda x: np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
+
+    def seg(x: np.ndarray) -> np.ndarray:  # a per-segment power's energy, summed from the start
+        return np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
+
     return {
         "t": lap.t,
         "s": s,

@@ -239,7 +239,9 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
         alpha, camber = decision.alpha_deg, decision.camber
     times = np.arange(0.0, t[-1] + period, period)
     pos_a, pos_c = [alpha], [camber]
-    s_k, v_k, h_k = (np.interp(times, t, x) for x in (s, v, head))
+    s_k = np.interp(times, t, s)
+    v_k = np.interp(times, t, v)
+    h_k = np.interp(times, t, head)
     for k in range(len(times) - 1):
         obs = Observation(float(s_k[k]), float(v_k[k]), float(v_k[k] + h_k[k]), alpha, camber)
         decision, seconds = timed_decision(controller, obs, period)

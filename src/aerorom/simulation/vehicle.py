@@ -118,13 +118,17 @@ class VehicleConfig:
             self.cog_height_m < self.cog_to_front_axle_m + self.cog_to_rear_axle_m,
             f"vehicle.cog_height_m={self.cog_height_m} is not below the wheelbase: not a car",
         )
-        for key, ok, rule in (
-            ("rolling_resistance", 0 <= self.rolling_resistance < 0.5, "in [0, 0.5)"),
-            ("mu_load_sensitivity", 0 <= self.mu_load_sensitivity < 1e-3, "in [0, 1e-3) per N"),
-            ("driven_axle", self.driven_axle in ("rear", "both"), "rear|both"),
-        ):
-            value = getattr(self, key)
-            require(ok, f"vehicle.{key} must be {rule}, got {value!r}")
+        require(
+            0 <= self.rolling_resistance < 0.5,
+            f"vehicle.rolling_resistance must be in [0, 0.5), got {self.rolling_resistance}",
+        )
+        require(
+            0 <= self.mu_load_sensitivity < 1e-3,
+            f"vehicle.mu_load_sensitivity must be in [0, 1e-3) per N, got {self.mu_load_sensitivity}",
+        )
+        require(
+            self.driven_axle in ("rear", "both"), f"vehicle.driven_axle must be rear|both, got {self.driven_axle!r}"
+        )
         for key in ("mu_x", "mu_y", "mu_x_rear", "mu_y_rear"):
             value = getattr(self, key)
             require(

@@ -17,7 +17,10 @@ from aerorom.workflow.tracking.config import PARENT_RUN_FILE
 def git_commit() -> str:
     """The commit the code runs at (``+dirty`` if the tree has changes); ``unknown`` outside a git checkout."""
     where = Path(__file__).resolve().parent
-    git = lambda *args: subprocess.run(["git", *args], cwd=where, capture_output=True, text=True, timeout=10)
+
+    def git(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["git", *args], cwd=where, capture_output=True, text=True, timeout=10)
+
     try:
         sha = git("rev-parse", "HEAD")
         if sha.returncode != 0:

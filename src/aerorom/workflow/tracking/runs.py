@@ -39,9 +39,6 @@ from aerorom.workflow.tracking.config import (
 from aerorom.workflow.tracking.provenance import job_label, parent_run_of_job, readable_run_name, run_tags
 from aerorom.workflow.tracking.store import disk_full_named, open_client
 
-#: The most entries of each kind MLflow accepts in one batch request
-_BATCH_LIMITS = {"params": 100, "tags": 100, "metrics": 1000}
-
 
 class NullRun:
     """What ``tracking=none`` returns: every logging call is accepted and dropped (a user option, not a mock)."""
@@ -82,17 +79,18 @@ class MlflowRun:
         from mlflow.entities import Param
         from mlflow.utils.validation import MAX_ENTITY_KEY_LENGTH, MAX_PARAM_VAL_LENGTH
 
-        cut = lambda text, limit: text if len(text) <= limit else text[: limit - 3] + "..."  # MLflow's length limits
-        self._log_batch(
-            "params",
-            [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], cut(str(v), MAX_PARAM_VAL_LENGTH)) for k, v in params.items()],
-        )
+        items = [
+            Param(str(k)[:MAX_ENTITY_KEY_LENGTH], _shortened(str(v), MAX_PARAM_VAL_LENGTH)) for k, v in params.items()
+        ]
+        for chunk in _chunks(items, 100):  # MLflow takes at most 100 params, 100 tags, 1000 metrics a request
+            self.client.log_batch(self.run_id, params=chunk)
 
     def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
         from mlflow.entities import Metric
 
         stamp = int(time.time() * 1000)
-        self._log_batch("metrics", [Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()])
+        for chunk in _chunks([Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()], 1000):
+            self.client.log_batch(self.run_id, metrics=chunk)
 
     def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
         """A file, or a folder with everything in it, under ``artifact_path``."""
@@ -127,13 +125,17 @@ class MlflowRun:
     def set_tags(self, tags: Mapping[str, Any]) -> None:
         from mlflow.entities import RunTag
 
-        self._log_batch("tags", [RunTag(str(k), str(v)) for k, v in tags.items()])
+        for chunk in _chunks([RunTag(str(k), str(v)) for k, v in tags.items()], 100):
+            self.client.log_batch(self.run_id, tags=chunk)
 
-    def _log_batch(self, kind: str, items: list[Any]) -> None:
-        """``client.log_batch`` in the chunks MLflow accepts per request."""
-        size = _BATCH_LIMITS[kind]
-        for start in range(0, len(items), size):
-            self.client.log_batch(self.run_id, **{kind: items[start : start + size]})
+
+def _chunks(items: list, size: int) -> list[list]:
+    return [items[start : start + size] for start in range(0, len(items), size)]
+
+
+def _shortened(text: str, limit: int) -> str:
+    """text cut to MLflow's length limit, marked with "..." where it was cut."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def client_for(tcfg: TrackingConfig) -> tuple[Any, str]:

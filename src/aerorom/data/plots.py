@@ -1,9 +1,13 @@
-"""Figures of a prepared dataset: every polar, split and outlier at a glance."""
+"""Figures of the data layer: a prepared dataset's polars, splits and outliers; a section at its flap angles."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
+
+from aerorom.data.xfoil import FlapGeometry
 
 
 def plot_polars(table: pd.DataFrame, max_airfoils: int = 6):
@@ -44,4 +48,48 @@ def plot_polars(table: pd.DataFrame, max_airfoils: int = 6):
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
     fig.suptitle("XFOIL polars (red x: smoothness outliers, excluded from splits)")
+    return fig
+
+
+def plot_flapped_section(geometries: Sequence[FlapGeometry], nodes: bool = False):
+    """One section at several flap angles, overlaid at true aspect, hinge marked (a bare matplotlib ``Figure``).
+
+    Parameters
+    ----------
+    geometries : sequence of FlapGeometry
+        The section at its flap angles, as XFOIL builds them (:func:`aerorom.data.xfoil.flap_geometry`).
+    nodes : bool
+        Draw XFOIL's panel nodes (what the solver sees) instead of its buffer contour.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        x/c against y/c [chords], one line per deflection [deg], labelled; save it with
+        :func:`aerorom.io.save_figure`.
+    """
+    from matplotlib.figure import Figure
+
+    if not geometries:
+        raise ValueError("plot_flapped_section needs at least one flap geometry")
+    fig = Figure(figsize=(8.0, 3.6))
+    ax = fig.subplots()
+    for i, geometry in enumerate(sorted(geometries, key=lambda g: g.flap_deg)):
+        xy = geometry.panels if nodes else geometry.buffer
+        ax.plot(
+            xy[:, 0],
+            xy[:, 1],
+            ".-" if nodes else "-",
+            color=f"C{i % 10}",
+            lw=1.2,
+            ms=2,
+            label=f"flap {geometry.flap_deg:g} deg",
+        )
+    hinges = np.array([g.hinge for g in geometries])
+    ax.plot(hinges[:, 0], hinges[:, 1], "k+", ms=9, label=f"hinge x/c {geometries[0].hinge_x:g}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x/c")
+    ax.set_ylabel("y/c")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: the contours fill the box
+    ax.set_title(f"{geometries[0].airfoil}: plain flap through XFOIL's GDES FLAP (+ trailing edge down)")
     return fig

@@ -12,6 +12,18 @@ with the system C compiler on first use into a cache directory (``$AEROROM_CACHE
 
 The XFOIL executable is ``$AEROROM_XFOIL`` if set (tests point it at deliberately broken scripts), else ``xfoil``
 on ``PATH``.
+
+Sections. An airfoil label is a NACA code (``NACA2412``, ``NACA23012``: XFOIL's own ``NACA`` command), a
+fractional-camber NACA 4-digit label (``NACA1.5412``: coordinates from :mod:`aerorom.data.naca`), or a coordinate
+section (:mod:`aerorom.data.coordinates`): a UIUC database name such as ``s1223``, or the path of a Selig or
+Lednicer file (a ``/`` or ``.dat`` in it). Both coordinate kinds are checked, written to ``foil.dat`` and ``LOAD``ed.
+A coordinate section's label (in polar file names) is its database name or its file's stem.
+
+Flaps. A plain flap is not part of the label but a job field (``flap_deg``, degrees, positive trailing edge down;
+``hinge_x``, x/c, default 0.75). It is applied to XFOIL's buffer airfoil with ``GDES`` -> ``FLAP``, the hinge on the
+camber line (XFOIL's y/t = 0.5: halfway between the upper and lower surface at the hinge x), then ``EXEC`` and
+``PANE``. A flapped polar's file name carries the flap (``s1223_F10_Re500000_N9.pol``; ``H0.8`` after it for a
+hinge other than 0.75). Jobs without a flap give the keystrokes, file names and input digests they always had.
 """
 
 from __future__ import annotations
@@ -34,9 +46,10 @@ from importlib import resources
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 from tqdm.auto import tqdm
 
-from aerorom.data import naca
+from aerorom.data import coordinates, naca
 from aerorom.io import atomic_path
 
 DEFAULT_ITER = 150
@@ -47,6 +60,9 @@ DEFAULT_STOP_AFTER = 3  # consecutive non-converged angles that end a branch
 # (-8..20 deg, Re down to 1.5e5: metrics/data/wing.json). The larger figure is used, so the estimate printed before a
 # generation errs on the long side.
 TYPICAL_SECONDS_PER_POINT = 0.042
+
+DEFAULT_HINGE_X = 0.75  # flap hinge, x/c: a 25 % chord plain flap
+MAX_FLAP_DEG = 45.0  # beyond this XFOIL's FLAP folds the contour onto itself at the hinge
 
 _NACA_RE = _re.compile(r"^\s*NACA\s*(\d{4,5})\s*$", _re.IGNORECASE)
 _POLAR_NAME = "polar.pol"  # XFOIL writes here, inside a private temporary directory
@@ -131,9 +147,16 @@ def fpe_shim() -> Path:
 # One polar
 
 
-def polar_filename(airfoil: str, re: float, ncrit: float = 9.0) -> str:
-    """Canonical raw polar name, e.g. ``NACA2412_Re1000000_N9.pol`` (the data contract)."""
-    return f"{_airfoil_label(airfoil)}_Re{int(round(re))}_N{ncrit:g}.pol"
+def polar_filename(
+    airfoil: str, re: float, ncrit: float = 9.0, flap_deg: float | None = None, hinge_x: float = DEFAULT_HINGE_X
+) -> str:
+    """Canonical raw polar name, e.g. ``NACA2412_Re1000000_N9.pol`` (the data contract); with a flap
+    ``s1223_F10_Re500000_N9.pol`` (``F`` the deflection in degrees, then ``H`` the hinge x/c if it is not 0.75)."""
+    flap = ""
+    if flap_deg is not None:
+        flap_commands(flap_deg, hinge_x)  # the same checks as the run's
+        flap = f"_F{flap_deg:g}" + (f"H{hinge_x:g}" if hinge_x != DEFAULT_HINGE_X else "")
+    return f"{_airfoil_label(airfoil)}{flap}_Re{int(round(re))}_N{ncrit:g}.pol"
 
 
 def _airfoil_label(airfoil: str) -> str:
@@ -143,10 +166,20 @@ def _airfoil_label(airfoil: str) -> str:
     try:
         return naca.section_label(*naca.naca4_params(airfoil))
     except ValueError:
-        raise ValueError(
-            f"unsupported airfoil {airfoil!r}: expected a NACA 4/5-digit code such as 'NACA2412' "
-            f"or a fractional-camber NACA 4-digit label such as 'NACA1.5412'"
-        ) from None
+        pass
+    # not a NACA label: a coordinate section; an unknown name is "unsupported airfoil ..." with close names
+    return coordinates.section_name(airfoil)
+
+
+def _is_naca(airfoil: str) -> bool:
+    """True for labels XFOIL's NACA command or :mod:`aerorom.data.naca` build, False for coordinate sections."""
+    if _NACA_RE.match(airfoil):
+        return True
+    try:
+        naca.naca4_params(airfoil)
+    except ValueError:
+        return False
+    return True
 
 
 def coordinate_file(airfoil: str, load: bool | None = None) -> str | None:
@@ -155,9 +188,15 @@ def coordinate_file(airfoil: str, load: bool | None = None) -> str | None:
     Plain 4/5-digit codes use XFOIL's built-in ``NACA`` command; any other label (fractional camber, e.g.
     ``NACA1.5412``) is written with :func:`aerorom.data.naca.naca4_coordinates`, XFOIL's own construction, so both
     paths give identical polars for integer codes. ``load=True`` forces the coordinate path for a plain 4-digit
-    code (to check that agreement); ``load=False`` forbids it.
+    code (to check that agreement); ``load=False`` forbids it. A coordinate section (a database name or a file)
+    is its checked contour (:func:`aerorom.data.coordinates.read_coordinates`), written the same way.
     """
     label = _airfoil_label(airfoil)
+    if not _is_naca(airfoil):
+        if load is False:
+            raise ValueError(f"{airfoil!r} is a coordinate section: XFOIL's NACA command cannot build it")
+        rows = "".join(f" {x:.9f} {y: .9f}\n" for x, y in coordinates.read_coordinates(airfoil))
+        return f"{label}\n{rows}"
     plain = bool(_NACA_RE.match(label))
     if load is None:
         load = not plain
@@ -171,8 +210,9 @@ def coordinate_file(airfoil: str, load: bool | None = None) -> str | None:
     return f"{label}\n{rows}"  # the name line first, so XFOIL's LOAD asks no question
 
 
-def _describe(airfoil: str, re: float, ncrit: float) -> str:
-    return f"{airfoil} at Re={re:.4g}, Ncrit={ncrit:g}"
+def _describe(airfoil: str, re: float, ncrit: float, flap_deg: float | None = None) -> str:
+    flap = "" if flap_deg is None else f" with a {flap_deg:g} deg flap"
+    return f"{airfoil}{flap} at Re={re:.4g}, Ncrit={ncrit:g}"
 
 
 def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
@@ -186,17 +226,60 @@ def sweep_order(alphas: Sequence[float]) -> tuple[list[float], list[float]]:
 
 
 def setup_commands(
-    airfoil: str, re: float, ncrit: float = 9.0, iter: int = DEFAULT_ITER, load: bool | None = None
+    airfoil: str,
+    re: float,
+    ncrit: float = 9.0,
+    iter: int = DEFAULT_ITER,
+    load: bool | None = None,
+    flap_deg: float | None = None,
+    hinge_x: float = DEFAULT_HINGE_X,
 ) -> list[str]:
     """XFOIL keystrokes before the sweep: graphics off, the geometry (``NACA`` command, or ``LOAD`` of the
-    :func:`coordinate_file` ``foil.dat`` and ``PANE`` as ``NACA`` does), viscous at ``re``, the polar to ``polar.pol``.
+    :func:`coordinate_file` ``foil.dat`` and ``PANE`` as ``NACA`` does; with ``flap_deg``, the flap of
+    :func:`flap_commands` and ``PANE``), viscous at ``re``, the polar to ``polar.pol``.
     """
-    label = _airfoil_label(airfoil)
-    loads = coordinate_file(label, load) is not None
-    geometry = [f"LOAD {_COORD_NAME}", "PANE"] if loads else [f"NACA {label[4:]}"]
     # the empty lines leave a menu: PLOP (no graphics window), VPAR (after Ncrit), PACC (no dump file)
-    commands = ["PLOP", "G F", "", *geometry, "OPER", "VPAR", f"N {ncrit:g}", ""]
+    commands = ["PLOP", "G F", "", *_geometry(airfoil, load, flap_deg, hinge_x), "OPER", "VPAR", f"N {ncrit:g}", ""]
     return commands + [f"VISC {re:.6g}", f"ITER {int(iter)}", "PACC", _POLAR_NAME, ""]
+
+
+def _geometry(airfoil: str, load: bool | None, flap_deg: float | None, hinge_x: float) -> list[str]:
+    """The keystrokes that leave XFOIL's current (panelled) airfoil set to the section, flapped if asked."""
+    build = _build(airfoil, load)
+    if flap_deg is None:  # the unflapped keystrokes, as they always were (the committed polars' digests)
+        return build + ["PANE"] if build[0].startswith("LOAD") else build
+    return build + flap_commands(flap_deg, hinge_x) + ["PANE"]
+
+
+def _build(airfoil: str, load: bool | None) -> list[str]:
+    """The keystroke that puts the section into XFOIL's buffer: ``LOAD`` of ``foil.dat`` or ``NACA`` with its digits."""
+    if coordinate_file(airfoil, load) is not None:
+        return [f"LOAD {_COORD_NAME}"]
+    return [f"NACA {_airfoil_label(airfoil)[4:]}"]
+
+
+def flap_commands(flap_deg: float, hinge_x: float = DEFAULT_HINGE_X) -> list[str]:
+    """XFOIL keystrokes that deflect a plain flap of the buffer airfoil and make it the current airfoil.
+
+    Parameters
+    ----------
+    flap_deg : float
+        Deflection [deg], positive trailing edge down, within +-``MAX_FLAP_DEG``.
+    hinge_x : float
+        Hinge position [x/c], in (0, 1); the hinge lies on the camber line there.
+
+    Returns
+    -------
+    list of str
+        ``GDES``, ``FLAP``, hinge x, ``999`` (XFOIL then asks for y/t instead of y), ``0.5`` (y/t: halfway between
+        the upper and lower surface at the hinge x, the camber line), the deflection, ``EXEC`` (current airfoil <=
+        buffer), and an empty line back to the top level. Follow with ``PANE`` to re-panel the flapped contour.
+    """
+    if not (math.isfinite(flap_deg) and abs(flap_deg) <= MAX_FLAP_DEG):
+        raise ValueError(f"flap_deg={flap_deg!r} must be finite and within +-{MAX_FLAP_DEG:g} deg")
+    if not (math.isfinite(hinge_x) and 0 < hinge_x < 1):
+        raise ValueError(f"hinge_x={hinge_x!r} must be a chord fraction strictly between 0 and 1")
+    return ["GDES", "FLAP", f"{hinge_x:g}", "999", "0.5", f"{flap_deg:g}", "EXEC", ""]
 
 
 _PROMPT = _re.compile(rb"[A-Za-z]>[ \t]*$")  # every XFOIL prompt ends like ".OPERva   c>  ", then XFOIL blocks on stdin
@@ -328,12 +411,15 @@ def run_polar_detailed(
     iter: int = DEFAULT_ITER,
     stop_after: int = DEFAULT_STOP_AFTER,
     load: bool | None = None,
+    flap_deg: float | None = None,
+    hinge_x: float = DEFAULT_HINGE_X,
 ) -> PolarRun:
     """Run one XFOIL polar (the session of the module doc); return per-angle details.
 
     XFOIL runs in a private temporary directory, so a killed or crashed run leaves nothing at ``out_path``; the
     file is copied there byte for byte only after XFOIL exits cleanly. Non-converged angles are absent from it. A
-    branch ends after ``stop_after`` consecutive failures. ``load``: see :func:`coordinate_file`.
+    branch ends after ``stop_after`` consecutive failures. ``load``: see :func:`coordinate_file`. ``flap_deg``
+    [deg, + trailing edge down] and ``hinge_x`` [x/c]: a plain flap (:func:`flap_commands`); None: no flap.
     """
     positive = all(v > 0 for v in (re, ncrit, timeout_s, iter, stop_after))
     if not (positive and math.isfinite(re) and math.isfinite(ncrit)):
@@ -341,18 +427,20 @@ def run_polar_detailed(
             f"bad XFOIL settings for {airfoil}: re={re}, ncrit={ncrit}, timeout_s={timeout_s}, "
             f"iter={iter}, stop_after={stop_after} must be finite and > 0"
         )
-    what = _describe(airfoil, re, ncrit)
+    what = _describe(airfoil, re, ncrit, flap_deg)
     if len(alphas) == 0:
         raise ValueError(f"no angles of attack given for {what}")
     bad = [a for a in alphas if not (math.isfinite(a) and abs(a) <= 90)]
     if bad:
         raise ValueError(f"angles of attack {bad} for {what} must be finite and within +-90 deg")
-    out = Path(out_path) if out_path is not None else Path.cwd() / polar_filename(airfoil, re, ncrit)
-    setup = setup_commands(airfoil, re, ncrit, iter, load=load)
+    if out_path is None:
+        out = Path.cwd() / polar_filename(airfoil, re, ncrit, flap_deg, hinge_x)
+    else:
+        out = Path(out_path)
+    setup = setup_commands(airfoil, re, ncrit, iter, load=load, flap_deg=flap_deg, hinge_x=hinge_x)
     up, down = sweep_order(alphas)
     exe = xfoil_executable()
-    env = dict(os.environ)
-    env["LD_PRELOAD"] = " ".join(p for p in (str(fpe_shim()), env.get("LD_PRELOAD", "")) if p)
+    env = _xfoil_environment()
     times: dict[float, float] = {}
     failed: list[float] = []
     skipped: list[float] = []
@@ -407,6 +495,92 @@ def run_polar_detailed(
     return PolarRun(out, times, tuple(failed), tuple(skipped))
 
 
+def _xfoil_environment() -> dict[str, str]:
+    """The environment XFOIL runs in: ours, with the FPE shim preloaded."""
+    env = dict(os.environ)
+    env["LD_PRELOAD"] = " ".join(p for p in (str(fpe_shim()), env.get("LD_PRELOAD", "")) if p)
+    return env
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The flapped geometry XFOIL analyses
+
+_HINGE = _re.compile(r"Flap hinge: x,y =\s*(\S+)\s+(\S+)")
+
+
+@dataclass(frozen=True)
+class FlapGeometry:
+    """A section with a plain flap, as XFOIL builds it (:func:`flap_geometry`); coordinates in chords."""
+
+    airfoil: str  # the section's label
+    flap_deg: float  # deflection [deg], positive trailing edge down
+    hinge_x: float  # hinge [x/c]
+    hinge: tuple[float, float]  # the hinge point (x, y) [chords] XFOIL rotated about, as it printed it (5 decimals)
+    buffer: np.ndarray  # (n, 2): XFOIL's buffer airfoil after FLAP (the input points, the flap's rotated)
+    panels: np.ndarray  # (n_panel, 2): the panel nodes after PANE, what the solver sees
+
+
+def flap_geometry(
+    airfoil: str, flap_deg: float, hinge_x: float = DEFAULT_HINGE_X, timeout_s: float = 30.0
+) -> FlapGeometry:
+    """The flapped section XFOIL analyses: its own ``GDES`` -> ``FLAP`` of a polar job, the contour saved back.
+
+    Parameters
+    ----------
+    airfoil : str
+        A section label (see the module doc): NACA code, fractional NACA label, database name or file path.
+    flap_deg : float
+        Deflection [deg], positive trailing edge down.
+    hinge_x : float
+        Hinge [x/c], on the camber line.
+    timeout_s : float
+        Wall-time limit [s] of the XFOIL process.
+
+    Returns
+    -------
+    FlapGeometry
+        The hinge XFOIL used, its buffer airfoil after ``FLAP`` and ``EXEC`` (``SAVE``d before ``PANE``) and the
+        panel nodes after ``PANE``, each TE -> upper -> LE -> lower -> TE, at 7 significant digits (XFOIL's SAVE).
+
+    Notes
+    -----
+    XFOIL's FLAP (``xgdes.f``) rotates every buffer point aft of the surface break points rigidly about the hinge;
+    on the side that opens (the upper one for a positive deflection) it fills the gap with points on a circular
+    arc about the hinge, on the side that closes it drops the points the flap swallowed and adds one at the corner.
+    So the contour is not a rotation of the input points alone, and it is read back from XFOIL rather than redone.
+    """
+    label = _airfoil_label(airfoil)
+    # SAVE writes the current airfoil: after FLAP's EXEC the flapped buffer, after PANE the panel nodes
+    flap = [*_build(airfoil, None), *flap_commands(flap_deg, hinge_x), "SAVE buffer.dat", "PANE", "SAVE panels.dat"]
+    commands = ["PLOP", "G F", "", *flap]
+    what = f"{label} with a {flap_deg:g} deg flap hinged at x/c={hinge_x:g}"
+    with tempfile.TemporaryDirectory(prefix="aerorom-flap-") as work:
+        coordinates_text = coordinate_file(airfoil)
+        if coordinates_text is not None:
+            (Path(work) / _COORD_NAME).write_text(coordinates_text)
+        session = _Session(xfoil_executable(), _xfoil_environment(), work, deadline=time.monotonic() + timeout_s)
+        try:
+            session.wait_prompt()
+            for line in commands:
+                session.command(line)
+            returncode = session.finish()
+        except subprocess.TimeoutExpired:
+            _kill(session.proc)
+            raise XfoilTimeout(f"XFOIL timed out after {timeout_s:g} s on {what}{_last_output(session)}") from None
+        except _Ended:
+            returncode = session.proc.wait()
+        finally:
+            for stream in (session.stdin, session.stdout):
+                stream.close()
+        hinge = _HINGE.search(session.text())
+        saved = [Path(work) / name for name in ("buffer.dat", "panels.dat")]
+        if returncode != 0 or hinge is None or not all(path.exists() for path in saved):
+            problem = _exit_description(returncode) if returncode != 0 else "no flap hinge or no saved contour"
+            raise XfoilCrash(f"XFOIL failed to flap {what} ({problem}){_last_output(session)}")
+        buffer, panels = (np.loadtxt(path, skiprows=1, ndmin=2) for path in saved)
+    return FlapGeometry(label, flap_deg, hinge_x, (float(hinge.group(1)), float(hinge.group(2))), buffer, panels)
+
+
 # ----------------------------------------------------------------------------------------------------------------
 # Many polars in parallel
 
@@ -423,13 +597,15 @@ class PolarJob:
     timeout_s: float = DEFAULT_TIMEOUT_S
     iter: int = DEFAULT_ITER
     stop_after: int = DEFAULT_STOP_AFTER
+    flap_deg: float | None = None  # plain flap deflection [deg, + trailing edge down]; None: no flap
+    hinge_x: float = DEFAULT_HINGE_X  # its hinge [x/c], on the camber line (used only with flap_deg)
 
 
 def input_digest(job: PolarJob) -> str:
-    """SHA-256 of everything that decides XFOIL's input for ``job`` (keystrokes, angles and, for coordinate
-    airfoils, the coordinate file): same digest, same polar (XFOIL is deterministic)."""
+    """SHA-256 of everything that decides XFOIL's input for ``job`` (keystrokes, a flap's among them, angles and,
+    for coordinate airfoils, the coordinate file): same digest, same polar (XFOIL is deterministic)."""
     up, down = sweep_order(job.alphas)
-    lines = setup_commands(job.airfoil, job.re, job.ncrit, job.iter)
+    lines = setup_commands(job.airfoil, job.re, job.ncrit, job.iter, flap_deg=job.flap_deg, hinge_x=job.hinge_x)
     lines += [f"up {a:g}" for a in up] + [f"down {a:g}" for a in down] + [f"stop_after {job.stop_after}"]
     coordinates = coordinate_file(job.airfoil)
     if coordinates is not None:  # plain codes: nothing added, so their digests (and manifests) stay as they were
@@ -451,7 +627,16 @@ class PolarResult:
 def _timed_run(job: PolarJob) -> PolarResult:
     start = time.perf_counter()
     run = run_polar_detailed(
-        job.airfoil, job.re, job.alphas, job.ncrit, job.out_path, job.timeout_s, job.iter, job.stop_after
+        job.airfoil,
+        job.re,
+        job.alphas,
+        job.ncrit,
+        job.out_path,
+        job.timeout_s,
+        job.iter,
+        job.stop_after,
+        flap_deg=job.flap_deg,
+        hinge_x=job.hinge_x,
     )
     return PolarResult(job, run, time.perf_counter() - start)
 

@@ -86,7 +86,9 @@ def test_a_scaled_shifted_clockwise_file_is_normalised_into_selig_order(tmp_path
     chord = xy[:, 0].max() - xy[:, 0].min()
     expected = (xy - xy[le]) / chord  # leading edge to (0, 0), x spanning [0, 1], no rotation
     moved = xy * 250.0 + [40.0, -7.5]  # a chord of 250 mm, somewhere else
-    path = write(tmp_path, "big\n" + "".join(f"{float(x)!r} {float(y)!r}\n" for x, y in moved[::-1]), "big.dat")  # clockwise
+    path = write(
+        tmp_path, "big\n" + "".join(f"{float(x)!r} {float(y)!r}\n" for x, y in moved[::-1]), "big.dat"
+    )  # clockwise
     got = read_coordinates(path)
     np.testing.assert_allclose(got, expected, atol=1e-12)
     assert got[le].tolist() == [0.0, 0.0] and got[:, 0].max() == 1.0

@@ -132,8 +132,9 @@ def rotate(xy: np.ndarray, hinge: tuple[float, float], flap_deg: float) -> np.nd
     """Points rotated about the hinge by the deflection, positive trailing edge down (clockwise)."""
     a = math.radians(flap_deg)
     rel = xy - hinge
-    return hinge + np.column_stack([rel[:, 0] * math.cos(a) + rel[:, 1] * math.sin(a),
-                                    -rel[:, 0] * math.sin(a) + rel[:, 1] * math.cos(a)])
+    return hinge + np.column_stack(
+        [rel[:, 0] * math.cos(a) + rel[:, 1] * math.sin(a), -rel[:, 0] * math.sin(a) + rel[:, 1] * math.cos(a)]
+    )
 
 
 def distance_to_nearest(points: np.ndarray, cloud: np.ndarray) -> np.ndarray:

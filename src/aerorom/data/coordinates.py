@@ -19,6 +19,7 @@ problem is a one-line ``ValueError`` naming the file and, where one line is at f
 from __future__ import annotations
 
 import difflib
+import functools
 import importlib.util
 import math
 import os
@@ -46,7 +47,13 @@ def database_dir() -> Path:
 
 def database_names() -> list[str]:
     """Every section name in the database (file names without ``.dat``), sorted."""
-    return sorted(p.stem for p in database_dir().glob("*.dat"))
+    return list(_database_index().values())
+
+
+@functools.lru_cache(maxsize=1)
+def _database_index() -> dict[str, str]:
+    # listed once per process (2,000 files; an installed package does not change under us): lower-case -> name
+    return {stem.lower(): stem for stem in sorted(p.stem for p in database_dir().glob("*.dat"))}
 
 
 def is_path(source: str | os.PathLike) -> bool:
@@ -67,7 +74,7 @@ def resolve(source: str | os.PathLike) -> Path:
             raise ValueError(f"coordinate file {path} not found")
         return path
     name = str(source).strip()
-    by_name = {stem.lower(): stem for stem in database_names()}
+    by_name = _database_index()
     if name.lower() in by_name:
         return database_dir() / f"{by_name[name.lower()]}.dat"
     close = difflib.get_close_matches(name.lower(), list(by_name), n=5)

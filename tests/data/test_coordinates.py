@@ -121,6 +121,7 @@ def edited(line_number: int, text: str) -> list[str]:
         (edited(10, " 0.96 abc"), r"bad\.dat, line 10: expected two numbers 'x y', got '0\.96 abc'"),
         (edited(7, " 0.97 0.01 0.0"), r"bad\.dat, line 7: expected two numbers 'x y', got '0\.97 0\.01 0\.0'"),
         (edited(12, " 0.96 nan"), r"bad\.dat, line 12: non-finite coordinate '0\.96 nan'"),
+        (edited(2, " inf inf"), r"bad\.dat, line 2: non-finite coordinate 'inf inf'"),  # not Lednicer counts
         (edited(1, ""), r"bad\.dat, line 1: expected the section's name, got an empty line"),
         (["S1223"], r"bad\.dat: no coordinates after the name line"),
         (
@@ -139,7 +140,7 @@ def edited(line_number: int, text: str) -> list[str]:
             r"the one from line \d+ to line \d+",
         ),
     ],
-    ids=["non-numeric", "three-numbers", "nan", "no-name", "no-points", "too-few", "open-te", "self-crossing"],
+    ids=["non-numeric", "three-numbers", "nan", "inf", "no-name", "no-points", "too-few", "open-te", "self-crossing"],
 )
 def test_bad_selig_files_get_one_line_naming_file_and_line(tmp_path, lines, problem):
     path = write(tmp_path, "\n".join(lines) + "\n")

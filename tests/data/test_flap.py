@@ -190,6 +190,22 @@ def test_the_flap_figure_shows_each_angle(tmp_path):
 # the flap's lift, real XFOIL
 
 
+def thin_airfoil_flap_lift(flap_deg: float, hinge_x: float = 0.75) -> float:
+    """dCL = 2 pi tau delta, tau = 1 - (theta_h - sin theta_h) / pi with cos theta_h = 2 E - 1 (E = 1 - hinge_x)."""
+    theta = math.acos(2 * (1 - hinge_x) - 1)
+    return 2 * math.pi * (1 - (theta - math.sin(theta)) / math.pi) * math.radians(flap_deg)
+
+
+@pytest.mark.xfoil
+def test_a_batch_job_carries_its_flap_to_xfoil(tmp_path):
+    plain = xfoil.PolarJob("s1223", 5e5, (0.0,), tmp_path / xfoil.polar_filename("s1223", 5e5))
+    flapped = dataclasses.replace(plain, flap_deg=10.0, out_path=tmp_path / xfoil.polar_filename("s1223", 5e5, 9, 10))
+    results = xfoil.run_polars([plain, flapped], workers=2, progress=False)
+    cl = [parse_polar(r.path)["CL"].iloc[0] for r in results]
+    assert [r.path.name for r in results] == ["s1223_Re500000_N9.pol", "s1223_F10_Re500000_N9.pol"]
+    assert 0.3 * thin_airfoil_flap_lift(10.0) < cl[1] - cl[0] < thin_airfoil_flap_lift(10.0)
+
+
 @pytest.mark.xfoil
 @pytest.mark.slow
 def test_a_ten_degree_flap_raises_the_s1223s_lift_as_thin_airfoil_theory_bounds_it(tmp_path):
@@ -205,9 +221,7 @@ def test_a_ten_degree_flap_raises_the_s1223s_lift_as_thin_airfoil_theory_bounds_
         assert list(polars[flap].index) == alphas
     assert polars[0.0].equals(polars[None])  # a zero flap is the plain section, every digit
     gain = polars[10.0]["CL"] - polars[None]["CL"]
-    # thin-airfoil theory: dCL = 2 pi tau delta, tau = 1 - (theta_h - sin theta_h) / pi with cos theta_h = 2E - 1
-    theta = math.acos(2 * 0.25 - 1)
-    ideal = 2 * math.pi * (1 - (theta - math.sin(theta)) / math.pi) * math.radians(10.0)
+    ideal = thin_airfoil_flap_lift(10.0)  # 0.67 (tau 0.61)
     # the viscous flap is less effective than the inviscid one, but a 25 % flap at 10 deg still adds lift
     assert 0.3 * ideal < gain.loc[0.0] < ideal
     assert (gain > 0).all()

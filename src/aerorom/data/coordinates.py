@@ -138,7 +138,7 @@ def parse_coordinates(text: str, where: str) -> np.ndarray:
     if first is None:
         raise ValueError(f"{where}: no coordinates after the name line")
     counts = _numbers(first[1])
-    if counts is not None and len(counts) == 2 and all(c >= 2 and c == round(c) for c in counts):
+    if counts is not None and len(counts) == 2 and all(math.isfinite(c) and c >= 2 and c == round(c) for c in counts):
         xy, rows = _lednicer(body, first[0], int(counts[0]), int(counts[1]), where)
     else:
         numbered = [(n, _pair(ln, n, where)) for n, ln in body if ln.strip()]

@@ -92,12 +92,17 @@ REFINE_RATIO_BOUND = 0.75
 _CHUNK = 40000
 
 
-def _max_jump(rom, sizes: tuple[int, int, int], axis: int) -> float:
-    """Largest |CL change| along ``axis`` of the envelope grid of ``sizes`` (predicted in chunks of ``_CHUNK``)."""
+def _grid_cl(rom, sizes: tuple[int, int, int]) -> np.ndarray:
+    """CL on the envelope grid of ``sizes`` (predicted in chunks of ``_CHUNK``)."""
     aa, cc, rr = _grid(rom, *sizes)
     flat = [x.ravel() for x in (aa, cc, rr)]
     parts = [rom.predict(*(x[i : i + _CHUNK] for x in flat))[0] for i in range(0, flat[0].size, _CHUNK)]
-    return float(np.abs(np.diff(np.concatenate(parts).reshape(aa.shape), axis=axis)).max())
+    return np.concatenate(parts).reshape(aa.shape)
+
+
+def _max_jump(cl: np.ndarray, axis: int) -> float:
+    """Largest |CL change| between neighbours along ``axis`` of a grid's CL."""
+    return float(np.abs(np.diff(cl, axis=axis)).max())
 
 
 def lift_continuity(
@@ -113,12 +118,13 @@ def lift_continuity(
     the step (ratio <= :data:`REFINE_RATIO_BOUND`).
     """
     sizes = (n_alpha, n_camber, n_re)
+    base_cl = _grid_cl(rom, sizes)  # the base grid once: each axis reads its jumps from it
     out: dict[str, float] = {}
     ok, ratio = True, 0.0
     for axis, name in enumerate(CONTINUITY_BOUNDS):
-        base = _max_jump(rom, sizes, axis)
+        base = _max_jump(base_cl, axis)
         finer = tuple(2 * n - 1 if k == axis else n for k, n in enumerate(sizes))
-        fine = _max_jump(rom, finer, axis)  # type: ignore[arg-type]
+        fine = _max_jump(_grid_cl(rom, finer), axis)  # type: ignore[arg-type]
         ratio = max(ratio, fine / base if base > 0 else 0.0)
         out[f"grid_cl_jump_{name}"] = base
         ok = ok and base <= CONTINUITY_BOUNDS[name]

@@ -119,6 +119,53 @@ stages:
       - reports/figures/prepare_wing_polars.png:
           cache: false
 
+  # The section dataset (issue 26): the Selig S1223 from its coordinate file, its 25 % chord plain flap at 12 angles
+  # -10..25 deg (XFOIL's GDES FLAP), the wing's 12 Re, alpha -8..20 deg; test/val hold out whole flap angles and
+  # Reynolds numbers (interpolation, see conf/dataset/section.yaml). Its polars are committed like the wing's.
+  data_section:
+    cmd: aerorom-data dataset=section
+    deps:
+      - src/aerorom/data/xfoil.py
+      - src/aerorom/data/coordinates.py
+      - src/aerorom/data/spec.py
+      - src/aerorom/data/generate.py
+      - src/aerorom/data/polars.py
+      - src/aerorom/apps/data.py
+    params:
+      - conf/dataset/section.yaml:
+    outs:
+      - data/raw/section:
+          cache: false
+          persist: true
+      - metrics/data/timing/section.json:
+          cache: false
+    metrics:
+      - metrics/data/section.json:
+          cache: false
+
+  prepare_section:
+    cmd: aerorom-prepare dataset=section
+    deps:
+      - data/raw/section
+      - src/aerorom/data
+      - src/aerorom/apps/prepare.py
+    params:
+      - conf/dataset/section.yaml:
+      - conf/config.yaml:
+          - seed
+    outs:
+      - data/processed/section:
+          cache: false
+    metrics:
+      - metrics/prepare/section.json:
+          cache: false
+    plots:
+      - reports/figures/prepare_section_polars.png:
+          cache: false
+      # the section at its flap angles, as XFOIL builds them
+      - reports/figures/prepare_section_flaps.png:
+          cache: false
+
   train:
     foreach: ${variants}
     do:

@@ -4,7 +4,7 @@ Polars are written to <paths.raw_dir>/<dataset.name>/ exactly as XFOIL wrote the
 XFOIL input is unchanged is kept. Prints the estimated cost first, then a progress bar.
 Writes <paths.metrics_dir>/data/<dataset.name>.json (polars run/skipped/failed, XFOIL seconds per point).
 
-Main overrides: dataset=paper|wing|naca4_family|tiny  dataset.overwrite=true  dataset.workers=2
+Main overrides: dataset=paper|wing|section|naca4_family|tiny  dataset.overwrite=true  dataset.workers=2
 """
 
 from __future__ import annotations

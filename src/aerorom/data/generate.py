@@ -146,8 +146,9 @@ def read_manifest(raw_dir: str | os.PathLike) -> dict[str, dict[str, str]]:
 def check_raw(job: xfoil.PolarJob, frame: pd.DataFrame, hint: str) -> None:
     meta = frame.attrs
     problems = []
-    if meta["airfoil"].replace(" ", "").upper() != job.airfoil.upper():
-        problems.append(f"airfoil {meta['airfoil']!r} != {job.airfoil!r}")
+    label = xfoil._airfoil_label(job.airfoil)  # a coordinate section's job may name its file: XFOIL prints the label
+    if meta["airfoil"].replace(" ", "").upper() != label.upper():
+        problems.append(f"airfoil {meta['airfoil']!r} != {label!r}")
     if abs(meta["re"] - job.re) > _RE_TOLERANCE * job.re:
         problems.append(f"Re {meta['re']:.4g} != {job.re:.4g}")
     if abs(meta["ncrit"] - job.ncrit) > 1e-3:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -9,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from aerorom.data import xfoil
+from aerorom.data import coordinates, xfoil
 from aerorom.data.cleaning import DROP_REASONS, clean_polar, flag_outliers
 from aerorom.data.generate import MANIFEST_NAME, check_raw, file_digest, read_manifest
 from aerorom.data.naca import naca4_params
 from aerorom.data.polars import POLAR_COLUMNS, parse_polar
-from aerorom.data.spec import DatasetConfig, jobs
+from aerorom.data.spec import CoordinateSectionConfig, DatasetConfig, jobs
 from aerorom.data.splits import assign_splits
-from aerorom.data.tables import COLUMNS, POLAR_VALUES
+from aerorom.data.tables import COLUMNS, FLAP_COLUMN, FLAPPED_COLUMNS, POLAR_VALUES
 from aerorom.io import write_csv
 
 
@@ -28,20 +29,43 @@ class PrepareResult:
     @property
     def summary(self) -> dict[str, int]:
         out = {f"points_{name}": len(t) for name, t in self.tables.items()}
-        for col in ["not_converged", *DROP_REASONS, "outlier"]:
+        # a flapped dataset's report also counts its separated band (BAND_COLUMNS); the others have no such columns
+        for col in ["not_converged", *DROP_REASONS, "outlier", *(c for c in BAND_COLUMNS if c in self.report)]:
             out[f"points_{col}"] = int(self.report[col].sum())
         out["polars"] = len(self.report)
         return out
 
 
+#: A flapped dataset's cleaning report, per polar, below ``coordinate_section.separated_below_deg``: the angles asked
+#: for there, those XFOIL did not converge, the kept points flagged as outliers and those kept unflagged. The band's
+#: points are cleaned like all others (the smoothness filter judges a polar along alpha, and the jumps there are
+#: between one flap angle and the next), so these counts say how much of each split the band makes up.
+BAND_COLUMNS = ["band_requested", "band_not_converged", "band_outlier", "band_kept"]
+
+
 def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
-    """One raw polar as rows of the processed schema (before cleaning), checked against its job."""
+    """One raw polar as rows of the processed schema (before cleaning), checked against its job.
+
+    A NACA label's geometry is its code's; a coordinate section's is its contour's own
+    (:func:`aerorom.data.coordinates.section_shape`, the unflapped section) and its airfoil column the file's label.
+    A flapped job's rows also carry its ``flap_deg``.
+    """
     raw = parse_polar(job.out_path)
     check_raw(job, raw, hint="regenerate the raw data with `aerorom-data dataset.overwrite=true`")
-    camber, camber_pos, thickness = naca4_params(job.airfoil)
-    section = {"airfoil": job.airfoil, "camber": camber, "camber_pos": camber_pos, "thickness": thickness}
+    try:
+        label, (camber, camber_pos, thickness) = job.airfoil, naca4_params(job.airfoil)
+    except ValueError:
+        label, (camber, camber_pos, thickness) = coordinates.section_name(job.airfoil), _shape(job.airfoil)
+    section = {"airfoil": label, "camber": camber, "camber_pos": camber_pos, "thickness": thickness}
+    if job.flap_deg is not None:
+        section[FLAP_COLUMN] = float(job.flap_deg)
     values = {name: raw[column] for name, column in zip(POLAR_VALUES, POLAR_COLUMNS)}
     return pd.DataFrame({**section, "re": float(job.re), "ncrit": float(job.ncrit), **values})
+
+
+@functools.lru_cache(maxsize=8)
+def _shape(airfoil: str) -> tuple[float, float, float]:
+    return coordinates.section_shape(airfoil)  # once per section, not once per polar
 
 
 def require_raw(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list:
@@ -87,20 +111,26 @@ def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> Pre
     frames, rows = [], []
     todo = jobs(spec, raw_dir)
     missing = require_raw(spec, raw_dir)
+    section = spec.coordinate_section
     for job in todo:
-        row = {"airfoil": job.airfoil, "re": float(job.re), "ncrit": float(job.ncrit), "file": ""}
-        row["requested"] = len(job.alphas)
+        head: dict = {"airfoil": job.airfoil}
+        if section is not None:  # the section's label (not its file path) and the flap angle, as in the tables
+            head = {"airfoil": section.label(), FLAP_COLUMN: float(job.flap_deg or 0.0)}
+        row = {**head, "re": float(job.re), "ncrit": float(job.ncrit), "file": "", "requested": len(job.alphas)}
         if job in missing:
             row.update(parsed=0, not_converged=len(job.alphas), **dict.fromkeys(DROP_REASONS, 0))
             rows.append({**row, "outlier": 0, "kept": 0, "outlier_alphas": ""})
+            if section is not None:
+                nothing = pd.DataFrame({"alpha_deg": [], "outlier": []})
+                rows[-1].update(_band_counts(job, np.ones(len(job.alphas), bool), nothing, section))
             continue
         raw = load_polar_table(job)
         kept, dropped = clean_polar(raw)
         kept["outlier"] = flag_outliers(kept, spec)
         frames.append(kept)
         converged = raw["alpha_deg"].dropna().round(6).unique()
-        not_converged = sum(1 for a in job.alphas if np.min(np.abs(converged - a), initial=1.0) > 1e-3)
-        row.update(file=job.out_path.name, parsed=len(raw), not_converged=int(not_converged), **dropped)
+        lost = np.array([np.min(np.abs(converged - a), initial=1.0) > 1e-3 for a in job.alphas], dtype=bool)
+        row.update(file=job.out_path.name, parsed=len(raw), not_converged=int(lost.sum()), **dropped)
         rows.append(
             {
                 **row,
@@ -109,21 +139,41 @@ def clean_all(spec: DatasetConfig, raw_dir: str | os.PathLike, seed: int) -> Pre
                 "outlier_alphas": " ".join(f"{a:g}" for a in kept.loc[kept["outlier"], "alpha_deg"]),
             }
         )
+        if section is not None:
+            rows[-1].update(_band_counts(job, lost, kept, section))
     if not any(len(f) for f in frames):
         raise ValueError(f"no converged point in any polar of dataset '{spec.name}' under {Path(raw_dir)}")
     table = pd.concat([f for f in frames if len(f)], ignore_index=True)
     table["outlier"] = table["outlier"].astype(bool)
     table["split"] = assign_splits(table, spec, seed)
-    table = table[COLUMNS]
+    # only a flapped dataset's tables carry flap_deg: the NACA datasets' tables stay byte for byte as they were
+    keys = ["airfoil", FLAP_COLUMN, "re"] if section is not None else ["airfoil", "re"]
+    table = table[FLAPPED_COLUMNS if section is not None else COLUMNS]
     report = pd.DataFrame(rows)
-    split_of = table.groupby(["airfoil", "re"])["split"].first().to_dict()
-    report.insert(3, "split", [split_of.get((a, r), "missing") for a, r in zip(report["airfoil"], report["re"])])
+    split_of = table.groupby(keys)["split"].first().to_dict()
+    polars = zip(*(report[k] for k in keys))
+    report.insert(len(keys) + 1, "split", [split_of.get(p, "missing") for p in polars])  # after ncrit
     usable = table[~table["outlier"]]
     tables = {
         "all": table,
         **{s: usable[usable["split"] == s].reset_index(drop=True) for s in ("train", "val", "test")},
     }
     return PrepareResult(tables=tables, report=report)
+
+
+def _band_counts(
+    job: xfoil.PolarJob, lost: np.ndarray, kept: pd.DataFrame, section: CoordinateSectionConfig
+) -> dict[str, int]:
+    """:data:`BAND_COLUMNS` of one polar: its requested angles (``lost``: not converged), its cleaned rows."""
+    band = np.asarray(job.alphas) < section.separated_below_deg
+    in_band = kept["alpha_deg"].to_numpy(float) < section.separated_below_deg
+    flagged = kept["outlier"].to_numpy(bool)
+    return {
+        "band_requested": int(band.sum()),
+        "band_not_converged": int((band & lost).sum()),
+        "band_outlier": int((in_band & flagged).sum()),
+        "band_kept": int((in_band & ~flagged).sum()),
+    }
 
 
 def prepare(

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from aerorom.config import require
-from aerorom.data import xfoil
+from aerorom.data import coordinates, xfoil
 from aerorom.data.naca import naca4_code, naca4_params, section_label
 
 
@@ -73,6 +73,49 @@ class SectionConfig:
         return [section_label(c, self.camber_pos, self.thickness) for c in self.camber]
 
 
+@dataclass
+class CoordinateSectionConfig:
+    """One section from its coordinate file with a plain flap at several deflections (``dataset.coordinate_section``).
+
+    ``airfoil`` is a UIUC database name (``s1223``) or a Selig/Lednicer file path (see
+    :mod:`aerorom.data.coordinates`); every polar is one (flap angle, Re) pair, the flap applied by XFOIL's
+    ``GDES`` -> ``FLAP`` about a hinge at ``hinge_x`` [x/c] on the camber line
+    (:func:`aerorom.data.xfoil.flap_commands`). ``flap_deg`` [deg] are the deflections, positive trailing edge down;
+    0 is also run through ``FLAP`` (by 0 deg), so the undeflected polar is made like its neighbours.
+    ``separated_below_deg`` [deg]: the angle below which the section's lower surface separates (S1223: -2 deg) and
+    XFOIL's solution may jump from one flap angle to the next; the cleaning report counts that band apart
+    (:data:`aerorom.data.prepare.BAND_COLUMNS`), its points are cleaned like any other.
+    """
+
+    airfoil: str = "s1223"
+    hinge_x: float = xfoil.DEFAULT_HINGE_X
+    flap_deg: list[float] = field(default_factory=list)
+    separated_below_deg: float = -2.0
+
+    def __post_init__(self):
+        try:
+            coordinates.read_coordinates(self.airfoil)
+        except ValueError as exc:
+            raise ValueError(f"dataset.coordinate_section.airfoil: {exc}") from None
+        require(0 < self.hinge_x < 1, f"dataset.coordinate_section.hinge_x must be in (0, 1) (x/c), got {self.hinge_x}")
+        flaps = list(self.flap_deg)
+        require(len(flaps) > 0, "dataset.coordinate_section.flap_deg must list at least one deflection (deg)")
+        require(len(set(flaps)) == len(flaps), f"dataset.coordinate_section.flap_deg has repeated values: {flaps}")
+        bad = [d for d in flaps if not abs(d) <= xfoil.MAX_FLAP_DEG]
+        require(
+            not bad, f"dataset.coordinate_section.flap_deg {bad} outside +-{xfoil.MAX_FLAP_DEG:g} deg (XFOIL's FLAP)"
+        )
+        require(
+            -30 <= self.separated_below_deg <= 30,
+            f"dataset.coordinate_section.separated_below_deg must lie within [-30, 30] deg, "
+            f"got {self.separated_below_deg}",
+        )
+
+    def label(self) -> str:
+        """The section's label (polar file names, the tables' ``airfoil`` column): the coordinate file's stem."""
+        return coordinates.section_name(self.airfoil)
+
+
 ENGINE_KINDS = ("local", "dask")
 
 
@@ -114,6 +157,8 @@ class DatasetConfig:
     airfoils: list[str] = field(default_factory=list)  # explicit NACA 4-digit codes
     family: FamilyConfig | None = None  # plus a sampled family of airfoils
     section: SectionConfig | None = None  # plus a camber family of one section (fractional cambers allowed)
+    # or, alone: one section from its coordinate file at several flap angles (polars = flap x Re)
+    coordinate_section: CoordinateSectionConfig | None = None
     re: list[float] = field(default_factory=list)
     alpha_min: float = -5.0
     alpha_max: float = 15.0
@@ -134,6 +179,10 @@ class DatasetConfig:
     # val = every training polar at these Re (held out by Re); when set, val_fraction is ignored
     val_re: list[float] = field(default_factory=list)
     val_fraction: float = 0.25  # used only when val_re and val_camber are empty: fraction of polars held out as val
+    # with a coordinate_section: test also = every polar whose flap angle is in test_flap, val also = every non-test
+    # polar whose flap angle is in val_flap (deg); val_flap also switches val_fraction off
+    test_flap: list[float] = field(default_factory=list)
+    val_flap: list[float] = field(default_factory=list)
     outlier_window: int = 3
     outlier_mad: float = 6.0
     outlier_min_cl: float = 0.03
@@ -151,8 +200,13 @@ class DatasetConfig:
             except ValueError as exc:
                 raise ValueError(f"dataset.airfoils: {exc}") from None
         require(
-            bool(self.airfoils) or self.family is not None or self.section is not None,
+            bool(self.airfoils) or self.family is not None or self.section is not None or self.has_flaps,
             "dataset needs 'airfoils', a 'family' or a 'section'",
+        )
+        require(
+            not self.has_flaps or not (self.airfoils or self.family is not None or self.section is not None),
+            "dataset.coordinate_section cannot be combined with dataset.airfoils, family or section "
+            "(a flapped dataset is one section at its flap angles)",
         )
         require(
             len(self.re) > 0 and all(r > 0 for r in self.re), f"dataset.re must be positive values, got {list(self.re)}"
@@ -187,6 +241,7 @@ class DatasetConfig:
             f"in dataset.re {list(self.re)}",
         )
         self._check_cambers()
+        self._check_flaps()
         require(self.outlier_max_flags >= 0, f"dataset.outlier_max_flags must be >= 0, got {self.outlier_max_flags}")
         require(self.outlier_window >= 2, f"dataset.outlier_window must be >= 2, got {self.outlier_window}")
         require(self.outlier_mad > 0, f"dataset.outlier_mad must be > 0, got {self.outlier_mad}")
@@ -215,6 +270,34 @@ class DatasetConfig:
             f"training camber in dataset.section.camber {cambers}",
         )
 
+    @property
+    def has_flaps(self) -> bool:
+        """True for a coordinate section at its flap angles (its tables carry a ``flap_deg`` column)."""
+        return self.coordinate_section is not None
+
+    def _check_flaps(self) -> None:
+        held_out = [*self.test_flap, *self.val_flap]
+        if not held_out:
+            return
+        require(
+            self.coordinate_section is not None,
+            f"dataset.test_flap/val_flap {held_out} need a 'coordinate_section' (the flap angles they pick from)",
+        )
+        assert self.coordinate_section is not None
+        flaps = list(self.coordinate_section.flap_deg)
+        for key in ("test_flap", "val_flap"):
+            values = list(getattr(self, key))
+            require(len(set(values)) == len(values), f"dataset.{key} has repeated values: {values}")
+            unknown = [d for d in values if not any(abs(d - f) < 1e-9 for f in flaps)]
+            require(not unknown, f"dataset.{key} {unknown} not in dataset.coordinate_section.flap_deg {flaps}")
+        overlap = [d for d in self.val_flap if any(abs(d - t) < 1e-9 for t in self.test_flap)]
+        require(not overlap, f"dataset.val_flap {overlap} is also in dataset.test_flap")
+        require(
+            len(set(held_out)) < len(flaps),
+            f"dataset.test_flap {list(self.test_flap)} with val_flap {list(self.val_flap)} leaves no training flap "
+            f"angle in dataset.coordinate_section.flap_deg {flaps}",
+        )
+
 
 def alphas(spec: DatasetConfig) -> np.ndarray:
     """The requested angle grid (deg), rounded so that repeated runs produce identical XFOIL input."""
@@ -223,7 +306,10 @@ def alphas(spec: DatasetConfig) -> np.ndarray:
 
 
 def airfoils(spec: DatasetConfig) -> list[str]:
-    """Explicit airfoils, the family sample, then the section's cambers (duplicates removed, order stable)."""
+    """Explicit airfoils, the family sample, then the section's cambers (duplicates removed, order stable); for a
+    coordinate section its one label."""
+    if spec.coordinate_section is not None:
+        return [spec.coordinate_section.label()]
     codes = [section_label(*naca4_params(c)) for c in spec.airfoils]
     if spec.family is not None:
         codes += sample_family(spec.family)
@@ -251,8 +337,27 @@ def sample_family(family: FamilyConfig) -> list[str]:
 
 
 def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob]:
-    """Every (airfoil, Re) polar of the spec, writing to ``raw_dir/<AIRFOIL>_Re<int>_N<ncrit>.pol``."""
+    """Every (airfoil, Re) polar of the spec, writing to ``raw_dir/<AIRFOIL>_Re<int>_N<ncrit>.pol``; for a coordinate
+    section every (flap angle, Re) polar, flap-major, writing to ``raw_dir/<section>_F<deg>_Re<int>_N<ncrit>.pol``."""
     grid = tuple(float(a) for a in alphas(spec))
+    if spec.coordinate_section is not None:
+        section = spec.coordinate_section
+        return [
+            xfoil.PolarJob(
+                airfoil=section.airfoil,
+                re=float(r),
+                alphas=grid,
+                out_path=Path(raw_dir) / xfoil.polar_filename(section.airfoil, r, spec.ncrit, d, section.hinge_x),
+                ncrit=spec.ncrit,
+                timeout_s=spec.timeout_s,
+                iter=spec.xfoil_iter,
+                stop_after=spec.xfoil_stop_after,
+                flap_deg=float(d),
+                hinge_x=section.hinge_x,
+            )
+            for d in section.flap_deg
+            for r in spec.re
+        ]
     return [
         xfoil.PolarJob(
             airfoil=a,
@@ -269,13 +374,38 @@ def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob
     ]
 
 
+#: XFOIL's cost per requested point [s, one process, start-up included] for a coordinate section: the S1223 swept
+#: -8..20 deg into stall took 0.10-0.15 s a point (XFOIL iterates to its limit on the separated points at both ends
+#: of the sweep) against 0.042 s (``xfoil.TYPICAL_SECONDS_PER_POINT``) for the NACA 4-digit sections.
+COORDINATE_SECONDS_PER_POINT = 0.13
+
+
 def estimate_cost(spec: DatasetConfig, workers: int | None = None) -> dict[str, float]:
-    """Points, polars and the expected wall time, from the typical per-point cost of XFOIL on this machine."""
+    """Points, polars and the expected wall time, from the typical per-point cost of XFOIL on this machine.
+
+    Parameters
+    ----------
+    spec : DatasetConfig
+        The dataset: its polars are airfoils x Re, or flap angles x Re for a coordinate section.
+    workers : int, optional
+        XFOIL processes at once; default the engine's or ``spec.workers``, else all cores.
+
+    Returns
+    -------
+    dict
+        ``polars``, ``points`` (polars x angles), ``cpu_s`` [s] (points x ``xfoil.TYPICAL_SECONDS_PER_POINT``, or
+        :data:`COORDINATE_SECONDS_PER_POINT` for a coordinate section), ``workers`` and ``wall_s`` [s].
+    """
     local_cluster = spec.engine.kind == "dask" and spec.engine.address is None
     workers = workers or (spec.engine.workers if local_cluster else 0) or spec.workers or os.cpu_count() or 1
-    n_polars = len(airfoils(spec)) * len(spec.re)
+    if spec.coordinate_section is not None:
+        n_polars = len(spec.coordinate_section.flap_deg) * len(spec.re)
+        per_point = COORDINATE_SECONDS_PER_POINT
+    else:
+        n_polars = len(airfoils(spec)) * len(spec.re)
+        per_point = xfoil.TYPICAL_SECONDS_PER_POINT
     n_points = n_polars * len(alphas(spec))
-    cpu_s = n_points * xfoil.TYPICAL_SECONDS_PER_POINT
+    cpu_s = n_points * per_point
     return {
         "polars": n_polars,
         "points": n_points,

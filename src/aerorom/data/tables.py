@@ -18,6 +18,10 @@ import pandas as pd
 #: The values XFOIL gives per angle (``polars.POLAR_COLUMNS`` in this schema's names).
 POLAR_VALUES = ["alpha_deg", "cl", "cd", "cdp", "cm", "xtr_top", "xtr_bot"]
 COLUMNS = ["airfoil", "camber", "camber_pos", "thickness", "re", "ncrit", *POLAR_VALUES, "outlier", "split"]
+#: A flapped dataset's (a coordinate section at its flap angles) extra column: the deflection [deg, + trailing edge
+#: down], after the section's geometry. Only those tables carry it, so the NACA datasets' tables stay as they were.
+FLAP_COLUMN = "flap_deg"
+FLAPPED_COLUMNS = [*COLUMNS[:4], FLAP_COLUMN, *COLUMNS[4:]]
 #: What a section model is queried with, and what it answers.
 QUERY_COLUMNS = ("alpha_deg", "camber", "re")
 COEFFICIENT_COLUMNS = ("cl", "cd")

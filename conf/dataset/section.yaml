@@ -10,16 +10,19 @@
 # with 3 digits below 1e6), so the section shares the wing dataset's Reynolds grid and held-out Re.
 # alpha -8..20 deg in 0.5 deg steps, into stall (non-converged points stay missing).
 # 144 polars x 57 angles = 8208 points; XFOIL spends ~0.13 s a point on the S1223 (spec.COORDINATE_SECONDS_PER_POINT;
-# 0.042 for a NACA section), ~1070 CPU-s, ~9 min wall on 2 workers.
+# 0.042 for a NACA section), ~1070 CPU-s, ~9 min wall on 2 workers. Measured: 0.133 s a point, 13.3 min wall on 2
+# workers under load (4 minutes of it 4 polars that hang and are killed at timeout_s, see max_failed_polars).
 # Splits by whole polars, held out by flap angle OR Re (interpolation only: every held-out flap angle / Re has
 # training neighbours on both sides, one grid step away):
-#   test  = flap in test_flap OR re in test_re                       (44 polars)
-#   val   = not test AND (flap in val_flap OR re in val_re)          (36 polars)
-#   train = everything else (64 polars: never a test or val flap angle, nor a test or val Re)
+#   test  = flap in test_flap OR re in test_re                       (44 polars; 43 and 2137 points generated)
+#   val   = not test AND (flap in val_flap OR re in val_re)          (36 polars; 34 and 1668 points)
+#   train = everything else (64 polars; 63 and 3142 points: never a test or val flap angle, nor a test or val Re)
 # Below alpha -2 deg (separated_below_deg) the S1223's lower surface separates and XFOIL's solution jumps from one
-# flap angle to the next; a polar's smoothness along alpha does not show that jump, so the cleaning treats the band
-# like any other point (outlier filter as for every dataset) and counts it apart: band_* columns of
-# cleaning_report.csv and points_band_* in metrics/prepare/section.json.
+# flap angle to the next; the jump lies across polars, which the per-polar outlier filter never compares, so the
+# cleaning treats the band like any other point and counts it apart: band_* columns of cleaning_report.csv and
+# points_band_* in metrics/prepare/section.json (of 1728 band angles: 449 not converged, 324 flagged as outliers
+# along alpha, 955 kept). Where each polar re-attaches (its largest cl rise) varies: median -1.25 deg at flap -10,
+# -3.5 at flap 10..25, single polars anywhere from -7.5 to +1.5 deg: -2 is the issue's typical bound, not a sharp one.
 name: section
 airfoils: []
 coordinate_section:
@@ -38,7 +41,10 @@ xfoil_stop_after: 3
 timeout_s: 120.0      # the S1223 into stall: ~8 s a polar alone, several times that under contention
 workers: 2            # the machine is shared: never more than 2 XFOIL processes
 overwrite: false
-max_failed_polars: 4
+# 4 polars hang in XFOIL (killed at 120 s every time: XFOIL is deterministic, a longer limit only waits longer):
+# flap 2.5 at Re 7.8e5, flap 10 at 3.04e5 and 3.85e5, flap 20 at 4.87e5; missing, reported in cleaning_report.csv.
+# Two spare: a change of XFOIL input that hangs one more polar is reported, not fatal.
+max_failed_polars: 6
 test_flap: [-2.5, 12.5]
 test_re: [304000.0, 987000.0]
 val_flap: [2.5, 17.5]

@@ -13,6 +13,14 @@ cascades on polars that run into stall: once the first post-stall point is left 
 against fits reaching further into a curve that genuinely bends, exceed the limit in turn, and so on (53 of 57
 points of NACA4.5412 at Re 1.5e5 were flagged). A genuine jump is isolated, so a few flags per quantity are
 enough; the limit itself (MAD of the first pass and the absolute floor) is unchanged.
+
+A flapped coordinate section (the ``section`` dataset, the S1223) has a band below
+``coordinate_section.separated_below_deg`` (-2 deg) where its lower surface separates and XFOIL settles on
+different solutions from one flap angle to the next. Within one polar that band is smooth along alpha, so this
+filter does not flag it (the jump lies across polars, which this per-polar filter never compares) and removing
+it here would silently narrow every split's angle range. Its points are therefore cleaned exactly like all others
+and kept in the splits; :func:`aerorom.data.prepare.clean_all` counts them apart (the ``band_*`` columns of
+``cleaning_report.csv``), so whoever fits or scores on the data decides, and reports, what the band weighs.
 """
 
 from __future__ import annotations

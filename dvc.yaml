@@ -374,6 +374,10 @@ stages:
   report:
     cmd: aerorom-report
     deps:
+      # the section dataset's figures (points, split, the separated band) for the report; the report does not read
+      # them yet: until the s1223 model's train/evaluate stages (issue 26, the ROM piece) lead there, this keeps
+      # data_section and prepare_section upstream of the report like every other stage
+      - metrics/prepare/section.json
       - metrics/evaluate
       - metrics/floor
       - metrics/simulate

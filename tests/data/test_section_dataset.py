@@ -18,7 +18,7 @@ from aerorom.apps import prepare as prepare_app
 from aerorom.config import ConfigError, to_schema
 from aerorom.data import xfoil
 from aerorom.data.coordinates import section_shape
-from aerorom.data.prepare import BAND_COLUMNS
+from aerorom.data.prepare import BAND_COLUMNS, prepare
 from aerorom.data.spec import COORDINATE_SECONDS_PER_POINT, DatasetConfig, alphas, estimate_cost, jobs
 from aerorom.data.splits import assign_splits
 from aerorom.data.tables import COLUMNS, FLAP_COLUMN, FLAPPED_COLUMNS
@@ -273,3 +273,13 @@ def test_a_small_flapped_section_generates_and_prepares_end_to_end(make_cfg, tmp
     figures = tmp_path / "reports" / "figures"
     assert (figures / "prepare_section_small_polars.png").stat().st_size > 10_000
     assert (figures / "prepare_section_small_flaps.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("name", ["paper", pytest.param("wing", marks=pytest.mark.slow)])
+def test_the_naca_tables_keep_their_columns_and_bytes_and_count_no_band(name, tmp_path):
+    spec = spec_of(dataset_yaml(name))
+    result = prepare(spec, REPO / "data" / "raw" / name, tmp_path, seed=42)
+    assert list(result.tables["all"].columns) == COLUMNS and FLAP_COLUMN not in result.report
+    assert not any(c.startswith("band_") for c in result.report) and not any("band" in k for k in result.summary)
+    for path in sorted(tmp_path.iterdir()):
+        assert path.read_bytes() == (REPO / "data" / "processed" / name / path.name).read_bytes(), path.name

@@ -43,6 +43,8 @@ workers: 2            # the machine is shared: never more than 2 XFOIL processes
 overwrite: false
 # 4 polars hang in XFOIL (killed at 120 s every time: XFOIL is deterministic, a longer limit only waits longer):
 # flap 2.5 at Re 7.8e5, flap 10 at 3.04e5 and 3.85e5, flap 20 at 4.87e5; missing, reported in cleaning_report.csv.
+# The one followed (flap 10, Re 3.04e5, 400 s): on the way down, at alpha -5 deg in the separated band, the viscous
+# solution diverges (CD = Infinity, rms 4.6e3) and XFOIL never returns to its prompt.
 # Two spare: a change of XFOIL input that hangs one more polar is reported, not fatal.
 max_failed_polars: 6
 test_flap: [-2.5, 12.5]

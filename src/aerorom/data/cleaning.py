@@ -16,11 +16,12 @@ enough; the limit itself (MAD of the first pass and the absolute floor) is uncha
 
 A flapped coordinate section (the ``section`` dataset, the S1223) has a band below
 ``coordinate_section.separated_below_deg`` (-2 deg) where its lower surface separates and XFOIL settles on
-different solutions from one flap angle to the next. Within one polar that band is smooth along alpha, so this
-filter does not flag it (the jump lies across polars, which this per-polar filter never compares) and removing
-it here would silently narrow every split's angle range. Its points are therefore cleaned exactly like all others
-and kept in the splits; :func:`aerorom.data.prepare.clean_all` counts them apart (the ``band_*`` columns of
-``cleaning_report.csv``), so whoever fits or scores on the data decides, and reports, what the band weighs.
+different solutions from one flap angle to the next. This filter judges one polar along alpha, so it flags the
+band's points where the polar itself jumps (the re-attachment; 324 of the section's 449 outliers lie in the band)
+but it cannot see a jump between flap angles, and removing the whole band here would silently narrow every split's
+angle range. Its points are therefore cleaned exactly like all others and the unflagged ones kept in the splits;
+:func:`aerorom.data.prepare.clean_all` counts them apart (the ``band_*`` columns of ``cleaning_report.csv``), so
+whoever fits or scores on the data decides, and reports, what the band weighs.
 """
 
 from __future__ import annotations

@@ -38,8 +38,8 @@ class PrepareResult:
 
 #: A flapped dataset's cleaning report, per polar, below ``coordinate_section.separated_below_deg``: the angles asked
 #: for there, those XFOIL did not converge, the kept points flagged as outliers and those kept unflagged. The band's
-#: points are cleaned like all others (the smoothness filter judges a polar along alpha, and the jumps there are
-#: between one flap angle and the next), so these counts say how much of each split the band makes up.
+#: points are cleaned like all others (see :mod:`aerorom.data.cleaning`: the filter judges a polar along alpha, the
+#: band's worst jumps are between one flap angle and the next), so these counts say how much of each split it is.
 BAND_COLUMNS = ["band_requested", "band_not_converged", "band_outlier", "band_kept"]
 
 

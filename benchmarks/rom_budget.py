@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import sys
 import time
@@ -35,6 +36,8 @@ BUDGETS: dict[str, dict] = {
     "b1": {"epochs": 150, "lbfgs_steps": 100},
     "b2": {"epochs": 300, "lbfgs_steps": 250},
     "b3": {"epochs": 600, "lbfgs_steps": 500},
+    "e750": {"epochs": 750, "lbfgs_steps": 500},
+    "e1200": {"epochs": 1200, "lbfgs_steps": 500},
     "deployed": {},
 }
 
@@ -70,6 +73,8 @@ def run_budget(name: str, data: Path, seed: int) -> dict:
     t0, c0 = time.perf_counter(), _cpu_seconds()
     ensemble, _ = fit_ensemble(train, val, model_config(BUDGETS[name]), seed=seed, progress=False)
     row.update(wall_s=time.perf_counter() - t0, cpu_s=_cpu_seconds() - c0)
+    # what else ran: on 2 cores a busy machine inflates both times (not the accuracy)
+    row.update(adam="fused", machine=f"load {os.getloadavg()[0]:.1f}")
     row["val_objective"] = ensemble.metrics["val_objective"]
     scores = evaluate(ensemble, test)
     row.update({k: scores[k] for k in BEFORE})
@@ -86,7 +91,15 @@ def plot(table: pd.DataFrame, path: Path) -> None:
     for ax, coef in zip(fig.subplots(1, 2), ("cl", "cd")):
         key = f"test_{coef}_mae"
         ours, before = table[table["budget"] != "before"], table[table["budget"] == "before"]
-        ax.plot(ours["wall_s"], ours[key], "o-", label="wing: four-seed ensemble (this schedule, budgets)")
+        quiet = ours["machine"] == "quiet" if "machine" in ours else ours["budget"] == ours["budget"]
+        ax.plot(ours.loc[quiet, "wall_s"], ours.loc[quiet, key], "o-", label="four-seed ensemble, machine quiet")
+        ax.plot(
+            ours.loc[~quiet, "wall_s"],
+            ours.loc[~quiet, key],
+            "o",
+            mfc="none",
+            label="beside other jobs (times inflated)",
+        )
         ax.plot(before["wall_s"], before[key], "k*", ms=10, label="before: five seeds distilled into one network")
         for _, r in table.iterrows():
             ax.annotate(r["budget"], (r["wall_s"], r[key]), textcoords="offset points", xytext=(4, 4))

@@ -40,7 +40,7 @@
 #   (was 0.00048 +- 0.00003); the ensemble CL 0.00331 (was 0.00431), CD 0.00052 (was 0.00043). Validation ranks
 #   this one better in CD as well (held-out val CD MAE 0.000560 against 0.000571), test does not: kept, as chosen
 #   on validation; the long L-BFGS phase with almost no weight decay fits some seeds' post-stall drag tightly.
-# Schedule (issue 23: the study in minutes): the float32 Adam phase of 1200 epochs at batch 128 kept, then 500
+# Schedule (issue 23: the study in minutes): the float32 Adam phase at batch 128 kept (1200 epochs, now 900), then 500
 # float64 L-BFGS iterations (not 3000), four members (not five). Measured on the wing test split against the model
 # deployed before (five seeds distilled into one network, 3911 s of training: CL / CD MAE 0.00357 / 0.000512), four
 # members trained on train+val, one core (reports/rom_budget/, docs/performance.md):
@@ -48,7 +48,13 @@
 #   600 x 256 (f32)       1000 (f64)   0.00398       0.000387   1012 (two evaluations an iteration, as then)
 #   600 x 256             2000         0.00455       0.000391   1052: more L-BFGS fits the post-stall scatter
 #   600 x 128             500          0.00382       0.000356    410
-#   1200 x 128            500          0.00336       0.000399    619   <- deployed: within 5 % (better in both)
+#   1200 x 128            500          0.00336       0.000399    619   (deployed until the fifteenth landing)
+# Then Adam fused (one kernel a step for all parameters: ~18 % less CPU a step, same accuracy: 1200 epochs gave CL /
+# CD MAE 0.00336 / 0.000398), and shorter Adam phases, each the whole held-out + four-member fit (reports/rom_budget):
+#   1200 x 128 fused      500          0.00336       0.000398
+#    900 x 128 fused      500          0.00349       0.000372    <- deployed: no worse than before in CL, CD, R^2
+#    750 x 128 fused      500          0.00374       0.000353    (within 5 % of before by 0.3 %: inside one
+#                                                                  member's seed spread, so not a safe choice)
 # The test split judged these budgets against the issue's bound (no worse than before); nothing else was chosen on
 # it, and the held-out member's val figures are logged with the model.
 defaults:
@@ -69,7 +75,7 @@ lr: 0.002016697034062748
 lr_final: 3.0e-05
 weight_decay: "1.0535179945522698e-08"  # quoted: DVC rewrites a 17-digit float in dvc.lock a digit off (the stage
 # then looked changed after every repro); the schema (ModelConfig) reads the string as this exact float
-epochs: 1200
+epochs: 900
 lbfgs_steps: 500
 batch_size: 128
 dtype: float32

@@ -161,24 +161,44 @@ def test_bad_tracking_value_fails_naming_the_key(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------ sweeps on SQLite
-@pytest.mark.slow
-def test_stopped_sweep_resumes_and_trials_accumulate(tmp_path):
+@pytest.fixture(scope="module")
+def interrupted_then_resumed(tmp_path_factory):
+    """One sweep Ctrl-C'd once two trials are stored, then the same sweep dir resumed with 3 more trials: the
+    scenario of the two tests below (built once; they assert their own guarantees on it)."""
+    root = tmp_path_factory.mktemp("interrupted")
+    sweep = root / "multirun" / "resumed"
     # a long sweep, interrupted (Ctrl-C) once two trials are stored
-    proc = start_sweep(tmp_path, 40, "toy.sleep_s=0.4")
+    proc = start_sweep(root, 40, "toy.sleep_s=0.4", fixed_dir=sweep)
     try:
-        wait_until(lambda: completed_trials_readonly(tmp_path / "optuna.db") >= 2, "the sweep stored no two trials")
+        wait_until(lambda: completed_trials_readonly(root / "optuna.db") >= 2, "the sweep stored no two trials")
     finally:
         stop(proc, signal.SIGINT)
-    before = completed(study_at(tmp_path))
-    assert 2 <= len(before) < 40
+    before = completed(study_at(root))
+    folders_before = _job_folders(sweep)
+    run_sweep(root, 3, fixed_dir=sweep)
+    return root, sweep, before, folders_before
 
-    run_sweep(tmp_path, 3)
-    after = completed(study_at(tmp_path))
+
+def _job_folders(sweep: Path) -> dict[str, dict[str, bytes]]:
+    """Each job folder of a sweep dir -> its JSON files' bytes."""
+    return {
+        job.name: {str(p.relative_to(job)): p.read_bytes() for p in job.rglob("*.json")}
+        for job in sweep.iterdir()
+        if job.is_dir() and job.name.isdigit()
+    }
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("interrupted_sweep")  # its module fixture is built once, on one worker
+def test_stopped_sweep_resumes_and_trials_accumulate(interrupted_then_resumed):
+    root, _, before, _ = interrupted_then_resumed
+    assert 2 <= len(before) < 40
+    after = completed(study_at(root))
     assert len(after) == len(before) + 3
     assert {t.number for t in before} <= {t.number for t in after}  # nothing lost
     assert set(after[-1].params) == ROM_SEARCH_SPACE
     # each sweep invocation is one MLflow parent run holding its trials as children
-    client = client_for(tmp_path)
+    client = client_for(root)
     runs = runs_of(client, "toy")  # the toy app keeps its sweeps in its own experiment
     parents = [r for r in runs if r.data.tags["stage"] == "multirun"]
     assert len(parents) == 2
@@ -416,30 +436,16 @@ def test_three_apps_starting_together_on_a_new_store_all_log_their_run(tmp_path)
 
 # ------------------------------------------------------------------------------ a sweep resumed into its dir
 @pytest.mark.slow
-def test_a_sweep_resumed_into_its_dir_keeps_every_finished_trials_folder(tmp_path):
+@pytest.mark.xdist_group("interrupted_sweep")
+def test_a_sweep_resumed_into_its_dir_keeps_every_finished_trials_folder(interrupted_then_resumed):
     """Ctrl-C mid-sweep, then the same sweep dir again: Hydra numbered the new jobs from 0 and wrote their models
     and metrics over the earlier trials' folders; now every job claims a folder no earlier job had."""
-    sweep = tmp_path / "multirun" / "resumed"
-    proc = start_sweep(tmp_path, 40, "toy.sleep_s=0.4", fixed_dir=sweep)
-    try:
-        wait_until(lambda: completed_trials_readonly(tmp_path / "optuna.db") >= 2, "the sweep stored no two trials")
-    finally:
-        stop(proc, signal.SIGINT)
-    first = completed(study_at(tmp_path))
-
-    def folders() -> dict[str, dict[str, bytes]]:
-        return {
-            job.name: {str(p.relative_to(job)): p.read_bytes() for p in job.rglob("*.json")}
-            for job in sweep.iterdir()
-            if job.is_dir() and job.name.isdigit()
-        }
-
-    kept = {name: files for name, files in folders().items() if files}
+    root, sweep, first, folders_before = interrupted_then_resumed
+    kept = {name: files for name, files in folders_before.items() if files}
     assert len(kept) >= len(first)  # each finished trial wrote its metrics into a folder of its own
-    run_sweep(tmp_path, 2, fixed_dir=sweep)
-    trials = completed(study_at(tmp_path))
-    assert len(trials) == len(first) + 2
-    after = folders()
+    trials = completed(study_at(root))
+    assert len(trials) == len(first) + 3
+    after = _job_folders(sweep)
     assert {name: after[name] for name in kept} == kept  # the earlier trials' folders are untouched
     objectives = sorted(
         json.loads(metrics.read_text())["objective"]

@@ -97,7 +97,7 @@ def test_committed_paper_data_is_what_prepare_makes_of_the_committed_raw(make_cf
 
 
 @pytest.mark.slow
-def test_cli_logs_to_real_mlflow(tmp_path):
+def test_cli_logs_to_real_mlflow(tmp_path, empty_store):
     """The console script as users run it, tracking into a SQLite MLflow store under tmp."""
     env = {k: v for k, v in os.environ.items() if k not in ("MLFLOW_TRACKING_URI", "AEROROM_XFOIL")}
     args = [

@@ -37,7 +37,7 @@ from aerorom.rom.config import ModelConfig
 from aerorom.rom.ensemble import load_model
 from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.tracking.store import check_sqlite_store
-from tests.helpers.processes import cli, fill, small_disk
+from tests.helpers.processes import cli, fill, new_store_at, small_disk
 from tests.helpers.sim import REPO, TRACKS_DIR, sim_overrides
 
 
@@ -295,9 +295,9 @@ def test_a_full_model_folder_is_named_and_the_previous_model_and_metrics_survive
 
 
 @pytest.mark.slow
-def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_path):
+def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_path, _empty_store_template):
     with small_disk(tmp_path / "disk", "8m") as disk:
-        store = disk / "mlflow.db"
+        store = new_store_at(disk / "mlflow.db", _empty_store_template)
         args = [
             f"paths.root={tmp_path}",
             f"paths.tracks_dir={TRACKS_DIR}",

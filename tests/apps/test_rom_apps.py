@@ -35,7 +35,7 @@ def _write_dataset(root, name="tiny"):
 
 
 @pytest.mark.slow
-def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path):
+def test_train_then_evaluate_with_mlflow(make_cfg, tmp_path, empty_store):
     _write_dataset(tmp_path)
     cfg = make_cfg("dataset=tiny", "model=iteration2", "tracking=mlflow", *SMALL, *EVALUATE_SMALL)
     objective = train_app.main(cfg)

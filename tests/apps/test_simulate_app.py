@@ -52,7 +52,7 @@ def test_rom_decides_on_a_real_circuit_with_the_f1_car(make_cfg, tmp_path):
 
 
 @pytest.mark.slow
-def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path):
+def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path, empty_store):
     metrics_file = tmp_path / "metrics" / "simulate" / "sprint.json"
     cmd = [
         str(Path(sys.executable).parent / "aerorom-simulate"),
@@ -116,7 +116,7 @@ def test_wind_trials_differ_and_are_averaged(make_cfg, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_multirun_over_circuits_gives_each_lap_its_files_and_its_mlflow_run(tmp_path):
+def test_a_multirun_over_circuits_gives_each_lap_its_files_and_its_mlflow_run(tmp_path, empty_store):
     """The pipeline's form (dvc.yaml, stage simulate): one process drives an experiment's circuits, a Hydra multirun
     over track.name; each lap publishes its own metrics, trace and plots under its track's name (the ${track.name}
     in the paths) and is its own MLflow run, a child of the sweep's."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import errno
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -149,6 +150,14 @@ def compose_toy(root: Path, *overrides: str):
     """The toy app's config through the compose API (for tracked_run in this process)."""
     with initialize_config_dir(config_dir=str(APP_CONF)):
         return compose("app", overrides=[f"hydra.searchpath=[file://{conf_dir()}]", f"paths.root={root}", *overrides])
+
+
+def new_store_at(db: Path, template: Path) -> Path:
+    """A new MLflow store at ``db``: a copy of ``template``, the session's empty store (the ``empty_store``
+    fixture of tests/conftest.py); its folder is created if needed."""
+    db.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(template, db)
+    return db
 
 
 def client_for(root: Path) -> MlflowClient:

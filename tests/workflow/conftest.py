@@ -41,7 +41,7 @@ def two_roms(tmp_path_factory):
 
 
 @pytest.fixture
-def register_both(tmp_path, two_roms):
+def register_both(tmp_path, two_roms, empty_store):
     """``register_both()`` logs both ROMs as model versions in ``<tmp_path>/mlflow.db``; returns its URI."""
 
     def _register() -> str:

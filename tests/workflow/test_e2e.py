@@ -17,6 +17,7 @@ from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS
 from aerorom.workflow.tracking.config import CHAMPION_ALIAS
 from aerorom.workflow.tracking.provenance import dataset_hash
+from tests.helpers.processes import new_store_at
 
 pytestmark = [
     pytest.mark.slow,
@@ -60,9 +61,10 @@ def app(root: Path, name: str, *overrides: str) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def pipeline(tmp_path_factory):
+def pipeline(tmp_path_factory, _empty_store_template):
     """Run the stages once on the committed (processed) paper dataset with tiny training and benchmark sizes."""
     root = tmp_path_factory.mktemp("e2e")
+    new_store_at(root / "mlflow.db", _empty_store_template)
     for dataset in ("paper", "wing"):  # the ROM's data, and the plant's XFOIL table
         shutil.copytree(REPO / "data" / "processed" / dataset, root / "data" / "processed" / dataset)
     app(root, "train", "model=iteration2")

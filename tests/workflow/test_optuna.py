@@ -14,20 +14,20 @@ from pathlib import Path
 import optuna
 import pytest
 
-from tests.helpers.processes import BIN, clean_env, client_for, completed, run_sweep, study_at
+from tests.helpers.processes import BIN, clean_env, client_for, completed, new_store_at, run_sweep, study_at
 
 pytestmark = pytest.mark.slow  # real servers, sweeps or the whole pipeline: minutes, not seconds
 
 
-def test_seeded_sampler_proposes_the_same_trials(tmp_path):
+def test_seeded_sampler_proposes_the_same_trials(tmp_path, _empty_store_template):
     first, second = tmp_path / "a", tmp_path / "b"
     for root in (first, second):
-        root.mkdir()
+        new_store_at(root / "mlflow.db", _empty_store_template)
         run_sweep(root, 3, "seed=7")
     assert [t.params for t in study_at(first).trials] == [t.params for t in study_at(second).trials]
 
 
-def test_rom_optuna_sweeps_the_real_train_app_and_resumes(tmp_path):
+def test_rom_optuna_sweeps_the_real_train_app_and_resumes(tmp_path, empty_store):
     """`aerorom-train -m hparams_search=rom_optuna` on the committed dataset (epochs pinned small), then resumed."""
     repo = Path(__file__).resolve().parents[2]
     shutil.copytree(repo / "data" / "processed" / "paper", tmp_path / "data" / "processed" / "paper")

@@ -21,7 +21,7 @@ from tests.helpers.processes import client_for, compose_toy
 
 
 @pytest.mark.slow
-def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms, capfd):
+def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms, capfd, empty_store):
     cfg = compose_toy(tmp_path)
     versions = {}
     for name, (rom_dir, score) in two_roms.items():
@@ -66,7 +66,7 @@ def test_registered_champion_predicts_like_pirom_load(tmp_path, two_roms, capfd)
 
 
 @pytest.mark.slow
-def test_non_finite_score_is_refused(tmp_path, two_roms):
+def test_non_finite_score_is_refused(tmp_path, two_roms, empty_store):
     cfg = compose_toy(tmp_path)
     with tracked_run(cfg, stage="train") as run:
         with pytest.raises(ValueError, match="val_objective.*finite"):

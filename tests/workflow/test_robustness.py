@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import json
 import random
+import shutil
 import signal
 import socket
 import sqlite3
@@ -65,6 +66,7 @@ from tests.helpers.processes import (
     completed,
     completed_trials_readonly,
     compose_toy,
+    new_store_at,
     prepare_study,
     run_sweep,
     run_toy,
@@ -88,7 +90,7 @@ COMPLETE, FAIL, RUNNING = State.COMPLETE, State.FAIL, State.RUNNING
 
 # ---------------------------------------------------------------------------------------------- single runs
 @pytest.mark.slow
-def test_sigterm_ends_the_run_killed(tmp_path):
+def test_sigterm_ends_the_run_killed(tmp_path, empty_store):
     proc = start_holding_run(tmp_path)
     run = wait_for_running(client_for(tmp_path))
     assert stop(proc, signal.SIGTERM) == 143
@@ -96,7 +98,7 @@ def test_sigterm_ends_the_run_killed(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_ends_a_single_run_killed(tmp_path):
+def test_ctrl_c_ends_a_single_run_killed(tmp_path, empty_store):
     proc = start_holding_run(tmp_path)
     run = wait_for_running(client_for(tmp_path))
     assert stop(proc, signal.SIGINT) != 0
@@ -104,12 +106,13 @@ def test_ctrl_c_ends_a_single_run_killed(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
+def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path, empty_store):
     proc = start_holding_run(tmp_path)
     run = wait_for_running(client_for(tmp_path))
     stop(proc, signal.SIGKILL)
     assert client_for(tmp_path).get_run(run.info.run_id).info.status == "RUNNING"  # what SIGKILL leaves
-    run_toy(tmp_path)  # the next start of any stage in this experiment
+    with tracked_run(compose_toy(tmp_path), stage="toy"):  # the next start of any stage in this experiment
+        pass
     orphan = client_for(tmp_path).get_run(run.info.run_id)
     assert orphan.info.status == "KILLED"
     assert "had ended" in orphan.data.tags["mlflow.note.content"]
@@ -119,7 +122,7 @@ def test_a_run_left_running_by_kill_9_is_closed_by_the_next_start(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path):
+def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path, empty_store):
     done = run_toy(tmp_path, "toy.x=0,1", "toy.fail_at_x=1", multirun=True, check=False)
     assert done.returncode != 0 and "toy job asked to fail at x=1" in done.stderr
     runs = runs_of(client_for(tmp_path), "toy")
@@ -128,7 +131,7 @@ def test_a_failing_job_marks_its_run_and_the_parent_failed(tmp_path):
 
 
 @pytest.mark.slow
-def test_tracked_run_marks_a_failed_block_failed_and_reraises(tmp_path):
+def test_tracked_run_marks_a_failed_block_failed_and_reraises(tmp_path, empty_store):
     cfg = compose_toy(tmp_path)
     with pytest.raises(RuntimeError, match="boom"):
         with tracked_run(cfg, stage="toy") as run:
@@ -139,7 +142,7 @@ def test_tracked_run_marks_a_failed_block_failed_and_reraises(tmp_path):
 
 
 @pytest.mark.slow
-def test_non_numeric_metric_is_rejected_naming_the_key(tmp_path):
+def test_non_numeric_metric_is_rejected_naming_the_key(tmp_path, empty_store):
     cfg = compose_toy(tmp_path)
     with tracked_run(cfg, stage="toy") as run:
         with pytest.raises(TypeError, match="metric 'lap_time_s' must be a number"):
@@ -162,10 +165,11 @@ def test_bad_tracking_value_fails_naming_the_key(tmp_path):
 
 # ------------------------------------------------------------------------------------------ sweeps on SQLite
 @pytest.fixture(scope="module")
-def interrupted_then_resumed(tmp_path_factory):
+def interrupted_then_resumed(tmp_path_factory, _empty_store_template):
     """One sweep Ctrl-C'd once two trials are stored, then the same sweep dir resumed with 3 more trials: the
     scenario of the two tests below (built once; they assert their own guarantees on it)."""
     root = tmp_path_factory.mktemp("interrupted")
+    new_store_at(root / "mlflow.db", _empty_store_template)
     sweep = root / "multirun" / "resumed"
     # a long sweep, interrupted (Ctrl-C) once two trials are stored
     proc = start_sweep(root, 40, "toy.sleep_s=0.4", fixed_dir=sweep)
@@ -210,23 +214,25 @@ def test_stopped_sweep_resumes_and_trials_accumulate(interrupted_then_resumed):
 
 
 @pytest.mark.slow
-def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path):
+def test_resuming_continues_the_search_instead_of_replaying_it(tmp_path, empty_store, _empty_store_template):
     run_sweep(tmp_path, 3)
     first = [t.params for t in study_at(tmp_path).trials]
+    # the study as the first sweep left it, in a second project (the determinism check at the end; that a fresh
+    # seeded study starts the same way: test_seeded_sampler_proposes_the_same_trials, test_optuna.py)
+    other = tmp_path / "again"
+    new_store_at(other / "mlflow.db", _empty_store_template)
+    shutil.copyfile(tmp_path / "optuna.db", other / "optuna.db")
     run_sweep(tmp_path, 3)  # the same command again
     trials = study_at(tmp_path).trials
     assert len(trials) == 6 and [t.params for t in trials[:3]] == first
     assert all(t.params not in first for t in trials[3:])  # new points, not the start again
     # still deterministic: the same study state continues the same way
-    other = tmp_path / "again"
-    other.mkdir()
-    run_sweep(other, 3)
     run_sweep(other, 3)
     assert [t.params for t in study_at(other).trials] == [t.params for t in trials]
 
 
 @pytest.mark.slow
-def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_start(tmp_path):
+def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_start(tmp_path, empty_store):
     proc = start_sweep(tmp_path, 40, "toy.sleep_s=2.0")
     try:
         wait_until(lambda: completed_trials_readonly(tmp_path / "optuna.db") >= 1, "the sweep stored no trial")
@@ -241,8 +247,11 @@ def test_trials_left_running_by_an_interrupted_sweep_are_closed_at_the_next_star
 
 
 @pytest.mark.slow
-def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path):
-    run_sweep(tmp_path, 2)
+@pytest.mark.xdist_group("interrupted_sweep")
+def test_a_changed_search_space_on_resume_is_refused_clearly(tmp_path, empty_store, interrupted_then_resumed):
+    # a study earlier sweeps stored (a copy of the interrupted and resumed one: its fixture is shared)
+    shutil.copyfile(interrupted_then_resumed[0] / "optuna.db", tmp_path / "optuna.db")
+    assert completed(study_at(tmp_path))
     done = run_sweep(tmp_path, 2, "model.width=choice(8,12)", check=False)
     assert done.returncode != 0
     assert "searched model.width over" in done.stderr and "hydra.sweeper.study_name" in done.stderr
@@ -382,8 +391,10 @@ def test_a_champion_folder_replaced_whole_by_a_consistent_other_model_is_refused
 
 # ------------------------------------------------------------------------------ the store: damage, first use
 def _damaged_copy(tmp_path) -> Path:
-    """A real store (one toy run) with 16 KB of random bytes written into its middle."""
-    run_toy(tmp_path)
+    """A real store (one finished toy run, logged in this process) with 16 KB of random bytes written into its
+    middle."""
+    with tracked_run(compose_toy(tmp_path), stage="toy") as run:
+        run.log_metrics({"objective": 1.0, "x": 0.0})
     copy = tmp_path / "damaged.db"
     data = bytearray((tmp_path / "mlflow.db").read_bytes())
     middle = len(data) // 2
@@ -399,7 +410,7 @@ def _damaged_copy(tmp_path) -> Path:
 
 
 @pytest.mark.slow
-def test_a_damaged_store_is_refused_and_left_as_it_was(tmp_path):
+def test_a_damaged_store_is_refused_and_left_as_it_was(tmp_path, empty_store):
     copy = _damaged_copy(tmp_path)
     before = copy.read_bytes()
     cfg = compose_toy(tmp_path, f"tracking.uri=sqlite:///{copy}")

@@ -86,7 +86,7 @@ def test_pipeline_stage_logs_to_the_mlflow_server(tmp_path, mlflow_server):
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "mlartifacts").exists()
 
 
-def test_cluster_launcher_local_mode_children_share_one_parent(tmp_path):
+def test_cluster_launcher_local_mode_children_share_one_parent(tmp_path, empty_store):
     """hydra/launcher=cluster_local (hydra-submitit-launcher's local executor): each job is its own process."""
     run_toy(tmp_path, "toy.x=1,5", "hydra/launcher=cluster_local", "hydra.launcher.timeout_min=5", multirun=True)
     client = client_for(tmp_path)

@@ -22,7 +22,7 @@ LR_TERM = (math.log10(0.003) + 2.5) ** 2  # the toy objective's learning-rate te
 
 
 @pytest.mark.slow
-def test_single_run_logs_params_metrics_tags_and_artifacts(tmp_path):
+def test_single_run_logs_params_metrics_tags_and_artifacts(tmp_path, empty_store):
     run_toy(tmp_path, "toy.x=3", "toy.y=1")
     client = client_for(tmp_path)
     (run,) = runs_of(client, "toy")
@@ -41,7 +41,7 @@ def test_single_run_logs_params_metrics_tags_and_artifacts(tmp_path):
 
 
 @pytest.mark.slow
-def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path):
+def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path, empty_store):
     run_toy(tmp_path, "toy.x=0,2", multirun=True)
     client = client_for(tmp_path)
     runs = runs_of(client, "toy")
@@ -55,7 +55,7 @@ def test_basic_launcher_multirun_is_one_parent_with_a_child_per_job(tmp_path):
 
 
 @pytest.mark.slow
-def test_joblib_launcher_children_in_worker_processes_find_their_parent(tmp_path):
+def test_joblib_launcher_children_in_worker_processes_find_their_parent(tmp_path, empty_store):
     run_toy(tmp_path, "toy.x=1,5", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", multirun=True)
     client = client_for(tmp_path)
     runs = runs_of(client, "toy")
@@ -76,7 +76,7 @@ def test_tracking_none_logs_nothing_but_the_app_still_runs(tmp_path):
 
 
 @pytest.mark.slow
-def test_long_param_values_are_cut_to_mlflow_limit(tmp_path):
+def test_long_param_values_are_cut_to_mlflow_limit(tmp_path, empty_store):
     cfg = compose_toy(tmp_path, f"+toy.note={'n' * 7000}")
     with tracked_run(cfg, stage="toy") as run:
         pass
@@ -102,7 +102,9 @@ def test_dataset_hash_changes_with_content_and_flatten_keeps_lists_whole(tmp_pat
 
 
 @pytest.mark.slow
-def test_stage_runs_follow_the_naming_scheme_with_readable_names_and_described_experiments(tmp_path, make_cfg):
+def test_stage_runs_follow_the_naming_scheme_with_readable_names_and_described_experiments(
+    tmp_path, make_cfg, empty_store
+):
     cfg = make_cfg("tracking=mlflow", "experiment=iteration3", "track=circuit", "track.name=Montreal")
     with tracked_run(cfg, stage="simulate"):
         pass

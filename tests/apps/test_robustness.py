@@ -132,6 +132,7 @@ def test_a_changed_search_space_on_resume_is_one_line(tmp_path):
     assert "hydra.sweeper.study_name=<new name>" in errors[0]
 
 
+@pytest.mark.slow  # starts the app (a console-script process): outside the fast subset, as every test that does
 @pytest.mark.parametrize(
     "app, override",
     [
@@ -155,6 +156,7 @@ def test_no_output_lands_in_the_filesystem_root(tmp_path, app, override):
     assert not (tmp_path / "mlflow.db").exists()  # refused before the store was opened
 
 
+@pytest.mark.slow  # starts the app
 def test_a_sweep_dir_in_the_filesystem_root_is_refused(tmp_path):
     before = sorted(os.listdir("/"))  # what else put there is not this test's business: only what the app adds
     done = cli("train", "-m", f"paths.root={tmp_path}", "hydra.sweep.dir=/", "seed=1,2", cwd=tmp_path)

@@ -37,7 +37,7 @@ from aerorom.rom.config import ModelConfig
 from aerorom.rom.ensemble import load_model
 from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.tracking.store import check_sqlite_store
-from tests.helpers.processes import cli, fill, small_disk
+from tests.helpers.processes import cli, fill, new_store_at, small_disk
 from tests.helpers.sim import REPO, TRACKS_DIR, sim_overrides
 
 
@@ -132,6 +132,7 @@ def test_a_changed_search_space_on_resume_is_one_line(tmp_path):
     assert "hydra.sweeper.study_name=<new name>" in errors[0]
 
 
+@pytest.mark.slow  # starts the app (a console-script process): outside the fast subset, as every test that does
 @pytest.mark.parametrize(
     "app, override",
     [
@@ -155,6 +156,7 @@ def test_no_output_lands_in_the_filesystem_root(tmp_path, app, override):
     assert not (tmp_path / "mlflow.db").exists()  # refused before the store was opened
 
 
+@pytest.mark.slow  # starts the app
 def test_a_sweep_dir_in_the_filesystem_root_is_refused(tmp_path):
     before = sorted(os.listdir("/"))  # what else put there is not this test's business: only what the app adds
     done = cli("train", "-m", f"paths.root={tmp_path}", "hydra.sweep.dir=/", "seed=1,2", cwd=tmp_path)
@@ -295,9 +297,9 @@ def test_a_full_model_folder_is_named_and_the_previous_model_and_metrics_survive
 
 
 @pytest.mark.slow
-def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_path):
+def test_a_full_disk_under_the_mlflow_store_is_named_and_the_store_survives(tmp_path, _empty_store_template):
     with small_disk(tmp_path / "disk", "8m") as disk:
-        store = disk / "mlflow.db"
+        store = new_store_at(disk / "mlflow.db", _empty_store_template)
         args = [
             f"paths.root={tmp_path}",
             f"paths.tracks_dir={TRACKS_DIR}",

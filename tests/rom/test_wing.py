@@ -115,6 +115,7 @@ def test_continuity_check_flags_a_step():
     assert cont["grid_cl_continuous"] == 0.0 and cont["grid_cl_refine_ratio"] > 0.9
 
 
+@pytest.mark.slow  # its fixture trains three members (~9 s)
 def test_ensemble_is_the_mean_of_its_members(members, ensemble):
     rng = np.random.default_rng(0)
     a, c, r = rng.uniform(-8, 20, 200), rng.uniform(0.01, 0.04, 200), np.exp(rng.uniform(np.log(2.4e5), 13.9, 200))
@@ -129,6 +130,7 @@ def test_ensemble_is_the_mean_of_its_members(members, ensemble):
         assert single == pytest.approx((cl[k], cd[k]), rel=1e-10, abs=1e-12)
 
 
+@pytest.mark.slow  # its fixture trains three members (~9 s)
 def test_ensemble_save_load_round_trip(ensemble, splits, tmp_path):
     folder = ensemble.save(tmp_path / "wing")
     manifest = json.loads((folder / MANIFEST_FILE).read_text())

@@ -20,8 +20,9 @@ from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE, apply_residuals, bra
 
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE = RAW_FEATURES.index("log_re")
-# Rows per pass of a batch: a chunk's activations (nets x rows x width floats) stay a few MB whatever the batch size.
-CHUNK_ROWS = 1024
+# Rows per pass of a batch: a chunk's activations (members x 2 branches x rows x width floats; 1 MB for the wing's
+# four members) stay in cache whatever the batch size. 256 rows: a wing batch ~30 % faster than 1024 (4 MB a layer).
+CHUNK_ROWS = 256
 #: Fewest values for which ``tanh`` goes through ``exp`` (measured break-even here: 2000-4000 values; a single
 #: query of a four-member ensemble is 512 values a layer).
 EXP_TANH_MIN_SIZE = 4096

@@ -56,19 +56,11 @@ def _database_index() -> dict[str, str]:
     return {stem.lower(): stem for stem in sorted(p.stem for p in database_dir().glob("*.dat"))}
 
 
-def is_path(source: str | os.PathLike) -> bool:
-    """True if ``source`` names a file (a ``Path``, a ``/`` in it, or a ``.dat`` ending), False for a database name."""
-    if not isinstance(source, str):
-        return True
-    return "/" in source or os.sep in source or source.lower().endswith(".dat")
-
-
 def resolve(source: str | os.PathLike) -> Path:
-    """The coordinate file of ``source``: the path itself, or the database file of a name (case-insensitive).
-
-    An unknown name is an error that suggests the closest database names.
+    """The coordinate file of ``source``: the path itself (a ``Path``, a ``/`` in it, or a ``.dat`` ending), or the
+    database file of a name (case-insensitive). An unknown name is an error that suggests the closest names.
     """
-    if is_path(source):
+    if not isinstance(source, str) or "/" in source or os.sep in source or source.lower().endswith(".dat"):
         path = Path(source)
         if not path.is_file():
             raise ValueError(f"coordinate file {path} not found")
@@ -125,15 +117,10 @@ def read_coordinates(source: str | os.PathLike) -> np.ndarray:
         text = path.read_text(errors="replace")
     except OSError as exc:
         raise ValueError(f"coordinate file {path}: cannot be read ({exc.strerror})") from None
-    return parse_coordinates(text, str(path))
-
-
-def parse_coordinates(text: str, where: str) -> np.ndarray:
-    """:func:`read_coordinates` of a file's text; ``where`` names the file in error messages."""
-    lines = text.splitlines()
+    where, lines = str(path), text.splitlines()
     if not lines or not lines[0].strip():
         raise ValueError(f"{where}, line 1: expected the section's name, got an empty line")
-    body = [(number, line) for number, line in enumerate(lines, start=1) if number > 1]
+    body = list(enumerate(lines[1:], start=2))  # (line number, text) after the name line
     first = next(((n, ln) for n, ln in body if ln.strip()), None)
     if first is None:
         raise ValueError(f"{where}: no coordinates after the name line")
@@ -250,12 +237,8 @@ def _first_crossing(xy: np.ndarray) -> tuple[int, int] | None:
 
 
 def section_shape(source: str | os.PathLike) -> tuple[float, float, float]:
-    """The section's own maximum camber, its position and its maximum thickness, from its checked contour.
-
-    Parameters
-    ----------
-    source : str or path-like
-        A coordinate file, or a UIUC database name such as ``"s1223"``.
+    """The section's own maximum camber, its position and its maximum thickness, from its checked contour
+    (``source`` as for :func:`read_coordinates`).
 
     Returns
     -------

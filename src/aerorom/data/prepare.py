@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,17 +54,13 @@ def load_polar_table(job: xfoil.PolarJob) -> pd.DataFrame:
     try:
         label, (camber, camber_pos, thickness) = job.airfoil, naca4_params(job.airfoil)
     except ValueError:
-        label, (camber, camber_pos, thickness) = coordinates.section_name(job.airfoil), _shape(job.airfoil)
+        label = coordinates.section_name(job.airfoil)
+        camber, camber_pos, thickness = coordinates.section_shape(job.airfoil)
     section = {"airfoil": label, "camber": camber, "camber_pos": camber_pos, "thickness": thickness}
     if job.flap_deg is not None:
         section[FLAP_COLUMN] = float(job.flap_deg)
     values = {name: raw[column] for name, column in zip(POLAR_VALUES, POLAR_COLUMNS)}
     return pd.DataFrame({**section, "re": float(job.re), "ncrit": float(job.ncrit), **values})
-
-
-@functools.lru_cache(maxsize=8)
-def _shape(airfoil: str) -> tuple[float, float, float]:
-    return coordinates.section_shape(airfoil)  # once per section, not once per polar
 
 
 def require_raw(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list:

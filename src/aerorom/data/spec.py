@@ -340,37 +340,26 @@ def jobs(spec: DatasetConfig, raw_dir: str | os.PathLike) -> list[xfoil.PolarJob
     """Every (airfoil, Re) polar of the spec, writing to ``raw_dir/<AIRFOIL>_Re<int>_N<ncrit>.pol``; for a coordinate
     section every (flap angle, Re) polar, flap-major, writing to ``raw_dir/<section>_F<deg>_Re<int>_N<ncrit>.pol``."""
     grid = tuple(float(a) for a in alphas(spec))
-    if spec.coordinate_section is not None:
-        section = spec.coordinate_section
-        return [
-            xfoil.PolarJob(
-                airfoil=section.airfoil,
-                re=float(r),
-                alphas=grid,
-                out_path=Path(raw_dir) / xfoil.polar_filename(section.airfoil, r, spec.ncrit, d, section.hinge_x),
-                ncrit=spec.ncrit,
-                timeout_s=spec.timeout_s,
-                iter=spec.xfoil_iter,
-                stop_after=spec.xfoil_stop_after,
-                flap_deg=float(d),
-                hinge_x=section.hinge_x,
-            )
-            for d in section.flap_deg
-            for r in spec.re
-        ]
+    section = spec.coordinate_section
+    polars: list[tuple[str, float | None, float, float]]
+    if section is not None:
+        polars = [(section.airfoil, float(d), section.hinge_x, r) for d in section.flap_deg for r in spec.re]
+    else:
+        polars = [(a, None, xfoil.DEFAULT_HINGE_X, r) for a in airfoils(spec) for r in spec.re]
     return [
         xfoil.PolarJob(
             airfoil=a,
             re=float(r),
             alphas=grid,
-            out_path=Path(raw_dir) / xfoil.polar_filename(a, r, spec.ncrit),
+            out_path=Path(raw_dir) / xfoil.polar_filename(a, r, spec.ncrit, flap, hinge),
             ncrit=spec.ncrit,
             timeout_s=spec.timeout_s,
             iter=spec.xfoil_iter,
             stop_after=spec.xfoil_stop_after,
+            flap_deg=flap,
+            hinge_x=hinge,
         )
-        for a in airfoils(spec)
-        for r in spec.re
+        for a, flap, hinge, r in polars
     ]
 
 
@@ -398,13 +387,9 @@ def estimate_cost(spec: DatasetConfig, workers: int | None = None) -> dict[str, 
     """
     local_cluster = spec.engine.kind == "dask" and spec.engine.address is None
     workers = workers or (spec.engine.workers if local_cluster else 0) or spec.workers or os.cpu_count() or 1
-    if spec.coordinate_section is not None:
-        n_polars = len(spec.coordinate_section.flap_deg) * len(spec.re)
-        per_point = COORDINATE_SECONDS_PER_POINT
-    else:
-        n_polars = len(airfoils(spec)) * len(spec.re)
-        per_point = xfoil.TYPICAL_SECONDS_PER_POINT
+    n_polars = len(jobs(spec, "."))
     n_points = n_polars * len(alphas(spec))
+    per_point = xfoil.TYPICAL_SECONDS_PER_POINT if spec.coordinate_section is None else COORDINATE_SECONDS_PER_POINT
     cpu_s = n_points * per_point
     return {
         "polars": n_polars,

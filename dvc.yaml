@@ -166,6 +166,71 @@ stages:
       - reports/figures/prepare_section_flaps.png:
           cache: false
 
+  # The flapped section's PI-ROM (inputs alpha, flap deflection, Re; thin-airfoil flap theory as its baseline) and
+  # its evaluation: per angle band, beside its physics baseline and NeuralFoil on the same flapped geometry.
+  train_section:
+    cmd: aerorom-train model=s1223 dataset=section
+    deps:
+      - data/processed/section
+      - src/aerorom/data/tables.py
+      - src/aerorom/rom
+      - src/aerorom/apps/train.py
+    params:
+      - conf/model/s1223.yaml:
+      - conf/model/wing.yaml:
+      - conf/dataset/section.yaml:
+          - coordinate_section
+      - conf/config.yaml:
+          - seed
+    outs:
+      - models/s1223
+    metrics:
+      - metrics/train/s1223.json:
+          cache: false
+    plots:
+      - reports/figures/rom/s1223/training_history.png
+      - reports/figures/rom/s1223/history.csv:
+          x: epoch
+          y: val_loss
+
+  evaluate_section:
+    cmd: aerorom-evaluate model=s1223 dataset=section
+    deps:
+      - models/s1223
+      - data/processed/section
+      - src/aerorom/rom
+      - src/aerorom/apps/evaluate.py
+    params:
+      - conf/model/s1223.yaml:
+      - conf/model/wing.yaml:
+      - conf/dataset/section.yaml:
+          - coordinate_section
+      - conf/config.yaml:
+          - evaluate
+    metrics:
+      - metrics/evaluate/s1223.json:
+          cache: false
+    outs:
+      - metrics/evaluate/timing/s1223.json:
+          cache: false
+      - reports/figures/rom/s1223/per_re.csv
+      - reports/figures/rom/s1223/targets.csv
+      # PI-ROM, physics baseline and NeuralFoil (xlarge, xxxlarge) per angle band, per flap angle and per Re
+      - reports/figures/rom/s1223/accuracy_bands.csv
+      - reports/figures/rom/s1223/compare_per_flap_deg.csv
+      - reports/figures/rom/s1223/compare_per_re.csv
+    plots:
+      - reports/figures/rom/s1223/predictions.csv:
+          template: scatter
+          x: cl
+          y: cl_pred
+          title: s1223 test split CL, XFOIL (x) vs ROM (y)
+      - reports/figures/rom/s1223/parity.png
+      - reports/figures/rom/s1223/polars.png
+      - reports/figures/rom/s1223/error_heatmaps.png
+      - reports/figures/rom/s1223/lift_surface.png
+      - reports/figures/rom/s1223/prediction_time.png
+
   train:
     foreach: ${variants}
     do:
@@ -374,9 +439,7 @@ stages:
   report:
     cmd: aerorom-report
     deps:
-      # the section dataset's figures (points, split, the separated band) for the report; the report does not read
-      # them yet: until the s1223 model's train/evaluate stages (issue 26, the ROM piece) lead there, this keeps
-      # data_section and prepare_section upstream of the report like every other stage
+      # the section dataset's points and split, for the report's part on the flapped section
       - metrics/prepare/section.json
       - metrics/evaluate
       - metrics/floor

@@ -121,7 +121,12 @@ def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     spec = yaml.safe_load((REPO / "dvc.yaml").read_text())
     experiments = next(v["experiments"] for v in spec["vars"] if "experiments" in v)
     variants = next(v["variants"] for v in spec["vars"] if "variants" in v)
-    assert set(variants) == set(options("model"))
+    # every model config is trained and evaluated: a variant of the foreach stages, or in stages of its own
+    commands = [body.get("cmd", "") for body in spec["stages"].values()]
+    own = {m for m in options("model") if any(f"aerorom-train model={m} " in cmd for cmd in commands)}
+    evaluated = {m for m in own if any(f"aerorom-evaluate model={m} " in cmd for cmd in commands)}
+    assert own == evaluated
+    assert set(variants) | own == set(options("model"))
     assert set(experiments) == set(EXPERIMENTS)
     for stage in ("simulate",):
         body = spec["stages"][stage].get("do", spec["stages"][stage])

@@ -39,3 +39,38 @@ def split_at_re(df: pd.DataFrame, re: float = 5e5) -> tuple[pd.DataFrame, pd.Dat
     """(train, val) with the polars at ``re`` as validation."""
     val = df[df["re"] == re]
     return df.drop(val.index), val
+
+
+# a flapped section's parameters: thin-airfoil flap theory with a viscous effectiveness eta (rom.baseline's module doc)
+TRUE_FLAP = {"a0": 6.3, "a1": -1.5, "b0": -0.12, "eta": 0.8, "hinge_x": 0.75}
+TRUE_FLAP_DRAG = {"g0": 0.03, "g1": 0.01, "g2": -0.0015, "k0": 0.006, "k1": 0.01, "g3": 0.15}
+
+
+def synthetic_flapped_polars(
+    flaps=(-10.0, -5.0, 0.0, 5.0, 10.0, 20.0),
+    res=(3e5, 5e5, 8e5),
+    alphas=ALPHAS,
+    nonlinear: float = 1.0,
+) -> pd.DataFrame:
+    """One section's polars at several flap angles [deg]: the exact flapped baseline plus a smooth 'stall' term
+    scaled by ``nonlinear``; the table's columns are a flapped dataset's (``flap_deg``, one camber)."""
+    from aerorom.rom.baseline import flap_effectiveness
+
+    a, d, r = (g.ravel() for g in np.meshgrid(alphas, flaps, res, indexing="ij"))
+    p, q = TRUE_FLAP, TRUE_FLAP_DRAG
+    s = np.radians(d)
+    tau = flap_effectiveness(p["hinge_x"])
+    cl_lin = (p["a0"] + p["a1"] * s) * (np.radians(a) - (p["b0"] - p["eta"] * tau * s))
+    cd_lin = q["g0"] + q["g1"] * s + q["g2"] * np.log(r) + (q["k0"] + q["k1"] * s) * cl_lin**2 + q["g3"] * s**2
+    stall = nonlinear * np.log1p(np.exp((a + 0.2 * d - 9.0) / 1.5))
+    return pd.DataFrame(
+        {
+            "airfoil": "s1223",
+            "camber": 0.087,
+            "flap_deg": d,
+            "re": r,
+            "alpha_deg": a,
+            "cl": cl_lin - 0.05 * stall,
+            "cd": cd_lin * (1.0 + 0.3 * stall),
+        }
+    )

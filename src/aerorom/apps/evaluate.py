@@ -7,6 +7,10 @@ NeuralFoil xlarge and xxxlarge on the same points; speed against XFOIL and Neura
 per camber and per Re: compare_per_camber.csv, compare_per_re.csv) as CSV and the plots (parity, polars, error
 heatmaps, lift surface, prediction time). A folder holding a seed ensemble (model=wing) is loaded as one.
 
+A flapped section's model (model=s1223 dataset=section) is also scored per angle band (attached -5..10 deg, above
+and inside the separated band, ``<who>_test_<band>_*``), beside its physics baseline alone (``physics_test_*``) and
+NeuralFoil on the same flapped geometry; ``accuracy_bands.csv`` is that table.
+
 Main overrides: model=iteration2|tuned|wing|...  evaluate.neuralfoil=false  evaluate.n_batch=10000
 """
 
@@ -27,13 +31,14 @@ def run(cfg: DictConfig) -> dict:
     from aerorom.rom import evaluation, neuralfoil, plots, speed
     from aerorom.rom.ensemble import load_model
     from aerorom.workflow.metrics_files import write_metrics
-    from aerorom.workflow.report.tables import target_table
+    from aerorom.workflow.report.tables import section_targets, target_table
     from aerorom.workflow.tracking.runs import tracked_run
 
     checked = validate(cfg, {"model": ModelConfig, "evaluate": evaluation.EvaluateConfig})
     name, opts = checked["model"].name, checked["evaluate"]
     rom = load_model(Path(cfg.paths.models_dir) / name)
     test_df = read_table(Path(cfg.paths.processed_dir) / str(cfg.dataset.name), "test")
+    section = cfg.dataset.get("coordinate_section")  # a flapped section's dataset: its hinge and separated band
     out = Path(cfg.paths.reports_dir) / "figures" / "rom" / name
     with tracked_run(cfg, stage="evaluate") as tracker:
         table = evaluation.predictions(rom, test_df)
@@ -47,21 +52,30 @@ def run(cfg: DictConfig) -> dict:
             "per_re": evaluation.breakdown(table, "re"),
         }
         compared = {"rom": table}
+        if section is not None:
+            compared["physics"] = evaluation.physics_predictions(rom, test_df)
+            metrics.update(evaluation.table_metrics(compared["physics"], "physics_test"))
+        hinge = {} if section is None else {"hinge_x": float(section.hinge_x)}
         if use_nf:
             for size in neuralfoil.COMPARED_SIZES:
-                nf_table = neuralfoil.neuralfoil_predictions(test_df, size)
+                nf_table = neuralfoil.neuralfoil_predictions(test_df, size, **hinge)
                 metrics.update(evaluation.table_metrics(nf_table, f"neuralfoil_{size}_test"))
                 compared[f"neuralfoil_{size}"] = nf_table
                 if size == "xlarge":  # the historical keys (report tables, targets) are xlarge's
                     metrics.update(evaluation.table_metrics(nf_table, "neuralfoil_test"))
                     tables["neuralfoil_per_airfoil"] = evaluation.breakdown(nf_table, "airfoil")
-        for by in ("camber", "re"):
+        if section is not None:
+            separated = float(section.separated_below_deg)
+            for who, frame in compared.items():
+                metrics.update(evaluation.band_metrics(frame, "test" if who == "rom" else f"{who}_test", separated))
+            tables["accuracy_bands"] = evaluation.band_table(compared, separated)
+        for by in ("camber", "re") if section is None else ("flap_deg", "re"):
             if by in test_df:
                 tables[f"compare_per_{by}"] = evaluation.compare_table(compared, by)
         sizes = {k: getattr(opts, k) for k in ("n_single", "n_batch", "repeats", "xfoil_repeats")}
         timing = speed.speed_benchmark(rom, **sizes, neuralfoil=use_nf)
         metrics.update(timing)
-        tables["targets"] = target_table(metrics)
+        tables["targets"] = target_table(metrics, None if section is None else section_targets(metrics))
         paths = [write_csv(out / f"{key}.csv", frame) for key, frame in tables.items()]
         test_re = float(test_df["re"].max())
         figures = {
@@ -69,7 +83,7 @@ def run(cfg: DictConfig) -> dict:
             "polars": plots.plot_polars(table, f"{name} (lines) vs XFOIL (points), test split"),
             "error_heatmaps": plots.plot_error_heatmaps(table, f"{name}: |error| on the test split"),
             "lift_surface": plots.plot_lift_surface(rom, test_re),
-            "prediction_time": plots.plot_speed(timing),
+            "prediction_time": plots.plot_speed(timing, speed.case_label(speed.speed_case(rom))),
         }
         # the figures lay themselves out (constrained layout): no "tight" bounding box, which renders each twice
         paths += [save_figure(out / f"{key}.png", fig, bbox_inches=None) for key, fig in figures.items()]
@@ -78,7 +92,7 @@ def run(cfg: DictConfig) -> dict:
         for path in paths:
             tracker.log_artifact(path, "evaluation")
     print(tables["targets"].to_string(index=False))
-    print(tables["per_airfoil"].to_string(index=False))
+    print(tables["accuracy_bands" if section is not None else "per_airfoil"].to_string(index=False))
     return metrics
 
 

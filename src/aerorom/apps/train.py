@@ -8,6 +8,7 @@ hparams_search=rom_optuna minimises. The test split is never read.
 With model.ensemble_size > 1 (model=wing) the folder is a seed ensemble (members + manifest, rom.ensemble).
 
 Main overrides: model=iteration1|iteration2|tuned|physics|wing  model.width=48  model.epochs=2000  seed=1
+                model=s1223 dataset=section (the flapped section: flap deflection in place of camber)
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ def run(cfg: DictConfig) -> float:
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
     with tracked_run(cfg, stage="train") as tracker:
         fit = fit_ensemble if model_cfg.ensemble_size > 1 else fit_pirom
-        rom, history = fit(train_df, val_df, model_cfg, seed=int(cfg.seed))
+        section = cfg.dataset.get("coordinate_section")  # a flapped section's: its flap hinge for the baseline
+        hinge_x = None if section is None else float(section.hinge_x)
+        rom, history = fit(train_df, val_df, model_cfg, seed=int(cfg.seed), hinge_x=hinge_x)
         rom.save(model_dir)
         write_csv(model_dir / "history.csv", history)
         write_csv(figures / "history.csv", history)  # the loss curves as data: a DVC plot

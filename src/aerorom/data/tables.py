@@ -22,11 +22,19 @@ COLUMNS = ["airfoil", "camber", "camber_pos", "thickness", "re", "ncrit", *POLAR
 #: down], after the section's geometry. Only those tables carry it, so the NACA datasets' tables stay as they were.
 FLAP_COLUMN = "flap_deg"
 FLAPPED_COLUMNS = [*COLUMNS[:4], FLAP_COLUMN, *COLUMNS[4:]]
-#: What a section model is queried with, and what it answers.
+#: What a section model is queried with, and what it answers: angle, shape, Reynolds number. The shape is the NACA
+#: family's camber, or a flapped section's deflection (:func:`query_columns`).
 QUERY_COLUMNS = ("alpha_deg", "camber", "re")
+FLAP_QUERY_COLUMNS = ("alpha_deg", FLAP_COLUMN, "re")
 COEFFICIENT_COLUMNS = ("cl", "cd")
 REQUIRED_COLUMNS = (*QUERY_COLUMNS, *COEFFICIENT_COLUMNS)
 SPLITS = ("all", "train", "val", "test")
+
+
+def query_columns(frame: pd.DataFrame) -> tuple[str, str, str]:
+    """The query columns of a table: :data:`FLAP_QUERY_COLUMNS` for a flapped section's (its camber is one
+    section's, the same in every row), else :data:`QUERY_COLUMNS`."""
+    return FLAP_QUERY_COLUMNS if FLAP_COLUMN in frame.columns else QUERY_COLUMNS
 
 
 class TableError(ValueError):

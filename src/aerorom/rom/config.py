@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from aerorom.config import require
-from aerorom.rom.features import ACTIVATION_NAMES, BASE_INPUTS, RE_COUPLINGS
+from aerorom.rom.features import ACTIVATION_NAMES, BASE_INPUTS, FLAP_INPUT, INPUT_CHOICES, RE_COUPLINGS
 
 SELECTIONS = ("best", "smoothed", "fixed")
 LOSSES = ("mse", "huber")
@@ -19,6 +19,7 @@ class ModelConfig:
 
     name: str = "iteration2"
     residual: bool = True  # False: physics-only model (the floor to beat)
+    # network inputs: alpha_deg, the shape (camber for a NACA family, flap_deg for a flapped section's dataset), log_re
     inputs: list[str] = field(default_factory=lambda: list(BASE_INPUTS))
     # "input": ln Re is a hidden-layer input; "linear": the residual is affine in ln Re (f + ln Re * g), so it
     # extrapolates beyond the training Re as a straight line in ln Re.
@@ -55,6 +56,11 @@ class ModelConfig:
     eval_every: int = 10  # epochs between validation checks (best-on-validation state is kept)
     attached_alpha_min_deg: float = -5.0  # alpha range used for the physics least-squares fit
     attached_alpha_max_deg: float = 10.0
+    # Rows below separated_below_deg [deg] weigh separated_weight in the loss (1: as any other). A flapped section's
+    # separated band: there XFOIL jumps between solutions from one flap angle to the next, so the fit must not
+    # chase those points at the attached range's cost (issue 26).
+    separated_below_deg: float = -90.0
+    separated_weight: float = 1.0
     refit_with_val: bool = False  # after selection on val, retrain on train+val for the selected epochs
     # How the kept state is chosen (model selection must not hinge on last-bit kernel differences between CPUs):
     #   "best":     the lowest validation loss of the run (the paper models; one-check noise can move it far)
@@ -77,8 +83,12 @@ class ModelConfig:
 
     def __post_init__(self):
         require(bool(self.name) and "/" not in self.name, f"model.name must be a plain folder name, got '{self.name}'")
-        unknown = [x for x in self.inputs if x not in BASE_INPUTS]
-        require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(BASE_INPUTS)}")
+        unknown = [x for x in self.inputs if x not in INPUT_CHOICES]
+        require(not unknown, f"model.inputs has unknown names {unknown}; choose from {list(INPUT_CHOICES)}")
+        require(
+            not {"camber", FLAP_INPUT} <= set(self.inputs),
+            "model.inputs has both camber and flap_deg: a model's shape is one of them (its dataset's)",
+        )
         require(
             len(set(self.inputs)) == len(self.inputs) and bool(self.inputs),
             f"model.inputs must be non-empty and unique, got {self.inputs}",
@@ -132,6 +142,9 @@ class ModelConfig:
             self.selection_tolerance >= 0, f"model.selection_tolerance must be >= 0, got {self.selection_tolerance}"
         )
         require(self.patience >= 0, f"model.patience must be >= 0 (0 = off), got {self.patience}")
+        require(
+            0 < self.separated_weight <= 1, f"model.separated_weight must be in (0, 1], got {self.separated_weight}"
+        )
         require(self.eval_every >= 1, f"model.eval_every must be >= 1, got {self.eval_every}")
         require(
             self.attached_alpha_min_deg < self.attached_alpha_max_deg,

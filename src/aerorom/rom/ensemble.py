@@ -14,7 +14,7 @@ from pathlib import Path
 from aerorom import io
 from aerorom.rom.forward import Network
 from aerorom.rom.pirom import META_FILE, PIROM, STATE_FILE, ResidualModel, parse_json, read_folder
-from aerorom.rom.query import INPUT_NAMES, Envelope, as_envelope
+from aerorom.rom.query import Envelope, as_envelope
 
 MANIFEST_FILE = "ensemble.json"
 ENSEMBLE_FORMAT_VERSION = 2
@@ -41,7 +41,9 @@ class PIROMEnsemble(ResidualModel):
         self.config["ensemble_size"] = len(members)
         self.positive_drag = members[0].positive_drag
         env = [m.envelope for m in members]  # the box every member was trained in (normally identical)
-        self._set_envelope({k: (max(e[k][0] for e in env), min(e[k][1] for e in env)) for k in INPUT_NAMES})
+        if len({m.inputs for m in members}) != 1:
+            raise ValueError(f"ensemble members must share their inputs, got {sorted({m.inputs for m in members})}")
+        self._set_envelope({k: (max(e[k][0] for e in env), min(e[k][1] for e in env)) for k in members[0].inputs})
         physics = [json.dumps(m.physics.to_dict(), sort_keys=True) for m in members]
         self.physics = members[0].physics if len(set(physics)) == 1 else None  # None: each member has its own fit
         # members trained on the same rows share one baseline: it is evaluated once for all of them

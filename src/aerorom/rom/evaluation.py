@@ -8,9 +8,11 @@ import numpy as np
 import pandas as pd
 
 from aerorom.config import require
+from aerorom.data.tables import query_columns
 from aerorom.rom.ensemble import PIROMEnsemble
 from aerorom.rom.metrics import coefficient_metrics
 from aerorom.rom.pirom import PIROM
+from aerorom.rom.query import input_names
 
 
 @dataclass
@@ -30,13 +32,63 @@ class EvaluateConfig:
 
 def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with ``cl_pred``, ``cd_pred``, signed errors and the envelope flag."""
-    a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    a, c, r = (df[k].to_numpy(float) for k in query_columns(df))
     cl, cd = rom.predict(a, c, r, outside="extrapolate")  # a test split may extrapolate on purpose: flagged below
     out = df.copy()
     out["cl_pred"], out["cd_pred"] = cl, cd
     out["cl_err"], out["cd_err"] = cl - out["cl"], cd - out["cd"]
     out["in_envelope"] = rom.in_envelope(a, c, r)
     return out
+
+
+def physics_predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the physics baseline's ``cl_pred``, ``cd_pred`` and errors alone (the members' mean, if each
+    has its own): what the residual network adds is the difference to :func:`predictions`."""
+    columns = [df[k].to_numpy(float) for k in query_columns(df)]
+    cl, cd = np.mean([baseline.predict(*columns) for baseline in rom.baselines], axis=0)
+    out = df.copy()
+    out["cl_pred"], out["cd_pred"] = cl, cd
+    out["cl_err"], out["cd_err"] = cl - out["cl"], cd - out["cd"]
+    return out
+
+
+#: The angle bands a flapped section's accuracy is also reported in [deg]: ``attached`` (-5..10, the issue's
+#: attached range), ``above_band`` (from the separated band's upper bound up: the issue's targets) and ``band``
+#: (below it: the lower surface separates and XFOIL jumps between solutions from one flap angle to the next).
+ATTACHED_BAND_DEG = (-5.0, 10.0)
+
+
+def band_masks(table: pd.DataFrame, separated_below_deg: float) -> dict[str, pd.Series]:
+    alpha = table["alpha_deg"]
+    lo, hi = ATTACHED_BAND_DEG
+    return {
+        "attached": (alpha >= lo) & (alpha <= hi),
+        "above_band": alpha >= separated_below_deg,
+        "band": alpha < separated_below_deg,
+    }
+
+
+def band_metrics(table: pd.DataFrame, prefix: str, separated_below_deg: float) -> dict[str, float]:
+    """:func:`table_metrics` of each band of :func:`band_masks` (keys ``<prefix>_<band>_cl_mae``, ...)."""
+    out: dict[str, float] = {}
+    for band, mask in band_masks(table, separated_below_deg).items():
+        if mask.any():
+            out.update(table_metrics(table[mask], f"{prefix}_{band}"))
+    return out
+
+
+def band_table(tables: dict[str, pd.DataFrame], separated_below_deg: float) -> pd.DataFrame:
+    """One row per (model, band: all points and each of :func:`band_masks`): n, CL and CD MAE and R^2."""
+    rows = []
+    for model, table in tables.items():
+        for band, mask in {"all": table["alpha_deg"].notna(), **band_masks(table, separated_below_deg)}.items():
+            part = table[mask]
+            m = coefficient_metrics(part["cl"], part["cd"], part["cl_pred"], part["cd_pred"], "")
+            rows.append({"model": model, "band": band, "n": len(part), **{k: m[f"_{k}"] for k in BAND_COLUMNS}})
+    return pd.DataFrame(rows)
+
+
+BAND_COLUMNS = ("cl_mae", "cd_mae", "cl_r2", "cd_r2")
 
 
 def evaluate(rom: PIROM | PIROMEnsemble, test_df: pd.DataFrame, prefix: str = "test") -> dict[str, float]:
@@ -62,8 +114,8 @@ def breakdown(table: pd.DataFrame, by: str) -> pd.DataFrame:
 
 
 def _grid(rom, n_alpha: int, n_camber: int, n_re: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Dense (alpha, camber, Re) grid over the envelope (Re log-spaced), as broadcast 3-D arrays."""
-    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, rom.envelope[k])) for k in ("alpha_deg", "camber", "re"))
+    """Dense (alpha, shape, Re) grid over the envelope (Re log-spaced), as broadcast 3-D arrays."""
+    (a0, a1), (c0, c1), (r0, r1) = (tuple(map(float, rom.envelope[k])) for k in input_names(rom.envelope))
     aa, cc, rr = np.meshgrid(
         np.linspace(a0, a1, n_alpha), np.linspace(c0, c1, n_camber), np.geomspace(r0, r1, n_re), indexing="ij"
     )
@@ -81,7 +133,9 @@ def drag_positivity(rom, n_alpha: int = 81, n_camber: int = 21, n_re: int = 21) 
 
 
 # Continuity check. The default grid halves the data's steps (alpha 0.25 deg, camber 0.25 %, Re ratio 1.125 on the
-# wing envelope). Bounds per grid step, from the XFOIL data (outliers removed): CL changes by up to 0.13 per 0.5 deg
+# wing envelope; a flap step of 1.46 deg on the section's -10..25 deg, where the data are 2.5-5 deg apart, so the
+# camber's bound stands for the shape axis either way). Bounds per grid step, from the XFOIL data (outliers
+# removed): CL changes by up to 0.13 per 0.5 deg
 # of alpha (stall drops), and by up to 0.55 per 0.5 % camber or per Re step where stall moves (0.11 / 0.10 at the
 # 99th percentile); a smooth model stays under half a data step's worst change. A discontinuity shows as a jump that
 # does not shrink when the step is halved: ``grid_cl_refine_ratio`` (largest jump with one axis' step halved / on the
@@ -121,13 +175,13 @@ def lift_continuity(
     base_cl = _grid_cl(rom, sizes)  # the base grid once: each axis reads its jumps from it
     out: dict[str, float] = {}
     ok, ratio = True, 0.0
-    for axis, name in enumerate(CONTINUITY_BOUNDS):
+    for axis, (name, bound) in enumerate(zip(input_names(rom.envelope), CONTINUITY_BOUNDS.values())):
         base = _max_jump(base_cl, axis)
         finer = tuple(2 * n - 1 if k == axis else n for k, n in enumerate(sizes))
         fine = _max_jump(_grid_cl(rom, finer), axis)  # type: ignore[arg-type]
         ratio = max(ratio, fine / base if base > 0 else 0.0)
         out[f"grid_cl_jump_{name}"] = base
-        ok = ok and base <= CONTINUITY_BOUNDS[name]
+        ok = ok and base <= bound
     out["grid_cl_refine_ratio"] = ratio
     out["grid_cl_continuous"] = float(ok and ratio <= REFINE_RATIO_BOUND)
     return out

@@ -11,6 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 BASE_INPUTS = ("alpha_deg", "camber", "log_re")
+#: The shape input a model may have instead of the camber: a flapped section's deflection [deg].
+FLAP_INPUT = "flap_deg"
+#: Every input a model config may name, in feature order (the shape, camber or flap, second).
+INPUT_CHOICES = ("alpha_deg", "camber", FLAP_INPUT, "log_re")
 LIFT_FEATURE = "cl_phys"
 # Physics drag is floored before taking its log: keeps the multiplicative head defined far outside the data.
 CD_FLOOR = 1e-4
@@ -19,7 +23,7 @@ CD_FLOOR = 1e-4
 def feature_names(inputs: list[str] | tuple[str, ...], lift_input: bool, lift_cl_phys: bool = False) -> list[str]:
     """All features the network may see: the physics CL is added if a branch gets it (the drag branch with
     ``lift_input``, the lift branch with ``lift_cl_phys``); ``inputs`` are checked by ``ModelConfig``."""
-    names = [name for name in BASE_INPUTS if name in inputs]
+    names = [name for name in INPUT_CHOICES if name in inputs]
     return names + [LIFT_FEATURE] if lift_input or lift_cl_phys else names
 
 
@@ -42,8 +46,9 @@ def branch_columns(
     return lift, drag, re_column
 
 
-def build_features(names: list[str], alpha_deg, camber, re, cl_phys) -> np.ndarray:
-    columns = {"alpha_deg": alpha_deg, "camber": camber, "log_re": np.log(re), LIFT_FEATURE: cl_phys}
+def build_features(names: list[str], alpha_deg, shape, re, cl_phys) -> np.ndarray:
+    """The ``names`` columns; ``shape`` is the camber or the flap deflection, whichever ``names`` holds."""
+    columns = {"alpha_deg": alpha_deg, "camber": shape, FLAP_INPUT: shape, "log_re": np.log(re), LIFT_FEATURE: cl_phys}
     return np.column_stack([np.asarray(columns[name], dtype=float).ravel() for name in names])
 
 

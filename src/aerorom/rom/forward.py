@@ -16,8 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.special import expit
 
-from aerorom.rom.features import BASE_INPUTS, LIFT_FEATURE, apply_residuals, branch_columns, feature_names
+from aerorom.rom.features import BASE_INPUTS, FLAP_INPUT, LIFT_FEATURE, apply_residuals, branch_columns, feature_names
 
+#: The raw feature columns; the second is the model's shape, the camber or (a flapped section's) the flap deflection.
 RAW_FEATURES = (*BASE_INPUTS, LIFT_FEATURE)
 LOG_RE = RAW_FEATURES.index("log_re")
 # Rows per pass of a batch: a chunk's activations (members x 2 branches x rows x width floats; 1 MB for the wing's
@@ -73,7 +74,8 @@ def branch_maps(config: dict, scalers: dict, state: dict[str, np.ndarray]) -> li
         names, config.get("re_coupling", "input"), lift_cl_phys, bool(config["lift_input"])
     )
     mean, std = np.asarray(scalers["feature_mean"], float), np.asarray(scalers["feature_std"], float)
-    raw = np.array([RAW_FEATURES.index(name) for name in names])  # each feature's column among the raw ones
+    # each feature's column among the raw ones (a flap angle takes the camber's)
+    raw = np.array([RAW_FEATURES.index("camber" if name == FLAP_INPUT else name) for name in names])
     depth = int(config["depth"])
     branches = []
     for i, (prefix, columns) in enumerate((("lift", lift_cols), ("drag", drag_cols))):
@@ -152,27 +154,27 @@ def _members_mean(network: Network | None, base: np.ndarray, a, c, log_re, posit
 
 
 def predict(
-    network: Network | None, physics: Sequence, positive_drag: bool, alpha_deg, camber, re
+    network: Network | None, physics: Sequence, positive_drag: bool, alpha_deg, shape, re
 ) -> tuple[np.ndarray, np.ndarray]:
     """The members' mean (CL, CD) = physics + residual at 1-D float arrays of checked queries, in chunks of
     ``CHUNK_ROWS``. ``physics``: each member's ``PhysicsBaseline``, or one all members share; ``network`` None:
     physics only."""
-    alpha_deg, camber, re = (np.asarray(v, dtype=np.float64) for v in (alpha_deg, camber, re))
+    alpha_deg, shape, re = (np.asarray(v, dtype=np.float64) for v in (alpha_deg, shape, re))
     cl, cd = np.empty(alpha_deg.size), np.empty(alpha_deg.size)
     for lo in range(0, alpha_deg.size, CHUNK_ROWS):
         part = slice(lo, lo + CHUNK_ROWS)
-        a, c, r = alpha_deg[part], camber[part], re[part]
+        a, c, r = alpha_deg[part], shape[part], re[part]
         base = np.array([p.predict(a, c, r) for p in physics])
         cl[part], cd[part] = _members_mean(network, base, a, c, np.log(r), positive_drag)
     return cl, cd
 
 
 def predict_one(
-    network: Network | None, physics: Sequence, positive_drag: bool, alpha_deg: float, camber: float, re: float
+    network: Network | None, physics: Sequence, positive_drag: bool, alpha_deg: float, shape: float, re: float
 ) -> tuple[float, float]:
     """``predict`` of one query of Python floats, the physics in Python arithmetic (the control loop's path: what
     a query costs is NumPy's fixed cost per call, so it makes as few calls as it can)."""
     log_re = math.log(re)
-    base = np.array([p.predict_scalar_log(alpha_deg, camber, log_re) for p in physics])[:, :, None]
-    cl, cd = _members_mean(network, base, alpha_deg, camber, log_re, positive_drag)
+    base = np.array([p.predict_scalar_log(alpha_deg, shape, log_re) for p in physics])[:, :, None]
+    cl, cd = _members_mean(network, base, alpha_deg, shape, log_re, positive_drag)
     return float(cl[0]), float(cd[0])

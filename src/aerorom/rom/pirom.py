@@ -50,7 +50,8 @@ class ResidualModel(EnvelopePolicy):
 
 
 class PIROM(ResidualModel):
-    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] and Reynolds number [-].
+    """Predict 2D CL, CD from angle of attack [deg], camber [fraction of chord] (or, a flapped section's model, flap
+    deflection [deg]) and Reynolds number [-].
 
     ``state``: the network's weights as NumPy arrays keyed as ``ResidualNetwork.state_dict()`` (None: the physics
     baseline alone); ``scalers``: the feature and target standardisation of ``features.fit_scalers``. A ValueError
@@ -73,6 +74,8 @@ class PIROM(ResidualModel):
         self.physics = physics
         self.baselines = [physics]
         self._set_envelope(as_envelope(envelope))
+        if physics.shape != self.inputs[1]:
+            raise ValueError(f"the physics baseline's shape {physics.shape} is not the envelope's {self.inputs[1]}")
         self.scalers = scalers
         self.state = None if state is None else {k: np.asarray(v, dtype=np.float64) for k, v in state.items()}
         self.metrics = dict(metrics or {})

@@ -11,11 +11,25 @@ from pathlib import Path
 import numpy as np
 
 from aerorom.data import xfoil
-from aerorom.rom.neuralfoil import kulfan_parameters, neuralfoil_available
+from aerorom.data.tables import FLAP_COLUMN
+from aerorom.rom.neuralfoil import flapped_kulfan_parameters, kulfan_parameters, neuralfoil_available
 from aerorom.rom.query import EnvelopePolicy
 
-# The issue's speed case: NACA 2412, Re 1e6, alpha 5 deg.
+# The issue's speed case: NACA 2412, Re 1e6, alpha 5 deg; a flapped section's model is timed on its own section
+# (the S1223 with its flap at 10 deg: XFOIL loads the coordinate file and deflects the flap, as its data were made).
 SPEED_CASE = {"airfoil": "NACA2412", "camber": 0.02, "re": 1e6, "alpha_deg": 5.0}
+FLAP_SPEED_CASE = {"airfoil": "s1223", FLAP_COLUMN: 10.0, "re": 1e6, "alpha_deg": 5.0}
+
+
+def speed_case(rom: EnvelopePolicy) -> dict:
+    """The case a model is timed on: :data:`FLAP_SPEED_CASE` for a flapped section's, else :data:`SPEED_CASE`."""
+    return FLAP_SPEED_CASE if rom.inputs[1] == FLAP_COLUMN else SPEED_CASE
+
+
+def case_label(case: dict) -> str:
+    """``NACA2412, Re 1e+06, α 5°`` (with the flap angle of a flapped section's case)."""
+    flap = f" flap {case[FLAP_COLUMN]:g}°" if FLAP_COLUMN in case else ""
+    return f"{case['airfoil']}{flap}, Re {case['re']:.3g}, α {case['alpha_deg']:g}°"
 
 
 def _per_call_seconds(fn, number: int, repeats: int) -> tuple[float, float]:
@@ -24,23 +38,30 @@ def _per_call_seconds(fn, number: int, repeats: int) -> tuple[float, float]:
     return runs[0], runs[len(runs) // 2]
 
 
-def time_single_point(airfoil: str, re: float, alpha: float, ncrit: float = 9.0, repeats: int = 1) -> float:
+def time_single_point(
+    airfoil: str, re: float, alpha: float, ncrit: float = 9.0, repeats: int = 1, flap_deg: float | None = None
+) -> float:
     """Median wall seconds for a cold XFOIL process to load the airfoil and solve one viscous point.
 
     This is what one ad-hoc XFOIL query costs a controller that has no model: process start, paneling, inviscid
-    and viscous solution, polar write.
+    and viscous solution, polar write (with ``flap_deg``: the flap deflected and the section re-panelled first).
     """
 
     def one(path: Path) -> float:
         start = time.perf_counter()
-        xfoil.run_polar(airfoil, re, [alpha], ncrit, path)
+        xfoil.run_polar(airfoil, re, [alpha], ncrit, path, flap_deg=flap_deg)
         return time.perf_counter() - start
 
     return _median_run(repeats, one)
 
 
 def time_sweep_per_point(
-    airfoil: str, re: float, alphas: Sequence[float], ncrit: float = 9.0, repeats: int = 1
+    airfoil: str,
+    re: float,
+    alphas: Sequence[float],
+    ncrit: float = 9.0,
+    repeats: int = 1,
+    flap_deg: float | None = None,
 ) -> float:
     """Median over repeats of the mean wall seconds XFOIL spends per angle inside one sweep.
 
@@ -49,7 +70,7 @@ def time_sweep_per_point(
     """
 
     def mean_point(path: Path) -> float:
-        run = xfoil.run_polar_detailed(airfoil, re, alphas, ncrit, path)
+        run = xfoil.run_polar_detailed(airfoil, re, alphas, ncrit, path, flap_deg=flap_deg)
         return sum(run.point_seconds.values()) / len(run.point_seconds)
 
     return _median_run(repeats, mean_point)
@@ -83,19 +104,22 @@ def speed_benchmark(
 ) -> dict[str, float]:
     """ROM single-query latency and batched throughput vs XFOIL (cold process and per point in a sweep).
 
-    Same case for all (default NACA 2412, Re 1e6, alpha 5 deg). Speedups are XFOIL time / ROM time. The ROM's
+    Same case for all (default :data:`SPEED_CASE`, :data:`FLAP_SPEED_CASE` for a flapped section's model).
+    Speedups are XFOIL time / ROM time. The ROM's
     figures are the best of ``repeats`` runs; XFOIL's cold query the median of ``xfoil_repeats`` processes, its
     sweep point the mean over one sweep of ``sweep_alphas``; NeuralFoil's the best of :data:`REFERENCE_REPEATS`
     runs of :data:`REFERENCE_CALLS` calls (a batch of up to 10,000 queries: one call).
     """
-    case = dict(SPEED_CASE if case is None else case)
-    a, c, r = float(case["alpha_deg"]), float(case["camber"]), float(case["re"])
+    shape = rom.inputs[1]
+    case = dict(speed_case(rom) if case is None else case)
+    a, c, r = float(case["alpha_deg"]), float(case[shape]), float(case["re"])
+    flap = case.get(FLAP_COLUMN)
     # the source study's case (Re 1e6) lies outside the paper models' envelope (Re 3e5-8e5): timed as extrapolated
     rom.predict(a, c, r, outside="extrapolate")  # warm-up
     single, single_median = _per_call_seconds(lambda: rom.predict(a, c, r, outside="extrapolate"), n_single, repeats)
     rng = np.random.default_rng(0)
     env = rom.envelope
-    ab, cb = rng.uniform(*env["alpha_deg"], n_batch), rng.uniform(*env["camber"], n_batch)
+    ab, cb = rng.uniform(*env["alpha_deg"], n_batch), rng.uniform(*env[shape], n_batch)
     rb = np.exp(rng.uniform(np.log(env["re"][0]), np.log(env["re"][1]), n_batch))
     batch, _ = _per_call_seconds(lambda: rom.predict(ab, cb, rb), 1, repeats)
     out = {
@@ -104,9 +128,9 @@ def speed_benchmark(
         "rom_batch_us_per_query": batch / n_batch * 1e6,
         "rom_batch_size": float(n_batch),
     }
-    cold = time_single_point(case["airfoil"], r, a, repeats=xfoil_repeats)
+    cold = time_single_point(case["airfoil"], r, a, repeats=xfoil_repeats, flap_deg=flap)
     # one sweep already times every one of its angles: its mean per point needs no repeat
-    sweep = time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=1)
+    sweep = time_sweep_per_point(case["airfoil"], r, list(sweep_alphas), repeats=1, flap_deg=flap)
     out.update(
         {
             "xfoil_query_ms": cold * 1e3,
@@ -119,7 +143,9 @@ def speed_benchmark(
     if neuralfoil and neuralfoil_available():
         import neuralfoil as nf
 
-        kulfan = kulfan_parameters(case["airfoil"])
+        # what a call costs does not depend on the flapped frame (turn, chord): the geometry is all it needs
+        airfoil = case["airfoil"]
+        kulfan = kulfan_parameters(airfoil) if flap is None else flapped_kulfan_parameters(airfoil, flap)[0]
         nf_single, _ = _per_call_seconds(
             lambda: nf.get_aero_from_kulfan_parameters(kulfan, alpha=a, Re=r, model_size="xlarge"),
             REFERENCE_CALLS,

@@ -22,7 +22,7 @@ import pandas as pd
 import torch
 from tqdm.auto import tqdm
 
-from aerorom.data.tables import REQUIRED_COLUMNS, check_table
+from aerorom.data.tables import COEFFICIENT_COLUMNS, FLAP_COLUMN, check_table, query_columns
 from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.config import ModelConfig, as_model_config
 from aerorom.rom.ensemble import PIROMEnsemble
@@ -44,7 +44,7 @@ def _features(
     df: pd.DataFrame, physics: PhysicsBaseline, cfg: ModelConfig, names: list[str]
 ) -> tuple[np.ndarray, np.ndarray]:
     """(features, residual targets) of one split's rows, before standardisation."""
-    a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    a, c, r = (df[k].to_numpy(float) for k in query_columns(df))
     cl_phys, cd_phys = physics.predict(a, c, r)
     targets = residual_targets(df["cl"], df["cd"], cl_phys, cd_phys, cfg.positive_drag)
     return build_features(names, a, c, r, cl_phys), targets
@@ -78,32 +78,57 @@ def build_network(cfg: ModelConfig) -> ResidualNetwork:
 
 
 def fit_pirom(
-    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int, progress: bool = True
+    train_df: pd.DataFrame,
+    val_df: pd.DataFrame | None,
+    model_cfg: Any,
+    seed: int,
+    progress: bool = True,
+    hinge_x: float | None = None,
 ) -> tuple[PIROM, pd.DataFrame]:
     """Fit the physics baseline and the residual network; returns the model and the per-check history.
 
     The network state kept is the one ``selection`` picks on validation. With ``refit_with_val`` the model is then
     retrained from the same seed on train+val for exactly the selected number of epochs (more Reynolds numbers per
     airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
+    A flapped section's tables (a ``flap_deg`` column) need the flap's ``hinge_x`` [x/c] (the baseline's flap theory).
     """
-    return _fit_seeds(*_checked(train_df, val_df, model_cfg), [seed], progress)[0]
+    train_df, val_df, cfg = _checked(train_df, val_df, model_cfg, hinge_x)
+    return _fit_seeds(train_df, val_df, cfg, [seed], progress, hinge_x)[0]
 
 
 def _checked(
-    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any
+    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, hinge_x: float | None
 ) -> tuple[pd.DataFrame, pd.DataFrame | None, ModelConfig]:
-    """The tables without outliers (checked; an empty val is None) and the model config as a schema."""
+    """The tables without outliers (checked; an empty val is None) and the model config as a schema, which must
+    name the tables' shape input (a ValueError says which), with ``hinge_x`` given for a flapped section."""
     cfg = as_model_config(model_cfg)
-    train_df = check_table(train_df, "train data", REQUIRED_COLUMNS)
-    val_df = check_table(val_df, "val data", REQUIRED_COLUMNS) if val_df is not None and len(val_df) else None
+    required = (*query_columns(train_df), *COEFFICIENT_COLUMNS)
+    flapped = FLAP_COLUMN in train_df.columns
+    other = "camber" if flapped else FLAP_COLUMN
+    if other in cfg.inputs:
+        data = "a flapped section's (flap_deg)" if flapped else "a NACA family's (camber)"
+        raise ValueError(f"model.inputs {cfg.inputs} name {other}, but the training data are {data}")
+    if flapped != (hinge_x is not None):
+        raise ValueError(
+            "a flapped section's tables need the flap hinge_x (dataset.coordinate_section.hinge_x)"
+            if flapped
+            else "hinge_x is only for a flapped section's tables (a flap_deg column)"
+        )
+    train_df = check_table(train_df, "train data", required)
+    val_df = check_table(val_df, "val data", required) if val_df is not None and len(val_df) else None
     return train_df, val_df, cfg
 
 
 def _fit_seeds(
-    train_df: pd.DataFrame, val_df: pd.DataFrame | None, cfg: ModelConfig, seeds: list[int], progress: bool
+    train_df: pd.DataFrame,
+    val_df: pd.DataFrame | None,
+    cfg: ModelConfig,
+    seeds: list[int],
+    progress: bool,
+    hinge_x: float | None = None,
 ) -> list[tuple[PIROM, pd.DataFrame]]:
     """:func:`fit_pirom` for each seed, the members trained side by side (checked tables)."""
-    roms, histories = _fit_members(train_df, val_df, cfg, seeds, progress)
+    roms, histories = _fit_members(train_df, val_df, cfg, seeds, progress, hinge_x=hinge_x)
     for rom in roms:
         rom.metrics = split_metrics(rom, train_df, "train")
     if val_df is None:
@@ -118,7 +143,7 @@ def _fit_seeds(
             rom.metrics["min_val_loss_epoch"] = float(history.loc[history["val_loss"].idxmin(), "epoch"])
     if cfg.refit_with_val:
         full = pd.concat([train_df, val_df], ignore_index=True)
-        refits, _ = _fit_members(full, None, cfg, seeds, progress, stop_epochs=epochs)
+        refits, _ = _fit_members(full, None, cfg, seeds, progress, stop_epochs=epochs, hinge_x=hinge_x)
         for refit, rom, best_epoch in zip(refits, roms, epochs):
             refit.metrics = {**rom.metrics, **split_metrics(refit, full, "refit"), "refit_epochs": float(best_epoch)}
         roms = refits
@@ -126,7 +151,12 @@ def _fit_seeds(
 
 
 def fit_ensemble(
-    train_df: pd.DataFrame, val_df: pd.DataFrame | None, model_cfg: Any, seed: int, progress: bool = True
+    train_df: pd.DataFrame,
+    val_df: pd.DataFrame | None,
+    model_cfg: Any,
+    seed: int,
+    progress: bool = True,
+    hinge_x: float | None = None,
 ) -> tuple[PIROMEnsemble, pd.DataFrame]:
     """``model.ensemble_size`` PI-ROMs from seeds ``seed, seed+1, ...``, averaged; the schedule is fixed-length
     (``selection: fixed``), so a held-out run chooses nothing.
@@ -134,18 +164,18 @@ def fit_ensemble(
     With ``refit_with_val`` one member, seed ``seed``, is fitted on train and scored on val, as a sweep trial is:
     its ``val_*`` figures score the configuration (held out), and every member trains once on train + val (the
     ensemble's ``refit_*`` figures). Without, the members train on train and the ensemble itself is scored on val.
-    The history is the held-out member's, or the first member's.
+    The history is the held-out member's, or the first member's. ``hinge_x``: as :func:`fit_pirom`.
     """
-    train_df, val_df, cfg = _checked(train_df, val_df, model_cfg)
+    train_df, val_df, cfg = _checked(train_df, val_df, model_cfg, hinge_x)
     seeds = [seed + k for k in range(cfg.ensemble_size)]
     held_out = val_df is not None and cfg.refit_with_val
     rows = pd.concat([train_df, val_df], ignore_index=True) if held_out else train_df
     member_cfg = replace(cfg, refit_with_val=False)
     # members train in stacked pairs whatever the number of workers: a pair's float32 rounding differs from a
     # member's alone, so the tasks, not the machine's cores, fix the weights
-    tasks: list[_Task] = [(train_df, val_df, member_cfg, [seed])] if held_out else []  # first: the shortest
+    tasks: list[_Task] = [(train_df, val_df, member_cfg, [seed], hinge_x)] if held_out else []  # first: the shortest
     for i in range(0, len(seeds), STACKED_MEMBERS):
-        tasks.append((rows, None if held_out else val_df, member_cfg, seeds[i : i + STACKED_MEMBERS]))
+        tasks.append((rows, None if held_out else val_df, member_cfg, seeds[i : i + STACKED_MEMBERS], hinge_x))
     workers = max(1, min(cfg.ensemble_workers or (os.cpu_count() or 1), len(tasks)))
     results = _run_tasks(tasks, workers, f"train {cfg.name} members", progress)
     members = [rom for group in results[held_out:] for rom, _ in group]
@@ -165,17 +195,17 @@ def fit_ensemble(
 
 #: Members of an ensemble trained as one stacked network (one task of :func:`_run_tasks`).
 STACKED_MEMBERS = 2
-_Task = tuple[pd.DataFrame, "pd.DataFrame | None", ModelConfig, list[int]]
+_Task = tuple[pd.DataFrame, "pd.DataFrame | None", ModelConfig, list[int], "float | None"]
 
 
 def _run_tasks(tasks: list[_Task], workers: int, desc: str, progress: bool) -> list[list[tuple[PIROM, pd.DataFrame]]]:
     """:func:`_fit_seeds` of each task, in order; with ``workers`` > 1 in that many spawned processes (no worker
     inherits the parent's torch/OpenMP state)."""
     if workers == 1:
-        return [_fit_seeds(*task, progress) for task in tasks]
+        return [_fit_seeds(*task[:4], progress, task[4]) for task in tasks]
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(_fit_seeds, *task, False) for task in tasks]
+        futures = [pool.submit(_fit_seeds, *task[:4], False, task[4]) for task in tasks]
         for _ in tqdm(as_completed(futures), total=len(futures), desc=desc, disable=not progress):
             pass
         return [f.result() for f in futures]
@@ -188,11 +218,13 @@ def _fit_members(
     seeds: list[int],
     progress: bool,
     stop_epochs: list[int] | None = None,
+    hinge_x: float | None = None,
 ) -> tuple[list[PIROM], list[pd.DataFrame]]:
     """One fit per seed on ``train_df``, the networks trained side by side (:func:`_train_members`) from their own
     seeds; the physics baseline, scalers and envelope are the rows' own, shared."""
-    physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg)).fit(
-        train_df["alpha_deg"], train_df["camber"], train_df["re"], train_df["cl"], train_df["cd"]
+    a, s, r = (train_df[k] for k in query_columns(train_df))
+    physics = PhysicsBaseline((cfg.attached_alpha_min_deg, cfg.attached_alpha_max_deg), hinge_x).fit(
+        a, s, r, train_df["cl"], train_df["cd"]
     )
     envelope, config = envelope_of(train_df), asdict(cfg)
     if not cfg.residual:
@@ -201,8 +233,10 @@ def _fit_members(
     names = feature_names(cfg.inputs, cfg.lift_input, cfg.lift_cl_phys)
     features, targets = _features(train_df, physics, cfg, names)
     scalers = fit_scalers(features, targets, names)
-    x_train, y_train = _tensors(features, targets, scalers)
-    x_val, y_val = _tensors(*_features(val_df, physics, cfg, names), scalers) if val_df is not None else (None, None)
+    x_train, y_train = _weighted(*_tensors(features, targets, scalers), train_df, cfg)
+    x_val = y_val = None
+    if val_df is not None:
+        x_val, y_val = _weighted(*_tensors(*_features(val_df, physics, cfg, names), scalers), val_df, cfg)
     networks = []
     for seed in seeds:
         torch.manual_seed(seed)
@@ -254,9 +288,21 @@ def select_check(val_loss: np.ndarray, selection: str, window: int = 5, toleranc
 
 
 def split_metrics(rom: PIROM | PIROMEnsemble, df: pd.DataFrame, prefix: str) -> dict[str, float]:
-    a, c, r = (df[k].to_numpy(float) for k in ("alpha_deg", "camber", "re"))
+    a, c, r = (df[k].to_numpy(float) for k in query_columns(df))
     cl, cd = rom.predict(a, c, r, outside="extrapolate")  # val/test may lie beyond the fitted box by design
     return coefficient_metrics(df["cl"], df["cd"], cl, cd, prefix)
+
+
+def _weighted(
+    x: torch.Tensor, y: torch.Tensor, df: pd.DataFrame, cfg: ModelConfig
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """With ``cfg.separated_weight`` != 1, each row's weight in the loss as a third column of the targets (so a
+    mini-batch's rows carry theirs): ``separated_weight`` below ``separated_below_deg``, else 1."""
+    if cfg.separated_weight == 1.0:
+        return x, y
+    below = torch.from_numpy(df["alpha_deg"].to_numpy(float) < cfg.separated_below_deg)
+    w = torch.where(below, cfg.separated_weight, 1.0).to(y.dtype)
+    return x, torch.cat([y, w[:, None]], dim=1)
 
 
 def _train_members(
@@ -285,12 +331,19 @@ def _train_members(
     weights = weights / weights.sum()
 
     def member_loss(out: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-        """Weighted mean over rows per member: (..., N, 2) -> (...)."""
+        """Weighted mean over rows per member: (..., N, 2) -> (...); targets with a third column (``_weighted``)
+        weigh each row by it."""
+        row_weights = y[..., 2:] if y.shape[-1] == 3 else None
+        y = y[..., :2]
         if cfg.loss == "huber":  # x2: the quadratic zone equals the mse loss (same weight-decay balance)
             per_point = 2.0 * torch.nn.functional.huber_loss(out, y, reduction="none", delta=cfg.huber_delta)
         else:
             per_point = (out - y).square()
-        return (per_point.mean(dim=-2) * weights.to(out.dtype)).sum(dim=-1)
+        if row_weights is None:
+            per_row = per_point.mean(dim=-2)
+        else:
+            per_row = (per_point * row_weights).sum(dim=-2) / row_weights.sum(dim=-2)
+        return (per_row * weights.to(out.dtype)).sum(dim=-1)
 
     keep_all = x_val is not None and cfg.selection != "fixed"
     rows: list[list[dict]] = [[] for _ in networks]

@@ -31,6 +31,7 @@ from aerorom.workflow.report.tables import (
     fmt,
     lap_overview,
     lap_table,
+    section_table,
     speed_table,
     target_table,
     wing_tables,
@@ -52,6 +53,32 @@ def markdown_table(frame: pd.DataFrame, index: bool = False) -> str:
     rule = "|" + "|".join("---" for _ in frame.columns) + "|"
     body = ["| " + " | ".join(fmt(v) for v in row) + " |" for row in frame.itertuples(index=False)]
     return "\n".join([header, rule, *body])
+
+
+def section_lines(name: str, metrics: dict[str, float], metrics_dir: Path, tables_dir: Path) -> list[str]:
+    """The report's part on a flapped section's model: its dataset, and its accuracy per angle band beside its
+    physics baseline and NeuralFoil (also written as ``tables/section_<name>.csv``)."""
+    table = section_table(metrics)
+    io.write_csv(tables_dir / f"section_{name}.csv", table)
+    data = metrics_dir / "prepare" / "section.json"
+    counts = json.loads(data.read_text()) if data.exists() else {}
+    split = "/".join(fmt(counts.get(f"points_{k}", math.nan)) for k in ("train", "val", "test"))
+    return [
+        f"## The flapped section: `{name}` (issue 26)",
+        "",
+        f"The Selig S1223 with a 25 % plain flap (XFOIL's GDES FLAP, hinge at x/c 0.75 on the camber line), flap "
+        f"-10..25 deg, Re 1.5e5-2e6, alpha -8..20 deg: {fmt(counts.get('polars', math.nan))} polars, "
+        f"{fmt(counts.get('points_all', math.nan))} points, train/val/test {split}. Test = whole polars of held-out "
+        "flap angles (-2.5, 12.5 deg) and Reynolds numbers (3.04e5, 9.87e5). Below alpha -2 deg the lower surface "
+        "separates and XFOIL's solution jumps from one flap angle to the next: that band is reported apart and "
+        "weighs 0.1 in the fit. NeuralFoil is given the same flapped geometry (AeroSandbox's add_control_surface).",
+        "",
+        markdown_table(table),
+        "",
+        f"Single query (XFOIL cold / PI-ROM): {fmt(metrics.get('xfoil_query_ms', math.nan))} ms / "
+        f"{fmt(metrics.get('rom_query_us', math.nan))} µs ({fmt(metrics.get('speedup_vs_xfoil', math.nan))}x).",
+        "",
+    ]
 
 
 def write_report(
@@ -153,6 +180,9 @@ def write_report(
         for by, frame in wing_tables(reports_dir).items():
             lines += [f"Per {by}:", "", markdown_table(frame), ""]
         lines += floor_lines(Path(metrics_dir) / "floor" / "wing.json")
+
+    for name in results.sections:
+        lines += section_lines(name, results.rom[name], Path(metrics_dir), tables_dir)
 
     reference = reports_dir / "lap_reference" / "lap_reference.json"
     if reference.exists():

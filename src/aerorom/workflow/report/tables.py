@@ -60,7 +60,13 @@ class StudyResults:
 
     @property
     def variants(self) -> list[str]:
-        return _ordered(self.rom, VARIANT_ORDER)
+        """The NACA family's models (the source study's tables); a flapped section's are :attr:`sections`."""
+        return _ordered(set(self.rom) - set(self.sections), VARIANT_ORDER)
+
+    @property
+    def sections(self) -> list[str]:
+        """The flapped sections' models: their evaluation scores the angle bands (``test_band_*``)."""
+        return sorted(v for v, m in self.rom.items() if "test_band_cl_mae" in m)
 
     @property
     def experiments(self) -> list[str]:
@@ -88,6 +94,46 @@ def accuracy_table(results: StudyResults) -> pd.DataFrame:
                 row[variant] = results.rom[variant].get(f"test_{coef}_{metric}", math.nan)
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+#: A flapped section's accuracy table: who is scored (its metrics' prefix) and the angle bands (evaluation.band_masks).
+SECTION_MODELS = {
+    "PI-ROM": "test",
+    "physics baseline": "physics_test",
+    "NeuralFoil xxxlarge": "neuralfoil_xxxlarge_test",
+    "NeuralFoil xlarge": "neuralfoil_xlarge_test",
+}
+SECTION_BANDS = {"all": "", "alpha >= -2": "_above_band", "alpha -5..10": "_attached", "alpha < -2": "_band"}
+#: The issue's bound: the PI-ROM's MAE at most this share of NeuralFoil xxxlarge's (alpha >= -2 deg).
+SECTION_TARGET_SHARE = 1 / 7
+
+
+def section_table(metrics: dict[str, float]) -> pd.DataFrame:
+    """CL and CD MAE of a flapped section's model, its physics baseline and NeuralFoil per angle band, and the
+    issue's bound (1/7 of NeuralFoil xxxlarge's above the separated band)."""
+    rows = []
+    for model, prefix in SECTION_MODELS.items():
+        row: dict[str, object] = {"model": model}
+        for band, suffix in SECTION_BANDS.items():
+            for coef in ("cl", "cd"):
+                row[f"{coef.upper()} MAE {band}"] = metrics.get(f"{prefix}{suffix}_{coef}_mae", math.nan)
+        rows.append(row)
+    nf = rows[2]
+    bound: dict[str, object] = {"model": "bound: 1/7 of NeuralFoil xxxlarge"}
+    for coef in ("CL", "CD"):
+        bound[f"{coef} MAE alpha >= -2"] = float(nf[f"{coef} MAE alpha >= -2"]) * SECTION_TARGET_SHARE  # type: ignore[arg-type]
+    return pd.DataFrame([*rows, bound], columns=list(rows[0]))
+
+
+def section_targets(metrics: dict[str, float]) -> dict[str, tuple[float, str]]:
+    """The issue's targets of a flapped section's model: CL and CD MAE above the separated band at most
+    :data:`SECTION_TARGET_SHARE` of NeuralFoil xxxlarge's on the same points, and the ROM's speed."""
+    nf = SECTION_MODELS["NeuralFoil xxxlarge"]
+    targets = {
+        f"test_above_band_{c}_mae": (metrics.get(f"{nf}_above_band_{c}_mae", math.nan) * SECTION_TARGET_SHARE, "max")
+        for c in ("cl", "cd")
+    }
+    return {**targets, "grid_cd_nonpositive": (0.0, "max"), "speedup_vs_xfoil": (1000.0, "min")}
 
 
 def speed_table(results: StudyResults) -> pd.DataFrame:

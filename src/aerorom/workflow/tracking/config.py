@@ -16,7 +16,6 @@ from aerorom.workflow.tracking.store import sqlite_path
 PARENT_RUN_FILE = ".mlflow_parent_run.json"
 REGISTERED_MODEL = "aerorom-pirom"
 CHAMPION_ALIAS = "champion"
-PYFUNC_INPUTS = ("alpha_deg", "camber", "re")
 
 
 @dataclass

@@ -19,19 +19,21 @@ import pandas as pd
 from mlflow.pyfunc import PythonModel
 
 from aerorom.rom.ensemble import load_model, saved_envelope
-from aerorom.rom.query import EnvelopePolicy
-from aerorom.rom.speed import SPEED_CASE
+from aerorom.rom.query import EnvelopePolicy, input_names
+from aerorom.rom.speed import FLAP_SPEED_CASE, SPEED_CASE
 from aerorom.workflow.tracking._mlflow_compat import fluent_uri
-from aerorom.workflow.tracking.config import CHAMPION_ALIAS, PYFUNC_INPUTS, REGISTERED_MODEL, resolve_tracking_uri
+from aerorom.workflow.tracking.config import CHAMPION_ALIAS, REGISTERED_MODEL, resolve_tracking_uri
 from aerorom.workflow.tracking.provenance import in_multirun
 from aerorom.workflow.tracking.runs import MlflowRun, NullRun
 from aerorom.workflow.tracking.store import open_client
 
+SPEED_INPUTS = EnvelopePolicy.inputs  # a NACA family model's: the study's speed case is its example
 OUTSIDE_DEFAULT = EnvelopePolicy._outside  # the served model refuses what PIROM.predict refuses
 
 
 class PIROMPyfunc(PythonModel):
-    """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``.
+    """MLflow pyfunc wrapper: DataFrame (alpha_deg, camber, re) -> DataFrame (cl, cd) via ``PIROM.predict``; a
+    flapped section's model takes ``flap_deg`` in place of ``camber`` (its :attr:`~EnvelopePolicy.inputs`).
 
     Queries outside the model's envelope are refused by default, naming the first one; the ``outside`` param
     (``params={"outside": "nan"}``, or ``clip`` / ``extrapolate``) chooses another policy, as in ``PIROM.predict``.
@@ -43,10 +45,11 @@ class PIROMPyfunc(PythonModel):
     def predict(self, context: Any, model_input: pd.DataFrame, params: dict | None = None) -> pd.DataFrame:
         if not isinstance(model_input, pd.DataFrame):
             model_input = pd.DataFrame(model_input)
-        missing = [c for c in PYFUNC_INPUTS if c not in model_input.columns]
+        inputs = self.rom.inputs
+        missing = [c for c in inputs if c not in model_input.columns]
         if missing:
-            raise ValueError(f"model input lacks column(s) {missing}; expected columns {list(PYFUNC_INPUTS)}")
-        a, c, r = (model_input[k].to_numpy(dtype=float) for k in PYFUNC_INPUTS)
+            raise ValueError(f"model input lacks column(s) {missing}; expected columns {list(inputs)}")
+        a, c, r = (model_input[k].to_numpy(dtype=float) for k in inputs)
         outside = (params or {}).get("outside", OUTSIDE_DEFAULT)
         cl, cd = self.rom.predict(a, c, r, outside=str(outside))
         return pd.DataFrame(
@@ -60,12 +63,12 @@ def should_register(policy: str) -> bool:
     return policy == "always" or (policy == "auto" and not in_multirun())
 
 
-def _pyfunc_signature() -> Any:
+def _pyfunc_signature(inputs: tuple[str, ...]) -> Any:
     from mlflow.models import ModelSignature
     from mlflow.types import ColSpec, ParamSchema, ParamSpec, Schema
 
     return ModelSignature(
-        inputs=Schema([ColSpec("double", c) for c in PYFUNC_INPUTS]),
+        inputs=Schema([ColSpec("double", c) for c in inputs]),
         outputs=Schema([ColSpec("double", "cl"), ColSpec("double", "cd")]),
         params=ParamSchema([ParamSpec("outside", "string", OUTSIDE_DEFAULT)]),
     )
@@ -114,14 +117,14 @@ def _log_pyfunc_into(run: MlflowRun, rom_dir: Path, requirements: list[str]) -> 
         # and outside the envelope the model refuses by default (a warning in every training run of the paper
         # models, whose envelope ends at Re 8e5)
         envelope = saved_envelope(rom_dir)
-        example = pd.DataFrame(
-            {k: [min(max(float(SPEED_CASE[k]), lo), hi)] for k, (lo, hi) in envelope.items()}  # type: ignore[arg-type]
-        )
+        inputs = input_names(envelope)
+        case: dict[str, float] = FLAP_SPEED_CASE if inputs != SPEED_INPUTS else SPEED_CASE  # type: ignore[assignment]
+        example = pd.DataFrame({k: [min(max(float(case[k]), envelope[k][0]), envelope[k][1])] for k in inputs})
         return mlflow.pyfunc.log_model(
             name="pirom",
             python_model=str(Path(__file__).with_name("pyfunc_model.py")),  # model from code: no pickle
             artifacts={"pirom": str(rom_dir)},
-            signature=_pyfunc_signature(),
+            signature=_pyfunc_signature(inputs),
             input_example=example,
             pip_requirements=requirements,
         )

@@ -155,3 +155,14 @@ def test_the_separated_band_weighs_less_only_where_asked():
 def test_separated_weight_outside_zero_to_one_is_a_config_error(weight):
     with pytest.raises(ValueError, match=rf"model.separated_weight must be in \(0, 1\], got {weight}"):
         ModelConfig(separated_weight=weight)
+
+
+def test_a_model_is_scored_only_on_its_own_kind_of_table(flapped, rom):
+    """Positionally a camber would be read as a flap angle: evaluation refuses the mix-up, naming both."""
+    from aerorom.rom.evaluation import predictions
+
+    train, _, flap_rom = flapped
+    with pytest.raises(ValueError, match=r"queries are \['alpha_deg', 'camber', 're'\], the model's inputs"):
+        predictions(flap_rom, synthetic_polars())
+    with pytest.raises(ValueError, match=r"queries are \['alpha_deg', 'flap_deg', 're'\], the model's inputs"):
+        predictions(rom, train)

@@ -30,9 +30,21 @@ class EvaluateConfig:
             require(getattr(self, key) >= 1, f"evaluate.{key} must be >= 1, got {getattr(self, key)}")
 
 
+def table_queries(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> list[np.ndarray]:
+    """The model's query columns of ``df``; a ValueError if the table's shape is not the model's (a flapped
+    section's model on a NACA table, or the reverse: positionally, a camber would be read as a flap angle)."""
+    columns = query_columns(df)
+    if columns != rom.inputs:
+        raise ValueError(
+            f"the table's queries are {list(columns)}, the model's inputs {list(rom.inputs)}: score a model on its "
+            f"own kind of dataset (a flapped section's model on dataset=section)"
+        )
+    return [df[k].to_numpy(float) for k in columns]
+
+
 def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with ``cl_pred``, ``cd_pred``, signed errors and the envelope flag."""
-    a, c, r = (df[k].to_numpy(float) for k in query_columns(df))
+    a, c, r = table_queries(rom, df)
     cl, cd = rom.predict(a, c, r, outside="extrapolate")  # a test split may extrapolate on purpose: flagged below
     out = df.copy()
     out["cl_pred"], out["cd_pred"] = cl, cd
@@ -44,7 +56,7 @@ def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
 def physics_predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with the physics baseline's ``cl_pred``, ``cd_pred`` and errors alone (the members' mean, if each
     has its own): what the residual network adds is the difference to :func:`predictions`."""
-    columns = [df[k].to_numpy(float) for k in query_columns(df)]
+    columns = table_queries(rom, df)
     cl, cd = np.mean([baseline.predict(*columns) for baseline in rom.baselines], axis=0)
     out = df.copy()
     out["cl_pred"], out["cd_pred"] = cl, cd

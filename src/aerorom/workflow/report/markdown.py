@@ -71,7 +71,8 @@ def section_lines(name: str, metrics: dict[str, float], metrics_dir: Path, table
         f"{fmt(counts.get('points_all', math.nan))} points, train/val/test {split}. Test = whole polars of held-out "
         "flap angles (-2.5, 12.5 deg) and Reynolds numbers (3.04e5, 9.87e5). Below alpha -2 deg the lower surface "
         "separates and XFOIL's solution jumps from one flap angle to the next: that band is reported apart and "
-        "weighs less in the fit (`model.separated_weight`). NeuralFoil is given the same flapped geometry (AeroSandbox's add_control_surface).",
+        "weighs less in the fit (`model.separated_weight`). NeuralFoil is given the same flapped geometry "
+        "(AeroSandbox's add_control_surface).",
         "",
         markdown_table(table),
         "",

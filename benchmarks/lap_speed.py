@@ -95,7 +95,7 @@ def main() -> None:
                 d = ctl.decide(Observation(float(si), float(vi), float(vi), alpha, camber), 0.04)
                 steps.append(time.perf_counter() - t0)
                 cpu_steps.append(time.thread_time() - c0)
-                alpha, camber = d.alpha_deg, d.camber
+                alpha, camber = d.alpha_deg, d.shape
         ms, cpu_ms = np.array(steps) * 1e3, np.array(cpu_steps) * 1e3
         print(
             f"controller step ({kind}, ROM, {ctl.cfg.grid_alpha}x{ctl.cfg.grid_camber} grid): "

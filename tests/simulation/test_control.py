@@ -31,10 +31,10 @@ def _decide(kind, car, s, speed=30.0, position=(15.0, 0.02), dt=10.0, aero=None,
 def test_objective_wants_downforce_in_corners_and_low_drag_on_straights(car):
     corner = _decide("objective", car, 250.0)  # R 35 m
     straight = _decide("objective", car, 450.0)
-    assert (corner.alpha_deg, corner.camber) == (15.0, 0.04)
+    assert (corner.alpha_deg, corner.shape) == (15.0, 0.04)
     aero = rom_aero()
     re = float(car.reynolds(30.0))
-    cd_choice = car.wing_coefficients(*aero.coefficients(straight.alpha_deg, straight.camber, re))[1]
+    cd_choice = car.wing_coefficients(*aero.coefficients(straight.alpha_deg, straight.shape, re))[1]
     cd_fixed = car.wing_coefficients(*aero.coefficients(15.0, 0.02, re))[1]
     assert straight.alpha_deg < 5.0 and cd_choice < 0.5 * cd_fixed
     assert corner.queries == 9 * 5 and corner.out_of_envelope == 0
@@ -45,14 +45,14 @@ def test_predictive_moves_before_the_corner_objective_does_not(car):
     before = 185.0  # 15 m before the tight corner, on the slight curve
     pred = _decide("predictive", car, before, speed=25.0, preview_s=0.8)
     obj = _decide("objective", car, before, speed=25.0)
-    assert pred.alpha_deg == 15.0 and pred.camber == 0.04
-    assert obj.camber < 0.04 or obj.alpha_deg < 15.0
+    assert pred.alpha_deg == 15.0 and pred.shape == 0.04
+    assert obj.shape < 0.04 or obj.alpha_deg < 15.0
 
 
 def test_rate_limits_bound_each_step(car):
     d = _decide("objective", car, 450.0, position=(15.0, 0.04), dt=0.02, alpha_rate_deg_s=50.0, camber_rate_per_s=0.1)
     assert d.alpha_deg >= 15.0 - 50.0 * 0.02 - 1e-9
-    assert d.camber >= 0.04 - 0.1 * 0.02 - 1e-12
+    assert d.shape >= 0.04 - 0.1 * 0.02 - 1e-12
 
 
 def test_out_of_envelope_reynolds_is_counted(car):
@@ -129,8 +129,8 @@ def test_curvature_inverts_the_plant_for_its_target_cl(car):
         for s in np.linspace(0.0, T.sprint().length, 41):
             d = ctl.decide(Observation(float(s), speed, speed, 5.0, 0.02), 10.0)  # the whole box is reachable
             target = ctl.target_cl(abs(float(T.sprint().curvature(s))))
-            cl = float(table.coefficients(d.alpha_deg, d.camber, re)[0])
-            grid = table.coefficients(np.linspace(-5, 15, 201), d.camber, re)[0]
+            cl = float(table.coefficients(d.alpha_deg, d.shape, re)[0])
+            grid = table.coefficients(np.linspace(-5, 15, 201), d.shape, re)[0]
             if grid.min() <= target <= grid.max():
                 assert cl == pytest.approx(target, abs=2e-3)
                 checked += 1
@@ -143,7 +143,7 @@ def test_curvature_inverts_the_plant_for_its_target_cl(car):
 def test_curvature_inversion_respects_the_rate_limited_box(car):
     ctl = _curvature(car, plant())
     d = ctl.decide(Observation(250.0, 30.0, 30.0, -5.0, 0.0), 0.04)  # tight corner, wing flat: only 2.4 deg reachable
-    assert d.alpha_deg == pytest.approx(-5.0 + 60.0 * 0.04) and d.camber == pytest.approx(0.12 * 0.04)
+    assert d.alpha_deg == pytest.approx(-5.0 + 60.0 * 0.04) and d.shape == pytest.approx(0.12 * 0.04)
 
 
 @pytest.mark.slow

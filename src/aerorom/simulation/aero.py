@@ -1,9 +1,11 @@
 """2D section aerodynamics behind one interface, so the controller can decide with any model and the plant always
 uses the XFOIL "truth".
 
-Every model has ``coefficients(alpha_deg, camber, re) -> (cl, cd)`` (vectorised; queries outside the model's
+Every model has ``coefficients(alpha_deg, shape, re) -> (cl, cd)`` (vectorised; queries outside the model's
 ``envelope`` are clipped into it), ``in_envelope(...)`` (the caller counts what it had to clip) and ``envelope``
-(dict of (min, max) for alpha_deg, camber, re).
+(dict of (min, max) for alpha_deg, the shape and re). The shape is the section's second input: the camber of a NACA
+family [chord fraction] or the flap deflection of one flapped section [deg] (``flap_deg``); the envelope's keys say
+which (:func:`shape_input`), and the plant and the decider of a lap must agree (:func:`check_same_shape`).
 """
 
 from __future__ import annotations
@@ -20,13 +22,31 @@ import pandas as pd
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from aerorom.config import require
-from aerorom.data.tables import read_table, usable_rows
+from aerorom.data.tables import COEFFICIENT_COLUMNS, query_columns, read_table, usable_rows
 from aerorom.rom import query
 from aerorom.rom.baseline import PhysicsBaseline
 from aerorom.rom.ensemble import MANIFEST_FILE, is_ensemble, load_model
 from aerorom.rom.pirom import META_FILE
 
-TABLE_COLUMNS = ("camber", "re", "alpha_deg", "cl", "cd")
+#: The columns every XFOIL table needs besides its shape column (``tables.query_columns``: camber or flap_deg).
+TABLE_COLUMNS = ("re", "alpha_deg", *COEFFICIENT_COLUMNS)
+
+
+def shape_input(model) -> str:
+    """The shape input of a section model (anything with an ``envelope``): ``camber`` or ``flap_deg``."""
+    return query.input_names(model.envelope)[1]
+
+
+def check_same_shape(plant, decider) -> str:
+    """The wing's shape input, which the plant and the decider must share (a ValueError in one line otherwise: a
+    camber model cannot decide for a flapped wing, nor the reverse)."""
+    plant_shape, decider_shape = shape_input(plant), shape_input(decider)
+    if plant_shape != decider_shape:
+        raise ValueError(
+            f"the plant ({plant.name}) sets the wing by {plant_shape} but the decider ({decider.name}) by "
+            f"{decider_shape}: aero.table_csv and the decider must be the same section (wing=s1223 sets both)"
+        )
+    return plant_shape
 
 
 @dataclass
@@ -36,9 +56,16 @@ class AeroConfig:
     kind: str = "rom"
     table_csv: str = "data/processed/wing/all.csv"  # XFOIL dataset: the plant's truth (and the physics fit)
     model_dir: str | None = None  # aero=rom: folder written by aerorom-train; default models_dir/model.name
+    # a flapped section's flap hinge [x/c] (its dataset's coordinate_section.hinge_x): aero=physics needs it for the
+    # baseline's thin-airfoil flap theory; a NACA table leaves it null
+    hinge_x: float | None = None
 
     def __post_init__(self):
         require(self.kind in AERO_BUILDERS, f"aero.kind must be one of {'|'.join(AERO_BUILDERS)}, got {self.kind!r}")
+        require(
+            self.hinge_x is None or 0.0 < self.hinge_x < 1.0,
+            f"aero.hinge_x must lie inside the chord, in (0, 1), got {self.hinge_x}",
+        )
 
 
 class AeroModel:
@@ -47,25 +74,30 @@ class AeroModel:
     name = "aero"
     envelope: dict[str, tuple[float, float]]
 
-    def clip(self, alpha_deg, camber, re) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _checked(self, alpha_deg, shape, re) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        names = query.input_names(self.envelope)  # a non-finite value is named by this model's own input
+        return query.check_query(alpha_deg, shape, re, plausible=False, names=names)
+
+    def clip(self, alpha_deg, shape, re) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The queries moved into the envelope (non-finite ones are refused)."""
-        return query.clip(self.envelope, *query.check_query(alpha_deg, camber, re, plausible=False))
+        return query.clip(self.envelope, *self._checked(alpha_deg, shape, re))
 
-    def in_envelope(self, alpha_deg, camber, re) -> np.ndarray:
-        return query.inside(self.envelope, *query.check_query(alpha_deg, camber, re, plausible=False))
+    def in_envelope(self, alpha_deg, shape, re) -> np.ndarray:
+        return query.inside(self.envelope, *self._checked(alpha_deg, shape, re))
 
-    def coefficients(self, alpha_deg, camber, re):
-        """Section (cl, cd); out-of-envelope queries are answered at the nearest envelope point."""
-        return self._predict(*self.clip(alpha_deg, camber, re))
+    def coefficients(self, alpha_deg, shape, re):
+        """Section (cl, cd) at alpha [deg], the shape (camber, or flap [deg]) and Re; out-of-envelope queries are
+        answered at the nearest envelope point."""
+        return self._predict(*self.clip(alpha_deg, shape, re))
 
-    def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
-        """(cl, cd) of shape (len(alphas), len(cambers)) at one Reynolds number: the controller's feasible set."""
-        a, c = np.meshgrid(alphas, cambers, indexing="ij")
+    def coefficients_grid(self, alphas: np.ndarray, shapes: np.ndarray, re: float):
+        """(cl, cd) of shape (len(alphas), len(shapes)) at one Reynolds number: the controller's feasible set."""
+        a, c = np.meshgrid(alphas, shapes, indexing="ij")
         return self.coefficients(a, c, np.full(a.shape, re))
 
-    def point(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
+    def point(self, alpha_deg: float, shape: float, re: float) -> tuple[float, float]:
         """One query on floats (clipped into the envelope); the ODE right-hand side's path."""
-        cl, cd = self.coefficients(alpha_deg, camber, re)
+        cl, cd = self.coefficients(alpha_deg, shape, re)
         return float(cl), float(cd)
 
     def _predict(self, a, c, r):  # pragma: no cover - interface
@@ -121,14 +153,15 @@ def _fill_line(alpha_nodes: np.ndarray, alpha: np.ndarray, values: np.ndarray, w
     return out
 
 
-def _fill_from_neighbours(grid, i, j, log_re, alpha_nodes, line: pd.DataFrame, camber: float) -> np.ndarray:
-    """A (camber, Re) line with too few converged angles (XFOIL failed on most of it): its neighbours in log Re at
-    the same camber, interpolated (nearest one at the table's ends), corrected by the line's own points (the
-    difference to the neighbours, interpolated linearly in alpha and held beyond them), which it keeps exactly."""
+def _fill_from_neighbours(grid, i, j, log_re, alpha_nodes, line: pd.DataFrame, where: str) -> np.ndarray:
+    """A (shape, Re) line with too few converged angles (XFOIL failed on most of it): its neighbours in log Re at
+    the same shape, interpolated (nearest one at the table's ends), corrected by the line's own points (the
+    difference to the neighbours, interpolated linearly in alpha and held beyond them), which it keeps exactly.
+    ``where`` names the shape (``camber=0.02``) in the error."""
     full = [jj for jj in range(grid.shape[2]) if jj != j and np.isfinite(grid[0, i, jj]).all()]
     below, above = [jj for jj in full if jj < j], [jj for jj in full if jj > j]
     if not below and not above:
-        raise ValueError(f"XFOIL table: camber={camber:g} has no Reynolds number with enough converged angles")
+        raise ValueError(f"XFOIL table: {where} has no Reynolds number with enough converged angles")
     if below and above:
         lo, hi = below[-1], above[0]
         w = (log_re[j] - log_re[lo]) / (log_re[hi] - log_re[lo])
@@ -150,10 +183,12 @@ def _fill_from_neighbours(grid, i, j, log_re, alpha_nodes, line: pd.DataFrame, c
 
 
 class XfoilTableAero(AeroModel):
-    """Smooth interpolation of the XFOIL dataset over (alpha, camber, log Re): the plant's truth.
+    """Smooth interpolation of the XFOIL dataset over (alpha, shape, log Re): the plant's truth.
 
-    Natural cubic splines in each of the three directions (tensor product), so forces vary smoothly with the wing
-    setting and the speed. Missing XFOIL points (non-converged or flagged outliers) are filled along alpha first.
+    The shape is the table's (``tables.query_columns``): the camber of a NACA family, or the flap deflection [deg]
+    of a flapped section. Natural cubic splines in each of the three directions (tensor product), so forces vary
+    smoothly with the wing setting and the speed, through every XFOIL point at the nodes. Missing XFOIL points
+    (non-converged or flagged outliers) are filled along alpha first.
     """
 
     name = "xfoil_table"
@@ -162,54 +197,58 @@ class XfoilTableAero(AeroModel):
         self.alpha_nodes_ = None
 
     def fit(self, frame: pd.DataFrame) -> XfoilTableAero:
-        missing = [c for c in TABLE_COLUMNS if c not in frame.columns]
+        """Fit the splines to a processed table's rows (outliers flagged in ``outlier`` are left out and filled);
+        the shape input is the table's (``flap_deg`` if it has that column, else ``camber``)."""
+        _, shape, _ = query_columns(frame)
+        columns = [shape, *TABLE_COLUMNS]
+        missing = [c for c in columns if c not in frame.columns]
         if missing:
-            raise ValueError(f"XFOIL table is missing columns {missing}; expected {list(TABLE_COLUMNS)}")
+            raise ValueError(f"XFOIL table is missing columns {missing}; expected {columns}")
         df = usable_rows(frame)
         if "ncrit" in df.columns and df["ncrit"].nunique() > 1:
             raise ValueError(
                 f"XFOIL table mixes Ncrit values {sorted(df['ncrit'].unique())}; give one transition setting"
             )
-        df = df[np.isfinite(df[list(TABLE_COLUMNS)]).all(axis=1)]
-        cambers = np.sort(df["camber"].unique())
+        df = df[np.isfinite(df[columns]).all(axis=1)]
+        shapes = np.sort(df[shape].unique())
         res = np.sort(df["re"].unique())
         alphas = np.sort(df["alpha_deg"].round(6).unique())
-        if len(cambers) < 2 or len(res) < 2 or len(alphas) < 4:
+        if len(shapes) < 2 or len(res) < 2 or len(alphas) < 4:
             raise ValueError(
-                f"XFOIL table needs >= 2 cambers, >= 2 Re and >= 4 angles; "
-                f"got {len(cambers)}, {len(res)}, {len(alphas)}"
+                f"XFOIL table needs >= 2 values of {shape}, >= 2 Re and >= 4 angles; "
+                f"got {len(shapes)}, {len(res)}, {len(alphas)}"
             )
-        grid = np.full((2, len(cambers), len(res), len(alphas)), np.nan)
-        sparse = []  # (camber, Re) lines with too few converged angles: filled from their Re neighbours below
-        for i, c in enumerate(cambers):
+        grid = np.full((2, len(shapes), len(res), len(alphas)), np.nan)
+        sparse = []  # (shape, Re) lines with too few converged angles: filled from their Re neighbours below
+        for i, c in enumerate(shapes):
             for j, r in enumerate(res):
-                line = df[(df["camber"] == c) & (df["re"] == r)]
-                where = f"camber={c:g}, Re={r:.3g}"
+                line = df[(df[shape] == c) & (df["re"] == r)]
+                where = f"{shape}={c:g}, Re={r:.3g}"
                 if _is_sparse(len(line), len(alphas)) and len(res) > 2:
                     sparse.append((i, j, line))
                     continue
                 for k, col in enumerate(("cl", "cd")):
                     grid[k, i, j] = _fill_line(alphas, line["alpha_deg"].to_numpy(), line[col].to_numpy(), where)
         for i, j, line in sparse:
-            grid[:, i, j] = _fill_from_neighbours(grid, i, j, np.log(res), alphas, line, cambers[i])
+            grid[:, i, j] = _fill_from_neighbours(grid, i, j, np.log(res), alphas, line, f"{shape}={shapes[i]:g}")
         self.n_lines_from_neighbours_ = len(sparse)
-        self.cambers_, self.res_, self.alpha_nodes_ = cambers, res, alphas
+        self.shapes_, self.res_, self.alpha_nodes_ = shapes, res, alphas
         self._flat_grid = grid.reshape(-1, len(alphas))
         self._flat_grid_t = np.ascontiguousarray(self._flat_grid.T)
         self._grid_re_last = np.ascontiguousarray(grid.transpose(0, 1, 3, 2))
-        self.n_filled_ = int(
-            len(cambers) * len(res) * len(alphas) - len(df.drop_duplicates(["camber", "re", "alpha_deg"]))
-        )
-        self._wc, self._wr, self._wa = (_CardinalWeights(nodes) for nodes in (cambers, np.log(res), alphas))
+        self.n_filled_ = int(len(shapes) * len(res) * len(alphas) - len(df.drop_duplicates([shape, "re", "alpha_deg"])))
+        self._wc, self._wr, self._wa = (_CardinalWeights(nodes) for nodes in (shapes, np.log(res), alphas))
         self.envelope = {
             "alpha_deg": (float(alphas[0]), float(alphas[-1])),
-            "camber": (float(cambers[0]), float(cambers[-1])),
+            shape: (float(shapes[0]), float(shapes[-1])),
             "re": (float(res[0]), float(res[-1])),
         }
+        self._shape = shape
         return self
 
     @classmethod
     def from_csv(cls, path: str | Path) -> XfoilTableAero:
+        """The table of a processed CSV (``all.csv`` of a dataset, outliers flagged), NACA or flapped."""
         return cls().fit(read_table(path, drop_outliers=False, required=TABLE_COLUMNS))
 
     def _predict(self, a, c, r):
@@ -218,31 +257,31 @@ class XfoilTableAero(AeroModel):
         shape = a.shape
         wa, wc, wr = self._wa(a.ravel()), self._wc(c.ravel()), self._wr(np.log(r.ravel()))
         # (n, 41) @ (41, 2*nc*nr): contiguous on both sides (a transposed operand is ~40x slower in OpenBLAS here)
-        along_alpha = (wa @ self._flat_grid_t).reshape(-1, 2, len(self.cambers_), len(self.res_))
-        # Re, then camber, per query: two contractions without the (n, 2, cambers, Re) temporaries of a broadcast
+        along_alpha = (wa @ self._flat_grid_t).reshape(-1, 2, len(self.shapes_), len(self.res_))
+        # Re, then the shape, per query: two contractions without the (n, 2, cambers, Re) temporaries of a broadcast
         # product (7x faster; the same sums in another order, equal within a few ulps)
         out = np.einsum("nkc,nc->nk", np.einsum("nkcr,nr->nkc", along_alpha, wr), wc)
         return out[:, 0].reshape(shape), np.maximum(out[:, 1], 1e-5).reshape(shape)
 
-    def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
+    def coefficients_grid(self, alphas: np.ndarray, shapes: np.ndarray, re: float):
         """Tensor-product grid in one contraction (the weights of each axis are computed once)."""
         e = self.envelope
         wa = self._wa(np.clip(np.asarray(alphas, dtype=float), *e["alpha_deg"]))
-        wc = self._wc(np.clip(np.asarray(cambers, dtype=float), *e["camber"]))
+        wc = self._wc(np.clip(np.asarray(shapes, dtype=float), *e[self._shape]))
         wr = self._wr.at(math.log(min(max(float(re), e["re"][0]), e["re"][1])))
         per_re = self._grid_re_last @ wr  # (k, c, a)
         out = np.einsum("kca,ia,jc->kij", per_re, wa, wc)
         return out[0], np.maximum(out[1], 1e-5)
 
-    def point(self, alpha_deg: float, camber: float, re: float) -> tuple[float, float]:
-        if not (math.isfinite(alpha_deg) and math.isfinite(camber) and math.isfinite(re)):
-            raise ValueError(f"aero query: non-finite input alpha_deg={alpha_deg}, camber={camber}, re={re}")
+    def point(self, alpha_deg: float, shape: float, re: float) -> tuple[float, float]:
+        if not (math.isfinite(alpha_deg) and math.isfinite(shape) and math.isfinite(re)):
+            raise ValueError(f"aero query: non-finite input alpha_deg={alpha_deg}, {self._shape}={shape}, re={re}")
         e = self.envelope
         a = min(max(alpha_deg, e["alpha_deg"][0]), e["alpha_deg"][1])
-        c = min(max(camber, e["camber"][0]), e["camber"][1])
+        c = min(max(shape, e[self._shape][0]), e[self._shape][1])
         r = min(max(re, e["re"][0]), e["re"][1])
         wa, wc, wr = self._wa.at(a), self._wc.at(c), self._wr.at(math.log(r))
-        cl, cd = (self._flat_grid @ wa).reshape(2, len(self.cambers_), len(self.res_)) @ wr @ wc
+        cl, cd = (self._flat_grid @ wa).reshape(2, len(self.shapes_), len(self.res_)) @ wr @ wc
         return float(cl), max(float(cd), 1e-5)
 
 
@@ -256,9 +295,18 @@ class PhysicsAero(AeroModel):
         self.envelope = dict(envelope)
 
     @classmethod
-    def fit(cls, frame: pd.DataFrame) -> PhysicsAero:
+    def fit(cls, frame: pd.DataFrame, hinge_x: float | None = None) -> PhysicsAero:
+        """The baseline fitted to a processed table's rows; a flapped section's table (a ``flap_deg`` column)
+        needs its flap's ``hinge_x`` [x/c] (thin-airfoil flap theory), a NACA family's none."""
         df = usable_rows(frame)
-        base = PhysicsBaseline().fit(df["alpha_deg"], df["camber"], df["re"], df["cl"], df["cd"])
+        _, shape, _ = query_columns(df)
+        if (shape == "flap_deg") != (hinge_x is not None):
+            raise ValueError(
+                "aero=physics on a flapped section's table needs aero.hinge_x (its flap hinge, x/c)"
+                if hinge_x is None
+                else "aero.hinge_x is only for a flapped section's table (one with a flap_deg column)"
+            )
+        base = PhysicsBaseline(hinge_x=hinge_x).fit(df["alpha_deg"], df[shape], df["re"], df["cl"], df["cd"])
         return cls(base, query.envelope_of(df))
 
     def _predict(self, a, c, r):
@@ -287,8 +335,8 @@ class RomAero(AeroModel):
             )
         return cls(load_model(model_dir))
 
-    def in_envelope(self, alpha_deg, camber, re) -> np.ndarray:
-        return np.asarray(self.rom.in_envelope(alpha_deg, camber, re), dtype=bool)
+    def in_envelope(self, alpha_deg, shape, re) -> np.ndarray:
+        return np.asarray(self.rom.in_envelope(alpha_deg, shape, re), dtype=bool)
 
     def _predict(self, a, c, r):
         cl, cd = self.rom.predict_inside(a, c, r)  # checked and clipped by coefficients(): not checked again
@@ -297,8 +345,8 @@ class RomAero(AeroModel):
 
 def build_plant_aero(cfg: AeroConfig) -> XfoilTableAero:
     """The truth model the car's forces come from, whatever the controller uses: the XFOIL table ``cfg.table_csv``
-    (alpha [deg], camber [chord fraction], Re) fitted once per process and file version (a Hydra multirun's laps
-    share it; nothing mutates a fitted table)."""
+    (alpha [deg], the shape: camber [chord fraction] or flap [deg], Re) fitted once per process and file version (a
+    Hydra multirun's laps share it; nothing mutates a fitted table)."""
     path = Path(cfg.table_csv)
     try:
         stat = path.resolve().stat()
@@ -325,7 +373,7 @@ AERO_BUILDERS: dict[str, Callable[..., AeroModel]] = {
     "rom": _rom_decider,
     "xfoil_table": lambda cfg, models_dir, model_name, plant: plant if plant is not None else build_plant_aero(cfg),
     "physics": lambda cfg, models_dir, model_name, plant: PhysicsAero.fit(
-        read_table(cfg.table_csv, drop_outliers=False, required=TABLE_COLUMNS)
+        read_table(cfg.table_csv, drop_outliers=False, required=TABLE_COLUMNS), cfg.hinge_x
     ),
 }
 

@@ -1,9 +1,11 @@
-"""Rear-wing controllers: each control step picks the wing's angle of attack and camber for the next period.
+"""Rear-wing controllers: each control step picks the wing's angle of attack and shape for the next period.
 
-All controllers share the actuator: position limits (which must lie inside the aero model's envelope) and rate
-limits, so from the current position only a small box of settings is reachable within one period. The active
-controllers query their aero model (ideally the PI-ROM) vectorised over a grid of that box, at the Reynolds number
-the wing currently sees.
+The wing has two actuators: its angle of attack alpha (the whole wing) and its shape, the section model's second input:
+the camber of a NACA-family wing or the flap deflection of a flapped one (:class:`Actuator`, chosen by the aero
+model's envelope). All controllers share them: position limits (which must lie inside the aero model's envelope) and
+rate limits, each its own, so from the current position only a small box of settings is reachable within one
+period. The active controllers query their aero model (ideally the PI-ROM) vectorised over a grid of that box, at
+the Reynolds number the wing currently sees.
 """
 
 from __future__ import annotations
@@ -14,14 +16,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerorom.config import require
-from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.aero import AeroModel, shape_input
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
+
+#: Per shape input of the section model, the ControllerConfig keys of the wing's shape actuator: fixed setting,
+#: position limits (low, high), rate [per s], DRS 'open' setting, objective grid (see :func:`actuator`).
+ACTUATOR_KEYS = {
+    "camber": ("camber", "camber_min", "camber_max", "camber_rate_per_s", "drs_camber", "grid_camber"),
+    "flap_deg": ("flap_deg", "flap_min_deg", "flap_max_deg", "flap_rate_deg_s", "drs_flap_deg", "grid_flap"),
+}
 
 
 @dataclass
 class ControllerConfig:
-    """Schema of the `controller` config group."""
+    """Schema of the `controller` config group.
+
+    The alpha keys set the angle of attack [deg]; the shape actuator is set by the camber keys (a NACA-family wing,
+    camber as a chord fraction) or by the flap keys (a flapped section, deflection [deg], + trailing edge down),
+    whichever the aero model's input is (:func:`actuator`); the other set is validated but unused.
+    """
 
     kind: str = "objective"
     # fixed setting (also the DRS 'closed' position and the start position)
@@ -39,6 +53,13 @@ class ControllerConfig:
     drs_camber: float = 0.0
     drs_kappa_open: float = 0.003
     drs_lookahead_m: float = 20.0
+    # a flapped wing's flap (the plain flap of the S1223: -10..25 deg in its data): fixed setting, position limits,
+    # rate (a small flap moves faster than the whole wing) and DRS 'open' setting, the low-drag stop
+    flap_deg: float = 10.0
+    flap_min_deg: float = -10.0
+    flap_max_deg: float = 25.0
+    flap_rate_deg_s: float = 100.0
+    drs_flap_deg: float = -10.0
     # curvature / objective: |kappa| at which a section counts fully as a corner
     kappa_ref: float = 0.01
     # curvature: target section lift coefficient scheduled linearly in |kappa| from cl_target_low (straights) to
@@ -53,21 +74,24 @@ class ControllerConfig:
     preview_s: float = 0.8  # predictive: look this far ahead in time (at the current speed)
     grid_alpha: int = 9  # feasible-set resolution of the vectorised query
     grid_camber: int = 5
+    grid_flap: int = 5
 
     def __post_init__(self):
         kinds = [*CONTROLLERS, *SOLVERS]
         require(self.kind in kinds, f"controller.kind must be one of {'|'.join(kinds)}, got {self.kind!r}")
-        for low, high in (("alpha_min_deg", "alpha_max_deg"), ("camber_min", "camber_max")):
+        # alpha's keys, then each shape actuator's (both sets, whichever the wing uses): position, limits, rate, drs
+        for position, low, high, rate, drs, *_ in (
+            ("alpha_deg", "alpha_min_deg", "alpha_max_deg", "alpha_rate_deg_s", "drs_alpha_deg"),
+            *ACTUATOR_KEYS.values(),
+        ):
             lo, hi = getattr(self, low), getattr(self, high)
             require(lo < hi, f"controller.{low}={lo} must be < {high}={hi}")
-        for keys, lo, hi in (
-            (("alpha_deg", "drs_alpha_deg"), self.alpha_min_deg, self.alpha_max_deg),
-            (("camber", "drs_camber"), self.camber_min, self.camber_max),
-        ):
-            for key in keys:
+            for key in (position, drs):
                 v = getattr(self, key)
                 require(lo <= v <= hi, f"controller.{key}={v} is outside the actuator limits [{lo}, {hi}]")
-        for key in ("alpha_rate_deg_s", "camber_rate_per_s", "kappa_ref", "drs_kappa_open"):
+            v = getattr(self, rate)
+            require(math.isfinite(v) and v > 0, f"controller.{rate} must be a finite number > 0, got {v}")
+        for key in ("kappa_ref", "drs_kappa_open"):
             v = getattr(self, key)
             require(math.isfinite(v) and v > 0, f"controller.{key} must be a finite number > 0, got {v}")
         for key in ("w_downforce", "w_drag", "preview_s", "drs_lookahead_m"):
@@ -84,6 +108,37 @@ class ControllerConfig:
             self.grid_alpha >= 2 and self.grid_camber >= 2,
             f"controller.grid_alpha/grid_camber must be >= 2, got {self.grid_alpha}, {self.grid_camber}",
         )
+        require(self.grid_flap >= 2, f"controller.grid_flap must be >= 2, got {self.grid_flap}")
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """The wing's shape actuator as a controller drives it: one source for every controller and solver.
+
+    ``name`` is the section model's shape input (``camber`` [chord fraction] or ``flap_deg`` [deg]); ``position``
+    the fixed setting, ``low``/``high`` the position limits, ``rate`` the largest speed [per s], ``drs`` the DRS
+    'open' setting, ``grid`` the objective controller's points across its reachable range; ``keys`` the
+    ControllerConfig keys of those six fields (:data:`ACTUATOR_KEYS`), which the errors name.
+    """
+
+    name: str
+    position: float
+    low: float
+    high: float
+    rate: float
+    drs: float
+    grid: int
+    keys: tuple[str, ...]
+
+
+def actuator(cfg: ControllerConfig, shape: str) -> Actuator:
+    """The shape actuator of ``cfg`` for a section model whose shape input is ``shape`` (``camber`` or
+    ``flap_deg``, :func:`~aerorom.simulation.aero.shape_input`): the camber keys or the flap keys."""
+    keys = ACTUATOR_KEYS.get(shape)
+    if keys is None:
+        raise ValueError(f"no wing actuator for a section model's shape input {shape!r} ({' | '.join(ACTUATOR_KEYS)})")
+    position, low, high, rate, drs, grid = (getattr(cfg, key) for key in keys)
+    return Actuator(shape, position, low, high, rate, drs, grid, keys)
 
 
 @dataclass(frozen=True)
@@ -93,14 +148,14 @@ class Observation:
     s: float  # distance along the track, m
     speed: float  # ground speed, m/s
     airspeed: float  # m/s (wind included): sets the wing's Reynolds number
-    alpha_deg: float  # current actuator position
-    camber: float
+    alpha_deg: float  # current actuator positions: angle of attack [deg] and shape (camber, or flap [deg])
+    shape: float
 
 
 @dataclass(frozen=True)
 class Decision:
-    alpha_deg: float
-    camber: float
+    alpha_deg: float  # commanded angle of attack [deg]
+    shape: float  # commanded shape: camber [chord fraction] or flap deflection [deg], as the aero model's input
     queries: int  # aero-model points evaluated for this decision
     out_of_envelope: int  # of those, how many lay outside the model's envelope (clipped into it)
 
@@ -115,6 +170,7 @@ class WingController:
         self.aero = aero
         self.vehicle = vehicle
         self.track = track
+        self.actuator = actuator(cfg, shape_input(aero))
         check_limits_in_envelope(cfg, aero)
 
     def with_track(self, track: Track) -> WingController:
@@ -123,24 +179,27 @@ class WingController:
 
     @property
     def start_position(self) -> tuple[float, float]:
-        return self.cfg.alpha_deg, self.cfg.camber
+        """The fixed setting: (alpha [deg], shape)."""
+        return self.cfg.alpha_deg, self.actuator.position
 
-    def reachable_box(self, alpha: float, camber: float, dt: float) -> tuple[float, float, float, float]:
-        c = self.cfg
-        da, dc = c.alpha_rate_deg_s * dt, c.camber_rate_per_s * dt
+    def reachable_box(self, alpha: float, shape: float, dt: float) -> tuple[float, float, float, float]:
+        """(alpha lo, alpha hi, shape lo, shape hi): the settings reachable from (alpha [deg], shape) within dt [s],
+        each actuator at its own rate and within its own position limits."""
+        c, act = self.cfg, self.actuator
+        da, dc = c.alpha_rate_deg_s * dt, act.rate * dt
         return (
             max(c.alpha_min_deg, alpha - da),
             min(c.alpha_max_deg, alpha + da),
-            max(c.camber_min, camber - dc),
-            min(c.camber_max, camber + dc),
+            max(act.low, shape - dc),
+            min(act.high, shape + dc),
         )
 
     def decide(self, obs: Observation, dt: float) -> Decision:
-        a_lo, a_hi, c_lo, c_hi = self.reachable_box(obs.alpha_deg, obs.camber, dt)
+        a_lo, a_hi, c_lo, c_hi = self.reachable_box(obs.alpha_deg, obs.shape, dt)
         return self._decide(obs, a_lo, a_hi, c_lo, c_hi)
 
-    def _toward(self, target_alpha, target_camber, a_lo, a_hi, c_lo, c_hi) -> Decision:
-        return Decision(min(max(target_alpha, a_lo), a_hi), min(max(target_camber, c_lo), c_hi), 0, 0)
+    def _toward(self, target_alpha, target_shape, a_lo, a_hi, c_lo, c_hi) -> Decision:
+        return Decision(min(max(target_alpha, a_lo), a_hi), min(max(target_shape, c_lo), c_hi), 0, 0)
 
     def _kappa(self, s: float, distance: float = 0.0) -> float:
         if self.track is None:
@@ -161,27 +220,28 @@ class FixedWing(WingController):
     is_static = True
 
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
-        return self._toward(self.cfg.alpha_deg, self.cfg.camber, a_lo, a_hi, c_lo, c_hi)
+        return self._toward(*self.start_position, a_lo, a_hi, c_lo, c_hi)
 
 
 class DrsWing(WingController):
-    """Two positions, as a drag-reduction system: open on straights, closed (fixed setting) where a corner is near."""
+    """Two positions, as a drag-reduction system: open on straights, closed (fixed setting) where a corner is near.
+    A flapped wing's DRS opens the flap to its low-drag stop (drs_flap_deg)."""
 
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
         c = self.cfg
         straight = self._kappa(obs.s, c.drs_lookahead_m) < c.drs_kappa_open
-        target = (c.drs_alpha_deg, c.drs_camber) if straight else (c.alpha_deg, c.camber)
+        target = (c.drs_alpha_deg, self.actuator.drs) if straight else self.start_position
         return self._toward(*target, a_lo, a_hi, c_lo, c_hi)
 
 
 class CurvatureWing(WingController):
     """Lift scheduled from the local curvature (the source study's iteration 1, on a lift target).
 
-    Camber follows |kappa| linearly (camber_min on straights, camber_max from kappa_ref on); the target section CL
-    follows it from cl_target_low to cl_target_high, and the angle of attack is the aero model's inverse at the
-    commanded camber and the current Reynolds number: the lowest angle in the reachable range whose CL meets the
-    target (the attached-flow branch), else the reachable angle closest to it. So the wing setting depends on the
-    model: a ROM that is wrong about CL puts the wing at the wrong angle.
+    The shape (camber, or a flap) follows |kappa| linearly (its low limit on straights, its high limit from
+    kappa_ref on); the target section CL follows it from cl_target_low to cl_target_high, and the angle of attack is
+    the aero model's inverse at the commanded shape and the current Reynolds number: the lowest angle in the
+    reachable range whose CL meets the target (the attached-flow branch), else the reachable angle closest to it. So
+    the wing setting depends on the model: a ROM that is wrong about CL puts the wing at the wrong angle.
     """
 
     def __init__(self, cfg, aero, vehicle, track=None):
@@ -193,10 +253,11 @@ class CurvatureWing(WingController):
         c = self.cfg
         return c.cl_target_low + self.corner_weight(kappa_abs) * (c.cl_target_high - c.cl_target_low)
 
-    def invert(self, target: float, camber: float, re: float, a_lo: float, a_hi: float) -> tuple[float, int]:
-        """(angle of attack, queries): the model's CL(alpha) = target at this camber and Re within [a_lo, a_hi]."""
+    def invert(self, target: float, shape: float, re: float, a_lo: float, a_hi: float) -> tuple[float, int]:
+        """(angle of attack [deg], queries): the model's CL(alpha) = target at this shape and Re within [a_lo, a_hi]
+        [deg]."""
         alphas = a_lo + (a_hi - a_lo) * self._unit
-        cl = self.aero.coefficients_grid(alphas, np.array([camber]), re)[0][:, 0]
+        cl = self.aero.coefficients_grid(alphas, np.array([shape]), re)[0][:, 0]
         err = cl - target
         cross = np.flatnonzero(err[:-1] * err[1:] <= 0.0)
         if cross.size == 0:
@@ -206,7 +267,7 @@ class CurvatureWing(WingController):
         if e0 == e1:
             return x0, alphas.size
         x = x0 - e0 * (x1 - x0) / (e1 - e0)
-        e = self.aero.point(x, camber, re)[0] - target  # one regula-falsi step on the bracket
+        e = self.aero.point(x, shape, re)[0] - target  # one regula-falsi step on the bracket
         if e * e0 < 0:
             x1, e1 = x, e
         else:
@@ -214,18 +275,19 @@ class CurvatureWing(WingController):
         return (x0 - e0 * (x1 - x0) / (e1 - e0) if e1 != e0 else x), alphas.size + 1
 
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
-        c = self.cfg
+        act = self.actuator
         kappa = self._kappa(obs.s)
         w = self.corner_weight(kappa)
-        camber = min(max(c.camber_min + w * (c.camber_max - c.camber_min), c_lo), c_hi)
+        shape = min(max(act.low + w * (act.high - act.low), c_lo), c_hi)
         re = float(self.vehicle.reynolds(obs.airspeed))
-        alpha, n = self.invert(self.target_cl(kappa), camber, re, a_lo, a_hi)
+        alpha, n = self.invert(self.target_cl(kappa), shape, re, a_lo, a_hi)
         lo, hi = self.aero.envelope["re"]
-        return Decision(min(max(alpha, a_lo), a_hi), camber, n, 0 if lo <= re <= hi else n)
+        return Decision(min(max(alpha, a_lo), a_hi), shape, n, 0 if lo <= re <= hi else n)
 
 
 class ObjectiveWing(WingController):
-    """Maximise J = w_df * corner * CL - w_drag * (1 - corner) * CD over the reachable box (the study's iteration 3).
+    """Maximise J = w_df * corner * CL - w_drag * (1 - corner) * CD over the reachable box of (alpha, shape) (the
+    study's iteration 3).
 
     CL and CD are the 3D wing coefficients (lifting-line corrected) from the controller's aero model at the wing's
     current Reynolds number; the box is gridded and queried in one vectorised call.
@@ -234,7 +296,7 @@ class ObjectiveWing(WingController):
     def __init__(self, cfg, aero, vehicle, track=None):
         super().__init__(cfg, aero, vehicle, track)
         self._unit_alpha = np.linspace(0.0, 1.0, cfg.grid_alpha)
-        self._unit_camber = np.linspace(0.0, 1.0, cfg.grid_camber)
+        self._unit_shape = np.linspace(0.0, 1.0, self.actuator.grid)
 
     def corner_ahead(self, obs: Observation) -> float:
         return self.corner_weight(self._kappa(obs.s))
@@ -242,18 +304,18 @@ class ObjectiveWing(WingController):
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
         c = self.cfg
         alphas = a_lo + (a_hi - a_lo) * self._unit_alpha
-        cambers = c_lo + (c_hi - c_lo) * self._unit_camber
+        shapes = c_lo + (c_hi - c_lo) * self._unit_shape
         re = float(self.vehicle.reynolds(obs.airspeed))
         # the box is inside the actuator limits, which are inside the envelope: only Re can leave it
         lo, hi = self.aero.envelope["re"]
-        n = alphas.size * cambers.size
+        n = alphas.size * shapes.size
         outside = 0 if lo <= re <= hi else n
-        cl2, cd2 = self.aero.coefficients_grid(alphas, cambers, re)
+        cl2, cd2 = self.aero.coefficients_grid(alphas, shapes, re)
         cl3, cd3 = self.vehicle.wing_coefficients(cl2, cd2)
         w = self.corner_ahead(obs)
         score = c.w_downforce * w * cl3 - c.w_drag * (1.0 - w) * cd3
-        i, j = divmod(int(np.argmax(score)), cambers.size)
-        return Decision(float(alphas[i]), float(cambers[j]), n, outside)
+        i, j = divmod(int(np.argmax(score)), shapes.size)
+        return Decision(float(alphas[i]), float(shapes[j]), n, outside)
 
 
 class PredictiveWing(ObjectiveWing):
@@ -275,13 +337,11 @@ CONTROLLERS: dict[str, type[WingController]] = {
 
 
 def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
-    """A controller may not be asked to leave its aero model's envelope: its actuator limits must lie inside it."""
-    for key, dim in (
-        ("alpha_min_deg", "alpha_deg"),
-        ("alpha_max_deg", "alpha_deg"),
-        ("camber_min", "camber"),
-        ("camber_max", "camber"),
-    ):
+    """A controller may not be asked to leave its aero model's envelope: its actuator limits (alpha's and those of
+    the aero model's shape input) must lie inside it; a ValueError names the key."""
+    shape = shape_input(aero)
+    _, low, high, *_ = actuator(cfg, shape).keys
+    for key, dim in (("alpha_min_deg", "alpha_deg"), ("alpha_max_deg", "alpha_deg"), (low, shape), (high, shape)):
         value, (lo, hi) = getattr(cfg, key), aero.envelope[dim]
         if not (lo - 1e-9 <= value <= hi + 1e-9):
             raise ValueError(
@@ -311,7 +371,8 @@ def build_controller(
     Parameters
     ----------
     cfg : ControllerConfig
-        Validated ``controller`` group (angles in deg, camber as a chord fraction, rates per s, curvatures in 1/m).
+        Validated ``controller`` group (angles in deg, camber as a chord fraction, a flap in deg, rates per s,
+        curvatures in 1/m); the aero model's shape input picks the camber or the flap keys (:func:`actuator`).
     aero : AeroModel
         The section model the controller decides with (the PI-ROM, the XFOIL table or the physics model); its
         envelope must contain the actuator's position limits (ValueError naming the key otherwise).

@@ -11,7 +11,7 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from aerorom.io import atomic_path, write_csv, write_json
-from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero
+from aerorom.simulation.aero import AeroConfig, AeroModel, build_aero, build_plant_aero, check_same_shape
 from aerorom.simulation.control import ControllerConfig, OracleSpec, WingController, build_controller
 from aerorom.simulation.lap import LapResult, SimConfig, mean_metrics, simulate_lap
 from aerorom.simulation.plots import plot_lap
@@ -62,11 +62,13 @@ class Outcome:
 def build_setup(
     groups: dict, tracks_dir: str | Path, models_dir: str | Path | None = None, model_name: str | None = None
 ) -> Setup:
-    """Everything a lap needs, from the validated config groups (see SCHEMAS)."""
+    """Everything a lap needs, from the validated config groups (see SCHEMAS); a ValueError in one line if the plant
+    and the decider are not the same kind of section (camber against flap)."""
     aero_cfg: AeroConfig = groups["aero"]
     plant = build_plant_aero(aero_cfg)
     vehicle = build_vehicle(groups["vehicle"], plant)
     aero = build_aero(aero_cfg, models_dir, model_name, plant=plant)
+    check_same_shape(plant, aero)  # before any lap (and before the app opens its MLflow run)
     track = build_track(groups["track"], tracks_dir)
     controller = build_controller(groups["controller"], aero, vehicle, track)
     return Setup(

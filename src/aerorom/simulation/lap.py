@@ -16,7 +16,7 @@ import pandas as pd
 from threadpoolctl import threadpool_limits
 
 from aerorom.config import require
-from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.aero import AeroModel, check_same_shape, shape_input
 from aerorom.simulation.control import OracleSpec, WingController
 from aerorom.simulation.ode import TRACE_FIELDS, simulate_ode
 from aerorom.simulation.oracle import solve_oracle
@@ -75,6 +75,7 @@ class LapResult:
     method: str
     track: str
     controller: str
+    shape: str  # the trace's column of the wing's shape setting: camber, or flap_deg (a flapped wing)
 
 
 def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
@@ -109,7 +110,7 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
         "heading_error_rad": np.zeros_like(s),
         "v": v,
         "alpha_deg": lap.alpha_deg,
-        "camber": lap.camber,
+        "shape": lap.shape,
         "airspeed": air,
         "re": vehicle.reynolds(air) if lap.re_wing is None else lap.re_wing,  # the Re the wing's coefficients had
         "cl_wing": lap.cl_wing,
@@ -193,7 +194,8 @@ def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) ->
     error over distance, so a decider equal to the plant predicts the plant's energy exactly) and the believed
     downforce and drag [N] along the trace."""
     air = trace["airspeed"].to_numpy()
-    cl2, cd2 = decider.coefficients(trace["alpha_deg"].to_numpy(), trace["camber"].to_numpy(), trace["re"].to_numpy())
+    shape = trace[shape_input(decider)].to_numpy()  # the wing's shape setting: camber, or flap_deg
+    cl2, cd2 = decider.coefficients(trace["alpha_deg"].to_numpy(), shape, trace["re"].to_numpy())
     cl3, cd3 = vehicle.wing_coefficients(cl2, cd2)
     qa = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area
     df_b, dr_b = qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
@@ -235,7 +237,8 @@ def simulate_lap(
         What sets the wing (from :func:`~aerorom.simulation.control.build_controller`): a feedback controller,
         deciding every ``sim.control_period_s`` [s], or the oracle (solved by its own passes; ``sim.method=qss`` only).
     plant_aero : AeroModel
-        The wing section's real aerodynamics (the XFOIL table): what the car actually gets.
+        The wing section's real aerodynamics (the XFOIL table): what the car actually gets. Its shape input (camber,
+        or flap_deg) must be the controller's aero model's; it names the trace's shape column.
     sim : SimConfig, optional
         Every numerical setting (solver, control period [s], node spacing [m], tolerances); defaults: SimConfig().
     seed, trial : int
@@ -254,11 +257,13 @@ def simulate_lap(
     Raises
     ------
     ValueError
-        The oracle with ``sim.method=ode``, or an open track without a positive start speed.
+        The oracle with ``sim.method=ode``, an open track without a positive start speed, or a plant and a
+        controller's aero model with different shape inputs (camber against flap_deg).
     CarStopped
         The car cannot keep moving (not enough power for the drag and rolling resistance).
     """
     sim = sim or SimConfig()
+    shape = check_same_shape(plant_aero, controller.aero)
     if isinstance(controller, OracleSpec) and sim.method != "qss":
         raise ValueError(
             f"controller={controller.cfg.kind} exists only in the quasi-steady solver (it picks the best wing "
@@ -269,7 +274,7 @@ def simulate_lap(
     with threadpool_limits(limits=1, user_api="blas"):
         if isinstance(controller, OracleSpec):
             plan = solve_oracle(track, vehicle, controller.cfg, plant_aero, wind, sim.ds_m, sim.start_speed_mps)
-            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track)
+            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track, shape)
         if controller.track is not track:
             controller = controller.with_track(track)
         qss = sim.method == "qss"
@@ -279,23 +284,26 @@ def simulate_lap(
             track, vehicle, controller, plant_aero, wind, ds_m, sim.control_period_s, sim.start_speed_mps, iterations
         )
         if qss:
-            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track)
+            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track, shape)
         start = None if track.closed else sim.start_speed_mps
         lap = simulate_ode(
             track, vehicle, controller, plant_aero, wind, plan, sim.control_period_s, sim.rtol, start, progress
         )
-        return _result(lap.trace, lap.log, vehicle, controller, sim, track)
+        return _result(lap.trace, lap.log, vehicle, controller, sim, track, shape)
 
 
-def _result(trace: dict, log: ControlLog, vehicle: Vehicle, controller, sim: SimConfig, track: Track) -> LapResult:
-    """The LapResult of a solved lap: its trace as a frame (s first), the metrics, the controller's belief."""
+def _result(
+    trace: dict, log: ControlLog, vehicle: Vehicle, controller, sim: SimConfig, track: Track, shape: str
+) -> LapResult:
+    """The LapResult of a solved lap: its trace as a frame (s first, the shape setting named ``shape``: camber or
+    flap_deg), the metrics, the controller's belief."""
     frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
-    frame = frame[["s"] + [c for c in frame.columns if c != "s"]]
+    frame = frame[["s"] + [c for c in frame.columns if c != "s"]].rename(columns={"shape": shape})
     metrics = lap_metrics(frame, log, vehicle)
     belief, df_b, dr_b = belief_metrics(frame, vehicle, controller.aero)
     metrics.update(belief)
     frame["wing_downforce_believed_n"], frame["wing_drag_believed_n"] = df_b, dr_b
-    return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind)
+    return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind, shape)
 
 
 def mean_metrics(results: list[LapResult]) -> dict:

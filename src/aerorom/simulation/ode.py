@@ -1,9 +1,9 @@
 """Lap as an ODE in time (SciPy solve_ivp), with the wing controller in the loop at a fixed control period.
 
-States: distance s along the track, lateral offset n, heading error xi, speed v, the wing actuator's alpha and
-camber, and the energy integrals (propulsive, braking, drag, wing drag, rolling), so the energy balance is exact up
-to the integrator's tolerance. The controller decides every period (sample and hold); between decisions the
-actuator moves at the constant rate that reaches the command, so it is integrated exactly.
+States: distance s along the track, lateral offset n, heading error xi, speed v, the wing actuators' alpha and
+shape (camber, or flap), and the energy integrals (propulsive, braking, drag, wing drag, rolling), so the energy
+balance is exact up to the integrator's tolerance. The controller decides every period (sample and hold); between
+decisions each actuator moves at the constant rate that reaches the command, so it is integrated exactly.
 
 The driver: a lateral path-follower (feed-forward curvature + offset/heading feedback) whose lateral force is
 capped by the friction ellipse (lateral first), and a longitudinal speed follower on the forward/backward
@@ -35,9 +35,11 @@ LOOKAHEAD_S = 0.03  # in braking zones the driver follows the plan this far ahea
 BRAKING_MARGIN = 0.5  # m/s^2 beyond coasting (drag + rolling) that marks the plan as braking
 MAX_LAP_FACTOR = 3.0  # give up if a lap takes this many times the planned lap time
 
-S, N, XI, V, ALPHA, CAMBER, E_PROP, E_BRAKE, E_DRAG, E_WING, E_ROLL = range(11)
+S, N, XI, V, ALPHA, SHAPE, E_PROP, E_BRAKE, E_DRAG, E_WING, E_ROLL = range(11)
+#: The trace's columns; ``shape`` is the wing's shape setting, named by its actuator in a lap's result (camber, or
+#: flap_deg: see lap.simulate_lap)
 TRACE_FIELDS = tuple(
-    "t s n_m heading_error_rad v alpha_deg camber airspeed re cl_wing cd_wing downforce_n drag_n wing_drag_n rolling_n "
+    "t s n_m heading_error_rad v alpha_deg shape airspeed re cl_wing cd_wing downforce_n drag_n wing_drag_n rolling_n "
     "fx_n fy_n ax ay kappa grip_usage e_prop_j e_brake_j e_drag_j e_wing_drag_j e_roll_j".split()
 )
 
@@ -53,7 +55,7 @@ class _Dynamics:
 
     def __init__(self, track: Track, vehicle: Vehicle, plant: AeroModel, wind: Wind, plan: QssLap):
         self.track, self.vehicle, self.plant, self.wind, self.plan = track, vehicle, plant, wind, plan
-        self.rates = (0.0, 0.0)  # d alpha / dt [deg/s], d camber / dt [1/s]
+        self.rates = (0.0, 0.0)  # d alpha / dt [deg/s], d shape / dt [1/s, or deg/s for a flap]
         self._ds = float(plan.s[1] - plan.s[0])  # QSS nodes are uniform
         self._plan_v = plan.v.tolist()
         self._plan_slope = (np.diff(plan.v) / self._ds).tolist()
@@ -68,13 +70,13 @@ class _Dynamics:
 
     def evaluate(self, t: float, y):
         veh = self.vehicle
-        s, n, xi, v, alpha, camber = y[S], y[N], y[XI], y[V], y[ALPHA], y[CAMBER]
+        s, n, xi, v, alpha, shape = y[S], y[N], y[XI], y[V], y[ALPHA], y[SHAPE]
         v = max(v, 0.1)
         kappa = self.track.curvature_at(s)
         head = 0.0 if self.wind.is_calm else self.wind.headwind(s, t)
         air = v + head
         re = float(veh.reynolds(air))
-        cl, cd = veh.wing_point(*self.plant.point(alpha, camber, re))
+        cl, cd = veh.wing_point(*self.plant.point(alpha, shape, re))
         # lateral: follow the path, capped by the axle that slides first (lateral first)
         denom = 1.0 - n * kappa
         s_dot = v * math.cos(xi) / denom
@@ -107,7 +109,7 @@ class _Dynamics:
         derivatives = (s_dot, v * math.sin(xi), fy / (veh.mass * v) - kappa * s_dot, a_x, *self.rates)
         powers = (max(fx, 0.0) * v, max(-fx, 0.0) * v, f.drag * v, f.wing_drag * v, f.rolling * v)  # E_PROP..E_ROLL
         forces = (f.downforce, f.drag, f.wing_drag, f.rolling, fx, fy, a_x, fy / veh.mass, kappa, grip)
-        return derivatives + powers, (t, s, n, xi, v, alpha, camber, air, re, cl, cd) + forces  # TRACE_FIELDS[:21]
+        return derivatives + powers, (t, s, n, xi, v, alpha, shape, air, re, cl, cd) + forces  # TRACE_FIELDS[:21]
 
     def __call__(self, t, y):
         return self.evaluate(t, y)[0]
@@ -130,7 +132,7 @@ def simulate_ode(
     v0 = float(plan.v[0]) if start_speed is None else float(start_speed)
     if not v0 > 0:
         raise ValueError(f"start speed must be > 0, got {v0}")
-    position = (float(plan.alpha_deg[0]), float(plan.camber[0])) if track.closed else controller.start_position
+    position = (float(plan.alpha_deg[0]), float(plan.shape[0])) if track.closed else controller.start_position
     y = np.array([0.0, 0.0, 0.0, v0, position[0], position[1], 0, 0, 0, 0, 0], dtype=float)
     log = ControlLog()
     rows = []
@@ -145,10 +147,10 @@ def simulate_ode(
     while t < t_max:
         _, extras = dyn.evaluate(t, y)
         rows.append(extras + tuple(y[E_PROP:]))
-        obs = Observation(float(y[S]), float(y[V]), float(extras[7]), float(y[ALPHA]), float(y[CAMBER]))
+        obs = Observation(float(y[S]), float(y[V]), float(extras[7]), float(y[ALPHA]), float(y[SHAPE]))
         decision, seconds = timed_decision(controller, obs, period_s)
         log.record(t, float(y[S]), decision, seconds)
-        dyn.rates = ((decision.alpha_deg - y[ALPHA]) / period_s, (decision.camber - y[CAMBER]) / period_s)
+        dyn.rates = ((decision.alpha_deg - y[ALPHA]) / period_s, (decision.shape - y[SHAPE]) / period_s)
         sol = solve_ivp(
             dyn,
             (t, t + period_s),
@@ -165,7 +167,7 @@ def simulate_ode(
             t, y = float(sol.t_events[0][0]), sol.y_events[0][0]
             break
         t, y = float(sol.t[-1]), sol.y[:, -1].copy()
-        y[ALPHA], y[CAMBER] = decision.alpha_deg, decision.camber  # the constant rate lands exactly on the command
+        y[ALPHA], y[SHAPE] = decision.alpha_deg, decision.shape  # the constant rate lands exactly on the command
         if y[V] < 0.2:
             raise CarStopped(f"the car stopped at s={y[S]:.1f} m, t={t:.1f} s")
         if progress is not None:

@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
-from aerorom.simulation.aero import AeroModel
-from aerorom.simulation.control import ControllerConfig
+from aerorom.simulation.aero import AeroModel, shape_input
+from aerorom.simulation.control import Actuator, ControllerConfig, actuator
 from aerorom.simulation.qss import (
     RE_TOLERANCE,
     NodeLimits,
@@ -34,16 +34,17 @@ from aerorom.simulation.vehicle import Vehicle
 from aerorom.simulation.wind import Wind
 
 ORACLE_ITERATIONS = 4  # speed <-> Reynolds number (the candidates' coefficients depend on the speed)
-ORACLE_GRID = (5, 3)  # alpha x camber settings over the actuator's position limits
+ORACLE_GRID = (5, 3)  # alpha x shape (camber, or flap) settings over the actuators' position limits
 
 
-def candidate_settings(cfg: ControllerConfig) -> list[tuple[float, float]]:
-    """ORACLE_GRID over the actuator's position limits (every 5 deg and every 0.02 camber for the default limits)
-    plus the fixed and DRS settings. Measured: a 9 x 5 grid changes the lap by < 5 ms and costs twice the time."""
+def candidate_settings(cfg: ControllerConfig, act: Actuator) -> list[tuple[float, float]]:
+    """(alpha [deg], shape) settings: ORACLE_GRID over the actuators' position limits (alpha cfg's, the shape act's:
+    every 5 deg and every 0.02 camber for the default NACA limits) plus the fixed and DRS settings. Measured on the
+    NACA wing: a 9 x 5 grid changes the lap by < 5 ms and costs twice the time."""
     alphas = np.linspace(cfg.alpha_min_deg, cfg.alpha_max_deg, ORACLE_GRID[0])
-    cambers = np.linspace(cfg.camber_min, cfg.camber_max, ORACLE_GRID[1])
-    grid = {(float(a), float(c)) for a in alphas for c in cambers}
-    grid |= {(cfg.alpha_deg, cfg.camber), (cfg.drs_alpha_deg, cfg.drs_camber)}
+    shapes = np.linspace(act.low, act.high, ORACLE_GRID[1])
+    grid = {(float(a), float(c)) for a in alphas for c in shapes}
+    grid |= {(cfg.alpha_deg, act.position), (cfg.drs_alpha_deg, act.drs)}
     return sorted(grid)
 
 
@@ -89,16 +90,18 @@ def solve_oracle(
     start_speed: float = 20.0,
 ) -> QssLap:
     """The oracle's QSS lap (see the module docstring) on nodes every ds_m [m], from start_speed [m/s] on an open
-    track: alpha_deg / camber say which of cfg's candidate settings it used at each node; an empty log."""
-    s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, cfg.camber), ds_m, start_speed)
-    settings = candidate_settings(cfg)
+    track: alpha_deg / shape say which of cfg's candidate settings it used at each node (the shape actuator is the
+    plant's: camber or flap); an empty log."""
+    act = actuator(cfg, shape_input(plant))
+    s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, act.position), ds_m, start_speed)
+    settings = candidate_settings(cfg, act)
     n = len(s)
     alpha_k = np.array([a for a, _ in settings])[:, None] * np.ones((1, n))
-    camber_k = np.array([c for _, c in settings])[:, None] * np.ones((1, n))
+    shape_k = np.array([c for _, c in settings])[:, None] * np.ones((1, n))
     for _ in range(ORACLE_ITERATIONS):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
         air = (v + head)[None, :] * np.ones((len(settings), 1))
-        cl, cd = wing_coefficients_at(vehicle, plant, alpha_k.ravel(), camber_k.ravel(), air.ravel())
+        cl, cd = wing_coefficients_at(vehicle, plant, alpha_k.ravel(), shape_k.ravel(), air.ravel())
         cl, cd = cl.reshape(len(settings), n), cd.reshape(len(settings), n)
         vlims = np.array(
             [vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl[k], head) for k in range(len(cl))]
@@ -121,8 +124,8 @@ def solve_oracle(
     cl_n, cd_n = cl[pick, idx], cd[pick, idx]
     check_limits(vehicle, s, v, kappa, cl_n, cd_n, head, vlim)
     alpha = np.array([settings[k][0] for k in pick])
-    camber = np.array([settings[k][1] for k in pick])
-    return QssLap(s, v, t, alpha, camber, head, cl_n, cd_n, vlim, kappa, track.closed, ControlLog())
+    shape = np.array([settings[k][1] for k in pick])
+    return QssLap(s, v, t, alpha, shape, head, cl_n, cd_n, vlim, kappa, track.closed, ControlLog())
 
 
 class _Candidates:

@@ -15,6 +15,8 @@ from aerorom.io import save_figure
 # the lap figures have fixed margins instead of save_figure's bbox_inches="tight", which draws every figure twice
 # (a lap stage draws three per lap; see docs/performance.md)
 LAP_MARGINS = dict(left=0.07, right=0.98, bottom=0.11, top=0.92)
+# the wing's shape setting per trace column (LapResult.shape): panel label and scale to its unit
+SHAPE_PANELS = {"camber": ("camber [% chord]", 100.0), "flap_deg": ("flap [deg]", 1.0)}
 
 
 def _label(result) -> str:
@@ -22,7 +24,8 @@ def _label(result) -> str:
 
 
 def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
-    """speed.png (active vs fixed), wing.png (alpha, camber), forces.png (downforce, drag) over distance."""
+    """speed.png (active vs fixed), wing.png (alpha, and camber or flap), forces.png (downforce, drag) over
+    distance."""
     out_dir = Path(out_dir)
     runs = [r for r in (baseline, active) if r is not None]
     paths = []
@@ -46,7 +49,7 @@ def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
             f"Wing settings over distance: {active.track}",
             [
                 ("alpha [deg]", [("alpha_deg", 1.0, "-", "")]),
-                ("camber [% chord]", [("camber", 100.0, "-", "")]),
+                (SHAPE_PANELS[active.shape][0], [(active.shape, SHAPE_PANELS[active.shape][1], "-", "")]),
             ],
         )
     )

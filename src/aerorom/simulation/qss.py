@@ -36,9 +36,10 @@ LIMIT_TOLERANCE = 0.02  # relative slack of the limits check (the passes' Heun s
 LIMIT_SLACK_MPS2 = 0.05  # absolute slack of the limits check
 
 
-def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, camber, airspeed):
-    """Plant 3D wing coefficients at the Reynolds number of each airspeed (clipped into the table)."""
-    cl2, cd2 = plant.coefficients(alpha, camber, vehicle.reynolds(np.maximum(airspeed, 1.0)))
+def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, shape, airspeed):
+    """Plant 3D wing coefficients at alpha [deg], the shape setting (camber, or flap [deg]) and the Reynolds number
+    of each airspeed [m/s] (clipped into the table)."""
+    cl2, cd2 = plant.coefficients(alpha, shape, vehicle.reynolds(np.maximum(airspeed, 1.0)))
     return vehicle.wing_coefficients(cl2, cd2)
 
 
@@ -231,31 +232,31 @@ def schedule_along(controller: WingController, s, t, v, head, period: float, sta
     controller first drives the last `preroll_s` of the lap (unlogged), so the wing enters the lap where it would
     be on a flying lap."""
     log = ControlLog()
-    alpha, camber = start_position
+    alpha, shape = start_position
     for tk in np.arange(max(t[-1] - preroll_s, 0.0), t[-1], period) if preroll_s > 0 else ():
         air = np.interp(tk, t, v) + np.interp(tk, t, head)
-        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)), float(air), alpha, camber)
+        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)), float(air), alpha, shape)
         decision = controller.decide(obs, period)
-        alpha, camber = decision.alpha_deg, decision.camber
+        alpha, shape = decision.alpha_deg, decision.shape
     times = np.arange(0.0, t[-1] + period, period)
-    pos_a, pos_c = [alpha], [camber]
+    pos_a, pos_c = [alpha], [shape]
     s_k = np.interp(times, t, s)
     v_k = np.interp(times, t, v)
     h_k = np.interp(times, t, head)
     for k in range(len(times) - 1):
-        obs = Observation(float(s_k[k]), float(v_k[k]), float(v_k[k] + h_k[k]), alpha, camber)
+        obs = Observation(float(s_k[k]), float(v_k[k]), float(v_k[k] + h_k[k]), alpha, shape)
         decision, seconds = timed_decision(controller, obs, period)
         log.record(float(times[k]), float(s_k[k]), decision, seconds)
-        alpha, camber = decision.alpha_deg, decision.camber
+        alpha, shape = decision.alpha_deg, decision.shape
         pos_a.append(alpha)
-        pos_c.append(camber)
+        pos_c.append(shape)
     return np.interp(t, times, pos_a), np.interp(t, times, pos_c), log
 
 
 def first_guess(track: Track, vehicle: Vehicle, plant: AeroModel, setting, ds_m: float, start_speed: float):
     """The solver's nodes and its first speed profile, shared by solve_qss and the oracle: (s [m], every ds_m [m]
     along the track; kappa [1/m] there; v [m/s], the cornering limit with the wing at `setting` = (alpha [deg],
-    camber) at 50 m/s, capped at 90 m/s; t [s] along that profile). Raises ValueError for an open track without a
+    shape) at 50 m/s, capped at 90 m/s; t [s] along that profile). Raises ValueError for an open track without a
     positive start speed [m/s]."""
     if not track.closed and not start_speed > 0:
         raise ValueError(f"start speed must be > 0 on an open track, got {start_speed}")
@@ -285,28 +286,28 @@ def solve_qss(
     """
     s, kappa, v, t = first_guess(track, vehicle, plant, controller.start_position, ds_m, start_speed)
     alpha = np.full_like(s, controller.start_position[0])
-    camber = np.full_like(s, controller.start_position[1])
+    shape = np.full_like(s, controller.start_position[1])
 
-    def solve(alpha, camber, v, t, heun=True):
+    def solve(alpha, shape, v, t, heun=True):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
-        cl, cd = wing_coefficients_at(vehicle, plant, alpha, camber, v + head)
+        cl, cd = wing_coefficients_at(vehicle, plant, alpha, shape, v + head)
         v_new, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed, heun)
         re = vehicle.reynolds(np.maximum(v + head, 1.0))  # logged: the Re the coefficients were taken at
         return v_new, lap_times(s, v_new), head, cl, cd, vlim, re
 
-    v, t, *_ = solve(alpha, camber, v, t, heun=False)
+    v, t, *_ = solve(alpha, shape, v, t, heun=False)
     for _ in range(RE_ITERATIONS):
         v_old = v
-        v, t, head, cl, cd, vlim, re = solve(alpha, camber, v, t)
+        v, t, head, cl, cd, vlim, re = solve(alpha, shape, v, t)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break
     log = ControlLog()
     position = controller.start_position
     preroll = PREROLL_S if track.closed else 0.0
     for _ in range(0 if controller.is_static else schedule_iterations):
-        alpha, camber, log = schedule_along(controller, s, t, v, head, period_s, position, preroll)
+        alpha, shape, log = schedule_along(controller, s, t, v, head, period_s, position, preroll)
         if track.closed:  # flying lap: the wing starts where it ended
-            position, preroll = (float(alpha[-1]), float(camber[-1])), 0.0
-        v, t, head, cl, cd, vlim, re = solve(alpha, camber, v, t)
+            position, preroll = (float(alpha[-1]), float(shape[-1])), 0.0
+        v, t, head, cl, cd, vlim, re = solve(alpha, shape, v, t)
     check_limits(vehicle, s, v, kappa, cl, cd, head, vlim)
-    return QssLap(s, v, t, alpha, camber, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(re, float))
+    return QssLap(s, v, t, alpha, shape, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(re, float))

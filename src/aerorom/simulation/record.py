@@ -22,12 +22,13 @@ class LimitViolation(RuntimeError):
 
 @dataclass
 class ControlLog:
-    """Every controller decision of a lap: when, where, what, how long it took, how many queries left the envelope."""
+    """Every controller decision of a lap: when, where, what (alpha [deg] and the shape setting), how long it took,
+    how many queries left the envelope."""
 
     t: list = field(default_factory=list)
     s: list = field(default_factory=list)
     alpha_deg: list = field(default_factory=list)
-    camber: list = field(default_factory=list)
+    shape: list = field(default_factory=list)
     step_s: list = field(default_factory=list)
     queries: int = 0
     out_of_envelope: int = 0
@@ -37,7 +38,7 @@ class ControlLog:
         self.t.append(t)
         self.s.append(s)
         self.alpha_deg.append(decision.alpha_deg)
-        self.camber.append(decision.camber)
+        self.shape.append(decision.shape)
         self.step_s.append(seconds)
         self.queries += decision.queries
         self.out_of_envelope += decision.out_of_envelope
@@ -53,14 +54,15 @@ def timed_decision(controller: WingController, obs: Observation, dt: float) -> t
 @dataclass
 class QssLap:
     """A quasi-steady lap (the QSS solver's or the oracle's; the ODE's speed plan): the speed profile and the wing
-    schedule it was computed with, on the solver's nodes. s [m], v [m/s], t [s], alpha_deg [deg], camber [chord],
-    headwind [m/s], cl_wing / cd_wing the wing's 3D coefficients, v_limit [m/s] the cornering limit, kappa [1/m]."""
+    schedule it was computed with, on the solver's nodes. s [m], v [m/s], t [s], alpha_deg [deg], shape (the wing's
+    shape setting: camber [chord] or flap [deg]), headwind [m/s], cl_wing / cd_wing the wing's 3D coefficients,
+    v_limit [m/s] the cornering limit, kappa [1/m]."""
 
     s: np.ndarray
     v: np.ndarray
     t: np.ndarray
     alpha_deg: np.ndarray
-    camber: np.ndarray
+    shape: np.ndarray
     headwind: np.ndarray
     cl_wing: np.ndarray
     cd_wing: np.ndarray

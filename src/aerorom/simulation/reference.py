@@ -22,8 +22,8 @@ import pandas as pd
 
 from aerorom.io import save_figure, write_json
 from aerorom.simulation import track as T
-from aerorom.simulation.aero import AeroModel
-from aerorom.simulation.control import ControllerConfig, build_controller
+from aerorom.simulation.aero import AeroModel, shape_input
+from aerorom.simulation.control import ControllerConfig, actuator, build_controller
 from aerorom.simulation.lap import SimConfig, simulate_lap
 from aerorom.simulation.qss import lap_times, speed_profile, wing_coefficients_at
 from aerorom.simulation.vehicle import Vehicle
@@ -48,8 +48,9 @@ def circle_speed(car: Vehicle, plant: AeroModel, radius: float, ctl: ControllerC
     """Steady cornering speed (m/s) on a circle of ``radius`` (m) with the wing fixed at ``ctl``'s setting, its CL
     taken at the Reynolds number of that speed (fixed-point iteration)."""
     v = v_new = 50.0
+    setting = np.array([ctl.alpha_deg]), np.array([actuator(ctl, shape_input(plant)).position])
     for _ in range(20):
-        cl, _ = wing_coefficients_at(car, plant, np.array([ctl.alpha_deg]), np.array([ctl.camber]), np.array([v]))
+        cl, _ = wing_coefficients_at(car, plant, *setting, np.array([v]))
         v_new = float(car.cornering_speed_limit(1.0 / radius, car.wing_area * float(cl[0])))
         if abs(v_new - v) < 1e-6 * v:
             break
@@ -69,11 +70,11 @@ def qss_lap(
     """Fixed-wing QSS lap time (s) on a ``ds`` (m) grid; with ``drs_open`` (bool per grid node) the whole car's drag
     area is 17 % lower there on the throttle, as TUM models its DRS."""
     s, kappa = track.grid(ds)
-    alpha, camber = np.full_like(s, ctl.alpha_deg), np.full_like(s, ctl.camber)
+    alpha, shape = np.full_like(s, ctl.alpha_deg), np.full_like(s, actuator(ctl, shape_input(plant)).position)
     head = np.zeros_like(s)
     v = np.full_like(s, 50.0)
     for _ in range(iterations):  # speed <-> Reynolds number
-        cl, cd = wing_coefficients_at(car, plant, alpha, camber, v)
+        cl, cd = wing_coefficients_at(car, plant, alpha, shape, v)
         cd_accel = None
         if drs_open is not None:
             total = car.body_cda / car.wing_area + cd  # the whole car's drag area over the wing's area

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from aerorom.simulation.aero import AeroModel
+from aerorom.simulation.aero import AeroModel, shape_input
 
 FIELD_MODES = 12  # cosines in the random error field
 FIELD_WAVENUMBER = 2.0 * math.pi  # rad per envelope width (std of the random wavenumbers): ~1 wave per envelope
@@ -45,9 +45,9 @@ class DegradedAero(AeroModel):
         rng = np.random.default_rng(seed)
         self._k = rng.normal(size=(2, FIELD_MODES, 3)) * FIELD_WAVENUMBER
         self._phase = rng.uniform(0.0, 2.0 * math.pi, size=(2, FIELD_MODES))
-        e = self.envelope
-        self._lo = np.array([e["alpha_deg"][0], e["camber"][0], math.log(e["re"][0])])
-        span = np.array([e["alpha_deg"][1], e["camber"][1], math.log(e["re"][1])]) - self._lo
+        e, shape = self.envelope, shape_input(base)
+        self._lo = np.array([e["alpha_deg"][0], e[shape][0], math.log(e["re"][0])])
+        span = np.array([e["alpha_deg"][1], e[shape][1], math.log(e["re"][1])]) - self._lo
         self._span = np.where(span > 0, span, 1.0)
 
     def error_field(self, which: int, a, c, r) -> np.ndarray:
@@ -70,18 +70,18 @@ class DegradedAero(AeroModel):
         cl, cd = self.base._predict(a, c, r)
         return self._degrade(cl, cd, a, c, r)
 
-    def coefficients_grid(self, alphas: np.ndarray, cambers: np.ndarray, re: float):
-        cl, cd = self.base.coefficients_grid(alphas, cambers, re)
-        a, c = np.meshgrid(alphas, cambers, indexing="ij")
+    def coefficients_grid(self, alphas: np.ndarray, shapes: np.ndarray, re: float):
+        cl, cd = self.base.coefficients_grid(alphas, shapes, re)
+        a, c = np.meshgrid(alphas, shapes, indexing="ij")
         return self._degrade(cl, cd, *self.clip(a, c, np.full(a.shape, float(re))))
 
 
 def model_error(model: AeroModel, truth: AeroModel, box: dict[str, tuple[float, float]], n: int = 9) -> dict:
-    """The model's error against the truth on an n^3 grid of a box (the actuator's range at the circuits' Re):
-    RMS and max |CL error|, RMS relative CD error."""
+    """The model's error against the truth on an n^3 grid of a box (the actuator's range at the circuits' Re; its
+    keys the truth's inputs): RMS and max |CL error|, RMS relative CD error."""
     a, c, r = np.meshgrid(
         np.linspace(*box["alpha_deg"], n),
-        np.linspace(*box["camber"], n),
+        np.linspace(*box[shape_input(truth)], n),
         np.geomspace(*box["re"], n),
         indexing="ij",
     )

@@ -17,6 +17,7 @@ import numpy as np
 
 from aerorom.config import require
 from aerorom.simulation import kernels
+from aerorom.simulation.aero import shape_input
 
 AIR_KINEMATIC_VISCOSITY = 1.5e-5  # m^2/s, air near 20 C
 MIN_SPEED_FOR_POWER = 1.0  # m/s: below this the power limit P/v is capped (traction limits anyway)
@@ -81,7 +82,8 @@ class VehicleConfig:
     front_cla_m2: float | None = None
     reference_speed_mps: float = 55.0
     reference_alpha_deg: float = 15.0
-    reference_camber: float = 0.02
+    reference_camber: float = 0.02  # the wing's reference shape: its camber (a NACA-family plant) ...
+    reference_flap_deg: float = 10.0  # ... or its flap [deg] (a flapped section's plant), whichever the plant has
     # Geometry: centre of gravity behind the front axle (lf) and ahead of the rear axle (lr), its height, tracks.
     cog_to_front_axle_m: float = 1.3
     cog_to_rear_axle_m: float = 1.3
@@ -102,6 +104,9 @@ class VehicleConfig:
     wing: WingConfig = field(default_factory=WingConfig)
 
     def __post_init__(self):
+        for key in ("reference_alpha_deg", "reference_camber", "reference_flap_deg"):
+            value = getattr(self, key)
+            require(math.isfinite(value), f"vehicle.{key} must be a finite number, got {value}")
         positive = (
             "mass_kg air_density gravity drivetrain_efficiency mu_x mu_y tyre_reference_load_n reference_speed_mps "
             "cog_to_front_axle_m cog_to_rear_axle_m track_front_m track_rear_m emotor_efficiency tyre_circumference_m"
@@ -494,8 +499,9 @@ def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
         ``total_cla_m2``, measured with the wing at its reference setting).
     plant_aero : AeroModel, optional
         The wing's plant (the XFOIL table). Needed when the config gives whole-car areas: the wing's share at the
-        reference setting (``reference_alpha_deg`` [deg], ``reference_camber``, ``reference_speed_mps`` [m/s]) is
-        taken off to leave the body's.
+        reference setting (``reference_alpha_deg`` [deg] and ``reference_camber`` [chord fraction], or
+        ``reference_flap_deg`` [deg] for a flapped section's plant, at ``reference_speed_mps`` [m/s]) is taken off
+        to leave the body's, so the whole car has those areas with the wing at that setting, whatever the section.
 
     Returns
     -------
@@ -509,8 +515,9 @@ def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
     probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None), 0.0, 0.0)  # only its wing geometry is used
     re = float(probe.reynolds(cfg.reference_speed_mps))
     lo, hi = plant_aero.envelope["re"]
+    shape = cfg.reference_flap_deg if shape_input(plant_aero) == "flap_deg" else cfg.reference_camber
     cl2, cd2 = plant_aero.coefficients(
-        np.array([cfg.reference_alpha_deg]), np.array([cfg.reference_camber]), np.array([min(max(re, lo), hi)])
+        np.array([cfg.reference_alpha_deg]), np.array([shape]), np.array([min(max(re, lo), hi)])
     )
     cl3, cd3 = probe.wing_coefficients(cl2, cd2)
     area = cfg.wing.area_m2

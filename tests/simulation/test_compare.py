@@ -64,3 +64,26 @@ def test_the_table_is_the_same_whatever_the_number_of_worker_processes():
     parallel = compare_controllers(cases, plant(), deciders, kinds=kinds, sim=sim, progress=False, workers=2)
     assert len(serial) == 2 * (3 + 2)  # passive kinds once, the objective controller once per decider
     pd.testing.assert_frame_equal(serial.drop(columns=timing), parallel.drop(columns=timing), check_exact=True)
+
+
+def test_laps_table_gives_each_controllers_share_of_the_oracle_gain_from_the_laps_files(tmp_path):
+    """The table of laps already driven (aerorom-simulate's metrics files): share = (fixed - lap) / (fixed -
+    oracle); a missing lap names its file."""
+    import json
+
+    from aerorom.simulation.compare import laps_table
+
+    laps = {"fixed": 70.0, "drs": 69.7, "predictive": 69.6, "oracle": 69.5}
+    for controller, lap in laps.items():
+        path = tmp_path / f"s1223_{controller}" / "A.json"
+        path.parent.mkdir()
+        metrics = {"lap_time_s": lap, "energy_drag_kj": 100.0 - lap, "energy_wing_drag_kj": 1.0, "v_max_kmh": 300.0}
+        path.write_text(json.dumps(metrics))
+    table = laps_table(tmp_path, {k: f"s1223_{k}" for k in laps}, ["A"]).set_index("controller")
+    share = table["gain_vs_fixed_pct_of_oracle"]
+    assert share["drs"] == pytest.approx(60.0) and share["predictive"] == pytest.approx(80.0)
+    assert share["oracle"] == pytest.approx(100.0) and share["fixed"] == 0.0
+    assert table.loc["drs", "energy_drag_kj"] == pytest.approx(30.3) and table.loc["drs", "experiment"] == "s1223_drs"
+    assert summary(table.reset_index())["predictive_mean_gain_pct_of_oracle"] == pytest.approx(80.0)
+    with pytest.raises(FileNotFoundError, match="s1223_fixed/B.json"):
+        laps_table(tmp_path, {k: f"s1223_{k}" for k in laps}, ["B"])

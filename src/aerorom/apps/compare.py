@@ -6,7 +6,11 @@ and once with the XFOIL table in the loop; rom_minus_table_s is what having the 
 Writes the table (CSV and Markdown) and bar plots to compare.out_dir and the headline figures to
 compare.metrics_file.
 
-Main overrides: model=iteration2  compare.method=qss|ode  compare.circuits=[Spielberg,Montreal]
+With compare.laps (controller -> experiment) it drives nothing: the table is made from those experiments' laps on
+compare.circuits as aerorom-simulate wrote them (paths.metrics_dir/simulate/<experiment>/<circuit>.json), e.g. the
+S1223 wing's: '+compare.laps={fixed:s1223_fixed,drs:s1223_drs,predictive:s1223_predictive,oracle:s1223_oracle}'.
+
+Main overrides: model=iteration2  compare.method=qss|ode  compare.circuits=[Spielberg,Montreal]  +compare.laps={...}
 """
 
 from __future__ import annotations
@@ -19,6 +23,15 @@ from omegaconf import DictConfig
 from aerorom.apps import hydra_app, vehicle_from_conf
 from aerorom.config import validate
 
+LAPS_SHOWN = [
+    "track",
+    "controller",
+    "lap_time_s",
+    "delta_vs_fixed_s",
+    "energy_drag_kj",
+    "drag_energy_vs_fixed_kj",
+    "gain_vs_fixed_pct_of_oracle",
+]
 SHOWN = [
     "track",
     "controller",
@@ -41,7 +54,7 @@ def run(cfg: DictConfig) -> dict:
     from aerorom.io import write_csv, write_text
     from aerorom.simulation import track as tracks
     from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
-    from aerorom.simulation.compare import CompareConfig, compare_controllers, summary
+    from aerorom.simulation.compare import CompareConfig, compare_controllers, laps_table, summary
     from aerorom.simulation.lap import SimConfig
     from aerorom.simulation.plots import plot_comparison
     from aerorom.workflow.metrics_files import write_metrics
@@ -49,22 +62,27 @@ def run(cfg: DictConfig) -> dict:
 
     checked = validate(cfg, {"compare": CompareConfig, "aero": AeroConfig, "sim": SimConfig})
     opts, aero_cfg = checked["compare"], checked["aero"]
-    sim = dataclasses.replace(checked["sim"], method=opts.method)
-    plant = build_plant_aero(aero_cfg)
-    deciders = {"rom": RomAero.load(Path(cfg.paths.models_dir) / str(cfg.model.name)), "xfoil_table": plant}
-    cases = [(tracks.sprint(), vehicle_from_conf(opts.sprint_vehicle, plant))]
-    circuit_car = vehicle_from_conf(opts.circuit_vehicle, plant)
-    folder = Path(cfg.paths.tracks_dir) / "racelines"
-    cases += [(tracks.from_csv(folder / f"{name}.csv", name=name), circuit_car) for name in opts.circuits]
+    if opts.laps:  # the laps are driven already: read them (a missing one fails before the MLflow run opens)
+        table = laps_table(Path(cfg.paths.metrics_dir) / "simulate", opts.laps, opts.circuits)
+        stem, shown = "laps", table[LAPS_SHOWN].round(3)
+    else:
+        sim = dataclasses.replace(checked["sim"], method=opts.method)
+        plant = build_plant_aero(aero_cfg)
+        deciders = {"rom": RomAero.load(Path(cfg.paths.models_dir) / str(cfg.model.name)), "xfoil_table": plant}
+        cases = [(tracks.sprint(), vehicle_from_conf(opts.sprint_vehicle, plant))]
+        circuit_car = vehicle_from_conf(opts.circuit_vehicle, plant)
+        folder = Path(cfg.paths.tracks_dir) / "racelines"
+        cases += [(tracks.from_csv(folder / f"{name}.csv", name=name), circuit_car) for name in opts.circuits]
     with tracked_run(cfg, stage="compare") as tracker:
-        table = compare_controllers(cases, plant, deciders, sim=sim, workers=opts.workers)
+        if not opts.laps:
+            table = compare_controllers(cases, plant, deciders, sim=sim, workers=opts.workers)
+            stem, shown = f"compare_{opts.method}", table[SHOWN].round(3)
         out = Path(opts.out_dir)
-        shown = table[SHOWN].round(3)
         files = [
-            write_csv(out / f"compare_{opts.method}.csv", table),
-            write_text(out / f"compare_{opts.method}.md", shown.to_markdown(index=False) + "\n"),
+            write_csv(out / f"{stem}.csv", table),
+            write_text(out / f"{stem}.md", shown.to_markdown(index=False) + "\n"),
         ]
-        files += plot_comparison(table, out, suffix=f"_{opts.method}")
+        files += plot_comparison(table, out, suffix=stem.removeprefix("compare"))
         headline = summary(table)
         if opts.metrics_file:
             files += write_metrics(opts.metrics_file, headline)

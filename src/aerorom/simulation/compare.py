@@ -2,16 +2,21 @@
 
 The table answers the study's questions at once: what each controller gains over a fixed wing and over a DRS, and
 what deciding with the ROM costs against having XFOIL itself in the loop (rom_minus_table_s, target <= 0.05 s).
+:func:`laps_table` makes the same comparison from laps already driven (the pipeline's ``aerorom-simulate``
+experiments' metrics files), without driving them again.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import multiprocessing
 import os
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -46,11 +51,18 @@ class CompareConfig:
     metrics_file: str | None = None  # headline figures as JSON (DVC metrics)
     # processes driving the laps (each lap is independent: the same table whatever the number); 0 = one per core
     workers: int = 0
+    # controller -> experiment whose laps (paths.metrics_dir/simulate/<experiment>/<circuit>.json) make the table
+    # instead of driving laps (laps_table; it needs fixed and oracle); empty: drive every controller
+    laps: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self):
         require(self.method in ("ode", "qss"), f"compare.method must be ode|qss, got {self.method!r}")
         require(self.workers >= 0, f"compare.workers must be >= 0, got {self.workers}")
         require(all(bool(c) for c in self.circuits), f"compare.circuits must be circuit names, got {self.circuits}")
+        require(
+            not self.laps or {"fixed", "oracle"} <= set(self.laps),
+            f"compare.laps needs a fixed and an oracle experiment (the share of the oracle's gain), got {self.laps}",
+        )
 
 
 def compare_controllers(
@@ -121,15 +133,59 @@ def add_deltas(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def summary(table: pd.DataFrame) -> dict:
-    """Headline figures: mean gains of each ROM-decided controller and the worst ROM-vs-table gap."""
+    """Headline figures: mean gains of each ROM-decided controller and the worst ROM-vs-table gap (a
+    :func:`laps_table`, which has neither a decider nor step times: the mean gains only)."""
     out = {}
-    active = table[table["aero"].isin(["rom", "none"])]
+    active = table[table["aero"].isin(["rom", "none"])] if "aero" in table else table
     for kind, group in active.groupby("controller"):
         out[f"{kind}_mean_delta_vs_fixed_s"] = float(group["delta_vs_fixed_s"].mean())
         share = group["gain_vs_fixed_pct_of_oracle"] if "gain_vs_fixed_pct_of_oracle" in group else None
         if share is not None and share.notna().any():
             out[f"{kind}_mean_gain_pct_of_oracle"] = float(share.mean())
+    if "rom_minus_table_s" not in table:
+        return out
     gap = table["rom_minus_table_s"].abs()
     out["rom_minus_table_max_abs_s"] = float(gap.max()) if gap.notna().any() else float("nan")
     out["controller_step_p99_ms_max"] = float(table["controller_step_p99_ms"].max())
     return out
+
+
+LAPS_COLUMNS = ("track", "controller", "experiment", "lap_time_s", "energy_drag_kj", "energy_wing_drag_kj")
+
+
+def laps_table(metrics_dir: str | Path, experiments: Mapping[str, str], circuits: Sequence[str]) -> pd.DataFrame:
+    """The controllers' laps side by side, from the metrics files the laps wrote (no lap is driven again).
+
+    Parameters
+    ----------
+    metrics_dir : str or Path
+        Folder of ``<experiment>/<circuit>.json``: ``aerorom-simulate``'s ``publish.metrics_file`` of each lap.
+    experiments : mapping of str to str
+        Controller label (``fixed``, ``drs``, ``predictive``, ``oracle``, ...) -> the experiment that drove it; it
+        needs ``fixed`` and ``oracle`` (the share of the oracle's gain is measured between them).
+    circuits : sequence of str
+        The circuits, in the table's order.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (circuit, controller): lap time [s], drag energy and the wing's share of it [kJ], the deltas
+        against fixed and drs (:func:`add_deltas`: s and kJ) and ``gain_vs_fixed_pct_of_oracle``, the gain over the
+        fixed wing as a share of the oracle's, ``100 (fixed - lap) / (fixed - oracle)`` [%].
+
+    Raises
+    ------
+    FileNotFoundError
+        A lap's metrics file is missing (the message names it: run that experiment's laps first).
+    """
+    rows: list[dict[str, object]] = []
+    for track in circuits:
+        for controller, experiment in experiments.items():
+            path = Path(metrics_dir) / experiment / f"{track}.json"
+            if not path.is_file():
+                raise FileNotFoundError(f"no lap metrics at {path}: run aerorom-simulate experiment={experiment}")
+            metrics = json.loads(path.read_text())
+            row: dict[str, object] = {"track": track, "controller": controller, "experiment": experiment}
+            rows.append({**row, "aero": "none", **{k: float(metrics[k]) for k in LAPS_COLUMNS[3:]}})
+    table = add_deltas(pd.DataFrame(rows))
+    return table.drop(columns=["aero", "rom_minus_table_s"])

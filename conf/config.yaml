@@ -9,6 +9,9 @@ defaults:
   - aero: rom
   - sim: default
   - tracking: mlflow
+  # the rear wing's section (conf/wing): naca (the groups above as they are) | s1223 (the flapped S1223: its table,
+  # model, reference setting and flap limits)
+  - wing: naca
   - _self_
   - experiment: null
   # one drive of the study's laps (conf/lap: the sprint, or a circuit with its car and solver); null: the groups above

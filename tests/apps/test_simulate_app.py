@@ -52,6 +52,24 @@ def test_rom_decides_on_a_real_circuit_with_the_f1_car(make_cfg, tmp_path):
 
 
 @pytest.mark.slow
+def test_the_s1223_wing_laps_with_its_flap_and_refuses_a_camber_decider(make_cfg, tmp_path):
+    """wing=s1223 through the real configs: the section's table is the plant, the trace logs the flap; a NACA
+    model deciding for it fails in one line before the lap (and its MLflow run) starts."""
+    from tests.helpers.sim import SECTION_CSV, TRACKS_DIR
+
+    common = [f"aero.table_csv={SECTION_CSV}", f"paths.tracks_dir={TRACKS_DIR}", "sim.method=qss"]
+    cfg = make_cfg("experiment=s1223_drs", *common, "sim.compare_fixed=false")
+    out = tmp_path / "out"
+    metrics = simulate(cfg, str(out))
+    trace = (out / "trace.csv").read_text().splitlines()
+    assert "flap_deg" in trace[0].split(",") and "camber" not in trace[0].split(",")
+    assert 10 < metrics["lap_time_s"] < 30 and metrics["controller_steps"] > 0
+    bad = make_cfg("wing=s1223", "aero=rom", f"aero.model_dir={rom_dir()}", *common)
+    with pytest.raises(ValueError, match=r"sets the wing by flap_deg but the decider \(rom\) by camber"):
+        simulate(bad, str(tmp_path / "bad"))
+
+
+@pytest.mark.slow
 def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path, empty_store):
     metrics_file = tmp_path / "metrics" / "simulate" / "sprint.json"
     cmd = [

@@ -120,6 +120,16 @@ def wing_rom_dir(name: str = "iteration2") -> Path:
     return folder
 
 
+SECTION_CSV = REPO / "data" / "processed" / "section" / "all.csv"
+
+
+@functools.lru_cache(maxsize=1)
+def section_plant() -> XfoilTableAero:
+    """The committed section dataset's XFOIL table (the S1223 with its plain flap at -10..25 deg, 12 Re
+    1.5e5-2e6, alpha -8..20): the flapped wing's plant."""
+    return XfoilTableAero.from_csv(SECTION_CSV)
+
+
 # ------------------------------------------------------------------------------ cars, controllers, track files
 GRIP_TOLERANCE = 1e-3  # the load-transfer fixed point (Aitken-extrapolated) is exact only for constant mu
 

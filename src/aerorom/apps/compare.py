@@ -82,7 +82,7 @@ def run(cfg: DictConfig) -> dict:
             write_csv(out / f"{stem}.csv", table),
             write_text(out / f"{stem}.md", shown.to_markdown(index=False) + "\n"),
         ]
-        files += plot_comparison(table, out, suffix=stem.removeprefix("compare"))
+        files += plot_comparison(table, out, suffix="_laps" if opts.laps else f"_{opts.method}")
         headline = summary(table)
         if opts.metrics_file:
             files += write_metrics(opts.metrics_file, headline)

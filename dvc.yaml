@@ -401,6 +401,83 @@ stages:
       - metrics/compare/qss.json:
           cache: false
 
+  # The flapped S1223 rear wing (conf/wing/s1223.yaml: alpha and flap actuators, the section's XFOIL table as the
+  # plant) on the five circuits with fixed, drs, predictive (deciding with models/s1223) and the oracle: one multirun
+  # process, one MLflow run per lap. Each experiment's metrics, traces and figures are one folder (twenty laps: DVC
+  # cannot expand a list into outs; the metrics in git, traces and figures in DVC's cache as the other laps');
+  # compare_section tables them and its metrics file is what `dvc metrics` shows.
+  simulate_section:
+    cmd: >-
+      aerorom-simulate --multirun experiment=s1223_fixed,s1223_drs,s1223_predictive,s1223_oracle
+      lap=${circuits} sim.compare_fixed=false
+      'publish.metrics_file=metrics/simulate/\${experiment_name}/\${track.name}.json'
+      'publish.trace_file=reports/traces/\${experiment_name}/\${track.name}.csv'
+      'publish.plots_dir=reports/figures/simulate/\${experiment_name}/\${track.name}'
+    deps:
+      - models/s1223
+      - data/processed/section
+      - ../shared/tracks/racelines/Sakhir.csv
+      - ../shared/tracks/racelines/Catalunya.csv
+      - ../shared/tracks/racelines/Montreal.csv
+      - ../shared/tracks/racelines/Budapest.csv
+      - ../shared/tracks/racelines/Spielberg.csv
+      - conf/lap
+      - src/aerorom/simulation
+      - src/aerorom/rom
+      - src/aerorom/apps/simulate.py
+    params:
+      - conf/wing/s1223.yaml:
+      - conf/experiment/s1223_fixed.yaml:
+      - conf/experiment/s1223_drs.yaml:
+      - conf/experiment/s1223_predictive.yaml:
+      - conf/experiment/s1223_oracle.yaml:
+      - conf/controller/fixed.yaml:
+      - conf/controller/drs.yaml:
+      - conf/controller/objective.yaml:
+      - conf/controller/predictive.yaml:
+      - conf/controller/oracle.yaml:
+      - conf/aero/rom.yaml:
+      - conf/aero/xfoil_table.yaml:
+      - conf/vehicle/f1.yaml:
+      - conf/track/circuit.yaml:
+      - conf/sim/default.yaml:
+    outs:
+      - metrics/simulate/s1223_fixed:
+          cache: false
+      - reports/traces/s1223_fixed
+      - reports/figures/simulate/s1223_fixed
+      - metrics/simulate/s1223_drs:
+          cache: false
+      - reports/traces/s1223_drs
+      - reports/figures/simulate/s1223_drs
+      - metrics/simulate/s1223_predictive:
+          cache: false
+      - reports/traces/s1223_predictive
+      - reports/figures/simulate/s1223_predictive
+      - metrics/simulate/s1223_oracle:
+          cache: false
+      - reports/traces/s1223_oracle
+      - reports/figures/simulate/s1223_oracle
+
+  compare_section:
+    cmd: >-
+      aerorom-compare '+compare.laps={fixed:s1223_fixed,drs:s1223_drs,predictive:s1223_predictive,oracle:s1223_oracle}'
+      'compare.circuits=[${circuits}]' compare.out_dir=reports/lap_compare_s1223
+      compare.metrics_file=metrics/compare/s1223.json
+    deps:
+      - metrics/simulate/s1223_fixed
+      - metrics/simulate/s1223_drs
+      - metrics/simulate/s1223_predictive
+      - metrics/simulate/s1223_oracle
+      - src/aerorom/simulation/compare.py
+      - src/aerorom/apps/compare.py
+    outs:
+      - reports/lap_compare_s1223:
+          cache: false
+    metrics:
+      - metrics/compare/s1223.json:
+          cache: false
+
   # The car against TUM's open-source laptime-simulation (lap times, cornering speeds on circles, DRS gain).
   reference:
     cmd: aerorom-reference
@@ -441,6 +518,7 @@ stages:
     deps:
       # the section dataset's points and split, for the report's part on the flapped section
       - metrics/prepare/section.json
+      - reports/lap_compare_s1223
       - metrics/evaluate
       - metrics/floor
       - metrics/simulate

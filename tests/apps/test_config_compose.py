@@ -43,9 +43,6 @@ EXPERIMENTS = {
     "s1223_predictive": ("s1223", "predictive", "s1223"),
     "s1223_oracle": ("s1223", "oracle", "s1223"),
 }
-# experiments whose laps dvc.yaml does not run yet: the S1223 laps' stage is the pipeline owner's to add (the
-# multirun command in conf/wing/s1223.yaml: one process over the four experiments and five circuits)
-DVC_PENDING = {"s1223_fixed", "s1223_drs", "s1223_predictive", "s1223_oracle"}
 
 
 # options that need one value from the user to be complete
@@ -148,7 +145,17 @@ def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     evaluated = {m for m in own if any(f"aerorom-evaluate model={m} " in cmd for cmd in commands)}
     assert own == evaluated
     assert set(variants) | own == set(options("model"))
-    assert set(experiments) <= set(EXPERIMENTS) and set(EXPERIMENTS) - set(experiments) <= DVC_PENDING
+    # the S1223 laps run in one multirun stage of their own (one process over its four experiments)
+    section = spec["stages"]["simulate_section"]
+    in_section = set(re.search(r"experiment=(\S+)", section["cmd"]).group(1).split(","))
+    assert set(experiments) | in_section == set(EXPERIMENTS) and not set(experiments) & in_section
+    section_deps = set(section["deps"])
+    section_params = {next(iter(p)) if isinstance(p, dict) else p for p in section["params"]}
+    for experiment in in_section:
+        cfg = make(f"experiment={experiment}", f"paths.root={tmp_path}")
+        assert f"models/{cfg.model.name}" in section_deps and "data/processed/section" in section_deps
+        assert {f"conf/experiment/{experiment}.yaml", f"conf/controller/{cfg.controller.kind}.yaml"} <= section_params
+        assert f"conf/aero/{cfg.aero.kind}.yaml" in section_params
     for stage in ("simulate",):
         body = spec["stages"][stage].get("do", spec["stages"][stage])
         for experiment, item in experiments.items():

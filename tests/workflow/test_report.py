@@ -206,3 +206,26 @@ def test_a_missing_or_malformed_stage_time_file_is_named(tmp_path):
     bad.write_text("stage,seconds,status\ntrain@physics,soon,ran\n")
     with pytest.raises(ValueError, match="bad.csv: stage time is not a number of seconds >= 0 for train@physics"):
         write_report(_stage_metrics(tmp_path), reports, stage_times=bad)
+
+
+def test_a_flapped_sections_model_gets_its_own_part_with_the_bound_and_its_laps(tmp_path):
+    """A model scored per angle band (a flapped section's) is not one of the source study's variants: it has its
+    own part, with the issue's bound (1/7 of NeuralFoil xxxlarge above the band) and the laps with that wing."""
+    metrics = _stage_metrics(tmp_path)
+    bands = {"": 1.0, "_above_band": 0.7, "_attached": 1.2, "_band": 3.0}
+    values = {}
+    for prefix, scale in (("test", 0.01), ("physics_test", 0.3), ("neuralfoil_xxxlarge_test", 0.07)):
+        for band, factor in bands.items():
+            values |= {f"{prefix}{band}_cl_mae": scale * factor, f"{prefix}{band}_cd_mae": scale * factor / 10}
+    write_json(metrics / "evaluate" / "s1223.json", values)
+    laps = tmp_path / "reports" / "lap_compare_s1223" / "laps.md"
+    laps.parent.mkdir(parents=True)
+    laps.write_text("| track | controller | lap_time_s |\n|---|---|---|\n| Sakhir | oracle | 87.7 |\n")
+    results = StudyResults.load(metrics)
+    assert results.sections == ["s1223"] and "s1223" not in results.variants
+    text = write_report(metrics, tmp_path / "reports").read_text()
+    part = text.split("## The flapped section: `s1223`")[1]
+    assert "| bound: 1/7 of NeuralFoil xxxlarge | — | — | 0.007 | 0.0007 |" in part  # 0.07 * 0.7 / 7
+    assert "### Laps with the `s1223` rear wing" in part and "| Sakhir | oracle | 87.7 |" in part
+    table = pd.read_csv(tmp_path / "reports" / "tables" / "section_s1223.csv")
+    assert table.loc[0, "CL MAE alpha >= -2"] == pytest.approx(0.007)

@@ -55,9 +55,11 @@ def markdown_table(frame: pd.DataFrame, index: bool = False) -> str:
     return "\n".join([header, rule, *body])
 
 
-def section_lines(name: str, metrics: dict[str, float], metrics_dir: Path, tables_dir: Path) -> list[str]:
-    """The report's part on a flapped section's model: its dataset, and its accuracy per angle band beside its
-    physics baseline and NeuralFoil (also written as ``tables/section_<name>.csv``)."""
+def section_lines(name: str, metrics: dict[str, float], metrics_dir: Path, reports_dir: Path) -> list[str]:
+    """The report's part on a flapped section's model: its dataset, its accuracy per angle band beside its
+    physics baseline and NeuralFoil (also written as ``tables/section_<name>.csv``), and the laps with that wing
+    (``lap_compare_<name>/laps.md``, stage compare_section) where they exist."""
+    tables_dir = reports_dir / "tables"
     table = section_table(metrics)
     io.write_csv(tables_dir / f"section_{name}.csv", table)
     data = metrics_dir / "prepare" / "section.json"
@@ -78,6 +80,28 @@ def section_lines(name: str, metrics: dict[str, float], metrics_dir: Path, table
         "",
         f"Single query (XFOIL cold / PI-ROM): {fmt(metrics.get('xfoil_query_ms', math.nan))} ms / "
         f"{fmt(metrics.get('rom_query_us', math.nan))} µs ({fmt(metrics.get('speedup_vs_xfoil', math.nan))}x).",
+        "",
+        *lap_lines(reports_dir / f"lap_compare_{name}", name),
+    ]
+
+
+def lap_lines(folder: Path, name: str) -> list[str]:
+    """The laps with a flapped section's wing: lap time, drag energy and each controller's share of the oracle's
+    gain over the fixed wing, per circuit."""
+    table = folder / "laps.md"
+    if not table.exists():
+        return []
+    return [
+        f"### Laps with the `{name}` rear wing",
+        "",
+        f"The F1 car (`vehicle=f1`, `wing={name}`: the same whole-car drag and downforce areas at the fixed setting, "
+        "alpha 5 deg and flap 10 deg) on the five circuits (QSS). `drs` opens the flap to its low-drag stop in the "
+        f"zones; `predictive` moves alpha and the flap (faster actuator) deciding with `models/{name}`; `oracle` is "
+        "the best attainable schedule under the same limits. The plant is the section's XFOIL table.",
+        "",
+        table.read_text(),
+        "",
+        f"![lap time]({folder.name}/lap_time_bars_laps.png)",
         "",
     ]
 
@@ -183,7 +207,7 @@ def write_report(
         lines += floor_lines(Path(metrics_dir) / "floor" / "wing.json")
 
     for name in results.sections:
-        lines += section_lines(name, results.rom[name], Path(metrics_dir), tables_dir)
+        lines += section_lines(name, results.rom[name], Path(metrics_dir), reports_dir)
 
     reference = reports_dir / "lap_reference" / "lap_reference.json"
     if reference.exists():

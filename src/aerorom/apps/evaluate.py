@@ -27,17 +27,21 @@ from aerorom.rom.config import ModelConfig
 
 def run(cfg: DictConfig) -> dict:
     from aerorom.data.tables import read_table
-    from aerorom.io import save_figure, write_csv
-    from aerorom.rom import evaluation, neuralfoil, plots, speed
+    from aerorom.rom import evaluation
     from aerorom.rom.ensemble import load_model
+
+    checked = validate(cfg, {"model": ModelConfig, "evaluate": evaluation.EvaluateConfig})
+    name, opts = checked["model"].name, checked["evaluate"]
+    # the inputs first: a missing model or table, or one of another kind, is reported before MLflow and matplotlib load
+    rom = load_model(Path(cfg.paths.models_dir) / name)
+    test_df = read_table(Path(cfg.paths.processed_dir) / str(cfg.dataset.name), "test")
+    evaluation.table_queries(rom, test_df)
+    from aerorom.io import save_figure, write_csv
+    from aerorom.rom import neuralfoil, plots, speed
     from aerorom.workflow.metrics_files import write_metrics
     from aerorom.workflow.report.tables import section_targets, target_table
     from aerorom.workflow.tracking.runs import tracked_run
 
-    checked = validate(cfg, {"model": ModelConfig, "evaluate": evaluation.EvaluateConfig})
-    name, opts = checked["model"].name, checked["evaluate"]
-    rom = load_model(Path(cfg.paths.models_dir) / name)
-    test_df = read_table(Path(cfg.paths.processed_dir) / str(cfg.dataset.name), "test")
     section = cfg.dataset.get("coordinate_section")  # a flapped section's dataset: its hinge and separated band
     out = Path(cfg.paths.reports_dir) / "figures" / "rom" / name
     with tracked_run(cfg, stage="evaluate") as tracker:

@@ -25,14 +25,16 @@ from aerorom.rom.config import ModelConfig
 def run(cfg: DictConfig) -> float:
     model_cfg = validate(cfg, {"model": ModelConfig})["model"]
     from aerorom.data.tables import read_table
+
+    data_dir = Path(cfg.paths.processed_dir) / str(cfg.dataset.name)
+    # the tables first: a missing or malformed one is reported before torch and MLflow load (~4 s)
+    train_df, val_df = read_table(data_dir, "train"), read_table(data_dir, "val")
     from aerorom.io import save_figure, write_csv, write_json
     from aerorom.rom.plots import plot_training_history
     from aerorom.rom.train import fit_ensemble, fit_pirom
     from aerorom.workflow.tracking.registry import log_pirom_model
     from aerorom.workflow.tracking.runs import tracked_run
 
-    data_dir = Path(cfg.paths.processed_dir) / str(cfg.dataset.name)
-    train_df, val_df = read_table(data_dir, "train"), read_table(data_dir, "val")
     model_dir = Path(cfg.paths.models_dir) / model_cfg.name
     figures = Path(cfg.paths.reports_dir) / "figures" / "rom" / model_cfg.name
     with tracked_run(cfg, stage="train") as tracker:

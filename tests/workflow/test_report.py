@@ -229,3 +229,30 @@ def test_a_flapped_sections_model_gets_its_own_part_with_the_bound_and_its_laps(
     assert "### Laps with the `s1223` rear wing" in part and "| Sakhir | oracle | 87.7 |" in part
     table = pd.read_csv(tmp_path / "reports" / "tables" / "section_s1223.csv")
     assert table.loc[0, "CL MAE alpha >= -2"] == pytest.approx(0.007)
+
+
+def test_the_study_runs_mean_the_laps_over_the_tracks_every_experiment_drove(tmp_path, empty_store):
+    """An experiment without a sprint lap (the S1223 wing's) does not make the others' means incomparable: every
+    parent's lap mean is over the tracks all of them drove, each track's own figures beside it."""
+    from mlflow.tracking import MlflowClient
+
+    from aerorom.workflow.report.study_runs import ExperimentInfo, log_study
+    from aerorom.workflow.tracking.config import TrackingConfig
+
+    metrics = _stage_metrics(tmp_path)  # fixed, drs, iteration3 on Sakhir and the sprint
+    write_json(metrics / "simulate" / "s1223_fixed" / "Sakhir.json", {"lap_time_s": 88.0, "energy_drag_kj": 600.0})
+    info = {
+        name: ExperimentInfo("x", "tuned", "fixed", decides_with_rom=False)
+        for name in ("fixed", "drs", "iteration3", "s1223_fixed")
+    }
+    log_study(StudyResults.load(metrics), info, TrackingConfig(uri=f"sqlite:///{empty_store}"))
+    client = MlflowClient(tracking_uri=f"sqlite:///{empty_store}")
+    study = client.get_experiment_by_name("study")
+    parents = {
+        r.info.run_name: r for r in client.search_runs([study.experiment_id], filter_string="tags.track = 'all'")
+    }
+    fixed = parents["fixed"]
+    assert fixed.data.params["mean_over"] == "Sakhir" and fixed.data.params["tracks"] == "sprint,Sakhir"
+    assert fixed.data.metrics["lap_time_s"] == fixed.data.metrics["Sakhir/lap_time_s"] == 61.0
+    assert fixed.data.metrics["sprint/lap_time_s"] == 71.0
+    assert parents["s1223_fixed"].data.metrics["lap_time_s"] == 88.0

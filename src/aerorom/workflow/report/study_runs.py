@@ -5,7 +5,8 @@ Stage runs are spread by nature (ROM accuracy on evaluate runs, lap results on s
 
 - a run per experiment of the study (``iteration1`` ... ``iteration4``, ``fixed``, ``drs``), named after it,
   holding its ROM's accuracy and speed (the evaluate metrics of the model variant it decides with) and its laps:
-  the mean over tracks (``lap_time_s``, ``energy_drag_kj``, ...) and each track's (``Montreal/lap_time_s``);
+  the mean over the tracks every experiment drove (``lap_time_s``, ``energy_drag_kj``, ...; param ``mean_over``)
+  and each track's (``Montreal/lap_time_s``);
 - a child run per track (``iteration3 · Montreal``) with that lap's metrics and the same ROM metrics.
 
 Every run carries the tags ``iteration``, ``track`` (``all`` on the parent), ``model_variant`` and ``controller``.
@@ -65,10 +66,12 @@ def log_study(
         client.set_terminated(run.run_id, "FINISHED")
         return run.run_id
 
-    for name in results.experiments:
-        info = experiments.get(name)
-        if info is None:
-            continue
+    studied = [name for name in results.experiments if name in experiments]
+    # the parents' lap means are over the tracks every experiment drove (the S1223 laps have no sprint), so the
+    # iterations compare like for like; each track's own figures are there too
+    common = set.intersection(*({t for e, t in results.lap if e == name} for name in studied)) if studied else set()
+    for name in studied:
+        info = experiments[name]
         rom = _finite(results.rom.get(info.model_variant, {}), ROM_KEYS) if info.decides_with_rom else {}
         laps = {track: results.lap[(name, track)] for track in results.tracks if (name, track) in results.lap}
         base_tags = {
@@ -81,13 +84,18 @@ def log_study(
         }
         parent_metrics = dict(rom)
         for key in LAP_KEYS:
-            values = [m[key] for m in laps.values() if key in m and math.isfinite(m[key])]
+            values = [m[key] for t, m in laps.items() if t in common and key in m and math.isfinite(m[key])]
             if values:
                 parent_metrics[key] = sum(values) / len(values)  # mean over the same tracks for every iteration
         for track, metrics in laps.items():
             parent_metrics.update({f"{track}/{k}": v for k, v in _finite(metrics, LAP_KEYS).items()})
         parent_metrics["tracks"] = float(len(laps))
-        params = {"tracks": ",".join(laps), "model_variant": info.model_variant, "controller": info.controller}
+        params = {
+            "tracks": ",".join(laps),
+            "mean_over": ",".join(t for t in laps if t in common),
+            "model_variant": info.model_variant,
+            "controller": info.controller,
+        }
         parent = finished_run(name, {**base_tags, "track": "all"}, parent_metrics, params)
         for track, metrics in laps.items():
             tags = {**base_tags, "track": track, "mlflow.parentRunId": parent}

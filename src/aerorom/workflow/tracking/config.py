@@ -50,7 +50,7 @@ EXPERIMENT_DESCRIPTIONS = {
     "sweep_experiment_name": "Hydra multiruns and Optuna sweeps: one parent run per sweep (best value and "
     "parameters), each job or trial nested under it.",
     "study_experiment_name": "The study side by side: one run per iteration (iteration1-4, fixed, drs) with its "
-    "ROM's accuracy and speed and its laps (mean over tracks), a child run per track. Start here.",
+    "ROM's accuracy and speed and its laps (mean over the tracks all drove), a child run per track. Start here.",
 }
 #: MLflow creates this experiment in every new store; aerorom never logs to it and says so in its description.
 MLFLOW_DEFAULT_EXPERIMENT = "Default"

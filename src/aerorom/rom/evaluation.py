@@ -42,14 +42,20 @@ def table_queries(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> list[np.ndarr
     return [df[k].to_numpy(float) for k in columns]
 
 
+def with_predictions(df: pd.DataFrame, cl, cd) -> pd.DataFrame:
+    """``df`` with predicted ``cl_pred``, ``cd_pred`` and the signed errors ``cl_err``, ``cd_err`` (prediction -
+    XFOIL): the one form of a prediction table (PI-ROM, physics baseline, NeuralFoil)."""
+    out = df.copy()
+    out["cl_pred"], out["cd_pred"] = cl, cd
+    out["cl_err"], out["cd_err"] = out["cl_pred"] - out["cl"], out["cd_pred"] - out["cd"]
+    return out
+
+
 def predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with ``cl_pred``, ``cd_pred``, signed errors and the envelope flag."""
     a, c, r = table_queries(rom, df)
-    cl, cd = rom.predict(a, c, r, outside="extrapolate")  # a test split may extrapolate on purpose: flagged below
-    out = df.copy()
-    out["cl_pred"], out["cd_pred"] = cl, cd
-    out["cl_err"], out["cd_err"] = cl - out["cl"], cd - out["cd"]
-    out["in_envelope"] = rom.in_envelope(a, c, r)
+    out = with_predictions(df, *rom.predict(a, c, r, outside="extrapolate"))  # a test split may extrapolate
+    out["in_envelope"] = rom.in_envelope(a, c, r)  # on purpose: flagged here
     return out
 
 
@@ -57,11 +63,7 @@ def physics_predictions(rom: PIROM | PIROMEnsemble, df: pd.DataFrame) -> pd.Data
     """``df`` with the physics baseline's ``cl_pred``, ``cd_pred`` and errors alone (the members' mean, if each
     has its own): what the residual network adds is the difference to :func:`predictions`."""
     columns = table_queries(rom, df)
-    cl, cd = np.mean([baseline.predict(*columns) for baseline in rom.baselines], axis=0)
-    out = df.copy()
-    out["cl_pred"], out["cd_pred"] = cl, cd
-    out["cl_err"], out["cd_err"] = cl - out["cl"], cd - out["cd"]
-    return out
+    return with_predictions(df, *np.mean([baseline.predict(*columns) for baseline in rom.baselines], axis=0))
 
 
 #: The angle bands a flapped section's accuracy is also reported in [deg]: ``attached`` (-5..10, the issue's

@@ -110,9 +110,10 @@ def neuralfoil_predictions(
     """
     import neuralfoil as nf
 
+    from aerorom.rom.evaluation import with_predictions
+
     flapped = FLAP_COLUMN in df.columns
-    out = df.copy()
-    out["cl_pred"], out["cd_pred"] = np.nan, np.nan
+    cl, cd = pd.Series(np.nan, index=df.index), pd.Series(np.nan, index=df.index)
     for key, g in df.groupby(["airfoil", FLAP_COLUMN] if flapped else ["airfoil"]):
         # a NACA section is already XFOIL's unit chord along x: no turn, chord 1 (the numbers as before flaps)
         kulfan, turn, chord = (
@@ -125,7 +126,6 @@ def neuralfoil_predictions(
             n_crit=9.0,
             model_size=model_size,
         )
-        out.loc[g.index, "cl_pred"] = np.asarray(res["CL"], dtype=float).ravel() * chord
-        out.loc[g.index, "cd_pred"] = np.asarray(res["CD"], dtype=float).ravel() * chord
-    out["cl_err"], out["cd_err"] = out["cl_pred"] - out["cl"], out["cd_pred"] - out["cd"]
-    return out
+        cl[g.index] = np.asarray(res["CL"], dtype=float).ravel() * chord
+        cd[g.index] = np.asarray(res["CD"], dtype=float).ravel() * chord
+    return with_predictions(df, cl, cd)

@@ -92,8 +92,7 @@ def fit_pirom(
     airfoil to extrapolate from); its ``val_*`` metrics stay those of the held-out fit, so they remain honest.
     A flapped section's tables (a ``flap_deg`` column) need the flap's ``hinge_x`` [x/c] (the baseline's flap theory).
     """
-    train_df, val_df, cfg = _checked(train_df, val_df, model_cfg, hinge_x)
-    return _fit_seeds(train_df, val_df, cfg, [seed], progress, hinge_x)[0]
+    return _fit_seeds(*_checked(train_df, val_df, model_cfg, hinge_x), [seed], hinge_x, progress)[0]
 
 
 def _checked(
@@ -120,12 +119,7 @@ def _checked(
 
 
 def _fit_seeds(
-    train_df: pd.DataFrame,
-    val_df: pd.DataFrame | None,
-    cfg: ModelConfig,
-    seeds: list[int],
-    progress: bool,
-    hinge_x: float | None = None,
+    train_df: pd.DataFrame, val_df: pd.DataFrame | None, cfg: ModelConfig, seeds: list[int], hinge_x, progress: bool
 ) -> list[tuple[PIROM, pd.DataFrame]]:
     """:func:`fit_pirom` for each seed, the members trained side by side (checked tables)."""
     roms, histories = _fit_members(train_df, val_df, cfg, seeds, progress, hinge_x=hinge_x)
@@ -202,10 +196,10 @@ def _run_tasks(tasks: list[_Task], workers: int, desc: str, progress: bool) -> l
     """:func:`_fit_seeds` of each task, in order; with ``workers`` > 1 in that many spawned processes (no worker
     inherits the parent's torch/OpenMP state)."""
     if workers == 1:
-        return [_fit_seeds(*task[:4], progress, task[4]) for task in tasks]
+        return [_fit_seeds(*task, progress) for task in tasks]
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(_fit_seeds, *task[:4], False, task[4]) for task in tasks]
+        futures = [pool.submit(_fit_seeds, *task, False) for task in tasks]
         for _ in tqdm(as_completed(futures), total=len(futures), desc=desc, disable=not progress):
             pass
         return [f.result() for f in futures]

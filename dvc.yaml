@@ -478,6 +478,102 @@ stages:
       - metrics/compare/s1223.json:
           cache: false
 
+  # Issue 27: the 2026-style car (vehicle=f1_2026: a flapped front and a flapped rear wing, both the S1223 section,
+  # wing=s1223) on the five circuits with fixed, drs (rear flap only), two_mode (Corner / Straight Mode: both flaps to
+  # their low-drag stop in zones found from the racing line), partial (two_mode opening the front flap only),
+  # predictive (both flaps within a balance band) and the oracle: one multirun process, as simulate_section. A swept
+  # experiment never reaches the multirun's parent run, so the parent (and with it every lap run: children sit with
+  # their parent) is put into the MLflow experiment active_aero_2026 here, not by the experiment configs.
+  simulate_2026:
+    cmd: >-
+      aerorom-simulate --multirun
+      experiment=aa2026_fixed,aa2026_drs,aa2026_two_mode,aa2026_partial,aa2026_predictive,aa2026_oracle
+      lap=${circuits} sim.compare_fixed=false tracking.sweep_experiment_name=active_aero_2026
+      'publish.metrics_file=metrics/simulate/\${experiment_name}/\${track.name}.json'
+      'publish.trace_file=reports/traces/\${experiment_name}/\${track.name}.csv'
+      'publish.plots_dir=reports/figures/simulate/\${experiment_name}/\${track.name}'
+    deps:
+      - models/s1223
+      - data/processed/section
+      - ../shared/tracks/racelines/Sakhir.csv
+      - ../shared/tracks/racelines/Catalunya.csv
+      - ../shared/tracks/racelines/Montreal.csv
+      - ../shared/tracks/racelines/Budapest.csv
+      - ../shared/tracks/racelines/Spielberg.csv
+      - conf/lap
+      - src/aerorom/simulation
+      - src/aerorom/rom
+      - src/aerorom/apps/simulate.py
+    params:
+      - conf/wing/s1223.yaml:
+      - conf/vehicle/f1_2026.yaml:
+      - conf/experiment/aa2026_fixed.yaml:
+      - conf/experiment/aa2026_drs.yaml:
+      - conf/experiment/aa2026_two_mode.yaml:
+      - conf/experiment/aa2026_partial.yaml:
+      - conf/experiment/aa2026_predictive.yaml:
+      - conf/experiment/aa2026_oracle.yaml:
+      - conf/controller/fixed.yaml:
+      - conf/controller/drs.yaml:
+      - conf/controller/two_mode.yaml:
+      - conf/controller/objective.yaml:
+      - conf/controller/predictive.yaml:
+      - conf/controller/oracle.yaml:
+      - conf/aero/rom.yaml:
+      - conf/aero/xfoil_table.yaml:
+      - conf/vehicle/f1.yaml:
+      - conf/track/circuit.yaml:
+      - conf/sim/default.yaml:
+    outs:
+      - metrics/simulate/aa2026_fixed:
+          cache: false
+      - reports/traces/aa2026_fixed
+      - reports/figures/simulate/aa2026_fixed
+      - metrics/simulate/aa2026_drs:
+          cache: false
+      - reports/traces/aa2026_drs
+      - reports/figures/simulate/aa2026_drs
+      - metrics/simulate/aa2026_two_mode:
+          cache: false
+      - reports/traces/aa2026_two_mode
+      - reports/figures/simulate/aa2026_two_mode
+      - metrics/simulate/aa2026_partial:
+          cache: false
+      - reports/traces/aa2026_partial
+      - reports/figures/simulate/aa2026_partial
+      - metrics/simulate/aa2026_predictive:
+          cache: false
+      - reports/traces/aa2026_predictive
+      - reports/figures/simulate/aa2026_predictive
+      - metrics/simulate/aa2026_oracle:
+          cache: false
+      - reports/traces/aa2026_oracle
+      - reports/figures/simulate/aa2026_oracle
+
+  # The 2026 laps' table: lap time, drag energy, the largest aero-balance shift and each controller's share of the
+  # oracle's gain over fixed, per circuit; its run goes to the laps' MLflow experiment
+  compare_2026:
+    cmd: >-
+      aerorom-compare
+      '+compare.laps={fixed:aa2026_fixed,drs:aa2026_drs,two_mode:aa2026_two_mode,partial:aa2026_partial,predictive:aa2026_predictive,oracle:aa2026_oracle}'
+      'compare.circuits=[${circuits}]' compare.out_dir=reports/lap_compare_2026
+      compare.metrics_file=metrics/compare/2026.json tracking.experiment_name=active_aero_2026
+    deps:
+      - metrics/simulate/aa2026_fixed
+      - metrics/simulate/aa2026_drs
+      - metrics/simulate/aa2026_two_mode
+      - metrics/simulate/aa2026_partial
+      - metrics/simulate/aa2026_predictive
+      - metrics/simulate/aa2026_oracle
+      - src/aerorom/simulation/compare.py
+      - src/aerorom/apps/compare.py
+    outs:
+      - reports/lap_compare_2026:
+          cache: false
+    metrics:
+      - metrics/compare/2026.json:
+          cache: false
+
   # The car against TUM's open-source laptime-simulation (lap times, cornering speeds on circles, DRS gain).
   reference:
     cmd: aerorom-reference
@@ -519,6 +615,9 @@ stages:
       # the section dataset's points and split, for the report's part on the flapped section
       - metrics/prepare/section.json
       - reports/lap_compare_s1223
+      # the 2026 car's laps table and headline figures, for the report's part on active aero
+      - reports/lap_compare_2026
+      - metrics/compare/2026.json
       - metrics/evaluate
       - metrics/floor
       - metrics/simulate

@@ -1,16 +1,18 @@
 """Speed of the lap simulation pieces (figures, not pass/fail): controller step (mean, p99), a QSS lap of a ~5 km
-circuit (target <= 50 ms per 5 km), the oracle's lap (target <= 1 s), an ODE lap. Wall and CPU time are both
+circuit (target <= 50 ms per 5 km), the oracle's lap (target <= 1 s), an ODE lap; with --2026 the 2026 car's QSS
+laps (two flapped wings: target <= 80 ms per 5 km, its oracle <= 2 s). Wall and CPU time are both
 printed: the project machine is shared, so wall time under load overstates what an idle core does. Without a
 trained ROM (--model missing) the controllers decide with the XFOIL table. With several circuits the QSS laps
 (fixed wing, oracle) are timed on each; the controller steps, the predictive lap and the ODE laps on the first.
 
     python benchmarks/lap_speed.py [--circuit Sakhir [Budapest ...]] [--model models/iteration2] [--repeats 5]
-        [--no-ode]
+        [--no-ode] [--2026]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import time
 from pathlib import Path
@@ -59,6 +61,31 @@ def qss_laps(track, car, rom, plant, repeats: int) -> None:
     )
 
 
+def qss_laps_2026(tracks, repeats: int) -> None:
+    """The 2026 car (vehicle=f1_2026: front and rear flapped S1223 wings, the section's table the plant of both):
+    its QSS lap at Corner Mode and with two_mode, per 5 km, and its oracle's lap, on each circuit."""
+    from aerorom.config import to_schema
+    from aerorom.simulation.vehicle import VehicleConfig, build_vehicle
+
+    groups = compose("experiment=aa2026_two_mode")
+    plant = XfoilTableAero.from_csv(REPO / groups.aero.table_csv)
+    car = build_vehicle(to_schema(groups.vehicle, VehicleConfig, "vehicle"), plant)
+    base = to_schema(groups.controller, ControllerConfig, "controller")
+    for track in tracks:
+        per_5km = 5e3 / track.length
+        for kind, target in (("fixed", "<= 80 ms per 5 km"), ("two_mode", "<= 80 ms per 5 km"), ("oracle", "<= 2 s")):
+            ctl = build_controller(dataclasses.replace(base, kind=kind), plant, car, track)
+            n = repeats if kind != "oracle" else max(1, repeats // 2)
+            res, wmin, wmed, cpu = timed(
+                lambda ctl=ctl, track=track: simulate_lap(track, car, ctl, plant, SimConfig(method="qss")), n
+            )
+            lap, km = res.metrics["lap_time_s"], track.length / 1e3
+            print(
+                f"2026 car, {track.name} {km:.2f} km, QSS lap {kind}: {lap:.3f} s lap; wall min {wmin * 1e3:.0f} ms "
+                f"= {wmin * 1e3 * per_5km:.0f} ms per 5 km, CPU {cpu * 1e3:.0f} ms (target {target})"
+            )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--circuit", nargs="+", default=["Sakhir"], help="raceline name(s) in --tracks-dir")
@@ -67,6 +94,7 @@ def main() -> None:
     ap.add_argument("--tracks-dir", default=str((REPO / ".." / "shared" / "tracks").resolve()))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-ode", action="store_true", help="skip the ODE laps")
+    ap.add_argument("--2026", dest="car_2026", action="store_true", help="only the 2026 car's QSS laps")
     args = ap.parse_args()
 
     plant = XfoilTableAero.from_csv(args.table)
@@ -77,6 +105,9 @@ def main() -> None:
         T.from_csv(Path(args.tracks_dir) / "racelines" / f"{name}.csv", smoothing_m=smoothing, name=name)
         for name in args.circuit
     ]
+    if args.car_2026:
+        qss_laps_2026(tracks, args.repeats)
+        return
     for track in tracks:
         qss_laps(track, car, rom, plant, args.repeats)
     track = tracks[0]

@@ -13,9 +13,10 @@ defaults:
   # model, reference setting and flap limits)
   - wing: naca
   - _self_
-  - experiment: null
-  # one drive of the study's laps (conf/lap: the sprint, or a circuit with its car and solver); null: the groups above
+  # one drive of the study's laps (conf/lap: the sprint, or a circuit with its car and solver); null: the groups above.
+  # Before the experiment, so an experiment that names its own car (the 2026 car, vehicle=f1_2026) keeps it on a lap
   - lap: null
+  - experiment: null
   - hparams_search: null
 
 # Global seed: data splits, network initialisation, batching, wind disturbances.

@@ -45,3 +45,13 @@ controller:
   drs_alpha_deg: 5.0
   drs_flap_deg: -10.0
   grid_flap: 5
+  # A car with a front wing as well (vehicle=f1_2026): the same section, so its flap has the same limits and rate;
+  # Corner Mode is its fixed setting, Straight Mode its low-drag stop. The predictive controller and the oracle keep
+  # the aero balance within balance_band_pct of Corner Mode's (the predictive, deciding with the ROM, a margin inside)
+  front_flap_deg: 10.0
+  front_flap_min_deg: -10.0
+  front_flap_max_deg: 25.0
+  front_flap_rate_deg_s: 100.0
+  grid_front_flap: 5
+  balance_band_pct: 2.0
+  balance_margin_pct: 0.05

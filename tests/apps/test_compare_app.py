@@ -27,5 +27,36 @@ def test_laps_mode_tabulates_the_experiments_laps_without_driving_any(make_cfg, 
     table = pd.read_csv(out / "laps.csv")
     assert list(table["controller"]) == ["fixed", "drs", "oracle"] and "gain_vs_fixed_pct_of_oracle" in table
     assert (out / "laps.md").read_text().startswith("| track")
+    assert "aero_balance_shift" not in (out / "laps.md").read_text()  # a single-wing lap has no such column
     assert (out / "lap_time_bars_laps.png").stat().st_size > 5_000
     assert json.loads((tmp_path / "laps.json").read_text())["oracle_mean_gain_pct_of_oracle"] == 100.0
+
+
+def test_the_2026_stages_laps_override_tables_the_six_controllers_with_the_balance_shift(make_cfg, tmp_path):
+    """compare_2026's own compare.laps override (read from dvc.yaml) through real Hydra: the six labels, two_mode
+    and partial among them, each a row; the balance shift in the CSV, the Markdown and the metrics JSON."""
+    import shlex
+
+    import yaml
+
+    from tests.helpers.sim import REPO
+
+    cmd = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]["compare_2026"]["cmd"]
+    laps = next(arg for arg in shlex.split(cmd) if arg.startswith("+compare.laps="))
+    controllers = ["fixed", "drs", "two_mode", "partial", "predictive", "oracle"]
+    for i, controller in enumerate(controllers):
+        path = tmp_path / "metrics" / "simulate" / f"aa2026_{controller}" / "Sakhir.json"
+        path.parent.mkdir(parents=True)
+        metrics = {"lap_time_s": 70.0 - i / 10, "energy_drag_kj": 20000.0, "energy_wing_drag_kj": 700.0}
+        path.write_text(json.dumps(metrics | {"aero_balance_shift_max_pct": float(i)}))
+    out = tmp_path / "table"
+    cfg = make_cfg(
+        laps, "compare.circuits=[Sakhir]", f"compare.out_dir={out}", f"compare.metrics_file={tmp_path / 'm.json'}"
+    )
+    headline = run(cfg)
+    table = pd.read_csv(out / "laps.csv")
+    assert list(table["controller"]) == controllers and list(table["aero_balance_shift_max_pct"]) == [0, 1, 2, 3, 4, 5]
+    assert "aero_balance_shift_max_pct" in (out / "laps.md").read_text().splitlines()[0]
+    written = json.loads((tmp_path / "m.json").read_text())
+    assert written == pytest.approx(headline) and written["partial_aero_balance_shift_max_pct"] == 3.0
+    assert written["predictive_mean_gain_pct_of_oracle"] == pytest.approx(80.0)

@@ -42,7 +42,16 @@ EXPERIMENTS = {
     "s1223_drs": ("s1223", "drs", "s1223"),
     "s1223_predictive": ("s1223", "predictive", "s1223"),
     "s1223_oracle": ("s1223", "oracle", "s1223"),
+    # the 2026 car (vehicle=f1_2026: flapped S1223 front and rear wings): the six laps of issue 27
+    "aa2026_fixed": ("s1223", "fixed", "2026"),
+    "aa2026_drs": ("s1223", "drs", "2026"),
+    "aa2026_two_mode": ("s1223", "two_mode", "2026"),
+    "aa2026_partial": ("s1223", "two_mode", "2026"),
+    "aa2026_predictive": ("s1223", "predictive", "2026"),
+    "aa2026_oracle": ("s1223", "oracle", "2026"),
 }
+# the MLflow experiment an experiment's stage runs and sweeps go to, where it is not the common one
+TRACKING = {name: "active_aero_2026" for name in EXPERIMENTS if name.startswith("aa2026_")}
 
 
 # options that need one value from the user to be complete
@@ -75,8 +84,11 @@ def test_every_experiment_composes_to_what_the_issue_asks(experiment, tmp_path):
     assert cfg.controller.kind == controller
     if model is not None:
         assert cfg.model.name == model
-    # every stage run goes to one MLflow experiment; the study experiment is what tells iterations apart (tags)
-    assert cfg.tracking.experiment_name == "aerorom"
+    # every stage run goes to one MLflow experiment (the 2026 car's: its own); the study experiment is what tells
+    # iterations apart (tags)
+    tracking = (TRACKING.get(experiment, "aerorom"), TRACKING.get(experiment, "aerorom-sweeps"))
+    names = (cfg.tracking.experiment_name, cfg.tracking.sweep_experiment_name)
+    assert names == tracking, f"{experiment}: tracking.experiment_name, .sweep_experiment_name must be {tracking}"
 
 
 @pytest.mark.parametrize("experiment", sorted(e for e in EXPERIMENTS if e.startswith("s1223")))
@@ -145,17 +157,22 @@ def test_dvc_pipeline_depends_on_what_every_experiment_selects(tmp_path):
     evaluated = {m for m in own if any(f"aerorom-evaluate model={m} " in cmd for cmd in commands)}
     assert own == evaluated
     assert set(variants) | own == set(options("model"))
-    # the S1223 laps run in one multirun stage of their own (one process over its four experiments)
-    section = spec["stages"]["simulate_section"]
-    in_section = set(re.search(r"experiment=(\S+)", section["cmd"]).group(1).split(","))
-    assert set(experiments) | in_section == set(EXPERIMENTS) and not set(experiments) & in_section
-    section_deps = set(section["deps"])
-    section_params = {next(iter(p)) if isinstance(p, dict) else p for p in section["params"]}
-    for experiment in in_section:
-        cfg = make(f"experiment={experiment}", f"paths.root={tmp_path}")
-        assert f"models/{cfg.model.name}" in section_deps and "data/processed/section" in section_deps
-        assert {f"conf/experiment/{experiment}.yaml", f"conf/controller/{cfg.controller.kind}.yaml"} <= section_params
-        assert f"conf/aero/{cfg.aero.kind}.yaml" in section_params
+    # the S1223 laps and the 2026 car's run in multirun stages of their own (one process over their experiments), on
+    # the circuits: each composed with a lap, as the stage drives it, so its car is the one the lap really gets
+    in_multirun: set[str] = set()
+    for name in ("simulate_section", "simulate_2026"):
+        stage = spec["stages"][name]
+        swept = set(re.search(r"experiment=(\S+)", stage["cmd"]).group(1).split(","))
+        assert not swept & in_multirun, name
+        in_multirun |= swept
+        stage_deps = set(stage["deps"])
+        stage_params = {next(iter(p)) if isinstance(p, dict) else p for p in stage["params"]}
+        for experiment in swept:
+            cfg = make(f"experiment={experiment}", "lap=Sakhir", f"paths.root={tmp_path}")
+            assert f"models/{cfg.model.name}" in stage_deps and "data/processed/section" in stage_deps
+            assert {f"conf/experiment/{experiment}.yaml", f"conf/controller/{cfg.controller.kind}.yaml"} <= stage_params
+            assert {f"conf/aero/{cfg.aero.kind}.yaml", f"conf/vehicle/{cfg.vehicle.name}.yaml"} <= stage_params
+    assert set(experiments) | in_multirun == set(EXPERIMENTS) and not set(experiments) & in_multirun
     for stage in ("simulate",):
         body = spec["stages"][stage].get("do", spec["stages"][stage])
         for experiment, item in experiments.items():

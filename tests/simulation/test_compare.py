@@ -87,3 +87,37 @@ def test_laps_table_gives_each_controllers_share_of_the_oracle_gain_from_the_lap
     assert summary(table.reset_index())["predictive_mean_gain_pct_of_oracle"] == pytest.approx(80.0)
     with pytest.raises(FileNotFoundError, match="s1223_fixed/B.json"):
         laps_table(tmp_path, {k: f"s1223_{k}" for k in laps}, ["B"])
+
+
+def test_the_2026_laps_table_carries_the_balance_shift_and_each_of_the_six_controllers_share(tmp_path):
+    """The 2026 car's laps (two wings: their metrics carry aero_balance_shift_max_pct) under the labels the stage
+    uses, two_mode and partial among them: each a row with its shift and its share of the oracle's gain; the
+    headline figures hold each controller's largest shift on any circuit. A single-wing table has no such column."""
+    import json
+
+    from aerorom.simulation.compare import BALANCE_SHIFT, laps_table
+
+    laps = {"fixed": 70.0, "drs": 69.8, "two_mode": 69.7, "partial": 69.9, "predictive": 69.6, "oracle": 69.5}
+    shift = {"fixed": 0.0, "drs": 1.5, "two_mode": 0.4, "partial": 2.5, "predictive": 0.8, "oracle": 1.0}
+    for track, extra in (("A", 0.0), ("B", 1.0)):  # circuit B: every lap 1 s slower, every shift 1 pp larger
+        for controller, lap in laps.items():
+            path = tmp_path / f"aa2026_{controller}" / f"{track}.json"
+            path.parent.mkdir(exist_ok=True)
+            metrics = {"lap_time_s": lap + extra, "energy_drag_kj": 100.0, "energy_wing_drag_kj": 10.0}
+            path.write_text(json.dumps(metrics | {BALANCE_SHIFT: shift[controller] + extra}))
+    table = laps_table(tmp_path, {k: f"aa2026_{k}" for k in laps}, ["A", "B"])
+    assert list(table["controller"]) == [*laps, *laps]
+    a = table[table["track"] == "A"].set_index("controller")
+    assert a.loc["partial", BALANCE_SHIFT] == 2.5 and a.loc["two_mode", "experiment"] == "aa2026_two_mode"
+    assert a.loc["two_mode", "gain_vs_fixed_pct_of_oracle"] == pytest.approx(60.0)
+    assert a.loc["partial", "gain_vs_fixed_pct_of_oracle"] == pytest.approx(20.0)
+    headline = summary(table)
+    assert headline["partial_aero_balance_shift_max_pct"] == 3.5  # circuit B's
+    assert headline["two_mode_mean_gain_pct_of_oracle"] == pytest.approx(60.0)
+    assert {f"{k}_{BALANCE_SHIFT}" for k in laps} <= set(headline)
+    for controller, lap in (("fixed", 70.0), ("oracle", 69.5)):  # the S1223 rear wing alone: no balance shift
+        path = tmp_path / "single" / f"s1223_{controller}" / "A.json"
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps({"lap_time_s": lap, "energy_drag_kj": 100.0, "energy_wing_drag_kj": 10.0}))
+    single = laps_table(tmp_path / "single", {"fixed": "s1223_fixed", "oracle": "s1223_oracle"}, ["A"])
+    assert BALANCE_SHIFT not in single and not any(k.endswith(BALANCE_SHIFT) for k in summary(single))

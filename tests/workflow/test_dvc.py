@@ -97,3 +97,39 @@ def test_the_lock_file_records_only_the_pipelines_stages(stages):
     locked = yaml.safe_load((REPO / "dvc.lock").read_text())["stages"]
     stale = sorted(set(locked) - set(stages))
     assert not stale, f"dvc.lock holds entries of stages dvc.yaml no longer has: {stale}"
+
+
+AA2026 = ["aa2026_fixed", "aa2026_drs", "aa2026_two_mode", "aa2026_partial", "aa2026_predictive", "aa2026_oracle"]
+CIRCUITS = ["Sakhir", "Catalunya", "Montreal", "Budapest", "Spielberg"]
+
+
+def test_the_2026_stage_drives_its_six_experiments_on_the_five_circuits_into_their_mlflow_experiment(stages):
+    """simulate_2026 as simulate_section: one multirun of the aa2026 experiments over the circuits, each lap's
+    files in its experiment's folders (the stage's outs), what the laps read as deps and params; its runs (the
+    multirun's parent and so every lap) in active_aero_2026; compare_2026 tables them and the report reads that."""
+    stage, section = stages["simulate_2026"], stages["simulate_section"]
+    args = stage.cmd.split()
+    assert "--multirun" in args and f"experiment={','.join(AA2026)}" in args and f"lap={','.join(CIRCUITS)}" in args
+    assert "tracking.sweep_experiment_name=active_aero_2026" in args and "sim.compare_fixed=false" in args
+    published = [a for a in section.cmd.split() if a.startswith("'publish.")]
+    assert published and all(a in args for a in published)  # metrics, trace and plots where the section's go
+    deps = {str(d.def_path) for d in stage.deps if not _is_params(d)}
+    racelines = {f"../shared/tracks/racelines/{c}.csv" for c in CIRCUITS}
+    code = {"conf/lap", "src/aerorom/simulation", "src/aerorom/rom", "src/aerorom/apps/simulate.py"}
+    assert {"models/s1223", "data/processed/section", *racelines, *code} <= deps
+    params = {str(d.def_path) for d in stage.deps if _is_params(d)}
+    controllers = ("fixed", "drs", "two_mode", "objective", "predictive", "oracle")
+    own = {"conf/wing/s1223.yaml", "conf/vehicle/f1_2026.yaml", *(f"conf/experiment/{e}.yaml" for e in AA2026)}
+    assert own | {f"conf/controller/{c}.yaml" for c in controllers} <= params
+    section_params = {str(d.def_path) for d in section.deps if _is_params(d)}
+    # every config the section's laps read (car, track, solver, aero), its own experiments' apart
+    assert {p for p in section_params - params if not p.startswith("conf/experiment/s1223_")} == set()
+    outs = {str(o.def_path): o for o in stage.outs}
+    for experiment in AA2026:
+        assert not outs[f"metrics/simulate/{experiment}"].use_cache  # metrics in git, as the section's
+        assert {f"reports/traces/{experiment}", f"reports/figures/simulate/{experiment}"} <= set(outs)
+    table = stages["compare_2026"]
+    assert {f"metrics/simulate/{e}" for e in AA2026} <= {str(d.def_path) for d in table.deps}
+    assert "compare.out_dir=reports/lap_compare_2026" in table.cmd and "metrics/compare/2026.json" in table.cmd
+    assert all(f":{e}" in table.cmd for e in AA2026)
+    assert {"reports/lap_compare_2026", "metrics/compare/2026.json"} <= {str(d.def_path) for d in stages["report"].deps}

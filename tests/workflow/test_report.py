@@ -256,3 +256,75 @@ def test_the_study_runs_mean_the_laps_over_the_tracks_every_experiment_drove(tmp
     assert fixed.data.metrics["lap_time_s"] == fixed.data.metrics["Sakhir/lap_time_s"] == 61.0
     assert fixed.data.metrics["sprint/lap_time_s"] == 71.0
     assert parents["s1223_fixed"].data.metrics["lap_time_s"] == 88.0
+
+
+AA2026 = {"fixed": 90.0, "drs": 89.8, "two_mode": 89.6, "partial": 89.9, "predictive": 89.5, "oracle": 89.0}
+
+
+def _laps_2026(metrics: Path, make_cfg, reports: Path) -> None:
+    """The 2026 car's laps on Sakhir and Montreal as its lap stage writes them (two wings: a balance shift each),
+    tabled by the real aerorom-compare as stage compare_2026 runs it."""
+    from aerorom.apps.compare import run
+
+    for track, extra in (("Sakhir", 0.0), ("Montreal", 2.0)):
+        for i, (controller, lap) in enumerate(AA2026.items()):
+            write_json(
+                metrics / "simulate" / f"aa2026_{controller}" / f"{track}.json",
+                {
+                    "lap_time_s": lap + extra,
+                    "energy_drag_kj": 600.0 - i,
+                    "energy_wing_drag_kj": 60.0,
+                    "aero_balance_shift_max_pct": 0.5 * i + extra,
+                },
+            )
+    run(
+        make_cfg(
+            "+compare.laps={" + ",".join(f"{c}:aa2026_{c}" for c in AA2026) + "}",
+            "compare.circuits=[Sakhir,Montreal]",
+            f"compare.out_dir={reports / 'lap_compare_2026'}",
+            f"compare.metrics_file={metrics / 'compare' / '2026.json'}",
+        )
+    )
+
+
+def test_the_2026_active_aero_part_tables_each_circuit_and_shows_a_two_mode_lap(tmp_path, make_cfg):
+    """With stage compare_2026's table the report has a 2026 part: per circuit predictive's lap time, drag energy,
+    balance shift and share of the oracle's gain beside the fixed wings, every controller's rows, the mean shares
+    and two_mode's Sakhir figure; before that stage has run there is no such part (and no error)."""
+    metrics, reports = _stage_metrics(tmp_path), tmp_path / "reports"
+    assert "2026 active aero" not in write_report(metrics, reports).read_text()
+    _laps_2026(metrics, make_cfg, reports)
+    figure = reports / "figures" / "simulate" / "aa2026_two_mode" / "Sakhir" / "active_aero.png"
+    figure.parent.mkdir(parents=True)
+    figure.write_bytes(b"\x89PNG")
+    part = write_report(metrics, reports).read_text().split("## 2026 active aero (issue 27)")[1].split("\n## ")[0]
+    # Sakhir: fixed 90 s / 600 kJ, predictive 89.5 s / 596 kJ, shift 2 pp, (90 - 89.5) / (90 - 89) = 50 %
+    assert "| Sakhir | 90 | 89.5 | 600 | 596 | 2 | 50 |" in part
+    assert "| Montreal | 92 | 91.5 | 600 | 596 | 4 | 50 |" in part
+    assert "| Sakhir   | partial" in part and "aero_balance_shift_max_pct" in part  # every controller's rows
+    # the headline figures of metrics/compare/2026.json, in the table's order
+    assert "the circuits: `drs` 20 %, `two_mode` 40 %, `partial` 10 %, `predictive` 50 %." in part
+    assert "`partial` 3.5 pp" in part
+    assert "![active aero](figures/simulate/aa2026_two_mode/Sakhir/active_aero.png)" in part
+    headline = pd.read_csv(reports / "tables" / "active_aero_2026.csv")
+    assert list(headline["circuit"]) == ["Sakhir", "Montreal"]
+
+
+def test_the_2026_study_runs_carry_the_balance_shift(tmp_path, empty_store):
+    """A two-wing car's study run has its laps' aero-balance shift beside lap time and drag energy."""
+    from mlflow.tracking import MlflowClient
+
+    from aerorom.workflow.report.study_runs import ExperimentInfo, log_study
+    from aerorom.workflow.tracking.config import TrackingConfig
+
+    metrics = tmp_path / "metrics"
+    for track, shift in (("Sakhir", 1.0), ("Montreal", 3.0)):
+        laps = {"lap_time_s": 90.0, "energy_drag_kj": 600.0, "aero_balance_shift_max_pct": shift}
+        write_json(metrics / "simulate" / "aa2026_two_mode" / f"{track}.json", laps)
+    info = {"aa2026_two_mode": ExperimentInfo("aa2026", "s1223", "two_mode", decides_with_rom=False)}
+    log_study(StudyResults.load(metrics), info, TrackingConfig(uri=f"sqlite:///{empty_store}"))
+    client = MlflowClient(tracking_uri=f"sqlite:///{empty_store}")
+    runs = client.search_runs([client.get_experiment_by_name("study").experiment_id])
+    parent = next(r for r in runs if r.data.tags["track"] == "all")
+    assert parent.data.metrics["aero_balance_shift_max_pct"] == 2.0  # the mean over the two circuits
+    assert parent.data.metrics["Montreal/aero_balance_shift_max_pct"] == 3.0

@@ -9,6 +9,9 @@ compare.metrics_file.
 With compare.laps (controller -> experiment) it drives nothing: the table is made from those experiments' laps on
 compare.circuits as aerorom-simulate wrote them (paths.metrics_dir/simulate/<experiment>/<circuit>.json), e.g. the
 S1223 wing's: '+compare.laps={fixed:s1223_fixed,drs:s1223_drs,predictive:s1223_predictive,oracle:s1223_oracle}'.
+Any label names a controller's rows (the 2026 car's: fixed, drs, two_mode, partial, predictive, oracle); fixed and
+oracle are needed. Laps that carry aero_balance_shift_max_pct (a two-wing car's) add that column and each
+controller's largest shift to the headline figures.
 
 Main overrides: model=iteration2  compare.method=qss|ode  compare.circuits=[Spielberg,Montreal]  +compare.laps={...}
 """
@@ -23,6 +26,7 @@ from omegaconf import DictConfig
 from aerorom.apps import hydra_app, vehicle_from_conf
 from aerorom.config import validate
 
+# the laps table's Markdown columns; aero_balance_shift_max_pct only where the laps carry it (a two-wing car's)
 LAPS_SHOWN = [
     "track",
     "controller",
@@ -30,6 +34,7 @@ LAPS_SHOWN = [
     "delta_vs_fixed_s",
     "energy_drag_kj",
     "drag_energy_vs_fixed_kj",
+    "aero_balance_shift_max_pct",
     "gain_vs_fixed_pct_of_oracle",
 ]
 SHOWN = [
@@ -64,7 +69,7 @@ def run(cfg: DictConfig) -> dict:
     opts, aero_cfg = checked["compare"], checked["aero"]
     if opts.laps:  # the laps are driven already: read them (a missing one fails before the MLflow run opens)
         table = laps_table(Path(cfg.paths.metrics_dir) / "simulate", opts.laps, opts.circuits)
-        stem, shown = "laps", table[LAPS_SHOWN].round(3)
+        stem, shown = "laps", table[[c for c in LAPS_SHOWN if c in table]].round(3)
     else:
         sim = dataclasses.replace(checked["sim"], method=opts.method)
         plant = build_plant_aero(aero_cfg)

@@ -1,12 +1,13 @@
 """aerorom-simulate: one lap with the wing controller in the loop (the ROM deciding, XFOIL's table the plant).
 
-Writes metrics.json, trace.csv and plots (speed, wing settings, forces over distance) into the Hydra run folder and,
+Writes metrics.json, trace.csv and plots (speed, wing settings, forces over distance; a two-wing car's lap also
+active_aero.png: speed, front and rear flap, aero balance, the straight-mode zones) into the Hydra run folder and,
 when publish.* is set (the DVC pipeline does), copies to those paths. Returns the lap time, so
 hparams_search=controller_optuna minimises it.
 
-Main overrides: experiment=fixed|drs|iteration1..4  track=sprint|circle|circuit track.name=Spielberg
-  vehicle=default|f1  controller=fixed|drs|curvature|objective|predictive  aero=rom|xfoil_table|physics
-  sim.method=ode|qss  sim.wind.enabled=true
+Main overrides: experiment=fixed|drs|iteration1..4|s1223_*|aa2026_*  track=sprint|circle|circuit
+  track.name=Spielberg  vehicle=default|f1|f1_2026  controller=fixed|drs|curvature|objective|predictive|two_mode
+  aero=rom|xfoil_table|physics  sim.method=ode|qss  sim.wind.enabled=true
 """
 
 from __future__ import annotations

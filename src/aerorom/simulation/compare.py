@@ -142,6 +142,9 @@ def summary(table: pd.DataFrame) -> dict:
         share = group["gain_vs_fixed_pct_of_oracle"] if "gain_vs_fixed_pct_of_oracle" in group else None
         if share is not None and share.notna().any():
             out[f"{kind}_mean_gain_pct_of_oracle"] = float(share.mean())
+        shift = group[BALANCE_SHIFT] if BALANCE_SHIFT in group else None
+        if shift is not None and shift.notna().any():  # a two-wing car's laps: the worst shift on any circuit
+            out[f"{kind}_{BALANCE_SHIFT}"] = float(shift.max())
     if "rom_minus_table_s" not in table:
         return out
     gap = table["rom_minus_table_s"].abs()
@@ -151,6 +154,10 @@ def summary(table: pd.DataFrame) -> dict:
 
 
 LAPS_COLUMNS = ("track", "controller", "experiment", "lap_time_s", "energy_drag_kj", "energy_wing_drag_kj")
+# a two-wing car's laps (vehicle=f1_2026) also carry the largest shift of the aero balance (front share of the
+# downforce) from its Corner Mode value [percentage points]; a single-wing lap has no such metric
+BALANCE_SHIFT = "aero_balance_shift_max_pct"
+LAPS_OPTIONAL = (BALANCE_SHIFT,)
 
 
 def laps_table(metrics_dir: str | Path, experiments: Mapping[str, str], circuits: Sequence[str]) -> pd.DataFrame:
@@ -161,8 +168,9 @@ def laps_table(metrics_dir: str | Path, experiments: Mapping[str, str], circuits
     metrics_dir : str or Path
         Folder of ``<experiment>/<circuit>.json``: ``aerorom-simulate``'s ``publish.metrics_file`` of each lap.
     experiments : mapping of str to str
-        Controller label (``fixed``, ``drs``, ``predictive``, ``oracle``, ...) -> the experiment that drove it; it
-        needs ``fixed`` and ``oracle`` (the share of the oracle's gain is measured between them).
+        Controller label (``fixed``, ``drs``, ``predictive``, ``oracle``, ``two_mode``, ``partial``, ...) -> the
+        experiment that drove it; any label names a row, but it needs ``fixed`` and ``oracle`` (the share of the
+        oracle's gain is measured between them) and the deltas against DRS need ``drs`` (NaN without it).
     circuits : sequence of str
         The circuits, in the table's order.
 
@@ -171,7 +179,9 @@ def laps_table(metrics_dir: str | Path, experiments: Mapping[str, str], circuits
     pandas.DataFrame
         One row per (circuit, controller): lap time [s], drag energy and the wing's share of it [kJ], the deltas
         against fixed and drs (:func:`add_deltas`: s and kJ) and ``gain_vs_fixed_pct_of_oracle``, the gain over the
-        fixed wing as a share of the oracle's, ``100 (fixed - lap) / (fixed - oracle)`` [%].
+        fixed wing as a share of the oracle's, ``100 (fixed - lap) / (fixed - oracle)`` [%]; and, where the laps'
+        metrics carry it (a two-wing car's), ``aero_balance_shift_max_pct`` [percentage points], NaN for a lap
+        without it.
 
     Raises
     ------
@@ -186,6 +196,7 @@ def laps_table(metrics_dir: str | Path, experiments: Mapping[str, str], circuits
                 raise FileNotFoundError(f"no lap metrics at {path}: run aerorom-simulate experiment={experiment}")
             metrics = json.loads(path.read_text())
             row: dict[str, object] = {"track": track, "controller": controller, "experiment": experiment}
-            rows.append({**row, "aero": "none", **{k: float(metrics[k]) for k in LAPS_COLUMNS[3:]}})
+            row |= {"aero": "none", **{k: float(metrics[k]) for k in LAPS_COLUMNS[3:]}}
+            rows.append(row | {k: float(metrics[k]) for k in LAPS_OPTIONAL if k in metrics})
     table = add_deltas(pd.DataFrame(rows))
     return table.drop(columns=["aero", "rom_minus_table_s"])

@@ -6,10 +6,17 @@ model's envelope). All controllers share them: position limits (which must lie i
 rate limits, each its own, so from the current position only a small box of settings is reachable within one
 period. The active controllers query their aero model (ideally the PI-ROM) vectorised over a grid of that box, at
 the Reynolds number the wing currently sees.
+
+A car with a front wing as well (``vehicle=f1_2026``, the 2026 rules) has both main planes fixed and moves the two
+flaps: the rear flap (the shape actuator) and the front flap (``front_flap_*`` keys). Every controller then holds
+alpha at ``alpha_deg``; ``fixed``, ``drs``, ``curvature`` and ``objective`` leave the front flap at its setting,
+``two_mode`` switches both between Corner Mode and Straight Mode in zones found from the racing line
+(:func:`straight_zones`), and ``predictive`` moves both within a band of aero balance (``balance_band_pct``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -75,6 +82,27 @@ class ControllerConfig:
     grid_alpha: int = 9  # feasible-set resolution of the vectorised query
     grid_camber: int = 5
     grid_flap: int = 5
+    # A front wing's flap (vehicle=f1_2026): its fixed setting (Corner Mode), position limits (its low-drag stop is
+    # Straight Mode), rate and the predictive controller's points across its reachable range
+    front_flap_deg: float = 10.0
+    front_flap_min_deg: float = -10.0
+    front_flap_max_deg: float = 25.0
+    front_flap_rate_deg_s: float = 100.0
+    grid_front_flap: int = 5
+    # two_mode: Straight Mode zones are runs of the racing line the car drives at full throttle (speed not falling,
+    # in the Corner Mode lap) with |lateral acceleration| <= zone_ay_max_mps2 for at least zone_min_length_m; each
+    # zone ends at its braking point. Both flaps go to their low-drag stops in a zone (partial: only the front's)
+    # and back, each transition taking transition_s, and closing so that they are closed at the braking point.
+    zone_ay_max_mps2: float = 10.0
+    zone_min_length_m: float = 250.0
+    transition_s: float = 0.4
+    partial: bool = False
+    # predictive (and the oracle) on a car with a front wing: the largest shift of the aero balance (the front
+    # axle's share of the downforce) from Corner Mode's at the same speed, in percentage points
+    balance_band_pct: float = 2.0
+    # predictive: the believed shift is kept this far inside the band, for the deciding model's error in the balance
+    # (models/s1223 deciding, the plant's shift came out up to 0.023 points above the believed one on the circuits)
+    balance_margin_pct: float = 0.05
 
     def __post_init__(self):
         kinds = [*CONTROLLERS, *SOLVERS]
@@ -109,6 +137,29 @@ class ControllerConfig:
             f"controller.grid_alpha/grid_camber must be >= 2, got {self.grid_alpha}, {self.grid_camber}",
         )
         require(self.grid_flap >= 2, f"controller.grid_flap must be >= 2, got {self.grid_flap}")
+        require(
+            self.front_flap_min_deg < self.front_flap_max_deg,
+            f"controller.front_flap_min_deg={self.front_flap_min_deg} must be < front_flap_max_deg="
+            f"{self.front_flap_max_deg}",
+        )
+        require(
+            self.front_flap_min_deg <= self.front_flap_deg <= self.front_flap_max_deg,
+            f"controller.front_flap_deg={self.front_flap_deg} is outside the actuator limits "
+            f"[{self.front_flap_min_deg}, {self.front_flap_max_deg}]",
+        )
+        for key in ("front_flap_rate_deg_s", "zone_ay_max_mps2", "zone_min_length_m", "transition_s"):
+            v = getattr(self, key)
+            require(math.isfinite(v) and v > 0, f"controller.{key} must be a finite number > 0, got {v}")
+        require(self.grid_front_flap >= 2, f"controller.grid_front_flap must be >= 2, got {self.grid_front_flap}")
+        require(
+            math.isfinite(self.balance_band_pct) and self.balance_band_pct >= 0,
+            f"controller.balance_band_pct must be >= 0 (percentage points), got {self.balance_band_pct}",
+        )
+        require(
+            math.isfinite(self.balance_margin_pct) and 0 <= self.balance_margin_pct <= self.balance_band_pct,
+            f"controller.balance_margin_pct must be in [0, balance_band_pct={self.balance_band_pct}], got "
+            f"{self.balance_margin_pct}",
+        )
 
 
 @dataclass(frozen=True)
@@ -131,6 +182,33 @@ class Actuator:
     keys: tuple[str, ...]
 
 
+#: The ControllerConfig keys of a front wing's flap (it has no DRS setting: DRS opens only the rear flap).
+FRONT_KEYS = (
+    "front_flap_deg",
+    "front_flap_min_deg",
+    "front_flap_max_deg",
+    "front_flap_rate_deg_s",
+    "",
+    "grid_front_flap",
+)
+
+
+def front_actuator(cfg: ControllerConfig) -> Actuator:
+    """The front wing's flap actuator of ``cfg`` (a car with a front wing, vehicle=f1_2026); its Straight Mode is
+    its low-drag stop, ``front_flap_min_deg``."""
+    c = cfg
+    return Actuator(
+        "front_flap_deg",
+        c.front_flap_deg,
+        c.front_flap_min_deg,
+        c.front_flap_max_deg,
+        c.front_flap_rate_deg_s,
+        c.front_flap_min_deg,
+        c.grid_front_flap,
+        FRONT_KEYS,
+    )
+
+
 def actuator(cfg: ControllerConfig, shape: str) -> Actuator:
     """The shape actuator of ``cfg`` for a section model whose shape input is ``shape`` (``camber`` or
     ``flap_deg``, :func:`~aerorom.simulation.aero.shape_input`): the camber keys or the flap keys."""
@@ -150,6 +228,7 @@ class Observation:
     airspeed: float  # m/s (wind included): sets the wing's Reynolds number
     alpha_deg: float  # current actuator positions: angle of attack [deg] and shape (camber, or flap [deg])
     shape: float
+    front_flap_deg: float | None = None  # a front wing's flap [deg] (None: the car has none)
 
 
 @dataclass(frozen=True)
@@ -158,6 +237,7 @@ class Decision:
     shape: float  # commanded shape: camber [chord fraction] or flap deflection [deg], as the aero model's input
     queries: int  # aero-model points evaluated for this decision
     out_of_envelope: int  # of those, how many lay outside the model's envelope (clipped into it)
+    front_flap_deg: float | None = None  # commanded front flap [deg]; None: hold it at its setting (or no front wing)
 
 
 class WingController:
@@ -172,6 +252,12 @@ class WingController:
         self.track = track
         self.actuator = actuator(cfg, shape_input(aero))
         check_limits_in_envelope(cfg, aero)
+        # a car with a front wing moves its flaps only: both main planes stay at their angles
+        self.front = front_actuator(cfg) if vehicle.has_front_wing else None
+        if self.front is not None:
+            check_front_in_envelope(cfg, aero)
+        self.zones: list[tuple[float, float]] = []  # Straight Mode zones (two_mode): (start, end) [m]
+        self.track_length = math.inf
 
     def with_track(self, track: Track) -> WingController:
         """The same controller on another track (controllers read curvature from the track they drive)."""
@@ -182,21 +268,52 @@ class WingController:
         """The fixed setting: (alpha [deg], shape)."""
         return self.cfg.alpha_deg, self.actuator.position
 
+    @property
+    def start_front(self) -> float | None:
+        """The front flap's fixed setting [deg] (Corner Mode), or None for a car without a front wing."""
+        return None if self.front is None else self.front.position
+
     def reachable_box(self, alpha: float, shape: float, dt: float) -> tuple[float, float, float, float]:
         """(alpha lo, alpha hi, shape lo, shape hi): the settings reachable from (alpha [deg], shape) within dt [s],
-        each actuator at its own rate and within its own position limits."""
+        each actuator at its own rate and within its own position limits (alpha fixed on a two-wing car)."""
         c, act = self.cfg, self.actuator
         da, dc = c.alpha_rate_deg_s * dt, act.rate * dt
+        a_lo, a_hi = (c.alpha_deg, c.alpha_deg) if self.front is not None else (alpha - da, alpha + da)
         return (
-            max(c.alpha_min_deg, alpha - da),
-            min(c.alpha_max_deg, alpha + da),
+            max(c.alpha_min_deg, a_lo),
+            min(c.alpha_max_deg, a_hi),
             max(act.low, shape - dc),
             min(act.high, shape + dc),
         )
 
+    def front_range(self, front: float, dt: float) -> tuple[float, float]:
+        """The front flap settings [deg] reachable from ``front`` within dt [s]."""
+        assert self.front is not None
+        step = self.front.rate * dt
+        return max(self.front.low, front - step), min(self.front.high, front + step)
+
     def decide(self, obs: Observation, dt: float) -> Decision:
         a_lo, a_hi, c_lo, c_hi = self.reachable_box(obs.alpha_deg, obs.shape, dt)
-        return self._decide(obs, a_lo, a_hi, c_lo, c_hi)
+        decision = self._decide(obs, a_lo, a_hi, c_lo, c_hi)
+        if self.front is None or decision.front_flap_deg is not None:
+            return decision
+        assert obs.front_flap_deg is not None  # the solvers observe a front wing's flap
+        f_lo, f_hi = self.front_range(obs.front_flap_deg, dt)  # a single-wing strategy holds the front flap
+        return dataclasses.replace(decision, front_flap_deg=min(max(self.front.position, f_lo), f_hi))
+
+    def plan(self, s: np.ndarray, v: np.ndarray, kappa: np.ndarray, closed: bool) -> None:
+        """Prepare on the speed profile the solver is about to run the controller along (s [m], v [m/s], kappa
+        [1/m] at its nodes; the first is the fixed setting's): two_mode finds its zones here; the others need
+        nothing."""
+
+    def in_zone(self, s) -> np.ndarray:
+        """Whether each distance s [m] lies in a Straight Mode zone (none but two_mode's)."""
+        s = np.asarray(s, dtype=float)
+        inside = np.zeros(s.shape, dtype=bool)
+        for start, length in self.zones:
+            d = np.mod(s - start, self.track_length) if math.isfinite(self.track_length) else s - start
+            inside |= (d >= 0) & (d <= length)
+        return inside
 
     def _toward(self, target_alpha, target_shape, a_lo, a_hi, c_lo, c_hi) -> Decision:
         return Decision(min(max(target_alpha, a_lo), a_hi), min(max(target_shape, c_lo), c_hi), 0, 0)
@@ -301,6 +418,44 @@ class ObjectiveWing(WingController):
     def corner_ahead(self, obs: Observation) -> float:
         return self.corner_weight(self._kappa(obs.s))
 
+    def decide(self, obs: Observation, dt: float) -> Decision:
+        if self.front is None:
+            return super().decide(obs, dt)
+        assert obs.front_flap_deg is not None
+        _, _, c_lo, c_hi = self.reachable_box(obs.alpha_deg, obs.shape, dt)
+        return self._decide_both(obs, c_lo, c_hi, *self.front_range(obs.front_flap_deg, dt))
+
+    def _decide_both(self, obs: Observation, c_lo: float, c_hi: float, f_lo: float, f_hi: float) -> Decision:
+        """Both flaps of a two-wing car: J over the grid of (rear flap, front flap) in their reachable ranges, on the
+        two wings' lift and drag areas over the rear wing's (so the weights keep the single-wing J's scale),
+        among the settings whose aero balance stays within balance_band_pct (less balance_margin_pct) of Corner
+        Mode's at this speed (if none does, the one closest to it)."""
+        c, veh = self.cfg, self.vehicle
+        assert self.front is not None
+        rear = c_lo + (c_hi - c_lo) * self._unit_shape
+        front = f_lo + (f_hi - f_lo) * np.linspace(0.0, 1.0, self.front.grid)
+        re_r, re_f = float(veh.reynolds(obs.airspeed)), float(veh.front_reynolds(obs.airspeed))
+        alpha, front_alpha = np.array([c.alpha_deg]), np.array([veh.cfg.front_alpha_deg])
+        # Corner Mode's balance at this speed appended to each wing's grid: one query per wing
+        cl2_r, cd2_r = self.aero.coefficients_grid(alpha, np.append(rear, self.actuator.position), re_r)
+        cl2_f, cd2_f = self.aero.coefficients_grid(front_alpha, np.append(front, self.front.position), re_f)
+        cl_r, cd_r = veh.wing_coefficients(cl2_r[0], cd2_r[0])
+        cl_f, cd_f = veh.front_wing_coefficients(cl2_f[0], cd2_f[0])
+        reference = float(veh.balance(cl_f[-1], cl_r[-1]))
+        cl_r, cd_r, cl_f, cd_f = cl_r[:-1], cd_r[:-1], cl_f[:-1], cd_f[:-1]
+        lift = (veh.wing_area * cl_r[:, None] + veh.front_wing_area * cl_f[None, :]) / veh.wing_area
+        drag = (veh.wing_area * cd_r[:, None] + veh.front_wing_area * cd_f[None, :]) / veh.wing_area
+        w = self.corner_ahead(obs)
+        score = c.w_downforce * w * lift - c.w_drag * (1.0 - w) * drag
+        shift = np.abs(veh.balance(cl_f[None, :], cl_r[:, None]) - reference)
+        inside = shift <= c.balance_band_pct - c.balance_margin_pct
+        score = np.where(inside, score, -np.inf) if np.any(inside) else -shift
+        i, j = divmod(int(np.argmax(score)), front.size)
+        lo, hi = self.aero.envelope["re"]
+        n = rear.size + front.size + 2
+        outside = sum(0 if lo <= re <= hi else m for re, m in ((re_r, rear.size + 1), (re_f, front.size + 1)))
+        return Decision(c.alpha_deg, float(rear[i]), n, outside, float(front[j]))
+
     def _decide(self, obs, a_lo, a_hi, c_lo, c_hi):
         c = self.cfg
         alphas = a_lo + (a_hi - a_lo) * self._unit_alpha
@@ -326,6 +481,100 @@ class PredictiveWing(ObjectiveWing):
         return self.corner_weight(self._kappa(obs.s, obs.speed * self.cfg.preview_s))
 
 
+def straight_zones(s, v, kappa, ay_max: float, min_length: float, closed: bool) -> list[tuple[float, float]]:
+    """The Straight Mode zones of a lap: (start [m], length [m]) of every run of nodes where the car is at full
+    throttle (its speed not falling to the next node) with |a_y| = v^2 |kappa| <= ay_max [m/s^2], at least
+    min_length [m] long; each ends at the node where the rule first fails (its braking point, or a corner too fast
+    for it). s [m], v [m/s], kappa [1/m] at the solver's nodes; on a closed track node n-1 repeats node 0 and a run
+    may cross the line."""
+    s, v, kappa = (np.asarray(x, dtype=float) for x in (s, v, kappa))
+    m = len(s) - 1 if closed else len(s)
+    nxt = np.arange(1, m + 1) % m if closed else np.minimum(np.arange(1, m + 1), m - 1)
+    ok = (v[:m] ** 2 * np.abs(kappa[:m]) <= ay_max) & (v[nxt] >= v[:m])
+    if not closed:
+        ok[-1] = False  # the last node has no segment after it
+    length = float(s[-1] - s[0]) if closed else math.inf
+    if ok.all():
+        return [(float(s[0]), length)]
+    first = int(np.argmin(ok))  # a node outside every zone: runs are read from it on, across the line if closed
+    order = [(first + k) % m for k in range(m)] if closed else list(range(m))
+    zones, run = [], []
+    for i in [*order, order[0]]:  # the repeated first node (not ok) closes the last run
+        if ok[i]:
+            run.append(i)
+            continue
+        if run:
+            start, end = float(s[run[0]]), float(s[run[-1] + 1] if run[-1] + 1 < len(s) else s[-1])
+            extent = (end - start) % length if closed else end - start
+            if extent >= min_length:
+                zones.append((start, extent))
+            run = []
+    return sorted(zones)
+
+
+class TwoModeWing(WingController):
+    """The 2026 rule as a baseline: Corner Mode (the fixed setting) everywhere except in the Straight Mode zones
+    (:func:`straight_zones`, from the lap's Corner Mode profile), where both flaps go to their low-drag stops
+    (``partial``: only the front flap, the rear stays closed). Each transition takes ``transition_s``, and the flaps
+    start closing that long before a zone's end so they are closed at its braking point."""
+
+    def __init__(self, cfg, aero, vehicle, track=None):
+        super().__init__(cfg, aero, vehicle, track)
+        if self.front is None:
+            raise ValueError(
+                "controller=two_mode moves a front and a rear flap: it needs a car with a front wing (vehicle=f1_2026)"
+            )
+        act, front = self.actuator, self.front
+        self._corner_zones: list[tuple[float, float]] = []
+        self._open = (act.position if cfg.partial else act.low, front.low)
+        self._rates = (
+            abs(act.position - act.low) / cfg.transition_s,
+            abs(front.position - front.low) / cfg.transition_s,
+        )
+        for rate, limit, key in ((self._rates[0], act.rate, act.keys[3]), (self._rates[1], front.rate, FRONT_KEYS[3])):
+            if rate > limit * (1 + 1e-12):
+                raise ValueError(
+                    f"controller.transition_s={cfg.transition_s} needs {rate:g} deg/s, faster than {key}={limit:g}"
+                )
+
+    def plan(self, s, v, kappa, closed):
+        """The zones from the first profile (Corner Mode's), then on every later one each zone ends at that
+        profile's braking point if it comes first (less drag, more speed: the car brakes earlier), so the flaps
+        are closed when braking starts."""
+        c = self.cfg
+        if not self._corner_zones:
+            self.track_length = float(s[-1] - s[0]) if closed else math.inf
+            self._corner_zones = straight_zones(s, v, kappa, c.zone_ay_max_mps2, c.zone_min_length_m, closed)
+            self.zones = list(self._corner_zones)
+            return
+        s, v = np.asarray(s, dtype=float), np.asarray(v, dtype=float)
+        falling = s[:-1][np.diff(v) < 0]  # nodes whose speed falls to the next: braking
+        zones = []
+        for start, length in self._corner_zones:
+            d = np.mod(falling - start, self.track_length) if closed else falling - start
+            inside = d[(d > 0) & (d <= length)]
+            zones.append((start, float(inside.min()) if inside.size else length))
+        self.zones = zones
+
+    def straight_mode(self, s: float, speed: float) -> bool:
+        """In a zone, and farther from its end than the flaps travel while closing (transition_s at this speed)."""
+        for start, length in self.zones:
+            d = (s - start) % self.track_length if math.isfinite(self.track_length) else s - start
+            if 0 <= d <= length and length - d > speed * self.cfg.transition_s:
+                return True
+        return False
+
+    def decide(self, obs: Observation, dt: float) -> Decision:
+        assert self.front is not None and obs.front_flap_deg is not None
+        straight = self.straight_mode(obs.s, obs.speed)
+        targets = self._open if straight else (self.actuator.position, self.front.position)
+        rear, front = (
+            x + min(max(target - x, -rate * dt), rate * dt)
+            for x, target, rate in zip((obs.shape, obs.front_flap_deg), targets, self._rates)
+        )
+        return Decision(self.cfg.alpha_deg, rear, 0, 0, front)
+
+
 #: The one registry of wing controllers: ``controller.kind`` -> class.
 CONTROLLERS: dict[str, type[WingController]] = {
     "fixed": FixedWing,
@@ -333,6 +582,7 @@ CONTROLLERS: dict[str, type[WingController]] = {
     "curvature": CurvatureWing,
     "objective": ObjectiveWing,
     "predictive": PredictiveWing,
+    "two_mode": TwoModeWing,
 }
 
 
@@ -346,6 +596,17 @@ def check_limits_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
         if not (lo - 1e-9 <= value <= hi + 1e-9):
             raise ValueError(
                 f"controller.{key}={value} is outside the {aero.name} model's envelope {dim} [{lo:g}, {hi:g}]"
+            )
+
+
+def check_front_in_envelope(cfg: ControllerConfig, aero: AeroModel) -> None:
+    """A front wing's flap limits must lie inside its section model's flap envelope (ValueError naming the key)."""
+    lo, hi = aero.envelope.get("flap_deg", (math.nan, math.nan))
+    for key in ("front_flap_min_deg", "front_flap_max_deg"):
+        value = getattr(cfg, key)
+        if not (lo - 1e-9 <= value <= hi + 1e-9):
+            raise ValueError(
+                f"controller.{key}={value} is outside the {aero.name} model's envelope flap_deg [{lo:g}, {hi:g}]"
             )
 
 
@@ -388,5 +649,7 @@ def build_controller(
     """
     if cfg.kind in SOLVERS:
         check_limits_in_envelope(cfg, aero)
+        if vehicle.has_front_wing:
+            check_front_in_envelope(cfg, aero)
         return SOLVERS[cfg.kind](cfg, aero)
     return CONTROLLERS[cfg.kind](cfg, aero, vehicle, track)

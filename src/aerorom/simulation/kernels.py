@@ -55,14 +55,16 @@ from numba import njit
     K_CLA_BODY,  # whole body lift area [m^2]
     K_TYRE_FLOOR,  # the load a lifted tyre keeps [N]
     K_DRIVE_STEP,  # the drive table's speed step [m/s]
+    K_FRONT_WING_AREA,  # a front wing's planform [m^2] (0: the car has only the rear wing)
     N_CONSTANTS,
-) = range(31)
+) = range(32)
 
 
-@njit("UniTuple(f8, 5)(f8[::1], f8, f8, f8, f8)", cache=True)
-def grip(k, q, fy, wing_cla, a_x):
+@njit("UniTuple(f8, 5)(f8[::1], f8, f8, f8, f8, f8)", cache=True)
+def grip(k, q, fy, wing_cla, front_cla, a_x):
     """Axle grip at dynamic pressure q [Pa], lateral force fy [N] and longitudinal acceleration a_x [m/s^2] (load
-    transfer), wing lift area wing_cla [m^2] on the rear axle.
+    transfer), the rear wing's lift area wing_cla [m^2] on the rear axle and a front wing's front_cla [m^2] on the
+    front axle (0.0 without one: adding it then changes no float).
 
     Returns (lateral usage front, rear, traction left, braking left, braking with no lateral load), all in N except
     the usages (lateral demand over the axle's lateral potential; >= 1: the axle slides). Per tyre the load is
@@ -74,7 +76,7 @@ def grip(k, q, fy, wing_cla, a_x):
     lo_mxf, lo_myf, lo_mxr, lo_myr = k[K_LO_MU_X_FRONT], k[K_LO_MU_Y_FRONT], k[K_LO_MU_X_REAR], k[K_LO_MU_Y_REAR]
     fy_abs = fy if fy >= 0.0 else -fy
     ay = fy_abs / k[K_MASS]
-    base_f = k[K_STATIC_FRONT] + 0.5 * q * k[K_CLA_FRONT] - k[K_LONG] * a_x
+    base_f = k[K_STATIC_FRONT] + 0.5 * q * (k[K_CLA_FRONT] + front_cla) - k[K_LONG] * a_x
     base_r = k[K_STATIC_REAR] + 0.5 * q * (k[K_CLA_REAR_BODY] + wing_cla) + k[K_LONG] * a_x
     df, dr = k[K_LAT_FRONT] * ay, k[K_LAT_REAR] * ay
     floor = k[K_TYRE_FLOOR]
@@ -121,25 +123,26 @@ def aitken(a1, a2):
     return a2 - (a2 - a1) ** 2 / denom
 
 
-@njit("f8(f8[::1], f8, f8, f8, f8)", cache=True)
-def steerable_accel(k, q, fy, wing_cla, a_x):
+@njit("f8(f8[::1], f8, f8, f8, f8, f8)", cache=True)
+def steerable_accel(k, q, fy, wing_cla, front_cla, a_x):
     """a_x [m/s^2], or less if accelerating at a_x unloads the front axle so far that it can no longer carry its
     share of fy (the car would run wide): the front's lateral usage is close to linear in a_x, so one secant step."""
     if a_x <= 0.0 or k[K_LONG] == 0.0:
         return a_x
-    u_acc = grip(k, q, fy, wing_cla, a_x)[0]
+    u_acc = grip(k, q, fy, wing_cla, front_cla, a_x)[0]
     if u_acc <= 1.0:
         return a_x
-    u_0 = grip(k, q, fy, wing_cla, 0.0)[0]
+    u_0 = grip(k, q, fy, wing_cla, front_cla, 0.0)[0]
     if u_0 >= 1.0:
         return 0.0
     return a_x * (1.0 - u_0) / (u_acc - u_0) * (1.0 - 1e-3)
 
 
-@njit("f8(f8[::1], f8[::1], f8, f8, f8, f8, f8, b1)", cache=True)
-def accel_limit(k, table, speed, airspeed, kappa, cl_wing, cd_wing, braking):
+@njit("f8(f8[::1], f8[::1], f8, f8, f8, f8, f8, f8, f8, b1)", cache=True)
+def accel_limit(k, table, speed, airspeed, kappa, cl_wing, cd_wing, cl_front, cd_front, braking):
     """Largest acceleration (or, braking, deceleration) [m/s^2] while following curvature kappa [1/m] at this speed
-    and airspeed [m/s], with the wing's 3D coefficients cl_wing, cd_wing.
+    and airspeed [m/s], with the rear wing's 3D coefficients cl_wing, cd_wing and a front wing's cl_front, cd_front
+    (0.0 without one).
 
     The loads depend on the acceleration itself (longitudinal load transfer), a fixed point a = g(a): two plain
     steps from a = 0 and Aitken's extrapolation of them. g is linear in a while no tyre floor or kink binds
@@ -150,42 +153,45 @@ def accel_limit(k, table, speed, airspeed, kappa, cl_wing, cd_wing, braking):
     m = k[K_MASS]
     q = k[K_HALF_RHO] * airspeed * abs(airspeed)
     wing_cla = k[K_WING_AREA] * cl_wing
+    front_cla = k[K_FRONT_WING_AREA] * cl_front
     fy = m * speed * speed * kappa
-    resist = q * (k[K_BODY_CDA] + k[K_WING_AREA] * cd_wing) + k[K_ROLLING] * (
-        k[K_WEIGHT] + q * (k[K_CLA_BODY] + wing_cla)
+    resist = q * (k[K_BODY_CDA] + k[K_WING_AREA] * cd_wing + k[K_FRONT_WING_AREA] * cd_front) + k[K_ROLLING] * (
+        k[K_WEIGHT] + q * (k[K_CLA_BODY] + wing_cla + front_cla)
     )
     if braking:
-        a1 = (grip(k, q, fy, wing_cla, 0.0)[3] + resist) / m
+        a1 = (grip(k, q, fy, wing_cla, front_cla, 0.0)[3] + resist) / m
         if k[K_LONG] == 0.0:
             return a1
-        a2 = (grip(k, q, fy, wing_cla, -a1)[3] + resist) / m
+        a2 = (grip(k, q, fy, wing_cla, front_cla, -a1)[3] + resist) / m
         return aitken(a1, a2)
     drive = drive_force(k, table, speed)
-    g1 = grip(k, q, fy, wing_cla, 0.0)[2]
+    g1 = grip(k, q, fy, wing_cla, front_cla, 0.0)[2]
     a1 = (min(drive, g1) - resist) / m
     if k[K_LONG] == 0.0 or drive <= g1 or a1 <= 0.0:  # power-limited (traction only grows with a > 0)
-        return steerable_accel(k, q, fy, wing_cla, a1)
-    g2 = grip(k, q, fy, wing_cla, a1)[2]
+        return steerable_accel(k, q, fy, wing_cla, front_cla, a1)
+    g2 = grip(k, q, fy, wing_cla, front_cla, a1)[2]
     a2 = (min(drive, g2) - resist) / m
     a = min(aitken(a1, a2), (drive - resist) / m)
-    return steerable_accel(k, q, fy, wing_cla, a)
+    return steerable_accel(k, q, fy, wing_cla, front_cla, a)
 
 
-@njit("f8[::1](f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], b1)", cache=True)
-def accel_limits_along(k, table, speed, airspeed, kappa, cl_wing, cd_wing, braking):
+@njit("f8[::1](f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], b1)", cache=True)
+def accel_limits_along(k, table, speed, airspeed, kappa, cl_wing, cd_wing, cl_front, cd_front, braking):
     """accel_limit over 1-D float64 arrays of one length: the same function, element by element."""
     out = np.empty(speed.size)
     for i in range(speed.size):
-        out[i] = accel_limit(k, table, speed[i], airspeed[i], kappa[i], cl_wing[i], cd_wing[i], braking)
+        out[i] = accel_limit(
+            k, table, speed[i], airspeed[i], kappa[i], cl_wing[i], cd_wing[i], cl_front[i], cd_front[i], braking
+        )
     return out
 
 
-@njit("f8[:, ::1](f8[::1], f8[::1], f8[::1], f8[::1], f8[::1])", cache=True)
-def grips_along(k, q, fy, wing_cla, a_x):
+@njit("f8[:, ::1](f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1])", cache=True)
+def grips_along(k, q, fy, wing_cla, front_cla, a_x):
     """grip over 1-D float64 arrays of one length: an array (5, n) of its five outputs, element by element."""
     out = np.empty((5, q.size))
     for i in range(q.size):
-        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i] = grip(k, q[i], fy[i], wing_cla[i], a_x[i])
+        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i] = grip(k, q[i], fy[i], wing_cla[i], front_cla[i], a_x[i])
     return out
 
 

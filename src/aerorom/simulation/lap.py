@@ -20,13 +20,17 @@ from aerorom.simulation.aero import AeroModel, check_same_shape, shape_input
 from aerorom.simulation.control import OracleSpec, WingController
 from aerorom.simulation.ode import TRACE_FIELDS, simulate_ode
 from aerorom.simulation.oracle import solve_oracle
-from aerorom.simulation.qss import solve_qss
+from aerorom.simulation.qss import front_coefficients_at, solve_qss, wing_coefficients_at
 from aerorom.simulation.record import ControlLog, QssLap
 from aerorom.simulation.track import Track
-from aerorom.simulation.vehicle import Vehicle
+from aerorom.simulation.vehicle import AIR_KINEMATIC_VISCOSITY, Vehicle
 from aerorom.simulation.wind import Wind, WindConfig, build_wind
 
 PLAN_DS_M = 1.0  # the ODE driver plans its braking on the track's own 1 m curvature grid
+#: The trace's columns of a car with a front wing, beside TRACE_FIELDS: its flap [deg] and 3D coefficients, the aero
+#: balance [% of the downforce on the front axle] and Corner Mode's at the same airspeed, the two_mode zones (1/0)
+FRONT_FIELDS = ("front_flap_deg", "cl_front_wing", "cd_front_wing")
+BALANCE_FIELDS = ("balance_front_pct", "balance_ref_pct", "zone")
 METRIC_KEYS = tuple(
     (
         "lap_time_s energy_drag_kj energy_wing_drag_kj energy_propulsive_kj v_max_kmh v_min_kmh "
@@ -84,7 +88,8 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
     ds = np.diff(s)
     ax_seg = np.diff(v**2) / (2 * ds)
     air = v + lap.headwind
-    f = vehicle.forces_along(v, air, lap.kappa, lap.cl_wing, lap.cd_wing)._asdict()
+    clf, cdf = lap.front if lap.front is not None else (0.0, 0.0)
+    f = vehicle.forces_along(v, air, lap.kappa, lap.cl_wing, lap.cd_wing, cl_front=clf, cd_front=cdf)._asdict()
     ax = np.append(ax_seg, ax_seg[-1] if not lap.closed else ax_seg[0])
 
     def mean_over_segment(x: np.ndarray) -> np.ndarray:
@@ -103,7 +108,11 @@ def _qss_trace(lap: QssLap, vehicle: Vehicle) -> dict:
     def seg(x: np.ndarray) -> np.ndarray:  # a per-segment power's energy, summed from the start
         return np.concatenate([[0.0], np.cumsum(x[:-1] * ds)])
 
-    return {
+    front = {}
+    if lap.front is not None:
+        front = dict(zip(FRONT_FIELDS, (lap.front_flap_deg, *lap.front)))
+        front["balance_front_pct"] = 100.0 * f["downforce_front"] / f["downforce"]
+    return front | {
         "t": lap.t,
         "s": s,
         "n_m": np.zeros_like(s),
@@ -139,8 +148,12 @@ def _qss_grip_usage(lap: QssLap, vehicle: Vehicle, ax: np.ndarray, fx: np.ndarra
     within the car's limits if it is within them at one end."""
     v, air = lap.v, lap.v + lap.headwind
 
+    clf, cdf = lap.front if lap.front is not None else (np.zeros_like(v), np.zeros_like(v))
+
     def usage(k: np.ndarray) -> np.ndarray:  # every segment's usage at node k (its start or its end)
-        forces = vehicle.forces_along(v[k], air[k], lap.kappa[k], lap.cl_wing[k], lap.cd_wing[k], ax)
+        forces = vehicle.forces_along(
+            v[k], air[k], lap.kappa[k], lap.cl_wing[k], lap.cd_wing[k], ax, cl_front=clf[k], cd_front=cdf[k]
+        )
         return vehicle.grip_usages(forces, fx)
 
     n = len(v)
@@ -200,6 +213,11 @@ def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) ->
     qa = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.wing_area
     df_b, dr_b = qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
     df_p, dr_p = qa * trace["cl_wing"].to_numpy(), trace["wing_drag_n"].to_numpy()
+    if "front_flap_deg" in trace:  # a front wing: both wings' forces, each believed at its own Reynolds number
+        cl_f, cd_f = front_coefficients_at(vehicle, decider, trace["front_flap_deg"].to_numpy(), air)
+        qa_f = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.front_wing_area
+        df_b, dr_b = df_b + qa_f * cl_f, dr_b + qa_f * cd_f
+        df_p = df_p + qa_f * trace["cl_front_wing"].to_numpy()
     t, s = trace["t"].to_numpy(), trace["s"].to_numpy()
     e_df, e_dr = np.abs(df_b - df_p), np.abs(dr_b - dr_p)
     d_energy = float(np.sum(0.5 * ((dr_b - dr_p)[1:] + (dr_b - dr_p)[:-1]) * np.diff(s)))
@@ -264,6 +282,11 @@ def simulate_lap(
     """
     sim = sim or SimConfig()
     shape = check_same_shape(plant_aero, controller.aero)
+    if vehicle.has_front_wing and sim.method != "qss":
+        raise ValueError(
+            f"vehicle {vehicle.name!r} has a front wing: its laps are quasi-steady (sim.method=qss); the ODE drives "
+            "single-wing cars"
+        )
     if isinstance(controller, OracleSpec) and sim.method != "qss":
         raise ValueError(
             f"controller={controller.cfg.kind} exists only in the quasi-steady solver (it picks the best wing "
@@ -274,7 +297,7 @@ def simulate_lap(
     with threadpool_limits(limits=1, user_api="blas"):
         if isinstance(controller, OracleSpec):
             plan = solve_oracle(track, vehicle, controller.cfg, plant_aero, wind, sim.ds_m, sim.start_speed_mps)
-            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track, shape)
+            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track, shape, plant_aero)
         if controller.track is not track:
             controller = controller.with_track(track)
         qss = sim.method == "qss"
@@ -284,26 +307,53 @@ def simulate_lap(
             track, vehicle, controller, plant_aero, wind, ds_m, sim.control_period_s, sim.start_speed_mps, iterations
         )
         if qss:
-            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track, shape)
+            return _result(_qss_trace(plan, vehicle), plan.log, vehicle, controller, sim, track, shape, plant_aero)
         start = None if track.closed else sim.start_speed_mps
         lap = simulate_ode(
             track, vehicle, controller, plant_aero, wind, plan, sim.control_period_s, sim.rtol, start, progress
         )
-        return _result(lap.trace, lap.log, vehicle, controller, sim, track, shape)
+        return _result(lap.trace, lap.log, vehicle, controller, sim, track, shape, plant_aero)
 
 
 def _result(
-    trace: dict, log: ControlLog, vehicle: Vehicle, controller, sim: SimConfig, track: Track, shape: str
+    trace: dict,
+    log: ControlLog,
+    vehicle: Vehicle,
+    controller,
+    sim: SimConfig,
+    track: Track,
+    shape: str,
+    plant: AeroModel,
 ) -> LapResult:
     """The LapResult of a solved lap: its trace as a frame (s first, the shape setting named ``shape``: camber or
-    flap_deg), the metrics, the controller's belief."""
-    frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in TRACE_FIELDS})
+    flap_deg; a front wing's columns after the rest), the metrics, the controller's belief."""
+    fields = [*TRACE_FIELDS, *(k for k in (*FRONT_FIELDS, "balance_front_pct") if k in trace)]
+    frame = pd.DataFrame({k: np.asarray(trace[k], dtype=float) for k in fields})
     frame = frame[["s"] + [c for c in frame.columns if c != "s"]].rename(columns={"shape": shape})
     metrics = lap_metrics(frame, log, vehicle)
+    if vehicle.has_front_wing:
+        frame["balance_ref_pct"] = _corner_balance(frame, vehicle, plant, controller.cfg)
+        inside = controller.in_zone(frame["s"]) if isinstance(controller, WingController) else False
+        frame["zone"] = np.where(inside, 1.0, 0.0)
+        shift = (frame["balance_front_pct"] - frame["balance_ref_pct"]).abs()
+        metrics["aero_balance_shift_max_pct"] = float(shift.max())
     belief, df_b, dr_b = belief_metrics(frame, vehicle, controller.aero)
     metrics.update(belief)
     frame["wing_downforce_believed_n"], frame["wing_drag_believed_n"] = df_b, dr_b
     return LapResult(metrics, frame, sim.method, track.name, controller.cfg.kind, shape)
+
+
+def _corner_balance(frame: pd.DataFrame, vehicle: Vehicle, plant: AeroModel, cfg) -> np.ndarray:
+    """Corner Mode's aero balance [%] at each airspeed of the trace: both flaps at their fixed settings (the
+    controller config's flap_deg and front_flap_deg), the plant's coefficients at each wing's Reynolds number."""
+    # at the Reynolds numbers the lap's coefficients were taken at (the solver's previous profile's), so a lap at
+    # Corner Mode has a shift of 0
+    air = frame["re"].to_numpy() * AIR_KINEMATIC_VISCOSITY / vehicle.wing_chord
+    cl_r, _ = wing_coefficients_at(
+        vehicle, plant, np.full(air.shape, cfg.alpha_deg), np.full(air.shape, cfg.flap_deg), air
+    )
+    cl_f, _ = front_coefficients_at(vehicle, plant, np.full(air.shape, cfg.front_flap_deg), air)
+    return np.asarray(vehicle.balance(cl_f, cl_r), dtype=float)
 
 
 def mean_metrics(results: list[LapResult]) -> dict:

@@ -8,6 +8,10 @@ monotone in the node-wise limits, so maximising each limit maximises the speed e
 same actuator limits can be faster (up to the grid's resolution). Candidates that no phase needs are dropped first:
 braking wants lift and drag (both slow the car), acceleration lift and little drag (the lower convex hull of the
 (CL, CD) points), cornering lift (ties: the least drag).
+
+A car with a front wing (the 2026 car) has both main planes fixed: the candidates are a grid of (rear flap, front
+flap) settings whose aero balance stays within ``balance_band_pct`` of Corner Mode's at every node, and since lift
+on either axle counts, they are pruned by dominance in (front lift, rear lift, drag) instead of the hull.
 """
 
 from __future__ import annotations
@@ -17,13 +21,14 @@ import math
 import numpy as np
 
 from aerorom.simulation.aero import AeroModel, shape_input
-from aerorom.simulation.control import Actuator, ControllerConfig, actuator
+from aerorom.simulation.control import Actuator, ControllerConfig, actuator, front_actuator
 from aerorom.simulation.qss import (
     RE_TOLERANCE,
     NodeLimits,
     check_limits,
     envelope,
     first_guess,
+    front_coefficients_at,
     lap_times,
     node_limits,
     wing_coefficients_at,
@@ -35,6 +40,8 @@ from aerorom.simulation.wind import Wind
 
 ORACLE_ITERATIONS = 4  # speed <-> Reynolds number (the candidates' coefficients depend on the speed)
 ORACLE_GRID = (5, 3)  # alpha x shape (camber, or flap) settings over the actuators' position limits
+ORACLE_FLAP_GRID = 5  # a two-wing car: settings of each flap over its position limits (5 x 5, band permitting)
+EDGE_SPEEDS_MPS = (45.0, 65.0, 85.0)  # ... plus the band's edges at these speeds (see flap_settings)
 
 
 def candidate_settings(cfg: ControllerConfig, act: Actuator) -> list[tuple[float, float]]:
@@ -46,6 +53,50 @@ def candidate_settings(cfg: ControllerConfig, act: Actuator) -> list[tuple[float
     grid = {(float(a), float(c)) for a in alphas for c in shapes}
     grid |= {(cfg.alpha_deg, act.position), (cfg.drs_alpha_deg, act.drs)}
     return sorted(grid)
+
+
+def flap_settings(
+    cfg: ControllerConfig, act: Actuator, vehicle: Vehicle, plant: AeroModel
+) -> list[tuple[float, float]]:
+    """A two-wing car's (rear flap, front flap) settings [deg]: ORACLE_FLAP_GRID of each over its position limits,
+    Corner Mode (both at their fixed settings), Straight Mode (both at their low-drag stops), DRS, and for each
+    rear flap of the grid the front flaps that put the balance on the band's two edges at EDGE_SPEEDS_MPS (the
+    balance moves a little with the Reynolds numbers): the settings the band allows with the least drag or the
+    most lift lie there, between grid points."""
+    front = front_actuator(cfg)
+    rear = np.linspace(act.low, act.high, ORACLE_FLAP_GRID)
+    fronts = np.linspace(front.low, front.high, ORACLE_FLAP_GRID)
+    grid = {(float(r), float(f)) for r in rear for f in fronts}
+    grid |= {(act.position, front.position), (act.low, front.low), (act.drs, front.position)}
+    fine = np.linspace(front.low, front.high, 8 * ORACLE_FLAP_GRID + 1)
+    for speed in EDGE_SPEEDS_MPS:
+        cl_f = front_coefficients_at(vehicle, plant, np.append(fine, front.position), np.full(fine.size + 1, speed))[0]
+        flaps = np.append(rear, act.position)
+        cl_r = wing_coefficients_at(
+            vehicle, plant, np.full(flaps.size, cfg.alpha_deg), flaps, np.full(flaps.size, speed)
+        )[0]
+        reference = float(vehicle.balance(cl_f[-1], cl_r[-1]))
+        for r, cl in zip(rear, cl_r[:-1]):
+            shift = vehicle.balance(cl_f[:-1], np.full(fine.shape, cl)) - reference
+            for edge in (-cfg.balance_band_pct, cfg.balance_band_pct):
+                cross = np.flatnonzero((shift[:-1] - edge) * (shift[1:] - edge) <= 0)
+                if cross.size:
+                    k = int(cross[0])
+                    w = (edge - shift[k]) / (shift[k + 1] - shift[k]) if shift[k + 1] != shift[k] else 0.0
+                    grid.add((float(r), float(fine[k] + w * (fine[k + 1] - fine[k]))))
+    return sorted(grid)
+
+
+def _not_dominated(better: list[np.ndarray]) -> list[int]:
+    """Settings k not dominated at every node: none other is at least as good in every criterion (rows of each
+    array in ``better``, larger is better) and strictly better in one, everywhere."""
+    keep = []
+    for k in range(len(better[0])):
+        ge = np.all([np.all(x >= x[k][None, :], axis=1) for x in better], axis=0)
+        gt = np.any([np.all(x > x[k][None, :], axis=1) for x in better], axis=0)
+        if not np.any(ge & gt):
+            keep.append(k)
+    return keep
 
 
 def _braking_best(cl: np.ndarray, cd: np.ndarray) -> list[int]:
@@ -93,6 +144,8 @@ def solve_oracle(
     track: alpha_deg / shape say which of cfg's candidate settings it used at each node (the shape actuator is the
     plant's: camber or flap); an empty log."""
     act = actuator(cfg, shape_input(plant))
+    if vehicle.has_front_wing:
+        return _solve_two_wings(track, vehicle, cfg, act, plant, wind, ds_m, start_speed)
     s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, act.position), ds_m, start_speed)
     settings = candidate_settings(cfg, act)
     n = len(s)
@@ -128,12 +181,98 @@ def solve_oracle(
     return QssLap(s, v, t, alpha, shape, head, cl_n, cd_n, vlim, kappa, track.closed, ControlLog())
 
 
+def _solve_two_wings(
+    track: Track,
+    vehicle: Vehicle,
+    cfg: ControllerConfig,
+    act: Actuator,
+    plant: AeroModel,
+    wind: Wind,
+    ds_m: float,
+    start_speed: float,
+) -> QssLap:
+    """solve_oracle for a car with a front wing: both flaps over :func:`flap_settings`, alpha fixed."""
+    s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, act.position), ds_m, start_speed)
+    settings = flap_settings(cfg, act, vehicle, plant)
+    n, m = len(s), len(settings)
+    rear_k = np.array([r for r, _ in settings])[:, None] * np.ones((1, n))
+    front_k = np.array([f for _, f in settings])[:, None] * np.ones((1, n))
+    corner = settings.index((act.position, front_actuator(cfg).position))
+    area_r, area_f, rolling = vehicle.wing_area, vehicle.front_wing_area, vehicle.cfg.rolling_resistance
+    for _ in range(ORACLE_ITERATIONS):
+        head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
+        air = ((v + head)[None, :] * np.ones((m, 1))).ravel()
+        cl, cd = (
+            x.reshape(m, n)
+            for x in wing_coefficients_at(vehicle, plant, np.full(m * n, cfg.alpha_deg), rear_k.ravel(), air)
+        )
+        clf, cdf = (x.reshape(m, n) for x in front_coefficients_at(vehicle, plant, front_k.ravel(), air))
+        shift = np.abs(vehicle.balance(clf, cl) - vehicle.balance(clf[corner], cl[corner])[None, :])
+        # a setting outside the band at a node acts there as Corner Mode (shift 0, always allowed): the passes may
+        # pick it, and the lap then reports Corner Mode there
+        allowed = shift <= cfg.balance_band_pct + 1e-9
+        allowed[corner] = True
+        cl, cd, clf, cdf = (np.where(allowed, x, x[corner][None, :]) for x in (cl, cd, clf, cdf))
+        band = [k for k in range(m) if allowed[k].any()]
+        vlims = np.array(
+            [vehicle.cornering_speed_limit(kappa, area_r * cl[k], head, area_f * clf[k]) for k in range(m)]
+        )
+        vlim = vlims[band].max(axis=0)
+        drag = area_r * cd + area_f * cdf
+        reach = (vlims >= vlim[None, :] * (1 - 1e-9)) & np.isin(np.arange(m), band)[:, None]
+        corner_pick = np.where(reach, drag, np.inf).argmin(axis=0)
+        front_lift, rear_lift = area_f * clf[band], area_r * cl[band]
+        # accelerating: lift on either axle helps grip, drag and the rolling resistance lift adds cost power
+        resist = drag[band] + rolling * (front_lift + rear_lift)
+        accel_set = [band[k] for k in _not_dominated([front_lift, rear_lift, -resist])]
+        brake_set = [band[k] for k in _not_dominated([front_lift, rear_lift, drag[band]])]
+        cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set, (clf, cdf))
+        v_old = v
+        v = envelope(
+            s,
+            vlim,
+            track.closed,
+            start_speed,
+            NodeLimits(cands.brake_at, cands.accel_at, cands.brake_all, cands.accel_all),
+        )
+        t = lap_times(s, v)
+        if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
+            break
+    idx = np.arange(n)
+    pick = _node_settings(v, corner_pick, cands, track.closed)
+    pick = np.where(allowed[pick, idx], pick, corner)
+    front = (clf[pick, idx], cdf[pick, idx])
+    check_limits(vehicle, s, v, kappa, cl[pick, idx], cd[pick, idx], head, vlim, front)
+    lap = QssLap(
+        s,
+        v,
+        t,
+        np.full(n, cfg.alpha_deg),
+        np.array([settings[k][0] for k in pick]),
+        head,
+        cl[pick, idx],
+        cd[pick, idx],
+        vlim,
+        kappa,
+        track.closed,
+        ControlLog(),
+    )
+    lap.front_flap_deg, (lap.cl_front, lap.cd_front) = np.array([settings[k][1] for k in pick]), front
+    return lap
+
+
 class _Candidates:
     """The node-wise best of the candidate settings for acceleration and for braking (the passes' limits)."""
 
-    def __init__(self, vehicle: Vehicle, kappa, cl, cd, head, accel_set: list[int], brake_set: list[int]):
-        # each candidate's node-wise limits (cl, cd: one row per setting), built once per speed profile
-        limits = {k: node_limits(vehicle, kappa, cl[k], cd[k], head) for k in sorted({*accel_set, *brake_set})}
+    def __init__(self, vehicle: Vehicle, kappa, cl, cd, head, accel_set: list[int], brake_set: list[int], front=None):
+        # each candidate's node-wise limits (cl, cd: one row per setting; front: a front wing's, the same way),
+        # built once per speed profile
+        limits = {
+            k: node_limits(
+                vehicle, kappa, cl[k], cd[k], head, front=None if front is None else (front[0][k], front[1][k])
+            )
+            for k in sorted({*accel_set, *brake_set})
+        }
         self.brake = [(k, limits[k].brake_at) for k in brake_set]
         self.accel = [(k, limits[k].accel_at) for k in accel_set]
         self._brake_all = [limits[k].brake_all for k in brake_set]

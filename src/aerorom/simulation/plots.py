@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 
 from aerorom.io import save_figure
@@ -17,6 +19,9 @@ from aerorom.io import save_figure
 LAP_MARGINS = dict(left=0.07, right=0.98, bottom=0.11, top=0.92)
 # the wing's shape setting per trace column (LapResult.shape): panel label and scale to its unit
 SHAPE_PANELS = {"camber": ("camber [% chord]", 100.0), "flap_deg": ("flap [deg]", 1.0)}
+# a trace with this column is a two-wing lap (a flapped front wing besides the rear one: vehicle=f1_2026); its
+# zone, flaps and aero balance get a figure of their own (plot_active_aero)
+FRONT_FLAP_COLUMN = "front_flap_deg"
 
 
 def _label(result) -> str:
@@ -25,7 +30,7 @@ def _label(result) -> str:
 
 def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
     """speed.png (active vs fixed), wing.png (alpha, and camber or flap), forces.png (downforce, drag) over
-    distance."""
+    distance; and active_aero.png (:func:`plot_active_aero`) when the active lap is a two-wing car's."""
     out_dir = Path(out_dir)
     runs = [r for r in (baseline, active) if r is not None]
     paths = []
@@ -65,16 +70,63 @@ def plot_lap(active, baseline, out_dir: str | Path) -> list[Path]:
             legend_size=8,
         )
     )
+    if FRONT_FLAP_COLUMN in active.trace:
+        paths.append(plot_active_aero(active, out_dir))
     return paths
 
 
-def _plot_over_distance(runs, path: Path, title: str, panels, legend_size=None) -> Path:
-    """Stacked panels sharing the distance axis.
+def plot_active_aero(result, out_dir: str | Path) -> Path:
+    """active_aero.png of a two-wing lap: speed, the front and rear flap angles and the aero balance (the front's
+    share of the car's downforce, beside its share with both wings at Corner Mode) over distance, the two_mode
+    controller's straight-mode zones shaded on every panel."""
+    return _plot_over_distance(
+        [result],
+        Path(out_dir) / "active_aero.png",
+        f"Active aero over distance: {result.track} ({result.controller})",
+        [
+            ("speed [km/h]", [("v", 3.6, "-", "")]),
+            ("flap [deg]", [(FRONT_FLAP_COLUMN, 1.0, "-", " front"), ("flap_deg", 1.0, "--", " rear")]),
+            (
+                "front downforce [%]",
+                [("balance_front_pct", 1.0, "-", ""), ("balance_ref_pct", 1.0, "--", " (Corner Mode reference)")],
+            ),
+        ],
+        legend_size=8,
+        figsize=(10, 7),
+        spans=zone_spans(result.trace),
+    )
+
+
+def zone_spans(trace: pd.DataFrame) -> list[tuple[float, float]]:
+    """(start, end) distances [m] of each run of nodes inside a straight-mode zone (``zone`` 1.0); none without
+    the column (a lap whose controller has no zones)."""
+    if "zone" not in trace:
+        return []
+    inside = (trace["zone"].to_numpy() > 0.5).astype(int)
+    s = trace["s"].to_numpy()
+    edges = np.diff(np.concatenate([[0], inside, [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(s[a]), float(s[b])) for a, b in zip(starts, ends)]
+
+
+def _plot_over_distance(
+    runs,
+    path: Path,
+    title: str,
+    panels,
+    legend_size=None,
+    figsize: tuple[float, float] = (10, 5),
+    spans: Sequence[tuple[float, float]] = (),
+) -> Path:
+    """Stacked panels sharing the distance axis, the distance ranges in ``spans`` shaded on each.
 
     Each panel is (ylabel, [(trace column, scale, line style, label suffix)]).
     """
-    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 5), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=figsize, sharex=True)
     for ax, (ylabel, curves) in zip(axes, panels):
+        for i, (start, end) in enumerate(spans):  # under the curves; named once, in the top panel's legend
+            label = "straight-mode zone" if i == 0 and ax is axes[0] else None
+            ax.axvspan(start, end, color="0.88", lw=0, zorder=0, label=label)
         for r in runs:
             for column, scale, style, suffix in curves:
                 ax.plot(r.trace["s"], r.trace[column] * scale, style, label=f"{_label(r)}{suffix}")

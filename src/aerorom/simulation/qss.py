@@ -43,6 +43,15 @@ def wing_coefficients_at(vehicle: Vehicle, plant: AeroModel, alpha, shape, airsp
     return vehicle.wing_coefficients(cl2, cd2)
 
 
+def front_coefficients_at(vehicle: Vehicle, plant: AeroModel, flap, airspeed):
+    """Plant 3D coefficients of the front wing (its main plane at ``front_alpha_deg``) at its flap [deg] and the
+    front wing's Reynolds number of each airspeed [m/s]."""
+    flap = np.asarray(flap, dtype=float)
+    alpha = np.full(flap.shape, vehicle.cfg.front_alpha_deg)
+    cl2, cd2 = plant.coefficients(alpha, flap, vehicle.front_reynolds(np.maximum(airspeed, 1.0)))
+    return vehicle.front_wing_coefficients(cl2, cd2)
+
+
 LimitAt = Callable[[int, float], float]  # (node index, speed [m/s]) -> acceleration or deceleration limit [m/s^2]
 LimitsAt = Callable[[np.ndarray, np.ndarray], np.ndarray]  # the same on arrays of node indices and speeds
 
@@ -58,27 +67,32 @@ class NodeLimits:
     accel_all: LimitsAt
 
 
-def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None) -> NodeLimits:
+def node_limits(vehicle: Vehicle, kappa, cl, cd, head, cd_accel=None, front=None) -> NodeLimits:
     """The car's largest deceleration (brake_at(i, v)) and acceleration (accel_at(i, v), with cd_accel if given)
     [m/s^2] at node i and speed v [m/s], and the same on arrays (brake_all / accel_all): ``vehicle.accel_limit(s)``
-    with the node's kappa [1/m], headwind [m/s] and wing coefficients bound (as lists for the scalar forms: the
-    passes' inner loop reads floats faster from lists)."""
+    with the node's kappa [1/m], headwind [m/s] and wing coefficients bound (front: a front wing's (cl, cd) at the
+    nodes; as lists for the scalar forms: the passes' inner loop reads floats faster from lists)."""
     kappa_a, cl_a, cd_a, head_a = (np.asarray(x, dtype=float) for x in (kappa, cl, cd, head))
     cdf_a = cd_a if cd_accel is None else np.asarray(cd_accel, dtype=float)
+    zero = np.zeros_like(cl_a)
+    clw_a, cdw_a = (zero, zero) if front is None else (np.asarray(x, dtype=float) * np.ones_like(cl_a) for x in front)
     k_l, cl_l, cd_l, h_l, cdf_l = (x.tolist() for x in (kappa_a, cl_a, cd_a, head_a, cdf_a))
+    clw_l, cdw_l = clw_a.tolist(), cdw_a.tolist()
     limit, limits = vehicle.accel_limit, vehicle.accel_limits
 
     def brake_at(i: int, v: float) -> float:
-        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True)
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cd_l[i], True, clw_l[i], cdw_l[i])
 
     def accel_at(i: int, v: float) -> float:
-        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False)
+        return limit(v, v + h_l[i], k_l[i], cl_l[i], cdf_l[i], False, clw_l[i], cdw_l[i])
 
     def brake_all(nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
-        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cd_a[nodes], True)
+        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cd_a[nodes], True, clw_a[nodes], cdw_a[nodes])
 
     def accel_all(nodes: np.ndarray, v: np.ndarray) -> np.ndarray:
-        return limits(v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cdf_a[nodes], False)
+        return limits(
+            v, v + head_a[nodes], kappa_a[nodes], cl_a[nodes], cdf_a[nodes], False, clw_a[nodes], cdw_a[nodes]
+        )
 
     return NodeLimits(brake_at, accel_at, brake_all, accel_all)
 
@@ -138,15 +152,27 @@ def _pass(ds, limit_at: LimitAt, limit_all: LimitsAt, vlim, order, v_first, wher
 
 
 def speed_profile(
-    vehicle: Vehicle, s, kappa, cl, cd, head, closed: bool, v_start: float, heun: bool = True, cd_accel=None
+    vehicle: Vehicle,
+    s,
+    kappa,
+    cl,
+    cd,
+    head,
+    closed: bool,
+    v_start: float,
+    heun: bool = True,
+    cd_accel=None,
+    front=None,
 ):
     """Forward/backward solution for given wing coefficients at the nodes; returns (v, v_lim).
 
     cd_accel: the wing's drag coefficients while accelerating, if they differ from cd (a drag-reduction system
-    that is open on the throttle only, as TUM's DRS); the braking pass uses cd.
+    that is open on the throttle only, as TUM's DRS); the braking pass uses cd. front: a front wing's (cl, cd).
     """
-    vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head)
-    return envelope(s, vlim, closed, v_start, node_limits(vehicle, kappa, cl, cd, head, cd_accel), heun), vlim
+    front_cla = None if front is None else vehicle.front_wing_area * np.asarray(front[0], dtype=float)
+    vlim = vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl, head, front_cla)
+    lim = node_limits(vehicle, kappa, cl, cd, head, cd_accel, front)
+    return envelope(s, vlim, closed, v_start, lim, heun), vlim
 
 
 def envelope(s, vlim, closed: bool, v_start: float, lim: NodeLimits, heun: bool = True) -> np.ndarray:
@@ -187,7 +213,7 @@ def envelope(s, vlim, closed: bool, v_start: float, lim: NodeLimits, heun: bool 
     return _pass(ds, lim.accel_at, lim.accel_all, np.minimum(vlim, v_b).tolist(), order, v_start, s, heun)
 
 
-def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
+def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim, front=None) -> None:
     """Raise LimitViolation if the profile corners faster than the car's limit, or accelerates / brakes harder on
     any segment than the car can anywhere along it (more grip than the tyres have, or energy from nowhere).
 
@@ -201,7 +227,7 @@ def check_limits(vehicle: Vehicle, s, v, kappa, cl, cd, head, vlim) -> None:
         raise LimitViolation(
             f"the lap corners at {v_l[i]:.2f} m/s at s={s[i]:.1f} m, above the car's limit {vlim[i]:.2f} m/s"
         )
-    lim = node_limits(vehicle, kappa, cl, cd, head)
+    lim = node_limits(vehicle, kappa, cl, cd, head, front=front)
     s, v = np.asarray(s, dtype=float), np.asarray(v_l)
     a_seg = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * (s[1:] - s[:-1]))
     braking = a_seg < 0
@@ -226,31 +252,36 @@ def lap_times(s, v):
     return np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s) / (v[1:] + v[:-1]))])
 
 
-def schedule_along(controller: WingController, s, t, v, head, period: float, start_position, preroll_s: float = 0.0):
+def schedule_along(
+    controller: WingController, s, t, v, head, period: float, start_position, preroll_s: float = 0.0, front=None
+):
     """Run the controller along a speed profile (sample-and-hold every `period`) and return the wing setting at the
-    nodes; the actuator moves at constant rate between decisions, exactly as in the ODE. On a closed track the
-    controller first drives the last `preroll_s` of the lap (unlogged), so the wing enters the lap where it would
-    be on a flying lap."""
+    nodes (alpha, shape, the front flap or None) and the log; the actuators move at constant rate between
+    decisions, exactly as in the ODE. On a closed track the controller first drives the last `preroll_s` of the lap
+    (unlogged), so the wing enters the lap where it would be on a flying lap. front: a front wing's flap [deg] at
+    the start."""
     log = ControlLog()
     alpha, shape = start_position
     for tk in np.arange(max(t[-1] - preroll_s, 0.0), t[-1], period) if preroll_s > 0 else ():
         air = np.interp(tk, t, v) + np.interp(tk, t, head)
-        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)), float(air), alpha, shape)
+        obs = Observation(float(np.interp(tk, t, s)), float(np.interp(tk, t, v)), float(air), alpha, shape, front)
         decision = controller.decide(obs, period)
-        alpha, shape = decision.alpha_deg, decision.shape
+        alpha, shape, front = decision.alpha_deg, decision.shape, decision.front_flap_deg
     times = np.arange(0.0, t[-1] + period, period)
-    pos_a, pos_c = [alpha], [shape]
+    pos_a, pos_c, pos_f = [alpha], [shape], [front]
     s_k = np.interp(times, t, s)
     v_k = np.interp(times, t, v)
     h_k = np.interp(times, t, head)
     for k in range(len(times) - 1):
-        obs = Observation(float(s_k[k]), float(v_k[k]), float(v_k[k] + h_k[k]), alpha, shape)
+        obs = Observation(float(s_k[k]), float(v_k[k]), float(v_k[k] + h_k[k]), alpha, shape, front)
         decision, seconds = timed_decision(controller, obs, period)
         log.record(float(times[k]), float(s_k[k]), decision, seconds)
-        alpha, shape = decision.alpha_deg, decision.shape
+        alpha, shape, front = decision.alpha_deg, decision.shape, decision.front_flap_deg
         pos_a.append(alpha)
         pos_c.append(shape)
-    return np.interp(t, times, pos_a), np.interp(t, times, pos_c), log
+        pos_f.append(front)
+    fronts = None if front is None else np.interp(t, times, np.asarray(pos_f, dtype=float))
+    return np.interp(t, times, pos_a), np.interp(t, times, pos_c), fronts, log
 
 
 def first_guess(track: Track, vehicle: Vehicle, plant: AeroModel, setting, ds_m: float, start_speed: float):
@@ -287,27 +318,38 @@ def solve_qss(
     s, kappa, v, t = first_guess(track, vehicle, plant, controller.start_position, ds_m, start_speed)
     alpha = np.full_like(s, controller.start_position[0])
     shape = np.full_like(s, controller.start_position[1])
+    start_front = controller.start_front
+    front = None if start_front is None else np.full_like(s, start_front)
 
-    def solve(alpha, shape, v, t, heun=True):
+    def solve(alpha, shape, front, v, t, heun=True):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
         cl, cd = wing_coefficients_at(vehicle, plant, alpha, shape, v + head)
-        v_new, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed, heun)
+        coef_f = None if front is None else front_coefficients_at(vehicle, plant, front, v + head)
+        v_new, vlim = speed_profile(vehicle, s, kappa, cl, cd, head, track.closed, start_speed, heun, front=coef_f)
         re = vehicle.reynolds(np.maximum(v + head, 1.0))  # logged: the Re the coefficients were taken at
-        return v_new, lap_times(s, v_new), head, cl, cd, vlim, re
+        return v_new, lap_times(s, v_new), head, cl, cd, vlim, re, coef_f
 
-    v, t, *_ = solve(alpha, shape, v, t, heun=False)
+    v, t, *_ = solve(alpha, shape, front, v, t, heun=False)
     for _ in range(RE_ITERATIONS):
         v_old = v
-        v, t, head, cl, cd, vlim, re = solve(alpha, shape, v, t)
+        v, t, head, cl, cd, vlim, re, coef_f = solve(alpha, shape, front, v, t)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break
     log = ControlLog()
     position = controller.start_position
     preroll = PREROLL_S if track.closed else 0.0
     for _ in range(0 if controller.is_static else schedule_iterations):
-        alpha, shape, log = schedule_along(controller, s, t, v, head, period_s, position, preroll)
+        controller.plan(s, v, kappa, track.closed)  # first on the fixed setting's profile (two_mode: its zones)
+        alpha, shape, front, log = schedule_along(
+            controller, s, t, v, head, period_s, position, preroll, None if front is None else start_front
+        )
         if track.closed:  # flying lap: the wing starts where it ended
             position, preroll = (float(alpha[-1]), float(shape[-1])), 0.0
-        v, t, head, cl, cd, vlim, re = solve(alpha, shape, v, t)
-    check_limits(vehicle, s, v, kappa, cl, cd, head, vlim)
-    return QssLap(s, v, t, alpha, shape, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(re, float))
+            start_front = None if front is None else float(front[-1])
+        v, t, head, cl, cd, vlim, re, coef_f = solve(alpha, shape, front, v, t)
+    check_limits(vehicle, s, v, kappa, cl, cd, head, vlim, coef_f)
+    lap = QssLap(s, v, t, alpha, shape, head, cl, cd, vlim, kappa, track.closed, log, np.asarray(re, float))
+    if front is not None:
+        assert coef_f is not None
+        lap.front_flap_deg, (lap.cl_front, lap.cd_front) = front, coef_f
+    return lap

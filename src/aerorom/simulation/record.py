@@ -29,6 +29,7 @@ class ControlLog:
     s: list = field(default_factory=list)
     alpha_deg: list = field(default_factory=list)
     shape: list = field(default_factory=list)
+    front_flap_deg: list = field(default_factory=list)  # a front wing's flap [deg] (empty without one)
     step_s: list = field(default_factory=list)
     queries: int = 0
     out_of_envelope: int = 0
@@ -39,6 +40,8 @@ class ControlLog:
         self.s.append(s)
         self.alpha_deg.append(decision.alpha_deg)
         self.shape.append(decision.shape)
+        if decision.front_flap_deg is not None:
+            self.front_flap_deg.append(decision.front_flap_deg)
         self.step_s.append(seconds)
         self.queries += decision.queries
         self.out_of_envelope += decision.out_of_envelope
@@ -71,6 +74,15 @@ class QssLap:
     closed: bool
     log: ControlLog
     re_wing: np.ndarray | None = None  # the Reynolds number cl_wing/cd_wing were taken at (the previous profile's)
+    # a car with a front wing: its flap [deg] and its 3D coefficients at the nodes (None: the car has none)
+    front_flap_deg: np.ndarray | None = None
+    cl_front: np.ndarray | None = None
+    cd_front: np.ndarray | None = None
+
+    @property
+    def front(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The front wing's (cl, cd) at the nodes, or None."""
+        return None if self.cl_front is None or self.cd_front is None else (self.cl_front, self.cd_front)
 
     @property
     def lap_time(self) -> float:

@@ -1,7 +1,8 @@
 """Two-axle point-mass race car (as TUM's laptime-simulation): per-tyre loads with static, longitudinal and lateral
 load transfer, load-sensitive tyres on a friction ellipse per axle, a power unit (engine curve through gears plus an
 e-motor, or flat power), rolling resistance, body aero split front/rear and an explicit rear wing whose section
-coefficients come from an aero model, corrected for finite span. All the wing's downforce acts on the rear axle.
+coefficients come from an aero model, corrected for finite span. All the rear wing's downforce acts on the rear axle;
+a car may also carry a flapped front wing (``front_wing``, the 2026 F1 car), whose downforce acts on the front axle.
 
 All force laws live here so the ODE and the quasi-steady solver use exactly the same car.
 """
@@ -102,9 +103,16 @@ class VehicleConfig:
     mu_load_sensitivity: float = 5e-5  # per N of load per tyre
     has_wing: bool = True
     wing: WingConfig = field(default_factory=WingConfig)
+    # A flapped front wing as well (vehicle=f1_2026): its planform, its main plane's fixed angle of attack [deg] and
+    # its flap's reference setting [deg]; the same section as the rear wing (the plant's, a flapped one). With it,
+    # front_cla_m2 is the whole car's front-axle lift area with the front wing at that setting, so the car's
+    # balance there is the one given. null: the rear wing is the car's only wing.
+    front_wing: WingConfig | None = None
+    front_alpha_deg: float = 5.0
+    reference_front_flap_deg: float = 10.0
 
     def __post_init__(self):
-        for key in ("reference_alpha_deg", "reference_camber", "reference_flap_deg"):
+        for key in ("reference_alpha_deg", "reference_camber", "reference_flap_deg", "front_alpha_deg"):
             value = getattr(self, key)
             require(math.isfinite(value), f"vehicle.{key} must be a finite number, got {value}")
         positive = (
@@ -172,6 +180,15 @@ class VehicleConfig:
             not has_total or self.has_wing,
             "vehicle: total_*_m2 splits the car into body + wing, so it needs has_wing=true",
         )
+        require(
+            self.front_wing is None or (has_total and self.front_cla_m2 is not None),
+            "vehicle.front_wing needs total_cda_m2, total_cla_m2 and front_cla_m2 (the whole car at the reference "
+            "setting, both wings included)",
+        )
+        require(
+            math.isfinite(self.reference_front_flap_deg),
+            f"vehicle.reference_front_flap_deg must be a finite number, got {self.reference_front_flap_deg}",
+        )
 
 
 class CarForces(NamedTuple):
@@ -179,7 +196,7 @@ class CarForces(NamedTuple):
 
     downforce: float
     drag: float
-    wing_drag: float
+    wing_drag: float  # both wings' (a front wing's too)
     normal: float
     fy_need: float  # lateral force needed to follow the path
     fy_max: float  # largest lateral force both axles can take (demand split by static weight)
@@ -190,6 +207,7 @@ class CarForces(NamedTuple):
     rolling: float
     usage_front: float  # lateral share of the front axle's grip used by fy_need
     usage_rear: float
+    downforce_front: float  # the part of downforce on the front axle (the aero balance's numerator)
 
 
 class Vehicle:
@@ -230,6 +248,15 @@ class Vehicle:
         # Prandtl's lifting line: CL_alpha_3D = CL_alpha_2D / (1 + CL_alpha_2D / (pi e AR)), applied as a factor on the
         # section's lift (which keeps its zero-lift angle and stall shape), plus the induced drag CL^2 / (pi e AR)
         self.lift_factor = 1.0 / (1.0 + THIN_AIRFOIL_LIFT_SLOPE / (math.pi * self.span_efficiency * self.aspect_ratio))
+        fw = cfg.front_wing
+        self.has_front_wing = fw is not None
+        self.front_wing_area = fw.area_m2 if fw is not None else 0.0
+        self.front_wing_chord = fw.chord_m if fw is not None else w.chord_m
+        self.front_aspect_ratio = fw.span_m**2 / fw.area_m2 if fw is not None else self.aspect_ratio
+        self.front_span_efficiency = fw.span_efficiency if fw is not None else self.span_efficiency
+        self.front_lift_factor = 1.0 / (
+            1.0 + THIN_AIRFOIL_LIFT_SLOPE / (math.pi * self.front_span_efficiency * self.front_aspect_ratio)
+        )
         # per-tyre static loads and load transfer (N per m/s^2 of a_x, a_y)
         self.static_front = 0.5 * m * self.g * self.share_front
         self.static_rear = 0.5 * m * self.g * self.share_rear
@@ -277,6 +304,7 @@ class Vehicle:
             kernels.K_CLA_BODY: self.cla_front + self.cla_rear_body,
             kernels.K_TYRE_FLOOR: TYRE_LOAD_FLOOR_N,
             kernels.K_DRIVE_STEP: DRIVE_TABLE_STEP,
+            kernels.K_FRONT_WING_AREA: self.front_wing_area,
         }
         assert sorted(constants) == list(range(kernels.N_CONSTANTS))
         self._kernel_constants = np.array([constants[i] for i in range(kernels.N_CONSTANTS)], dtype=float)
@@ -328,6 +356,23 @@ class Vehicle:
         cl = np.asarray(cl_2d, dtype=float) * self.lift_factor
         return cl, np.asarray(cd_2d, dtype=float) + cl**2 / (math.pi * self.span_efficiency * self.aspect_ratio)
 
+    def front_reynolds(self, airspeed):
+        """The front wing's Reynolds number at this airspeed [m/s] (its own chord)."""
+        return np.abs(airspeed) * self.front_wing_chord / AIR_KINEMATIC_VISCOSITY
+
+    def front_wing_coefficients(self, cl_2d, cd_2d):
+        """The front wing's 3D CL, CD from its section's (arrays): its own span and efficiency."""
+        cl = np.asarray(cl_2d, dtype=float) * self.front_lift_factor
+        induced = cl**2 / (math.pi * self.front_span_efficiency * self.front_aspect_ratio)
+        return cl, np.asarray(cd_2d, dtype=float) + induced
+
+    def balance(self, cl_front, cl_wing):
+        """The aero balance [%]: the front axle's share of the car's downforce with the front wing at its 3D
+        cl_front and the rear wing at cl_wing (arrays; dynamic pressure cancels)."""
+        front = self.cla_front + self.front_wing_area * np.asarray(cl_front, dtype=float)
+        total = front + self.cla_rear_body + self.wing_area * np.asarray(cl_wing, dtype=float)
+        return 100.0 * front / total
+
     def wing_point(self, cl_2d: float, cd_2d: float) -> tuple[float, float]:
         """wing_coefficients on floats (the ODE's hot path)."""
         cl = cl_2d * self.lift_factor
@@ -344,61 +389,103 @@ class Vehicle:
     def forces_fy(
         self, speed: float, airspeed: float, fy: float, cl_wing: float, cd_wing: float, a_x: float = 0.0
     ) -> CarForces:
-        """``forces`` for a given lateral force fy (N) instead of a curvature (the ODE's driver picks fy)."""
+        """``forces`` for a given lateral force fy (N) instead of a curvature (the ODE's driver picks fy; the ODE
+        drives single-wing cars, so no front wing here)."""
         q = 0.5 * self.rho * airspeed * abs(airspeed)
         wing_cla = self.wing_area * cl_wing
-        grips = kernels.grip(self._kernel_constants, q, fy, wing_cla, a_x)  # the axles' usages and grip left
+        grips = kernels.grip(self._kernel_constants, q, fy, wing_cla, 0.0, a_x)  # the axles' usages and grip left
         fy_max = abs(fy) / max(grips[0], grips[1]) if fy != 0 else math.inf
-        return self._car_forces(q, fy, wing_cla, cd_wing, grips, fy_max, self.drive_force(speed))
+        return self._car_forces(q, fy, wing_cla, cd_wing, 0.0, 0.0, grips, fy_max, self.drive_force(speed))
 
-    def _car_forces(self, q, fy, wing_cla, cd_wing, grips, fy_max, drive) -> CarForces:
-        """CarForces from q [Pa], fy [N], wing_cla [m^2], cd_wing, kernels.grip's five, fy_max [N] and drive [N]:
-        floats (forces_fy) or arrays (forces_along) alike, with the same operations."""
-        downforce = q * (self.cla_front + self.cla_rear_body + wing_cla)
-        wing_drag = q * self.wing_area * cd_wing
+    def _car_forces(self, q, fy, wing_cla, cd_wing, front_cla, cd_front, grips, fy_max, drive) -> CarForces:
+        """CarForces from q [Pa], fy [N], the rear wing's lift area wing_cla [m^2] and cd_wing, a front wing's
+        front_cla [m^2] and cd_front (0.0 without one: each sum then keeps its single-wing float), kernels.grip's
+        five, fy_max [N] and drive [N]: floats (forces_fy) or arrays (forces_along) alike, with the same operations."""
+        downforce_front = q * (self.cla_front + front_cla)
+        downforce = q * (self.cla_front + self.cla_rear_body + wing_cla + front_cla)
+        wing_drag = q * self.wing_area * cd_wing + q * self.front_wing_area * cd_front
         normal = self.mass * self.g + downforce
         drag, rolling = q * self.body_cda + wing_drag, self.cfg.rolling_resistance * normal
         u_f, u_r, traction, braking, brake_max = grips
         return CarForces(
-            downforce, drag, wing_drag, normal, fy, fy_max, brake_max, traction, braking, drive, rolling, u_f, u_r
+            downforce,
+            drag,
+            wing_drag,
+            normal,
+            fy,
+            fy_max,
+            brake_max,
+            traction,
+            braking,
+            drive,
+            rolling,
+            u_f,
+            u_r,
+            downforce_front,
         )
 
     def accel_limit(
-        self, speed: float, airspeed: float, kappa: float, cl_wing: float, cd_wing: float, braking: bool
+        self,
+        speed: float,
+        airspeed: float,
+        kappa: float,
+        cl_wing: float,
+        cd_wing: float,
+        braking: bool,
+        cl_front: float = 0.0,
+        cd_front: float = 0.0,
     ) -> float:
         """Largest acceleration (or, braking, deceleration) [m/s^2] while following curvature kappa [1/m] at this
-        speed and airspeed [m/s] with the wing's 3D coefficients (see kernels.accel_limit): the inner loop of the
-        quasi-steady solver's passes."""
+        speed and airspeed [m/s] with the rear wing's 3D coefficients and a front wing's (see kernels.accel_limit):
+        the inner loop of the quasi-steady solver's passes."""
         return kernels.accel_limit(
-            self._kernel_constants, self._drive_array, speed, airspeed, kappa, cl_wing, cd_wing, braking
+            self._kernel_constants,
+            self._drive_array,
+            speed,
+            airspeed,
+            kappa,
+            cl_wing,
+            cd_wing,
+            cl_front,
+            cd_front,
+            braking,
         )
 
     def steerable_accel(self, q: float, fy: float, wing_cla: float, a_x: float) -> float:
         """a_x [m/s^2], or less if the front axle, unloaded by accelerating at a_x, could no longer carry its share of
-        fy (see kernels.steerable_accel)."""
-        return kernels.steerable_accel(self._kernel_constants, q, fy, wing_cla, a_x)
+        fy (see kernels.steerable_accel; the ODE's, for a single-wing car)."""
+        return kernels.steerable_accel(self._kernel_constants, q, fy, wing_cla, 0.0, a_x)
 
-    def accel_limits(self, speed, airspeed, kappa, cl_wing, cd_wing, braking: bool) -> np.ndarray:
+    def accel_limits(
+        self, speed, airspeed, kappa, cl_wing, cd_wing, braking: bool, cl_front=0.0, cd_front=0.0
+    ) -> np.ndarray:
         """accel_limit element by element on arrays of one shape: speed, airspeed [m/s] (finite), kappa [1/m], the
-        wing's 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each."""
-        arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing)))
-        v, air, k, cl, cd = (np.ascontiguousarray(x.ravel()) for x in arrays)
-        flat = kernels.accel_limits_along(self._kernel_constants, self._drive_array, v, air, k, cl, cd, braking)
+        wings' 3D coefficients; the largest acceleration (braking: deceleration) [m/s^2] at each."""
+        arrays = np.broadcast_arrays(
+            *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, cl_front, cd_front))
+        )
+        v, air, k, cl, cd, clf, cdf = (np.ascontiguousarray(x.ravel()) for x in arrays)
+        flat = kernels.accel_limits_along(
+            self._kernel_constants, self._drive_array, v, air, k, cl, cd, clf, cdf, braking
+        )
         return flat.reshape(arrays[0].shape)
 
-    def forces_along(self, speed, airspeed, kappa, cl_wing, cd_wing, a_x=0.0) -> CarForces:
-        """``forces`` on arrays of one shape (speed, airspeed [m/s], kappa [1/m], the wing's 3D coefficients, a_x
+    def forces_along(self, speed, airspeed, kappa, cl_wing, cd_wing, a_x=0.0, cl_front=0.0, cd_front=0.0) -> CarForces:
+        """``forces`` on arrays of one shape (speed, airspeed [m/s], kappa [1/m], the wings' 3D coefficients, a_x
         [m/s^2]): a CarForces of arrays, element by element the floats ``forces`` gives (the QSS trace's path)."""
-        speed, airspeed, kappa, cl_wing, cd_wing, a_x = np.broadcast_arrays(
-            *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x))
+        speed, airspeed, kappa, cl_wing, cd_wing, a_x, cl_front, cd_front = np.broadcast_arrays(
+            *(np.asarray(x, dtype=float) for x in (speed, airspeed, kappa, cl_wing, cd_wing, a_x, cl_front, cd_front))
         )
         fy = self.mass * speed * speed * kappa
         q = 0.5 * self.rho * airspeed * np.abs(airspeed)
         wing_cla = self.wing_area * cl_wing
-        flat = (np.ascontiguousarray(x.ravel()) for x in (q, fy, wing_cla, a_x))
+        front_cla = self.front_wing_area * cl_front
+        flat = (np.ascontiguousarray(x.ravel()) for x in (q, fy, wing_cla, front_cla, a_x))
         grips = kernels.grips_along(self._kernel_constants, *flat).reshape((5, *q.shape))
         fy_max = np.where(fy != 0, np.abs(fy) / np.where(fy != 0, np.maximum(grips[0], grips[1]), 1.0), math.inf)
-        return self._car_forces(q, fy, wing_cla, cd_wing, tuple(grips), fy_max, self.drive_forces(speed))
+        return self._car_forces(
+            q, fy, wing_cla, cd_wing, front_cla, cd_front, tuple(grips), fy_max, self.drive_forces(speed)
+        )
 
     def grip_usage(self, f: CarForces, fx: float) -> float:
         """Largest share of an axle's friction ellipse used by fx (N, + drive / - brake) on top of f's lateral
@@ -438,9 +525,10 @@ class Vehicle:
             usage = np.maximum(front, on_ellipse(usage_rear))
         return np.where(ratio == math.inf, math.inf, usage)
 
-    def cornering_speed_limit(self, kappa, wing_cla, headwind=None):
-        """Highest steady speed (m/s) on curvature kappa with the wing's lift area wing_cla (m^2) on the rear axle,
-        with an optional headwind (m/s; the downforce grows with the airspeed v + headwind, not with v).
+    def cornering_speed_limit(self, kappa, wing_cla, headwind=None, front_cla=None):
+        """Highest steady speed (m/s) on curvature kappa with the wing's lift area wing_cla (m^2) on the rear axle
+        (and a front wing's front_cla on the front axle), with an optional headwind (m/s; the downforce grows with
+        the airspeed v + headwind, not with v).
 
         Per axle, with per-tyre loads A + B u +- D u (u = v^2, B the axle's aero, D the lateral transfer per u) and
         mu linear in the load, the axle's lateral potential is a quadratic in u that must cover its share of
@@ -449,7 +537,7 @@ class Vehicle:
         wind the aero areas are scaled by ((v + h) / v)^2 at the current estimate of v: three fixed-point steps
         (each shrinks the error by ~2 h / v, so the third is well within 1e-4 of the limit at the true airspeed).
         """
-        v = self._cornering_speed_limit(kappa, wing_cla, 1.0)
+        v = self._cornering_speed_limit(kappa, wing_cla, 1.0, front_cla)
         if headwind is None or not np.any(np.asarray(headwind) != 0):
             return v
         head = np.asarray(headwind, dtype=float)
@@ -458,15 +546,16 @@ class Vehicle:
             v_safe = np.where(finite, v, 1.0)
             air = v_safe + head
             scale = np.where(finite, air * np.abs(air) / (v_safe * v_safe), 1.0)
-            v = self._cornering_speed_limit(kappa, wing_cla, scale)
+            v = self._cornering_speed_limit(kappa, wing_cla, scale, front_cla)
         return v
 
-    def _cornering_speed_limit(self, kappa, wing_cla, aero_scale):
+    def _cornering_speed_limit(self, kappa, wing_cla, aero_scale, front_cla=None):
         """cornering_speed_limit with every aero area multiplied by aero_scale (scalar or per node)."""
         c = self.cfg
         kappa = np.abs(np.asarray(kappa, dtype=float))
         k = -c.mu_load_sensitivity
-        b_front = 0.25 * self.rho * self.cla_front * aero_scale
+        cla_front = self.cla_front if front_cla is None else self.cla_front + np.asarray(front_cla, dtype=float)
+        b_front = 0.25 * self.rho * cla_front * aero_scale
         b_rear = 0.25 * self.rho * (self.cla_rear_body + np.asarray(wing_cla, dtype=float)) * aero_scale
         axles = (
             (self.static_front, b_front, self.k_lat_front, self.mu[1], self.share_front),
@@ -512,14 +601,39 @@ def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
         return Vehicle(cfg, cfg.body_cda_m2, cfg.body_cla_m2)
     if plant_aero is None:
         raise ValueError(f"vehicle {cfg.name!r} is given as whole-car totals: building it needs the plant aero model")
-    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None), 0.0, 0.0)  # only its wing geometry is used
+    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None, front_wing=None), 0.0, 0.0)  # its wing's geometry
     re = float(probe.reynolds(cfg.reference_speed_mps))
     lo, hi = plant_aero.envelope["re"]
     shape = cfg.reference_flap_deg if shape_input(plant_aero) == "flap_deg" else cfg.reference_camber
+    if cfg.front_wing is not None and shape_input(plant_aero) != "flap_deg":
+        raise ValueError(
+            f"vehicle {cfg.name!r} has a flapped front wing: its plant must be a flapped section's table "
+            "(wing=s1223), not a camber family's"
+        )
     cl2, cd2 = plant_aero.coefficients(
         np.array([cfg.reference_alpha_deg]), np.array([shape]), np.array([min(max(re, lo), hi)])
     )
     cl3, cd3 = probe.wing_coefficients(cl2, cd2)
     area = cfg.wing.area_m2
     assert cfg.total_cda_m2 is not None and cfg.total_cla_m2 is not None  # VehicleConfig checks one pair is given
-    return Vehicle(cfg, cfg.total_cda_m2 - area * float(cd3[0]), cfg.total_cla_m2 - area * float(cl3[0]))
+    body_cda, body_cla = cfg.total_cda_m2 - area * float(cd3[0]), cfg.total_cla_m2 - area * float(cl3[0])
+    if cfg.front_wing is None:
+        return Vehicle(cfg, body_cda, body_cla)
+    # the front wing at its reference setting, at its own Reynolds number: taken off the totals and off the front
+    # axle's lift area, so the car there has the totals and the front share it is given
+    # a one-wing probe whose wing is the front wing's geometry (its Reynolds number and lifting line)
+    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None, front_wing=None, wing=cfg.front_wing), 0.0, 0.0)
+    re_f = float(probe.reynolds(cfg.reference_speed_mps))
+    cl2_f, cd2_f = plant_aero.coefficients(
+        np.array([cfg.front_alpha_deg]), np.array([cfg.reference_front_flap_deg]), np.array([min(max(re_f, lo), hi)])
+    )
+    cl3_f, cd3_f = probe.wing_coefficients(cl2_f, cd2_f)
+    front_cla = cfg.front_wing.area_m2 * float(cl3_f[0])
+    assert cfg.front_cla_m2 is not None  # VehicleConfig requires it with a front wing
+    if cfg.front_cla_m2 < front_cla:
+        raise ValueError(
+            f"vehicle {cfg.name!r}: the front wing alone exceeds front_cla_m2={cfg.front_cla_m2} (it makes "
+            f"{front_cla:.3f} m^2 at its reference setting); reduce vehicle.front_wing.area_m2"
+        )
+    body = dataclasses.replace(cfg, front_cla_m2=cfg.front_cla_m2 - front_cla)
+    return Vehicle(body, body_cda - cfg.front_wing.area_m2 * float(cd3_f[0]), body_cla - front_cla)

@@ -19,15 +19,18 @@ from typing import Any
 import pandas as pd
 
 from aerorom import io
+from aerorom.workflow.metrics_files import read_metrics
 from aerorom.workflow.pipeline_times import read_table
 from aerorom.workflow.report.figures import figure_accuracy, figure_vs_fixed
 from aerorom.workflow.report.source_study import WING_TARGETS
 from aerorom.workflow.report.stage_times import before_after_table, figure_stage_times, time_target_table
 from aerorom.workflow.report.tables import (
+    BALANCE_SHIFT,
     LAP_METRICS,
     ROM_METRICS,
     StudyResults,
     accuracy_table,
+    active_aero_table,
     fmt,
     lap_overview,
     lap_table,
@@ -104,6 +107,77 @@ def lap_lines(folder: Path, name: str) -> list[str]:
         f"![lap time]({folder.name}/lap_time_bars_laps.png)",
         "",
     ]
+
+
+#: The 2026 car's laps table (stage compare_2026) and its headline figures, relative to reports/ and metrics/
+ACTIVE_AERO_LAPS = "lap_compare_2026"
+ACTIVE_AERO_METRICS = "compare/2026.json"
+#: The lap whose active-aero figure the report shows: the first of these controllers' on the first of these circuits
+#: (then any other) that has one (two_mode's zones are what the figure shades)
+ACTIVE_AERO_FIGURE = (("two_mode", "predictive"), ("Sakhir",))
+
+
+def active_aero_lines(metrics_dir: Path, reports_dir: Path) -> list[str]:
+    """The report's part on the 2026 car's active aero: per circuit the fixed wings' and predictive's lap time and
+    drag energy, predictive's largest aero-balance shift and share of the oracle's gain (also written as
+    ``tables/active_aero_2026.csv``), the whole laps table, each controller's mean share (``metrics/compare/
+    2026.json``) and one lap's active-aero figure; nothing before stage compare_2026 has run."""
+    folder = reports_dir / ACTIVE_AERO_LAPS
+    if not (folder / "laps.csv").is_file():
+        return []
+    laps = pd.read_csv(folder / "laps.csv")
+    lines = [
+        "## 2026 active aero (issue 27)",
+        "",
+        "The 2026-style F1 car (`vehicle=f1_2026`) with a flapped front and a flapped rear wing, both the S1223 "
+        "section (`wing=s1223`; the plant is its XFOIL table), on the five circuits (QSS). `fixed` holds both wings "
+        "at Corner Mode; `drs` opens the rear flap only; `two_mode` puts both flaps at their low-drag stop inside "
+        "the straight-mode zones found from the racing line (`partial`: the front flap only); `predictive` moves "
+        "both flaps continuously within a balance band; `oracle` is the best attainable schedule. Balance shift: "
+        "the largest change over the lap of the front's share of the car's downforce from its share with both wings "
+        "at Corner Mode at the same airspeed [percentage points].",
+        "",
+    ]
+    headline = active_aero_table(laps)
+    if len(headline):
+        io.write_csv(reports_dir / "tables" / "active_aero_2026.csv", headline)
+        lines += ["Per circuit, `predictive` beside the fixed wings:", "", markdown_table(headline), ""]
+    if (folder / "laps.md").is_file():
+        lines += ["Every controller:", "", (folder / "laps.md").read_text(), ""]
+    means = read_metrics(metrics_dir / ACTIVE_AERO_METRICS) if (metrics_dir / ACTIVE_AERO_METRICS).is_file() else {}
+    controllers = list(dict.fromkeys(laps["controller"]))  # the table's order
+    for suffix, what, unit, left_out in (
+        # fixed and the oracle are 0 and 100 % by definition
+        ("_mean_gain_pct_of_oracle", "Mean share of the oracle's gain over the circuits", "%", ("fixed", "oracle")),
+        (f"_{BALANCE_SHIFT}", "Largest balance shift on any circuit", "pp", ()),
+    ):
+        named = [
+            f"`{c}` {fmt(means[c + suffix])} {unit}" for c in controllers if c + suffix in means and c not in left_out
+        ]
+        if named:
+            lines += [f"{what}: " + ", ".join(named) + ".", ""]
+    if (folder / "lap_time_bars_laps.png").is_file():
+        lines += [f"![lap time]({ACTIVE_AERO_LAPS}/lap_time_bars_laps.png)", ""]
+    experiments = dict(zip(laps["controller"], laps["experiment"]))
+    preferred, circuits = ACTIVE_AERO_FIGURE
+    folder_of = reports_dir / "figures" / "simulate"
+    candidates = (
+        (controller, circuit, folder_of / experiments[controller] / circuit / "active_aero.png")
+        for controller in preferred
+        if controller in experiments
+        for circuit in dict.fromkeys([*circuits, *laps["track"]])  # the preferred circuit first, then any
+    )
+    shown = next((found for found in candidates if found[2].is_file()), None)
+    if shown is not None:
+        controller, circuit, figure = shown
+        lines += [
+            f"`{controller}` on {circuit}: speed, both flaps and the aero balance over the lap, the straight-mode "
+            "zones shaded:",
+            "",
+            f"![active aero]({figure.relative_to(reports_dir).as_posix()})",
+            "",
+        ]
+    return lines
 
 
 def write_report(
@@ -208,6 +282,7 @@ def write_report(
 
     for name in results.sections:
         lines += section_lines(name, results.rom[name], Path(metrics_dir), reports_dir)
+    lines += active_aero_lines(Path(metrics_dir), reports_dir)
 
     reference = reports_dir / "lap_reference" / "lap_reference.json"
     if reference.exists():

@@ -3,7 +3,8 @@
 Stage runs are spread by nature (ROM accuracy on evaluate runs, lap results on simulate runs, one per track).
 :func:`log_study` gathers them from the metrics files into the ``study`` experiment:
 
-- a run per experiment of the study (``iteration1`` ... ``iteration4``, ``fixed``, ``drs``), named after it,
+- a run per experiment of the study (``iteration1`` ... ``iteration4``, ``fixed``, ``drs``, the S1223 wing's
+  ``s1223_*`` and the 2026 car's ``aa2026_*``: every experiment with lap metrics files), named after it,
   holding its ROM's accuracy and speed (the evaluate metrics of the model variant it decides with) and its laps:
   the mean over the tracks every experiment drove (``lap_time_s``, ``energy_drag_kj``, ...; param ``mean_over``)
   and each track's (``Montreal/lap_time_s``);
@@ -21,14 +22,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from aerorom.workflow.report.tables import LAP_METRICS, ROM_METRICS, StudyResults
+from aerorom.workflow.report.tables import BALANCE_SHIFT, LAP_METRICS, ROM_METRICS, StudyResults
 from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, TrackingConfig
 from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for
 
 #: The metrics the side-by-side view is about (README: "The study in the MLflow UI"): the report's, less timings the
-#: comparison does not need
+#: comparison does not need, and a two-wing car's aero-balance shift (only its laps have it)
 ROM_KEYS = tuple(k for k in ROM_METRICS if k != "xfoil_query_ms")
-LAP_KEYS = tuple(k for k in LAP_METRICS if k != "controller_step_p99_ms")
+LAP_KEYS = (*(k for k in LAP_METRICS if k != "controller_step_p99_ms"), BALANCE_SHIFT)
 STUDY_TAG = "aerorom.study"
 
 

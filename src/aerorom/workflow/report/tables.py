@@ -35,6 +35,8 @@ LAP_METRICS = (
     "controller_step_p99_ms",
     "rom_out_of_envelope_frac",
 )
+#: A two-wing car's lap (vehicle=f1_2026) also measures this (no contract metric: single-wing laps lack it)
+BALANCE_SHIFT = "aero_balance_shift_max_pct"
 VARIANT_ORDER = ("physics", "iteration1", "iteration2", "tuned")
 EXPERIMENT_ORDER = ("fixed", "drs", "iteration1", "iteration2", "iteration3", "iteration4")
 
@@ -134,6 +136,26 @@ def section_targets(metrics: dict[str, float]) -> dict[str, tuple[float, str]]:
         for c in ("cl", "cd")
     }
     return {**targets, "grid_cd_nonpositive": (0.0, "max"), "speedup_vs_xfoil": (1000.0, "min")}
+
+
+def active_aero_table(laps: pd.DataFrame, controller: str = "predictive") -> pd.DataFrame:
+    """One row per circuit of a laps table (``aerorom-compare`` with compare.laps: ``laps.csv``): the fixed wings'
+    lap time and drag energy, and ``controller``'s lap time, drag energy, largest aero-balance shift and share of
+    the oracle's gain over fixed; empty if the table has no such controller."""
+    fixed = laps[laps["controller"] == "fixed"].set_index("track")
+    chosen = laps[laps["controller"] == controller].set_index("track")
+    shift = chosen[BALANCE_SHIFT] if BALANCE_SHIFT in chosen else pd.Series(math.nan, index=chosen.index)
+    table = pd.DataFrame(
+        {
+            "fixed lap_time_s": fixed["lap_time_s"].reindex(chosen.index),
+            f"{controller} lap_time_s": chosen["lap_time_s"],
+            "fixed energy_drag_kj": fixed["energy_drag_kj"].reindex(chosen.index),
+            f"{controller} energy_drag_kj": chosen["energy_drag_kj"],
+            f"{controller} balance shift pp": shift,
+            f"{controller} % of oracle gain": chosen["gain_vs_fixed_pct_of_oracle"],
+        }
+    )
+    return table.rename_axis("circuit").reset_index()
 
 
 def speed_table(results: StudyResults) -> pd.DataFrame:

@@ -121,3 +121,18 @@ def test_the_2026_laps_table_carries_the_balance_shift_and_each_of_the_six_contr
         path.write_text(json.dumps({"lap_time_s": lap, "energy_drag_kj": 100.0, "energy_wing_drag_kj": 10.0}))
     single = laps_table(tmp_path / "single", {"fixed": "s1223_fixed", "oracle": "s1223_oracle"}, ["A"])
     assert BALANCE_SHIFT not in single and not any(k.endswith(BALANCE_SHIFT) for k in summary(single))
+
+
+def test_a_single_wing_car_is_compared_without_the_two_wing_strategies():
+    """compare drives every controller kind by default: two_mode (a two-wing car's rule) is left out for a car with
+    only a rear wing instead of stopping the table."""
+    from aerorom.simulation import track as tracks
+    from aerorom.simulation.compare import compare_controllers
+    from aerorom.simulation.lap import SimConfig
+    from tests.helpers.sim import plant, vehicle
+
+    cases = [(tracks.circle(80.0), vehicle())]
+    table = compare_controllers(
+        cases, plant(), {}, kinds=("fixed", "two_mode"), sim=SimConfig(method="qss"), progress=False, workers=1
+    )
+    assert table["controller"].tolist() == ["fixed"]

@@ -29,7 +29,7 @@ from aerorom.simulation.lap import SimConfig, simulate_lap
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 
-PASSIVE = ("fixed", "drs", "curvature", "oracle")  # these never query an aero model (one row each, aero "none")
+PASSIVE = ("fixed", "drs", "curvature", "two_mode", "oracle")  # these never query an aero model (one row each)
 QSS_ONLY = tuple(SOLVERS)  # the oracle exists only in the quasi-steady solver: left out of an ODE comparison
 COLUMNS = tuple(
     "track vehicle controller aero lap_time_s energy_drag_kj energy_wing_drag_kj v_max_kmh v_min_kmh "
@@ -86,6 +86,8 @@ def compare_controllers(
         (track, car, kind, name)
         for track, car in cases
         for kind in kinds
+        # a two-wing car's strategy (two_mode) only where the car has a front wing
+        if car.has_front_wing or not getattr(CONTROLLERS.get(kind), "needs_front_wing", False)
         for name in (["none"] if kind in PASSIVE else list(deciders))
     ]
     lap = functools.partial(_lap_row, plant, deciders, base_cfg, sim)

@@ -244,6 +244,7 @@ class WingController:
     """Base: actuator limits and the rate-limited reachable box; subclasses pick a target in it."""
 
     is_static = False  # True: the setting never changes, so a solver may skip the schedule
+    needs_front_wing = False  # True: a strategy of the two-wing car only (two_mode)
 
     def __init__(self, cfg: ControllerConfig, aero: AeroModel, vehicle: Vehicle, track: Track | None = None):
         self.cfg = cfg
@@ -517,6 +518,8 @@ class TwoModeWing(WingController):
     (:func:`straight_zones`, from the lap's Corner Mode profile), where both flaps go to their low-drag stops
     (``partial``: only the front flap, the rear stays closed). Each transition takes ``transition_s``, and the flaps
     start closing that long before a zone's end so they are closed at its braking point."""
+
+    needs_front_wing = True
 
     def __init__(self, cfg, aero, vehicle, track=None):
         super().__init__(cfg, aero, vehicle, track)

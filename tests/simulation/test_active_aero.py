@@ -109,8 +109,10 @@ def test_moving_one_wing_shifts_the_balance_by_its_share_of_the_downforce(car):
         f = car.forces_along(60.0, 60.0, 0.0, cl_new, 0.03, cl_front=clf_new, cd_front=0.03)
         assert 100.0 * float(f.downforce_front) / float(f.downforce) == pytest.approx(expected, rel=1e-13)
     # closing the rear flap alone moves the balance forward, the front alone backward
-    assert float(car.balance(clf[0], cl[0] - 0.2)) > float(car.balance(clf[0], cl[0])) > float(
-        car.balance(clf[0] - 0.2, cl[0])
+    assert (
+        float(car.balance(clf[0], cl[0] - 0.2))
+        > float(car.balance(clf[0], cl[0]))
+        > float(car.balance(clf[0] - 0.2, cl[0]))
     )
 
 

@@ -179,7 +179,7 @@ def test_two_mode_transitions_take_transition_s_and_the_flaps_are_closed_at_the_
 def test_predictive_and_oracle_keep_the_balance_inside_its_band_and_two_mode_leaves_it(laps):
     band = cfg_2026("predictive").balance_band_pct
     for name in ("predictive", "oracle"):
-        assert laps[name].metrics["aero_balance_shift_max_pct"] <= band + 1e-9
+        assert laps[name].metrics["aero_balance_shift_max_pct"] <= band + 1e-12
     # both flaps fully open take the balance further than the band: the rule's cost the others avoid
     assert laps["two_mode"].metrics["aero_balance_shift_max_pct"] > band
     assert laps["fixed"].metrics["aero_balance_shift_max_pct"] == pytest.approx(0.0, abs=1e-12)

@@ -202,6 +202,7 @@ def _solve_two_wings(
     for _ in range(ORACLE_ITERATIONS):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
         air = ((v + head)[None, :] * np.ones((m, 1))).ravel()
+        re = vehicle.reynolds(np.maximum(v + head, 1.0))  # the Re the coefficients (and the band) are taken at
         cl, cd = (
             x.reshape(m, n)
             for x in wing_coefficients_at(vehicle, plant, np.full(m * n, cfg.alpha_deg), rear_k.ravel(), air)
@@ -256,6 +257,7 @@ def _solve_two_wings(
         kappa,
         track.closed,
         ControlLog(),
+        re,
     )
     lap.front_flap_deg, (lap.cl_front, lap.cd_front) = np.array([settings[k][1] for k in pick]), front
     return lap

@@ -149,8 +149,9 @@ def active_aero_table(laps: pd.DataFrame, controller: str = "predictive") -> pd.
         {
             "fixed lap_time_s": fixed["lap_time_s"].reindex(chosen.index),
             f"{controller} lap_time_s": chosen["lap_time_s"],
-            "fixed energy_drag_kj": fixed["energy_drag_kj"].reindex(chosen.index),
-            f"{controller} energy_drag_kj": chosen["energy_drag_kj"],
+            # whole kJ: a lap's drag energy is ~15,000-23,000 kJ, which four significant digits print as 2.254e+04
+            "fixed energy_drag_kj": fixed["energy_drag_kj"].reindex(chosen.index).round().astype("Int64"),
+            f"{controller} energy_drag_kj": chosen["energy_drag_kj"].round().astype("Int64"),
             f"{controller} balance shift pp": shift,
             f"{controller} % of oracle gain": chosen["gain_vs_fixed_pct_of_oracle"],
         }

@@ -214,7 +214,9 @@ def belief_metrics(trace: pd.DataFrame, vehicle: Vehicle, decider: AeroModel) ->
     df_b, dr_b = qa * np.asarray(cl3, dtype=float), qa * np.asarray(cd3, dtype=float)
     df_p, dr_p = qa * trace["cl_wing"].to_numpy(), trace["wing_drag_n"].to_numpy()
     if "front_flap_deg" in trace:  # a front wing: both wings' forces, each believed at its own Reynolds number
-        cl_f, cd_f = front_coefficients_at(vehicle, decider, trace["front_flap_deg"].to_numpy(), air)
+        # the airspeed of the Reynolds numbers the plant's coefficients were taken at, as for the rear wing
+        air_re = trace["re"].to_numpy() * AIR_KINEMATIC_VISCOSITY / vehicle.wing_chord
+        cl_f, cd_f = front_coefficients_at(vehicle, decider, trace["front_flap_deg"].to_numpy(), air_re)
         qa_f = 0.5 * vehicle.rho * air * np.abs(air) * vehicle.front_wing_area
         df_b, dr_b = df_b + qa_f * cl_f, dr_b + qa_f * cd_f
         df_p = df_p + qa_f * trace["cl_front_wing"].to_numpy()

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from aerorom.apps import compose
-from aerorom.config import to_schema
+from aerorom.config import ConfigError, to_schema
 from aerorom.simulation import simulate_lap
 from aerorom.simulation import track as T
 from aerorom.simulation.control import ControllerConfig, Observation, build_controller, straight_zones
@@ -128,11 +128,10 @@ def test_the_zone_rule_finds_exactly_the_straight_between_two_hairpins(car, trac
     assert start == pytest.approx(exit_node, abs=1e-9)
     assert start + length == pytest.approx(braking, abs=1e-9)
     assert STRAIGHT[0] <= start < start + length <= STRAIGHT[1]
-    # the two_mode lap's zone column is that zone, ending at its own braking point: faster on the straight, the car
-    # brakes a little earlier than at Corner Mode
+    # the two_mode lap's zone column is that zone, ending at its own braking point (never after Corner Mode's)
     inside = laps["two_mode"].trace
     first, last = inside.loc[inside["zone"] == 1.0, "s"].agg(["min", "max"]).tolist()
-    assert first == pytest.approx(start) and braking - 20.0 < last < braking
+    assert first == pytest.approx(start) and braking - 20.0 < last <= braking
     # a threshold above the hairpins' lateral acceleration takes them in too; a longer minimum finds none
     assert straight_zones(s, v, kappa, 1e3, 250.0, False)[0][1] > length
     assert straight_zones(s, v, kappa, 10.0, length + 1.0, False) == []
@@ -157,7 +156,7 @@ def test_straight_mode_saves_exactly_the_drag_of_both_wings_delta_cd_times_q_tim
 def test_two_mode_transitions_take_transition_s_and_the_flaps_are_closed_at_the_braking_point(car, track, laps):
     ctl = build_controller(cfg_2026("two_mode"), section_plant(), car, track)
     fixed = laps["fixed"].trace
-    ctl.plan(fixed["s"].to_numpy(), fixed["v"].to_numpy(), fixed["kappa"].to_numpy(), False)
+    ctl.plan(fixed["s"].to_numpy(), fixed["v"].to_numpy(), fixed["kappa"].to_numpy(), False, True)
     start, length = ctl.zones[0]
     # opening in the zone: each flap at 20 deg / 0.4 s = 50 deg/s, so open after 0.4 s and not before
     rear, front, dt = 10.0, 10.0, 0.04
@@ -174,6 +173,31 @@ def test_two_mode_transitions_take_transition_s_and_the_flaps_are_closed_at_the_
     assert trace.loc[brake, ["flap_deg", "front_flap_deg"]].tolist() == pytest.approx([10.0, 10.0])
     partial = laps["partial"].trace
     assert np.all(partial["flap_deg"] == 10.0) and partial["front_flap_deg"].min() == pytest.approx(-10.0)
+
+
+def test_two_mode_zones_are_the_laps_own_and_closing_the_flaps_is_not_a_braking_point(car, track, laps):
+    """A lap's first plan finds the zones afresh (a controller driven before, on another profile, keeps none of
+    its zones), and a later plan ends a zone only where the car brakes: the ~1 m/s^2 the flaps' closing costs at
+    top speed does not shorten it."""
+    ctl = build_controller(cfg_2026("two_mode"), section_plant(), car, track)
+    fixed = laps["fixed"].trace
+    s, v, kappa = (fixed[k].to_numpy() for k in ("s", "v", "kappa"))
+    ctl.plan(s, v * 0.9, kappa, False, True)  # another profile first
+    ctl.plan(s, v, kappa, False, True)
+    assert ctl.zones == straight_zones(s, v, kappa, 10.0, 250.0, False)
+    start, length = ctl.zones[0]
+    slowed = v.copy()
+    late = (s > start + length - 60.0) & (s < start + length)
+    slowed[late] -= 0.5 * np.cumsum(late)[late] / late.sum()  # 0.5 m/s lost over the zone's last 60 m
+    ctl.plan(s, slowed, kappa, False, False)
+    assert ctl.zones == [(start, length)]
+
+
+def test_partial_two_mode_needs_only_the_front_flaps_rate(car, track):
+    plant = section_plant()
+    build_controller(cfg_2026("two_mode", partial=True, flap_rate_deg_s=10.0), plant, car, track)  # rear never moves
+    with pytest.raises(ValueError, match="needs 50 deg/s, faster than flap_rate_deg_s=10"):
+        build_controller(cfg_2026("two_mode", flap_rate_deg_s=10.0), plant, car, track)
 
 
 def test_predictive_and_oracle_keep_the_balance_inside_its_band_and_two_mode_leaves_it(laps):
@@ -207,6 +231,8 @@ def test_2026_errors_name_what_is_wrong(car, track):
         simulate_lap(track, car, build_controller(cfg_2026("fixed"), plant, car, track), plant, SimConfig())
     with pytest.raises(ValueError, match="controller.balance_band_pct must be >= 0"):
         cfg_2026("predictive", balance_band_pct=-1.0)
+    with pytest.raises(ConfigError, match="vehicle.front_wing.chord_m must be a finite number > 0"):
+        to_schema(compose("experiment=aa2026_fixed", "vehicle.front_wing.chord_m=0").vehicle, VehicleConfig, "vehicle")
     groups = compose("experiment=aa2026_fixed")
     with pytest.raises(ValueError, match="its plant must be a flapped section's table"):
         build_vehicle(to_schema(groups.vehicle, VehicleConfig, "vehicle"), wing_plant())

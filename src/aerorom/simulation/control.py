@@ -9,9 +9,9 @@ the Reynolds number the wing currently sees.
 
 A car with a front wing as well (``vehicle=f1_2026``, the 2026 rules) has both main planes fixed and moves the two
 flaps: the rear flap (the shape actuator) and the front flap (``front_flap_*`` keys). Every controller then holds
-alpha at ``alpha_deg``; ``fixed``, ``drs``, ``curvature`` and ``objective`` leave the front flap at its setting,
-``two_mode`` switches both between Corner Mode and Straight Mode in zones found from the racing line
-(:func:`straight_zones`), and ``predictive`` moves both within a band of aero balance (``balance_band_pct``).
+alpha at ``alpha_deg``; ``fixed``, ``drs`` and ``curvature`` leave the front flap at its setting, ``two_mode``
+switches both between Corner Mode and Straight Mode in zones found from the racing line (:func:`straight_zones`),
+and ``objective`` and ``predictive`` move both within a band of aero balance (``balance_band_pct``).
 """
 
 from __future__ import annotations
@@ -26,6 +26,10 @@ from aerorom.config import require
 from aerorom.simulation.aero import AeroModel, shape_input
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
+
+#: A deceleration [m/s^2] above which a speed profile brakes (two_mode's zones end there): braking is several g,
+#: while closing the flaps at top speed with the throttle open slows the car by ~1 m/s^2 at most
+BRAKING_DECEL_MPS2 = 5.0
 
 #: Per shape input of the section model, the ControllerConfig keys of the wing's shape actuator: fixed setting,
 #: position limits (low, high), rate [per s], DRS 'open' setting, objective grid (see :func:`actuator`).
@@ -302,10 +306,10 @@ class WingController:
         f_lo, f_hi = self.front_range(obs.front_flap_deg, dt)  # a single-wing strategy holds the front flap
         return dataclasses.replace(decision, front_flap_deg=min(max(self.front.position, f_lo), f_hi))
 
-    def plan(self, s: np.ndarray, v: np.ndarray, kappa: np.ndarray, closed: bool) -> None:
+    def plan(self, s: np.ndarray, v: np.ndarray, kappa: np.ndarray, closed: bool, first: bool) -> None:
         """Prepare on the speed profile the solver is about to run the controller along (s [m], v [m/s], kappa
-        [1/m] at its nodes; the first is the fixed setting's): two_mode finds its zones here; the others need
-        nothing."""
+        [1/m] at its nodes; ``first``: the lap's first, the fixed setting's): two_mode finds its zones here; the
+        others need nothing."""
 
     def in_zone(self, s) -> np.ndarray:
         """Whether each distance s [m] lies in a Straight Mode zone (none but two_mode's)."""
@@ -534,24 +538,29 @@ class TwoModeWing(WingController):
             abs(act.position - act.low) / cfg.transition_s,
             abs(front.position - front.low) / cfg.transition_s,
         )
-        for rate, limit, key in ((self._rates[0], act.rate, act.keys[3]), (self._rates[1], front.rate, FRONT_KEYS[3])):
+        moving = [(self._rates[1], front.rate, FRONT_KEYS[3])]
+        if not cfg.partial:  # the wet mode never moves the rear flap
+            moving.insert(0, (self._rates[0], act.rate, act.keys[3]))
+        for rate, limit, key in moving:
             if rate > limit * (1 + 1e-12):
                 raise ValueError(
                     f"controller.transition_s={cfg.transition_s} needs {rate:g} deg/s, faster than {key}={limit:g}"
                 )
 
-    def plan(self, s, v, kappa, closed):
-        """The zones from the first profile (Corner Mode's), then on every later one each zone ends at that
+    def plan(self, s, v, kappa, closed, first):
+        """The zones from the lap's first profile (Corner Mode's), then on every later one each zone ends at that
         profile's braking point if it comes first (less drag, more speed: the car brakes earlier), so the flaps
-        are closed when braking starts."""
+        are closed when braking starts. Braking is a deceleration of more than BRAKING_DECEL_MPS2: closing the
+        flaps at top speed also slows the car a little, and that is not a braking point."""
         c = self.cfg
-        if not self._corner_zones:
+        if first:
             self.track_length = float(s[-1] - s[0]) if closed else math.inf
             self._corner_zones = straight_zones(s, v, kappa, c.zone_ay_max_mps2, c.zone_min_length_m, closed)
             self.zones = list(self._corner_zones)
             return
         s, v = np.asarray(s, dtype=float), np.asarray(v, dtype=float)
-        falling = s[:-1][np.diff(v) < 0]  # nodes whose speed falls to the next: braking
+        decel = -np.diff(v**2) / (2.0 * np.diff(s))
+        falling = s[:-1][decel > BRAKING_DECEL_MPS2]  # nodes the car brakes from
         zones = []
         for start, length in self._corner_zones:
             d = np.mod(falling - start, self.track_length) if closed else falling - start
@@ -559,17 +568,19 @@ class TwoModeWing(WingController):
             zones.append((start, float(inside.min()) if inside.size else length))
         self.zones = zones
 
-    def straight_mode(self, s: float, speed: float) -> bool:
-        """In a zone, and farther from its end than the flaps travel while closing (transition_s at this speed)."""
+    def straight_mode(self, s: float, speed: float, dt: float) -> bool:
+        """In a zone, and farther from its end than the car travels while the flaps close (transition_s at this
+        speed) plus one control period dt [s] (the next decision may come that much later), so the flaps are
+        closed at the zone's end."""
         for start, length in self.zones:
             d = (s - start) % self.track_length if math.isfinite(self.track_length) else s - start
-            if 0 <= d <= length and length - d > speed * self.cfg.transition_s:
+            if 0 <= d <= length and length - d > speed * (self.cfg.transition_s + dt):
                 return True
         return False
 
     def decide(self, obs: Observation, dt: float) -> Decision:
         assert self.front is not None and obs.front_flap_deg is not None
-        straight = self.straight_mode(obs.s, obs.speed)
+        straight = self.straight_mode(obs.s, obs.speed, dt)
         targets = self._open if straight else (self.actuator.position, self.front.position)
         rear, front = (
             x + min(max(target - x, -rate * dt), rate * dt)

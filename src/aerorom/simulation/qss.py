@@ -338,8 +338,8 @@ def solve_qss(
     log = ControlLog()
     position = controller.start_position
     preroll = PREROLL_S if track.closed else 0.0
-    for _ in range(0 if controller.is_static else schedule_iterations):
-        controller.plan(s, v, kappa, track.closed)  # first on the fixed setting's profile (two_mode: its zones)
+    for k in range(0 if controller.is_static else schedule_iterations):
+        controller.plan(s, v, kappa, track.closed, k == 0)  # first on the fixed setting's profile (two_mode: zones)
         alpha, shape, front, log = schedule_along(
             controller, s, t, v, head, period_s, position, preroll, None if front is None else start_front
         )

@@ -37,15 +37,23 @@ class WingConfig:
     span_m: float = 1.4
     chord_m: float = 0.2
     span_efficiency: float = 0.95  # Oswald-like e; endplates push it above 1
+    _where = "vehicle.wing"  # the config node the errors name (not a field)
 
     def __post_init__(self):
         for key in ("area_m2", "span_m", "chord_m", "span_efficiency"):
             value = getattr(self, key)
-            require(math.isfinite(value) and value > 0, f"vehicle.wing.{key} must be a finite number > 0, got {value}")
+            require(math.isfinite(value) and value > 0, f"{self._where}.{key} must be a finite number > 0, got {value}")
         require(
             self.span_efficiency <= 3.0,
-            f"vehicle.wing.span_efficiency={self.span_efficiency} is not physical (expected 0 < e <= 3)",
+            f"{self._where}.span_efficiency={self.span_efficiency} is not physical (expected 0 < e <= 3)",
         )
+
+
+@dataclass
+class FrontWingConfig(WingConfig):
+    """A front wing's planform, span, element chord and lifting-line efficiency (vehicle=f1_2026)."""
+
+    _where = "vehicle.front_wing"
 
 
 @dataclass
@@ -107,7 +115,7 @@ class VehicleConfig:
     # its flap's reference setting [deg]; the same section as the rear wing (the plant's, a flapped one). With it,
     # front_cla_m2 is the whole car's front-axle lift area with the front wing at that setting, so the car's
     # balance there is the one given. null: the rear wing is the car's only wing.
-    front_wing: WingConfig | None = None
+    front_wing: FrontWingConfig | None = None
     front_alpha_deg: float = 5.0
     reference_front_flap_deg: float = 10.0
 
@@ -225,8 +233,10 @@ class Vehicle:
         self.body_cla = float(body_cla_m2)
         if self.body_cda < 0 or self.body_cla < 0:
             raise ValueError(
-                f"vehicle {cfg.name!r}: the wing alone exceeds the whole-car total (body CdA {self.body_cda:.3f}, "
-                f"ClA {self.body_cla:.3f} m^2 would be negative); reduce vehicle.wing.area_m2 or raise the totals"
+                f"vehicle {cfg.name!r}: the wings alone exceed the whole-car total (body CdA {self.body_cda:.3f}, "
+                f"ClA {self.body_cla:.3f} m^2 would be negative); reduce vehicle.wing.area_m2"
+                + (" or vehicle.front_wing.area_m2" if cfg.front_wing is not None else "")
+                + " or raise the totals"
             )
         lf, lr = c.cog_to_front_axle_m, c.cog_to_rear_axle_m
         wheelbase = lf + lr
@@ -235,9 +245,15 @@ class Vehicle:
         self.cla_front = self.body_cla * self.share_front if c.front_cla_m2 is None else float(c.front_cla_m2)
         self.cla_rear_body = self.body_cla - self.cla_front
         if self.cla_rear_body < -1e-12:
+            # with a front wing, build_vehicle has taken its lift area off front_cla_m2 already
+            front = (
+                f"the body's front lift area {c.front_cla_m2:.3f} m^2 (front_cla_m2 less the front wing's)"
+                if cfg.front_wing is not None
+                else f"front_cla_m2={c.front_cla_m2}"
+            )
             raise ValueError(
-                f"vehicle {cfg.name!r}: front_cla_m2={c.front_cla_m2} exceeds the body's lift area "
-                f"{self.body_cla:.3f} m^2 (whole car minus the wing)"
+                f"vehicle {cfg.name!r}: {front} exceeds the body's lift area {self.body_cla:.3f} m^2 (whole car "
+                "minus the wings)"
             )
         self.cla_rear_body = max(self.cla_rear_body, 0.0)
         w = cfg.wing

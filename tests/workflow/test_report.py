@@ -288,9 +288,9 @@ def _laps_2026(metrics: Path, make_cfg, reports: Path) -> None:
 
 
 def test_the_2026_active_aero_part_tables_each_circuit_and_shows_a_two_mode_lap(tmp_path, make_cfg):
-    """With stage compare_2026's table the report has a 2026 part: per circuit predictive's lap time, drag energy,
-    balance shift and share of the oracle's gain beside the fixed wings, every controller's rows, the mean shares
-    and two_mode's Sakhir figure; before that stage has run there is no such part (and no error)."""
+    """With stage compare_2026's table the report has a 2026 part: every controller's rows per circuit (lap time,
+    drag energy, balance shift, share of the oracle's gain), the mean shares and largest shifts and two_mode's
+    Sakhir figure; before that stage has run there is no such part (and no error)."""
     metrics, reports = _stage_metrics(tmp_path), tmp_path / "reports"
     assert "2026 active aero" not in write_report(metrics, reports).read_text()
     _laps_2026(metrics, make_cfg, reports)
@@ -298,16 +298,14 @@ def test_the_2026_active_aero_part_tables_each_circuit_and_shows_a_two_mode_lap(
     figure.parent.mkdir(parents=True)
     figure.write_bytes(b"\x89PNG")
     part = write_report(metrics, reports).read_text().split("## 2026 active aero (issue 27)")[1].split("\n## ")[0]
-    # Sakhir: fixed 90 s / 600 kJ, predictive 89.5 s / 596 kJ, shift 2 pp, (90 - 89.5) / (90 - 89) = 50 %
-    assert "| Sakhir | 90 | 89.5 | 600 | 596 | 2 | 50 |" in part
-    assert "| Montreal | 92 | 91.5 | 600 | 596 | 4 | 50 |" in part
+    # Sakhir's predictive row: 89.5 s, 0.5 s faster than fixed, 596 kJ, shift 2 pp, (90 - 89.5) / (90 - 89) = 50 %
+    row = next(line for line in part.splitlines() if line.startswith("| Sakhir ") and "predictive" in line)
+    assert [cell.strip() for cell in row.strip("|").split("|")][2:] == ["89.5", "-0.5", "596", "-4", "2", "50"]
     assert "| Sakhir   | partial" in part and "aero_balance_shift_max_pct" in part  # every controller's rows
     # the headline figures of metrics/compare/2026.json, in the table's order
     assert "the circuits: `drs` 20 %, `two_mode` 40 %, `partial` 10 %, `predictive` 50 %." in part
     assert "`partial` 3.5 pp" in part
     assert "![active aero](figures/simulate/aa2026_two_mode/Sakhir/active_aero.png)" in part
-    headline = pd.read_csv(reports / "tables" / "active_aero_2026.csv")
-    assert list(headline["circuit"]) == ["Sakhir", "Montreal"]
 
 
 def test_the_2026_study_runs_carry_the_balance_shift(tmp_path, empty_store):

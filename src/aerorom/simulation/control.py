@@ -37,6 +37,16 @@ ACTUATOR_KEYS = {
     "camber": ("camber", "camber_min", "camber_max", "camber_rate_per_s", "drs_camber", "grid_camber"),
     "flap_deg": ("flap_deg", "flap_min_deg", "flap_max_deg", "flap_rate_deg_s", "drs_flap_deg", "grid_flap"),
 }
+#: The same keys of a front wing's flap (vehicle=f1_2026); its 'open' setting is its low-drag stop (DRS opens only
+#: the rear flap; two_mode's Straight Mode opens both flaps to their stops).
+FRONT_KEYS = (
+    "front_flap_deg",
+    "front_flap_min_deg",
+    "front_flap_max_deg",
+    "front_flap_rate_deg_s",
+    "front_flap_min_deg",
+    "grid_front_flap",
+)
 
 
 @dataclass
@@ -111,10 +121,12 @@ class ControllerConfig:
     def __post_init__(self):
         kinds = [*CONTROLLERS, *SOLVERS]
         require(self.kind in kinds, f"controller.kind must be one of {'|'.join(kinds)}, got {self.kind!r}")
-        # alpha's keys, then each shape actuator's (both sets, whichever the wing uses): position, limits, rate, drs
+        # alpha's keys, then each shape actuator's (both sets, whichever the wing uses) and the front flap's:
+        # position, limits, rate, drs
         for position, low, high, rate, drs, *_ in (
             ("alpha_deg", "alpha_min_deg", "alpha_max_deg", "alpha_rate_deg_s", "drs_alpha_deg"),
             *ACTUATOR_KEYS.values(),
+            FRONT_KEYS,
         ):
             lo, hi = getattr(self, low), getattr(self, high)
             require(lo < hi, f"controller.{low}={lo} must be < {high}={hi}")
@@ -135,26 +147,11 @@ class ControllerConfig:
             and self.cl_target_low <= self.cl_target_high,
             f"controller.cl_target_low={self.cl_target_low} must be finite and <= cl_target_high={self.cl_target_high}",
         )
-        require(self.invert_grid >= 2, f"controller.invert_grid must be >= 2, got {self.invert_grid}")
-        require(
-            self.grid_alpha >= 2 and self.grid_camber >= 2,
-            f"controller.grid_alpha/grid_camber must be >= 2, got {self.grid_alpha}, {self.grid_camber}",
-        )
-        require(self.grid_flap >= 2, f"controller.grid_flap must be >= 2, got {self.grid_flap}")
-        require(
-            self.front_flap_min_deg < self.front_flap_max_deg,
-            f"controller.front_flap_min_deg={self.front_flap_min_deg} must be < front_flap_max_deg="
-            f"{self.front_flap_max_deg}",
-        )
-        require(
-            self.front_flap_min_deg <= self.front_flap_deg <= self.front_flap_max_deg,
-            f"controller.front_flap_deg={self.front_flap_deg} is outside the actuator limits "
-            f"[{self.front_flap_min_deg}, {self.front_flap_max_deg}]",
-        )
-        for key in ("front_flap_rate_deg_s", "zone_ay_max_mps2", "zone_min_length_m", "transition_s"):
+        for key in ("invert_grid", "grid_alpha", "grid_camber", "grid_flap", "grid_front_flap"):
+            require(getattr(self, key) >= 2, f"controller.{key} must be >= 2, got {getattr(self, key)}")
+        for key in ("zone_ay_max_mps2", "zone_min_length_m", "transition_s"):
             v = getattr(self, key)
             require(math.isfinite(v) and v > 0, f"controller.{key} must be a finite number > 0, got {v}")
-        require(self.grid_front_flap >= 2, f"controller.grid_front_flap must be >= 2, got {self.grid_front_flap}")
         require(
             math.isfinite(self.balance_band_pct) and self.balance_band_pct >= 0,
             f"controller.balance_band_pct must be >= 0 (percentage points), got {self.balance_band_pct}",
@@ -186,37 +183,11 @@ class Actuator:
     keys: tuple[str, ...]
 
 
-#: The ControllerConfig keys of a front wing's flap (it has no DRS setting: DRS opens only the rear flap).
-FRONT_KEYS = (
-    "front_flap_deg",
-    "front_flap_min_deg",
-    "front_flap_max_deg",
-    "front_flap_rate_deg_s",
-    "",
-    "grid_front_flap",
-)
-
-
-def front_actuator(cfg: ControllerConfig) -> Actuator:
-    """The front wing's flap actuator of ``cfg`` (a car with a front wing, vehicle=f1_2026); its Straight Mode is
-    its low-drag stop, ``front_flap_min_deg``."""
-    c = cfg
-    return Actuator(
-        "front_flap_deg",
-        c.front_flap_deg,
-        c.front_flap_min_deg,
-        c.front_flap_max_deg,
-        c.front_flap_rate_deg_s,
-        c.front_flap_min_deg,
-        c.grid_front_flap,
-        FRONT_KEYS,
-    )
-
-
 def actuator(cfg: ControllerConfig, shape: str) -> Actuator:
     """The shape actuator of ``cfg`` for a section model whose shape input is ``shape`` (``camber`` or
-    ``flap_deg``, :func:`~aerorom.simulation.aero.shape_input`): the camber keys or the flap keys."""
-    keys = ACTUATOR_KEYS.get(shape)
+    ``flap_deg``, :func:`~aerorom.simulation.aero.shape_input`): the camber keys or the flap keys; or, for
+    ``front_flap_deg``, a front wing's flap (vehicle=f1_2026: :data:`FRONT_KEYS`)."""
+    keys = FRONT_KEYS if shape == "front_flap_deg" else ACTUATOR_KEYS.get(shape)
     if keys is None:
         raise ValueError(f"no wing actuator for a section model's shape input {shape!r} ({' | '.join(ACTUATOR_KEYS)})")
     position, low, high, rate, drs, grid = (getattr(cfg, key) for key in keys)
@@ -258,7 +229,7 @@ class WingController:
         self.actuator = actuator(cfg, shape_input(aero))
         check_limits_in_envelope(cfg, aero)
         # a car with a front wing moves its flaps only: both main planes stay at their angles
-        self.front = front_actuator(cfg) if vehicle.has_front_wing else None
+        self.front = actuator(cfg, "front_flap_deg") if vehicle.has_front_wing else None
         if self.front is not None:
             check_front_in_envelope(cfg, aero)
         self.zones: list[tuple[float, float]] = []  # Straight Mode zones (two_mode): (start, end) [m]

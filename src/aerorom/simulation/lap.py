@@ -27,10 +27,10 @@ from aerorom.simulation.vehicle import AIR_KINEMATIC_VISCOSITY, Vehicle
 from aerorom.simulation.wind import Wind, WindConfig, build_wind
 
 PLAN_DS_M = 1.0  # the ODE driver plans its braking on the track's own 1 m curvature grid
-#: The trace's columns of a car with a front wing, beside TRACE_FIELDS: its flap [deg] and 3D coefficients, the aero
-#: balance [% of the downforce on the front axle] and Corner Mode's at the same airspeed, the two_mode zones (1/0)
+#: The trace's columns of a car with a front wing, beside TRACE_FIELDS: its flap [deg] and 3D coefficients (then
+#: the aero balance balance_front_pct [% of the downforce on the front axle], Corner Mode's balance_ref_pct at the
+#: same Reynolds numbers, and the two_mode zones, zone: 1 or 0)
 FRONT_FIELDS = ("front_flap_deg", "cl_front_wing", "cd_front_wing")
-BALANCE_FIELDS = ("balance_front_pct", "balance_ref_pct", "zone")
 METRIC_KEYS = tuple(
     (
         "lap_time_s energy_drag_kj energy_wing_drag_kj energy_propulsive_kj v_max_kmh v_min_kmh "

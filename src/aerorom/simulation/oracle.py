@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from aerorom.simulation.aero import AeroModel, shape_input
-from aerorom.simulation.control import Actuator, ControllerConfig, actuator, front_actuator
+from aerorom.simulation.control import Actuator, ControllerConfig, actuator
 from aerorom.simulation.qss import (
     RE_TOLERANCE,
     NodeLimits,
@@ -63,7 +63,7 @@ def flap_settings(
     rear flap of the grid the front flaps that put the balance on the band's two edges at EDGE_SPEEDS_MPS (the
     balance moves a little with the Reynolds numbers): the settings the band allows with the least drag or the
     most lift lie there, between grid points."""
-    front = front_actuator(cfg)
+    front = actuator(cfg, "front_flap_deg")
     rear = np.linspace(act.low, act.high, ORACLE_FLAP_GRID)
     fronts = np.linspace(front.low, front.high, ORACLE_FLAP_GRID)
     grid = {(float(r), float(f)) for r in rear for f in fronts}
@@ -141,125 +141,75 @@ def solve_oracle(
     start_speed: float = 20.0,
 ) -> QssLap:
     """The oracle's QSS lap (see the module docstring) on nodes every ds_m [m], from start_speed [m/s] on an open
-    track: alpha_deg / shape say which of cfg's candidate settings it used at each node (the shape actuator is the
-    plant's: camber or flap); an empty log."""
+    track: alpha_deg / shape (and a two-wing car's front_flap_deg) say which of cfg's candidate settings it used at
+    each node (the shape actuator is the plant's: camber or flap); an empty log."""
     act = actuator(cfg, shape_input(plant))
-    if vehicle.has_front_wing:
-        return _solve_two_wings(track, vehicle, cfg, act, plant, wind, ds_m, start_speed)
+    two_wings = vehicle.has_front_wing
     s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, act.position), ds_m, start_speed)
-    settings = candidate_settings(cfg, act)
-    n = len(s)
-    alpha_k = np.array([a for a, _ in settings])[:, None] * np.ones((1, n))
-    shape_k = np.array([c for _, c in settings])[:, None] * np.ones((1, n))
+    # (alpha, shape, front flap) per candidate: a two-wing car keeps alpha and moves both flaps, a single-wing car
+    # moves alpha and its shape (its front column is unused)
+    if two_wings:
+        settings = [(cfg.alpha_deg, r, f) for r, f in flap_settings(cfg, act, vehicle, plant)]
+        corner = settings.index((cfg.alpha_deg, act.position, cfg.front_flap_deg))
+    else:
+        settings = [(a, c, 0.0) for a, c in candidate_settings(cfg, act)]
+    n, m = len(s), len(settings)
+    alpha_k, shape_k, front_k = (np.repeat(np.array(column), n) for column in zip(*settings))
+    area_r, area_f, rolling = vehicle.wing_area, vehicle.front_wing_area, vehicle.cfg.rolling_resistance
+    front = None
     for _ in range(ORACLE_ITERATIONS):
         head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
-        air = (v + head)[None, :] * np.ones((len(settings), 1))
-        cl, cd = wing_coefficients_at(vehicle, plant, alpha_k.ravel(), shape_k.ravel(), air.ravel())
-        cl, cd = cl.reshape(len(settings), n), cd.reshape(len(settings), n)
-        vlims = np.array(
-            [vehicle.cornering_speed_limit(kappa, vehicle.wing_area * cl[k], head) for k in range(len(cl))]
-        )
-        vlim = vlims.max(axis=0)
+        air = np.tile(v + head, m)
+        re = vehicle.reynolds(np.maximum(v + head, 1.0))  # the Re the coefficients (and the band) are taken at
+        cl, cd = (x.reshape(m, n) for x in wing_coefficients_at(vehicle, plant, alpha_k, shape_k, air))
+        allowed = np.ones((m, n), dtype=bool)
+        if two_wings:
+            clf, cdf = (x.reshape(m, n) for x in front_coefficients_at(vehicle, plant, front_k, air))
+            shift = np.abs(vehicle.balance(clf, cl) - vehicle.balance(clf[corner], cl[corner])[None, :])
+            # a setting outside the band at a node acts there as Corner Mode (shift 0, always allowed): the passes
+            # may pick it, and the lap then reports Corner Mode there
+            allowed = shift <= cfg.balance_band_pct + 1e-9
+            allowed[corner] = True
+            cl, cd, clf, cdf = (np.where(allowed, x, x[corner][None, :]) for x in (cl, cd, clf, cdf))
+            front = (clf, cdf)
+        band = [k for k in range(m) if allowed[k].any()]
+        front_cla = [None] * m if front is None else area_f * front[0]
+        vlims = np.array([vehicle.cornering_speed_limit(kappa, area_r * cl[k], head, front_cla[k]) for k in range(m)])
+        vlim = vlims[band].max(axis=0)
         # among the settings reaching the best cornering limit (a front-limited car: all of them), the least drag
-        corner_pick = np.where(vlims >= vlim[None, :] * (1 - 1e-9), cd, np.inf).argmin(axis=0)
-        order = np.argsort(air[0])
-        accel_set = _traction_hull(cl, cd, (int(order[len(order) // 4]), int(order[3 * len(order) // 4])))
-        brake_set = _braking_best(cl, cd)
-        cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set)
+        drag = cd if front is None else area_r * cd + area_f * front[1]
+        reach = (vlims >= vlim[None, :] * (1 - 1e-9)) & allowed.any(axis=1)[:, None]
+        corner_pick = np.where(reach, drag, np.inf).argmin(axis=0)
+        if front is None:
+            order = np.argsort(air[:n])
+            accel_set = _traction_hull(cl, cd, (int(order[n // 4]), int(order[3 * n // 4])))
+            brake_set = _braking_best(cl, cd)
+        else:  # lift on either axle helps grip; drag and the rolling resistance lift adds cost power
+            front_lift, rear_lift = area_f * front[0][band], area_r * cl[band]
+            resist = drag[band] + rolling * (front_lift + rear_lift)
+            accel_set = [band[k] for k in _not_dominated([front_lift, rear_lift, -resist])]
+            brake_set = [band[k] for k in _not_dominated([front_lift, rear_lift, drag[band]])]
+        cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set, front)
         v_old = v
         lim = NodeLimits(cands.brake_at, cands.accel_at, cands.brake_all, cands.accel_all)
         v = envelope(s, vlim, track.closed, start_speed, lim)
         t = lap_times(s, v)
         if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
             break
-    pick = _node_settings(v, corner_pick, cands, track.closed)
     idx = np.arange(n)
+    pick = _node_settings(v, corner_pick, cands, track.closed)
+    if two_wings:
+        pick = np.where(allowed[pick, idx], pick, corner)
+    front_n = None if front is None else (front[0][pick, idx], front[1][pick, idx])
     cl_n, cd_n = cl[pick, idx], cd[pick, idx]
-    check_limits(vehicle, s, v, kappa, cl_n, cd_n, head, vlim)
-    alpha = np.array([settings[k][0] for k in pick])
-    shape = np.array([settings[k][1] for k in pick])
-    return QssLap(s, v, t, alpha, shape, head, cl_n, cd_n, vlim, kappa, track.closed, ControlLog())
-
-
-def _solve_two_wings(
-    track: Track,
-    vehicle: Vehicle,
-    cfg: ControllerConfig,
-    act: Actuator,
-    plant: AeroModel,
-    wind: Wind,
-    ds_m: float,
-    start_speed: float,
-) -> QssLap:
-    """solve_oracle for a car with a front wing: both flaps over :func:`flap_settings`, alpha fixed."""
-    s, kappa, v, t = first_guess(track, vehicle, plant, (cfg.alpha_deg, act.position), ds_m, start_speed)
-    settings = flap_settings(cfg, act, vehicle, plant)
-    n, m = len(s), len(settings)
-    rear_k = np.array([r for r, _ in settings])[:, None] * np.ones((1, n))
-    front_k = np.array([f for _, f in settings])[:, None] * np.ones((1, n))
-    corner = settings.index((act.position, front_actuator(cfg).position))
-    area_r, area_f, rolling = vehicle.wing_area, vehicle.front_wing_area, vehicle.cfg.rolling_resistance
-    for _ in range(ORACLE_ITERATIONS):
-        head = np.asarray(wind.headwind(s, t)) * np.ones_like(s)
-        air = ((v + head)[None, :] * np.ones((m, 1))).ravel()
-        re = vehicle.reynolds(np.maximum(v + head, 1.0))  # the Re the coefficients (and the band) are taken at
-        cl, cd = (
-            x.reshape(m, n)
-            for x in wing_coefficients_at(vehicle, plant, np.full(m * n, cfg.alpha_deg), rear_k.ravel(), air)
-        )
-        clf, cdf = (x.reshape(m, n) for x in front_coefficients_at(vehicle, plant, front_k.ravel(), air))
-        shift = np.abs(vehicle.balance(clf, cl) - vehicle.balance(clf[corner], cl[corner])[None, :])
-        # a setting outside the band at a node acts there as Corner Mode (shift 0, always allowed): the passes may
-        # pick it, and the lap then reports Corner Mode there
-        allowed = shift <= cfg.balance_band_pct + 1e-9
-        allowed[corner] = True
-        cl, cd, clf, cdf = (np.where(allowed, x, x[corner][None, :]) for x in (cl, cd, clf, cdf))
-        band = [k for k in range(m) if allowed[k].any()]
-        vlims = np.array(
-            [vehicle.cornering_speed_limit(kappa, area_r * cl[k], head, area_f * clf[k]) for k in range(m)]
-        )
-        vlim = vlims[band].max(axis=0)
-        drag = area_r * cd + area_f * cdf
-        reach = (vlims >= vlim[None, :] * (1 - 1e-9)) & np.isin(np.arange(m), band)[:, None]
-        corner_pick = np.where(reach, drag, np.inf).argmin(axis=0)
-        front_lift, rear_lift = area_f * clf[band], area_r * cl[band]
-        # accelerating: lift on either axle helps grip, drag and the rolling resistance lift adds cost power
-        resist = drag[band] + rolling * (front_lift + rear_lift)
-        accel_set = [band[k] for k in _not_dominated([front_lift, rear_lift, -resist])]
-        brake_set = [band[k] for k in _not_dominated([front_lift, rear_lift, drag[band]])]
-        cands = _Candidates(vehicle, kappa, cl, cd, head, accel_set, brake_set, (clf, cdf))
-        v_old = v
-        v = envelope(
-            s,
-            vlim,
-            track.closed,
-            start_speed,
-            NodeLimits(cands.brake_at, cands.accel_at, cands.brake_all, cands.accel_all),
-        )
-        t = lap_times(s, v)
-        if np.max(np.abs(v - v_old) / v) < RE_TOLERANCE:
-            break
-    idx = np.arange(n)
-    pick = _node_settings(v, corner_pick, cands, track.closed)
-    pick = np.where(allowed[pick, idx], pick, corner)
-    front = (clf[pick, idx], cdf[pick, idx])
-    check_limits(vehicle, s, v, kappa, cl[pick, idx], cd[pick, idx], head, vlim, front)
+    check_limits(vehicle, s, v, kappa, cl_n, cd_n, head, vlim, front_n)
+    alpha, shape, flap = (np.array([settings[k][i] for k in pick]) for i in range(3))
+    # a single-wing lap's trace keeps the final profile's Reynolds numbers, as it always had
     lap = QssLap(
-        s,
-        v,
-        t,
-        np.full(n, cfg.alpha_deg),
-        np.array([settings[k][0] for k in pick]),
-        head,
-        cl[pick, idx],
-        cd[pick, idx],
-        vlim,
-        kappa,
-        track.closed,
-        ControlLog(),
-        re,
+        s, v, t, alpha, shape, head, cl_n, cd_n, vlim, kappa, track.closed, ControlLog(), re if two_wings else None
     )
-    lap.front_flap_deg, (lap.cl_front, lap.cd_front) = np.array([settings[k][1] for k in pick]), front
+    if front_n is not None:
+        lap.front_flap_deg, (lap.cl_front, lap.cd_front) = flap, front_n
     return lap
 
 

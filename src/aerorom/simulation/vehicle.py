@@ -617,34 +617,22 @@ def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
         return Vehicle(cfg, cfg.body_cda_m2, cfg.body_cla_m2)
     if plant_aero is None:
         raise ValueError(f"vehicle {cfg.name!r} is given as whole-car totals: building it needs the plant aero model")
-    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None, front_wing=None), 0.0, 0.0)  # its wing's geometry
-    re = float(probe.reynolds(cfg.reference_speed_mps))
-    lo, hi = plant_aero.envelope["re"]
-    shape = cfg.reference_flap_deg if shape_input(plant_aero) == "flap_deg" else cfg.reference_camber
     if cfg.front_wing is not None and shape_input(plant_aero) != "flap_deg":
         raise ValueError(
             f"vehicle {cfg.name!r} has a flapped front wing: its plant must be a flapped section's table "
             "(wing=s1223), not a camber family's"
         )
-    cl2, cd2 = plant_aero.coefficients(
-        np.array([cfg.reference_alpha_deg]), np.array([shape]), np.array([min(max(re, lo), hi)])
-    )
-    cl3, cd3 = probe.wing_coefficients(cl2, cd2)
-    area = cfg.wing.area_m2
+    shape = cfg.reference_flap_deg if shape_input(plant_aero) == "flap_deg" else cfg.reference_camber
+    cla, cda = _wing_areas(cfg, cfg.wing, cfg.reference_alpha_deg, shape, plant_aero)
     assert cfg.total_cda_m2 is not None and cfg.total_cla_m2 is not None  # VehicleConfig checks one pair is given
-    body_cda, body_cla = cfg.total_cda_m2 - area * float(cd3[0]), cfg.total_cla_m2 - area * float(cl3[0])
+    body_cda, body_cla = cfg.total_cda_m2 - cda, cfg.total_cla_m2 - cla
     if cfg.front_wing is None:
         return Vehicle(cfg, body_cda, body_cla)
-    # the front wing at its reference setting, at its own Reynolds number: taken off the totals and off the front
-    # axle's lift area, so the car there has the totals and the front share it is given
-    # a one-wing probe whose wing is the front wing's geometry (its Reynolds number and lifting line)
-    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None, front_wing=None, wing=cfg.front_wing), 0.0, 0.0)
-    re_f = float(probe.reynolds(cfg.reference_speed_mps))
-    cl2_f, cd2_f = plant_aero.coefficients(
-        np.array([cfg.front_alpha_deg]), np.array([cfg.reference_front_flap_deg]), np.array([min(max(re_f, lo), hi)])
+    # the front wing at its reference setting: taken off the totals and off the front axle's lift area, so the car
+    # there has the totals and the front share it is given
+    front_cla, front_cda = _wing_areas(
+        cfg, cfg.front_wing, cfg.front_alpha_deg, cfg.reference_front_flap_deg, plant_aero
     )
-    cl3_f, cd3_f = probe.wing_coefficients(cl2_f, cd2_f)
-    front_cla = cfg.front_wing.area_m2 * float(cl3_f[0])
     assert cfg.front_cla_m2 is not None  # VehicleConfig requires it with a front wing
     if cfg.front_cla_m2 < front_cla:
         raise ValueError(
@@ -652,4 +640,16 @@ def build_vehicle(cfg: VehicleConfig, plant_aero=None) -> Vehicle:
             f"{front_cla:.3f} m^2 at its reference setting); reduce vehicle.front_wing.area_m2"
         )
     body = dataclasses.replace(cfg, front_cla_m2=cfg.front_cla_m2 - front_cla)
-    return Vehicle(body, body_cda - cfg.front_wing.area_m2 * float(cd3_f[0]), body_cla - front_cla)
+    return Vehicle(body, body_cda - front_cda, body_cla - front_cla)
+
+
+def _wing_areas(cfg: VehicleConfig, wing: WingConfig, alpha_deg: float, shape: float, plant) -> tuple[float, float]:
+    """A wing's lift and drag areas [m^2] (planform times its 3D CL, CD) at alpha [deg] and the shape at the
+    reference speed: the plant's section coefficients at the wing's Reynolds number (clipped into the table)
+    through the lifting line of a one-wing probe car with that wing's geometry."""
+    probe = Vehicle(dataclasses.replace(cfg, front_cla_m2=None, front_wing=None, wing=wing), 0.0, 0.0)
+    lo, hi = plant.envelope["re"]
+    re = min(max(float(probe.reynolds(cfg.reference_speed_mps)), lo), hi)
+    cl2, cd2 = plant.coefficients(np.array([alpha_deg]), np.array([shape]), np.array([re]))
+    cl3, cd3 = probe.wing_coefficients(cl2, cd2)
+    return wing.area_m2 * float(cl3[0]), wing.area_m2 * float(cd3[0])

@@ -30,7 +30,6 @@ from aerorom.workflow.report.tables import (
     ROM_METRICS,
     StudyResults,
     accuracy_table,
-    active_aero_table,
     fmt,
     lap_overview,
     lap_table,
@@ -112,16 +111,13 @@ def lap_lines(folder: Path, name: str) -> list[str]:
 #: The 2026 car's laps table (stage compare_2026) and its headline figures, relative to reports/ and metrics/
 ACTIVE_AERO_LAPS = "lap_compare_2026"
 ACTIVE_AERO_METRICS = "compare/2026.json"
-#: The lap whose active-aero figure the report shows: the first of these controllers' on the first of these circuits
-#: (then any other) that has one (two_mode's zones are what the figure shades)
-ACTIVE_AERO_FIGURE = (("two_mode", "predictive"), ("Sakhir",))
 
 
 def active_aero_lines(metrics_dir: Path, reports_dir: Path) -> list[str]:
-    """The report's part on the 2026 car's active aero: per circuit the fixed wings' and predictive's lap time and
-    drag energy, predictive's largest aero-balance shift and share of the oracle's gain (also written as
-    ``tables/active_aero_2026.csv``), the whole laps table, each controller's mean share (``metrics/compare/
-    2026.json``) and one lap's active-aero figure; nothing before stage compare_2026 has run."""
+    """The report's part on the 2026 car's active aero: the laps table (lap time, drag energy, largest aero-balance
+    shift and share of the oracle's gain per circuit and controller), each controller's mean share and largest
+    shift (``metrics/compare/2026.json``) and two_mode's active-aero figure on the first circuit; nothing before
+    stage compare_2026 has run."""
     folder = reports_dir / ACTIVE_AERO_LAPS
     if not (folder / "laps.csv").is_file():
         return []
@@ -137,13 +133,9 @@ def active_aero_lines(metrics_dir: Path, reports_dir: Path) -> list[str]:
         "the largest change over the lap of the front's share of the car's downforce from its share with both wings "
         "at Corner Mode at the same airspeed [percentage points].",
         "",
+        (folder / "laps.md").read_text(),
+        "",
     ]
-    headline = active_aero_table(laps)
-    if len(headline):
-        io.write_csv(reports_dir / "tables" / "active_aero_2026.csv", headline)
-        lines += ["Per circuit, `predictive` beside the fixed wings:", "", markdown_table(headline), ""]
-    if (folder / "laps.md").is_file():
-        lines += ["Every controller:", "", (folder / "laps.md").read_text(), ""]
     means = read_metrics(metrics_dir / ACTIVE_AERO_METRICS) if (metrics_dir / ACTIVE_AERO_METRICS).is_file() else {}
     controllers = list(dict.fromkeys(laps["controller"]))  # the table's order
     for suffix, what, unit, left_out in (
@@ -156,27 +148,19 @@ def active_aero_lines(metrics_dir: Path, reports_dir: Path) -> list[str]:
         ]
         if named:
             lines += [f"{what}: " + ", ".join(named) + ".", ""]
-    if (folder / "lap_time_bars_laps.png").is_file():
-        lines += [f"![lap time]({ACTIVE_AERO_LAPS}/lap_time_bars_laps.png)", ""]
-    experiments = dict(zip(laps["controller"], laps["experiment"]))
-    preferred, circuits = ACTIVE_AERO_FIGURE
-    folder_of = reports_dir / "figures" / "simulate"
-    candidates = (
-        (controller, circuit, folder_of / experiments[controller] / circuit / "active_aero.png")
-        for controller in preferred
-        if controller in experiments
-        for circuit in dict.fromkeys([*circuits, *laps["track"]])  # the preferred circuit first, then any
-    )
-    shown = next((found for found in candidates if found[2].is_file()), None)
-    if shown is not None:
-        controller, circuit, figure = shown
-        lines += [
-            f"`{controller}` on {circuit}: speed, both flaps and the aero balance over the lap, the straight-mode "
-            "zones shaded:",
-            "",
-            f"![active aero]({figure.relative_to(reports_dir).as_posix()})",
-            "",
-        ]
+    lines += [f"![lap time]({ACTIVE_AERO_LAPS}/lap_time_bars_laps.png)", ""]
+    two_mode = laps[laps["controller"] == "two_mode"]
+    if len(two_mode):
+        row = two_mode.iloc[0]
+        figure = Path("figures") / "simulate" / row["experiment"] / row["track"] / "active_aero.png"
+        if (reports_dir / figure).is_file():
+            lines += [
+                f"`two_mode` on {row['track']}: speed, both flaps and the aero balance over the lap, the "
+                "straight-mode zones shaded:",
+                "",
+                f"![active aero]({figure.as_posix()})",
+                "",
+            ]
     return lines
 
 

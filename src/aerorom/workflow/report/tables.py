@@ -138,27 +138,6 @@ def section_targets(metrics: dict[str, float]) -> dict[str, tuple[float, str]]:
     return {**targets, "grid_cd_nonpositive": (0.0, "max"), "speedup_vs_xfoil": (1000.0, "min")}
 
 
-def active_aero_table(laps: pd.DataFrame, controller: str = "predictive") -> pd.DataFrame:
-    """One row per circuit of a laps table (``aerorom-compare`` with compare.laps: ``laps.csv``): the fixed wings'
-    lap time and drag energy, and ``controller``'s lap time, drag energy, largest aero-balance shift and share of
-    the oracle's gain over fixed; empty if the table has no such controller."""
-    fixed = laps[laps["controller"] == "fixed"].set_index("track")
-    chosen = laps[laps["controller"] == controller].set_index("track")
-    shift = chosen[BALANCE_SHIFT] if BALANCE_SHIFT in chosen else pd.Series(math.nan, index=chosen.index)
-    table = pd.DataFrame(
-        {
-            "fixed lap_time_s": fixed["lap_time_s"].reindex(chosen.index),
-            f"{controller} lap_time_s": chosen["lap_time_s"],
-            # whole kJ: a lap's drag energy is ~15,000-23,000 kJ, which four significant digits print as 2.254e+04
-            "fixed energy_drag_kj": fixed["energy_drag_kj"].reindex(chosen.index).round().astype("Int64"),
-            f"{controller} energy_drag_kj": chosen["energy_drag_kj"].round().astype("Int64"),
-            f"{controller} balance shift pp": shift,
-            f"{controller} % of oracle gain": chosen["gain_vs_fixed_pct_of_oracle"],
-        }
-    )
-    return table.rename_axis("circuit").reset_index()
-
-
 def speed_table(results: StudyResults) -> pd.DataFrame:
     """Table 2: one-query times of XFOIL and the PI-ROM and the speedup, source vs each variant here."""
     rows = [{"model": "source study PI-ROM", **SOURCE_SPEED}]

@@ -178,7 +178,7 @@ def solve_oracle(
         vlim = vlims[band].max(axis=0)
         # among the settings reaching the best cornering limit (a front-limited car: all of them), the least drag
         drag = cd if front is None else area_r * cd + area_f * front[1]
-        reach = (vlims >= vlim[None, :] * (1 - 1e-9)) & allowed.any(axis=1)[:, None]
+        reach = (vlims >= vlim[None, :] * (1 - 1e-9)) & np.isin(np.arange(m), band)[:, None]
         corner_pick = np.where(reach, drag, np.inf).argmin(axis=0)
         if front is None:
             order = np.argsort(air[:n])

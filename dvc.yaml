@@ -346,6 +346,9 @@ stages:
             cache: false
         - metrics/simulate/${key}/timing/Spielberg.json:
             cache: false
+        # what the experiment selected (iteration, model, controller): the report's study runs are tagged with it
+        - metrics/simulate/${key}/experiment.yaml:
+            cache: false
       metrics:
         - metrics/simulate/${key}/sprint.json:
             cache: false

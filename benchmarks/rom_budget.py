@@ -31,13 +31,18 @@ BEFORE = {"test_cl_mae": 0.003572748547596505, "test_cd_mae": 0.0005120799090045
 BEFORE.update(test_cl_r2=0.9995220564720236, test_cd_r2=0.9949618574522775)
 BEFORE_SECONDS = 2961.0 + 950.0
 
-# name -> the schedule keys replaced in conf/model/wing.yaml
+# name -> the schedule keys replaced in conf/model/wing.yaml (deployed: 900 Adam epochs at batch 128, then 250 float32
+# L-BFGS iterations); the rows measured before the float32 L-BFGS phase name their float64 one
+F64 = {"lbfgs_dtype": "float64"}
 BUDGETS: dict[str, dict] = {
-    "b1": {"epochs": 150, "lbfgs_steps": 100},
-    "b2": {"epochs": 300, "lbfgs_steps": 250},
-    "b3": {"epochs": 600, "lbfgs_steps": 500},
-    "e750": {"epochs": 750, "lbfgs_steps": 500},
-    "e1200": {"epochs": 1200, "lbfgs_steps": 500},
+    "b1": {"epochs": 150, "lbfgs_steps": 100, **F64},
+    "b2": {"epochs": 300, "lbfgs_steps": 250, **F64},
+    "b3": {"epochs": 600, "lbfgs_steps": 500, **F64},
+    "e750": {"epochs": 750, "lbfgs_steps": 500, **F64},
+    "e1200": {"epochs": 1200, "lbfgs_steps": 500, **F64},
+    "lbfgs500_f64": {"lbfgs_steps": 500, **F64},
+    "lbfgs250_f64": {**F64},
+    "lbfgs500_f32": {"lbfgs_steps": 500},
     "deployed": {},
 }
 
@@ -86,27 +91,24 @@ def plot(table: pd.DataFrame, path: Path) -> None:
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     fig = Figure(figsize=(10, 4.2), layout="constrained")
+    # CPU seconds: on 2 cores another job inflates a fit's wall time, not its CPU time; the model deployed before
+    # has its stage wall time only (one core a member)
+    table = table.assign(x=table["cpu_s"].fillna(table["wall_s"]))
     for ax, coef in zip(fig.subplots(1, 2), ("cl", "cd")):
         key = f"test_{coef}_mae"
         ours, before = table[table["budget"] != "before"], table[table["budget"] == "before"]
-        quiet = ours["machine"] == "quiet" if "machine" in ours else ours["budget"] == ours["budget"]
-        ax.plot(ours.loc[quiet, "wall_s"], ours.loc[quiet, key], "o-", label="four-seed ensemble, machine quiet")
-        ax.plot(
-            ours.loc[~quiet, "wall_s"],
-            ours.loc[~quiet, key],
-            "o",
-            mfc="none",
-            label="beside other jobs (times inflated)",
-        )
-        ax.plot(before["wall_s"], before[key], "k*", ms=10, label="before: five seeds distilled into one network")
-        for _, r in table.iterrows():
-            ax.annotate(r["budget"], (r["wall_s"], r[key]), textcoords="offset points", xytext=(4, 4))
+        ax.plot(ours["x"], ours[key], "o", label="four-seed ensemble")
+        ax.plot(before["x"], before[key], "k*", ms=10, label="before: five seeds distilled into one network")
+        for i, (_, r) in enumerate(table.sort_values("x").iterrows()):
+            ax.annotate(r["budget"], (r["x"], r[key]), textcoords="offset points", xytext=(4, 4 if i % 2 else -10))
         ax.axhline(1.05 * BEFORE[key], color="k", lw=0.8, ls=":", label="issue 23: within 5 % of before")
-        ax.axvline(180.0, color="r", lw=0.8, ls=":", label="180 s (all ROM training)")
+        ax.axvline(360.0, color="r", lw=0.8, ls=":", label="180 s on both cores (all ROM training)")
         ax.set_xscale("log")
-        ax.set_xlabel("wing training wall time [s] (in-process, 2 cores)")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("wing training CPU time [s] (in-process, both cores)")
         ax.set_ylabel(f"test {coef.upper()} MAE")
         ax.grid(True, which="both", alpha=0.3)
     fig.axes[0].legend(fontsize=8)

@@ -53,7 +53,9 @@ hydra:
 # the optional NeuralFoil comparison on the same test split.
 evaluate:
   n_single: 2000
-  n_batch: 100000
+  # the ROM's batch, as NeuralFoil's (which is at most 10,000 queries a call): 40 chunks of forward.CHUNK_ROWS, so
+  # the per-query figure is a steady state; 100,000 cost five repeats of ~2 s in evaluate@wing for the same figure
+  n_batch: 10000
   repeats: 5
   xfoil_repeats: 3
   neuralfoil: true

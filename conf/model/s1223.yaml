@@ -16,6 +16,8 @@
 #   one network refitted on train + val       CL 0.00374  CD 0.000448   ~130 s
 #   two seeds, refitted on train + val        CL 0.00405  CD 0.000408    176 s
 # all within the bound by a wide margin, so the cheapest (issue 23: the study in minutes).
+# L-BFGS as validated here (500 float64 iterations), not the wing's cheaper 250 float32: on this section that saves
+# 12 of 78 CPU s and scores the same on val (objective 0.7345 against 0.7331) but moves test CL (all angles) by +7 %.
 defaults:
   - wing
   - _self_
@@ -29,3 +31,5 @@ separated_weight: 0.1
 ensemble_size: 1
 ensemble_workers: 1
 refit_with_val: false
+lbfgs_steps: 500
+lbfgs_dtype: float64

@@ -52,11 +52,20 @@
 # Then Adam fused (one kernel a step for all parameters: ~18 % less CPU a step, same accuracy: 1200 epochs gave CL /
 # CD MAE 0.00336 / 0.000398), and shorter Adam phases, each the whole held-out + four-member fit (reports/rom_budget):
 #   1200 x 128 fused      500          0.00336       0.000398
-#    900 x 128 fused      500          0.00349       0.000372    <- deployed: no worse than before in CL, CD, R^2
+#    900 x 128 fused      500          0.00349       0.000372    (no worse than before in CL, CD, R^2)
 #    750 x 128 fused      500          0.00374       0.000353    (within 5 % of before by 0.3 %: inside one
 #                                                                  member's seed spread, so not a safe choice)
-# The test split judged these budgets against the issue's bound (no worse than before); nothing else was chosen on
-# it, and the held-out member's val figures are logged with the model.
+# Then the L-BFGS phase in float32 and 250 iterations (a float64 pass costs 2.5x: torch's float64 tanh takes 10.6 ns a
+# value here against 4.4, the products twice as long), the same 900 fused Adam epochs (reports/rom_budget; CPU s of
+# the whole fit on two workers):
+#   L-BFGS              test CL MAE   CD MAE     R^2 CL / CD        CPU s   val objective
+#   500 float64         0.00349       0.000372   0.99959 / 0.99774   571    0.412   (deployed until the eighteenth landing)
+#   500 float32         0.00351       0.000374   0.99960 / 0.99773   452    0.410
+#   250 float64         0.00352       0.000366   0.99959 / 0.99782   453    0.431
+#   250 float32         0.00351       0.000366   0.99959 / 0.99783   378    0.431   <- deployed: the fastest within the
+#                                                                                      bound; val within the seed spread
+# The test split judged these budgets against the issue's bound (no worse than before); the val objectives differ by
+# less than one seed's spread (+-0.033), and the held-out member's val figures are logged with the model.
 defaults:
   - iteration2
   - _self_
@@ -76,10 +85,10 @@ lr_final: 3.0e-05
 weight_decay: "1.0535179945522698e-08"  # quoted: DVC rewrites a 17-digit float in dvc.lock a digit off (the stage
 # then looked changed after every repro); the schema (ModelConfig) reads the string as this exact float
 epochs: 900
-lbfgs_steps: 500
+lbfgs_steps: 250
 batch_size: 128
 dtype: float32
-lbfgs_dtype: float64
+lbfgs_dtype: float32
 loss: huber
 huber_delta: 0.08993174882425575
 cl_loss_weight: 1.0

@@ -16,6 +16,7 @@ from aerorom.apps.simulate import simulate
 from aerorom.config import ConfigError
 from aerorom.simulation import METRIC_KEYS
 from aerorom.workflow.metrics_files import read_metrics
+from aerorom.workflow.report.study_runs import ExperimentInfo
 from tests.helpers.sim import REPO, rom_dir, sim_overrides
 
 
@@ -88,6 +89,8 @@ def test_console_script_prints_one_json_line_and_copies_metrics(tmp_path, empty_
     printed = json.loads(last)
     assert read_metrics(metrics_file) == pytest.approx(printed)
     assert (tmp_path / "run" / "metrics.json").exists()
+    # what the experiment selected, beside the published metrics (the report tags its study runs with it)
+    assert ExperimentInfo.load(metrics_file.parent) == ExperimentInfo("none", "iteration2", "curvature", False)
     # the run is in the real MLflow SQLite store with its metrics
     from mlflow.tracking import MlflowClient
 

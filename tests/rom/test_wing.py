@@ -103,6 +103,37 @@ def test_positive_drag_and_continuous_lift_on_dense_grid(members, ensemble, mode
     assert cont["grid_cl_jump_alpha_deg"] < 0.1
 
 
+def test_continuity_check_predicts_only_the_finer_grids_midpoints_and_finds_the_same_jumps():
+    """The finer grid's every other point is the base grid's, so only its midpoints are predicted; the refinement
+    ratio is that of the whole finer grids predicted point by point."""
+
+    class Bumpy:
+        envelope = {"alpha_deg": (-5.0, 15.0), "camber": (0.0, 0.04), "re": (2e5, 1e6)}
+        queries = 0
+
+        def predict(self, a, c, r):
+            a, c, r = (np.asarray(x, float) for x in (a, c, r))
+            self.queries += a.size
+            return np.sin(0.3 * a) + 40.0 * c**2 + 0.05 * np.log(r) * (a > 7.3), np.full_like(a, 0.01)
+
+    rom, sizes = Bumpy(), (21, 5, 7)
+    cont = lift_continuity(rom, *sizes)
+    base = int(np.prod(sizes))
+    assert rom.queries == base + sum(base // n * (n - 1) for n in sizes)  # the base grid, then the midpoints only
+    ratios = []
+    for axis, name in enumerate(("alpha_deg", "camber", "re")):
+        finer = [2 * n - 1 if k == axis else n for k, n in enumerate(sizes)]
+        grid = np.meshgrid(
+            np.linspace(-5.0, 15.0, finer[0]),
+            np.linspace(0.0, 0.04, finer[1]),
+            np.geomspace(2e5, 1e6, finer[2]),
+            indexing="ij",
+        )
+        whole = np.abs(np.diff(rom.predict(*grid)[0], axis=axis)).max()
+        ratios.append(whole / cont[f"grid_cl_jump_{name}"])
+    assert cont["grid_cl_refine_ratio"] == pytest.approx(max(ratios), rel=1e-12)
+
+
 def test_continuity_check_flags_a_step():
     class Step:
         envelope = {"alpha_deg": (-5.0, 15.0), "camber": (0.0, 0.04), "re": (2e5, 1e6)}

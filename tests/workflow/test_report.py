@@ -326,3 +326,18 @@ def test_the_2026_study_runs_carry_the_balance_shift(tmp_path, empty_store):
     parent = next(r for r in runs if r.data.tags["track"] == "all")
     assert parent.data.metrics["aero_balance_shift_max_pct"] == 2.0  # the mean over the two circuits
     assert parent.data.metrics["Montreal/aero_balance_shift_max_pct"] == 3.0
+
+
+def test_an_experiments_selection_round_trips_beside_its_laps_and_a_malformed_one_is_named(tmp_path):
+    from aerorom.apps import compose
+    from aerorom.workflow.report.study_runs import SELECTION_FILE, ExperimentInfo
+
+    info = ExperimentInfo.of(compose("experiment=iteration3"))
+    assert info == ExperimentInfo("3", "iteration2", "objective", decides_with_rom=True)
+    assert not ExperimentInfo.of(compose("experiment=drs")).decides_with_rom  # DRS asks no model
+    info.save(tmp_path)
+    assert ExperimentInfo.load(tmp_path) == info
+    assert ExperimentInfo.load(tmp_path / "elsewhere") is None  # laps written before the file was
+    (tmp_path / SELECTION_FILE).write_text("- iteration3\n")
+    with pytest.raises(ValueError, match=f"{SELECTION_FILE}: malformed experiment selection"):
+        ExperimentInfo.load(tmp_path)

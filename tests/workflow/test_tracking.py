@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
 
 import pytest
 from omegaconf import OmegaConf
@@ -115,3 +117,18 @@ def test_stage_runs_follow_the_naming_scheme_with_readable_names_and_described_e
     assert run.data.tags["iteration"] == "3" and run.data.tags["model_variant"] == "iteration2"
     assert "stage run" in client.get_experiment_by_name("aerorom").tags["mlflow.note.content"]
     assert "logs nothing here" in client.get_experiment_by_name("Default").tags["mlflow.note.content"]
+
+
+def test_a_process_opens_a_store_once_and_a_replaced_file_afresh(tmp_path, empty_store):
+    """A multirun's jobs share one client on the store; a database file replaced since gets a client of its own."""
+    from aerorom.workflow.tracking.store import open_client
+
+    uri = f"sqlite:///{empty_store}"
+    first = open_client(uri)
+    assert open_client(uri) is first
+    copy = tmp_path / "restored.db"
+    shutil.copyfile(empty_store, copy)
+    os.replace(copy, empty_store)  # a store restored from a backup: another file at the same path
+    again = open_client(uri)
+    assert again is not first
+    assert [e.name for e in again.search_experiments()] == ["Default"]

@@ -11,32 +11,11 @@ Main overrides: report.stage_times=reports/pipeline_times.csv  report.stage_time
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from omegaconf import DictConfig
 
-from aerorom.apps import compose, hydra_app
+from aerorom.apps import hydra_app
 from aerorom.config import validate
-
-if TYPE_CHECKING:
-    from aerorom.workflow.report.study_runs import ExperimentInfo
-
-
-def _experiment(name: str) -> ExperimentInfo | None:
-    """What conf/experiment/<name>.yaml selects (None for a name that is not an experiment config)."""
-    from aerorom.workflow.report.study_runs import ExperimentInfo
-
-    try:
-        chosen = compose(f"experiment={name}")
-    except Exception:
-        return None
-    controller = str(chosen.controller.kind)
-    return ExperimentInfo(
-        iteration=str(chosen.iteration),
-        model_variant=str(chosen.model.name),
-        controller=controller,
-        decides_with_rom=chosen.aero.kind == "rom" and controller not in ("fixed", "drs"),
-    )
 
 
 def run(cfg: DictConfig) -> str:
@@ -48,7 +27,7 @@ def run(cfg: DictConfig) -> str:
 
     from aerorom.workflow.report import ReportConfig, StudyResults, metrics_mapping, summary_tables, write_report
     from aerorom.workflow.report.markdown import stage_time_files
-    from aerorom.workflow.report.study_runs import compare_url, log_study, study_summary
+    from aerorom.workflow.report.study_runs import ExperimentInfo, compare_url, log_study, study_summary
     from aerorom.workflow.tracking.config import tracking_config
     from aerorom.workflow.tracking.provenance import git_commit
     from aerorom.workflow.tracking.runs import client_for, tracked_run
@@ -74,7 +53,8 @@ def run(cfg: DictConfig) -> str:
         tracker.log_metrics(metrics_mapping(results))
         tcfg = tracking_config(cfg)
         if tcfg.enabled:
-            log_study(results, {e: info for e in results.experiments if (info := _experiment(e))}, tcfg, git_commit())
+            selections = {e: ExperimentInfo.load(metrics_dir / "simulate" / e) for e in results.experiments}
+            log_study(results, {e: info for e, info in selections.items() if info}, tcfg, git_commit())
         tracker.log_artifact(report, "report")
         for folder in ("figures", "tables"):
             if (reports_dir / folder).is_dir():

@@ -13,6 +13,7 @@ Main overrides: experiment=fixed|drs|iteration1..4|s1223_*|aa2026_*  track=sprin
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
@@ -25,6 +26,7 @@ def simulate(cfg: DictConfig, out_dir: str) -> dict:
     # the library is imported here, not at the top: ``--help`` and a config error answer in ~1 s, not ~8
     from aerorom.simulation.experiment import SCHEMAS, build_setup, run_simulation
     from aerorom.workflow.metrics_files import write_metrics
+    from aerorom.workflow.report.study_runs import ExperimentInfo
     from aerorom.workflow.tracking.runs import tracked_run
 
     groups = validate(cfg, SCHEMAS)
@@ -34,6 +36,8 @@ def simulate(cfg: DictConfig, out_dir: str) -> dict:
         outcome = run_simulation(setup, int(cfg.seed), out_dir)
         if setup.publish.metrics_file:  # the DVC metrics file, its timings beside it
             outcome.files += write_metrics(setup.publish.metrics_file, outcome.metrics)
+            # what the experiment selected, beside its laps' metrics: the report's study runs are tagged with it
+            outcome.files.append(ExperimentInfo.of(cfg).save(Path(setup.publish.metrics_file).parent))
         tracker.log_metrics({k: v for k, v in outcome.metrics.items() if isinstance(v, (int, float))})
         for path in outcome.files:
             tracker.log_artifact(path)

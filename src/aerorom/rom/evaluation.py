@@ -160,9 +160,10 @@ REFINE_RATIO_BOUND = 0.75
 _CHUNK = 40000
 
 
-def _grid_cl(rom, sizes: tuple[int, int, int]) -> np.ndarray:
-    """CL on the envelope grid of ``sizes`` (predicted in chunks of ``_CHUNK``)."""
-    aa, cc, rr = _grid(rom, *sizes)
+def _grid_cl(rom, sizes: tuple[int, int, int], part: tuple[slice, ...] = ()) -> np.ndarray:
+    """CL on the envelope grid of ``sizes``, or on its ``part`` (an index of the 3-D grid), predicted in chunks of
+    ``_CHUNK``."""
+    aa, cc, rr = (x[part] for x in _grid(rom, *sizes))
     flat = [x.ravel() for x in (aa, cc, rr)]
     parts = [rom.predict(*(x[i : i + _CHUNK] for x in flat))[0] for i in range(0, flat[0].size, _CHUNK)]
     return np.concatenate(parts).reshape(aa.shape)
@@ -192,7 +193,12 @@ def lift_continuity(
     for axis, (name, bound) in enumerate(zip(input_names(rom.envelope), CONTINUITY_BOUNDS.values())):
         base = _max_jump(base_cl, axis)
         finer = tuple(2 * n - 1 if k == axis else n for k, n in enumerate(sizes))
-        fine = _max_jump(_grid_cl(rom, finer), axis)  # type: ignore[arg-type]
+        # the finer grid's every other point along the axis is the base grid's: only the midpoints are predicted
+        even, odd = ([slice(start, None, 2) if k == axis else slice(None) for k in range(3)] for start in (0, 1))
+        fine_cl = np.empty(finer)
+        fine_cl[tuple(even)] = base_cl
+        fine_cl[tuple(odd)] = _grid_cl(rom, finer, tuple(odd))  # type: ignore[arg-type]
+        fine = _max_jump(fine_cl, axis)
         ratio = max(ratio, fine / base if base > 0 else 0.0)
         out[f"grid_cl_jump_{name}"] = base
         ok = ok and base <= bound

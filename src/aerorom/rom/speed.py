@@ -95,7 +95,7 @@ REFERENCE_REPEATS = 3
 def speed_benchmark(
     rom: EnvelopePolicy,
     n_single: int = 2000,
-    n_batch: int = 100000,
+    n_batch: int = 10000,
     repeats: int = 5,
     xfoil_repeats: int = 3,
     sweep_alphas: Sequence[float] = tuple(np.arange(-5.0, 15.5, 0.5)),

@@ -18,10 +18,15 @@ metrics files as they are now.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
+import yaml
+
+from aerorom.io import write_text
 from aerorom.workflow.report.tables import BALANCE_SHIFT, LAP_METRICS, ROM_METRICS, StudyResults
 from aerorom.workflow.tracking.config import EXPERIMENT_DESCRIPTIONS, TrackingConfig
 from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_for
@@ -33,14 +38,47 @@ LAP_KEYS = (*(k for k in LAP_METRICS if k != "controller_step_p99_ms"), BALANCE_
 STUDY_TAG = "aerorom.study"
 
 
+#: What an experiment's config selected, beside its lap metrics (``metrics/simulate/<name>/``): written by
+#: aerorom-simulate with each lap, read by the report (which composed every experiment's config again before: ~0.25 s
+#: each, and conf/experiment was no dependency of the report stage)
+SELECTION_FILE = "experiment.yaml"
+
+
 @dataclass(frozen=True)
 class ExperimentInfo:
-    """What an experiment of the study selects (from its ``conf/experiment/<name>.yaml``)."""
+    """What an experiment of the study selects (its ``conf/experiment/<name>.yaml`` as composed)."""
 
     iteration: str
     model_variant: str
     controller: str
     decides_with_rom: bool
+
+    @classmethod
+    def of(cls, cfg: Any) -> ExperimentInfo:
+        """From a composed config (an app's)."""
+        controller = str(cfg.controller.kind)
+        return cls(
+            iteration=str(cfg.iteration),
+            model_variant=str(cfg.model.name),
+            controller=controller,
+            decides_with_rom=cfg.aero.kind == "rom" and controller not in ("fixed", "drs"),
+        )
+
+    def save(self, folder: str | os.PathLike) -> Path:
+        return write_text(Path(folder) / SELECTION_FILE, yaml.safe_dump(asdict(self), sort_keys=True))
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike) -> ExperimentInfo | None:
+        """The selection saved in ``folder``; None if there is none (laps written before it was)."""
+        path = Path(folder) / SELECTION_FILE
+        if not path.is_file():
+            return None
+        raw = yaml.safe_load(path.read_text())
+        try:
+            return cls(**{k: raw[k] for k in cls.__dataclass_fields__})
+        except (TypeError, KeyError):
+            fields = list(cls.__dataclass_fields__)
+            raise ValueError(f"{path}: malformed experiment selection, expected the keys {fields}") from None
 
 
 def _finite(metrics: Mapping[str, float], keys: tuple[str, ...]) -> dict[str, float]:
@@ -60,12 +98,9 @@ def log_study(
 
     def finished_run(run_name: str, tags: dict[str, str], metrics: dict[str, float], params: dict | None = None) -> str:
         created = client.create_run(experiment_id, run_name=run_name, tags=tags)
-        run = MlflowRun(client, created.info.run_id, experiment_id, uri)
-        run.log_metrics(metrics)
-        if params:
-            run.log_params(params)
-        client.set_terminated(run.run_id, "FINISHED")
-        return run.run_id
+        MlflowRun(client, created.info.run_id, experiment_id, uri).log_metrics(metrics, params=params)
+        client.set_terminated(created.info.run_id, "FINISHED")
+        return created.info.run_id
 
     studied = [name for name in results.experiments if name in experiments]
     # the parents' lap means are over the tracks every experiment drove (the S1223 laps have no sprint), so the

@@ -30,6 +30,7 @@ _SQLITE_HEADER = b"SQLite format 3\x00"
 #: SQLite's message for SQLITE_FULL (a write found no space), as sqlite3 and SQLAlchemy pass it on
 _SQLITE_FULL = "database or disk is full"
 _checked: set[str] = set()
+_clients: dict[str, tuple[int | None, Any]] = {}  # uri -> (the database file's inode, its client)
 
 
 class StoreError(ValueError):
@@ -84,7 +85,8 @@ _MLFLOW_DB_LOGGER = "mlflow.store.db.utils"
 
 def open_client(uri: str) -> Any:
     """An ``MlflowClient`` on ``uri`` (tracking and registry); a SQLite store is checked and its schema created or
-    upgraded under :func:`store_lock`."""
+    upgraded under :func:`store_lock`, once per process and database file: a Hydra multirun's jobs share the client
+    (a new one verifies the schema again, ~0.15 s a job); a file replaced since (another inode) gets a new one."""
     from mlflow.tracking import MlflowClient
 
     db = sqlite_path(uri)
@@ -93,12 +95,23 @@ def open_client(uri: str) -> Any:
     mlflow_log = logging.getLogger(_MLFLOW_DB_LOGGER)
     if not any(isinstance(f, _FullDiskReportedByCaller) for f in mlflow_log.filters):
         mlflow_log.addFilter(_FullDiskReportedByCaller())
+    cached = _clients.get(uri)
+    if cached is not None and cached[0] == _inode(db):
+        return cached[1]
     with disk_full_named(uri), store_lock(db):
         if uri not in _checked:
             check_sqlite_store(db)
         client = MlflowClient(tracking_uri=uri, registry_uri=uri)  # creates or upgrades the schema
         _checked.add(uri)
+    _clients[uri] = (_inode(db), client)
     return client
+
+
+def _inode(db: Path) -> int | None:
+    try:
+        return db.stat().st_ino
+    except OSError:
+        return None
 
 
 def exception_chain(exc: BaseException) -> Iterator[BaseException]:

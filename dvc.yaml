@@ -177,7 +177,8 @@ stages:
       - src/aerorom/apps/train.py
     params:
       - conf/model/s1223.yaml:
-      - conf/model/wing.yaml:
+      - conf/model/iteration2.yaml:
+      - conf/model/iteration1.yaml:
       - conf/dataset/section.yaml:
           - coordinate_section
       - conf/config.yaml:
@@ -202,7 +203,8 @@ stages:
       - src/aerorom/apps/evaluate.py
     params:
       - conf/model/s1223.yaml:
-      - conf/model/wing.yaml:
+      - conf/model/iteration2.yaml:
+      - conf/model/iteration1.yaml:
       - conf/dataset/section.yaml:
           - coordinate_section
       - conf/config.yaml:
@@ -242,7 +244,9 @@ stages:
         - src/aerorom/apps/train.py
       params:
         - conf/model/${key}.yaml:
+        # the configs it inherits: its base and the root of every chain (iteration2 <- iteration1)
         - conf/model/${item.base}.yaml:
+        - conf/model/iteration1.yaml:
         - conf/config.yaml:
             - seed
       outs:

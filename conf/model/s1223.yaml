@@ -3,8 +3,9 @@
 # theory (rom/baseline.py: the zero-lift angle shifts by -eta * tau * delta, tau = 0.609 for the hinge at x/c 0.75,
 # eta fitted), on the section's attached range -2..8 deg: below -2 the lower surface separates, above ~8 deg the
 # deflected flap stalls first.
-# The residual network is the wing model's architecture and schedule (conf/model/wing.yaml, chosen there by Optuna
-# on the wing's validation split), one network instead of a seed ensemble.
+# The residual network is the wing model's architecture and schedule as Optuna chose them on the wing's validation
+# split (conf/model/wing.yaml), one network instead of a seed ensemble. Copied here, not inherited: the section's
+# model was validated with these values, and a change to the wing model's config re-trains the wing model only.
 # The separated band (alpha < -2 deg, separated_below_deg) weighs separated_weight in the loss: there XFOIL jumps
 # between solutions from one flap angle to the next (neighbouring-polar interpolation is off by CL 0.08), and a fit
 # that chases those jumps pays for it in the attached range. Chosen on the validation split (one network, seed 42,
@@ -19,17 +20,40 @@
 # L-BFGS as validated here (500 float64 iterations), not the wing's cheaper 250 float32: on this section that saves
 # 12 of 78 CPU s and scores the same on val (objective 0.7345 against 0.7331) but moves test CL (all angles) by +7 %.
 defaults:
-  - wing
+  - iteration2
   - _self_
 
 name: s1223
 inputs: [alpha_deg, flap_deg, log_re]
+re_coupling: input
+lift_input: true
+lift_cl_phys: true
+positive_drag: true
+width: 64
+depth: 3
+activation: tanh
+linear_layers: 0
+lr: 0.002016697034062748
+lr_final: 3.0e-05
+weight_decay: "1.0535179945522698e-08"  # quoted, as in wing.yaml (DVC rewrote the float a digit off)
+epochs: 900
+lbfgs_steps: 500
+batch_size: 128
+dtype: float32
+lbfgs_dtype: float64
+loss: huber
+huber_delta: 0.08993174882425575
+cl_loss_weight: 1.0
+cd_loss_weight: 1.0
+eval_every: 20
 attached_alpha_min_deg: -2.0
 attached_alpha_max_deg: 8.0
 separated_below_deg: -2.0
 separated_weight: 0.1
+selection: fixed
+patience: 0
+selection_window: 5
+selection_tolerance: 0.02
 ensemble_size: 1
 ensemble_workers: 1
 refit_with_val: false
-lbfgs_steps: 500
-lbfgs_dtype: float64

@@ -50,6 +50,23 @@ def test_params_files_and_keys_exist(stages):
                 assert key in content, f"{name}: param {key} not in {dep.def_path}"
 
 
+def test_every_training_stage_reruns_when_a_model_config_its_model_inherits_changes(stages):
+    """A model config's ``defaults`` chain (wing <- iteration2 <- iteration1) is in its training stage's params, and
+    no other model config is: the flapped section's model does not re-train when the wing model's config changes."""
+
+    def chain(name: str) -> set[str]:
+        raw = yaml.safe_load((REPO / "conf" / "model" / f"{name}.yaml").read_text())
+        parents = [d for d in raw.get("defaults", []) if d != "_self_"]
+        return {f"conf/model/{name}.yaml"}.union(*(chain(p) for p in parents))
+
+    for name, stage in stages.items():
+        if not (name.startswith("train@") or name == "train_section"):
+            continue
+        model = name.split("@")[1] if "@" in name else "s1223"
+        params = {str(d.def_path) for d in filter(_is_params, stage.deps) if str(d.def_path).startswith("conf/model/")}
+        assert params == chain(model), name
+
+
 def test_stage_metrics_are_where_the_report_reads_them(stages):
     metrics = {str(o.def_path) for s in stages.values() for o in s.outs if o.metric}
     variants = {n.split("@")[1] for n in stages if n.startswith("evaluate@")}

@@ -120,6 +120,20 @@ def test_rom_aero_loads_a_pirom_folder_and_refuses_an_empty_one(tmp_path):
         RomAero.load(tmp_path / "empty")
 
 
+@pytest.mark.parametrize("query", [(4.0, 0.02, 5e5), (25.0, 0.09, 2e7), (-30.0, -0.01, 0.0)])
+def test_rom_aero_answers_one_point_as_its_array_path_does_inside_and_clipped_outside(query):
+    """The float path of a single query (the curvature controller's regula-falsi step) gives the array path's
+    answer to rounding, out-of-envelope queries (a standing start's Re of 0 too) at the envelope's nearest point."""
+    from aerorom.simulation.aero import RomAero
+    from tests.helpers.sim import rom_dir
+
+    aero = RomAero.load(rom_dir())
+    cl, cd = aero.coefficients(*(np.array([v]) for v in query))
+    assert aero.point(*query) == pytest.approx((float(cl[0]), float(cd[0])), rel=1e-14, abs=0.0)
+    with pytest.raises(ValueError, match="camber"):
+        aero.point(4.0, float("nan"), 5e5)
+
+
 def test_ensemble_folder_is_loaded_as_one_decider(tmp_path):
     from aerorom.rom import PIROM
     from aerorom.simulation.aero import RomAero

@@ -338,6 +338,15 @@ class RomAero(AeroModel):
     def in_envelope(self, alpha_deg, shape, re) -> np.ndarray:
         return np.asarray(self.rom.in_envelope(alpha_deg, shape, re), dtype=bool)
 
+    def point(self, alpha_deg: float, shape: float, re: float) -> tuple[float, float]:
+        """One query on floats, clipped into the envelope, through the ROM's float path (about a third of the array
+        path's cost: the curvature controller asks one such point per decision). NaN passes the clip and is refused
+        by the ROM, naming the input."""
+        (a0, a1), (c0, c1), (r0, r1) = (self.envelope[k] for k in query.input_names(self.envelope))
+        clipped = min(max(float(alpha_deg), a0), a1), min(max(float(shape), c0), c1), min(max(float(re), r0), r1)
+        cl, cd = self.rom.predict(*clipped)
+        return float(cl), max(float(cd), 1e-5)
+
     def _predict(self, a, c, r):
         cl, cd = self.rom.predict_inside(a, c, r)  # checked and clipped by coefficients(): not checked again
         return np.asarray(cl, dtype=float), np.maximum(np.asarray(cd, dtype=float), 1e-5)

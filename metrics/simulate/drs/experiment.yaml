@@ -1,0 +1,4 @@
+controller: drs
+decides_with_rom: false
+iteration: baseline
+model_variant: iteration2

@@ -341,3 +341,36 @@ def test_an_experiments_selection_round_trips_beside_its_laps_and_a_malformed_on
     (tmp_path / SELECTION_FILE).write_text("- iteration3\n")
     with pytest.raises(ValueError, match=f"{SELECTION_FILE}: malformed experiment selection"):
         ExperimentInfo.load(tmp_path)
+
+
+def test_rerunning_rewrites_only_the_study_runs_of_experiments_whose_figures_changed(tmp_path, empty_store):
+    """A lap that changed rewrites its experiment's parent and children; the other experiments' runs stay as they
+    were (the same run ids), an experiment gone from the metrics loses its runs, and nothing is duplicated."""
+    from mlflow.tracking import MlflowClient
+
+    from aerorom.workflow.report.study_runs import ExperimentInfo, log_study
+    from aerorom.workflow.tracking.config import TrackingConfig
+
+    metrics = _stage_metrics(tmp_path)  # fixed, drs, iteration3 on Sakhir and the sprint
+    info = {
+        name: ExperimentInfo("x", "tuned", "fixed", decides_with_rom=False) for name in ("fixed", "drs", "iteration3")
+    }
+    tcfg = TrackingConfig(uri=f"sqlite:///{empty_store}")
+    client = MlflowClient(tracking_uri=tcfg.uri)
+
+    def study_runs() -> dict[str, str]:
+        study = client.get_experiment_by_name("study")
+        return {r.info.run_name: r.info.run_id for r in client.search_runs([study.experiment_id])}
+
+    log_study(StudyResults.load(metrics), info, tcfg)
+    first = study_runs()
+    assert len(first) == 9  # a parent and two laps per experiment
+    write_json(metrics / "simulate" / "drs" / "Sakhir.json", {"lap_time_s": 60.5, "energy_drag_kj": 500.0})
+    log_study(StudyResults.load(metrics), info, tcfg)
+    second = study_runs()
+    assert set(second) == set(first)
+    drs = {name for name in first if name.startswith("drs")}
+    assert all(second[n] != first[n] for n in drs) and all(second[n] == first[n] for n in set(first) - drs)
+    assert client.get_run(second["drs · Sakhir"]).data.metrics["lap_time_s"] == 60.5
+    log_study(StudyResults.load(metrics), {k: v for k, v in info.items() if k != "iteration3"}, tcfg)
+    assert set(study_runs()) == set(first) - {n for n in first if n.startswith("iteration3")}

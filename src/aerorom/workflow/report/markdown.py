@@ -319,7 +319,8 @@ def write_report(
 def _save_figure(path: Path, fig: Any) -> None:
     import matplotlib.pyplot as plt
 
-    io.save_figure(path, fig)
+    # the report's figures are laid out by tight_layout already: bbox_inches="tight" would draw each twice
+    io.save_figure(path, fig, bbox_inches=None)
     plt.close(fig)
 
 

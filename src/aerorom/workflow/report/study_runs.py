@@ -11,12 +11,14 @@ Stage runs are spread by nature (ROM accuracy on evaluate runs, lap results on s
 - a child run per track (``iteration3 · Montreal``) with that lap's metrics and the same ROM metrics.
 
 Every run carries the tags ``iteration``, ``track`` (``all`` on the parent), ``model_variant`` and ``controller``.
-Re-running replaces the previous study runs (they are deleted, not duplicated), so the view always shows the
-metrics files as they are now.
+Re-running replaces the previous study runs of each experiment whose figures or tags changed (they are deleted, not
+duplicated) and keeps the others as they are, so the view always shows the metrics files as they are now.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 from collections.abc import Mapping
@@ -36,6 +38,8 @@ from aerorom.workflow.tracking.runs import MlflowRun, client_for, experiment_id_
 ROM_KEYS = tuple(k for k in ROM_METRICS if k != "xfoil_query_ms")
 LAP_KEYS = (*(k for k in LAP_METRICS if k != "controller_step_p99_ms"), BALANCE_SHIFT)
 STUDY_TAG = "aerorom.study"
+#: A parent run's digest of everything its experiment's runs hold (they are rewritten only when it changes)
+DIGEST_TAG = "aerorom.study_digest"
 
 
 #: What an experiment's config selected, beside its lap metrics (``metrics/simulate/<name>/``): written by
@@ -93,8 +97,11 @@ def log_study(
     experiment_id = experiment_id_for(
         client, tcfg.study_experiment_name, tcfg.artifact_root, EXPERIMENT_DESCRIPTIONS["study_experiment_name"]
     )
-    for old in client.search_runs([experiment_id], filter_string=f"tags.`{STUDY_TAG}` = 'true'", max_results=5000):
-        client.delete_run(old.info.run_id)
+    previous = client.search_runs([experiment_id], filter_string=f"tags.`{STUDY_TAG}` = 'true'", max_results=5000)
+    # an experiment's runs are kept as they are if what they would hold is unchanged (its digest): an edit that
+    # touches two experiments rewrites their 14 runs, not all ~100 (each run is three database transactions)
+    unchanged = {r.data.tags.get(DIGEST_TAG): r.info.run_id for r in previous if r.data.tags.get("track") == "all"}
+    kept: set[str] = set()
 
     def finished_run(run_name: str, tags: dict[str, str], metrics: dict[str, float], params: dict | None = None) -> str:
         created = client.create_run(experiment_id, run_name=run_name, tags=tags)
@@ -132,10 +139,21 @@ def log_study(
             "model_variant": info.model_variant,
             "controller": info.controller,
         }
-        parent = finished_run(name, {**base_tags, "track": "all"}, parent_metrics, params)
-        for track, metrics in laps.items():
+        children = {track: {**rom, **_finite(metrics, LAP_KEYS)} for track, metrics in laps.items()}
+        digest = hashlib.sha256(
+            json.dumps([name, base_tags, parent_metrics, params, children], sort_keys=True).encode()
+        ).hexdigest()
+        if digest in unchanged:
+            kept.add(unchanged[digest])
+            continue
+        parent = finished_run(name, {**base_tags, "track": "all", DIGEST_TAG: digest}, parent_metrics, params)
+        kept.add(parent)
+        for track, metrics in children.items():
             tags = {**base_tags, "track": track, "mlflow.parentRunId": parent}
-            finished_run(f"{name} · {track}", tags, {**rom, **_finite(metrics, LAP_KEYS)})
+            kept.add(finished_run(f"{name} · {track}", tags, metrics))
+    for old in previous:  # the runs replaced, and those of experiments no longer in the study
+        if old.info.run_id not in kept and old.data.tags.get("mlflow.parentRunId") not in kept:
+            client.delete_run(old.info.run_id)
 
 
 def compare_url(ui: str, experiment_id: str, run_ids: list[str]) -> str:

@@ -77,12 +77,10 @@ class ExperimentInfo:
         path = Path(folder) / SELECTION_FILE
         if not path.is_file():
             return None
-        raw = yaml.safe_load(path.read_text())
-        try:
-            return cls(**{k: raw[k] for k in cls.__dataclass_fields__})
-        except (TypeError, KeyError):
-            fields = list(cls.__dataclass_fields__)
-            raise ValueError(f"{path}: malformed experiment selection, expected the keys {fields}") from None
+        raw, fields = yaml.safe_load(path.read_text()), list(cls.__dataclass_fields__)
+        if not isinstance(raw, dict) or sorted(raw) != sorted(fields):
+            raise ValueError(f"{path}: malformed experiment selection, expected the keys {fields}")
+        return cls(**raw)
 
 
 def _finite(metrics: Mapping[str, float], keys: tuple[str, ...]) -> dict[str, float]:
@@ -105,9 +103,12 @@ def log_study(
 
     def finished_run(run_name: str, tags: dict[str, str], metrics: dict[str, float], params: dict | None = None) -> str:
         created = client.create_run(experiment_id, run_name=run_name, tags=tags)
-        MlflowRun(client, created.info.run_id, experiment_id, uri).log_metrics(metrics, params=params)
-        client.set_terminated(created.info.run_id, "FINISHED")
-        return created.info.run_id
+        run = MlflowRun(client, created.info.run_id, experiment_id, uri)
+        run.log_metrics(metrics)
+        if params:
+            run.log_params(params)
+        client.set_terminated(run.run_id, "FINISHED")
+        return run.run_id
 
     studied = [name for name in results.experiments if name in experiments]
     # the parents' lap means are over the tracks every experiment drove (the S1223 laps have no sprint), so the

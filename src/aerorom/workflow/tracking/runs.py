@@ -10,7 +10,6 @@ parent run (:class:`.multirun.MultirunParentCallback`).
 
 from __future__ import annotations
 
-import itertools
 import os
 import signal
 import socket
@@ -77,22 +76,21 @@ class MlflowRun:
     register_policy: str = "auto"  # tracking.register: auto | always | never
 
     def log_params(self, params: Mapping[str, Any]) -> None:
-        for chunk in _chunks(_params(params), 100):  # MLflow takes at most 100 params, 100 tags, 1000 metrics a request
+        from mlflow.entities import Param
+        from mlflow.utils.validation import MAX_ENTITY_KEY_LENGTH, MAX_PARAM_VAL_LENGTH
+
+        items = [
+            Param(str(k)[:MAX_ENTITY_KEY_LENGTH], _shortened(str(v), MAX_PARAM_VAL_LENGTH)) for k, v in params.items()
+        ]
+        for chunk in _chunks(items, 100):  # MLflow takes at most 100 params, 100 tags, 1000 metrics a request
             self.client.log_batch(self.run_id, params=chunk)
 
-    def log_metrics(
-        self, metrics: Mapping[str, Any], step: int | None = None, params: Mapping[str, Any] | None = None
-    ) -> None:
-        """The metrics (and ``params``, if given) in as few requests as MLflow allows: one, up to 1000 metrics and
-        100 params (each request is a database transaction)."""
+    def log_metrics(self, metrics: Mapping[str, Any], step: int | None = None) -> None:
         from mlflow.entities import Metric
 
         stamp = int(time.time() * 1000)
-        metric_chunks = _chunks([Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()], 1000)
-        param_chunks = _chunks(_params(params or {}), 100)
-        empty: list = []
-        for metric_chunk, param_chunk in itertools.zip_longest(metric_chunks, param_chunks, fillvalue=empty):
-            self.client.log_batch(self.run_id, metrics=metric_chunk, params=param_chunk)
+        for chunk in _chunks([Metric(k, v, stamp, step or 0) for k, v in _check_metrics(metrics).items()], 1000):
+            self.client.log_batch(self.run_id, metrics=chunk)
 
     def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
         """A file, or a folder with everything in it, under ``artifact_path``."""
@@ -129,13 +127,6 @@ class MlflowRun:
 
         for chunk in _chunks([RunTag(str(k), str(v)) for k, v in tags.items()], 100):
             self.client.log_batch(self.run_id, tags=chunk)
-
-
-def _params(params: Mapping[str, Any]) -> list:
-    from mlflow.entities import Param
-    from mlflow.utils.validation import MAX_ENTITY_KEY_LENGTH, MAX_PARAM_VAL_LENGTH
-
-    return [Param(str(k)[:MAX_ENTITY_KEY_LENGTH], _shortened(str(v), MAX_PARAM_VAL_LENGTH)) for k, v in params.items()]
 
 
 def _chunks(items: list, size: int) -> list[list]:

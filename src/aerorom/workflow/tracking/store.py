@@ -29,7 +29,6 @@ _SQLITE = "sqlite:///"
 _SQLITE_HEADER = b"SQLite format 3\x00"
 #: SQLite's message for SQLITE_FULL (a write found no space), as sqlite3 and SQLAlchemy pass it on
 _SQLITE_FULL = "database or disk is full"
-_checked: set[str] = set()
 _clients: dict[str, tuple[int | None, Any]] = {}  # uri -> (the database file's inode, its client)
 
 
@@ -95,23 +94,14 @@ def open_client(uri: str) -> Any:
     mlflow_log = logging.getLogger(_MLFLOW_DB_LOGGER)
     if not any(isinstance(f, _FullDiskReportedByCaller) for f in mlflow_log.filters):
         mlflow_log.addFilter(_FullDiskReportedByCaller())
-    cached = _clients.get(uri)
-    if cached is not None and cached[0] == _inode(db):
-        return cached[1]
+    inode = db.stat().st_ino if db.exists() else None
+    if uri in _clients and _clients[uri][0] == inode:
+        return _clients[uri][1]
     with disk_full_named(uri), store_lock(db):
-        if uri not in _checked:
-            check_sqlite_store(db)
+        check_sqlite_store(db)
         client = MlflowClient(tracking_uri=uri, registry_uri=uri)  # creates or upgrades the schema
-        _checked.add(uri)
-    _clients[uri] = (_inode(db), client)
+    _clients[uri] = (db.stat().st_ino, client)
     return client
-
-
-def _inode(db: Path) -> int | None:
-    try:
-        return db.stat().st_ino
-    except OSError:
-        return None
 
 
 def exception_chain(exc: BaseException) -> Iterator[BaseException]:

@@ -615,7 +615,7 @@ stages:
           cache: false
 
   # Reads reports/pipeline_times.csv (and pipeline_times_before.csv) if present, but not as a dependency: the
-  # timing wrapper writes it after the `dvc repro` it times.
+  # runner (aerorom-repro) writes it after the run it times.
   report:
     cmd: aerorom-report
     deps:

@@ -78,8 +78,8 @@ compare:
   metrics_file: ${paths.metrics_dir}/compare/qss.json
   workers: 0  # processes driving the laps (0: one per core; the table is the same whatever the number)
 
-# aerorom-report (schema aerorom.workflow.report.ReportConfig): the stage-time CSVs of a `dvc repro`
-# (python -m aerorom.workflow.pipeline_times) drawn in the report; null: <paths.reports_dir>/pipeline_times.csv and
+# aerorom-report (schema aerorom.workflow.report.ReportConfig): the stage-time CSVs of a pipeline run
+# (aerorom-repro --out ...) drawn in the report; null: <paths.reports_dir>/pipeline_times.csv and
 # pipeline_times_before.csv, each where it exists.
 report:
   stage_times: null

@@ -8,9 +8,10 @@ bash scripts/setup.sh
 . .venv/bin/activate
 export MPLBACKEND=Agg
 start=$(date +%s)
-# dvc repro with each stage's wall time recorded (slowest first, printed at its end): reports/pipeline_times.csv
-python -m aerorom.workflow.pipeline_times --out reports/pipeline_times.csv -- dvc repro "$@"
-echo "== dvc repro finished in $(( $(date +%s) - start )) s"
+# dvc repro, one stage a core (independent stages side by side, as DVC's locks allow), each stage's wall time
+# recorded (slowest first, printed at its end): reports/pipeline_times.csv. Arguments: targets, --force, --jobs N.
+aerorom-repro --out reports/pipeline_times.csv "$@"
+echo "== the pipeline finished in $(( $(date +%s) - start )) s"
 aerorom-report  # the summary tables (and the report, rewritten from the same metrics)
 echo "report:        $(pwd)/reports/report.md"
 echo "metrics:       dvc metrics show     plots: dvc plots show (writes dvc_plots/index.html)"

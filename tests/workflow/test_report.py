@@ -139,9 +139,9 @@ def test_timings_go_beside_the_results_and_come_back_merged(tmp_path):
 
 
 def _times(path: Path, stages: dict[str, tuple[float, str]]) -> Path:
-    """A stage-time CSV written the way ``python -m aerorom.workflow.pipeline_times`` writes it."""
+    """A stage-time CSV written the way ``aerorom-repro`` writes it."""
     from aerorom.io import write_csv
-    from aerorom.workflow.pipeline_times import StageTime, table
+    from aerorom.workflow.repro import StageTime, table
 
     return write_csv(path, table([StageTime(name, s, status) for name, (s, status) in stages.items()]), index=False)
 
@@ -169,7 +169,7 @@ def test_the_stage_time_chart_is_written_and_referenced(tmp_path):
     text = write_report(_stage_metrics(tmp_path), reports).read_text()
     assert "## Pipeline stage times" in text and "![stage times](figures/report_stage_times.png)" in text
     assert (reports / "figures" / "report_stage_times.png").stat().st_size > 1000
-    assert "181 s in all, 4 stages ran, 1 unchanged" in text
+    assert "181 s of wall time, 181 s summed over the stages" in text and "4 stages ran, 1 unchanged" in text
     assert "Per stage" not in text  # no earlier run to compare with
 
 

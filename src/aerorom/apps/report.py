@@ -2,7 +2,7 @@
 
 The last pipeline stage: it only reads what the other stages wrote (metrics/, reports/figures/), so it can be
 re-run at any time; the main job runs it again at the end to print the summary tables. With a stage-time CSV of a
-`dvc repro` (reports/pipeline_times.csv) it draws each stage's wall time, and beside an earlier one
+pipeline run (`aerorom-repro`, reports/pipeline_times.csv) it draws each stage's wall time, and beside an earlier one
 (reports/pipeline_times_before.csv) compares them and the totals with the pipeline's time targets.
 
 Main overrides: report.stage_times=reports/pipeline_times.csv  report.stage_times_before=old_times.csv

@@ -20,7 +20,6 @@ import pandas as pd
 
 from aerorom import io
 from aerorom.workflow.metrics_files import read_metrics
-from aerorom.workflow.pipeline_times import read_table
 from aerorom.workflow.report.figures import figure_accuracy, figure_vs_fixed
 from aerorom.workflow.report.source_study import WING_TARGETS
 from aerorom.workflow.report.stage_times import before_after_table, figure_stage_times, time_target_table
@@ -38,6 +37,7 @@ from aerorom.workflow.report.tables import (
     target_table,
     wing_tables,
 )
+from aerorom.workflow.repro import read_table, wall_seconds
 
 
 @dataclass
@@ -173,7 +173,7 @@ def write_report(
 ) -> Path:
     """Write ``<reports_dir>/report.md`` with figures and CSV tables; returns the report path.
 
-    ``stage_times`` / ``stage_times_before``: a ``dvc repro``'s stage-time CSVs (``aerorom.workflow.pipeline_times``)
+    ``stage_times`` / ``stage_times_before``: a pipeline run's stage-time CSVs (``aerorom-repro``)
     for the pipeline-time section; by default ``<reports_dir>/pipeline_times.csv`` and ``pipeline_times_before.csv``
     where they exist (a file given explicitly must exist).
     """
@@ -378,9 +378,9 @@ def stage_time_lines(
     lines = [
         "## Pipeline stage times",
         "",
-        f"Wall time of each stage of the `dvc repro` recorded in `{after_path.name}` "
-        f"(`python -m aerorom.workflow.pipeline_times -- dvc repro`): {float(after['seconds'].sum()):.0f} s in all, "
-        f"{len(ran)} stages ran, {len(after) - len(ran)} unchanged (skipped by DVC, 0 s)"
+        f"Wall time of each stage of the pipeline run recorded in `{after_path.name}` (`aerorom-repro`): "
+        f"{wall_seconds(after):.0f} s of wall time, {float(after['seconds'].sum()):.0f} s summed over the stages "
+        f"(side by side, they share the cores), {len(ran)} stages ran, {len(after) - len(ran)} unchanged"
         + (f"; outlined: the earlier run in `{before_path.name}`." if before_path is not None else "."),
         "",
         "![stage times](figures/report_stage_times.png)",

@@ -1,5 +1,6 @@
-"""The pipeline's own cost in the report: each stage's wall time of a ``dvc repro`` (recorded by
-:mod:`aerorom.workflow.pipeline_times`), as a chart, and beside an earlier run's against the time targets."""
+"""The pipeline's own cost in the report: each stage's wall time of a pipeline run (recorded by
+:mod:`aerorom.workflow.repro`), as a chart, and beside an earlier run's against the time targets. A group's time
+is its wall time: with stages side by side, the union of their intervals (``repro.wall_seconds``)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from aerorom.workflow.report.source_study import PIPELINE_TIME_TARGETS
+from aerorom.workflow.repro import wall_seconds
 
 ABSENT = "absent"  # the status of a stage one of the two timing files does not have
 _COLOURS = {"ran": "C0", "failed": "C3", "unchanged": "0.6"}
@@ -52,9 +54,9 @@ def figure_stage_times(after: pd.DataFrame, before: pd.DataFrame | None = None):
     ax.set_xlabel("wall time (s)")
     ran = after[after["status"] != "unchanged"]
     ax.set_title(
-        f"dvc repro: {float(after['seconds'].sum()):.0f} s in all ({len(ran)} stages ran, "
-        f"{len(after) - len(ran)} unchanged)"
-        + (f"; before: {float(before['seconds'].sum()):.0f} s" if before is not None else ""),
+        f"pipeline: {wall_seconds(after):.0f} s wall, {float(after['seconds'].sum()):.0f} s summed over stages "
+        f"({len(ran)} ran, {len(after) - len(ran)} unchanged)"
+        + (f"; before: {wall_seconds(before):.0f} s wall" if before is not None else ""),
         fontsize=9,
     )
     handles += [Patch(color=c, label=s) for s, c in _COLOURS.items() if s in set(frame["status"])]
@@ -88,7 +90,7 @@ def _group_total(frame: pd.DataFrame | None, prefixes: tuple[str, ...]) -> tuple
     if frame is None:
         return math.nan, 0, 0
     mine = frame[[in_group(s, prefixes) for s in frame["stage"]]]
-    return float(mine["seconds"].sum()), int((mine["status"] != "unchanged").sum()), len(mine)
+    return wall_seconds(mine), int((mine["status"] != "unchanged").sum()), len(mine)
 
 
 def time_target_table(after: pd.DataFrame, before: pd.DataFrame | None = None) -> pd.DataFrame:

@@ -59,3 +59,10 @@ def empty_store(tmp_path: Path, _empty_store_template: Path) -> Path:
     from tests.helpers.processes import new_store_at
 
     return new_store_at(tmp_path / "mlflow.db", _empty_store_template)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The slow tests first, in their order: pytest-xdist hands tests out in collection order, so the last ones a
+    worker takes are short ones and the workers finish together; in file order, a long test taken late kept one
+    core busy while the other idled."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

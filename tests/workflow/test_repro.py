@@ -13,14 +13,23 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from aerorom.workflow.repro import StageTime, main, read_table, run, stages_to_run, table, wall_seconds
+from aerorom.workflow.repro import (
+    THREAD_VARS,
+    StageTime,
+    main,
+    read_table,
+    run,
+    stages_to_run,
+    table,
+    wall_seconds,
+)
 
 DVC = [sys.executable, "-m", "dvc"]
 # step.py <out> [<other stage's marker>]: mark that it started, wait (up to 60 s) for the other stage's marker if
 # given, then write its output: two stages waiting for each other only finish if they run at the same time
 STEP = textwrap.dedent(
     """\
-    import pathlib, sys, time
+    import os, pathlib, sys, time
     out = pathlib.Path(sys.argv[1])
     pathlib.Path(out.name + ".started").write_text("x")
     if len(sys.argv) > 2:
@@ -29,7 +38,8 @@ STEP = textwrap.dedent(
             if time.monotonic() > deadline:
                 raise SystemExit("the other stage never started")
             time.sleep(0.05)
-    out.write_text(sys.argv[1] + pathlib.Path("param.txt").read_text())
+    threads = os.environ.get("OMP_NUM_THREADS", "unset")
+    out.write_text(sys.argv[1] + pathlib.Path("param.txt").read_text() + " threads " + threads)
     """
 )
 
@@ -72,32 +82,50 @@ def _status(project: Path) -> str:
     return subprocess.run([*DVC, "status"], cwd=project, capture_output=True, text=True, check=True).stdout
 
 
-@pytest.mark.slow
-def test_independent_stages_run_side_by_side_and_a_dependent_one_after_both(tmp_path):
-    project = _project(tmp_path)
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory):
+    """The project run once, two stages at a time, no thread count set by the caller: (project, status, table,
+    output)."""
+    project = _project(tmp_path_factory.mktemp("repro"))
     passed = io.BytesIO()
-    code, frame = run(project, jobs=2, out="times.csv", stream=passed)
-    assert code == 0, passed.getvalue().decode()
+    with pytest.MonkeyPatch.context() as patch:
+        for var in THREAD_VARS:
+            patch.delenv(var, raising=False)
+        code, frame = run(project, jobs=2, out="times.csv", stream=passed)
+    return project, code, frame, passed.getvalue()
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("repro")  # the module's project is built once, on one worker
+def test_independent_stages_run_side_by_side_and_a_dependent_one_after_both(first_run):
+    project, code, frame, passed = first_run
+    assert code == 0, passed.decode()
     rows = frame.set_index("stage")
-    assert set(rows["status"]) == {"ran"} and (project / "c.txt").read_text() == "c.txt1"
+    assert set(rows["status"]) == {"ran"}
     # left and right each waited for the other: both finished, so they overlapped; join started after both ended
     assert rows.loc["join", "start_s"] >= max(rows.loc["left", "end_s"], rows.loc["right", "end_s"])
     assert wall_seconds(frame) < frame["seconds"].sum()  # the overlap counted once
-    assert b"== left: ran in" in passed.getvalue()  # each stage's output printed when it ends
+    assert (project / "c.txt").read_text() == "c.txt1 threads 1"  # one thread per library, side by side
+    assert b"== left: ran in" in passed  # each stage's output printed when it ends
     pd.testing.assert_frame_equal(read_table(project / "times.csv"), frame, check_dtype=False)
     assert "Data and pipelines are up to date" in _status(project)  # dvc.lock holds every stage
 
 
 @pytest.mark.slow
-def test_only_changed_stages_and_their_downstream_are_started(tmp_path):
-    project = _project(tmp_path)
-    assert run(project, jobs=2, stream=io.BytesIO())[0] == 0
+@pytest.mark.xdist_group("repro")
+def test_only_changed_stages_and_their_downstream_are_started(first_run):
+    project = first_run[0]
     code, again = run(project, jobs=2, stream=io.BytesIO())  # nothing changed: nothing started
     assert code == 0 and set(again["status"]) == {"unchanged"} and again["start_s"].isna().all()
-    # a target with what it depends on, forced: join is outside the scope
+    # targets with what they depend on, forced: join is outside the scope
     _clean(project)
     code, forced = run(project, ["left", "right"], jobs=2, force=True, stream=io.BytesIO())
     assert code == 0 and sorted(forced["stage"]) == ["left", "right"] and set(forced["status"]) == {"ran"}
+    (project / "param.txt").write_text("2")  # a changed dep: every stage after it runs too
+    _clean(project)
+    code, changed = run(project, jobs=2, stream=io.BytesIO())
+    assert code == 0 and set(changed["status"]) == {"ran"} and len(changed) == 3
+    assert (project / "c.txt").read_text() == "c.txt2 threads 1"
 
 
 @pytest.mark.slow

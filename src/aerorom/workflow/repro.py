@@ -45,6 +45,10 @@ from aerorom import io
 COLUMNS = ["stage", "seconds", "status", "share_pct", "start_s", "end_s"]
 DVC = [sys.executable, "-m", "dvc"]  # the DVC of this environment, whatever PATH holds
 LOG_DIR = Path("outputs") / "repro"
+# Side by side, each stage gets one thread per numeric library (unless the caller set one): the parallelism is across
+# stages. With two BLAS threads, evaluate@wing beside two busy processes took 51 s (45 user-s, spinning) against
+# 31 s with one; alone it takes 20 s either way, with the same figures.
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 _NODE = re.compile(r'^"([^"]+)";$', re.M)
 _EDGE = re.compile(r'^"([^"]+)" -> "([^"]+)";$', re.M)
 _SKIPPED = b"didn't change, skipping"
@@ -160,13 +164,18 @@ def run(
     scope = stages_to_run(upstream, set(), targets, force=True)
     times = [StageTime(s, 0.0, "unchanged") for s in sorted(scope - todo)]
     (cwd / LOG_DIR).mkdir(parents=True, exist_ok=True)
+    env = {**{var: "1" for var in THREAD_VARS}, **os.environ} if jobs > 1 else None
     start = time.monotonic()
     running: dict[str, tuple[subprocess.Popen, float, Path]] = {}
     waiting, done, failed = set(todo), set(), []
-    bar = tqdm(total=len(todo), desc="dvc repro", unit="stage", disable=not todo, file=sys.stderr)
+    shown: tuple[str, int] | None = None
+    live = sys.stderr.isatty()  # a terminal's bar shows the clock; a log gets a line per change only
+    bar = tqdm(total=len(todo), desc="stages", unit="stage", disable=not todo, file=sys.stderr)
+    if todo:
+        bar.write(f"{len(todo)} stage(s) to run, {jobs} at a time; each one's output: {LOG_DIR}/<stage>.log")
 
     def finish(stage: str, code: int) -> None:
-        proc, began, log = running.pop(stage)
+        _, began, log = running.pop(stage)
         end = time.monotonic()
         raw = log.read_bytes()
         status = "failed" if code != 0 else "unchanged" if _SKIPPED in raw and b"Running stage" not in raw else "ran"
@@ -188,11 +197,14 @@ def run(
                 log = cwd / LOG_DIR / f"{stage}.log"
                 with open(log, "wb") as handle:  # the child holds its own descriptor
                     cmd = [*DVC, "--wait-for-lock", "repro", "--single-item", stage] + (["--force"] if force else [])
-                    proc = subprocess.Popen(cmd, cwd=cwd, stdout=handle, stderr=subprocess.STDOUT)
+                    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=handle, stderr=subprocess.STDOUT)
                 running[stage] = (proc, time.monotonic(), log)
             if failed and not running:
                 break
-            bar.set_postfix_str(", ".join(running), refresh=True)
+            now = (", ".join(running), int(time.monotonic() - start) if live else 0)  # a terminal's clock ticks
+            if now != shown:
+                bar.set_postfix_str(now[0])
+                shown = now
             time.sleep(0.1)
             for stage, (proc, _, _) in list(running.items()):
                 if (code := proc.poll()) is not None:

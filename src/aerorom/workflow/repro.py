@@ -11,12 +11,11 @@ other run at once, and each records its stage in ``dvc.lock`` under the reposito
     aerorom-repro --jobs 1 --force         # one at a time, every stage
 
 Which stages: ``dvc status`` names the stages whose deps, params or outs changed; those and every stage downstream
-of them are run, in dependency order, each as soon as the stages it depends on have finished (the longest chain
-of the last run's stage times first, so the slow branch starts early). A downstream stage whose inputs came out
-unchanged is skipped by DVC, as ``dvc repro`` skips it. Each stage's output goes to ``outputs/repro/<stage>.log`` and
-is printed when the stage ends (as ninja prints a job's), so two stages' lines never interleave; a progress bar names
-the stages running. A failing stage stops further launches; the stages running finish and are recorded (nothing
-computed is lost), and the exit status is 1.
+of them are run, in dependency order, each as soon as the stages it depends on have finished. A downstream stage
+whose inputs came out unchanged is skipped by DVC, as ``dvc repro`` skips it. Each stage's output goes to
+``outputs/repro/<stage>.log`` and is printed when the stage ends (as ninja prints a job's), so two stages' lines never
+interleave; a progress bar names the stages running. A failing stage stops further launches; the stages running
+finish and are recorded (nothing computed is lost), and the exit status is 1.
 
 The stage-time CSV (``--out``, the report draws it) has one row per stage, slowest first: ``stage, seconds, status``
 (``ran``, ``unchanged``: up to date, or skipped by DVC, ``failed``), ``share_pct`` (of the stages' summed time) and
@@ -35,7 +34,6 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 import pandas as pd
@@ -66,23 +64,18 @@ class StageTime:
 def pipeline(cwd: Path) -> tuple[dict[str, set[str]], set[str]]:
     """The pipeline's stages, each with the stages it depends on (``dvc dag``), and the stages ``dvc status`` finds
     changed; both DVC commands run at once (each is ~2-3 s of DVC starting up)."""
-    procs = [
-        subprocess.Popen([*DVC, *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        for args in (["dag", "--dot"], ["status", "--json"])
-    ]
-    outs = []
-    for args, proc in zip(("dag", "status"), procs):
-        out, err = proc.communicate()
+    commands = (["dag", "--dot"], ["status", "--json"])
+    pipe = subprocess.PIPE
+    procs = [subprocess.Popen([*DVC, *c], cwd=cwd, stdout=pipe, stderr=pipe, text=True) for c in commands]
+    (dag, dag_err), (status, status_err) = (proc.communicate() for proc in procs)
+    for command, proc, err in zip(commands, procs, (dag_err, status_err)):
         if proc.returncode != 0:
-            last = (err.strip() or out.strip() or "no output").splitlines()[-1]
-            raise SystemExit(f"dvc {args} failed in {cwd}: {last}")
-        outs.append(out)
-    upstream: dict[str, set[str]] = {name: set() for name in _NODE.findall(outs[0])}
-    for before, after in _EDGE.findall(outs[0]):
+            raise SystemExit(f"dvc {command[0]} failed in {cwd}: {(err.strip() or 'no output').splitlines()[-1]}")
+    upstream: dict[str, set[str]] = {name: set() for name in _NODE.findall(dag)}
+    for before, after in _EDGE.findall(dag):
         upstream.setdefault(before, set())
         upstream.setdefault(after, set()).add(before)
-    changed = set(json.loads(outs[1] or "{}")) & set(upstream)
-    return upstream, changed
+    return upstream, set(json.loads(status or "{}")) & set(upstream)
 
 
 def stages_to_run(
@@ -93,47 +86,15 @@ def stages_to_run(
     targets = list(targets)
     if unknown := [t for t in targets if t not in upstream]:
         raise SystemExit(f"no stage {', '.join(map(repr, unknown))} in dvc.yaml (stages: {', '.join(upstream)})")
-    scope = set(upstream)
-    if targets:
-        scope, todo = set(), list(targets)
-        while todo:
-            if (stage := todo.pop()) not in scope:
-                scope.add(stage)
-                todo.extend(upstream[stage])
+    scope = set(targets) or set(upstream)
+    while needed := set().union(*(upstream[s] for s in scope)) - scope:
+        scope |= needed
     if force:
         return scope
-    run = set(changed & scope)
-    grew = True
-    while grew:  # downstream of a stage that runs, a stage may change too
-        grew = False
-        for stage in scope - run:
-            if upstream[stage] & run:
-                run.add(stage)
-                grew = True
+    run = changed & scope
+    while after := {s for s in scope - run if upstream[s] & run}:  # downstream of a stage that runs, it may change
+        run |= after
     return run
-
-
-def critical_order(upstream: dict[str, set[str]], weights: dict[str, float]) -> dict[str, float]:
-    """Each stage's priority: its own expected time plus the longest chain of stages after it [s]."""
-    downstream: dict[str, set[str]] = {s: set() for s in upstream}
-    for stage, before in upstream.items():
-        for b in before:
-            downstream[b].add(stage)
-
-    @cache
-    def chain(stage: str) -> float:
-        return weights.get(stage, 1.0) + max((chain(d) for d in downstream[stage]), default=0.0)
-
-    return {s: chain(s) for s in upstream}
-
-
-def last_weights(path: Path | None) -> dict[str, float]:
-    """The stage times of the last run (``path``), if readable, as the scheduler's expectations; else none."""
-    try:
-        frame = read_table(path) if path is not None and path.is_file() else None
-    except ValueError:
-        return {}
-    return {} if frame is None else dict(zip(frame["stage"], frame["seconds"].clip(lower=1.0)))
 
 
 def _flattened(raw: bytes) -> bytes:
@@ -160,7 +121,6 @@ def run(
     csv = cwd / out if out is not None else None
     upstream, changed = pipeline(cwd)
     todo = stages_to_run(upstream, changed, targets, force)
-    priority = critical_order(upstream, last_weights(csv))
     scope = stages_to_run(upstream, set(), targets, force=True)
     times = [StageTime(s, 0.0, "unchanged") for s in sorted(scope - todo)]
     (cwd / LOG_DIR).mkdir(parents=True, exist_ok=True)
@@ -168,8 +128,6 @@ def run(
     start = time.monotonic()
     running: dict[str, tuple[subprocess.Popen, float, Path]] = {}
     waiting, done, failed = set(todo), set(), []
-    shown: tuple[str, int] | None = None
-    live = sys.stderr.isatty()  # a terminal's bar shows the clock; a log gets a line per change only
     bar = tqdm(total=len(todo), desc="stages", unit="stage", disable=not todo, file=sys.stderr)
     if todo:
         bar.write(f"{len(todo)} stage(s) to run, {jobs} at a time; each one's output: {LOG_DIR}/<stage>.log")
@@ -192,7 +150,7 @@ def run(
     try:
         while waiting or running:
             ready = [s for s in waiting if not (upstream[s] & todo) - done] if not failed else []
-            for stage in sorted(ready, key=lambda s: (-priority[s], s))[: max(jobs - len(running), 0)]:
+            for stage in sorted(ready)[: max(jobs - len(running), 0)]:
                 waiting.discard(stage)
                 log = cwd / LOG_DIR / f"{stage}.log"
                 with open(log, "wb") as handle:  # the child holds its own descriptor
@@ -201,10 +159,8 @@ def run(
                 running[stage] = (proc, time.monotonic(), log)
             if failed and not running:
                 break
-            now = (", ".join(running), int(time.monotonic() - start) if live else 0)  # a terminal's clock ticks
-            if now != shown:
-                bar.set_postfix_str(now[0])
-                shown = now
+            if bar.postfix != (names := ", ".join(running)):  # a line per change, also in a log
+                bar.set_postfix_str(names)
             time.sleep(0.1)
             for stage, (proc, _, _) in list(running.items()):
                 if (code := proc.poll()) is not None:
@@ -290,14 +246,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("-j", "--jobs", type=int, help="stages at a time (default: one a core)")
     parser.add_argument("-f", "--force", action="store_true", help="run every stage in scope, changed or not")
     parser.add_argument("--out", type=Path, help="stage-time CSV to write (relative to the project)")
-    parser.add_argument("--top", type=int, default=10, help="stages to print (default 10)")
     args = parser.parse_args(argv)
     if args.jobs is not None and args.jobs < 1:
         parser.error(f"--jobs must be at least 1, got {args.jobs}")
-    if args.top < 1:
-        parser.error(f"--top must be at least 1, got {args.top}")
     code, frame = run(".", args.targets, args.jobs, args.force, args.out)
-    print(report(frame, args.top), flush=True)
+    print(report(frame), flush=True)
     if args.out is not None:
         print(f"stage times: {args.out}", flush=True)
     return code

@@ -384,11 +384,33 @@ stages:
         - reports/figures/simulate/${key}/Spielberg
 
   # Every controller against fixed and DRS on the sprint and six circuits, each deciding with the PI-ROM and with the
-  # XFOIL table: what having the ROM (instead of XFOIL) in the loop costs in lap time.
+  # XFOIL table: what having the ROM (instead of XFOIL) in the loop costs in lap time. compare_table drives the laps
+  # that do not decide with the ROM (42 of 56, the passive controllers' and those deciding with the table), so a new
+  # wing model re-drives only the ROM's 14 in compare, which takes the others from compare_table's CSV as they are.
+  compare_table:
+    cmd: >-
+      aerorom-compare compare.deciders=[xfoil_table] compare.out_dir=reports/lap_compare_table
+      compare.metrics_file=null
+    deps:
+      - data/processed/wing
+      - src/aerorom/simulation
+      - src/aerorom/rom
+      - src/aerorom/apps/compare.py
+    params:
+      - conf/vehicle/default.yaml:
+      - conf/vehicle/f1.yaml:
+      - conf/sim/default.yaml:
+      - conf/config.yaml:
+          - compare
+    outs:
+      - reports/lap_compare_table:
+          cache: false
+
   compare:
-    cmd: aerorom-compare model=wing
+    cmd: aerorom-compare model=wing compare.driven=reports/lap_compare_table/compare_qss.csv
     deps:
       - models/wing
+      - reports/lap_compare_table/compare_qss.csv
       - data/processed/wing
       - src/aerorom/simulation
       - src/aerorom/rom

@@ -77,6 +77,8 @@ compare:
   out_dir: ${paths.reports_dir}/lap_compare
   metrics_file: ${paths.metrics_dir}/compare/qss.json
   workers: 0  # processes driving the laps (0: one per core; the table is the same whatever the number)
+  deciders: [rom, xfoil_table]  # what the active controllers decide with (rom: the PI-ROM of `model`)
+  driven: null  # an earlier table's CSV whose laps are taken as they are (dvc.yaml: compare reads compare_table's)
 
 # aerorom-report (schema aerorom.workflow.report.ReportConfig): the stage-time CSVs of a pipeline run
 # (aerorom-repro --out ...) drawn in the report; null: <paths.reports_dir>/pipeline_times.csv and

@@ -7,7 +7,7 @@
 # Seed ensemble (ensemble_size members: seeds seed, seed+1, ..., mean CL/CD; rom/ensemble.py). A fixed schedule keeps
 # its last state, so a held-out run chooses nothing: one member (seed `seed`) is fitted on train and scored on val
 # (the val_* metrics, as a sweep trial), and every member trains once on train+val (refit_with_val). The tasks run
-# one per core (ensemble_workers 0), each on one thread, the members in stacked pairs (rom.train.STACKED_MEMBERS).
+# in a process each (ensemble_workers 0: three on two cores), each on one thread, the members in stacked pairs.
 # All members are evaluated as one stacked network (rom.forward.Network), so a single query costs about one
 # network's; an earlier design distilled the ensemble into one network, at 950 s of training (docs/performance.md).
 # Selection: a deterministic fixed-length schedule (selection: fixed): Adam + cosine over `epochs`, then

@@ -60,3 +60,34 @@ def test_the_2026_stages_laps_override_tables_the_six_controllers_with_the_balan
     written = json.loads((tmp_path / "m.json").read_text())
     assert written == pytest.approx(headline) and written["partial_aero_balance_shift_max_pct"] == 3.0
     assert written["predictive_mean_gain_pct_of_oracle"] == pytest.approx(80.0)
+
+
+@pytest.mark.slow  # drives laps twice and trains a tiny ROM (~7 s)
+def test_the_pipelines_split_table_needs_no_model_and_the_rom_run_drives_only_the_roms_laps(make_cfg, tmp_path):
+    """compare_table's run (compare.deciders=[xfoil_table]) reads no model: in a fresh clone it starts before any
+    is trained. compare's run (compare.driven=<that CSV>) keeps those laps as they are and adds the ROM's."""
+    from tests.helpers.sim import rom_dir, sim_overrides
+
+    common = [*sim_overrides(), "compare.circuits=[]", "compare.workers=1", "compare.metrics_file=null"]
+    table_cfg = make_cfg(
+        *common,
+        "compare.deciders=[xfoil_table]",
+        f"compare.out_dir={tmp_path / 'table'}",
+        "paths.models_dir=/nonexistent",
+    )
+    run(table_cfg)
+    table = pd.read_csv(tmp_path / "table" / "compare_qss.csv")
+    assert set(table["aero"]) == {"none", "xfoil_table"}
+    rom_cfg = make_cfg(
+        *common,
+        f"compare.driven={tmp_path / 'table' / 'compare_qss.csv'}",
+        f"compare.out_dir={tmp_path / 'all'}",
+        f"paths.models_dir={rom_dir().parent}",
+        f"model.name={rom_dir().name}",
+    )
+    run(rom_cfg)
+    merged = pd.read_csv(tmp_path / "all" / "compare_qss.csv")
+    assert set(merged["aero"]) == {"none", "xfoil_table", "rom"}
+    kept = merged[merged["aero"] != "rom"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(kept[table.columns], table, check_exact=True)  # timings too: not driven again
+    assert merged["rom_minus_table_s"].notna().sum() == (merged["aero"] == "rom").sum() > 0

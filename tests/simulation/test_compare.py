@@ -136,3 +136,53 @@ def test_a_single_wing_car_is_compared_without_the_two_wing_strategies():
         cases, plant(), {}, kinds=("fixed", "two_mode"), sim=SimConfig(method="qss"), progress=False, workers=1
     )
     assert table["controller"].tolist() == ["fixed"]
+
+
+def test_laps_taken_from_an_earlier_table_are_its_own_and_the_rest_equal_a_full_run(tmp_path):
+    """compare_controllers(driven=...): the pipeline's compare takes compare_table's laps (those not deciding with
+    the ROM) from its CSV. Rows read back from the CSV are bit for bit the table's; only the missing laps are
+    driven (a driven row edited in the CSV comes back edited), and the table equals a run that drives them all."""
+    from aerorom.io import write_csv
+    from aerorom.simulation import track as tracks
+    from aerorom.simulation.compare import compare_controllers, read_driven
+    from aerorom.simulation.lap import SimConfig
+    from tests.helpers.sim import plant, rom_aero, vehicle
+
+    cases = [(tracks.sprint(), vehicle())]
+    kinds, sim = ("fixed", "objective", "oracle"), SimConfig(method="qss", compare_fixed=False)
+    timing = ["controller_step_mean_ms", "controller_step_p99_ms"]  # wall clock: differs run to run
+    both = {"rom": rom_aero(), "xfoil_table": plant()}
+    full = compare_controllers(cases, plant(), both, kinds=kinds, sim=sim, progress=False)
+    table_only = compare_controllers(cases, plant(), {"xfoil_table": plant()}, kinds=kinds, sim=sim, progress=False)
+    assert "rom" not in set(table_only["aero"])
+    path = write_csv(tmp_path / "compare_qss.csv", table_only)
+    merged = compare_controllers(cases, plant(), both, kinds=kinds, sim=sim, progress=False, driven=read_driven(path))
+    pd.testing.assert_frame_equal(merged.drop(columns=timing), full.drop(columns=timing), check_exact=True)
+
+    edited = table_only.copy()
+    edited.loc[edited["controller"] == "objective", "lap_time_s"] += 1.0  # the table-decided objective lap
+    write_csv(path, edited)
+    again = compare_controllers(cases, plant(), both, kinds=kinds, sim=sim, progress=False, driven=read_driven(path))
+    by = again.set_index(["controller", "aero"])["lap_time_s"]
+    ref = full.set_index(["controller", "aero"])["lap_time_s"]
+    assert by[("objective", "xfoil_table")] == ref[("objective", "xfoil_table")] + 1.0  # taken, not driven
+    assert by[("objective", "rom")] == ref[("objective", "rom")]  # driven
+
+
+def test_a_missing_or_foreign_driven_table_is_named(tmp_path):
+    from aerorom.simulation.compare import read_driven
+
+    with pytest.raises(FileNotFoundError, match=r"compare\.driven: no table at .*nope\.csv"):
+        read_driven(tmp_path / "nope.csv")
+    (tmp_path / "other.csv").write_text("track,lap_time_s\nA,70.0\n")
+    with pytest.raises(ValueError, match=r"other\.csv: not a comparison table, missing columns \['vehicle'"):
+        read_driven(tmp_path / "other.csv")
+
+
+def test_compare_deciders_names_a_bad_decider():
+    from aerorom.simulation.compare import CompareConfig
+
+    with pytest.raises(ValueError, match=r"compare\.deciders must be a non-empty list of rom\|xfoil_table"):
+        CompareConfig(deciders=["neuralfoil"])
+    with pytest.raises(ValueError, match=r"compare\.deciders"):
+        CompareConfig(deciders=[])

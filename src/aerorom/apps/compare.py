@@ -13,6 +13,10 @@ Any label names a controller's rows (the 2026 car's: fixed, drs, two_mode, parti
 oracle are needed. Laps that carry aero_balance_shift_max_pct (a two-wing car's) add that column and each
 controller's largest shift to the headline figures.
 
+compare.deciders=[xfoil_table] leaves the ROM out (no model is read); compare.driven=<an earlier table's CSV> takes
+the laps it holds as they are and drives the rest (the pipeline: compare_table drives the laps that do not decide
+with the ROM, compare only the ROM's).
+
 Main overrides: model=iteration2  compare.method=qss|ode  compare.circuits=[Spielberg,Montreal]  +compare.laps={...}
 """
 
@@ -59,7 +63,7 @@ def run(cfg: DictConfig) -> dict:
     from aerorom.io import write_csv, write_text
     from aerorom.simulation import track as tracks
     from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
-    from aerorom.simulation.compare import CompareConfig, compare_controllers, laps_table, summary
+    from aerorom.simulation.compare import CompareConfig, compare_controllers, laps_table, read_driven, summary
     from aerorom.simulation.lap import SimConfig
     from aerorom.simulation.plots import plot_comparison
     from aerorom.workflow.metrics_files import write_metrics
@@ -72,15 +76,19 @@ def run(cfg: DictConfig) -> dict:
         stem, shown = "laps", table[[c for c in LAPS_SHOWN if c in table]].round(3)
     else:
         sim = dataclasses.replace(checked["sim"], method=opts.method)
+        driven = read_driven(opts.driven) if opts.driven else None
         plant = build_plant_aero(aero_cfg)
-        deciders = {"rom": RomAero.load(Path(cfg.paths.models_dir) / str(cfg.model.name)), "xfoil_table": plant}
+        deciders: dict = {"xfoil_table": plant}
+        if "rom" in opts.deciders:
+            deciders["rom"] = RomAero.load(Path(cfg.paths.models_dir) / str(cfg.model.name))
+        deciders = {name: deciders[name] for name in opts.deciders}  # in the order asked
         cases = [(tracks.sprint(), vehicle_from_conf(opts.sprint_vehicle, plant))]
         circuit_car = vehicle_from_conf(opts.circuit_vehicle, plant)
         folder = Path(cfg.paths.tracks_dir) / "racelines"
         cases += [(tracks.from_csv(folder / f"{name}.csv", name=name), circuit_car) for name in opts.circuits]
     with tracked_run(cfg, stage="compare") as tracker:
         if not opts.laps:
-            table = compare_controllers(cases, plant, deciders, sim=sim, workers=opts.workers)
+            table = compare_controllers(cases, plant, deciders, sim=sim, workers=opts.workers, driven=driven)
             stem, shown = f"compare_{opts.method}", table[SHOWN].round(3)
         out = Path(opts.out_dir)
         files = [

@@ -71,7 +71,7 @@ class ModelConfig:
     # > 1: deploy a seed ensemble (rom.ensemble.PIROMEnsemble) of this many members, seeds seed, seed+1, ...
     ensemble_size: int = 1
     # processes training the members (in stacked pairs, each process on one thread; the same weights whatever the
-    # number); 0 = one per core
+    # number); 0 = one per task (held-out member, pairs), even beyond the cores: see rom.train.fit_ensemble
     ensemble_workers: int = 1
     selection_window: int = 5
     selection_tolerance: float = 0.02

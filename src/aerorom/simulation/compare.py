@@ -29,6 +29,7 @@ from aerorom.simulation.lap import SimConfig, simulate_lap
 from aerorom.simulation.track import Track
 from aerorom.simulation.vehicle import Vehicle
 
+DECIDERS = ("rom", "xfoil_table")  # the aero models an active controller can decide with (CompareConfig.deciders)
 PASSIVE = ("fixed", "drs", "curvature", "two_mode", "oracle")  # these never query an aero model (one row each)
 QSS_ONLY = tuple(SOLVERS)  # the oracle exists only in the quasi-steady solver: left out of an ODE comparison
 COLUMNS = tuple(
@@ -54,11 +55,20 @@ class CompareConfig:
     # controller -> experiment whose laps (paths.metrics_dir/simulate/<experiment>/<circuit>.json) make the table
     # instead of driving laps (laps_table; it needs fixed and oracle); empty: drive every controller
     laps: dict[str, str] = field(default_factory=dict)
+    # what the active controllers decide with: rom (model.name's PI-ROM), xfoil_table (the plant's own table)
+    deciders: list[str] = field(default_factory=lambda: list(DECIDERS))
+    # an earlier table (this app's CSV) whose laps are taken as they are, not driven again: the pipeline's
+    # compare_table stage drives the laps that do not decide with the ROM, so a new wing model re-drives only its own
+    driven: str | None = None
 
     def __post_init__(self):
         require(self.method in ("ode", "qss"), f"compare.method must be ode|qss, got {self.method!r}")
         require(self.workers >= 0, f"compare.workers must be >= 0, got {self.workers}")
         require(all(bool(c) for c in self.circuits), f"compare.circuits must be circuit names, got {self.circuits}")
+        require(
+            bool(self.deciders) and set(self.deciders) <= set(DECIDERS),
+            f"compare.deciders must be a non-empty list of {'|'.join(DECIDERS)}, got {self.deciders}",
+        )
         require(
             not self.laps or {"fixed", "oracle"} <= set(self.laps),
             f"compare.laps needs a fixed and an oracle experiment (the share of the oracle's gain), got {self.laps}",
@@ -74,11 +84,13 @@ def compare_controllers(
     sim: SimConfig | None = None,
     progress: bool = True,
     workers: int = 1,
+    driven: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """One row per (track, controller, aero): lap time, drag energy, deltas vs fixed and drs, ROM minus table.
 
     ``workers`` > 1 drives the laps in that many spawned processes (0: one per core); the rows come back in order,
-    equal to a serial run's."""
+    equal to a serial run's. ``driven``: laps driven before (rows of an earlier table, e.g. :func:`read_driven`'s);
+    a lap whose (track, vehicle, controller, aero) is among them is taken from there, the others are driven."""
     base_cfg = base_cfg or ControllerConfig()
     if (sim or SimConfig()).method != "qss":
         kinds = tuple(k for k in kinds if k not in QSS_ONLY)
@@ -90,14 +102,34 @@ def compare_controllers(
         if car.has_front_wing or not getattr(CONTROLLERS.get(kind), "needs_front_wing", False)
         for name in (["none"] if kind in PASSIVE else list(deciders))
     ]
+    known: dict[tuple, dict] = {}
+    if driven is not None:
+        known = {tuple(row[k] for k in COLUMNS[:4]): row for row in driven[list(COLUMNS)].to_dict("records")}
+    keys = [(track.name, car.name, kind, name) for track, car, kind, name in jobs]
+    todo = [job for job, key in zip(jobs, keys) if key not in known]
     lap = functools.partial(_lap_row, plant, deciders, base_cfg, sim)
-    workers = min(workers or os.cpu_count() or 1, len(jobs))
+    workers = min(workers or os.cpu_count() or 1, len(todo))
     if workers > 1:  # spawned: no worker inherits the parent's threads or open stores
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            rows = list(tqdm(pool.map(lap, jobs), total=len(jobs), desc="laps", disable=not progress))
+            new = list(tqdm(pool.map(lap, todo), total=len(todo), desc="laps", disable=not progress))
     else:
-        rows = [lap(job) for job in tqdm(jobs, desc="laps", disable=not progress)]
+        new = [lap(job) for job in tqdm(todo, desc="laps", disable=not progress)]
+    fresh = iter(new)
+    rows = [known[key] if key in known else next(fresh) for key in keys]
     return add_deltas(pd.DataFrame(rows, columns=list(COLUMNS)))
+
+
+def read_driven(path: str | os.PathLike) -> pd.DataFrame:
+    """The laps of an earlier comparison table (this module's CSV) for ``compare_controllers(driven=...)``; a
+    missing file or column is named."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"compare.driven: no table at {path} (run the stage that writes it first)")
+    table = pd.read_csv(path)
+    missing = [c for c in COLUMNS if c not in table]
+    if missing:
+        raise ValueError(f"{path}: not a comparison table, missing columns {missing}")
+    return table
 
 
 def _lap_row(plant: AeroModel, deciders: dict[str, AeroModel], base_cfg: ControllerConfig, sim, job) -> dict:

@@ -16,6 +16,7 @@ import pytest
 from aerorom.workflow.repro import (
     THREAD_VARS,
     StageTime,
+    chain_seconds,
     main,
     read_table,
     run,
@@ -149,6 +150,28 @@ def test_the_scope_is_the_targets_and_what_they_need_and_what_runs_is_what_chang
     assert stages_to_run(upstream, set()) == set()
     with pytest.raises(SystemExit, match="no stage 'nope' in dvc.yaml"):
         stages_to_run(upstream, set(), targets=["nope"])
+
+
+def test_each_stage_heads_its_longest_chain_of_the_last_runs_times():
+    upstream = {"data": set(), "train": {"data"}, "lap": {"train"}, "other": {"data"}, "report": {"lap", "other"}}
+    seconds = {"data": 2.0, "train": 30.0, "lap": 5.0, "other": 20.0}  # report: no time yet (1 s)
+    chain = chain_seconds(upstream, seconds)
+    assert chain == {"report": 1.0, "lap": 6.0, "other": 21.0, "train": 36.0, "data": 38.0}
+
+
+@pytest.mark.slow
+def test_ready_stages_start_longest_chain_first_from_the_last_full_runs_times(tmp_path):
+    """With one stage at a time, of two stages ready at once the one whose chain the last full run's stage times
+    (reports/pipeline_times.csv) make longer starts first, against the name order."""
+    subprocess.run([*DVC, "init", "--no-scm", "-q"], cwd=tmp_path, check=True)
+    py = sys.executable
+    stage = "{name}:\n    cmd: {py} -c \"open('{name}.txt', 'w').write('x')\"\n    outs: [{name}.txt]\n"
+    (tmp_path / "dvc.yaml").write_text("stages:\n" + "".join("  " + stage.format(name=n, py=py) for n in "xy"))
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "pipeline_times.csv").write_text("stage,seconds,status\ny,50.0,ran\nx,3.0,ran\n")
+    code, frame = run(tmp_path, jobs=1, stream=io.BytesIO())
+    starts = frame.set_index("stage")["start_s"]
+    assert code == 0 and starts["y"] < starts["x"]
 
 
 def test_wall_time_is_the_union_of_the_intervals_or_the_sum_without_them():

@@ -16,7 +16,6 @@ import pytest
 from aerorom.workflow.repro import (
     THREAD_VARS,
     StageTime,
-    chain_seconds,
     main,
     read_table,
     run,
@@ -152,17 +151,10 @@ def test_the_scope_is_the_targets_and_what_they_need_and_what_runs_is_what_chang
         stages_to_run(upstream, set(), targets=["nope"])
 
 
-def test_each_stage_heads_its_longest_chain_of_the_last_runs_times():
-    upstream = {"data": set(), "train": {"data"}, "lap": {"train"}, "other": {"data"}, "report": {"lap", "other"}}
-    seconds = {"data": 2.0, "train": 30.0, "lap": 5.0, "other": 20.0}  # report: no time yet (1 s)
-    chain = chain_seconds(upstream, seconds)
-    assert chain == {"report": 1.0, "lap": 6.0, "other": 21.0, "train": 36.0, "data": 38.0}
-
-
 @pytest.mark.slow
-def test_ready_stages_start_longest_chain_first_from_the_last_full_runs_times(tmp_path):
-    """With one stage at a time, of two stages ready at once the one whose chain the last full run's stage times
-    (reports/pipeline_times.csv) make longer starts first, against the name order."""
+def test_ready_stages_start_longest_first_by_the_last_full_runs_times(tmp_path):
+    """With one stage at a time, of two stages ready at once the one the last full run's stage times
+    (reports/pipeline_times.csv) say is longer starts first, against the name order."""
     subprocess.run([*DVC, "init", "--no-scm", "-q"], cwd=tmp_path, check=True)
     py = sys.executable
     stage = "{name}:\n    cmd: {py} -c \"open('{name}.txt', 'w').write('x')\"\n    outs: [{name}.txt]\n"

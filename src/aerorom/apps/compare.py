@@ -62,7 +62,7 @@ def run(cfg: DictConfig) -> dict:
 
     from aerorom.io import write_csv, write_text
     from aerorom.simulation import track as tracks
-    from aerorom.simulation.aero import AeroConfig, RomAero, build_plant_aero
+    from aerorom.simulation.aero import AeroConfig, AeroModel, RomAero, build_plant_aero
     from aerorom.simulation.compare import CompareConfig, compare_controllers, laps_table, read_driven, summary
     from aerorom.simulation.lap import SimConfig
     from aerorom.simulation.plots import plot_comparison
@@ -78,10 +78,8 @@ def run(cfg: DictConfig) -> dict:
         sim = dataclasses.replace(checked["sim"], method=opts.method)
         driven = read_driven(opts.driven) if opts.driven else None
         plant = build_plant_aero(aero_cfg)
-        deciders: dict = {"xfoil_table": plant}
-        if "rom" in opts.deciders:
-            deciders["rom"] = RomAero.load(Path(cfg.paths.models_dir) / str(cfg.model.name))
-        deciders = {name: deciders[name] for name in opts.deciders}  # in the order asked
+        rom_dir = Path(cfg.paths.models_dir) / str(cfg.model.name)  # read only if the ROM decides
+        deciders: dict[str, AeroModel] = {d: RomAero.load(rom_dir) if d == "rom" else plant for d in opts.deciders}
         cases = [(tracks.sprint(), vehicle_from_conf(opts.sprint_vehicle, plant))]
         circuit_car = vehicle_from_conf(opts.circuit_vehicle, plant)
         folder = Path(cfg.paths.tracks_dir) / "racelines"

@@ -169,9 +169,8 @@ def fit_ensemble(
     tasks: list[_Task] = [(train_df, val_df, member_cfg, [seed], hinge_x)] if held_out else []  # first: the shortest
     for i in range(0, len(seeds), STACKED_MEMBERS):
         tasks.append((rows, None if held_out else val_df, member_cfg, seeds[i : i + STACKED_MEMBERS], hinge_x))
-    # 0: a process per task, even beyond the cores. The held-out member (train rows only, one network) takes about
-    # half a pair's time, so with one process per core on two cores the second pair waited for it while the other
-    # core idled: the wing's fit took 193 s so and 159 s with three processes sharing the two cores (same weights)
+    # 0: a process per task, even beyond the cores: the held-out member takes about half a pair's time, so with one
+    # a core the second pair waited for it while a core idled (the wing's fit: 193 s so, 159 s with three processes)
     workers = min(cfg.ensemble_workers or len(tasks), len(tasks))
     results = _run_tasks(tasks, workers, f"train {cfg.name} members", progress)
     members = [rom for group in results[held_out:] for rom, _ in group]

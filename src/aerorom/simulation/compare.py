@@ -102,9 +102,7 @@ def compare_controllers(
         if car.has_front_wing or not getattr(CONTROLLERS.get(kind), "needs_front_wing", False)
         for name in (["none"] if kind in PASSIVE else list(deciders))
     ]
-    known: dict[tuple, dict] = {}
-    if driven is not None:
-        known = {tuple(row[k] for k in COLUMNS[:4]): row for row in driven[list(COLUMNS)].to_dict("records")}
+    known = {} if driven is None else {tuple(r[k] for k in COLUMNS[:4]): r for r in driven.to_dict("records")}
     keys = [(track.name, car.name, kind, name) for track, car, kind, name in jobs]
     todo = [job for job, key in zip(jobs, keys) if key not in known]
     lap = functools.partial(_lap_row, plant, deciders, base_cfg, sim)
@@ -120,14 +118,11 @@ def compare_controllers(
 
 
 def read_driven(path: str | os.PathLike) -> pd.DataFrame:
-    """The laps of an earlier comparison table (this module's CSV) for ``compare_controllers(driven=...)``; a
-    missing file or column is named."""
-    path = Path(path)
-    if not path.is_file():
+    """An earlier comparison table (this module's CSV) for ``compare_controllers(driven=...)``."""
+    if not Path(path).is_file():
         raise FileNotFoundError(f"compare.driven: no table at {path} (run the stage that writes it first)")
     table = pd.read_csv(path)
-    missing = [c for c in COLUMNS if c not in table]
-    if missing:
+    if missing := [c for c in COLUMNS if c not in table]:
         raise ValueError(f"{path}: not a comparison table, missing columns {missing}")
     return table
 

@@ -11,10 +11,9 @@ other run at once, and each records its stage in ``dvc.lock`` under the reposito
     aerorom-repro --jobs 1 --force         # one at a time, every stage
 
 Which stages: ``dvc status`` names the stages whose deps, params or outs changed; those and every stage downstream
-of them are run, in dependency order, each as soon as the stages it depends on have finished; of the stages ready
-at once, the one heading the longest chain of the last full run's stage times (``reports/pipeline_times.csv``,
-what README command 1 writes) starts first, so the slow branch is not left for last. A downstream stage whose inputs
-came out unchanged is skipped by DVC, as ``dvc repro`` skips it. Each stage's output goes to
+of them are run, in dependency order, each as soon as the stages it depends on have finished, the longest first by
+the last full run's times (``reports/pipeline_times.csv``, README command 1's). A downstream stage whose inputs came
+out unchanged is skipped by DVC, as ``dvc repro`` skips it. Each stage's output goes to
 ``outputs/repro/<stage>.log`` and is printed when the stage ends (as ninja prints a job's), so two stages' lines never
 interleave; a progress bar names the stages running. A failing stage stops further launches; the stages running
 finish and are recorded (nothing computed is lost), and the exit status is 1.
@@ -28,7 +27,6 @@ less than the sum.
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import os
 import re
@@ -46,7 +44,9 @@ from aerorom import io
 COLUMNS = ["stage", "seconds", "status", "share_pct", "start_s", "end_s"]
 DVC = [sys.executable, "-m", "dvc"]  # the DVC of this environment, whatever PATH holds
 LOG_DIR = Path("outputs") / "repro"
-LAST_TIMES = Path("reports") / "pipeline_times.csv"  # the last full run's stage times: the order of ready stages
+# The last full run's stage times: ready stages start longest first. In name order the wing-config loop started
+# simulate@iteration4 (46 s) only after evaluate@wing and floor, and one core idled through its last 31 s.
+LAST_TIMES = Path("reports") / "pipeline_times.csv"
 # Side by side, each stage gets one thread per numeric library (unless the caller set one): the parallelism is across
 # stages. With two BLAS threads, evaluate@wing beside two busy processes took 51 s (45 user-s, spinning) against
 # 31 s with one; alone it takes 20 s either way, with the same figures.
@@ -101,29 +101,13 @@ def stages_to_run(
     return run
 
 
-def chain_seconds(upstream: dict[str, set[str]], seconds: dict[str, float]) -> dict[str, float]:
-    """Each stage's own time plus the longest chain of stages after it [s] (1 s for a stage with no time). Ready
-    stages start longest chain first: in name order the wing-config loop started simulate@iteration4 (46 s) only
-    after evaluate@wing and floor, and one core idled through its last 31 s."""
-    after: dict[str, set[str]] = {stage: set() for stage in upstream}
-    for stage, before in upstream.items():
-        for b in before:
-            after[b].add(stage)
-
-    @functools.cache
-    def chain(stage: str) -> float:
-        return seconds.get(stage, 1.0) + max((chain(a) for a in after[stage]), default=0.0)
-
-    return {stage: chain(stage) for stage in upstream}
-
-
 def _last_seconds(path: Path) -> dict[str, float]:
     """The stage times in ``path`` (a stage-time CSV), or none if it is missing or unreadable."""
     try:
-        frame = read_table(path) if path.is_file() else None
-    except ValueError:
+        frame = read_table(path)
+    except (OSError, ValueError):  # none yet, or unreadable: the name order
         return {}
-    return {} if frame is None else dict(zip(frame["stage"], frame["seconds"].clip(lower=1.0)))
+    return dict(zip(frame["stage"], frame["seconds"]))
 
 
 def _flattened(raw: bytes) -> bytes:
@@ -152,7 +136,7 @@ def run(
     todo = stages_to_run(upstream, changed, targets, force)
     scope = stages_to_run(upstream, set(), targets, force=True)
     times = [StageTime(s, 0.0, "unchanged") for s in sorted(scope - todo)]
-    chain = chain_seconds(upstream, _last_seconds(cwd / LAST_TIMES))
+    last = _last_seconds(cwd / LAST_TIMES)
     (cwd / LOG_DIR).mkdir(parents=True, exist_ok=True)
     env = {**{var: "1" for var in THREAD_VARS}, **os.environ} if jobs > 1 else None
     start = time.monotonic()
@@ -180,7 +164,7 @@ def run(
     try:
         while waiting or running:
             ready = [s for s in waiting if not (upstream[s] & todo) - done] if not failed else []
-            for stage in sorted(ready, key=lambda s: (-chain[s], s))[: max(jobs - len(running), 0)]:
+            for stage in sorted(ready, key=lambda s: (-last.get(s, 0.0), s))[: max(jobs - len(running), 0)]:
                 waiting.discard(stage)
                 log = cwd / LOG_DIR / f"{stage}.log"
                 with open(log, "wb") as handle:  # the child holds its own descriptor
